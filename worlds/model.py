@@ -1,0 +1,137 @@
+"""The in-memory world: domain, obstacles at their true geometry, start poses, target.
+
+Everything in a :class:`World` is in metres, in the ENU world frame (x east, y north),
+already multiplied by the world file's ``scale``. The world files themselves are written
+in the paper's units (its worlds live in ``[-1, 1]^2``) and scaled on load.
+
+Obstacle geometry is a :mod:`shapely` polygon. Circles additionally keep their exact
+centre and radius so that ray casters can treat them analytically.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+
+class ObstacleKind(str, Enum):
+    """The obstacle kinds a world file may name (``kind = "..."``)."""
+
+    CIRCLE = "circle"
+    BOX = "box"
+    POLYGON = "polygon"
+    WALL = "wall"
+    SPIRAL = "spiral"
+    STAR = "star"
+    TERRAIN = "terrain"
+
+
+@dataclass(frozen=True)
+class Pose2:
+    """A planar pose: position in metres, yaw in radians counter-clockwise from +x."""
+
+    x: float
+    y: float
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "yaw"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ValueError(f"Pose2.{name} must be finite, got {value!r}")
+
+    @property
+    def xy(self) -> np.ndarray:
+        """``(2,)`` float64 position in metres."""
+        return np.array([self.x, self.y], dtype=float)
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """One static obstacle.
+
+    Attributes
+    ----------
+    name : str
+        The name given in the file, or ``"obstacle[i]"``.
+    kind : ObstacleKind
+        What the file described.
+    geometry : shapely Polygon or MultiPolygon
+        The true footprint in metres. Terrain contours may give several polygons, possibly
+        with holes.
+    circle : (cx, cy, r) or None
+        Exact centre and radius (metres) for circles, so ray casts can be analytic.
+    line : int
+        Line in the world file where the obstacle's table starts (0 if generated).
+    """
+
+    name: str
+    kind: ObstacleKind
+    geometry: BaseGeometry
+    circle: tuple[float, float, float] | None = None
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class World:
+    """A validated world in metres.
+
+    Attributes
+    ----------
+    name : str
+        The world's name (file stem for library worlds).
+    domain : (xmin, ymin, xmax, ymax)
+        The arena rectangle in metres; the robots stay inside it and its walls block rays.
+    obstacles : tuple of Obstacle
+    starts : tuple of Pose2
+        Robot start poses, one per robot the world is laid out for.
+    target : (x, y) or None
+        Optional target for target-finding runs, metres.
+    scale : float
+        Metres per paper unit that the file was scaled by.
+    note : str
+        Which paper figure the world stands for and what was guessed.
+    disjoint : bool
+        Whether the file asked for its obstacles to be pairwise disjoint.
+    source : Path or None
+        The file it was loaded from.
+    """
+
+    name: str
+    domain: tuple[float, float, float, float]
+    obstacles: tuple[Obstacle, ...]
+    starts: tuple[Pose2, ...]
+    target: tuple[float, float] | None = None
+    scale: float = 2.0
+    note: str = ""
+    disjoint: bool = False
+    source: Path | None = None
+    _union: BaseGeometry | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def width_m(self) -> float:
+        return self.domain[2] - self.domain[0]
+
+    @property
+    def height_m(self) -> float:
+        return self.domain[3] - self.domain[1]
+
+    def obstacle_union(self) -> BaseGeometry:
+        """The union of all obstacle footprints (cached)."""
+        if self._union is None:
+            union = shapely.union_all([o.geometry for o in self.obstacles])
+            object.__setattr__(self, "_union", union)
+        return self._union  # type: ignore[return-value]
+
+    def domain_polygon(self) -> BaseGeometry:
+        return shapely.box(*self.domain)
+
+    def free_space(self) -> BaseGeometry:
+        """Domain minus obstacles: where a point robot may be."""
+        return self.domain_polygon().difference(self.obstacle_union())
