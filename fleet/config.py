@@ -1,0 +1,356 @@
+"""The resolved configuration of one run, and its TOML round trip.
+
+A :class:`RunConfig` holds every input of ``fleet run``: the world, the fleet, the planner,
+the sensor, the link faults, the caps and the seed. It validates itself on construction
+(one clear :class:`ValueError` naming the field and the value), is written next to the
+run's results as ``config.toml`` and read back by ``fleet run --config``, so that a run can
+be repeated exactly.
+
+Output options (where to write, recording, progress) live in :class:`OutputConfig`; they
+never change the results and are not part of ``config.toml``'s ``[run]`` table.
+
+Choices made here (and why):
+
+- ``motion`` defaults to ``teleport``: the paper's simulations place the observer at each
+  vantage point, and it keeps the default run to a few seconds; ``physics`` drives the tanks.
+- ``lidar`` defaults to ``ideal`` (noise-free, full range) so that the default run shows the
+  paper's step counts; ``rplidar`` adds the noise of a real sensor.
+- ``max_steps`` caps the vantage steps of the busiest robot (the paper's random-walk
+  experiment uses 400); ``max_sim_time_s`` caps simulated time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+
+class Mode(str, Enum):
+    """How several robots take turns (paper, section 3.2)."""
+
+    CONCURRENT = "concurrent"
+    SEQUENTIAL = "sequential"
+
+
+class Motion(str, Enum):
+    """How a body reaches its commanded vantage point."""
+
+    PHYSICS = "physics"
+    TELEPORT = "teleport"
+
+
+class PlannerKind(str, Enum):
+    """Which exploration strategy chooses the vantage points."""
+
+    HORIZON = "horizon"
+    FRONTIER = "frontier"
+    RANDOM = "random"
+
+
+class Policy(str, Enum):
+    """Which horizon Algorithm 1 approaches next."""
+
+    NEAREST = "nearest"
+    RIGHTMOST = "rightmost"
+    RANDOM = "random"
+    MAX_CURVATURE = "max_curvature"
+
+
+class LidarPreset(str, Enum):
+    """Named sensor models (``sim.LidarConfig.preset``)."""
+
+    IDEAL = "ideal"
+    RPLIDAR = "rplidar"
+    LIMITED = "limited"
+
+
+def _choice(enum: type[Enum], name: str, value: Any) -> Enum:
+    if isinstance(value, enum):
+        return value
+    try:
+        return enum(str(value).lower())
+    except ValueError:
+        allowed = ", ".join(m.value for m in enum)  # type: ignore[attr-defined]
+        raise ValueError(f"{name} must be one of {allowed}; got {value!r}") from None
+
+
+def _number(name: str, value: Any, *, low: float, high: float = math.inf,
+            low_open: bool = False, high_open: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if math.isnan(v):
+        raise ValueError(f"{name} must be a number, got NaN")
+    below = v <= low if low_open else v < low
+    above = v >= high if high_open else v > high
+    if below or above:
+        lo = "(" if low_open else "["
+        hi = ")" if high_open or math.isinf(high) else "]"
+        raise ValueError(f"{name} must be in {lo}{low:g}, {high:g}{hi}, got {value!r}")
+    return v
+
+
+def _integer(name: str, value: Any, *, low: int, high: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if value < low or (high is not None and value > high):
+        bound = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise ValueError(f"{name} must be {bound}, got {value}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class LinkFaults:
+    """Faults of the simulated command link, applied to every vehicle's link.
+
+    Attributes
+    ----------
+    loss : float
+        Probability in [0, 1) that a packet is dropped.
+    latency_s : float
+        Fixed one-way delay, seconds (>= 0).
+    jitter_s : float
+        Standard deviation of extra delay, seconds (>= 0).
+    corrupt : float
+        Probability in [0, 1) that a packet has one byte flipped.
+    bandwidth_bps : float or None
+        Link capacity in bits per second (> 0); None for unlimited.
+    """
+
+    loss: float = 0.0
+    latency_s: float = 0.0
+    jitter_s: float = 0.0
+    corrupt: float = 0.0
+    bandwidth_bps: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "loss", _number("loss", self.loss, low=0.0, high=1.0, high_open=True))
+        object.__setattr__(self, "latency_s", _number("latency", self.latency_s, low=0.0, high=60.0))
+        object.__setattr__(self, "jitter_s", _number("jitter", self.jitter_s, low=0.0, high=60.0))
+        object.__setattr__(
+            self, "corrupt", _number("corrupt", self.corrupt, low=0.0, high=1.0, high_open=True)
+        )
+        if self.bandwidth_bps is not None:
+            object.__setattr__(
+                self, "bandwidth_bps",
+                _number("bandwidth", self.bandwidth_bps, low=0.0, low_open=True),
+            )
+
+    @property
+    def perfect(self) -> bool:
+        return (self.loss == 0 and self.latency_s == 0 and self.jitter_s == 0
+                and self.corrupt == 0 and self.bandwidth_bps is None)
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Every input of one run; equal configs give equal results.
+
+    Attributes
+    ----------
+    world : str
+        A library world name (``"fig7"``) or the path of a world file.
+    robots : int or None
+        Number of robots (1..64); None means one per start pose in the world.
+    seed : int
+        Root seed (>= 0) of the run's random generator.
+    mode, motion, planner, policy, lidar
+        See the enums of this module.
+    link : LinkFaults
+        Faults of the simulated link.
+    max_steps : int
+        Cap on the vantage steps of any one robot (>= 1).
+    max_sim_time_s : float
+        Cap on simulated time, seconds (> 0).
+    gui : bool
+        Open the pybullet GUI (results do not depend on it).
+    """
+
+    world: str = "fig7"
+    robots: int | None = None
+    seed: int = 0
+    mode: Mode = Mode.CONCURRENT
+    motion: Motion = Motion.TELEPORT
+    planner: PlannerKind = PlannerKind.HORIZON
+    policy: Policy = Policy.NEAREST
+    lidar: LidarPreset = LidarPreset.IDEAL
+    link: LinkFaults = field(default_factory=LinkFaults)
+    max_steps: int = 100
+    max_sim_time_s: float = 900.0
+    gui: bool = False
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.world, (str, os.PathLike)) or not str(self.world).strip():
+            raise ValueError(f"world must be a library name or a file path, got {self.world!r}")
+        object.__setattr__(self, "world", str(self.world))
+        if self.robots is not None:
+            _integer("robots", self.robots, low=1, high=64)
+        _integer("seed", self.seed, low=0, high=2**63 - 1)
+        for name, enum in (("mode", Mode), ("motion", Motion), ("planner", PlannerKind),
+                           ("policy", Policy), ("lidar", LidarPreset)):
+            object.__setattr__(self, name, _choice(enum, name, getattr(self, name)))
+        if isinstance(self.link, dict):
+            object.__setattr__(self, "link", LinkFaults(**self.link))
+        if not isinstance(self.link, LinkFaults):
+            raise ValueError(f"link must be LinkFaults, got {type(self.link).__name__}")
+        _integer("max_steps", self.max_steps, low=1, high=100_000)
+        object.__setattr__(
+            self, "max_sim_time_s",
+            _number("max_sim_time", self.max_sim_time_s, low=0.0, high=1e7, low_open=True),
+        )
+        if not isinstance(self.gui, bool):
+            raise ValueError(f"gui must be true or false, got {self.gui!r}")
+
+    def replace(self, **changes: Any) -> RunConfig:
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    """Where a run writes and what it shows; never an input to results.
+
+    Attributes
+    ----------
+    out_dir : Path
+        Parent folder of run folders (default ``logs``).
+    run_id : str or None
+        Name of the run folder; None for ``<world>-s<seed>-<yyyymmdd-hhmmss>``.
+    record : Path or None
+        Recording file; None for ``<run folder>/recording.rrd``.
+    no_record : bool
+        Write no recording.
+    spawn : bool
+        Also stream to a freshly spawned rerun viewer.
+    connect : str or None
+        Also stream to a running viewer at this URL.
+    lidar_decimation : int
+        Log every k-th lidar hit (>= 1).
+    progress : bool or None
+        Progress line on stderr; None: only when stderr is a terminal.
+    """
+
+    out_dir: Path = Path("logs")
+    run_id: str | None = None
+    record: Path | None = None
+    no_record: bool = False
+    spawn: bool = False
+    connect: str | None = None
+    lidar_decimation: int = 1
+    progress: bool | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "out_dir", Path(self.out_dir))
+        if self.record is not None:
+            object.__setattr__(self, "record", Path(self.record))
+        if self.run_id is not None:
+            rid = str(self.run_id)
+            bad = [c for c in rid if not (c.isalnum() or c in "-_.")]
+            if not rid or bad or rid.startswith("."):
+                raise ValueError(
+                    f"run-id must be letters, digits, '-', '_' or '.', not starting with '.'; "
+                    f"got {rid!r}"
+                )
+        _integer("lidar-decimation", self.lidar_decimation, low=1, high=10_000)
+        if self.no_record and self.record is not None:
+            raise ValueError("--record and --no-record contradict each other")
+
+
+# ---------------------------------------------------------------------------- TOML
+
+_RUN_KEYS = ("world", "robots", "seed", "mode", "motion", "planner", "policy", "lidar",
+             "max_steps", "max_sim_time_s", "gui")
+_LINK_KEYS = ("loss", "latency_s", "jitter_s", "corrupt", "bandwidth_bps")
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, Enum):
+        value = value.value
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        escaped = value.replace("\\", "\\\\").replace('"', '\\"')
+        return f'"{escaped}"'
+    raise TypeError(f"cannot write {value!r} to TOML")
+
+
+def config_to_toml(config: RunConfig, *, comment: str = "") -> str:
+    """The ``config.toml`` text of a run: ``[run]`` and ``[run.link]`` tables.
+
+    ``None`` values (robots from the world, unlimited bandwidth) are left out, which
+    TOML reads back as their defaults.
+    """
+    lines = []
+    if comment:
+        lines += [f"# {line}" for line in comment.splitlines()]
+    lines.append("[run]")
+    for key in _RUN_KEYS:
+        value = getattr(config, key)
+        if value is not None:
+            lines.append(f"{key} = {_toml_value(value)}")
+    lines.append("")
+    lines.append("[run.link]")
+    for key in _LINK_KEYS:
+        value = getattr(config.link, key)
+        if value is not None:
+            lines.append(f"{key} = {_toml_value(value)}")
+    return "\n".join(lines) + "\n"
+
+
+def config_from_toml(text: str, *, source: str = "<config>") -> RunConfig:
+    """Parse ``config.toml`` text back into a :class:`RunConfig`.
+
+    Raises
+    ------
+    ValueError
+        Naming the file and the key for malformed TOML, unknown keys or bad values.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{source}: not valid TOML: {exc}") from None
+    run = data.get("run")
+    if not isinstance(run, dict):
+        raise ValueError(f"{source}: missing [run] table")
+    unknown = sorted(set(data) - {"run"})
+    if unknown:
+        raise ValueError(f"{source}: unknown table [{unknown[0]}]")
+    run = dict(run)
+    link = run.pop("link", {})
+    if not isinstance(link, dict):
+        raise ValueError(f"{source}: run.link must be a table")
+    for key in run:
+        if key not in _RUN_KEYS:
+            raise ValueError(f"{source}: run.{key}: unknown key")
+    for key in link:
+        if key not in _LINK_KEYS:
+            raise ValueError(f"{source}: run.link.{key}: unknown key")
+    try:
+        faults = LinkFaults(**link)
+    except ValueError as exc:
+        raise ValueError(f"{source}: run.link: {exc}") from None
+    try:
+        return RunConfig(link=faults, **run)
+    except ValueError as exc:
+        raise ValueError(f"{source}: run: {exc}") from None
+
+
+def load_config(path: str | os.PathLike) -> RunConfig:
+    """Read a ``config.toml`` written by :func:`config_to_toml`."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ValueError(f"cannot read config {p}: {exc.strerror}") from None
+    return config_from_toml(text, source=str(p))

@@ -1,0 +1,206 @@
+"""``run(config) -> RunResult``: one headless run from a config to its files.
+
+Order of work: load and check the world (user mistakes raise ``ValueError`` before any file
+is written), create the run folder and write ``config.toml``, build the scene, robots and
+planner, drive them, and in a ``finally`` write ``summary.json`` and close the recording
+and the scene, so that a failed or interrupted run still says how it ended.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import logging
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import worlds
+from fleet.config import OutputConfig, RunConfig, config_to_toml
+from fleet.progress import Progress
+from fleet.run.ids import create_run_dir
+from fleet.run.outputs import write_atomic, write_json
+from fleet.run.placement import start_poses
+from fleet.run.planners import make_planner
+from fleet.run.recorder import open_recorder
+from fleet.run.seeds import RunRandom
+from fleet.run.state import RobotRecord, RunState
+from fleet.run.summary import build_summary
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a finished run left behind.
+
+    Attributes
+    ----------
+    run_id : str
+    run_dir : Path
+    ended : str
+        ``"completed"``, ``"step_cap"``, ``"time_cap"``, ``"failed: <reason>"`` or
+        ``"interrupted"``.
+    summary : dict
+        The content of ``summary.json``.
+    recording : Path or None
+        The recording file, if one was written.
+    """
+
+    run_id: str
+    run_dir: Path
+    ended: str
+    summary: dict[str, Any]
+    recording: Path | None
+
+    @property
+    def ok(self) -> bool:
+        return self.ended in ("completed", "step_cap", "time_cap")
+
+    @property
+    def summary_path(self) -> Path:
+        return self.run_dir / "summary.json"
+
+    @property
+    def config_path(self) -> Path:
+        return self.run_dir / "config.toml"
+
+
+def resolve_world(ref: str) -> worlds.World:
+    """Load a world by library name or path; every problem is a one-line ValueError."""
+    try:
+        return worlds.load_world(ref)
+    except FileNotFoundError as exc:
+        raise ValueError(f"world {ref!r}: no such library world or file ({exc})") from None
+
+
+def resolve_robots(config: RunConfig, world: worlds.World) -> int:
+    return config.robots if config.robots is not None else max(1, len(world.starts))
+
+
+def _world_ref_for_rerun(config: RunConfig, world: worlds.World) -> RunConfig:
+    """Pin a file world to its absolute path, so the config reruns from any folder."""
+    if world.source is not None and Path(config.world).exists():
+        return config.replace(world=str(Path(config.world).resolve()))
+    return config
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+
+
+def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
+    """Carry out one run and write its folder; see the module docstring.
+
+    Raises
+    ------
+    ValueError
+        For user mistakes found before the run starts (unknown world, malformed world
+        file, a robot count the world has no room for, an existing ``run_id``).
+    KeyboardInterrupt
+        Re-raised after the summary (``ended = "interrupted"``) has been written.
+    """
+    output = output or OutputConfig()
+    world = resolve_world(config.world)
+    n = resolve_robots(config, world)
+    rnd = RunRandom.from_seed(config.seed)
+
+    import sim  # the scene is built only once the inputs are known to be good
+
+    lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
+    tank_cfg = sim.TankConfig()
+    poses = start_poses(world, n, tank_cfg.footprint_radius_m, rnd.placement)
+
+    started = _dt.datetime.now(_dt.timezone.utc)
+    wall0 = time.monotonic()
+    run_dir = create_run_dir(output.out_dir, output.run_id, world.name, config.seed)
+    run_id = run_dir.name
+    resolved = _world_ref_for_rerun(config.replace(robots=n), world)
+    write_atomic(run_dir / "config.toml", config_to_toml(
+        resolved, comment=f"fleet run {run_id}\nrerun with: fleet run --config <this file>"))
+    files = {"config": "config.toml", "summary": "summary.json"}
+
+    state = RunState(
+        robots=[RobotRecord(i, np.array([p.x, p.y, p.yaw], dtype=float))
+                for i, p in enumerate(poses)],
+        max_range_m=float(getattr(lidar_cfg, "max_range_m", math.inf)),
+    )
+    record_path = None if output.no_record else (output.record or run_dir / "recording.rrd")
+    recorder: Any = None
+    scene: Any = None
+    progress = Progress(f"fleet run {run_id}", enabled=output.progress)
+    interrupted = False
+    try:
+        recorder, written = open_recorder(
+            record_path, world, spawn=output.spawn, connect=output.connect,
+            lidar_decimation=output.lidar_decimation)
+        if written is not None:
+            files["recording"] = str(written if written.parent != run_dir else written.name)
+        scene = sim.Scene(world, gui=config.gui)
+        tanks = [scene.add_tank(p, tank_cfg) for p in poses]
+        lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
+        planner = make_planner(config, world, n, lidar_cfg, rnd.planner)
+        state.planner = planner
+        state.event(f"run {run_id}: {n} robot(s) in {world.name}", recorder=recorder)
+        from fleet.run.inprocess import InProcessDriver
+
+        controllers = None
+        if config.motion.value == "physics":
+            controllers = [sim.WaypointController(t) for t in tanks]
+        driver = InProcessDriver(config, scene, tanks, lidars, planner, state, recorder,
+                                 rnd.lidar, controllers=controllers, progress=progress,
+                                 footprint=tank_cfg)
+        state.ended = driver.run()
+    except KeyboardInterrupt:
+        state.ended = "interrupted"
+        interrupted = True
+    except Exception as exc:
+        log.error("run %s failed", run_id, exc_info=log.isEnabledFor(logging.INFO))
+        state.ended = f"failed: {_one_line(exc)}"
+    finally:
+        progress.close()
+        if scene is not None:
+            state.sim_time_s = float(scene.time_s)
+        state.event(f"run ended: {state.ended}", "INFO" if state.ended in
+                    ("completed", "step_cap", "time_cap") else "ERROR", recorder)
+        summary = build_summary(
+            config.replace(robots=n), world, state, run_id=run_id, run_dir=str(run_dir),
+            wall_time_s=time.monotonic() - wall0, started_utc=started.isoformat(
+                timespec="seconds"), files=files)
+        write_json(run_dir / "summary.json", summary)
+        _close_quietly(recorder, state, summary)
+        if scene is not None:
+            try:
+                scene.close()
+            except Exception:  # pragma: no cover - closing must not mask the result
+                log.exception("closing the scene failed")
+    if interrupted:
+        raise KeyboardInterrupt
+    rec_file = None
+    if "recording" in files:
+        rec_file = Path(files["recording"])
+        rec_file = rec_file if rec_file.is_absolute() or rec_file.parent != Path(".") \
+            else run_dir / rec_file
+    return RunResult(run_id, run_dir, state.ended, summary, rec_file)
+
+
+def _close_quietly(recorder: Any, state: RunState, summary: dict[str, Any]) -> None:
+    if recorder is None:
+        return
+    try:
+        cov = summary.get("coverage", {}).get("boundary")
+        scalars = {"steps_total": float(state.total_steps)}
+        if cov is not None:
+            scalars["boundary_coverage"] = float(cov)
+        recorder.log_metrics(state.sim_time_s, **scalars)
+    except Exception:
+        log.exception("logging the final metrics failed")
+    finally:
+        try:
+            recorder.close()
+        except Exception:
+            log.exception("closing the recording failed")
