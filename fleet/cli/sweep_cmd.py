@@ -1,11 +1,71 @@
-"""``fleet sweep``: run many seeded runs in parallel and merge their results."""
+"""``fleet sweep``: many seeded runs on local worker processes, one merged table."""
 
 from __future__ import annotations
 
 import argparse
+import os
+import sys
+from pathlib import Path
 
-from fleet.cli._pending import add_pending
+from fleet.cli.errors import UsageError
+from fleet.cli.run_cmd import add_run_flags, config_from_args
+
+BACKENDS = ("local", "ray")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    add_pending(sub, "sweep", "Run many seeded runs in parallel and merge their results", 5)
+    p = sub.add_parser(
+        "sweep", help="many seeded runs fanned out to worker processes",
+        description="Run one configuration once per seed on local worker processes and "
+                    "merge the summaries into <out>/<sweep-id>/results.csv and results.json.")
+    p.add_argument("--config", type=Path, default=None, metavar="TOML",
+                   help="base config.toml; flags override it")
+    p.add_argument("--seeds", default="0:10", metavar="SPEC",
+                   help="seeds: 0:100 (half-open range), 1,2,5, or a mix (default 0:10)")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="worker processes (default: CPU count)")
+    p.add_argument("--backend", choices=BACKENDS, default="local",
+                   help="local worker processes (default); ray is not available yet")
+    p.add_argument("--address", default=None, help=argparse.SUPPRESS)
+    p.add_argument("--out", type=Path, default=Path("logs"), metavar="DIR",
+                   help="parent folder (default logs/)")
+    p.add_argument("--sweep-id", default=None, help="name of the sweep folder")
+    p.add_argument("--record", action="store_true", help="record every run (large)")
+    add_run_flags(p)
+    p.set_defaults(func=run, gui=None)
+
+
+def run(args: argparse.Namespace) -> int:
+    from fleet.config import OutputConfig
+    from fleet.sweep import parse_seeds, run_sweep
+
+    if args.backend == "ray":
+        raise UsageError("--backend ray is not available in this version; use --backend local")
+    jobs = args.jobs if args.jobs is not None else max(1, os.cpu_count() or 1)
+    if jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {jobs}")
+    if args.sweep_id is not None:
+        OutputConfig(run_id=args.sweep_id)  # same naming rule as a run id
+    seeds = parse_seeds(args.seeds)
+    base = config_from_args(args)
+    done = []
+
+    def on_result(row) -> None:
+        done.append(row)
+        if sys.stderr.isatty():
+            print(f"\r{len(done)}/{len(seeds)} runs", end="", file=sys.stderr, flush=True)
+
+    result = run_sweep(base, seeds, jobs=min(jobs, len(seeds)), out_dir=args.out,
+                       sweep_id=args.sweep_id, record=args.record, on_result=on_result)
+    if done and sys.stderr.isatty():
+        print(file=sys.stderr)
+    ended = result.column("ended")
+    steps = [s for s in result.column("steps_total") if isinstance(s, int)]
+    print(f"sweep {result.sweep_dir.name}: {len(ended)} runs, "
+          f"{sum(e == 'completed' for e in ended)} completed, "
+          f"{sum(str(e).startswith('failed') for e in ended)} failed")
+    if steps:
+        print(f"  steps total: min {min(steps)}, mean {sum(steps) / len(steps):.1f}, "
+              f"max {max(steps)}")
+    print(f"  results: {result.csv_path} and {result.json_path}")
+    return 0 if not any(str(e).startswith("failed") for e in ended) else 1
