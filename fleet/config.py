@@ -116,11 +116,12 @@ class LinkFaults:
     latency_s : float
         Fixed one-way delay, seconds (>= 0).
     jitter_s : float
-        Standard deviation of extra delay, seconds (>= 0).
+        Width of the uniform extra delay ``[0, jitter_s]``, seconds (>= 0).
     corrupt : float
         Probability in [0, 1) that a packet has one byte flipped.
     bandwidth_bps : float or None
-        Link capacity in bits per second (> 0); None for unlimited.
+        Radio rate in baud, i.e. bits per second on the wire with 10 bits per byte
+        (> 0); None for unlimited.
     """
 
     loss: float = 0.0

@@ -47,9 +47,31 @@ def write_atomic(path: Path, text: str) -> None:
         raise
 
 
+def _dumps(value: Any, indent: int = 0) -> str:
+    """JSON with one key per line, but lists of scalars (and of such lists) kept on one line."""
+    pad = "  " * (indent + 1)
+    if isinstance(value, dict):
+        if not value:
+            return "{}"
+        items = [f"{pad}{json.dumps(k)}: {_dumps(v, indent + 1)}" for k, v in value.items()]
+        return "{\n" + ",\n".join(items) + "\n" + "  " * indent + "}"
+    if isinstance(value, list):
+        flat = all(not isinstance(v, (dict, list)) for v in value)
+        shallow = all(not isinstance(v, dict) and
+                      (not isinstance(v, list) or all(not isinstance(u, (dict, list)) for u in v))
+                      for v in value)
+        if flat or (shallow and len(value) <= 4):
+            return json.dumps(value)
+        if not value:
+            return "[]"
+        items = [f"{pad}{_dumps(v, indent + 1)}" for v in value]
+        return "[\n" + ",\n".join(items) + "\n" + "  " * indent + "]"
+    return json.dumps(value)
+
+
 def write_json(path: Path, data: dict[str, Any]) -> None:
-    """Atomically write ``data`` as indented JSON (NaN and inf become null)."""
-    write_atomic(path, json.dumps(_jsonable(data), indent=2, sort_keys=False) + "\n")
+    """Atomically write ``data`` as JSON (NaN and inf become null)."""
+    write_atomic(path, _dumps(_jsonable(data)) + "\n")
 
 
 def strip_wall_clock(summary: dict[str, Any]) -> dict[str, Any]:

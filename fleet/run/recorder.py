@@ -25,7 +25,8 @@ class SilentRecorder:
 
 
 def open_recorder(path: Path | None, world: worlds.World, *, spawn: bool = False,
-                  connect: str | None = None, lidar_decimation: int = 1) -> tuple[Any, Path | None]:
+                  connect: str | None = None, lidar_decimation: int = 1,
+                  n_robots: int = 1) -> tuple[Any, Path | None]:
     """A recorder writing ``path`` (None: none) and the path it really writes.
 
     Falls back to a :class:`SilentRecorder` when the recording package is not installed.
@@ -38,5 +39,5 @@ def open_recorder(path: Path | None, world: worlds.World, *, spawn: bool = False
     if path is None and not spawn and connect is None:
         return NullRecorder(), None
     rec = Recorder(path, world=world, spawn=spawn, connect=connect,
-                   lidar_decimation=lidar_decimation)
+                   lidar_decimation=lidar_decimation, robot_ids=list(range(n_robots)))
     return rec, path

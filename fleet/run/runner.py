@@ -11,6 +11,7 @@ from __future__ import annotations
 import datetime as _dt
 import logging
 import math
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -137,9 +138,13 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     try:
         recorder, written = open_recorder(
             record_path, world, spawn=output.spawn, connect=output.connect,
-            lidar_decimation=output.lidar_decimation)
-        if written is not None:
-            files["recording"] = str(written if written.parent != run_dir else written.name)
+            lidar_decimation=output.lidar_decimation, n_robots=n)
+    except ValueError:
+        shutil.rmtree(run_dir, ignore_errors=True)  # nothing ran: leave no half folder
+        raise
+    if written is not None:
+        files["recording"] = str(written if written.parent != run_dir else written.name)
+    try:
         scene = sim.Scene(world, gui=config.gui)
         tanks = [scene.add_tank(p, tank_cfg) for p in poses]
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
