@@ -1,0 +1,128 @@
+"""Projection and filtering (eq. 1-2): returns onto a uniform polar grid, minimum per bin.
+
+Bin ``i`` of ``m`` covers the world angles ``[-pi + i d, -pi + (i + 1) d)`` with
+``d = 2 pi / m``; its centre is ``-pi + (i + 1/2) d``. Each bin gets one of four states:
+
+=============  =====  ===================================================================
+state          code   meaning, value of ``rho``
+=============  =====  ===================================================================
+``OUT``        0      no beam near the bin (outside the field of view): ``rho = 0``,
+                      nothing is known to be visible there
+``NO_RETURN``  1      beams but no finite return: ``rho = M`` (the maximum range)
+``DATA``       2      at least one return: ``rho = min`` of its ranges (eq. 2); the
+                      minimising point is the bin's *originator* (the set ``P~``)
+``FILLED``     3      no beam fell in the bin but it lies inside a small gap between
+                      beams (bins finer than the beam spacing): ``rho`` is the smaller
+                      ``rho`` of the two flanking bins; it has no originator
+=============  =====  ===================================================================
+
+Choice: returns at or beyond ``M`` count as no return (eq. 1 maps into ``[0, M)``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+OUT = 0
+NO_RETURN = 1
+DATA = 2
+FILLED = 3
+
+TWO_PI = 2.0 * math.pi
+
+
+@numba.njit(cache=True)
+def _wrap(a: float) -> float:
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+@numba.njit(cache=True)
+def bin_kernel(world_angles, ranges, max_range, n_bins, max_gap):
+    """Bin ``(n,)`` world angles (rad) and ranges (m) into ``n_bins`` polar bins.
+
+    Returns ``rho (m,)``, ``node_angle (m,)`` (angle of the originator, NaN if none),
+    ``state (m,) int8`` (see the module table). ``max_gap`` (rad) is the largest gap
+    between consecutive beams whose empty bins are filled rather than marked ``OUT``.
+    """
+    m = n_bins
+    d = TWO_PI / m
+    rho = np.full(m, np.inf)
+    node_angle = np.full(m, np.nan)
+    count = np.zeros(m, np.int64)
+    a_lo = np.full(m, np.inf)
+    a_hi = np.full(m, -np.inf)
+    state = np.zeros(m, np.int8)
+    n = world_angles.shape[0]
+    for k in range(n):
+        a = _wrap(world_angles[k])
+        b = int((a + math.pi) / d)
+        if b >= m:
+            b = m - 1
+        elif b < 0:
+            b = 0
+        count[b] += 1
+        if a < a_lo[b]:
+            a_lo[b] = a
+        if a > a_hi[b]:
+            a_hi[b] = a
+        r = ranges[k]
+        if r < max_range and r < rho[b]:
+            rho[b] = r
+            node_angle[b] = a
+    n_nonempty = 0
+    for b in range(m):
+        if count[b] > 0:
+            n_nonempty += 1
+            state[b] = DATA if np.isfinite(rho[b]) else NO_RETURN
+    if n_nonempty == 0:
+        for b in range(m):
+            rho[b] = 0.0
+        return rho, node_angle, state
+    # Fill the runs of empty bins that lie inside a small gap between beams.
+    start = 0
+    while count[start] == 0:
+        start += 1
+    # Walk once around the circle starting at a non-empty bin.
+    i = 0
+    while i < m:
+        b = (start + i) % m
+        if count[b] > 0:
+            i += 1
+            continue
+        p = (b - 1) % m
+        j = i
+        while count[(start + j) % m] == 0:
+            j += 1
+        q = (start + j) % m
+        gap = (a_lo[q] - a_hi[p]) % TWO_PI
+        if gap == 0.0:
+            gap = TWO_PI
+        if gap <= max_gap:
+            best = np.inf
+            if state[p] == DATA:
+                best = rho[p]
+            if state[q] == DATA and rho[q] < best:
+                best = rho[q]
+            for k in range(i, j):
+                bb = (start + k) % m
+                if np.isfinite(best):
+                    state[bb] = FILLED
+                    rho[bb] = best
+                else:
+                    state[bb] = NO_RETURN
+        i = j
+    for b in range(m):
+        if state[b] == NO_RETURN:
+            rho[b] = max_range
+        elif state[b] == OUT:
+            rho[b] = 0.0
+    return rho, node_angle, state
+
+
+def bin_centres(n_bins: int) -> np.ndarray:
+    """``(n_bins,)`` float64 bin-centre angles, radians, in ``[-pi, pi)``."""
+    d = TWO_PI / n_bins
+    return -math.pi + (np.arange(n_bins) + 0.5) * d

@@ -1,0 +1,128 @@
+"""Configuration of the scan-to-visibility pipeline.
+
+One frozen dataclass, :class:`VisibilityConfig`, holds every knob of Section 2 of the
+paper: the polar grid (eq. 2), the edge threshold of eq. 4, the ENO order of Section 2.2,
+and the total-variation weight of Section 2.3 with the rule that ties it to the sensor
+noise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+#: The weight rule: ``tv_weight = TV_WEIGHT_PER_SIGMA * noise_sigma_m``.
+#:
+#: Why 1.5: the ROF minimiser of pure noise is the taut string through a tube of radius
+#: ``lambda`` around the running sum of the noise. That running sum is a random walk with
+#: steps ``sigma``, which leaves a tube of half-width ``lambda`` after about
+#: ``(2 lambda / sigma)**2`` samples, so plateaus are about 9 samples long and the noise
+#: standard deviation falls about three-fold, while the staircase bias on a smoothly
+#: curving surface (slope ``rho_theta * dtheta`` per sample) stays small for plateaus of a
+#: few degrees.
+TV_WEIGHT_PER_SIGMA = 1.5
+
+
+@dataclass(frozen=True)
+class VisibilityConfig:
+    """Knobs of :func:`perception.visibility`.
+
+    Parameters
+    ----------
+    n_bins : int
+        Number of uniform polar bins over ``[-pi, pi)`` (world frame); the bin width is
+        ``delta_theta = 2 pi / n_bins``. Default 720 (0.5 degree).
+    eno_order : int
+        Order ``p`` of the ENO interpolant, 1..4 (Section 2.2; Harten et al. 1987).
+    edge_threshold : float or None
+        Threshold on the edge detector ``g`` of eq. 4: an edge lies between bins ``i`` and
+        ``i + 1`` when ``g < edge_threshold``. ``None`` means the paper's choice, the bin
+        width ``delta_theta``.
+    tv_weight : float or None
+        ROF weight ``lambda`` (metres). ``None`` applies the rule
+        ``lambda = TV_WEIGHT_PER_SIGMA * noise_sigma_m`` (see the module constant).
+        ``0`` disables denoising.
+    noise_sigma_m : float
+        Standard deviation of the range noise of the sensor, metres (0 = noiseless).
+    unbounded_range_m : float
+        The range ``M`` used for no-return bins when the scan itself has no finite
+        maximum range (an ideal sensor), metres.
+    max_beam_gap_rad : float or None
+        Angular gap between consecutive beams above which the bins in between count as
+        outside the field of view. ``None`` means ``max(2 delta_theta, 3 * 2 pi / n)``
+        for an ``n``-beam scan. Bins without a beam inside a smaller gap are filled from
+        their neighbours (see :mod:`perception.binning`).
+    horizon_curvature_nodes : int
+        How many samples of the near piece next to an edge enter the (median) curvature
+        estimate of a horizon.
+    """
+
+    n_bins: int = 720
+    eno_order: int = 3
+    edge_threshold: float | None = None
+    tv_weight: float | None = None
+    noise_sigma_m: float = 0.0
+    unbounded_range_m: float = 100.0
+    max_beam_gap_rad: float | None = None
+    horizon_curvature_nodes: int = 5
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n_bins, bool) or not isinstance(self.n_bins, int) or self.n_bins < 8:
+            raise ValueError(f"VisibilityConfig.n_bins must be an int >= 8, got {self.n_bins!r}")
+        if isinstance(self.eno_order, bool) or self.eno_order not in (1, 2, 3, 4):
+            raise ValueError(f"VisibilityConfig.eno_order must be 1..4, got {self.eno_order!r}")
+        if self.edge_threshold is not None and not (0.0 < self.edge_threshold < 1.0):
+            raise ValueError(
+                f"VisibilityConfig.edge_threshold must lie in (0, 1), got {self.edge_threshold!r}"
+            )
+        if self.tv_weight is not None and not (math.isfinite(self.tv_weight) and self.tv_weight >= 0):
+            raise ValueError(f"VisibilityConfig.tv_weight must be finite and >= 0, got {self.tv_weight!r}")
+        if not (math.isfinite(self.noise_sigma_m) and self.noise_sigma_m >= 0):
+            raise ValueError(
+                f"VisibilityConfig.noise_sigma_m must be finite and >= 0, got {self.noise_sigma_m!r}"
+            )
+        if not (math.isfinite(self.unbounded_range_m) and self.unbounded_range_m > 0):
+            raise ValueError(
+                f"VisibilityConfig.unbounded_range_m must be finite and > 0, got {self.unbounded_range_m!r}"
+            )
+        if self.max_beam_gap_rad is not None and not (0 < self.max_beam_gap_rad <= 2 * math.pi):
+            raise ValueError(
+                f"VisibilityConfig.max_beam_gap_rad must lie in (0, 2 pi], got {self.max_beam_gap_rad!r}"
+            )
+        if (
+            isinstance(self.horizon_curvature_nodes, bool)
+            or not isinstance(self.horizon_curvature_nodes, int)
+            or self.horizon_curvature_nodes < 1
+        ):
+            raise ValueError(
+                "VisibilityConfig.horizon_curvature_nodes must be an int >= 1, "
+                f"got {self.horizon_curvature_nodes!r}"
+            )
+
+    @classmethod
+    def from_bin_width(cls, bin_width_rad: float, **kwargs: object) -> VisibilityConfig:
+        """A config whose ``n_bins`` is ``round(2 pi / bin_width_rad)``."""
+        if not (math.isfinite(bin_width_rad) and 0 < bin_width_rad <= math.pi / 4):
+            raise ValueError(f"bin_width_rad must lie in (0, pi/4], got {bin_width_rad!r}")
+        return cls(n_bins=int(round(2 * math.pi / bin_width_rad)), **kwargs)  # type: ignore[arg-type]
+
+    @property
+    def bin_width_rad(self) -> float:
+        """``delta_theta``, radians."""
+        return 2.0 * math.pi / self.n_bins
+
+    def resolved_edge_threshold(self) -> float:
+        """The threshold on ``g`` of eq. 4 actually used."""
+        return self.bin_width_rad if self.edge_threshold is None else float(self.edge_threshold)
+
+    def resolved_tv_weight(self) -> float:
+        """The ROF weight ``lambda`` actually used, metres."""
+        if self.tv_weight is not None:
+            return float(self.tv_weight)
+        return TV_WEIGHT_PER_SIGMA * self.noise_sigma_m
+
+    def resolved_max_beam_gap(self, n_beams: int) -> float:
+        """The field-of-view gap limit for an ``n_beams`` scan, radians."""
+        if self.max_beam_gap_rad is not None:
+            return float(self.max_beam_gap_rad)
+        return max(2.0 * self.bin_width_rad, 3.0 * 2.0 * math.pi / max(n_beams, 1))

@@ -1,0 +1,329 @@
+r"""ENO interpolation of the visibility function on its continuous pieces (Section 2.2).
+
+A *piece* is a maximal run of bins holding data (``DATA`` or ``FILLED``) with no detected
+edge between neighbours; when every bin holds data and there is no edge at all, the piece
+is the whole circle and is periodic. The interpolation *nodes* of a piece are its
+originators: the angle :math:`\theta_j` of the point that gave each ``DATA`` bin its
+minimum and the (denoised) value :math:`\rho_j` there. Using the originators' own angles
+rather than the bin centres keeps the data exact on a noiseless scene: with several beams
+per bin the minimiser is rarely at the centre, and a bin-centre abscissa would cost a
+first-order error that the second derivative (and so the curvature) would amplify by
+:math:`1/\delta\theta`.
+
+On each interval :math:`[\theta_j, \theta_{j+1}]` the ENO procedure of Harten, Engquist,
+Osher and Chakravarthy builds the degree-``p`` Newton polynomial through a stencil that
+starts as :math:`\{j, j+1\}` and grows one node at a time towards the side whose next
+divided difference is smaller in magnitude. Stencils never leave their piece, so they never
+cross a detected edge; a piece with ``K`` nodes supports degree at most ``K - 1``. Beyond
+the first and last node of a non-periodic piece (up to the bin edges where the piece ends)
+the end interval's polynomial is extrapolated.
+
+Accuracy: on an interval whose stencil stays inside a smooth piece, the interpolant of
+degree ``p`` has error :math:`O(\delta\theta^{p+1})`, the first derivative
+:math:`O(\delta\theta^{p})` and the second :math:`O(\delta\theta^{p-1})` (eq. 14-15).
+
+References
+----------
+.. [1] A. Harten, B. Engquist, S. Osher, S. Chakravarthy, "Uniformly high order accurate
+   essentially non-oscillatory schemes, III", J. Comput. Phys. 71 (1987) 231-303.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI, _wrap
+
+MAX_ORDER = 4
+
+
+@numba.njit(cache=True)
+def _newton_coefficients(xs, ys, j, lo, hi, p, zrow, crow):
+    """ENO stencil for the interval ``(j, j+1)`` of nodes ``xs, ys`` limited to
+    ``[lo, hi]``; writes the Newton nodes (relative to ``xs[j]``) and coefficients into
+    ``zrow``/``crow`` and returns the degree."""
+    # Divided differences over the growing stencil, computed locally (p <= 4).
+    s = j
+    e = j + 1
+    zrow[0] = 0.0
+    zrow[1] = xs[j + 1] - xs[j]
+    crow[0] = ys[j]
+    crow[1] = (ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j])
+    deg = 1
+    for level in range(2, p + 1):
+        can_left = s - 1 >= lo
+        can_right = e + 1 <= hi
+        if not can_left and not can_right:
+            break
+        dl = 0.0
+        dr = 0.0
+        if can_left:
+            dl = _divided_difference(xs, ys, s - 1, e)
+        if can_right:
+            dr = _divided_difference(xs, ys, s, e + 1)
+        if can_left and (not can_right or abs(dl) <= abs(dr)):
+            s -= 1
+            zrow[level] = xs[s] - xs[j]
+            crow[level] = dl
+        else:
+            e += 1
+            zrow[level] = xs[e] - xs[j]
+            crow[level] = dr
+        deg = level
+    return deg
+
+
+@numba.njit(cache=True)
+def _divided_difference(xs, ys, a, b):
+    """Divided difference ``f[x_a, ..., x_b]`` (b - a <= 4)."""
+    n = b - a + 1
+    t = np.empty(n)
+    for i in range(n):
+        t[i] = ys[a + i]
+    for level in range(1, n):
+        for i in range(n - level):
+            t[i] = (t[i + 1] - t[i]) / (xs[a + i + level] - xs[a + i])
+    return t[0]
+
+
+@numba.njit(cache=True)
+def eno_build_kernel(rho, state, node_angle, edge, order):
+    """Pieces and ENO polynomials of the binned visibility function.
+
+    Returns ``piece (m,) int64`` (piece id, -1 where no data), ``row_lo, row_hi (m,)
+    int64`` (the polynomial row used for angles below / at-or-above the bin's node; -1
+    where no data), ``a0 (m,)`` (reference angle of each row, rad), ``z (m, 5)`` (Newton
+    nodes relative to ``a0``), ``c (m, 5)`` (Newton coefficients), ``deg (m,) int64``.
+    """
+    m = rho.shape[0]
+    piece = np.full(m, -1, np.int64)
+    row_lo = np.full(m, -1, np.int64)
+    row_hi = np.full(m, -1, np.int64)
+    a0 = np.zeros(m)
+    z = np.zeros((m, MAX_ORDER + 1))
+    c = np.zeros((m, MAX_ORDER + 1))
+    deg = np.zeros(m, np.int64)
+    has = np.zeros(m, np.bool_)
+    for b in range(m):
+        has[b] = state[b] == DATA or state[b] == FILLED
+    link = np.zeros(m, np.bool_)
+    n_link = 0
+    n_has = 0
+    for b in range(m):
+        nb = b + 1 if b + 1 < m else 0
+        link[b] = has[b] and has[nb] and not edge[b]
+        if link[b]:
+            n_link += 1
+        if has[b]:
+            n_has += 1
+    if n_has == 0:
+        return piece, row_lo, row_hi, a0, z, c, deg
+    periodic = n_link == m
+    p = order
+    # Scratch arrays for the nodes of one piece (with periodic ghosts).
+    xs = np.empty(m + 2 * p + 2)
+    ys = np.empty(m + 2 * p + 2)
+    nbin = np.empty(m + 2 * p + 2, np.int64)
+    bins = np.empty(m, np.int64)
+    pid = 0
+    for start in range(m):
+        if not has[start]:
+            continue
+        prev = start - 1 if start > 0 else m - 1
+        if periodic:
+            if start != 0:
+                continue
+        elif link[prev]:
+            continue
+        # Collect the piece's bins and nodes.
+        nbins = 0
+        k_nodes = 0
+        b = start
+        wraps = 0.0
+        while True:
+            bins[nbins] = b
+            nbins += 1
+            piece[b] = pid
+            if state[b] == DATA:
+                xs[k_nodes] = node_angle[b] + wraps
+                ys[k_nodes] = rho[b]
+                nbin[k_nodes] = b
+                k_nodes += 1
+            if not link[b] or nbins == m:
+                break
+            b += 1
+            if b == m:
+                b = 0
+                wraps += TWO_PI
+        if k_nodes == 0:
+            # A piece of filled bins only: constant at its value.
+            for q in range(nbins):
+                bb = bins[q]
+                row_lo[bb] = bb
+                row_hi[bb] = bb
+                a0[bb] = -math.pi + (bb + 0.5) * TWO_PI / m
+                c[bb, 0] = rho[bb]
+                deg[bb] = 0
+            pid += 1
+            continue
+        if k_nodes == 1:
+            r = nbin[0]
+            a0[r] = node_angle[r]
+            c[r, 0] = ys[0]
+            deg[r] = 0
+            for q in range(nbins):
+                row_lo[bins[q]] = r
+                row_hi[bins[q]] = r
+            pid += 1
+            continue
+        if periodic:
+            # Ghost nodes: p on each side, shifted by one turn.
+            k = k_nodes
+            for i in range(k - 1, -1, -1):
+                xs[i + p] = xs[i]
+                ys[i + p] = ys[i]
+                nbin[i + p] = nbin[i]
+            for g in range(p):
+                src = (k - p + g) % k + p
+                xs[g] = xs[src] - TWO_PI * (1 + (p - g - 1) // k)
+                ys[g] = ys[src]
+                nbin[g] = nbin[src]
+            for g in range(p + 1):
+                src = g % k + p
+                xs[p + k + g] = xs[src] + TWO_PI * (1 + g // k)
+                ys[p + k + g] = ys[src]
+                nbin[p + k + g] = nbin[src]
+            lo = 0
+            hi = k + 2 * p
+            for i in range(k):
+                j = i + p
+                r = nbin[j]
+                a0[r] = node_angle[r]
+                deg[r] = _newton_coefficients(xs, ys, j, lo, hi, p, z[r], c[r])
+            # Bins before the first node use the wrap interval (last node -> first).
+            last = -1
+            for q in range(nbins):
+                bb = bins[q]
+                if state[bb] == DATA:
+                    last += 1
+                    row_lo[bb] = nbin[p + (last - 1 + k) % k]
+                    row_hi[bb] = nbin[p + last]
+                else:
+                    rr = nbin[p + last] if last >= 0 else nbin[p + k - 1]
+                    row_lo[bb] = rr
+                    row_hi[bb] = rr
+        else:
+            k = k_nodes
+            lo = 0
+            hi = k - 1
+            for i in range(k - 1):
+                r = nbin[i]
+                a0[r] = node_angle[r]
+                deg[r] = _newton_coefficients(xs, ys, i, lo, hi, p, z[r], c[r])
+            last = -1
+            for q in range(nbins):
+                bb = bins[q]
+                if state[bb] == DATA:
+                    last += 1
+                    row_lo[bb] = nbin[max(last - 1, 0)]
+                    row_hi[bb] = nbin[min(last, k - 2)]
+                else:
+                    rr = nbin[min(max(last, 0), k - 2)]
+                    row_lo[bb] = rr
+                    row_hi[bb] = rr
+        pid += 1
+    return piece, row_lo, row_hi, a0, z, c, deg
+
+
+@numba.njit(cache=True)
+def _horner(x, z, c, deg):
+    """Newton polynomial and its first two derivatives at ``x``."""
+    p = c[deg]
+    dp = 0.0
+    ddp = 0.0
+    for level in range(deg - 1, -1, -1):
+        t = x - z[level]
+        ddp = ddp * t + 2.0 * dp
+        dp = dp * t + p
+        p = p * t + c[level]
+    return p, dp, ddp
+
+
+@numba.njit(cache=True)
+def eval_in_bin(b, theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg):
+    """Value, first and second derivative at ``theta`` using bin ``b``'s polynomial."""
+    s = state[b]
+    if s == DATA or s == FILLED:
+        r = row_hi[b]
+        if s == DATA and _wrap(theta - node_angle[b]) < 0.0:
+            r = row_lo[b]
+        x = _wrap(theta - a0[r])
+        return _horner(x, z[r], c[r], deg[r])
+    return rho[b], 0.0, 0.0
+
+
+@numba.njit(cache=True)
+def eno_eval_kernel(theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg):
+    """``(k,)`` value, first and second derivative at the world angles ``theta (k,)``.
+
+    Bins without data give their binned value (``M`` for no return, 0 outside the field
+    of view) and zero derivatives.
+    """
+    m = rho.shape[0]
+    d = TWO_PI / m
+    n = theta.shape[0]
+    v = np.empty(n)
+    d1 = np.empty(n)
+    d2 = np.empty(n)
+    for k in range(n):
+        t = _wrap(theta[k])
+        b = int((t + math.pi) / d)
+        if b >= m:
+            b = m - 1
+        elif b < 0:
+            b = 0
+        v[k], d1[k], d2[k] = eval_in_bin(b, t, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg)
+    return v, d1, d2
+
+
+@numba.njit(cache=True)
+def node_derivatives_kernel(rho, state, node_angle, row_lo, row_hi, a0, z, c, deg):
+    """``(m,)`` first and second derivatives at each bin's node (NaN where no node)."""
+    m = rho.shape[0]
+    d1 = np.full(m, np.nan)
+    d2 = np.full(m, np.nan)
+    for b in range(m):
+        if state[b] == DATA:
+            r = row_hi[b]
+            x = _wrap(node_angle[b] - a0[r])
+            _, d1[b], d2[b] = _horner(x, z[r], c[r], deg[r])
+    return d1, d2
+
+
+@numba.njit(cache=True)
+def outline_kernel(rho, state, node_angle, row_lo, row_hi, a0, z, c, deg):
+    """``(2m,)`` ranges at both ends of every bin (each end evaluated in its own bin)."""
+    m = rho.shape[0]
+    d = TWO_PI / m
+    out = np.empty(2 * m)
+    for b in range(m):
+        lo = -math.pi + b * d
+        hi = lo + d
+        out[2 * b], _, _ = eval_in_bin(b, lo, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg)
+        out[2 * b + 1], _, _ = eval_in_bin(
+            b, hi, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg
+        )
+    return out
+
+
+def is_data(state: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: the bin holds a surface value (``DATA`` or ``FILLED``)."""
+    return (state == DATA) | (state == FILLED)
+
+
+def no_return(state: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: the bin is in view with no return."""
+    return state == NO_RETURN

@@ -1,0 +1,191 @@
+"""Horizons: the edges of the visibility function with what Algorithm 1 needs of them.
+
+An edge between bins ``i`` and ``i + 1`` (eq. 4, see :mod:`perception.edges`) is a place
+where the visible surface stops: the *near* side is the occluding surface (smaller range),
+the *far* side is what shows behind it (another surface, or free space up to the sensor
+range when the jump goes to "no return").
+
+================  ======================================================================
+field             meaning
+================  ======================================================================
+``theta``         world angle of the near point, rad in ``[-pi, pi)`` (the last sample of
+                  the occluding piece, so ``rho(theta) = near_range``)
+``index``         the near-side bin next to the edge
+``near``          ``(2,)`` world point of the occluding surface at the edge, metres
+``far``           ``(2,)`` first world point of the far surface, or ``None`` when the edge
+                  opens onto no return
+``side``          ``+1`` when the occluding piece lies counter-clockwise of the jump
+                  (at larger angles), ``-1`` when it lies clockwise
+``curvature``     curvature of the near piece next to the edge, 1/m, convex positive
+                  (median over the ``horizon_curvature_nodes`` samples nearest the edge;
+                  0 when the piece has fewer than three samples or ENO order 1)
+``opens_to_free`` the far side is no return
+``near_range``    ``|near - origin|``, metres
+``far_range``     range of the far side, metres (the maximum range ``M`` when free)
+``boundary_theta`` world angle of the bin boundary where the jump is, rad
+================  ======================================================================
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from perception.binning import DATA, FILLED, TWO_PI
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Horizon:
+    """One horizon; see the module table for the fields."""
+
+    theta: float
+    index: int
+    near: np.ndarray
+    far: np.ndarray | None
+    side: int
+    curvature: float
+    opens_to_free: bool
+    near_range: float
+    far_range: float
+    boundary_theta: float
+
+    def __post_init__(self) -> None:
+        if self.side not in (-1, 1):
+            raise ValueError(f"Horizon.side must be +1 or -1, got {self.side!r}")
+        if (self.far is None) != self.opens_to_free:
+            raise ValueError("Horizon.far must be None exactly when the edge opens to free space")
+
+    @property
+    def normal(self) -> np.ndarray:
+        """``(2,)`` unit outer normal of the occluder at the horizon (eq. 29).
+
+        Perpendicular to the view direction, pointing away from the occluding piece:
+        clockwise of the view direction when ``side = +1``, counter-clockwise otherwise.
+        """
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return np.array([s, -c]) if self.side > 0 else np.array([-s, c])
+
+
+@numba.njit(cache=True)
+def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range, n_curv):
+    """Arrays describing every edge; ``(k,)`` each, ``near``/``far`` ``(k, 2)``.
+
+    Returns ``index, theta, near, far, side, curvature, free, near_range, far_range,
+    boundary_theta``; ``far`` rows are NaN where the edge opens onto no return.
+    """
+    m = rho.shape[0]
+    d = TWO_PI / m
+    n_e = 0
+    for i in range(m):
+        if edge[i]:
+            n_e += 1
+    index = np.empty(n_e, np.int64)
+    theta = np.empty(n_e)
+    near = np.empty((n_e, 2))
+    far = np.full((n_e, 2), np.nan)
+    side = np.empty(n_e, np.int64)
+    curv = np.zeros(n_e)
+    free = np.zeros(n_e, np.bool_)
+    near_r = np.empty(n_e)
+    far_r = np.empty(n_e)
+    bound = np.empty(n_e)
+    buf = np.empty(n_curv)
+    k = 0
+    for i in range(m):
+        if not edge[i]:
+            continue
+        j = i + 1 if i + 1 < m else 0
+        di = state[i] == DATA or state[i] == FILLED
+        dj = state[j] == DATA or state[j] == FILLED
+        if di and dj:
+            near_is_j = rho[j] < rho[i]
+        else:
+            near_is_j = dj
+        if near_is_j:
+            nb, fb, step = j, i, 1
+        else:
+            nb, fb, step = i, j, -1
+        # Walk into the near piece: first node, then the curvature samples.
+        pid = piece[nb]
+        b = nb
+        first = -1
+        n_found = 0
+        for _ in range(m):
+            if piece[b] != pid:
+                break
+            if state[b] == DATA:
+                if first < 0:
+                    first = b
+                if n_found < n_curv and np.isfinite(kappa[b]):
+                    buf[n_found] = kappa[b]
+                    n_found += 1
+                if n_found >= n_curv:
+                    break
+            b = (b + step) % m
+        if first >= 0:
+            a = node_angle[first]
+        else:
+            a = -math.pi + (nb + 0.5) * d
+        r = rho[first] if first >= 0 else rho[nb]
+        index[k] = nb
+        theta[k] = a
+        near[k, 0] = ox + r * math.cos(a)
+        near[k, 1] = oy + r * math.sin(a)
+        near_r[k] = r
+        side[k] = step
+        if n_found >= 1:
+            curv[k] = np.median(buf[:n_found])
+        bound[k] = -math.pi + (i + 1) * d
+        if bound[k] >= math.pi:
+            bound[k] -= TWO_PI
+        if not (state[fb] == DATA or state[fb] == FILLED):
+            free[k] = True
+            far_r[k] = max_range
+        else:
+            fpid = piece[fb]
+            b = fb
+            ffirst = -1
+            for _ in range(m):
+                if piece[b] != fpid:
+                    break
+                if state[b] == DATA:
+                    ffirst = b
+                    break
+                b = (b - step) % m
+            if ffirst >= 0:
+                fa = node_angle[ffirst]
+                fr = rho[ffirst]
+            else:
+                fa = -math.pi + (fb + 0.5) * d
+                fr = rho[fb]
+            far[k, 0] = ox + fr * math.cos(fa)
+            far[k, 1] = oy + fr * math.sin(fa)
+            far_r[k] = fr
+        k += 1
+    return index, theta, near, far, side, curv, free, near_r, far_r, bound
+
+
+def horizons_from_arrays(arrays: tuple) -> tuple[Horizon, ...]:
+    """Horizon objects from the output of :func:`horizon_kernel`."""
+    index, theta, near, far, side, curv, free, near_r, far_r, bound = arrays
+    out = []
+    for k in range(index.shape[0]):
+        is_free = bool(free[k])
+        out.append(
+            Horizon(
+                theta=float(theta[k]),
+                index=int(index[k]),
+                near=near[k].copy(),
+                far=None if is_free else far[k].copy(),
+                side=int(side[k]),
+                curvature=float(curv[k]),
+                opens_to_free=is_free,
+                near_range=float(near_r[k]),
+                far_range=float(far_r[k]),
+                boundary_theta=float(bound[k]),
+            )
+        )
+    return tuple(out)

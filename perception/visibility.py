@@ -1,0 +1,377 @@
+"""The visibility function of one vantage point and the pipeline that builds it.
+
+:func:`visibility` runs Section 2 of the paper on one scan: projection onto a uniform polar
+grid with the minimum per bin (eq. 2, :mod:`perception.binning`), exact total-variation
+denoising of the binned values (Section 2.3, :mod:`perception.tv`), edge detection
+(eq. 4, :mod:`perception.edges`), ENO interpolation on each continuous piece (Section 2.2,
+:mod:`perception.eno`), curvature (eq. 28, :mod:`perception.curvature`) and the horizons
+(:mod:`perception.horizons`).
+
+Empty and all-no-return scans (choice): a scan without any beam sees nothing (every bin
+is outside the field of view, ``rho = 0``, :meth:`Visibility.xi` is negative everywhere
+but at the origin); a scan whose beams all return nothing sees everything up to the
+maximum range (every bin is no return, ``rho = M``). Neither has horizons.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from perception.binning import DATA, FILLED, NO_RETURN, OUT, bin_centres, bin_kernel
+from perception.config import VisibilityConfig
+from perception.curvature import obstacle_curvature_array
+from perception.edges import edge_kernel
+from perception.eno import eno_build_kernel, eno_eval_kernel, node_derivatives_kernel, outline_kernel
+from perception.horizons import Horizon, horizon_kernel, horizons_from_arrays
+from perception.scan import Scan
+from perception.tv import condat_kernel, periodic_tv_kernel
+
+import numba
+
+
+@dataclass(frozen=True, eq=False)
+class Visibility:
+    """The visibility function ``rho`` of one vantage point on an ``m``-bin polar grid.
+
+    ==================  ==============  ====================================================
+    attribute           shape, dtype    meaning and units
+    ==================  ==============  ====================================================
+    ``origin``          (2,) float64    the vantage point ``x0``, world metres
+    ``theta``           (m,) float64    bin centres, world rad in ``[-pi, pi)``
+    ``rho``             (m,) float64    binned minimum range (eq. 2), metres; ``M`` where
+                                        no return, 0 outside the field of view
+    ``has_data``        (m,) bool       the bin holds a surface value
+    ``originators``     (m, 2) float64  the point that gave each bin its minimum (``P~``),
+                                        world metres; NaN rows where none
+    ``rho_tv``          (m,) float64    TV-denoised ``rho`` (equal to ``rho`` at weight 0)
+    ``max_range_m``     float           ``M``: the range of no-return bins, metres
+    ``horizons``        tuple           :class:`~perception.horizons.Horizon`, by bin
+    ``state``           (m,) int8       bin states (``perception.binning`` table)
+    ``node_angle``      (m,) float64    world angle of each bin's originator, NaN if none
+    ``edges``           (m,) bool       ``edges[i]``: an edge between bins ``i``, ``i+1``
+    ``curvature``       (m,) float64    ENO curvature at each originator angle, 1/m,
+                                        convex positive; NaN where no originator
+    ``tv_weight``       float           the ROF weight used, metres
+    ``config``          VisibilityConfig
+    ==================  ==============  ====================================================
+    """
+
+    origin: np.ndarray
+    theta: np.ndarray
+    rho: np.ndarray
+    has_data: np.ndarray
+    originators: np.ndarray
+    rho_tv: np.ndarray
+    max_range_m: float
+    state: np.ndarray
+    node_angle: np.ndarray
+    edges: np.ndarray
+    curvature: np.ndarray
+    tv_weight: float
+    config: VisibilityConfig
+    _eno: tuple = field(repr=False)
+    _horizon_arrays: tuple = field(repr=False)
+
+    def __post_init__(self) -> None:
+        m = self.theta.shape[0]
+        for name in ("rho", "has_data", "rho_tv", "state", "node_angle", "edges", "curvature"):
+            arr = getattr(self, name)
+            if arr.shape != (m,):
+                raise ValueError(f"Visibility.{name} must have shape ({m},), got {arr.shape}")
+            arr.setflags(write=False)
+        if self.originators.shape != (m, 2):
+            raise ValueError(f"Visibility.originators must have shape ({m}, 2), got {self.originators.shape}")
+        self.originators.setflags(write=False)
+        self.origin.setflags(write=False)
+        self.theta.setflags(write=False)
+
+    # ------------------------------------------------------------------ horizons
+    @cached_property
+    def horizons(self) -> tuple[Horizon, ...]:
+        """The horizons, one per detected edge, ordered by bin."""
+        return horizons_from_arrays(self._horizon_arrays)
+
+    @property
+    def n_bins(self) -> int:
+        return int(self.theta.shape[0])
+
+    @property
+    def bin_width_rad(self) -> float:
+        return 2.0 * math.pi / self.n_bins
+
+    @property
+    def no_return(self) -> np.ndarray:
+        """``(m,) bool``: bins in view with no return."""
+        return self.state == NO_RETURN
+
+    @property
+    def in_view(self) -> np.ndarray:
+        """``(m,) bool``: bins inside the sensor's field of view."""
+        return self.state != OUT
+
+    # ------------------------------------------------------------------ evaluation
+    def _eval(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = _check_angles(theta)
+        return eno_eval_kernel(t, self.rho_tv, self.state, self.node_angle, *self._eno)
+
+    def rho_at(self, theta: np.ndarray) -> np.ndarray:
+        """ENO interpolant of ``rho_tv`` at world angles ``theta (k,)`` rad -> ``(k,)`` m.
+
+        No-return bins give ``max_range_m``; bins outside the field of view give 0.
+        """
+        return self._eval(theta)[0]
+
+    def rho_derivatives(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(rho, rho_theta, rho_thetatheta)`` at ``theta (k,)``: m, m/rad, m/rad^2.
+
+        Derivatives are 0 in bins without a surface.
+        """
+        return self._eval(theta)
+
+    def curvature_at(self, theta: np.ndarray) -> np.ndarray:
+        """Curvature (eq. 28, sign flipped to convex positive; 1/m) at ``theta (k,)``.
+
+        0 in bins without a surface. See :mod:`perception.curvature` for the sign.
+        """
+        r, r1, r2 = self._eval(theta)
+        return obstacle_curvature_array(r, r1, r2)
+
+    def xi(self, points: np.ndarray) -> np.ndarray:
+        """The visibility indicator of eq. 3 at world points ``(k, 2)`` -> ``(k,)`` metres.
+
+        ``xi(y) = rho(angle(y - x0)) - |y - x0|`` with the ENO interpolant of ``rho_tv``:
+        ``>= 0`` visible, ``< 0`` occluded (or outside the field of view). No-return bins
+        count as visible up to ``max_range_m``.
+        """
+        pts = _check_points(points)
+        dx = pts[:, 0] - self.origin[0]
+        dy = pts[:, 1] - self.origin[1]
+        return self.rho_at(np.arctan2(dy, dx)) - np.hypot(dx, dy)
+
+    def polygon(self) -> np.ndarray:
+        """``(k, 2)`` outline of the visible region, world metres, counter-clockwise.
+
+        Two vertices per bin, at its boundary angles, at the ENO range of that bin (the
+        no-return range ``M`` where no return, the origin outside the field of view);
+        consecutive duplicates removed.
+        """
+        r = outline_kernel(self.rho_tv, self.state, self.node_angle, *self._eno)
+        m = self.n_bins
+        d = 2.0 * math.pi / m
+        lo = -math.pi + np.arange(m) * d
+        ang = np.empty(2 * m)
+        ang[0::2] = lo
+        ang[1::2] = lo + d
+        pts = self.origin + np.column_stack((r * np.cos(ang), r * np.sin(ang)))
+        keep = np.ones(2 * m, bool)
+        keep[1:] = np.any(np.abs(np.diff(pts, axis=0)) > 1e-12, axis=1)
+        pts = pts[keep]
+        if len(pts) > 1 and np.all(np.abs(pts[0] - pts[-1]) <= 1e-12):
+            pts = pts[:-1]
+        return pts
+
+
+def _check_angles(theta: np.ndarray) -> np.ndarray:
+    t = np.ascontiguousarray(np.atleast_1d(np.asarray(theta, dtype=np.float64)))
+    if t.ndim != 1:
+        raise ValueError(f"theta must be 1-D, got shape {t.shape}")
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise ValueError(f"theta[{bad[0]}] is {t[bad[0]]!r}: angles must be finite")
+    return t
+
+
+def _check_points(points: np.ndarray) -> np.ndarray:
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim == 1 and pts.shape == (2,):
+        pts = pts[None, :]
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"points must have shape (k, 2), got {pts.shape}")
+    bad = np.argwhere(~np.isfinite(pts))
+    if bad.size:
+        i, j = bad[0]
+        raise ValueError(f"points[{i}, {j}] is {pts[i, j]!r}: points must be finite")
+    return pts
+
+
+@numba.njit(cache=True)
+def tv_bins_kernel(rho, state, lam):
+    """ROF on every run of data bins (open chains cut by bins without data; the whole
+    circle is one periodic chain when every bin holds data)."""
+    m = rho.shape[0]
+    out = rho.copy()
+    if lam <= 0.0:
+        return out
+    has = np.empty(m, np.bool_)
+    n_has = 0
+    for b in range(m):
+        has[b] = state[b] == DATA or state[b] == FILLED
+        if has[b]:
+            n_has += 1
+    if n_has == 0:
+        return out
+    if n_has == m:
+        periodic_tv_kernel(rho, lam, out)
+        return out
+    buf = np.empty(m)
+    res = np.empty(m)
+    for start in range(m):
+        prev = start - 1 if start > 0 else m - 1
+        if not has[start] or has[prev]:
+            continue
+        n = 0
+        b = start
+        while has[b]:
+            buf[n] = rho[b]
+            n += 1
+            b = b + 1 if b + 1 < m else 0
+        condat_kernel(buf[:n], lam, res[:n])
+        b = start
+        for q in range(n):
+            out[b] = res[q]
+            b = b + 1 if b + 1 < m else 0
+    return out
+
+
+def _effective_max_range(max_range_m: float, config: VisibilityConfig) -> float:
+    return float(max_range_m) if math.isfinite(max_range_m) else config.unbounded_range_m
+
+
+def visibility(scan: Scan, config: VisibilityConfig | None = None) -> Visibility:
+    """The visibility function of ``scan`` (Section 2 of the paper).
+
+    Parameters
+    ----------
+    scan : Scan
+        One scan with its pose; ``inf`` ranges are no return.
+    config : VisibilityConfig, optional
+        Defaults to ``VisibilityConfig()``.
+
+    Returns
+    -------
+    Visibility
+    """
+    if not isinstance(scan, Scan):
+        raise TypeError(f"visibility() needs a perception.Scan, got {type(scan).__name__}")
+    cfg = VisibilityConfig() if config is None else config
+    m_range = _effective_max_range(scan.max_range_m, cfg)
+    angles = scan.angles + scan.pose[2]
+    return _pipeline(
+        np.ascontiguousarray(angles),
+        np.ascontiguousarray(scan.ranges),
+        scan.pose[:2].copy(),
+        m_range,
+        cfg,
+        cfg.resolved_max_beam_gap(scan.n_beams),
+        fill_empty_as_free=False,
+    )
+
+
+def visibility_from_points(
+    points: np.ndarray,
+    origin: np.ndarray,
+    *,
+    max_range_m: float = math.inf,
+    config: VisibilityConfig | None = None,
+) -> Visibility:
+    """The visibility function of a point cloud ``points (n, 2)`` from ``origin (2,)``.
+
+    Unlike a scan, a point cloud has no beams: a bin with no point is free space up to
+    ``max_range_m`` (no return), never outside the field of view.
+    """
+    cfg = VisibilityConfig() if config is None else config
+    pts = _check_points(points) if np.asarray(points).size else np.zeros((0, 2))
+    o = np.asarray(origin, dtype=np.float64)
+    if o.shape != (2,):
+        raise ValueError(f"origin must have shape (2,), got {o.shape}")
+    bad = np.flatnonzero(~np.isfinite(o))
+    if bad.size:
+        raise ValueError(f"origin[{bad[0]}] is {o[bad[0]]!r}: the origin must be finite")
+    if not (max_range_m > 0):
+        raise ValueError(f"max_range_m must be > 0, got {max_range_m!r}")
+    d = pts - o
+    angles = np.arctan2(d[:, 1], d[:, 0])
+    ranges = np.hypot(d[:, 0], d[:, 1])
+    return _pipeline(
+        np.ascontiguousarray(angles),
+        np.ascontiguousarray(ranges),
+        o.copy(),
+        _effective_max_range(max_range_m, cfg),
+        cfg,
+        -1.0,
+        fill_empty_as_free=True,
+    )
+
+
+def _pipeline(
+    angles: np.ndarray,
+    ranges: np.ndarray,
+    origin: np.ndarray,
+    max_range: float,
+    cfg: VisibilityConfig,
+    max_gap: float,
+    *,
+    fill_empty_as_free: bool,
+) -> Visibility:
+    m = cfg.n_bins
+    d = cfg.bin_width_rad
+    rho, node_angle, state = bin_kernel(angles, ranges, max_range, m, max_gap)
+    if fill_empty_as_free:
+        out = state == OUT
+        state[out] = NO_RETURN
+        rho[out] = max_range
+    lam = cfg.resolved_tv_weight()
+    rho_tv = tv_bins_kernel(rho, state, lam)
+    edges = edge_kernel(rho_tv, state, d, cfg.resolved_edge_threshold())
+    piece, row_lo, row_hi, a0, z, c, deg = eno_build_kernel(rho_tv, state, node_angle, edges, cfg.eno_order)
+    eno = (row_lo, row_hi, a0, z, c, deg)
+    d1, d2 = node_derivatives_kernel(rho_tv, state, node_angle, *eno)
+    kappa = obstacle_curvature_array(rho_tv, d1, d2)
+    kappa[state != DATA] = np.nan
+    piece_deg_ok = cfg.eno_order >= 2
+    if not piece_deg_ok:
+        kappa_for_h = np.full(m, np.nan)
+    else:
+        kappa_for_h = np.where(_piece_supports_curvature(piece, state), kappa, np.nan)
+    harr = horizon_kernel(
+        origin[0], origin[1], rho_tv, state, node_angle, edges, piece, kappa_for_h, max_range,
+        cfg.horizon_curvature_nodes,
+    )
+    own = state == DATA
+    originators = np.full((m, 2), np.nan)
+    r_own = rho[own]
+    a_own = node_angle[own]
+    originators[own, 0] = origin[0] + r_own * np.cos(a_own)
+    originators[own, 1] = origin[1] + r_own * np.sin(a_own)
+    return Visibility(
+        origin=origin,
+        theta=bin_centres(m),
+        rho=rho,
+        has_data=(state == DATA) | (state == FILLED),
+        originators=originators,
+        rho_tv=rho_tv,
+        max_range_m=max_range,
+        state=state,
+        node_angle=node_angle,
+        edges=edges,
+        curvature=kappa,
+        tv_weight=lam,
+        config=cfg,
+        _eno=eno,
+        _horizon_arrays=harr,
+    )
+
+
+def _piece_supports_curvature(piece: np.ndarray, state: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: the bin's piece has at least three originators."""
+    ok = piece >= 0
+    if not ok.any():
+        return ok
+    counts = np.bincount(piece[ok & (state == DATA)], minlength=int(piece.max()) + 1)
+    res = np.zeros(piece.shape[0], bool)
+    res[ok] = counts[piece[ok]] >= 3
+    return res
