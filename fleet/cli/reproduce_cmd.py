@@ -1,11 +1,47 @@
-"""``fleet reproduce``: reproduce the paper's experiments."""
+"""``fleet reproduce FIG``: one of the paper's experiments, with a JSON report and a plot."""
 
 from __future__ import annotations
 
 import argparse
+import json
+from pathlib import Path
 
-from fleet.cli._pending import add_pending
+from fleet.cli.errors import UsageError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    add_pending(sub, "reproduce", "Reproduce the paper's experiments", 5)
+    from fleet.experiments import EXPERIMENTS
+
+    listing = "\n".join(f"  {e.name:7s} {e.title}" for e in EXPERIMENTS.values())
+    p = sub.add_parser(
+        "reproduce", help="rerun one of the paper's experiments",
+        description="Rerun one of the paper's experiments and write report.json and a PNG "
+                    "plot under <out>/reproduce-<fig>-.../\n\nexperiments:\n" + listing,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("fig", metavar="FIG", help="experiment name: " + ", ".join(EXPERIMENTS))
+    p.add_argument("--runs", type=int, default=50, metavar="N",
+                   help="seeded runs for statistical experiments (fig5; default 50)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes")
+    p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--out", type=Path, default=Path("logs"), metavar="DIR")
+    p.add_argument("--record", action="store_true", help="record every run")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from fleet.experiments import EXPERIMENTS, reproduce
+
+    if args.fig not in EXPERIMENTS:
+        raise UsageError(f"unknown experiment {args.fig!r}; known: {', '.join(EXPERIMENTS)}")
+    if args.runs < 1:
+        raise UsageError(f"--runs must be >= 1, got {args.runs}")
+    if args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, got {args.seed}")
+    folder, report = reproduce(args.fig, args.out, runs=args.runs, jobs=args.jobs,
+                               seed=args.seed, record=args.record)
+    print(json.dumps({k: v for k, v in report.items() if not isinstance(v, (dict, list))}
+                     | {"folder": str(folder)}, default=str))
+    print(f"report: {folder / 'report.json'}  plot: {folder / report['figure']}")
+    return 0

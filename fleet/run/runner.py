@@ -71,7 +71,23 @@ class RunResult:
 
 
 def resolve_world(ref: str) -> worlds.World:
-    """Load a world by library name or path; every problem is a one-line ValueError."""
+    """Load a world by library name or path; every problem is a one-line ValueError.
+
+    ``fig5@<seed>`` names the generated world of the paper's statistics experiment
+    (:func:`worlds.fig5_world`), twelve random non-convex obstacles, so that a config file
+    can name it.
+    """
+    name, sep, seed_text = str(ref).partition("@")
+    if sep and not Path(ref).exists():
+        if name != "fig5":
+            raise ValueError(f"world {ref!r}: only fig5@<seed> names a generated world")
+        try:
+            seed = int(seed_text)
+        except ValueError:
+            raise ValueError(f"world {ref!r}: the seed after @ must be an integer") from None
+        if seed < 0:
+            raise ValueError(f"world {ref!r}: the seed after @ must be >= 0")
+        return worlds.fig5_world(seed)
     try:
         return worlds.load_world(ref)
     except FileNotFoundError as exc:
@@ -164,7 +180,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         state.ended = "interrupted"
         interrupted = True
     except Exception as exc:
-        log.error("run %s failed", run_id, exc_info=log.isEnabledFor(logging.INFO))
+        log.info("run %s failed", run_id, exc_info=True)  # the traceback with -v
         state.ended = f"failed: {_one_line(exc)}"
     finally:
         progress.close()
