@@ -93,7 +93,7 @@ class InProcessDriver:
         if not decision.moves:
             self.phase[i] = _Phase.READY
             return
-        rec.steps += 1
+        rec.moves += 1
         if self.config.motion is Motion.TELEPORT:
             self._teleport_along(i, np.asarray(decision.waypoints, dtype=float))
             self.phase[i] = _Phase.SETTLING
@@ -176,6 +176,7 @@ class InProcessDriver:
                 vis = self.planner.observe(i, scan)
                 rec = self.state.robots[i]
                 rec.vantages.append(tuple(float(v) for v in scan.pose))
+                rec.steps = int(self.planner.steps.get(i, len(rec.vantages)))
                 self.recorder.log_scan(i, t, scan, vis)
                 self.recorder.log_visibility(i, rec.steps, t, vis)
                 self.phase[i] = _Phase.READY

@@ -164,7 +164,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         scene = sim.Scene(world, gui=config.gui)
         tanks = [scene.add_tank(p, tank_cfg) for p in poses]
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
-        planner = make_planner(config, world, n, lidar_cfg, rnd.planner)
+        planner = make_planner(config, world, n, tank_cfg.footprint_radius_m, rnd.planner)
         state.planner = planner
         state.event(f"run {run_id}: {n} robot(s) in {world.name}", recorder=recorder)
         from fleet.run.inprocess import InProcessDriver

@@ -28,7 +28,10 @@ class RobotRecord:
     vantages : list of (x, y, yaw)
         Poses at which the planner observed a scan, in order.
     steps : int
-        Moves the robot has carried out (vantage steps after the first scan).
+        Vantage points the robot has observed from, the start included (the paper's and
+        the planner's count: a robot that explores from where it stands took 1 step).
+    moves : int
+        Moves the robot was sent on.
     """
 
     index: int
@@ -36,6 +39,7 @@ class RobotRecord:
     path_length_m: float = 0.0
     vantages: list[tuple[float, float, float]] = field(default_factory=list)
     steps: int = 0
+    moves: int = 0
 
     def move_to(self, x: float, y: float, yaw: float) -> None:
         """Accumulate the straight distance to ``(x, y)`` and take the new pose."""
