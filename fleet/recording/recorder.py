@@ -1,0 +1,528 @@
+"""The run recorder: every stage of a run logged to a rerun recording.
+
+A :class:`Recorder` writes one ``.rrd`` file (and optionally streams to a live viewer) on
+two timelines: ``sim_time`` (a duration, the physics clock) and ``step`` (a sequence, the
+vantage step). There is no wall-clock timeline and no start-time property, so that equal
+runs give equal recordings. Entity paths are listed in :mod:`fleet.recording.entities`.
+
+Size control (the defaults keep a 2-robot physics run of ``fig7`` far below 50 MB):
+poses are logged at most ``pose_rate_hz``, LIDAR hits of ordinary scans at most
+``scan_rate_hz`` and every ``lidar_decimation``-th beam; scans taken at a vantage point,
+visibility and the map are logged at every vantage step; geometry that never changes is
+static. The last pose given for each robot is always logged, at the latest on ``close()``.
+
+The recorder is a context manager; on an exception (including ``KeyboardInterrupt``) it
+logs an ``ERROR`` event and closes, so the file is complete and readable.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+import rerun as rr
+
+from fleet.recording import colors
+from fleet.recording import entities as ent
+from fleet.recording import mapgrid
+from fleet.recording.blueprint import default_blueprint
+from fleet.recording.perception_log import log_perception
+from fleet.recording.scene import log_world
+from fleet.recording.viewer import INSTALL_HINT, find_viewer
+
+log = logging.getLogger(__name__)
+
+APPLICATION_ID = "horizon-fleet"
+#: Height of LIDAR hit markers above the ground, metres.
+LIDAR_Z_M = 0.10
+#: Drawing heights of planar overlays, metres (so they do not z-fight the map).
+PATH_Z_M = 0.03
+#: A trail point is kept when the robot moved at least this far, metres.
+TRAIL_SPACING_M = 0.02
+#: Slack of the rate limits, seconds (sim times are sums of float ticks).
+_EPS_S = 1e-9
+
+_LEVELS = {
+    "TRACE": rr.TextLogLevel.TRACE,
+    "DEBUG": rr.TextLogLevel.DEBUG,
+    "INFO": rr.TextLogLevel.INFO,
+    "WARN": rr.TextLogLevel.WARN,
+    "WARNING": rr.TextLogLevel.WARN,
+    "ERROR": rr.TextLogLevel.ERROR,
+    "CRITICAL": rr.TextLogLevel.CRITICAL,
+}
+_URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
+
+
+class RecorderError(ValueError):
+    """A recording option that cannot work (bad URL, no viewer, closed recorder)."""
+
+
+@dataclass
+class _RobotTrack:
+    """What the recorder remembers of one robot between calls."""
+
+    last_pose_t: float = -math.inf
+    last_scan_t: float = -math.inf
+    last_trail_t: float = -math.inf
+    pending: tuple[float, float, float, float] | None = None  # (t, x, y, yaw) not yet logged
+    latest: tuple[float, float, float, float] | None = None
+    trail: list[tuple[float, float]] = field(default_factory=list)
+    trail_logged: int = 0
+    has_body: bool = False
+
+
+def _pose_of(state: Any) -> tuple[float, float, float]:
+    """``(x, y, yaw)`` from a state with ``x``/``y``/``yaw`` or a ``(3,)`` sequence."""
+    if all(hasattr(state, a) for a in ("x", "y", "yaw")):
+        pose = (float(state.x), float(state.y), float(state.yaw))
+    else:
+        arr = np.asarray(state, dtype=float).reshape(-1)
+        if arr.shape != (3,):
+            raise ValueError(f"robot state must have x, y, yaw; got {state!r}")
+        pose = (float(arr[0]), float(arr[1]), float(arr[2]))
+    if not all(math.isfinite(v) for v in pose):
+        raise ValueError(f"robot pose must be finite, got {pose}")
+    return pose
+
+
+def _footprint_box(footprint: Any) -> tuple[float, float, float]:
+    """``(length, width, height)`` metres from a tank config, a pair, or a radius."""
+    if footprint is None:
+        return (0.3, 0.2, 0.1)
+    if hasattr(footprint, "length_m") and hasattr(footprint, "width_m"):
+        height = float(getattr(footprint, "height_m", 0.1))
+        return (float(footprint.length_m), float(footprint.width_m), height)
+    if isinstance(footprint, (int, float)):
+        d = 2.0 * float(footprint)
+        return (d, d, 0.1)
+    arr = np.asarray(footprint, dtype=float).reshape(-1)
+    if arr.size in (2, 3):
+        return (float(arr[0]), float(arr[1]), float(arr[2]) if arr.size == 3 else 0.1)
+    raise ValueError(f"footprint must be a tank config, (length, width) or a radius: {footprint!r}")
+
+
+def _yaw_quaternion(yaw: float) -> list[float]:
+    """``(x, y, z, w)`` of a rotation by ``yaw`` about +z."""
+    return [0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)]
+
+
+def _check_time(t_s: float) -> float:
+    t = float(t_s)
+    if not math.isfinite(t) or t < 0:
+        raise ValueError(f"sim time must be finite and >= 0, got {t_s!r}")
+    return t
+
+
+class Recorder:
+    """Log a run to a rerun recording.
+
+    Parameters
+    ----------
+    path : path or None
+        The ``.rrd`` file to write (parent folders are created). None: stream only, which
+        needs ``spawn`` or ``connect``.
+    world : worlds.World
+        Logged once as static geometry; its domain aims the top-down view.
+    spawn : bool
+        Also stream to a freshly spawned viewer (the ``rerun`` executable).
+    connect : str or None
+        Also stream to a running viewer at this URL (``rerun+http://host:port/proxy``).
+    lidar_decimation : int
+        Log every ``lidar_decimation``-th beam of a logged scan (>= 1).
+    robot_ids : sequence of int or None
+        Robots that get their own ``rho(theta)`` tab in the default layout; None: one per
+        start pose of the world.
+    scan_rate_hz, pose_rate_hz : float
+        Most scans / poses per second of sim time logged per robot (vantage scans always
+        are); ``0`` logs every one.
+    trail_period_s : float
+        Sim seconds between updates of a robot's driven-path line.
+    recording_id : str or None
+        Recording id; None: the name of the file's folder (the run id), else ``"run"``.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str] | None,
+        *,
+        world: Any,
+        spawn: bool = False,
+        connect: str | None = None,
+        lidar_decimation: int = 1,
+        robot_ids: Sequence[int] | None = None,
+        scan_rate_hz: float = 2.0,
+        pose_rate_hz: float = 10.0,
+        trail_period_s: float = 1.0,
+        recording_id: str | None = None,
+    ) -> None:
+        if isinstance(lidar_decimation, bool) or int(lidar_decimation) != lidar_decimation \
+                or lidar_decimation < 1:
+            raise RecorderError(f"lidar_decimation must be an integer >= 1, got {lidar_decimation!r}")
+        for name, value in (("scan_rate_hz", scan_rate_hz), ("pose_rate_hz", pose_rate_hz),
+                            ("trail_period_s", trail_period_s)):
+            if not (float(value) >= 0 and math.isfinite(float(value))):
+                raise RecorderError(f"{name} must be finite and >= 0, got {value!r}")
+        if connect is not None and not str(connect).startswith(_URL_SCHEMES):
+            raise RecorderError(
+                f"connect URL must start with one of {', '.join(_URL_SCHEMES)} and end in "
+                f"/proxy, got {connect!r}"
+            )
+        if path is None and not spawn and connect is None:
+            raise RecorderError("nothing to record to: give a path, spawn=True or connect=URL")
+        self.path = None if path is None else Path(path)
+        self.world = world
+        self.lidar_decimation = int(lidar_decimation)
+        self._scan_period = 0.0 if scan_rate_hz == 0 else 1.0 / float(scan_rate_hz)
+        self._pose_period = 0.0 if pose_rate_hz == 0 else 1.0 / float(pose_rate_hz)
+        self._trail_period = float(trail_period_s)
+        self._tracks: dict[int, _RobotTrack] = {}
+        self._map: Any = None
+        self._closed = False
+        self.rows_logged = 0
+
+        if robot_ids is None:
+            robot_ids = range(len(getattr(world, "starts", ())))
+        blueprint = default_blueprint(list(robot_ids), tuple(getattr(world, "domain", ())) or None)
+        if recording_id is None:
+            recording_id = self.path.parent.name if self.path is not None else "run"
+            recording_id = recording_id or "run"
+        self._rec = rr.RecordingStream(
+            APPLICATION_ID, recording_id=recording_id, send_properties=False,
+        )
+        self._rec.set_log_time_enabled(False)
+        self._rec.set_log_tick_enabled(False)
+        sinks: list[Any] = []
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            sinks.append(rr.FileSink(str(self.path)))
+        if spawn:
+            viewer = find_viewer()
+            if viewer is None:
+                raise RecorderError(f"cannot spawn a viewer: {INSTALL_HINT}")
+            rr.spawn(connect=False, executable_path=str(viewer), recording=self._rec)
+            sinks.append(rr.GrpcSink("rerun+http://127.0.0.1:9876/proxy"))
+        if connect is not None:
+            sinks.append(rr.GrpcSink(str(connect)))
+        self._rec.set_sinks(*sinks, default_blueprint=blueprint)
+        self._rec.send_recording_name(str(recording_id))
+        log_world(self._rec, world)
+        log.debug("recording to %s (spawn=%s, connect=%s)", self.path, spawn, connect)
+
+    # ------------------------------------------------------------------ plumbing
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if exc_type is not None and not self._closed:
+            t = max((tr.latest[0] for tr in self._tracks.values() if tr.latest), default=0.0)
+            try:
+                self.log_event(t, f"run aborted: {exc_type.__name__}: {exc}", level="ERROR")
+            except Exception:  # the file matters more than the last message
+                log.exception("could not log the abort event")
+        self.close()
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RecorderError(f"the recording {self.path} is closed")
+
+    def _at(self, t_s: float | None, step: int | None = None) -> None:
+        self._rec.reset_time()
+        if t_s is not None:
+            self._rec.set_time(ent.SIM_TIME, duration=_check_time(t_s))
+        if step is not None:
+            self._rec.set_time(ent.STEP, sequence=int(step))
+
+    def _log(self, path: str, *archetypes: Any, static: bool = False) -> None:
+        self._rec.log(path, *archetypes, static=static)
+        self.rows_logged += 1
+
+    def _track(self, robot: int) -> _RobotTrack:
+        ent.robot_root(robot)  # validates the id
+        return self._tracks.setdefault(int(robot), _RobotTrack())
+
+    # ------------------------------------------------------------------ robots
+
+    def log_robot(self, robot: int, t_s: float, state: Any, footprint: Any = None) -> None:
+        """Log a robot's pose (rate-limited) and extend its trail.
+
+        Parameters
+        ----------
+        robot : int
+        t_s : float, seconds of sim time
+        state : object with ``x``, ``y`` (m) and ``yaw`` (rad), or ``(3,)`` array
+        footprint : tank config (``length_m``, ``width_m``), ``(length, width)`` m, or a
+            radius m; drawn as the body box the first time the robot is seen.
+        """
+        self._check_open()
+        t = _check_time(t_s)
+        x, y, yaw = _pose_of(state)
+        track = self._track(robot)
+        if not track.has_body:
+            length, width, height = _footprint_box(footprint)
+            self._log(
+                ent.robot_body(robot),
+                rr.Boxes3D(half_sizes=[[0.5 * length, 0.5 * width, 0.5 * height]],
+                           centers=[[0.0, 0.0, 0.5 * height]],
+                           colors=[colors.robot_color(robot)], labels=[f"robot {robot}"]),
+                static=True,
+            )
+            track.has_body = True
+        track.latest = (t, x, y, yaw)
+        if not track.trail or math.hypot(x - track.trail[-1][0], y - track.trail[-1][1]) \
+                >= TRAIL_SPACING_M:
+            track.trail.append((x, y))
+        if t - track.last_pose_t >= self._pose_period - _EPS_S:
+            self._log_pose(robot, track, t, x, y, yaw)
+        else:
+            track.pending = (t, x, y, yaw)
+        if t - track.last_trail_t >= self._trail_period - _EPS_S:
+            self._log_trail(robot, track, t)
+
+    def _log_pose(self, robot: int, track: _RobotTrack, t: float, x: float, y: float,
+                  yaw: float) -> None:
+        self._at(t)
+        self._log(ent.robot_base(robot),
+                  rr.Transform3D(translation=[x, y, 0.0], quaternion=_yaw_quaternion(yaw)))
+        track.last_pose_t = t
+        track.pending = None
+
+    def _log_trail(self, robot: int, track: _RobotTrack, t: float | None,
+                   step: int | None = None) -> None:
+        if len(track.trail) < 2:
+            return
+        if step is None and len(track.trail) == track.trail_logged:
+            return
+        pts = np.column_stack((np.asarray(track.trail), np.full(len(track.trail), PATH_Z_M)))
+        self._at(t, step)
+        self._log(ent.robot_trail(robot),
+                  rr.LineStrips3D([pts], colors=[colors.robot_color(robot)], radii=0.006))
+        track.trail_logged = len(track.trail)
+        if t is not None:
+            track.last_trail_t = t
+
+    def log_scan(self, robot: int, t_s: float, scan: Any, vis: Any = None) -> None:
+        """Log a scan's hits, coloured by range.
+
+        Scans that come with a visibility (taken at a vantage point) are always logged;
+        others at most ``scan_rate_hz`` per robot. Every ``lidar_decimation``-th beam.
+        """
+        self._check_open()
+        t = _check_time(t_s)
+        track = self._track(robot)
+        if vis is None and t - track.last_scan_t < self._scan_period - _EPS_S:
+            return
+        track.last_scan_t = t
+        ranges = np.asarray(scan.ranges, dtype=float)
+        keep = np.zeros(ranges.shape, dtype=bool)
+        keep[:: self.lidar_decimation] = True
+        keep &= np.isfinite(ranges)
+        angles = np.asarray(scan.world_angles(), dtype=float)[keep]
+        r = ranges[keep]
+        x0, y0 = float(scan.pose[0]), float(scan.pose[1])
+        pts = np.column_stack(
+            (x0 + r * np.cos(angles), y0 + r * np.sin(angles), np.full(r.size, LIDAR_Z_M))
+        ).astype(np.float32)
+        self._at(t)
+        self._log(ent.robot_lidar_raw(robot),
+                  rr.Points3D(pts, colors=colors.range_colors(r, float(scan.max_range_m)),
+                              radii=0.01))
+
+    # ------------------------------------------------------------------ perception, plans
+
+    def log_visibility(self, robot: int, step: int, t_s: float, vis: Any, *,
+                       explored: Sequence[bool] | None = None) -> None:
+        """Log one vantage step's perception: polygon, rho curves, horizons, denoised hits.
+
+        Parameters
+        ----------
+        explored : (k,) bool or None
+            Per horizon of ``vis``, whether the planner counts it explored. None: a horizon
+            is explored when the last logged map has seen the point just behind its
+            occluding point (``is_seen``); without a map, all count unexplored.
+        """
+        self._check_open()
+        t = _check_time(t_s)
+        track = self._track(robot)
+        self._at(None, step)
+        if track.latest is not None:
+            _, x, y, yaw = track.latest
+            self._log(ent.robot_base(robot),
+                      rr.Transform3D(translation=[x, y, 0.0], quaternion=_yaw_quaternion(yaw)))
+        self._log_trail(robot, track, t, step)
+        self._at(t, step)
+        flags = None if explored is None else np.asarray(explored, dtype=bool)
+        self.rows_logged += log_perception(self._rec, robot, vis, flags, self._map)
+
+    def log_decision(self, robot: int, step: int, t_s: float, decision: Any) -> None:
+        """Log a planner decision: commanded target, planned path, chosen edge, reason."""
+        self._check_open()
+        t = _check_time(t_s)
+        track = self._track(robot)
+        color = colors.robot_color(robot)
+        kind = getattr(decision.kind, "value", decision.kind)
+        target = np.asarray(decision.target, dtype=float).reshape(2)
+        waypoints = np.asarray(decision.waypoints, dtype=float).reshape(-1, 2)
+        start = [] if track.latest is None else [track.latest[1:3]]
+        path_xy = np.vstack([np.asarray(start, dtype=float).reshape(-1, 2), waypoints])
+        self._at(t, step)
+        self._log(ent.robot_target(robot),
+                  rr.Points3D([[target[0], target[1], PATH_Z_M]], colors=[color], radii=0.04,
+                              labels=[f"{kind} #{step}"]))
+        self._log(ent.robot_path(robot),
+                  rr.LineStrips3D([np.column_stack((path_xy, np.full(len(path_xy), PATH_Z_M)))],
+                                  colors=[color], radii=0.01))
+        edge = getattr(decision, "edge", None)
+        if edge is not None and track.latest is not None:
+            near = np.asarray(edge.near, dtype=float).reshape(2)
+            x, y = track.latest[1:3]
+            self._log(ent.perception_edge(robot),
+                      rr.Arrows3D(origins=[[x, y, PATH_Z_M]],
+                                  vectors=[[near[0] - x, near[1] - y, 0.0]],
+                                  colors=[color], labels=[f"{kind}"], radii=0.012))
+        else:
+            self._log(ent.perception_edge(robot), rr.Clear(recursive=False))
+        where = f"({target[0]:.2f}, {target[1]:.2f})"
+        edge_txt = ""
+        if edge is not None:
+            edge_txt = (f" edge theta={float(edge.theta):+.3f} rad"
+                        f" kappa={float(edge.curvature):+.3g}/m")
+        self._log(ent.EVENTS, rr.TextLog(
+            f"robot {robot} step {step}: {kind} -> {where}{edge_txt}: {decision.reason}",
+            level=rr.TextLogLevel.INFO))
+
+    def log_map(self, step: int, t_s: float, explored_map: Any) -> None:
+        """Log the explored map as a grid (free / occupied / unknown; see ``mapgrid``)."""
+        self._check_open()
+        t = _check_time(t_s)
+        codes = mapgrid.encode(explored_map)
+        xmin, ymin, _, _ = mapgrid.map_bounds(explored_map)
+        res = mapgrid.map_resolution(explored_map)
+        height, width = codes.shape
+        self._at(t, step)
+        self._log(ent.MAP_GRID, rr.GridMap(
+            data=codes.tobytes(),
+            format=rr.components.ImageFormat(width=width, height=height, color_model="L",
+                                             channel_datatype="U8"),
+            cell_size=res, translation=[xmin, ymin, 0.0],
+            colormap=rr.components.Colormap.RvizMap, opacity=0.6,
+        ))
+        self._map = explored_map
+
+    # ------------------------------------------------------------------ metrics, events
+
+    def log_metrics(self, t_s: float, **scalars: float | Mapping[int, float] | None) -> None:
+        """Log scalars as time series: ``name=value`` to ``metrics/<name>``, and
+        ``name={robot: value}`` to ``metrics/<name>/<robot>``; None and NaN are skipped."""
+        self._check_open()
+        t = _check_time(t_s)
+        self._at(t)
+        for name, value in sorted(scalars.items()):
+            if isinstance(value, Mapping):
+                for robot, v in sorted(value.items()):
+                    self._scalar(ent.metric(name, int(robot)), v)
+            else:
+                self._scalar(ent.metric(name), value)
+
+    def _scalar(self, path: str, value: Any) -> None:
+        if value is None:
+            return
+        v = float(value)
+        if math.isnan(v):
+            return
+        self._log(path, rr.Scalars(v))
+
+    def log_link(self, robot: int, t_s: float, *, loss: float | None = None,
+                 latency_s: float | None = None) -> None:
+        """Log a robot's link quality: ``loss`` fraction of packets lost, one-way
+        ``latency_s`` seconds (logged in milliseconds)."""
+        self._check_open()
+        self._at(_check_time(t_s))
+        self._scalar(ent.link_loss(robot), loss)
+        if latency_s is not None:
+            self._scalar(ent.link_latency(robot), 1000.0 * float(latency_s))
+
+    def log_event(self, t_s: float, text: str, level: str = "INFO", *,
+                  step: int | None = None) -> None:
+        """Add a line to the text log (retries, failsafes, lost robots, backtracks...)."""
+        self._check_open()
+        key = str(level).upper()
+        if key not in _LEVELS:
+            raise ValueError(f"log level must be one of {sorted(_LEVELS)}, got {level!r}")
+        self._at(_check_time(t_s), step)
+        self._log(ent.EVENTS, rr.TextLog(str(text), level=_LEVELS[key]))
+
+    # ------------------------------------------------------------------ the end
+
+    def close(self) -> None:
+        """Log every robot's last pose and trail, then finish the file (idempotent)."""
+        if self._closed:
+            return
+        try:
+            for robot, track in sorted(self._tracks.items()):
+                if track.pending is not None:
+                    self._log_pose(robot, track, *track.pending)
+                if track.latest is not None:
+                    self._log_trail(robot, track, track.latest[0])
+        finally:
+            self._closed = True
+            self._rec.flush()
+            self._rec.disconnect()
+            log.debug("recording closed: %s (%d rows)", self.path, self.rows_logged)
+
+
+class NullRecorder:
+    """A recorder that records nothing (``--no-record``); same methods as :class:`Recorder`."""
+
+    path = None
+    rows_logged = 0
+    closed = False
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def __enter__(self) -> NullRecorder:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def log_robot(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def log_scan(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def log_visibility(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def log_decision(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def log_map(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def log_metrics(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def log_link(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def log_event(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def close(self) -> None:
+        self.closed = True
