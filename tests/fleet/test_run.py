@@ -1,0 +1,145 @@
+"""``fleet.run.run``: files, summary values, determinism, caps, failure and rerun."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import planning
+from fleet.config import OutputConfig, RunConfig, load_config
+from fleet.run import WALL_CLOCK_KEYS, resolve_world, run, strip_wall_clock
+
+SMALL = "fig6"  # one obstacle, two observers: the smallest library world
+
+
+def _run(tmp_path, run_id, **kwargs):
+    config = RunConfig(**{"world": SMALL, **kwargs})
+    return run(config, OutputConfig(out_dir=tmp_path, run_id=run_id, no_record=True))
+
+
+@pytest.fixture(scope="module")
+def done_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs")
+    result = run(RunConfig(world=SMALL), OutputConfig(out_dir=out, run_id="a"))
+    return result
+
+
+def test_completed_run_writes_its_files(done_run):
+    d = done_run.run_dir
+    assert (d / "summary.json").is_file() and (d / "config.toml").is_file()
+    assert (d / "recording.rrd").stat().st_size > 1000
+    on_disk = json.loads((d / "summary.json").read_text())
+    assert on_disk["ended"] == "completed" == done_run.ended
+    assert on_disk["steps"] == done_run.summary["steps"]
+
+
+def test_summary_fields_have_sane_types_and_values(done_run):
+    s = done_run.summary
+    world = resolve_world(SMALL)
+    n = len(world.starts)
+    assert s["robots"] == n
+    per = s["steps"]["per_robot"]
+    assert len(per) == n and all(isinstance(k, int) and k >= 1 for k in per)
+    assert s["steps"]["total"] == sum(per) > n  # somebody moved
+    lengths = s["path_length_m"]["per_robot"]
+    assert len(lengths) == n and all(x >= 0 for x in lengths) and sum(lengths) > 0.1
+    assert s["path_length_m"]["total"] == pytest.approx(sum(lengths))
+    cov = s["coverage"]["boundary"]
+    assert 0.9 <= cov <= 1.0  # a completed run saw (nearly) all of the boundary
+    assert s["coverage"]["samples"] > 100
+    iou = s["map_error"]["free_iou"]
+    assert 0.5 < iou <= 1.0
+    assert 0 <= s["map_error"]["mean_m"] < 0.05
+    xmin, ymin, xmax, ymax = world.domain
+    for pose in s["final_poses"]:
+        assert xmin < pose["x"] < xmax and ymin < pose["y"] < ymax
+        assert -math.pi <= pose["yaw"] < math.pi
+    assert [len(v) for v in s["vantage_points"]] == per
+    assert s["sim_time_s"] > 0 and s["wall_time_s"] >= 0
+    assert isinstance(s["version"], str) and s["version"]
+    assert set(WALL_CLOCK_KEYS) <= set(s)
+
+
+def test_same_seed_gives_identical_summary_and_other_seed_differs(tmp_path):
+    a = _run(tmp_path, "a", lidar="rplidar", seed=3)
+    b = _run(tmp_path, "b", lidar="rplidar", seed=3)
+    c = _run(tmp_path, "c", lidar="rplidar", seed=4)
+    assert strip_wall_clock(a.summary) == strip_wall_clock(b.summary)
+    # range noise differs between seeds, so do the vantage points and the map error
+    va = np.concatenate([np.asarray(v) for v in a.summary["vantage_points"]])
+    vc = np.concatenate([np.asarray(v) for v in c.summary["vantage_points"]])
+    assert va.shape != vc.shape or not np.array_equal(va, vc)
+    assert a.summary["map_error"]["mean_m"] != c.summary["map_error"]["mean_m"]
+
+
+def test_config_toml_reruns_to_the_same_summary(tmp_path):
+    first = _run(tmp_path, "first", lidar="rplidar", seed=7, mode="sequential")
+    config = load_config(first.config_path)
+    assert config.seed == 7 and config.mode.value == "sequential"
+    again = run(config, OutputConfig(out_dir=tmp_path, run_id="again", no_record=True))
+    assert strip_wall_clock(again.summary) == strip_wall_clock(first.summary)
+
+
+def test_step_cap_and_time_cap_end_the_run(tmp_path):
+    capped = _run(tmp_path, "cap", max_steps=2)
+    assert capped.ended == "step_cap"
+    assert max(capped.summary["steps"]["per_robot"]) == 2
+    timed = _run(tmp_path, "time", max_sim_time_s=0.05)
+    assert timed.ended == "time_cap"
+    assert timed.summary["sim_time_s"] == pytest.approx(0.05, abs=2 / 240)
+
+
+def test_a_run_failing_half_way_still_writes_a_summary(tmp_path, monkeypatch):
+    original = planning.HorizonPlanner.next_targets
+    calls = {"n": 0}
+
+    def failing(self, ready):
+        out = original(self, ready)
+        if out:
+            calls["n"] += 1
+            if calls["n"] == 2:
+                raise RuntimeError("planner lost its map")
+        return out
+
+    monkeypatch.setattr(planning.HorizonPlanner, "next_targets", failing)
+    result = _run(tmp_path, "broken")
+    assert result.ended == "failed: RuntimeError: planner lost its map"
+    s = json.loads(result.summary_path.read_text())
+    assert s["ended"] == result.ended
+    assert s["steps"]["total"] >= len(s["steps"]["per_robot"]) + 1  # it got somewhere first
+    assert 0.0 < s["coverage"]["boundary"] < 1.0
+
+
+def test_interrupt_writes_summary_then_reraises(tmp_path, monkeypatch):
+    def interrupt(self, ready):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(planning.HorizonPlanner, "next_targets", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        _run(tmp_path, "ctrlc")
+    s = json.loads((tmp_path / "ctrlc" / "summary.json").read_text())
+    assert s["ended"] == "interrupted"
+    assert s["steps"]["per_robot"] == [1] * s["robots"]  # only the first scans happened
+
+
+def test_more_robots_than_starts_are_placed_in_free_space(tmp_path):
+    world = resolve_world(SMALL)
+    n = len(world.starts) + 2
+    result = _run(tmp_path, "many", robots=n, max_steps=1)
+    starts = [v[0] for v in result.summary["vantage_points"]]
+    assert len(starts) == n
+    free = world.free_space()
+    import shapely
+
+    assert all(shapely.contains_xy(free, x, y) for x, y, _ in starts)
+    assert [tuple(s[:2]) for s in starts[: len(world.starts)]] == pytest.approx(
+        [(p.x, p.y) for p in world.starts], abs=1e-6)
+
+
+def test_unknown_world_is_a_value_error_and_writes_nothing(tmp_path):
+    with pytest.raises(ValueError, match="nosuch"):
+        run(RunConfig(world="nosuch"), OutputConfig(out_dir=tmp_path / "o"))
+    assert not (tmp_path / "o").exists()

@@ -1,0 +1,58 @@
+"""``fleet sweep``: seed parsing, worker fan-out, merged table in seed order."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from fleet.cli import main
+from fleet.config import RunConfig
+from fleet.sweep import COLUMNS, parse_seeds, run_sweep
+
+SMALL = "fig6"
+
+
+@pytest.mark.parametrize(
+    ("text", "seeds"),
+    [("0:3", [0, 1, 2]), ("5", [5]), ("1,4,2", [1, 4, 2]), ("0:2,10", [0, 1, 10])],
+)
+def test_parse_seeds(text, seeds):
+    assert parse_seeds(text) == seeds
+
+
+@pytest.mark.parametrize("text", ["", "a", "3:3", "-1", "1,1", "0:2,1", "1:2:3"])
+def test_parse_seeds_rejects(text):
+    with pytest.raises(ValueError, match="seed"):
+        parse_seeds(text)
+
+
+def test_sweep_on_two_workers_matches_single_runs(tmp_path):
+    base = RunConfig(world=SMALL, lidar="rplidar", max_steps=4)
+    pooled = run_sweep(base, [2, 1], jobs=2, out_dir=tmp_path, sweep_id="pooled")
+    inline = run_sweep(base, [2, 1], jobs=1, out_dir=tmp_path, sweep_id="inline")
+    assert [r["seed"] for r in pooled.rows] == [2, 1]
+    strip = ("wall_time_s",)
+    assert [{k: v for k, v in r.items() if k not in strip} for r in pooled.rows] == \
+        [{k: v for k, v in r.items() if k not in strip} for r in inline.rows]
+    with pooled.csv_path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0]) == COLUMNS
+    assert [int(r["seed"]) for r in rows] == [2, 1]
+    assert all(int(r["steps_max"]) <= 4 for r in rows)
+    merged = json.loads(pooled.json_path.read_text())
+    assert merged["runs"] == 2 and merged["failed"] == 0
+    for r in pooled.rows:  # every run left its own folder and summary
+        s = json.loads((pooled.sweep_dir / "runs" / r["run_id"] / "summary.json").read_text())
+        assert s["seed"] == r["seed"] and s["steps"]["total"] == r["steps_total"]
+
+
+def test_sweep_cli(tmp_path, capsys):
+    code = main(["sweep", "--world", SMALL, "--seeds", "0:2", "--jobs", "1", "--max-steps", "3",
+                 "--out", str(tmp_path), "--sweep-id", "cli"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert out.startswith("sweep cli: 2 runs")
+    with (tmp_path / "cli" / "results.csv").open() as fh:
+        assert [int(r["seed"]) for r in csv.DictReader(fh)] == [0, 1]
