@@ -1,0 +1,69 @@
+"""Telemetry logs (``.tlog``): every MAVLink packet a station saw, as ground stations write them.
+
+Format: for each packet, an 8-byte big-endian unsigned timestamp in microseconds followed
+by the raw packet bytes, nothing else (no header, no separators). pymavlink reads it with
+``mavutil.mavlink_connection("x.tlog")`` and ``mavlogdump.py``.
+
+Timestamps are sim time plus ``epoch_s`` (default 0, so that equal runs give equal files;
+tools then show dates in 1970). Only whole frames are written: the station logs each packet
+it sent and each well-formed packet it received (signature-refused ones included, so a log
+shows an attack), not the bytes of frames that failed their CRC.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+from pathlib import Path
+from typing import BinaryIO
+
+_STAMP = struct.Struct(">Q")
+
+
+class TlogWriter:
+    """Append packets to a tlog file.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to create (truncated if it exists); parent folders are created.
+    epoch_s : float
+        Seconds added to sim time in every timestamp.
+    """
+
+    def __init__(self, path: str | os.PathLike, *, epoch_s: float = 0.0) -> None:
+        if not epoch_s >= 0:
+            raise ValueError(f"TlogWriter: epoch_s must be >= 0, got {epoch_s!r}")
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._f: BinaryIO | None = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+        self.epoch_s = float(epoch_s)
+        self.packets = 0
+        self.bytes = 0
+        self._last_us = 0
+
+    def write(self, t_s: float, packet: bytes) -> None:
+        """Write one packet stamped with sim time ``t_s`` (stamps never go backwards)."""
+        if self._f is None:
+            raise ValueError(f"TlogWriter: {self.path} is closed")
+        us = max(self._last_us, int(round((self.epoch_s + t_s) * 1e6)))
+        self._last_us = us
+        self._f.write(_STAMP.pack(us))
+        self._f.write(bytes(packet))
+        self.packets += 1
+        self.bytes += len(packet) + _STAMP.size
+
+    def flush(self) -> None:
+        if self._f is not None:
+            self._f.flush()
+
+    def close(self) -> None:
+        if self._f is not None:
+            self._f.close()
+            self._f = None
+
+    def __enter__(self) -> TlogWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
