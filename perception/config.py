@@ -55,6 +55,18 @@ class VisibilityConfig:
     horizon_curvature_nodes : int
         How many samples of the near piece next to an edge enter the (median) curvature
         estimate of a horizon.
+    horizon_curvature_skip : int
+        How many samples nearest the edge that estimate skips (grazing view, one-sided
+        stencils; see :mod:`perception.horizons`).
+    eno_bias : float
+        Bias towards centred stencils in the ENO choice (>= 1; 1 is the classical rule of
+        Harten et al.). When the stencil is lopsided, the side that re-centres it is taken
+        unless its divided difference is more than ``eno_bias`` times larger in magnitude
+        (the biased ENO of Shu 1990). Jumps give divided differences larger by factors of
+        order ``1/delta_theta**k``, so a moderate bias keeps the non-oscillatory choice
+        while the centred stencils have smaller error constants; on a circle seen from
+        outside it shrinks the curvature error near the horizons about 2.5-fold at
+        ``p = 3``. Stencils never cross a detected edge in any case.
     """
 
     n_bins: int = 720
@@ -65,6 +77,8 @@ class VisibilityConfig:
     unbounded_range_m: float = 100.0
     max_beam_gap_rad: float | None = None
     horizon_curvature_nodes: int = 5
+    horizon_curvature_skip: int = 3
+    eno_bias: float = 2.0
 
     def __post_init__(self) -> None:
         if isinstance(self.n_bins, bool) or not isinstance(self.n_bins, int) or self.n_bins < 8:
@@ -88,6 +102,17 @@ class VisibilityConfig:
         if self.max_beam_gap_rad is not None and not (0 < self.max_beam_gap_rad <= 2 * math.pi):
             raise ValueError(
                 f"VisibilityConfig.max_beam_gap_rad must lie in (0, 2 pi], got {self.max_beam_gap_rad!r}"
+            )
+        if not (math.isfinite(self.eno_bias) and self.eno_bias >= 1.0):
+            raise ValueError(f"VisibilityConfig.eno_bias must be finite and >= 1, got {self.eno_bias!r}")
+        if (
+            isinstance(self.horizon_curvature_skip, bool)
+            or not isinstance(self.horizon_curvature_skip, int)
+            or self.horizon_curvature_skip < 0
+        ):
+            raise ValueError(
+                "VisibilityConfig.horizon_curvature_skip must be an int >= 0, "
+                f"got {self.horizon_curvature_skip!r}"
             )
         if (
             isinstance(self.horizon_curvature_nodes, bool)

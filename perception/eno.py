@@ -41,7 +41,7 @@ MAX_ORDER = 4
 
 
 @numba.njit(cache=True)
-def _newton_coefficients(xs, ys, j, lo, hi, p, zrow, crow):
+def _newton_coefficients(xs, ys, j, lo, hi, p, bias, zrow, crow):
     """ENO stencil for the interval ``(j, j+1)`` of nodes ``xs, ys`` limited to
     ``[lo, hi]``; writes the Newton nodes (relative to ``xs[j]``) and coefficients into
     ``zrow``/``crow`` and returns the degree."""
@@ -64,7 +64,18 @@ def _newton_coefficients(xs, ys, j, lo, hi, p, zrow, crow):
             dl = _divided_difference(xs, ys, s - 1, e)
         if can_right:
             dr = _divided_difference(xs, ys, s, e + 1)
-        if can_left and (not can_right or abs(dl) <= abs(dr)):
+        n_left = j - s
+        n_right = e - (j + 1)
+        if can_left and can_right:
+            if n_left < n_right:
+                go_left = abs(dl) <= bias * abs(dr)
+            elif n_right < n_left:
+                go_left = bias * abs(dl) < abs(dr)
+            else:
+                go_left = abs(dl) <= abs(dr)
+        else:
+            go_left = can_left
+        if go_left:
             s -= 1
             zrow[level] = xs[s] - xs[j]
             crow[level] = dl
@@ -90,7 +101,7 @@ def _divided_difference(xs, ys, a, b):
 
 
 @numba.njit(cache=True)
-def eno_build_kernel(rho, state, node_angle, edge, order):
+def eno_build_kernel(rho, state, node_angle, edge, order, bias):
     """Pieces and ENO polynomials of the binned visibility function.
 
     Returns ``piece (m,) int64`` (piece id, -1 where no data), ``row_lo, row_hi (m,)
@@ -202,7 +213,7 @@ def eno_build_kernel(rho, state, node_angle, edge, order):
                 j = i + p
                 r = nbin[j]
                 a0[r] = node_angle[r]
-                deg[r] = _newton_coefficients(xs, ys, j, lo, hi, p, z[r], c[r])
+                deg[r] = _newton_coefficients(xs, ys, j, lo, hi, p, bias, z[r], c[r])
             # Bins before the first node use the wrap interval (last node -> first).
             last = -1
             for q in range(nbins):
@@ -222,7 +233,7 @@ def eno_build_kernel(rho, state, node_angle, edge, order):
             for i in range(k - 1):
                 r = nbin[i]
                 a0[r] = node_angle[r]
-                deg[r] = _newton_coefficients(xs, ys, i, lo, hi, p, z[r], c[r])
+                deg[r] = _newton_coefficients(xs, ys, i, lo, hi, p, bias, z[r], c[r])
             last = -1
             for q in range(nbins):
                 bb = bins[q]

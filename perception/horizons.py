@@ -16,9 +16,12 @@ field             meaning
                   opens onto no return
 ``side``          ``+1`` when the occluding piece lies counter-clockwise of the jump
                   (at larger angles), ``-1`` when it lies clockwise
-``curvature``     curvature of the near piece next to the edge, 1/m, convex positive
-                  (median over the ``horizon_curvature_nodes`` samples nearest the edge;
-                  0 when the piece has fewer than three samples or ENO order 1)
+``curvature``     curvature of the near piece next to the edge, 1/m, convex positive:
+                  the median over ``horizon_curvature_nodes`` samples of the piece after
+                  skipping the ``horizon_curvature_skip`` samples nearest the edge (there
+                  the view grazes the surface, ``rho_theta`` blows up and the one-sided
+                  stencils are least accurate, Appendix A); a short piece uses what it
+                  has; 0 when the piece has fewer than three samples or ENO order 1
 ``opens_to_free`` the far side is no return
 ``near_range``    ``|near - origin|``, metres
 ``far_range``     range of the far side, metres (the maximum range ``M`` when free)
@@ -70,7 +73,7 @@ class Horizon:
 
 
 @numba.njit(cache=True)
-def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range, n_curv):
+def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range, n_curv, n_skip):
     """Arrays describing every edge; ``(k,)`` each, ``near``/``far`` ``(k, 2)``.
 
     Returns ``index, theta, near, far, side, curvature, free, near_range, far_range,
@@ -92,7 +95,8 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
     near_r = np.empty(n_e)
     far_r = np.empty(n_e)
     bound = np.empty(n_e)
-    buf = np.empty(n_curv)
+    n_buf = n_curv + n_skip
+    buf = np.empty(n_buf)
     k = 0
     for i in range(m):
         if not edge[i]:
@@ -119,10 +123,10 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
             if state[b] == DATA:
                 if first < 0:
                     first = b
-                if n_found < n_curv and np.isfinite(kappa[b]):
+                if n_found < n_buf and np.isfinite(kappa[b]):
                     buf[n_found] = kappa[b]
                     n_found += 1
-                if n_found >= n_curv:
+                if n_found >= n_buf:
                     break
             b = (b + step) % m
         if first >= 0:
@@ -136,7 +140,9 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
         near[k, 1] = oy + r * math.sin(a)
         near_r[k] = r
         side[k] = step
-        if n_found >= 1:
+        if n_found > n_skip:
+            curv[k] = np.median(buf[n_skip:n_found])
+        elif n_found >= 1:
             curv[k] = np.median(buf[:n_found])
         bound[k] = -math.pi + (i + 1) * d
         if bound[k] >= math.pi:

@@ -55,6 +55,8 @@ class Visibility:
     ``edges``           (m,) bool       ``edges[i]``: an edge between bins ``i``, ``i+1``
     ``curvature``       (m,) float64    ENO curvature at each originator angle, 1/m,
                                         convex positive; NaN where no originator
+    ``piece``           (m,) int64      continuous piece of each bin (ENO support), -1
+                                        where no data
     ``tv_weight``       float           the ROF weight used, metres
     ``config``          VisibilityConfig
     ==================  ==============  ====================================================
@@ -71,6 +73,7 @@ class Visibility:
     node_angle: np.ndarray
     edges: np.ndarray
     curvature: np.ndarray
+    piece: np.ndarray
     tv_weight: float
     config: VisibilityConfig
     _eno: tuple = field(repr=False)
@@ -78,7 +81,7 @@ class Visibility:
 
     def __post_init__(self) -> None:
         m = self.theta.shape[0]
-        for name in ("rho", "has_data", "rho_tv", "state", "node_angle", "edges", "curvature"):
+        for name in ("rho", "has_data", "rho_tv", "state", "node_angle", "edges", "curvature", "piece"):
             arr = getattr(self, name)
             if arr.shape != (m,):
                 raise ValueError(f"Visibility.{name} must have shape ({m},), got {arr.shape}")
@@ -327,7 +330,9 @@ def _pipeline(
     lam = cfg.resolved_tv_weight()
     rho_tv = tv_bins_kernel(rho, state, lam)
     edges = edge_kernel(rho_tv, state, d, cfg.resolved_edge_threshold())
-    piece, row_lo, row_hi, a0, z, c, deg = eno_build_kernel(rho_tv, state, node_angle, edges, cfg.eno_order)
+    piece, row_lo, row_hi, a0, z, c, deg = eno_build_kernel(
+        rho_tv, state, node_angle, edges, cfg.eno_order, cfg.eno_bias
+    )
     eno = (row_lo, row_hi, a0, z, c, deg)
     d1, d2 = node_derivatives_kernel(rho_tv, state, node_angle, *eno)
     kappa = obstacle_curvature_array(rho_tv, d1, d2)
@@ -339,7 +344,7 @@ def _pipeline(
         kappa_for_h = np.where(_piece_supports_curvature(piece, state), kappa, np.nan)
     harr = horizon_kernel(
         origin[0], origin[1], rho_tv, state, node_angle, edges, piece, kappa_for_h, max_range,
-        cfg.horizon_curvature_nodes,
+        cfg.horizon_curvature_nodes, cfg.horizon_curvature_skip,
     )
     own = state == DATA
     originators = np.full((m, 2), np.nan)
@@ -359,6 +364,7 @@ def _pipeline(
         node_angle=node_angle,
         edges=edges,
         curvature=kappa,
+        piece=piece,
         tv_weight=lam,
         config=cfg,
         _eno=eno,
