@@ -404,6 +404,16 @@ class Recorder:
             f"robot {robot} step {step}: {kind} -> {where}{edge_txt}: {decision.reason}",
             level=rr.TextLogLevel.INFO))
 
+    def log_target(self, robot: int, t_s: float, xy: Any) -> None:
+        """Log a commanded target ``(x, y)`` metres without a decision (e.g. from telemetry)."""
+        self._check_open()
+        target = np.asarray(xy, dtype=float).reshape(2)
+        self._track(robot)
+        self._at(_check_time(t_s))
+        self._log(ent.robot_target(robot),
+                  rr.Points3D([[target[0], target[1], PATH_Z_M]],
+                              colors=[colors.robot_color(robot)], radii=0.04))
+
     def log_map(self, step: int, t_s: float, explored_map: Any) -> None:
         """Log the explored map as a grid (free / occupied / unknown; see ``mapgrid``)."""
         self._check_open()
@@ -513,6 +523,9 @@ class NullRecorder:
         pass
 
     def log_map(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def log_target(self, *args: Any, **kwargs: Any) -> None:
         pass
 
     def log_metrics(self, *args: Any, **kwargs: Any) -> None:

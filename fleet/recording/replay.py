@@ -1,0 +1,309 @@
+"""Rebuilding a run from its MAVLink telemetry log alone.
+
+:func:`replay_tlog` reads a ``.tlog`` (from a simulated run, or from real robots speaking
+the project's profile), reassembles poses and scans with the station's own
+:class:`fleet.station.TelemetryDecoder`, picks the scans the station would have handed to
+its planner, and runs them through the same perception (``perception.visibility``) and
+mapping (``planning.ExploredMap``) code as a live run. It writes a recording and a
+summary.
+
+Which scans are vantage scans (a choice, mirroring :class:`fleet.station.Station`): the
+station observes once per arrival, with the first complete scan taken at rest (speed and
+yaw rate below ``rest_speed_mps`` / ``rest_omega_radps``) after the robot came within
+``arrival_tolerance_m`` of the last target it sent, or after the robot has been at rest
+short of it for ``stall_timeout_s``. The replay walks the log in file order, tracks the last
+``SET_POSITION_TARGET_LOCAL_NED`` the station sent each robot, and within every stretch of
+at-rest scans takes the first scan that meets the same rule. A robot that never got a
+target (a log of robots driven by something else) has one vantage per stretch of rest.
+
+Robot ``r`` is vehicle system id ``r + 1``. Times are the vehicles' own clocks
+(``time_boot_ms`` / ``time_usec``), which are sim time in a simulated run.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fleet.recording.recorder import NullRecorder, Recorder
+from fleet.recording.tlog_read import read_tlog
+from fleet.station import PoseSample, ScanSample, StationConfig, TelemetryDecoder
+
+log = logging.getLogger(__name__)
+
+_STATION_DEFAULTS = StationConfig()
+_TARGET_MSG = "SET_POSITION_TARGET_LOCAL_NED"
+
+
+@dataclass(frozen=True)
+class ReplayConfig:
+    """How a replay picks vantage scans and builds its map.
+
+    Attributes
+    ----------
+    resolution_m : float
+        Explored-map cell size, metres (the live planner's default 0.05).
+    margin_m : float
+        Padding around the data's extent when the arena is not given, metres.
+    arrival_tolerance_m, rest_speed_mps, rest_omega_radps, stall_timeout_s : float
+        The station's arrival rule (defaults: :class:`fleet.station.StationConfig`'s).
+    station_sysid : int
+        System id whose target commands count as the station's.
+    visibility : perception.VisibilityConfig or None
+        Passed to ``perception.visibility`` (None: its defaults, as the live planner).
+    """
+
+    resolution_m: float = 0.05
+    margin_m: float = 0.25
+    arrival_tolerance_m: float = _STATION_DEFAULTS.arrival_tolerance_m
+    rest_speed_mps: float = _STATION_DEFAULTS.rest_speed_mps
+    rest_omega_radps: float = _STATION_DEFAULTS.rest_omega_radps
+    stall_timeout_s: float = _STATION_DEFAULTS.stall_timeout_s
+    station_sysid: int = _STATION_DEFAULTS.sysid
+    visibility: Any = None
+
+    def __post_init__(self) -> None:
+        for name in ("resolution_m", "arrival_tolerance_m", "rest_speed_mps",
+                     "rest_omega_radps", "stall_timeout_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"ReplayConfig.{name} must be finite and > 0, got {value!r}")
+        if not (math.isfinite(self.margin_m) and self.margin_m >= 0):
+            raise ValueError(f"ReplayConfig.margin_m must be finite and >= 0, got {self.margin_m!r}")
+
+
+@dataclass
+class _Stretch:
+    """A stretch of consecutive at-rest scans of one robot."""
+
+    start_s: float
+    taken: bool = False
+
+
+@dataclass
+class Telemetry:
+    """What a tlog holds, decoded, in file order.
+
+    ``poses[r]``: PoseSample list; ``vantages``: ``(robot, scan)`` in the order the station
+    would have observed them; ``targets[r]``: ``(x, y)`` targets sent; ``scans[r]``: count.
+    """
+
+    poses: dict[int, list[PoseSample]] = field(default_factory=dict)
+    vantages: list[tuple[int, Any]] = field(default_factory=list)
+    targets: dict[int, list[tuple[float, float, float]]] = field(default_factory=dict)
+    scans: dict[int, int] = field(default_factory=dict)
+    records: int = 0
+    decoder_counts: dict[str, int] = field(default_factory=dict)
+
+    def extent(self) -> tuple[float, float, float, float] | None:
+        """``(xmin, ymin, xmax, ymax)`` of every pose and vantage hit, metres."""
+        pts = [np.array([[p.x, p.y] for p in ps]) for ps in self.poses.values() if ps]
+        pts += [scan.points() for _, scan in self.vantages]
+        pts = [p for p in pts if p.size]
+        if not pts:
+            return None
+        allp = np.vstack(pts)
+        return (float(allp[:, 0].min()), float(allp[:, 1].min()),
+                float(allp[:, 0].max()), float(allp[:, 1].max()))
+
+
+def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None = None) -> Telemetry:
+    """Decode a tlog and pick its vantage scans (see the module docstring)."""
+    cfg = config or ReplayConfig()
+    decoder = TelemetryDecoder()
+    out = Telemetry()
+    last_target: dict[int, np.ndarray] = {}
+    stretch: dict[int, _Stretch | None] = {}
+    for rec in read_tlog(path):
+        out.records += 1
+        msg = rec.msg
+        if msg.get_type() == _TARGET_MSG and msg.get_srcSystem() == cfg.station_sysid:
+            robot = int(msg.target_system) - 1
+            if robot >= 0:
+                xy = np.array([float(msg.y), float(msg.x)])  # NED -> ENU
+                last_target[robot] = xy
+                out.targets.setdefault(robot, []).append((msg.time_boot_ms / 1000.0, *xy))
+            continue
+        for sample in decoder.feed(msg):
+            robot = sample.sysid - 1
+            if isinstance(sample, PoseSample):
+                out.poses.setdefault(robot, []).append(sample)
+                continue
+            assert isinstance(sample, ScanSample)
+            scan = sample.scan
+            out.scans[robot] = out.scans.get(robot, 0) + 1
+            pose = decoder.pose_at(sample.sysid, scan.t_s)
+            at_rest = pose is not None and pose.speed < cfg.rest_speed_mps \
+                and abs(pose.omega) < cfg.rest_omega_radps
+            if not at_rest:
+                stretch[robot] = None
+                continue
+            current = stretch.get(robot)
+            if current is None:
+                current = stretch[robot] = _Stretch(scan.t_s)
+            if current.taken:
+                continue
+            target = last_target.get(robot)
+            arrived = target is None or \
+                math.hypot(scan.pose[0] - target[0], scan.pose[1] - target[1]) <= cfg.arrival_tolerance_m
+            stalled = scan.t_s - current.start_s >= cfg.stall_timeout_s
+            if arrived or stalled:
+                current.taken = True
+                out.vantages.append((robot, scan))
+    out.decoder_counts = decoder.counts()
+    return out
+
+
+@dataclass
+class ReplayResult:
+    """What a replay rebuilt.
+
+    ``explored_map``: the ``planning.ExploredMap``; ``bounds``: the arena used;
+    ``vantages[r]``: ``(v, 3)`` vantage poses ``(x, y, yaw)``; ``recording``: the ``.rrd``
+    written (None when not recording); ``summary``: what ``replay.json`` holds.
+    """
+
+    explored_map: Any
+    bounds: tuple[float, float, float, float]
+    vantages: dict[int, np.ndarray]
+    recording: Path | None
+    summary: dict[str, Any]
+
+
+def _bounds_from_data(telemetry: Telemetry, cfg: ReplayConfig, path: Path) -> tuple[float, ...]:
+    extent = telemetry.extent()
+    if extent is None:
+        raise ValueError(f"{path}: no poses or scans in the telemetry log; give the arena with a world")
+    res, m = cfg.resolution_m, cfg.margin_m
+    xmin, ymin, xmax, ymax = extent
+    return (math.floor((xmin - m) / res) * res, math.floor((ymin - m) / res) * res,
+            math.ceil((xmax + m) / res) * res, math.ceil((ymax + m) / res) * res)
+
+
+class _ArenaStandIn:
+    """What the recorder needs of a world when only the arena is known."""
+
+    def __init__(self, bounds: tuple[float, ...]) -> None:
+        self.domain = tuple(bounds)
+        self.obstacles = ()
+        self.starts = ()
+        self.target = None
+
+
+def replay_tlog(
+    tlog: str | os.PathLike[str],
+    *,
+    out_dir: str | os.PathLike[str] | None = None,
+    world: Any = None,
+    config: ReplayConfig | None = None,
+    record: bool = True,
+) -> ReplayResult:
+    """Rebuild poses, scans, visibility, map and horizons from a telemetry log.
+
+    Parameters
+    ----------
+    tlog : path
+        The ``.tlog`` file.
+    out_dir : path or None
+        Where ``recording.rrd`` and ``replay.json`` go (created); None: nothing is written.
+    world : worlds.World or None
+        Gives the arena (the map's bounds) and the static geometry of the recording; None:
+        the arena is the extent of the data plus ``config.margin_m``.
+    config : ReplayConfig or None
+    record : bool
+        Write ``recording.rrd`` (needs ``out_dir``).
+    """
+    from perception import visibility
+    from planning import ExploredMap
+
+    cfg = config or ReplayConfig()
+    path = Path(tlog)
+    telemetry = decode_telemetry(path, cfg)
+    robots = sorted(set(telemetry.poses) | {r for r, _ in telemetry.vantages})
+    if world is not None:
+        bounds = tuple(float(v) for v in world.domain)
+        scene_world = world
+    else:
+        bounds = _bounds_from_data(telemetry, cfg, path)
+        scene_world = _ArenaStandIn(bounds)
+    explored = ExploredMap(bounds, cfg.resolution_m)
+
+    out = None if out_dir is None else Path(out_dir)
+    rrd = out / "recording.rrd" if (out is not None and record) else None
+    recorder: Any = (Recorder(rrd, world=scene_world, robot_ids=robots, recording_id=path.stem)
+                     if rrd is not None else NullRecorder())
+    steps = {r: 0 for r in robots}
+    with recorder:
+        _log_poses_and_vantages(recorder, telemetry, explored, steps, cfg, visibility)
+        recorder.log_event(_last_time(telemetry), f"replay of {path.name}: "
+                           f"{len(telemetry.vantages)} vantage scans of {len(robots)} robot(s)")
+    vantages = {
+        r: np.array([scan.pose for rr_, scan in telemetry.vantages if rr_ == r]).reshape(-1, 3)
+        for r in robots
+    }
+    summary = {
+        "tlog": path.name,
+        "records": telemetry.records,
+        "robots": robots,
+        "bounds": list(bounds),
+        "resolution_m": cfg.resolution_m,
+        "steps": {str(r): n for r, n in steps.items()},
+        "total_steps": sum(steps.values()),
+        "poses": {str(r): len(telemetry.poses.get(r, [])) for r in robots},
+        "scans": {str(r): telemetry.scans.get(r, 0) for r in robots},
+        "targets": {str(r): len(telemetry.targets.get(r, [])) for r in robots},
+        "explored_fraction": float(explored.explored_fraction()),
+        "decoder": telemetry.decoder_counts,
+        "recording": rrd.name if rrd is not None else None,
+    }
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "replay.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    log.info("replayed %s: %d vantages", path, summary["total_steps"])
+    return ReplayResult(explored, bounds, vantages, rrd, summary)
+
+
+def _last_time(telemetry: Telemetry) -> float:
+    times = [ps[-1].t_s for ps in telemetry.poses.values() if ps]
+    times += [scan.t_s for _, scan in telemetry.vantages]
+    return max(times, default=0.0)
+
+
+def _log_poses_and_vantages(recorder: Any, telemetry: Telemetry, explored: Any,
+                            steps: dict[int, int], cfg: ReplayConfig, visibility: Any) -> None:
+    """Feed the recorder poses and vantages merged in time order, updating the map."""
+    events: list[tuple[float, int, int, Any]] = []  # (t, kind order, seq, payload)
+    seq = 0
+    for robot, poses in telemetry.poses.items():
+        for p in poses:
+            events.append((p.t_s, 0, seq, (robot, p)))
+            seq += 1
+    for robot, targets in telemetry.targets.items():
+        for t, x, y in targets:
+            events.append((t, 1, seq, (robot, np.array([x, y]))))
+            seq += 1
+    for robot, scan in telemetry.vantages:
+        events.append((scan.t_s, 2, seq, (robot, scan)))
+        seq += 1
+    events.sort(key=lambda e: (e[0], e[1], e[2]))
+    for t, kind, _, (robot, payload) in events:
+        t = max(t, 0.0)
+        if kind == 0:
+            recorder.log_robot(robot, t, payload)
+        elif kind == 1:
+            recorder.log_target(robot, t, payload)
+        else:
+            vis = visibility(payload, cfg.visibility) if cfg.visibility is not None else visibility(payload)
+            explored.add(vis)
+            recorder.log_scan(robot, t, payload, vis)
+            recorder.log_visibility(robot, steps[robot], t, vis)
+            steps[robot] += 1
+            recorder.log_map(sum(steps.values()), t, explored)
+
