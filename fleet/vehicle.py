@@ -512,7 +512,7 @@ class Vehicle:
         others = ((mask & VEL_IGNORE) != VEL_IGNORE, (mask & ACC_IGNORE) != ACC_IGNORE,
                   not mask & YAW_IGNORE, not mask & YAW_RATE_IGNORE)
         if not pos:
-            return self._refuse("velocity/yaw-only targets unsupported")
+            return self._refuse("velocity/yaw targets unsupported")
         if any(others):
             # ArduPilot Rover ignores a target that mixes position with other parts.
             self.stats.targets_ignored += 1
