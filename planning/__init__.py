@@ -2,3 +2,23 @@
 
 Pure: it sees only scans, visibility and poses, never ground truth.
 """
+
+from planning.config import HorizonConfig
+from planning.drive import DriveResult, drive
+from planning.explored_map import ExploredMap
+from planning.horizon_planner import HorizonPlanner
+from planning.protocol import Planner
+from planning.types import Decision, DecisionKind, EdgePolicy, Mode
+
+__all__ = [
+    "Decision",
+    "DecisionKind",
+    "DriveResult",
+    "EdgePolicy",
+    "ExploredMap",
+    "HorizonConfig",
+    "HorizonPlanner",
+    "Mode",
+    "Planner",
+    "drive",
+]

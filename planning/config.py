@@ -1,0 +1,161 @@
+"""Configuration of the horizon planners (Algorithms 1 and 2) and the target finder."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from planning.explored_map import Bounds, check_bounds
+from planning.types import EdgePolicy, Mode
+
+if TYPE_CHECKING:
+    from perception import VisibilityConfig
+
+
+def _positive(name: str, value: float | None, *, allow_none: bool = True, allow_zero: bool = False) -> None:
+    if value is None:
+        if not allow_none:
+            raise ValueError(f"{name} must be given")
+        return
+    ok = value >= 0 if allow_zero else value > 0
+    if not ok or not math.isfinite(value):
+        raise ValueError(f"{name} must be {'>= 0' if allow_zero else '> 0'} and finite, got {value!r}")
+
+
+@dataclass(frozen=True)
+class HorizonConfig:
+    """Parameters of :class:`planning.HorizonPlanner`.
+
+    Attributes
+    ----------
+    bounds : (xmin, ymin, xmax, ymax), metres
+        The arena; the explored map covers it.
+    resolution_m : float
+        Explored-map cell size, metres.
+    footprint_radius_m, clearance_margin_m : float
+        The robot's footprint radius and an extra margin, metres. The buffer ``lambda`` of
+        Algorithm 1 step 20 defaults to their sum.
+    buffer_m : float or None
+        ``lambda`` itself, metres (overrides the footprint rule).
+    policy : EdgePolicy
+        Which visible horizon to approach (step 9).
+    mode : Mode
+        Concurrent or sequential turns for several observers.
+    order : tuple of int or None
+        The order of turns in sequential mode (default ``0, 1, ..., n-1``).
+    half_step_only_when_approaching : bool
+        The paper's modified Algorithm 1 (its default, used for all its results): the
+        intermediate point ``x_{k+1/2}`` is inserted only when the observer is still
+        approaching the horizon, i.e. when ``r1 >= half_step_min_m``. Otherwise the move to
+        ``x_{k+1}`` is a single APPROACH of length ``r1 + r2``. ``False`` inserts it always,
+        as Algorithm 1 is written.
+    half_step_min_m : float or None
+        Threshold on ``r1`` for the above (default ``lambda``).
+    step_cap : int
+        Most vantage points per robot (the start counts as one).
+    kappa_min : float
+        ``|kappa|`` below this (1/m) counts as ``kappa = 0``.
+    flat_shift_m : float or None
+        For ``kappa = 0`` the paper shifts ``x_k`` "by a small amount to see the next edge":
+        this amount, metres (default ``lambda``).
+    probe_m : float or None
+        Radius around a horizon's occluding point searched for reconstructed surface hidden
+        from the vantage point it was found from, metres (default ``max(2 resolution,
+        lambda)``); the horizon counts as seen once there is some (see ``edge_book``).
+    shadow_tol_m : float
+        How deep in that shadow (``-Xi``) such a point must lie, metres.
+    merge_m : float or None
+        Horizons whose occluding points lie closer than this are the same horizon, metres
+        (default ``max(2 resolution, lambda / 2)``).
+    separation_m : float or None
+        Least distance between two robots' targets, metres (default ``2 lambda``: two
+        footprints).
+    max_orthogonal_moves : int
+        Algorithm 2 step 10 moves a robot that sees no new horizon orthogonally to its
+        nearest neighbour; at most this many times in a row before it takes over open
+        horizons of the fleet by backtracking.
+    orthogonal_step_m : float or None
+        Length of that move, metres (default: half the free range in that direction).
+    visibility : perception.VisibilityConfig or None
+        Passed to ``perception.visibility``.
+    """
+
+    bounds: Bounds
+    resolution_m: float = 0.05
+    footprint_radius_m: float = 0.15
+    clearance_margin_m: float = 0.05
+    buffer_m: float | None = None
+    policy: EdgePolicy = EdgePolicy.NEAREST
+    mode: Mode = Mode.CONCURRENT
+    order: tuple[int, ...] | None = None
+    half_step_only_when_approaching: bool = True
+    half_step_min_m: float | None = None
+    step_cap: int = 200
+    kappa_min: float = 1e-3
+    flat_shift_m: float | None = None
+    probe_m: float | None = None
+    shadow_tol_m: float = 0.02
+    merge_m: float | None = None
+    separation_m: float | None = None
+    max_orthogonal_moves: int = 1
+    orthogonal_step_m: float | None = None
+    visibility: Any = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "bounds", check_bounds(self.bounds, "HorizonConfig.bounds"))
+        _positive("HorizonConfig.resolution_m", self.resolution_m, allow_none=False)
+        _positive("HorizonConfig.footprint_radius_m", self.footprint_radius_m, allow_none=False, allow_zero=True)
+        _positive("HorizonConfig.clearance_margin_m", self.clearance_margin_m, allow_none=False, allow_zero=True)
+        for name in ("buffer_m", "half_step_min_m", "flat_shift_m", "probe_m", "merge_m",
+                     "separation_m", "orthogonal_step_m"):
+            _positive(f"HorizonConfig.{name}", getattr(self, name))
+        if self.lam <= 0:
+            raise ValueError("HorizonConfig: the buffer lambda (footprint + margin) must be > 0")
+        if not isinstance(self.policy, EdgePolicy):
+            object.__setattr__(self, "policy", EdgePolicy(self.policy))
+        if not isinstance(self.mode, Mode):
+            object.__setattr__(self, "mode", Mode(self.mode))
+        if self.step_cap < 1:
+            raise ValueError(f"HorizonConfig.step_cap must be >= 1, got {self.step_cap}")
+        if self.max_orthogonal_moves < 0:
+            raise ValueError(f"HorizonConfig.max_orthogonal_moves must be >= 0, got {self.max_orthogonal_moves}")
+        _positive("HorizonConfig.shadow_tol_m", self.shadow_tol_m, allow_none=False)
+        _positive("HorizonConfig.kappa_min", self.kappa_min, allow_none=False)
+        if self.order is not None:
+            object.__setattr__(self, "order", tuple(int(i) for i in self.order))
+
+    # resolved values -----------------------------------------------------------
+    @property
+    def lam(self) -> float:
+        """The buffer ``lambda``, metres."""
+        if self.buffer_m is not None:
+            return float(self.buffer_m)
+        return float(self.footprint_radius_m + self.clearance_margin_m)
+
+    @property
+    def half_step_min(self) -> float:
+        return self.lam if self.half_step_min_m is None else float(self.half_step_min_m)
+
+    @property
+    def flat_shift(self) -> float:
+        return self.lam if self.flat_shift_m is None else float(self.flat_shift_m)
+
+    @property
+    def probe(self) -> float:
+        if self.probe_m is not None:
+            return float(self.probe_m)
+        return max(2.0 * self.resolution_m, self.lam)
+
+    @property
+    def merge(self) -> float:
+        if self.merge_m is not None:
+            return float(self.merge_m)
+        return max(2.0 * self.resolution_m, 0.5 * self.lam)
+
+    @property
+    def separation(self) -> float:
+        return 2.0 * self.lam if self.separation_m is None else float(self.separation_m)
+
+    def visibility_config(self) -> VisibilityConfig | None:
+        return self.visibility

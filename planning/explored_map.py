@@ -1,0 +1,257 @@
+"""The explored map: the union of visibility over every vantage point, on a grid.
+
+Each observation adds the visibility indicator of eq. (3),
+``Xi_j(y) = rho_j(theta(y)) - |y - x_j|`` (metres), and the map keeps
+``phi = max_j Xi_j`` on the cell centres (eq. 7: joint visibility is the max). The hit
+points of every scan (the originators of the binned rho, eq. 2) are kept as the
+reconstructed obstacle boundary.
+
+Cells are classified as
+
+================  =====================================================================
+mask              meaning
+================  =====================================================================
+``occupied_mask`` the cell holds at least one reconstructed boundary point
+``free_mask``     ``phi >= 0`` (seen from some vantage point) and not occupied
+``unknown_mask``  neither: never seen (shadows, obstacle interiors, beyond range)
+================  =====================================================================
+
+``is_seen`` and ``xi`` answer exactly, from the stored visibility functions, not from the
+grid; the grid serves path search, frontiers, recording and post-processing.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+if TYPE_CHECKING:
+    from perception import Visibility
+
+Bounds = tuple[float, float, float, float]
+
+
+def check_bounds(bounds: Bounds, where: str = "bounds") -> Bounds:
+    """Validate ``(xmin, ymin, xmax, ymax)`` in metres and return it as floats."""
+    try:
+        xmin, ymin, xmax, ymax = (float(v) for v in bounds)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{where} must be (xmin, ymin, xmax, ymax), got {bounds!r}") from err
+    if not all(math.isfinite(v) for v in (xmin, ymin, xmax, ymax)):
+        raise ValueError(f"{where} must be finite, got {bounds!r}")
+    if not (xmax > xmin and ymax > ymin):
+        raise ValueError(f"{where} must have xmax > xmin and ymax > ymin, got {bounds!r}")
+    return xmin, ymin, xmax, ymax
+
+
+class ExploredMap:
+    """Accumulated visibility of a fleet on a Cartesian grid.
+
+    Parameters
+    ----------
+    bounds : (xmin, ymin, xmax, ymax), metres
+        The rectangle the grid covers (the arena).
+    resolution_m : float
+        Cell size, metres. Cell ``(i, j)`` (row ``i`` along y, column ``j`` along x) has its
+        centre at ``(xmin + (j + 1/2) res, ymin + (i + 1/2) res)``.
+    """
+
+    def __init__(self, bounds: Bounds, resolution_m: float) -> None:
+        self.bounds = check_bounds(bounds, "ExploredMap bounds")
+        if not (resolution_m > 0) or not math.isfinite(resolution_m):
+            raise ValueError(f"ExploredMap resolution_m must be > 0, got {resolution_m!r}")
+        xmin, ymin, xmax, ymax = self.bounds
+        self.resolution_m = float(resolution_m)
+        self.nx = max(1, int(math.ceil((xmax - xmin) / resolution_m - 1e-9)))
+        self.ny = max(1, int(math.ceil((ymax - ymin) / resolution_m - 1e-9)))
+        self._unseen = -math.hypot(xmax - xmin, ymax - ymin)
+        self._phi = np.full((self.ny, self.nx), self._unseen)
+        self._hits = np.zeros((self.ny, self.nx), dtype=bool)
+        self._centres = self.cell_centres().reshape(-1, 2)
+        self._visibilities: list[Visibility] = []
+        self._boundary: list[np.ndarray] = []
+        self._owner: np.ndarray | None = None
+        self._tree: cKDTree | None = None
+        self._clearance_grid: np.ndarray | None = None
+        self.version = 0
+
+    # ------------------------------------------------------------------ grid helpers
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(ny, nx)``."""
+        return (self.ny, self.nx)
+
+    def x_centres(self) -> np.ndarray:
+        """``(nx,)`` x of the cell centres, metres."""
+        return self.bounds[0] + (np.arange(self.nx) + 0.5) * self.resolution_m
+
+    def y_centres(self) -> np.ndarray:
+        """``(ny,)`` y of the cell centres, metres."""
+        return self.bounds[1] + (np.arange(self.ny) + 0.5) * self.resolution_m
+
+    def cell_centres(self) -> np.ndarray:
+        """``(ny, nx, 2)`` cell centres ``(x, y)``, metres."""
+        xx, yy = np.meshgrid(self.x_centres(), self.y_centres())
+        return np.stack((xx, yy), axis=-1)
+
+    def cell_of(self, points: np.ndarray) -> np.ndarray:
+        """``(k, 2)`` int ``(row, col)`` of the cells holding ``points`` (clipped to the grid)."""
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        col = np.floor((pts[:, 0] - self.bounds[0]) / self.resolution_m).astype(int)
+        row = np.floor((pts[:, 1] - self.bounds[1]) / self.resolution_m).astype(int)
+        return np.column_stack((np.clip(row, 0, self.ny - 1), np.clip(col, 0, self.nx - 1)))
+
+    def centre_of(self, cells: np.ndarray) -> np.ndarray:
+        """``(k, 2)`` world ``(x, y)`` of the centres of ``(row, col)`` cells."""
+        rc = np.atleast_2d(np.asarray(cells))
+        return np.column_stack(
+            (
+                self.bounds[0] + (rc[:, 1] + 0.5) * self.resolution_m,
+                self.bounds[1] + (rc[:, 0] + 0.5) * self.resolution_m,
+            )
+        )
+
+    def in_bounds(self, points: np.ndarray) -> np.ndarray:
+        """``(k,)`` bool: the points lie inside ``bounds``."""
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        xmin, ymin, xmax, ymax = self.bounds
+        return (pts[:, 0] >= xmin) & (pts[:, 0] <= xmax) & (pts[:, 1] >= ymin) & (pts[:, 1] <= ymax)
+
+    # ------------------------------------------------------------------ accumulate
+    def add(self, vis: Visibility) -> None:
+        """Union one visibility function into the map (``phi = max(phi, Xi)``)."""
+        xi = np.asarray(vis.xi(self._centres), dtype=float).reshape(self.ny, self.nx)
+        np.maximum(self._phi, np.where(np.isfinite(xi), xi, self._unseen), out=self._phi)
+        pts = np.asarray(vis.originators, dtype=float)
+        pts = pts[np.all(np.isfinite(pts), axis=1)]
+        if pts.size:
+            self._boundary.append(pts.copy())
+            inside = pts[self.in_bounds(pts)]
+            if inside.size:
+                rc = self.cell_of(inside)
+                self._hits[rc[:, 0], rc[:, 1]] = True
+        else:
+            self._boundary.append(np.zeros((0, 2)))
+        self._visibilities.append(vis)
+        self._tree = None
+        self._owner = None
+        self._clearance_grid = None
+        self.version += 1
+
+    # ------------------------------------------------------------------ read out
+    @property
+    def phi(self) -> np.ndarray:
+        """``(ny, nx)`` float64, metres: ``max_j Xi_j`` at the cell centres (read-only).
+
+        Cells no vantage point has seen hold minus the diagonal of ``bounds``.
+        """
+        view = self._phi.view()
+        view.setflags(write=False)
+        return view
+
+    @property
+    def occupied_mask(self) -> np.ndarray:
+        """``(ny, nx)`` bool: cells holding a reconstructed boundary point."""
+        return self._hits.copy()
+
+    @property
+    def free_mask(self) -> np.ndarray:
+        """``(ny, nx)`` bool: seen (``phi >= 0``) and not occupied."""
+        return (self._phi >= 0.0) & ~self._hits
+
+    @property
+    def unknown_mask(self) -> np.ndarray:
+        """``(ny, nx)`` bool: neither free nor occupied."""
+        return (self._phi < 0.0) & ~self._hits
+
+    @property
+    def visibilities(self) -> tuple[Visibility, ...]:
+        """Every visibility function added, in order."""
+        return tuple(self._visibilities)
+
+    def vantage_points(self) -> np.ndarray:
+        """``(m, 2)`` the origins of every added visibility, metres."""
+        if not self._visibilities:
+            return np.zeros((0, 2))
+        return np.array([np.asarray(v.origin, dtype=float) for v in self._visibilities])
+
+    def boundary_points(self) -> np.ndarray:
+        """``(k, 2)`` every reconstructed boundary point (scan hits), metres."""
+        if not self._boundary:
+            return np.zeros((0, 2))
+        return np.concatenate(self._boundary, axis=0)
+
+    def explored_fraction(self) -> float:
+        """Fraction of cells that are free or occupied, in ``[0, 1]``."""
+        return float(np.mean((self._phi >= 0.0) | self._hits))
+
+    def xi(self, points: np.ndarray, *, exclude: int | None = None) -> np.ndarray:
+        """``(k,)`` joint visibility ``max_j Xi_j(points)``, metres, exact.
+
+        ``exclude`` leaves out the visibility with that index (its position in
+        :attr:`visibilities`); ``-inf`` when nothing is left.
+        """
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        out = np.full(pts.shape[0], -np.inf)
+        for index, vis in enumerate(self._visibilities):
+            if index == exclude:
+                continue
+            np.maximum(out, np.asarray(vis.xi(pts), dtype=float), out=out)
+        return out
+
+    def is_seen(self, points: np.ndarray, *, tol_m: float = 0.0, exclude: int | None = None) -> np.ndarray:
+        """``(k,)`` bool: ``Xi_j(p) >= -tol_m`` for some vantage point ``j``."""
+        return self.xi(points, exclude=exclude) >= -tol_m
+
+    def clearance(self, points: np.ndarray) -> np.ndarray:
+        """``(k,)`` distance from each point to the nearest reconstructed boundary point, m.
+
+        ``inf`` while no boundary has been seen.
+        """
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        if not self._boundary or self.boundary_points().shape[0] == 0:
+            return np.full(pts.shape[0], np.inf)
+        if self._tree is None:
+            self._tree = cKDTree(self.boundary_points())
+        dist, _ = self._tree.query(pts)
+        return np.asarray(dist, dtype=float)
+
+    def boundary_near(self, point: np.ndarray, radius_m: float, *, exclude: int | None = None) -> np.ndarray:
+        """``(k, 2)`` reconstructed boundary points within ``radius_m`` of ``point``.
+
+        ``exclude`` leaves out the points of the visibility with that index.
+        """
+        if not self._boundary or self.boundary_points().shape[0] == 0:
+            return np.zeros((0, 2))
+        if self._tree is None:
+            self._tree = cKDTree(self.boundary_points())
+        if self._owner is None:
+            self._owner = np.concatenate(
+                [np.full(b.shape[0], i) for i, b in enumerate(self._boundary)]
+            )
+        idx = np.asarray(self._tree.query_ball_point(np.asarray(point, dtype=float), radius_m), dtype=int)
+        if exclude is not None and idx.size:
+            idx = idx[self._owner[idx] != exclude]
+        return self._tree.data[idx].reshape(-1, 2)
+
+    def clearance_grid(self) -> np.ndarray:
+        """``(ny, nx)`` distance of each cell centre to the nearest occupied cell, metres.
+
+        Exact Euclidean distance transform of the occupancy, minus half a cell so that it
+        never overstates the distance to the boundary points inside the occupied cell.
+        """
+        if self._clearance_grid is None:
+            if not self._hits.any():
+                self._clearance_grid = np.full(self.shape, np.inf)
+            else:
+                dist = ndimage.distance_transform_edt(~self._hits) * self.resolution_m
+                self._clearance_grid = np.maximum(dist - 0.5 * math.sqrt(2) * self.resolution_m, 0.0)
+        return self._clearance_grid
+
+    def traversable_mask(self, clearance_m: float) -> np.ndarray:
+        """``(ny, nx)`` bool: free cells at least ``clearance_m`` from every occupied cell."""
+        return self.free_mask & (self.clearance_grid() >= clearance_m)

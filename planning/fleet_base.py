@@ -1,0 +1,214 @@
+"""Book-keeping shared by every planner: robots, turns, the explored map, step counts.
+
+Subclasses implement :meth:`FleetPlanner._decide` (one robot's next decision from the
+current snapshot) and :meth:`FleetPlanner._finished`. This class applies the turn mode:
+
+* concurrent -- decisions are made only when every live robot is ready and has observed
+  since its last move; all of them are made from that one snapshot, in robot order, each
+  seeing the targets committed before it in the same round (so no two robots take the same
+  horizon and targets keep their separation);
+* sequential -- one robot at a time in ``order``; a robot's turn comes only when no robot
+  is still on its way, so it plans with the scans of every move before it. Robots with
+  nothing to do get DONE and the turn passes on within the same call.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Collection
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from planning.explored_map import ExploredMap
+from planning.types import Decision, DecisionKind, Mode
+
+if TYPE_CHECKING:
+    from perception import Scan, Visibility
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class RobotState:
+    """What a planner knows about one robot."""
+
+    alive: bool = True
+    vis: Visibility | None = None
+    position: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    heading: float = 0.0
+    awaiting: bool = False  # a move was sent and not yet observed
+    idle_since: int = -1  # observation count at which it last got DONE (-1: not idle)
+    target: np.ndarray | None = None  # committed target while awaiting
+
+
+class FleetPlanner:
+    """Base class; see the module docstring."""
+
+    def __init__(
+        self,
+        n_robots: int,
+        *,
+        bounds: tuple[float, float, float, float],
+        resolution_m: float,
+        mode: Mode,
+        order: tuple[int, ...] | None,
+        step_cap: int,
+        visibility_config: object | None,
+    ) -> None:
+        if n_robots < 1:
+            raise ValueError(f"n_robots must be >= 1, got {n_robots}")
+        self.n_robots = int(n_robots)
+        self._map = ExploredMap(bounds, resolution_m)
+        self._robots = [RobotState() for _ in range(n_robots)]
+        self._steps = {r: 0 for r in range(n_robots)}
+        self._mode = Mode(mode)
+        order = tuple(range(n_robots)) if order is None else tuple(order)
+        if sorted(order) != list(range(n_robots)):
+            raise ValueError(f"order must be a permutation of 0..{n_robots - 1}, got {order}")
+        self._order = order
+        self._turn = 0
+        self._step_cap = int(step_cap)
+        self._vis_config = visibility_config
+        self._observations = 0
+        self.decisions: list[Decision] = []
+
+    # ---------------------------------------------------------------- protocol
+    @property
+    def explored_map(self) -> ExploredMap:
+        return self._map
+
+    @property
+    def steps(self) -> dict[int, int]:
+        return dict(self._steps)
+
+    @property
+    def live(self) -> list[int]:
+        return [r for r, s in enumerate(self._robots) if s.alive]
+
+    def observe(self, robot: int, scan: Scan) -> Visibility:
+        from perception import visibility
+
+        self._check_robot(robot)
+        vis = visibility(scan, self._vis_config) if self._vis_config is not None else visibility(scan)
+        self.observe_visibility(robot, vis, heading=float(scan.pose[2]))
+        return vis
+
+    def observe_visibility(self, robot: int, vis: Visibility, *, heading: float = 0.0) -> None:
+        """Like :meth:`observe` for an already computed visibility function."""
+        self._check_robot(robot)
+        st = self._robots[robot]
+        if not st.alive:
+            raise ValueError(f"robot {robot} was removed and cannot observe")
+        if st.awaiting or st.vis is None:
+            self._steps[robot] += 1
+        st.awaiting = False
+        st.target = None
+        st.vis = vis
+        st.position = np.asarray(vis.origin, dtype=float).copy()
+        st.heading = heading
+        self._map.add(vis)
+        self._observations += 1
+        self._after_observe(robot, vis)
+
+    def remove_robot(self, robot: int) -> None:
+        self._check_robot(robot)
+        st = self._robots[robot]
+        if st.alive:
+            st.alive = False
+            st.awaiting = False
+            self._on_removed(robot)
+            log.info("robot %d removed", robot)
+
+    @property
+    def done(self) -> bool:
+        live = self.live
+        if not live:
+            return True
+        if any(self._robots[r].vis is None or self._robots[r].awaiting for r in live):
+            return False
+        if all(self._steps[r] >= self._step_cap for r in live):
+            return True
+        if self._finished():
+            return True
+        # every live robot was told to hold since the last observation: nothing reachable
+        return all(self._robots[r].idle_since == self._observations for r in live)
+
+    def next_targets(self, ready: Collection[int]) -> dict[int, Decision]:
+        live = self.live
+        can = [r for r in live if r in set(ready) and not self._robots[r].awaiting
+               and self._robots[r].vis is not None]
+        if not live or self.done:
+            return {}
+        out: dict[int, Decision] = {}
+        if self._mode is Mode.CONCURRENT:
+            if len(can) != len(live):
+                return {}
+            for r in live:
+                out[r] = self._commit(r)
+            return out
+        # sequential: nobody may be on the way
+        if any(self._robots[r].awaiting for r in live):
+            return {}
+        for _ in range(self.n_robots):
+            r = self._order[self._turn % self.n_robots]
+            if not self._robots[r].alive:
+                self._turn += 1
+                continue
+            if r not in can:
+                return out
+            self._turn += 1
+            d = self._commit(r)
+            out[r] = d
+            if d.moves:
+                return out
+        return out
+
+    # ---------------------------------------------------------------- helpers
+    def _commit(self, r: int) -> Decision:
+        st = self._robots[r]
+        if self._steps[r] >= self._step_cap:
+            d = self._hold(r, f"step cap {self._step_cap} reached")
+        else:
+            d = self._decide(r)
+        if d.moves:
+            st.awaiting = True
+            st.target = d.target.copy()
+            st.idle_since = -1
+        else:
+            st.idle_since = self._observations
+        self.decisions.append(d)
+        log.debug("robot %d: %s %s", r, d.kind.value, d.reason)
+        return d
+
+    def _hold(self, r: int, reason: str) -> Decision:
+        pos = self._robots[r].position.copy()
+        return Decision(r, pos, pos[None, :], DecisionKind.DONE, reason, None, self._steps[r])
+
+    def _others_points(self, r: int) -> np.ndarray:
+        """``(k, 2)`` where the other live robots are or are going, metres."""
+        pts = []
+        for i in self.live:
+            if i == r:
+                continue
+            st = self._robots[i]
+            pts.append(st.target if st.target is not None else st.position)
+        return np.array(pts) if pts else np.zeros((0, 2))
+
+    def _check_robot(self, robot: int) -> None:
+        if not (0 <= int(robot) < self.n_robots):
+            raise ValueError(f"robot index {robot} outside 0..{self.n_robots - 1}")
+
+    # ---------------------------------------------------------------- to override
+    def _after_observe(self, robot: int, vis: Visibility) -> None:
+        pass
+
+    def _on_removed(self, robot: int) -> None:
+        pass
+
+    def _finished(self) -> bool:
+        raise NotImplementedError
+
+    def _decide(self, r: int) -> Decision:
+        raise NotImplementedError

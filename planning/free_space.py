@@ -1,0 +1,113 @@
+"""Moves that stay in known free space, and paths through it.
+
+A straight move ``a -> b`` is *safe* on an explored map when every sample along it (spaced
+at most a quarter cell) lies in the arena, is seen (joint ``Xi >= 0``), and keeps a
+clearance to every reconstructed boundary point of at least ``min(lambda, c(a))``, where
+``c(a)`` is the clearance at the start (a robot that starts, or arrives, closer than
+``lambda`` may still move away). The end point itself must keep the full ``lambda``. So no
+move crosses a boundary the map has seen, and no vantage point is closer than ``lambda``
+to one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from planning.explored_map import ExploredMap
+from planning.grid_path import distances_from, shortcut, walk_back
+
+_EPS = 1e-9
+
+
+def segment_samples(a: np.ndarray, b: np.ndarray, spacing_m: float) -> np.ndarray:
+    """``(k, 2)`` points from ``a`` to ``b`` inclusive, at most ``spacing_m`` apart."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    n = max(2, int(math.ceil(float(np.hypot(*(b - a))) / spacing_m)) + 1)
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    return a + t * (b - a)
+
+
+def point_is_safe(emap: ExploredMap, p: np.ndarray, lam: float) -> bool:
+    """The point is in the arena, seen, and at least ``lam`` from every seen boundary."""
+    p = np.atleast_2d(np.asarray(p, dtype=float))
+    return bool(
+        emap.in_bounds(p).all()
+        and emap.is_seen(p).all()
+        and (emap.clearance(p) >= lam - _EPS).all()
+    )
+
+
+def segment_is_safe(emap: ExploredMap, a: np.ndarray, b: np.ndarray, lam: float) -> bool:
+    """See the module docstring; ``b`` must also be a safe end point."""
+    s = segment_samples(a, b, 0.25 * emap.resolution_m)
+    c = emap.clearance(s)
+    need = min(lam, float(c[0])) - _EPS
+    if np.any(c[1:] < need) or c[-1] < lam - _EPS:
+        return False
+    if not emap.in_bounds(s).all():
+        return False
+    return bool(emap.is_seen(s[1:]).all())
+
+
+def longest_safe_move(
+    emap: ExploredMap, start: np.ndarray, unit: np.ndarray, length: float, lam: float
+) -> float:
+    """The longest ``r <= length`` such that ``start -> start + r unit`` is safe, metres.
+
+    Samples the ray every quarter cell; returns 0 when not even the first sample is safe.
+    """
+    start = np.asarray(start, dtype=float)
+    if not (length > 0):
+        return 0.0
+    spacing = 0.25 * emap.resolution_m
+    n = max(2, int(math.ceil(length / spacing)) + 1)
+    r = np.linspace(0.0, length, n)
+    s = start + r[:, None] * np.asarray(unit, dtype=float)
+    c = emap.clearance(s)
+    need = min(lam, float(c[0])) - _EPS
+    ok = (c >= need) & emap.in_bounds(s)
+    ok[1:] &= emap.is_seen(s[1:])
+    ok[0] = True
+    bad = np.flatnonzero(~ok)
+    last = (bad[0] - 1) if bad.size else n - 1
+    # the end point needs the full buffer
+    good_end = np.flatnonzero(c[: last + 1] >= lam - _EPS)
+    good_end = good_end[good_end > 0]
+    if good_end.size == 0:
+        return 0.0
+    return float(r[good_end[-1]])
+
+
+def free_path(
+    emap: ExploredMap, start: np.ndarray, goal: np.ndarray, lam: float, connectivity: int = 8
+) -> np.ndarray | None:
+    """``(k, 2)`` waypoints from ``start`` (excluded) to ``goal`` through known free space.
+
+    Dijkstra over the cells that are free and at least ``lam`` from every occupied cell,
+    then line-of-sight shortcutting with :func:`segment_is_safe`. ``None`` when the goal
+    cannot be reached.
+    """
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    if segment_is_safe(emap, start, goal, lam):
+        return goal[None, :].copy()
+    mask = emap.traversable_mask(lam)
+    s_cell = tuple(emap.cell_of(start)[0])
+    g_cell = tuple(emap.cell_of(goal)[0])
+    mask[g_cell] = mask[g_cell] or point_is_safe(emap, goal, lam)
+    dist, pred = distances_from(mask, s_cell, emap.resolution_m, connectivity)
+    if not math.isfinite(dist[g_cell]):
+        return None
+    cells = walk_back(pred, g_cell)
+    pts = emap.centre_of(cells)
+    pts[0] = start
+    pts[-1] = goal
+
+    def clear(a: np.ndarray, b: np.ndarray) -> bool:
+        return segment_is_safe(emap, a, b, lam)
+
+    pulled = shortcut(pts, clear)
+    return pulled[1:]

@@ -1,0 +1,351 @@
+"""Algorithm 1 (one observer) and Algorithm 2 (N observers): chasing the horizons.
+
+Per robot, a decision is made from its latest visibility ``rho_{x_k}``:
+
+1. In the middle of a step (after a HALF_STEP): the OVERSHOOT ``x_{k+1}`` (step 25).
+2. Back at the vantage point of a horizon it backtracked to: the step for that horizon.
+3. Otherwise the open horizons its current view shows (not seen by any vantage point of any
+   observer -- Algorithm 2 step 6 -- and not claimed by another robot): pick one by the
+   edge policy (step 9); the rest stay in ``L`` (step 10). The step (steps 16-21) is a
+   HALF_STEP to ``x_{k+1/2}``, or -- in the paper's modified variant, when the observer is
+   already within ``r1 < half_step_min_m`` of the tangent point -- a single APPROACH of length
+   ``r1 + r2``. The horizon is closed once its step is sent.
+4. No horizon in view: with several observers, a robot that has not yet approached any
+   horizon moves orthogonally to its nearest neighbour (Algorithm 2 step 10, at most
+   ``max_orthogonal_moves`` times in a row); otherwise it backtracks (step 14) along a
+   collision-free path through known free space to the recorded vantage point of the
+   nearest open, unclaimed horizon of the fleet.
+5. Nothing left: DONE. Exploration ends when ``L`` is empty and no step is half done, or at
+   the step cap.
+
+Every move is trimmed on the explored map (:mod:`planning.free_space`): it never crosses a
+seen boundary and its end keeps ``lambda``; robots' targets keep ``separation_m``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from planning.config import HorizonConfig
+from planning.edge_book import EdgeBook, OpenEdge
+from planning.fleet_base import FleetPlanner
+from planning.free_space import free_path, longest_safe_move
+from planning.horizon_step import StepGeometry, min_delta, overshoot_length, plan_half_step
+from planning.types import Decision, DecisionKind, EdgePolicy
+
+if TYPE_CHECKING:
+    from perception import Visibility
+
+log = logging.getLogger(__name__)
+
+
+class Phase(str, Enum):
+    READY = "ready"
+    HALF = "half"  # sent to x_{k+1/2}; the overshoot is next
+    BACKTRACK = "backtrack"  # on the way back to the vantage point of ``edge``
+
+
+@dataclass
+class _Work:
+    phase: Phase = Phase.READY
+    edge: OpenEdge | None = None
+    geom: StepGeometry | None = None
+    shown: tuple[OpenEdge, ...] = ()
+    orthogonal_run: int = 0
+    approached: int = 0
+
+
+class HorizonPlanner(FleetPlanner):
+    """Horizon chasing for ``n_robots`` observers (Algorithms 1 and 2).
+
+    Parameters
+    ----------
+    n_robots : int
+    config : HorizonConfig
+    rng : numpy.random.Generator
+        Used by the RANDOM edge policy only.
+    """
+
+    def __init__(self, n_robots: int, config: HorizonConfig, rng: np.random.Generator) -> None:
+        if not isinstance(config, HorizonConfig):
+            raise ValueError(f"config must be a HorizonConfig, got {type(config).__name__}")
+        super().__init__(
+            n_robots,
+            bounds=config.bounds,
+            resolution_m=config.resolution_m,
+            mode=config.mode,
+            order=config.order,
+            step_cap=config.step_cap,
+            visibility_config=config.visibility,
+        )
+        self.config = config
+        self.rng = rng
+        self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m)
+        self._work = [_Work() for _ in range(n_robots)]
+        self._min_step = max(config.resolution_m, 0.25 * config.lam)
+        self._delta_step = math.radians(3.0)
+
+    # ---------------------------------------------------------------- state updates
+    def _after_observe(self, robot: int, vis: Visibility) -> None:
+        self.book.prune(vis)
+        self._work[robot].shown = tuple(self.book.ingest(robot, vis))
+
+    def _on_removed(self, robot: int) -> None:
+        self.book.release(robot)
+        self._work[robot] = _Work()
+
+    def _finished(self) -> bool:
+        busy = any(self._work[r].phase is not Phase.READY for r in self.live)
+        return not self.book.open and not busy
+
+    @property
+    def open_edges(self) -> list[OpenEdge]:
+        """The list ``L``: horizons not yet seen nor gone past."""
+        return list(self.book.open.values())
+
+    # ---------------------------------------------------------------- decisions
+    def _decide(self, r: int) -> Decision:
+        w = self._work[r]
+        if w.phase is Phase.HALF:
+            d = self._overshoot(r)
+            if d is not None:
+                return d
+        if w.phase is Phase.BACKTRACK:
+            w.phase = Phase.READY
+            edge = w.edge
+            w.edge = None
+            if edge is not None and edge.id in self.book.open:
+                d = self._step_for(r, edge, via="backtracked to its vantage point")
+                if d is not None:
+                    return d
+            elif edge is not None:
+                log.debug("robot %d: horizon %d was seen while backtracking", r, edge.id)
+        candidates = [e for e in w.shown if e.id in self.book.open and e.claimed_by in (None, r)]
+        while candidates:
+            edge = self._choose(r, candidates)
+            candidates.remove(edge)
+            d = self._step_for(r, edge, via="visible")
+            if d is not None:
+                return d
+        if len(self.live) > 1 and w.approached == 0 and w.orthogonal_run < self.config.max_orthogonal_moves:
+            d = self._orthogonal(r)
+            if d is not None:
+                return d
+        d = self._backtrack(r)
+        if d is not None:
+            return d
+        if self.book.open:
+            return self._hold(r, f"no reachable unclaimed horizon ({len(self.book.open)} open, claimed or unreachable)")
+        return self._hold(r, "no unexplored horizon left")
+
+    # edge choice (step 9) ------------------------------------------------------
+    def _choose(self, r: int, candidates: list[OpenEdge]) -> OpenEdge:
+        pos = self._robots[r].position
+        policy = self.config.policy
+        dist = [float(np.hypot(*(e.near - pos))) for e in candidates]
+        if policy is EdgePolicy.RANDOM:
+            return candidates[int(self.rng.integers(len(candidates)))]
+        if policy is EdgePolicy.MAX_CURVATURE:
+            return max(candidates, key=lambda e: (abs(float(e.horizon.curvature)), -dist[candidates.index(e)]))
+        if policy is EdgePolicy.RIGHTMOST:
+            # the occluder's clockwise end (occluding piece counter-clockwise of the jump):
+            # going past it keeps the obstacle on the left, i.e. circles it counter-clockwise
+            right = [e for e in candidates if int(e.horizon.side) > 0]
+            pool = right or candidates
+            return min(pool, key=lambda e: float(np.hypot(*(e.near - pos))))
+        return candidates[int(np.argmin(dist))]
+
+    # one step past a horizon (steps 16-25) -------------------------------------
+    def _trim(self, r: int, start: np.ndarray, unit: np.ndarray, length: float) -> float:
+        cfg = self.config
+        length = longest_safe_move(self._map, start, unit, length, cfg.lam)
+        others = self._others_points(r)
+        if others.size and length > 0:
+            step = 0.5 * cfg.resolution_m
+            while length >= self._min_step:
+                p = start + length * unit
+                if np.min(np.hypot(*(others - p).T)) >= cfg.separation:
+                    break
+                length -= step
+        return length if length >= self._min_step else 0.0
+
+    def _direction(self, r: int, edge: OpenEdge) -> tuple[StepGeometry, float]:
+        """Steps 16-20: the smallest ``delta`` whose whole step keeps the buffer ``lambda``.
+
+        The paper asks for ``delta`` "so that there is always a buffer of size lambda between
+        the observer and any obstacle boundaries". Passing the occluding point at ``lambda``
+        (``delta = asin((lambda + m) / rho(theta_e))``, with the margin ``m`` of one bin of arc
+        at ``rho(theta_e)`` plus ``shadow_tol_m``, since the true tangent point lies up to a bin
+        beyond the last sample of the occluder) is the least turn; when the observer is
+        itself close to the occluder that ray still runs into the buffer, so ``delta`` grows in
+        steps of ``delta_step_rad`` until the planned move ``r1 + r2`` fits in known free space
+        with the buffer (or the longest fitting move is taken). Returns the geometry, planned
+        from the robot's actual position, and the free length along it.
+        """
+        cfg = self.config
+        pos = self._robots[r].position
+        rho_e = float(edge.horizon.near_range)
+        # the tangent point lies up to one bin past the last sample of the occluder
+        margin = rho_e * float(edge.vis.bin_width_rad) + cfg.shadow_tol_m
+        d0 = min_delta(rho_e, cfg.lam + margin)
+        best: tuple[StepGeometry, float] | None = None
+        deltas = list(np.arange(d0, 0.5 * math.pi + 1e-9, self._delta_step))
+        for delta in deltas:
+            g = plan_half_step(edge.vis, edge.horizon, lam=cfg.lam, kappa_min=cfg.kappa_min,
+                               flat_shift_m=cfg.flat_shift, delta=float(delta))
+            g = StepGeometry(pos.copy(), g.theta_e, g.direction, g.delta, g.rho_e, g.rho_dir,
+                             g.kappa, g.r1)
+            planned = g.r1 + overshoot_length(g.rho_dir, g.r1, g.kappa, cfg.kappa_min)
+            free = longest_safe_move(self._map, pos, g.unit, planned, cfg.lam)
+            if best is None or free > best[1] + 1e-9:
+                best = (g, free)
+            if planned > 0 and free >= 0.95 * planned:
+                return g, free
+        assert best is not None
+        return best
+
+    def _step_for(self, r: int, edge: OpenEdge, *, via: str) -> Decision | None:
+        cfg = self.config
+        pos = self._robots[r].position
+        geom, _ = self._direction(r, edge)
+        unit = geom.unit
+        kappa_txt = "kappa=0 (flat)" if geom.kappa == 0 else f"kappa={geom.kappa:.3g}/m"
+        dtxt = f"delta={geom.delta:.3f}"
+        half = (not cfg.half_step_only_when_approaching) or geom.r1 >= cfg.half_step_min
+        w = self._work[r]
+        if half:
+            length = self._trim(r, pos, unit, geom.r1)
+            if length > 0:
+                edge.claimed_by = r
+                w.phase, w.edge, w.geom = Phase.HALF, edge, geom
+                w.orthogonal_run = 0
+                w.approached += 1
+                target = pos + length * unit
+                reason = (
+                    f"half step towards horizon {edge.id} ({via}) at theta_e={geom.theta_e:.3f} rad, "
+                    f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m -> {length:.3f} m, {kappa_txt}"
+                )
+                return Decision(r, target, target[None, :], DecisionKind.HALF_STEP, reason,
+                                edge.horizon, self._steps[r])
+        r2 = overshoot_length(geom.rho_dir, geom.r1, geom.kappa, cfg.kappa_min)
+        planned = geom.r1 + r2
+        length = self._trim(r, pos, unit, planned)
+        self.book.close(edge)
+        if length <= 0:
+            log.debug("robot %d: horizon %d has no safe move past it; closed", r, edge.id)
+            return None
+        w.phase, w.edge, w.geom = Phase.READY, None, None
+        w.orthogonal_run = 0
+        w.approached += 1
+        target = pos + length * unit
+        reason = (
+            f"past horizon {edge.id} ({via}) in one move: theta_e={geom.theta_e:.3f} rad, "
+            f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m + r2={r2:.3f} m -> {length:.3f} m, {kappa_txt}"
+        )
+        return Decision(r, target, target[None, :], DecisionKind.APPROACH, reason, edge.horizon,
+                        self._steps[r])
+
+    def _overshoot(self, r: int) -> Decision | None:
+        cfg = self.config
+        w = self._work[r]
+        geom, edge = w.geom, w.edge
+        w.phase, w.geom, w.edge = Phase.READY, None, None
+        if geom is None or edge is None:
+            return None
+        pos = self._robots[r].position
+        done_r1 = float(np.dot(pos - geom.origin, geom.unit))
+        kappa_e = geom.kappa
+        src = "as at x_k"
+        vis = self._robots[r].vis
+        if edge.vis is vis and vis is not None:  # detected again from x_{k+1/2}
+            kappa_e = abs(float(edge.horizon.curvature))
+            src = "re-measured at x_{k+1/2}"
+        r2 = overshoot_length(geom.rho_dir, max(done_r1, 0.0), kappa_e, cfg.kappa_min)
+        length = self._trim(r, pos, geom.unit, r2)
+        self.book.close(edge)
+        if length <= 0:
+            log.debug("robot %d: no safe overshoot past horizon %d", r, edge.id)
+            return None
+        target = pos + length * geom.unit
+        ktxt = "kappa_e=0 (flat)" if kappa_e < cfg.kappa_min else f"kappa_e={kappa_e:.3g}/m ({src})"
+        reason = (
+            f"overshoot past horizon {edge.id}: r2=min(rho(Theta)-r1, 2 tan(pi/3)/kappa_e)="
+            f"{r2:.3f} m -> {length:.3f} m, {ktxt}"
+        )
+        return Decision(r, target, target[None, :], DecisionKind.OVERSHOOT, reason, edge.horizon,
+                        self._steps[r])
+
+    # Algorithm 2 step 10 -------------------------------------------------------
+    def _orthogonal(self, r: int) -> Decision | None:
+        cfg = self.config
+        st = self._robots[r]
+        ids = [i for i in self.live if i != r]
+        if not ids or st.vis is None:
+            return None
+        others_arr = np.array([self._robots[i].position for i in ids])
+        k = int(np.argmin(np.hypot(*(others_arr - st.position).T)))
+        v = others_arr[k] - st.position
+        n = float(np.hypot(*v))
+        if n < 1e-9:
+            return None
+        perp = np.array([-v[1], v[0]]) / n
+        options = []
+        for u in (perp, -perp):
+            ang = math.atan2(u[1], u[0])
+            rho = float(np.asarray(st.vis.rho_at(np.array([ang])), dtype=float)[0])
+            options.append((rho, u))
+        options.sort(key=lambda t: -t[0])
+        for rho, u in options:
+            want = cfg.orthogonal_step_m if cfg.orthogonal_step_m is not None else 0.5 * rho
+            length = self._trim(r, st.position, u, want)
+            if length > 0:
+                self._work[r].orthogonal_run += 1
+                target = st.position + length * u
+                reason = (
+                    f"no new horizon in view: move {length:.3f} m orthogonal to the nearest "
+                    f"observer, robot {ids[k]} at {others_arr[k].round(3).tolist()}"
+                )
+                return Decision(r, target, target[None, :], DecisionKind.ORTHOGONAL, reason, None,
+                                self._steps[r])
+        return None
+
+    # Algorithm 1 steps 13-14 ---------------------------------------------------
+    def _backtrack(self, r: int) -> Decision | None:
+        cfg = self.config
+        pos = self._robots[r].position
+        pool = [e for e in self.book.open.values() if e.claimed_by is None]
+        if not pool:
+            return None
+        if cfg.policy is EdgePolicy.RANDOM:
+            order = list(self.rng.permutation(len(pool)))
+            pool = [pool[i] for i in order]
+        else:
+            pool.sort(key=lambda e: float(np.hypot(*(e.vantage - pos))))
+        for edge in pool:
+            if float(np.hypot(*(edge.vantage - pos))) <= cfg.merge:
+                d = self._step_for(r, edge, via="listed, seen from here")
+                if d is not None:
+                    return d
+                continue
+            waypoints = free_path(self._map, pos, edge.vantage, min(cfg.lam, float(self._map.clearance(edge.vantage)[0])))
+            if waypoints is None:
+                continue
+            others = self._others_points(r)
+            if others.size and np.min(np.hypot(*(others - edge.vantage).T)) < cfg.separation:
+                continue
+            edge.claimed_by = r
+            w = self._work[r]
+            w.phase, w.edge = Phase.BACKTRACK, edge
+            reason = (
+                f"no open horizon in view: backtrack to vantage {edge.vantage.round(3).tolist()} "
+                f"of horizon {edge.id} (seen by robot {edge.robot}), {len(waypoints)} waypoint(s)"
+            )
+            return Decision(r, edge.vantage.copy(), waypoints, DecisionKind.BACKTRACK, reason,
+                            edge.horizon, self._steps[r])
+        return None

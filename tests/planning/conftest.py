@@ -1,0 +1,127 @@
+"""Fixtures for planning tests: a tiny exact ray caster over discs and convex polygons.
+
+Planning never sees ground truth; the tests do, through this caster (and through the
+worlds package where its library is needed).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+
+from perception import Scan, VisibilityConfig
+
+#: coarse settings that keep the planning suite fast
+FAST_VIS = VisibilityConfig(n_bins=360)
+N_BEAMS = 720
+
+
+@dataclass
+class Scene:
+    """Discs ``(cx, cy, r)`` and polygons (``(k, 2)`` CCW vertices) inside a box domain."""
+
+    domain: tuple[float, float, float, float] = (-2.0, -2.0, 2.0, 2.0)
+    discs: list[tuple[float, float, float]] = field(default_factory=list)
+    polygons: list[np.ndarray] = field(default_factory=list)
+
+    def _segments(self) -> tuple[np.ndarray, np.ndarray]:
+        xmin, ymin, xmax, ymax = self.domain
+        rings = [np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]])]
+        rings += [np.asarray(p, dtype=float) for p in self.polygons]
+        a = np.concatenate([r for r in rings])
+        b = np.concatenate([np.roll(r, -1, axis=0) for r in rings])
+        return a, b
+
+    def cast(self, origin: np.ndarray, angles: np.ndarray) -> np.ndarray:
+        """``(n,)`` exact range to the first surface along each world angle, metres."""
+        o = np.asarray(origin, dtype=float)
+        d = np.column_stack((np.cos(angles), np.sin(angles)))
+        best = np.full(angles.shape[0], np.inf)
+        a, b = self._segments()
+        e = b - a  # (s, 2)
+        w = a - o  # (s, 2)
+        den = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w[None, :, 0] * e[None, :, 1] - w[None, :, 1] * e[None, :, 0]) / den
+            u = (w[None, :, 0] * d[:, None, 1] - w[None, :, 1] * d[:, None, 0]) / den
+        ok = (np.abs(den) > 1e-14) & (t > 1e-12) & (u >= 0) & (u <= 1)
+        t = np.where(ok, t, np.inf)
+        best = np.minimum(best, t.min(axis=1))
+        for cx, cy, r in self.discs:
+            f = o - np.array([cx, cy])
+            bq = d @ f
+            c = f @ f - r * r
+            disc = bq * bq - c
+            root = -bq - np.sqrt(np.maximum(disc, 0.0))
+            hit = (disc >= 0) & (root > 1e-12)
+            best = np.where(hit, np.minimum(best, root), best)
+        return best
+
+    def inside(self, points: np.ndarray) -> np.ndarray:
+        """``(k,)`` bool: points strictly inside some obstacle."""
+        pts = np.atleast_2d(points)
+        out = np.zeros(pts.shape[0], dtype=bool)
+        for cx, cy, r in self.discs:
+            out |= np.hypot(pts[:, 0] - cx, pts[:, 1] - cy) < r - 1e-9
+        for poly in self.polygons:
+            p = np.asarray(poly)
+            e = np.roll(p, -1, axis=0) - p
+            cross = e[None, :, 0] * (pts[:, None, 1] - p[None, :, 1]) - e[None, :, 1] * (pts[:, None, 0] - p[None, :, 0])
+            out |= np.all(cross > 1e-9, axis=1)
+        return out
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        """``(k,)`` distance from each point to the nearest obstacle boundary (not walls)."""
+        pts = np.atleast_2d(points)
+        best = np.full(pts.shape[0], np.inf)
+        for cx, cy, r in self.discs:
+            best = np.minimum(best, np.abs(np.hypot(pts[:, 0] - cx, pts[:, 1] - cy) - r))
+        for poly in self.polygons:
+            p = np.asarray(poly)
+            q = np.roll(p, -1, axis=0)
+            for a, b in zip(p, q):
+                ab = b - a
+                t = np.clip(((pts - a) @ ab) / (ab @ ab), 0, 1)
+                best = np.minimum(best, np.hypot(*(pts - (a + t[:, None] * ab)).T))
+        return best
+
+    def boundary_samples(self, spacing: float = 0.02) -> list[np.ndarray]:
+        """Points sampled on every obstacle boundary, one ``(k, 2)`` array per obstacle."""
+        out = []
+        for cx, cy, r in self.discs:
+            n = max(16, int(2 * math.pi * r / spacing))
+            t = np.linspace(-math.pi, math.pi, n, endpoint=False)
+            out.append(np.column_stack((cx + r * np.cos(t), cy + r * np.sin(t))))
+        for poly in self.polygons:
+            p = np.asarray(poly)
+            q = np.roll(p, -1, axis=0)
+            pts = []
+            for a, b in zip(p, q):
+                n = max(2, int(np.hypot(*(b - a)) / spacing))
+                t = np.linspace(0, 1, n, endpoint=False)[:, None]
+                pts.append(a + t * (b - a))
+            out.append(np.concatenate(pts))
+        return out
+
+    def sensor(self, n_beams: int = N_BEAMS):
+        angles = np.linspace(-math.pi, math.pi, n_beams, endpoint=False)
+
+        def sense(robot: int, pose: np.ndarray) -> Scan:
+            pose = np.asarray(pose, dtype=float)
+            ranges = self.cast(pose[:2], angles + pose[2])
+            return Scan(angles=angles, ranges=ranges, pose=pose)
+
+        return sense
+
+
+def regular_polygon(cx: float, cy: float, r: float, k: int, phase: float = 0.0) -> np.ndarray:
+    t = phase + np.arange(k) * 2 * math.pi / k
+    return np.column_stack((cx + r * np.cos(t), cy + r * np.sin(t)))
+
+
+@pytest.fixture
+def circle_scene() -> Scene:
+    return Scene(discs=[(0.0, 0.0, 0.5)])
