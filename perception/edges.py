@@ -12,6 +12,18 @@ and an edge lies there when :math:`g_i <` ``threshold`` (default: the bin width
 :math:`\delta\theta`, the paper's "natural choice"). The detector runs on the denoised
 :math:`\tilde\rho` (Section 2.3: noise alone would otherwise raise edges everywhere).
 
+The angular step in the denominator (choice): the larger of the bin-centre distance and
+the distance between the two originators. With one beam every other bin (beams coarser
+than the bins) neighbouring originators can be two bins apart, and the bin-centre
+distance alone would double the slope on an oblique wall; taking the larger never makes
+the slope steeper than the grid's own, so dense scans behave exactly as in the paper.
+
+Bins finer than the beam spacing: a ``FILLED`` bin copies the smaller of its measured
+neighbours (:mod:`perception.binning`), so across a filled run the value changes at one
+bin boundary only; there the slope in eq. 4 is taken between the measured bins that flank
+the run, over their true angular distance, so that filling never creates an edge on a
+smooth surface.
+
 Jumps to and from "no return" are edges too, whatever their height: the surface ends
 there and the far side is free space up to the sensor range. Bins outside the field of
 view never make edges (their emptiness says nothing about the scene): a piece ends there
@@ -23,11 +35,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from perception.binning import DATA, FILLED, NO_RETURN
+from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI
 
 
 @numba.njit(cache=True)
-def edge_kernel(rho, state, bin_width, threshold):
+def edge_kernel(rho, state, node_angle, bin_width, threshold):
     """``(m,) bool``: ``edge[i]`` is True when an edge lies between bins ``i`` and ``i+1``."""
     m = rho.shape[0]
     edge = np.zeros(m, np.bool_)
@@ -38,7 +50,38 @@ def edge_kernel(rho, state, bin_width, threshold):
         di = si == DATA or si == FILLED
         dj = sj == DATA or sj == FILLED
         if di and dj:
-            s = (rho[j] - rho[i]) / bin_width
+            gap = 1
+            if si == FILLED or sj == FILLED:
+                if rho[j] == rho[i]:
+                    continue
+                # Filled bins copy a neighbour: measure the slope between the measured
+                # bins that flank the filled run, over their real angular distance.
+                p = i
+                steps = 0
+                while state[p] == FILLED and steps < m:
+                    p = p - 1 if p > 0 else m - 1
+                    steps += 1
+                if state[p] != DATA:
+                    p = i
+                    steps = 0
+                q = j
+                steps_q = 0
+                while state[q] == FILLED and steps_q < m:
+                    q = q + 1 if q + 1 < m else 0
+                    steps_q += 1
+                if state[q] != DATA:
+                    q = j
+                    steps_q = 0
+                gap = 1 + steps + steps_q
+            else:
+                p = i
+                q = j
+            span = gap * bin_width
+            if state[p] == DATA and state[q] == DATA:
+                da = (node_angle[q] - node_angle[p]) % TWO_PI
+                if da > span:
+                    span = da
+            s = (rho[q] - rho[p]) / span
             g = 1.0 / (1.0 + s * s)
             edge[i] = g < threshold
         elif (di and sj == NO_RETURN) or (dj and si == NO_RETURN):

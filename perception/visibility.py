@@ -329,7 +329,7 @@ def _pipeline(
         rho[out] = max_range
     lam = cfg.resolved_tv_weight()
     rho_tv = tv_bins_kernel(rho, state, lam)
-    edges = edge_kernel(rho_tv, state, d, cfg.resolved_edge_threshold())
+    edges = edge_kernel(rho_tv, state, node_angle, d, cfg.resolved_edge_threshold())
     piece, row_lo, row_hi, a0, z, c, deg = eno_build_kernel(
         rho_tv, state, node_angle, edges, cfg.eno_order, cfg.eno_bias
     )
