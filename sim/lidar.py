@@ -1,0 +1,120 @@
+"""A planar ray-cast range sensor mounted on a tank.
+
+The beams of all sensors due at a tick are cast together by
+:meth:`sim.scene.Scene.scan`; this module holds the per-sensor geometry (beam directions,
+where each beam leaves the own hull) and the noise model of :class:`~sim.lidar_config.LidarConfig`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from perception import Scan
+from sim.lidar_config import LidarConfig
+from sim.tank import Tank
+
+#: Beams start this far outside the own hull, metres, so they never hit their own body.
+HULL_MARGIN_M = 1e-3
+
+
+class Lidar:
+    """A :class:`LidarConfig` sensor on ``tank``, on the body's x axis at ``mount_x_m``.
+
+    Parameters
+    ----------
+    tank : Tank
+    config : LidarConfig, optional
+        Defaults to ``LidarConfig()``.
+
+    Notes
+    -----
+    The scan plane is horizontal at ``config.height_m`` (a levelled sensor), and each beam
+    starts where it leaves the tank's own chassis rectangle: the own body can never block
+    it, while every other robot's chassis does. Nothing can be inside the own hull, so no
+    return is lost by starting there.
+    """
+
+    def __init__(self, tank: Tank, config: LidarConfig | None = None) -> None:
+        self.tank = tank
+        self.config = config or LidarConfig()
+        hl = tank.config.length_m / 2
+        if abs(self.config.mount_x_m) >= hl:
+            raise ValueError(
+                f"LidarConfig.mount_x_m {self.config.mount_x_m} puts the sensor outside tank "
+                f"{tank.index}'s chassis (half length {hl} m)"
+            )
+        n = self.config.n_beams
+        self.angles = -math.pi + np.arange(n) * (2.0 * math.pi / n)
+        self.angles.setflags(write=False)
+        self._next_scan = 0
+
+    # -- timing -------------------------------------------------------------------------------
+    def due(self, t_s: float) -> bool:
+        """Whether a scan is due at sim time ``t_s``: scans fall at ``k / rate_hz``."""
+        return t_s >= self._next_scan * self.config.period_s - 1e-9
+
+    def mark_scanned(self, t_s: float) -> None:
+        """Record that a scan was taken at ``t_s``; the next falls on the next period."""
+        self._next_scan = math.floor(t_s * self.config.rate_hz + 1e-6) + 1
+
+    # -- geometry -----------------------------------------------------------------------------
+    def sensor_pose(self, body: tuple[float, float, float]) -> tuple[float, float, float]:
+        """Sensor ``(x, y, yaw)`` in the world for a body pose ``(x, y, yaw)``."""
+        x, y, yaw = body
+        m = self.config.mount_x_m
+        return x + m * math.cos(yaw), y + m * math.sin(yaw), yaw
+
+    def hull_exit(self, angles: np.ndarray) -> np.ndarray:
+        """Distance (m) from the sensor to just outside the own chassis along each direction.
+
+        Parameters
+        ----------
+        angles : (n,) float64, sensor-frame radians
+        """
+        hl = self.tank.config.length_m / 2
+        hw = self.tank.config.width_m / 2
+        m = self.config.mount_x_m
+        c = np.cos(angles)
+        s = np.abs(np.sin(angles))
+        with np.errstate(divide="ignore"):
+            tx = np.where(c > 0, (hl - m) / c, np.where(c < 0, (-hl - m) / c, np.inf))
+            ty = np.where(s > 0, hw / s, np.inf)
+        return np.minimum(tx, ty) + HULL_MARGIN_M
+
+    # -- noise --------------------------------------------------------------------------------
+    def measure(self, true_ranges: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Apply the sensor model to true ranges.
+
+        Parameters
+        ----------
+        true_ranges : (n,) float64, metres; inf where the beam hit nothing
+        rng : numpy.random.Generator
+
+        Returns
+        -------
+        (n,) float64, metres; inf = no return
+        """
+        c = self.config
+        r = np.array(true_ranges, dtype=float)
+        n = r.shape[0]
+        hit = np.isfinite(r)
+        if c.noisy:
+            eps = rng.standard_normal(n)
+            r[hit] += (c.sigma_m + c.sigma_rel * r[hit]) * eps[hit]
+        if c.quantum_m > 0:
+            r[hit] = np.round(r[hit] / c.quantum_m) * c.quantum_m
+        outside = ~((true_ranges >= c.min_range_m) & (true_ranges <= c.max_range_m)
+                    & (r >= c.min_range_m) & (r <= c.max_range_m))
+        r[outside] = np.inf
+        if c.dropout > 0:
+            r[rng.random(n) < c.dropout] = np.inf
+        return r
+
+    def make_scan(self, ranges: np.ndarray, pose: tuple[float, float, float], t_s: float) -> Scan:
+        """Wrap measured ranges into a :class:`perception.Scan`."""
+        return Scan(
+            angles=self.angles, ranges=ranges, pose=np.array(pose, dtype=float), t_s=t_s,
+            max_range_m=self.config.max_range_m, min_range_m=self.config.min_range_m,
+        )

@@ -1,0 +1,55 @@
+"""Batched pybullet ray tests: chunking under pybullet's limit, fractions out."""
+
+from __future__ import annotations
+
+from operator import itemgetter
+
+import numpy as np
+import pybullet as p
+
+#: pybullet 3.2.7 silently returns a short result at 16384 rays per call and raises above.
+MAX_RAYS_PER_CALL = 16383
+
+#: Collision group of everything beams can hit (obstacles, walls, robots).
+GROUP_SOLID = 1
+#: Collision group of the ground (beams skip it: the scan plane is horizontal).
+GROUP_GROUND = 2
+MASK_ALL = 0xFFFF
+
+_fraction = itemgetter(2)
+
+
+def ray_fractions(
+    client_id: int, starts: np.ndarray, ends: np.ndarray, *, threads: int = 1
+) -> np.ndarray:
+    """Cast straight rays and return the fraction of each ray travelled to its first hit.
+
+    Parameters
+    ----------
+    client_id : int
+        pybullet physics client.
+    starts, ends : (n, 3) float64, metres
+        Ray start and end points in the world frame.
+    threads : int
+        ``numThreads`` for pybullet.
+
+    Returns
+    -------
+    (n,) float64
+        Hit fraction in ``[0, 1)``; exactly ``1.0`` where the ray hit nothing. Only bodies
+        in :data:`GROUP_SOLID` are hit.
+    """
+    n = starts.shape[0]
+    if ends.shape != starts.shape or starts.ndim != 2 or starts.shape[1] != 3:
+        raise ValueError(f"ray starts {starts.shape} and ends {ends.shape} must both be (n, 3)")
+    out = np.empty(n, dtype=float)
+    for lo in range(0, n, MAX_RAYS_PER_CALL):
+        hi = min(lo + MAX_RAYS_PER_CALL, n)
+        res = p.rayTestBatch(
+            starts[lo:hi], ends[lo:hi], numThreads=threads,
+            collisionFilterMask=GROUP_SOLID, physicsClientId=client_id,
+        )
+        if len(res) != hi - lo:
+            raise RuntimeError(f"pybullet returned {len(res)} ray results for {hi - lo} rays")
+        out[lo:hi] = np.fromiter(map(_fraction, res), dtype=float, count=hi - lo)
+    return out

@@ -1,0 +1,247 @@
+"""A pybullet world built from a :class:`worlds.World`: static geometry, tanks, clock, scans."""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pybullet as p
+import shapely
+
+from perception import Scan
+from sim.errors import TeleportError
+from sim.lidar import Lidar
+from sim.raybatch import ray_fractions
+from sim.scene_config import SceneConfig
+from sim.statics import StaticBodies, build_statics
+from sim.tank import Tank
+from sim.tank_config import TankConfig
+from worlds import Pose2, World
+
+log = logging.getLogger(__name__)
+
+#: Teleported footprints must keep this clearance (m) from obstacles: it covers the
+#: tessellation of circles and float round-off.
+TELEPORT_CLEARANCE_M = 1e-3
+
+
+class Scene:
+    """One pybullet DIRECT client (GUI when ``gui=True``) holding one world.
+
+    Several scenes may live side by side in one process; every pybullet call names this
+    scene's :attr:`client_id`. Use as a context manager or call :meth:`close`.
+
+    Parameters
+    ----------
+    world : worlds.World
+    config : SceneConfig, optional
+    gui : bool
+        Open the pybullet GUI instead of a headless DIRECT client.
+    """
+
+    def __init__(self, world: World, config: SceneConfig | None = None, *, gui: bool = False) -> None:
+        self.world = world
+        self.config = config or SceneConfig()
+        self._client = p.connect(p.GUI if gui else p.DIRECT)
+        if self._client < 0:
+            raise RuntimeError("pybullet could not open a physics client")
+        self._closed = False
+        try:
+            c = self._client
+            p.resetSimulation(physicsClientId=c)
+            p.setPhysicsEngineParameter(
+                fixedTimeStep=self.config.dt_s,
+                numSolverIterations=self.config.solver_iterations,
+                deterministicOverlappingPairs=1,
+                numSubSteps=0,
+                physicsClientId=c,
+            )
+            p.setGravity(0.0, 0.0, -self.config.gravity_mps2, physicsClientId=c)
+            self.statics: StaticBodies = build_statics(c, world, self.config)
+        except Exception:
+            self.close()
+            raise
+        self._tick = 0
+        self._tanks: list[Tank] = []
+        self._brakes: dict[int, int] = {}
+        geoms = [o.geometry for o in world.obstacles]
+        self._tree = shapely.STRtree(geoms)
+        self._domain = world.domain_polygon()
+
+    # -- lifetime -----------------------------------------------------------------------------
+    @property
+    def client_id(self) -> int:
+        return self._client
+
+    def close(self) -> None:
+        """Disconnect the pybullet client (idempotent)."""
+        if not self._closed:
+            self._closed = True
+            p.disconnect(physicsClientId=self._client)
+
+    def __enter__(self) -> Scene:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- clock --------------------------------------------------------------------------------
+    @property
+    def dt_s(self) -> float:
+        return self.config.dt_s
+
+    @property
+    def tick(self) -> int:
+        """Physics steps taken so far."""
+        return self._tick
+
+    @property
+    def time_s(self) -> float:
+        """Sim time, seconds: ``tick * dt_s`` (no accumulated round-off)."""
+        return self._tick * self.config.dt_s
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by ``n`` fixed steps."""
+        if n < 0:
+            raise ValueError(f"Scene.step: n must be >= 0, got {n}")
+        for _ in range(n):
+            p.stepSimulation(physicsClientId=self._client)
+            self._tick += 1
+            if self._brakes:
+                self._engage_due_brakes()
+
+    def _schedule_brake(self, tank: Tank) -> None:
+        from sim.tank import BRAKE_DELAY_S
+
+        self._brakes[tank.index] = self._tick + max(1, round(BRAKE_DELAY_S / self.dt_s))
+
+    def _cancel_brake(self, tank: Tank) -> None:
+        self._brakes.pop(tank.index, None)
+
+    def _engage_due_brakes(self) -> None:
+        due = [i for i, t in self._brakes.items() if t <= self._tick]
+        for i in due:
+            del self._brakes[i]
+            self._tanks[i].engage_brake()
+
+    # -- robots -------------------------------------------------------------------------------
+    @property
+    def tanks(self) -> tuple[Tank, ...]:
+        return tuple(self._tanks)
+
+    def add_tank(self, pose: Pose2, config: TankConfig | None = None) -> Tank:
+        """Place a new tank at ``pose`` (checked free like a teleport) and return it."""
+        config = config or TankConfig()
+        self.check_free(pose, config, ignore=None)
+        tank = Tank(self, len(self._tanks), pose, config)
+        self._tanks.append(tank)
+        return tank
+
+    def check_free(self, pose: Pose2, config: TankConfig, *, ignore: int | None) -> None:
+        """Raise :class:`TeleportError` unless a ``config`` body fits at ``pose``.
+
+        The footprint rectangle must lie inside the domain and keep
+        :data:`TELEPORT_CLEARANCE_M` from every obstacle and from every other robot (robot
+        ``ignore`` excepted).
+        """
+        from sim.meshes import box_footprint
+
+        fp = box_footprint(pose.x, pose.y, pose.yaw, config.length_m, config.width_m)
+        where = f"pose (x={pose.x:.3f} m, y={pose.y:.3f} m, yaw={math.degrees(pose.yaw):.1f} deg)"
+        if not self._domain.buffer(-TELEPORT_CLEARANCE_M).contains(fp):
+            raise TeleportError(
+                f"{where} is not free: the footprint leaves the domain {self.world.domain}",
+                pose=pose, obstacle="domain boundary",
+            )
+        hits = self._tree.query(fp, predicate="dwithin", distance=TELEPORT_CLEARANCE_M)
+        if len(hits):
+            ob = self.world.obstacles[int(min(hits))]
+            raise TeleportError(
+                f"{where} is not free: the footprint overlaps obstacle {ob.name!r}"
+                + (f" (line {ob.line})" if ob.line else ""),
+                pose=pose, obstacle=ob.name,
+            )
+        for other in self._tanks:
+            if other.index == ignore:
+                continue
+            if other.footprint().distance(fp) <= TELEPORT_CLEARANCE_M:
+                raise TeleportError(
+                    f"{where} is not free: the footprint overlaps robot {other.index}",
+                    pose=pose, obstacle=f"robot {other.index}",
+                )
+
+    # -- sensing ------------------------------------------------------------------------------
+    def scan(self, lidars: Sequence[Lidar], rng: np.random.Generator) -> list[Scan]:
+        """Scan with every lidar in one batched ray test; return one :class:`Scan` each.
+
+        Random draws, in order: the angular jitter of every lidar (in the order given),
+        then per lidar its range noise and dropout. Each lidar is marked scanned at
+        :attr:`time_s`.
+        """
+        if not lidars:
+            return []
+        t = self.time_s
+        poses = []
+        starts = []
+        ends = []
+        spans = []
+        for lidar in lidars:
+            c = lidar.config
+            pose = lidar.sensor_pose(lidar.tank.pose_tuple())
+            poses.append(pose)
+            a = lidar.angles
+            if c.jitter_rad > 0:
+                a = a + c.jitter_rad * rng.standard_normal(a.shape[0])
+            d0 = lidar.hull_exit(a)
+            wa = a + pose[2]
+            u = np.column_stack((np.cos(wa), np.sin(wa)))
+            s = np.empty((a.shape[0], 3))
+            e = np.empty((a.shape[0], 3))
+            s[:, :2] = pose[:2] + d0[:, None] * u
+            e[:, :2] = pose[:2] + c.max_range_m * u
+            s[:, 2] = c.height_m
+            e[:, 2] = c.height_m
+            starts.append(s)
+            ends.append(e)
+            spans.append(d0)
+        frac = ray_fractions(self._client, np.vstack(starts), np.vstack(ends), threads=self.config.ray_threads)
+        scans = []
+        lo = 0
+        for lidar, pose, d0 in zip(lidars, poses, spans):
+            n = d0.shape[0]
+            f = frac[lo:lo + n]
+            lo += n
+            true = np.where(f < 1.0, d0 + f * (lidar.config.max_range_m - d0), np.inf)
+            scans.append(lidar.make_scan(lidar.measure(true, rng), pose, t))
+            lidar.mark_scanned(t)
+        return scans
+
+    def raycast(self, origin: np.ndarray, angles: np.ndarray, max_range_m: float = 20.0,
+                height_m: float | None = None) -> np.ndarray:
+        """Exact-geometry ranges from ``origin`` through this scene's bodies (robots included).
+
+        Parameters
+        ----------
+        origin : (2,) float64, metres
+        angles : (n,) float64, world-frame radians
+        max_range_m : float
+        height_m : float, optional
+            Height of the horizontal rays; default half the obstacle height.
+
+        Returns
+        -------
+        (n,) float64, metres; inf where nothing is hit within ``max_range_m``
+        """
+        o = np.asarray(origin, dtype=float)
+        a = np.asarray(angles, dtype=float)
+        z = self.config.obstacle_height_m / 2 if height_m is None else height_m
+        n = a.shape[0]
+        s = np.empty((n, 3))
+        s[:, 0], s[:, 1], s[:, 2] = o[0], o[1], z
+        e = s.copy()
+        e[:, 0] += max_range_m * np.cos(a)
+        e[:, 1] += max_range_m * np.sin(a)
+        f = ray_fractions(self._client, s, e, threads=self.config.ray_threads)
+        return np.where(f < 1.0, f * max_range_m, np.inf)

@@ -1,0 +1,100 @@
+"""The static bodies of a scene: ground, domain walls and obstacle prisms."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+import shapely
+
+from sim import meshes
+from sim.raybatch import GROUP_GROUND, GROUP_SOLID, MASK_ALL
+from sim.scene_config import SceneConfig
+from worlds import ObstacleKind, World
+
+log = logging.getLogger(__name__)
+
+#: Largest vertex count put into one pybullet mesh; bigger obstacle sets get several bodies.
+MAX_MESH_VERTICES = 60_000
+
+
+@dataclass(frozen=True)
+class StaticBodies:
+    """pybullet body ids of a scene's static geometry."""
+
+    ground: int
+    walls: int
+    obstacles: tuple[int, ...]
+
+
+def obstacle_footprints(world: World, tolerance_m: float) -> list[shapely.Geometry]:
+    """The footprint each obstacle is extruded from: its polygon, or the balanced
+    polygon of a circle (see :mod:`sim.meshes`)."""
+    out = []
+    for ob in world.obstacles:
+        if ob.circle is not None:
+            cx, cy, r = ob.circle
+            out.append(meshes.circle_polygon(cx, cy, r, tolerance_m))
+        elif ob.kind is ObstacleKind.CIRCLE:
+            raise ValueError(f"obstacle {ob.name!r} (line {ob.line}) is a circle without (cx, cy, r)")
+        else:
+            out.append(ob.geometry)
+    return out
+
+
+def _mesh_body(client: int, vertices: np.ndarray, indices: np.ndarray) -> int:
+    shape = p.createCollisionShape(
+        p.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist(),
+        flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=client,
+    )
+    if shape < 0:
+        raise RuntimeError(f"pybullet refused a mesh of {len(vertices)} vertices")
+    body = p.createMultiBody(0.0, shape, physicsClientId=client)
+    p.setCollisionFilterGroupMask(body, -1, GROUP_SOLID, MASK_ALL, physicsClientId=client)
+    return body
+
+
+def build_statics(client: int, world: World, config: SceneConfig) -> StaticBodies:
+    """Create ground, domain walls and obstacles in ``client``.
+
+    The ground is an infinite plane at z = 0 in :data:`GROUP_GROUND` (beams ignore it). The
+    domain walls are one concave mesh of four boxes whose inner faces lie on the domain
+    rectangle. The obstacles are extruded prisms merged into as few concave meshes as
+    pybullet accepts (one, unless the world is huge): one merged mesh ray-casts faster than
+    many separate bodies and far faster than primitive boxes or cylinders.
+    """
+    plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=client)
+    ground = p.createMultiBody(0.0, plane, physicsClientId=client)
+    p.setCollisionFilterGroupMask(ground, -1, GROUP_GROUND, MASK_ALL, physicsClientId=client)
+    p.changeDynamics(ground, -1, lateralFriction=1.0, physicsClientId=client)
+
+    h = config.obstacle_height_m
+    xmin, ymin, xmax, ymax = world.domain
+    t = config.wall_thickness_m
+    frames = [
+        shapely.box(xmin - t, ymin - t, xmin, ymax + t),
+        shapely.box(xmax, ymin - t, xmax + t, ymax + t),
+        shapely.box(xmin, ymin - t, xmax, ymin),
+        shapely.box(xmin, ymax, xmax, ymax + t),
+    ]
+    walls = _mesh_body(client, *meshes.merge(meshes.prism(f, 0.0, h) for f in frames))
+
+    bodies: list[int] = []
+    batch: list[tuple[np.ndarray, np.ndarray]] = []
+    size = 0
+    for ob, fp in zip(world.obstacles, obstacle_footprints(world, config.circle_tolerance_m)):
+        try:
+            part = meshes.prism(fp, 0.0, h)
+        except ValueError as err:
+            raise ValueError(f"obstacle {ob.name!r} (line {ob.line}): {err}") from None
+        if batch and size + part[0].shape[0] > MAX_MESH_VERTICES:
+            bodies.append(_mesh_body(client, *meshes.merge(batch)))
+            batch, size = [], 0
+        batch.append(part)
+        size += part[0].shape[0]
+    if batch:
+        bodies.append(_mesh_body(client, *meshes.merge(batch)))
+    log.debug("scene %s: %d obstacle mesh bodies", world.name, len(bodies))
+    return StaticBodies(ground=ground, walls=walls, obstacles=tuple(bodies))

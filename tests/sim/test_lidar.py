@@ -1,0 +1,157 @@
+"""The LIDAR reads true geometry through the configured noise model."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import sim
+from sim import LidarConfig
+from tests.sim.helpers import box, circle, make_world
+from worlds import Pose2
+
+WALL_AT_M = (1.0, 2.5, 4.0)
+
+
+@pytest.fixture(scope="module")
+def wall_scene():
+    """A wall whose face is the plane x = 4.5 m, and one tank that teleports around."""
+    with sim.Scene(make_world(box("wall", 4.5, -4.0, 4.8, 4.0), half=6.0)) as scene:
+        tank = scene.add_tank(Pose2(0.0, 0.0, 0.0))
+        yield scene, tank
+
+
+@pytest.mark.parametrize("d", WALL_AT_M)
+def test_wall_at_d_reads_d_within_three_sigma(wall_scene, d, rng):
+    scene, tank = wall_scene
+    tank.teleport(Pose2(4.5 - d, 0.0, 0.0))
+    cfg = LidarConfig.preset("rplidar", dropout=0.0)
+    lidar = sim.Lidar(tank, cfg)
+    centre = int(np.argmin(np.abs(lidar.angles)))
+    reads = np.array([scene.scan([lidar], rng)[0].ranges[centre] for _ in range(200)])
+    sigma = cfg.sigma_at(d)
+    assert np.all(np.abs(reads - d) <= 5 * sigma)
+    assert abs(reads[0] - d) <= 3 * sigma
+    assert abs(reads.mean() - d) <= 3 * sigma / math.sqrt(reads.size)
+    assert reads.std(ddof=1) == pytest.approx(sigma, rel=0.25)
+
+
+def test_noise_mean_sigma_and_dropout_match_config(wall_scene, rng):
+    scene, tank = wall_scene
+    tank.teleport(Pose2(1.5, 0.0, 0.0))
+    noisy = LidarConfig(n_beams=720, sigma_m=0.01, sigma_rel=0.01, dropout=0.1, max_range_m=20.0, min_range_m=0.0)
+    ideal = LidarConfig(n_beams=720, max_range_m=20.0, min_range_m=0.0)
+    ln, li = sim.Lidar(tank, noisy), sim.Lidar(tank, ideal)
+    errs, dropped, total = [], 0, 0
+    for _ in range(20):
+        sn, si = scene.scan([ln, li], rng)
+        ok = np.isfinite(si.ranges)
+        total += int(ok.sum())
+        dropped += int((ok & ~np.isfinite(sn.ranges)).sum())
+        both = ok & np.isfinite(sn.ranges)
+        errs.append((sn.ranges[both] - si.ranges[both]) / (noisy.sigma_m + noisy.sigma_rel * si.ranges[both]))
+    z = np.concatenate(errs)
+    n = z.size
+    assert abs(z.mean()) <= 3.0 / math.sqrt(n)
+    assert abs(z.std(ddof=1) - 1.0) <= 3.0 / math.sqrt(2 * n)
+    rate = dropped / total
+    assert abs(rate - 0.1) <= 3.0 * math.sqrt(0.1 * 0.9 / total)
+
+
+def test_quantisation_and_range_window(wall_scene, rng):
+    scene, tank = wall_scene
+    tank.teleport(Pose2(2.0, 0.0, 0.0))
+    q = LidarConfig(n_beams=360, quantum_m=0.05, max_range_m=20.0)
+    s = scene.scan([sim.Lidar(tank, q)], rng)[0]
+    r = s.ranges[np.isfinite(s.ranges)]
+    assert r.size > 300
+    np.testing.assert_allclose(r / 0.05, np.round(r / 0.05), atol=1e-9)
+    short = LidarConfig(n_beams=360, max_range_m=2.0, min_range_m=0.0)
+    s = scene.scan([sim.Lidar(tank, short)], rng)[0]
+    centre = int(np.argmin(np.abs(s.angles)))
+    assert not np.isfinite(s.ranges[centre])  # the wall is 2.5 m away, beyond 2 m
+    assert np.all(s.ranges[np.isfinite(s.ranges)] <= 2.0)
+    near = LidarConfig(n_beams=360, max_range_m=20.0, min_range_m=3.0)
+    s = scene.scan([sim.Lidar(tank, near)], rng)[0]
+    assert not np.isfinite(s.ranges[centre])  # 2.5 m < min range: no return
+    assert np.all(s.ranges[np.isfinite(s.ranges)] >= 3.0)
+
+
+@pytest.mark.parametrize("preset", ["ideal", "rplidar"])
+def test_circle_hits_and_horizons_at_tangent_angles(preset, rng):
+    r, dist = 0.5, 2.5
+    world = make_world(circle("drum", dist, 0.0, r), half=6.0)
+    with sim.Scene(world) as scene:
+        tank = scene.add_tank(Pose2(0.0, 0.0, 0.0))
+        cfg = LidarConfig.preset(preset, n_beams=720, dropout=0.0)
+        s = scene.scan([sim.Lidar(tank, cfg)], rng)[0]
+    on = np.isfinite(s.ranges) & (s.ranges < 4.0)  # the circle, not the wall 5.5 m behind
+    pts = s.points()[on[s.hit]]
+    resid = np.hypot(pts[:, 0] - dist, pts[:, 1]) - r
+    sigma = cfg.sigma_at(dist) + 1e-3  # + tessellation and angular-jitter allowance
+    assert np.all(np.abs(resid) <= 4 * sigma)
+    idx = np.flatnonzero(on)
+    assert np.all(np.diff(idx) == 1)  # one contiguous run of beams on the circle
+    tangent = math.asin(r / dist)
+    # One beam, plus three sigma of angular jitter: a jittered beam is cast off its nominal angle.
+    spacing = cfg.beam_spacing_rad + 3 * cfg.jitter_rad
+    first, last = s.angles[idx[0]], s.angles[idx[-1]]
+    assert abs(first - (-tangent)) <= spacing
+    assert abs(last - tangent) <= spacing
+    # Range jumps (horizons) just outside the run: from the circle to the wall behind.
+    assert s.ranges[idx[0] - 1] > 5.0 and s.ranges[idx[-1] + 1] > 5.0
+
+
+def test_presets_and_bad_input():
+    rp = LidarConfig.preset("rplidar")
+    assert (rp.n_beams, rp.min_range_m, rp.max_range_m) == (360, 0.15, 12.0)
+    assert rp.sigma_at(1.0) == pytest.approx(0.012)
+    lim = LidarConfig.preset("limited")
+    assert lim.n_beams < 100 and lim.max_range_m <= 4.0 and lim.dropout > rp.dropout
+    ideal = LidarConfig.preset("ideal")
+    assert not ideal.noisy and ideal.dropout == 0 and ideal.jitter_rad == 0
+    with pytest.raises(ValueError, match="unknown lidar preset 'velodyne'"):
+        LidarConfig.preset("velodyne")
+    with pytest.raises(ValueError, match="LidarConfig.dropout"):
+        LidarConfig(dropout=1.5)
+    with pytest.raises(ValueError, match="min_range_m 5.0 must be below max_range_m 2.0"):
+        LidarConfig(min_range_m=5.0, max_range_m=2.0)
+
+
+def test_rate_gives_ten_scans_per_second_and_seeded_noise(wall_scene):
+    scene, tank = wall_scene
+    tank.teleport(Pose2(0.0, 0.0, 0.0))
+    cfg = LidarConfig.preset("rplidar")
+    runs = []
+    for _ in range(2):
+        lidar = sim.Lidar(tank, cfg)
+        rng = np.random.default_rng(7)
+        start = scene.tick
+        scans = []
+        for _ in range(240):
+            if lidar.due(scene.time_s):
+                scans.append(scene.scan([lidar], rng)[0])
+            scene.step()
+        runs.append(scans)
+        assert len(scans) == 10
+        ticks = [round(s.t_s / scene.dt_s) - start for s in scans]
+        assert ticks == list(range(0, 240, 24)) or np.all(np.diff(ticks) == 24)
+    for a, b in zip(*runs):
+        np.testing.assert_array_equal(a.ranges, b.ranges)
+    assert not np.array_equal(runs[0][0].ranges, runs[0][1].ranges)
+
+
+def test_sensor_pose_includes_mount_offset(wall_scene, rng):
+    scene, tank = wall_scene
+    tank.teleport(Pose2(1.0, 0.5, math.pi / 2))
+    cfg = LidarConfig(n_beams=360, mount_x_m=0.1)
+    s = scene.scan([sim.Lidar(tank, cfg)], rng)[0]
+    np.testing.assert_allclose(s.pose, [1.0, 0.6, math.pi / 2], atol=1e-9)
+    # Sensor-frame -pi/2 is world +x: the wall face at x = 4.5 m, 3.5 m from the sensor.
+    k = int(np.argmin(np.abs(s.angles + math.pi / 2)))
+    assert s.ranges[k] == pytest.approx(3.5, abs=1e-4)
+    # Sensor-frame -pi is world -y: the domain wall at y = -6 m, 6.6 m from the sensor.
+    assert s.angles[0] == -math.pi
+    assert s.ranges[0] == pytest.approx(6.6, abs=1e-4)
