@@ -618,6 +618,7 @@ class Station:
         self.planner.observe(track.robot, scan)
         track.observations += 1
         track.phase = Phase.READY
+        self._asked = None  # a new observation: ask the planner again
         self._counts["observations"] += 1
         self._event(EventKind.OBSERVED, track.robot, f"scan at {scan.t_s:.2f} s from ({scan.pose[0]:.2f}, {scan.pose[1]:.2f})")
 
@@ -650,6 +651,7 @@ class Station:
             track.phase = Phase.LOST
             self._pending = [p for p in self._pending if p.sysid != track.sysid]
             self.planner.remove_robot(track.robot)
+            self._asked = None
             self._event(EventKind.LOST, track.robot,
                         f"no heartbeat for {self._t_s - track.last_heartbeat_s:.1f} s", level="WARN")
             return

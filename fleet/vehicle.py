@@ -19,8 +19,8 @@ ATTITUDE                 SR0_POSITION yaw (NED heading, rad) and yaw rate
 HOME_POSITION            0.1 Hz       start position (local NED) and geodetic origin
 OBSTACLE_DISTANCE        LDR_RATE_HZ  the newest scan, preceded by the pose at scan time
                                       (LOCAL_POSITION_NED + ATTITUDE stamped with it)
-POSITION_TARGET_LOCAL_   on accept    the accepted target (MAV_FRAME_LOCAL_NED)
-NED
+POSITION_TARGET_LOCAL_   on accept,   the accepted target (MAV_FRAME_LOCAL_NED), until
+NED                      then 1 Hz    the body is stopped or given another
 =======================  ===========  ===============================================
 
 Commands
@@ -385,6 +385,8 @@ class Vehicle:
         t = self._t_s
         if self._hb.due(t):
             self._send(self._heartbeat())
+            if self.target_xy is not None:
+                self._send_target_echo()
         if self._sys.due(t):
             self._send(self._sys_status())
         if self._home_every.due(t):
@@ -539,11 +541,15 @@ class Vehicle:
             return self._refuse(str(exc))
         self.target_xy = target
         self.stats.targets_accepted += 1
-        tn, te = (float(v) for v in enu_to_ned(target))
+        self._send_target_echo()
+        return None
+
+    def _send_target_echo(self) -> None:
+        assert self.target_xy is not None
+        tn, te = (float(v) for v in enu_to_ned(self.target_xy))
         self._send(mavlink.MAVLink_position_target_local_ned_message(
             time_boot_ms(self._t_s), mavlink.MAV_FRAME_LOCAL_NED, 3580, tn, te, 0.0,
             0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
-        return None
 
     def _check_failsafe(self) -> None:
         if self.last_gcs_heartbeat_s is None or not self.params["FS_GCS_ENABLE"]:

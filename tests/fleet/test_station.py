@@ -1,0 +1,132 @@
+"""The station: discovery, arming, planning cycle, retries, lost robots, failsafe recovery."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fleet.link import ChannelConfig, LinkConfig
+from fleet.mavlink_profile import RoverMode, mavlink
+from fleet.station import EventKind, Phase, StationConfig
+from tests.fleet.conftest_mav import FakeBody, Rig, ScriptedPlanner
+
+
+def _kinds(station, kind):
+    return [e for e in station.events if e.kind == kind]
+
+
+def test_drives_a_scripted_planner_to_every_target_and_observes_at_rest():
+    script = {0: [(1.0, 0.0), (1.0, 1.5)], 1: [(-1.0, 2.0)]}
+    planner = ScriptedPlanner({k: list(v) for k, v in script.items()})
+    rig = Rig([FakeBody(0, 0), FakeBody(0, 2)], planner)
+    assert rig.run_until(lambda: planner.done and all(
+        rig.station.robots[s].phase == Phase.READY for s in (1, 2)), 30.0)
+    s = rig.station
+    assert [(b.x, b.y) for b in rig.bodies] == [pytest.approx((1.0, 1.5)), pytest.approx((-1.0, 2.0))]
+    # every observation is a scan taken at rest at the vantage point it was sent to
+    by_robot = {0: [(0, 0), *script[0]], 1: [(0, 2), *script[1]]}
+    for robot in (0, 1):
+        poses = [sc.pose[:2] for r, sc in planner.observed if r == robot]
+        assert len(poses) == len(by_robot[robot])
+        assert np.allclose(poses, by_robot[robot], atol=0.15)
+    assert all(rig.vehicles[i].armed and rig.vehicles[i].mode == RoverMode.GUIDED for i in (0, 1))
+    assert len(_kinds(s, EventKind.ARRIVED)) == 3
+    assert s.stats()["command_retries"] == 0 and s.stats()["robots_lost"] == 0
+    # the station heartbeat is 1 Hz from system 255
+    assert rig.vehicles[0].last_gcs_heartbeat_s is not None
+
+
+def test_commands_are_retried_every_1_5_s_up_to_5_tries_on_a_dead_uplink():
+    # telemetry flows, but nothing reaches the vehicle: each command is sent 5 times, then fails
+    link = LinkConfig(uplink=ChannelConfig(loss=1.0))
+    planner = ScriptedPlanner({0: [(1.0, 0.0)]})
+    rig = Rig([FakeBody()], planner, link_config=link,
+              station_config=StationConfig(n_robots=1, lost_timeout_s=60.0))
+    rig.run_until(lambda: False, 9.0)
+    s = rig.station
+    retries = _kinds(s, EventKind.COMMAND_RETRY)
+    mode_retries = [e for e in retries if "176" in e.text]  # MAV_CMD_DO_SET_MODE
+    assert len(mode_retries) == 4
+    gaps = np.diff([e.t_s for e in mode_retries])
+    assert np.allclose(gaps, 1.5, atol=0.021)
+    failed = _kinds(s, EventKind.COMMAND_FAILED)
+    assert failed and "after 5 tries" in failed[0].text
+    assert failed[0].t_s - mode_retries[-1].t_s == pytest.approx(1.5, abs=0.021)
+    assert rig.bodies[0].moves == []
+
+
+def test_retries_get_commands_through_a_lossy_link():
+    link = LinkConfig.symmetric(latency_s=0.05, jitter_s=0.02, loss=0.3)
+    planner = ScriptedPlanner({0: [(1.0, 0.0), (1.0, 1.0)], 1: [(-1.0, 0.0)]})
+    rig = Rig([FakeBody(0, 0), FakeBody(0, 2)], planner, link_config=link, seed=4,
+              station_config=StationConfig(n_robots=2, lost_timeout_s=8.0))
+    assert rig.run_until(lambda: planner.done and all(
+        rig.station.robots[s].phase == Phase.READY for s in (1, 2)), 60.0)
+    st = rig.station.stats()
+    assert st["command_retries"] > 0
+    tries = [int(e.text.rsplit(" ", 1)[1]) for e in _kinds(rig.station, EventKind.COMMAND_RETRY)]
+    assert max(tries) <= 5
+    # a command that failed 5 times is issued afresh while the vehicle still needs it
+    assert st["command_failures"] <= 2
+    assert (rig.bodies[0].x, rig.bodies[0].y) == pytest.approx((1.0, 1.0))
+    assert (rig.bodies[1].x, rig.bodies[1].y) == pytest.approx((-1.0, 0.0))
+
+
+def test_a_robot_whose_heartbeat_stops_is_declared_lost_and_removed_from_the_planner():
+    planner = ScriptedPlanner({0: [(1.0, 0.0)] * 3, 1: [(-1.0, 0.0)] * 3})
+    rig = Rig([FakeBody(0, 0), FakeBody(0, 2)], planner,
+              station_config=StationConfig(n_robots=2, lost_timeout_s=3.0))
+    rig.run_until(lambda: False, 2.0)
+    rig.alive[1] = False  # robot 1 goes silent
+    t_dead = rig.t_s
+    last_hb = rig.station.robots[2].last_heartbeat_s
+    assert rig.run_until(lambda: rig.station.robots[2].phase == Phase.LOST, 6.0)
+    lost = _kinds(rig.station, EventKind.LOST)
+    assert [e.robot for e in lost] == [1]
+    assert 3.0 < lost[0].t_s - last_hb <= 3.0 + 0.03
+    assert lost[0].t_s - t_dead <= 4.0
+    assert planner.removed == [1]
+    assert rig.station.live_robots() == [0]
+
+
+def test_missing_robot_is_lost_after_discovery_timeout():
+    planner = ScriptedPlanner({0: [(1.0, 0.0)], 1: [(2.0, 0.0)]})
+    rig = Rig([FakeBody()], planner, station_config=StationConfig(n_robots=2, discovery_timeout_s=2.0))
+    assert rig.run_until(lambda: planner.done and rig.station.robots[1].phase == Phase.READY, 10.0)
+    assert planner.removed == [1]
+    assert _kinds(rig.station, EventKind.LOST)[0].t_s == pytest.approx(2.0, abs=0.03)
+    assert (rig.bodies[0].x, rig.bodies[0].y) == pytest.approx((1.0, 0.0))
+
+
+def test_vehicle_failsafe_then_station_resumes_the_move():
+    planner = ScriptedPlanner({0: [(3.0, 0.0)]})
+    rig = Rig([FakeBody()], planner)
+    assert rig.run_until(lambda: rig.bodies[0].x > 0.5, 10.0)
+    rig.station_alive = False
+    assert rig.run_until(lambda: rig.vehicles[0].mode == RoverMode.HOLD, 3.0)
+    x_hold = rig.bodies[0].x
+    rig.run_until(lambda: False, 1.0)
+    assert rig.bodies[0].x == x_hold  # stopped
+    rig.station_alive = True
+    assert rig.run_until(lambda: rig.station.robots[1].phase == Phase.READY and planner.done, 20.0)
+    assert rig.bodies[0].x == pytest.approx(3.0)
+    assert _kinds(rig.station, EventKind.FAILSAFE)
+    assert rig.vehicles[0].stats.failsafes == 1
+
+
+def test_refused_target_is_reported_and_the_robot_observes_again():
+    planner = ScriptedPlanner({0: [(50.0, 0.0), (1.0, 0.0)]})  # the first one is outside the arena
+    rig = Rig([FakeBody()], planner)
+    assert rig.run_until(lambda: planner.done and rig.station.robots[1].phase == Phase.READY, 20.0)
+    refused = _kinds(rig.station, EventKind.TARGET_REFUSED)
+    assert len(refused) == 1 and "outside arena" in refused[0].text
+    assert rig.station.stats()["command_retries"] == 0  # a refusal is an answer
+    assert rig.bodies[0].x == pytest.approx(1.0)
+    assert len(planner.observed) == 3
+
+
+def test_station_config_validation():
+    with pytest.raises(ValueError, match="command_tries"):
+        StationConfig(command_tries=0)
+    with pytest.raises(ValueError, match="n_robots"):
+        StationConfig(n_robots=0)
