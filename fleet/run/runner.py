@@ -2,8 +2,10 @@
 
 Order of work: load and check the world (user mistakes raise ``ValueError`` before any file
 is written), create the run folder and write ``config.toml``, build the scene, robots and
-planner, drive them, and in a ``finally`` write ``summary.json`` and close the recording
-and the scene, so that a failed or interrupted run still says how it ended.
+planner, and drive them through vehicles, a simulated link and a station
+(:mod:`fleet.run.fleet_loop`): the planner commands the robots only over MAVLink. In a
+``finally`` it writes ``summary.json`` and closes the telemetry log, the recording and the
+scene, so that a failed or interrupted run still says how it ended.
 """
 
 from __future__ import annotations
@@ -22,7 +24,10 @@ import numpy as np
 import worlds
 from fleet.config import OutputConfig, RunConfig, config_to_toml
 from fleet.progress import Progress
+from fleet.tlog import TlogWriter
 from fleet.run.ids import create_run_dir
+from fleet.run.fleet_loop import FleetLoop, link_config, link_statistics
+from fleet.run.observed import ObservedPlanner
 from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
 from fleet.run.planners import make_planner
@@ -149,6 +154,9 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     record_path = None if output.no_record else (output.record or run_dir / "recording.rrd")
     recorder: Any = None
     scene: Any = None
+    link: Any = None
+    station: Any = None
+    tlog: Any = None
     progress = Progress(f"fleet run {run_id}", enabled=output.progress)
     interrupted = False
     try:
@@ -167,14 +175,10 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         planner = make_planner(config, world, n, tank_cfg.footprint_radius_m, rnd.planner)
         state.planner = planner
         state.event(f"run {run_id}: {n} robot(s) in {world.name}", recorder=recorder)
-        from fleet.run.inprocess import InProcessDriver
-
-        controllers = None
-        if config.motion.value == "physics":
-            controllers = [sim.WaypointController(t) for t in tanks]
-        driver = InProcessDriver(config, scene, tanks, lidars, planner, state, recorder,
-                                 rnd.lidar, controllers=controllers, progress=progress,
-                                 footprint=tank_cfg)
+        tlog = TlogWriter(run_dir / "telemetry.tlog")
+        files["telemetry"] = "telemetry.tlog"
+        driver, link, station = _build_fleet(config, world, scene, tanks, lidars, planner,
+                                             state, recorder, rnd, progress, tank_cfg, tlog)
         state.ended = driver.run()
     except KeyboardInterrupt:
         state.ended = "interrupted"
@@ -184,6 +188,13 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         state.ended = f"failed: {_one_line(exc)}"
     finally:
         progress.close()
+        if link is not None:
+            try:
+                state.link = link_statistics(link, station)
+            except Exception:  # statistics must not mask how the run ended
+                log.exception("link statistics failed")
+        if tlog is not None:
+            tlog.close()
         if scene is not None:
             state.sim_time_s = float(scene.time_s)
         state.event(f"run ended: {state.ended}", "INFO" if state.ended in
@@ -207,6 +218,31 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         rec_file = rec_file if rec_file.is_absolute() or rec_file.parent != Path(".") \
             else run_dir / rec_file
     return RunResult(run_id, run_dir, state.ended, summary, rec_file)
+
+
+def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list[Any],
+                 lidars: list[Any], planner: Any, state: RunState, recorder: Any,
+                 rnd: RunRandom, progress: Any, tank_cfg: Any, tlog: Any) -> tuple[Any, Any, Any]:
+    """Bodies, vehicles, the simulated link and the station around ``planner``."""
+    import sim
+    from fleet.link import SimLink
+    from fleet.sim_body import SimBody
+    from fleet.station import Station, StationConfig
+    from fleet.vehicle import Vehicle, VehicleConfig
+
+    motion = sim.Motion(config.motion.value)
+    bodies = [SimBody(t, lidar, sim.WaypointController(t), motion=motion)
+              for t, lidar in zip(tanks, lidars)]
+    link = SimLink(link_config(config.link), rnd.link)
+    arena = tuple(float(v) for v in world.domain)
+    vehicles = [Vehicle(i + 1, body, link.vehicle_end(i + 1), VehicleConfig(arena=arena))
+                for i, body in enumerate(bodies)]
+    observed = ObservedPlanner(planner, state, recorder)
+    station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks)),
+                      tlog=tlog)
+    loop = FleetLoop(config, scene, tanks, lidars, bodies, vehicles, link, station, observed,
+                     state, recorder, rnd.lidar, progress=progress, footprint=tank_cfg)
+    return loop, link, station
 
 
 def _close_quietly(recorder: Any, state: RunState, summary: dict[str, Any]) -> None:

@@ -1,0 +1,163 @@
+"""The run loop over the real command path: sim bodies <- vehicles <- link <- station.
+
+Each physics tick (240 Hz by default) the scene steps, due LIDARs scan in one batch and every
+body ticks its controller; at :data:`COMMS_RATE_HZ` the vehicles, the link and the station
+update. The planner sits behind the station and learns of the world only through MAVLink
+telemetry; it is wrapped in :class:`~fleet.run.observed.ObservedPlanner` so the run can
+record and measure what it does.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+import numpy as np
+
+from fleet.config import LinkFaults, RunConfig
+from fleet.run.state import RunState
+
+log = logging.getLogger(__name__)
+
+COMMS_RATE_HZ = 60.0  # vehicles, link and station update rate, Hz of sim time
+POSE_LOG_PERIOD_S = 0.1  # robots' poses go to the recording at 10 Hz of sim time
+IDLE_TIMEOUT_S = 10.0  # whole fleet ready, planner not done, nothing asked: a stall
+
+
+def link_config(faults: LinkFaults) -> Any:
+    """The :class:`fleet.link.LinkConfig` of the run's fault flags (same both ways)."""
+    from fleet.link import LinkConfig
+
+    return LinkConfig.symmetric(loss=faults.loss, latency_s=faults.latency_s,
+                                jitter_s=faults.jitter_s, corrupt=faults.corrupt,
+                                baud=faults.bandwidth_bps)
+
+
+class FleetLoop:
+    """Drive one run through vehicles, a link and a station until it ends.
+
+    Parameters
+    ----------
+    config : RunConfig
+    scene : sim.Scene
+    tanks, lidars, bodies : one per robot
+        ``bodies`` are :class:`fleet.sim_body.SimBody` adapters the vehicles drive.
+    vehicles : list of fleet.vehicle.Vehicle
+    link : fleet.link.SimLink
+    station : fleet.station.Station
+    planner : ObservedPlanner
+        The planner the station was given.
+    state : RunState
+    recorder : Recorder or NullRecorder
+    lidar_rng : numpy.random.Generator
+    progress : fleet.progress.Progress or None
+    footprint : sim.TankConfig
+        Passed to the recorder for the robots' boxes.
+    """
+
+    def __init__(self, config: RunConfig, scene: Any, tanks: list[Any], lidars: list[Any],
+                 bodies: list[Any], vehicles: list[Any], link: Any, station: Any,
+                 planner: Any, state: RunState, recorder: Any, lidar_rng: np.random.Generator,
+                 progress: Any = None, footprint: Any = None) -> None:
+        self.config = config
+        self.scene = scene
+        self.tanks = tanks
+        self.lidars = lidars
+        self.bodies = bodies
+        self.vehicles = vehicles
+        self.link = link
+        self.station = station
+        self.planner = planner
+        self.state = state
+        self.recorder = recorder
+        self.rng = lidar_rng
+        self.progress = progress
+        self.footprint = footprint
+        self.comms_every = max(1, round(1.0 / (COMMS_RATE_HZ * scene.dt_s)))
+        self._next_pose_log = 0.0
+        self._idle_since: float | None = None
+        self._events_seen = 0
+
+    def _track_bodies(self, t: float) -> None:
+        log_now = t + 1e-12 >= self._next_pose_log
+        if log_now:
+            self._next_pose_log = t + POSE_LOG_PERIOD_S
+        for i, tank in enumerate(self.tanks):
+            s = tank.state()
+            self.state.robots[i].move_to(float(s.x), float(s.y), float(s.yaw))
+            if log_now:
+                self.recorder.log_robot(i, t, s, self.footprint)
+
+    def _forward_events(self) -> None:
+        events = self.station.events
+        for ev in events[self._events_seen:]:
+            if ev.kind.value in ("lost", "failsafe", "command_failed", "target_refused",
+                                 "stalled", "vehicle_text", "discovered", "done"):
+                who = "" if ev.robot is None else f"robot {ev.robot}: "
+                self.state.event(f"{who}{ev.kind.value}: {ev.text}", ev.level, self.recorder)
+        self._events_seen = len(events)
+
+    def _phases(self) -> list[str]:
+        return [t.phase.value for t in self.station.robots.values()]
+
+    def run(self) -> str:
+        """Step until the station is done or a cap is hit; return how the run ended."""
+        cfg = self.config
+        scene = self.scene
+        n = len(self.tanks)
+        tick = 0
+        while True:
+            if scene.time_s >= cfg.max_sim_time_s:
+                return "time_cap"
+            scene.step(1)
+            tick += 1
+            t = scene.time_s
+            self.state.sim_time_s = t
+            self.state.ticks += 1
+            due = [i for i in range(n) if self.lidars[i].due(t)]
+            scans: dict[int, Any] = {}
+            if due:
+                scans = dict(zip(due, scene.scan([self.lidars[i] for i in due], self.rng)))
+            for i, body in enumerate(self.bodies):
+                body.tick(scans.get(i))
+            self._track_bodies(t)
+            if tick % self.comms_every:
+                continue
+            for v in self.vehicles:
+                v.update(t)
+            self.link.advance(t)
+            self.station.update(t)
+            self.link.advance(t)
+            self._forward_events()
+            if self.progress is not None:
+                self.progress.update(t, self.state.max_robot_steps, cfg.max_steps)
+            if self.station.done:
+                return "completed"
+            phases = self._phases()
+            settled = bool(phases) and all(p in ("ready", "lost") for p in phases)
+            if self.state.max_robot_steps >= cfg.max_steps:
+                self.planner.hold = True
+                if settled:
+                    return "step_cap"
+                continue
+            if settled and len(phases) == n:
+                if self._idle_since is None:
+                    self._idle_since = t
+                elif t - self._idle_since >= IDLE_TIMEOUT_S:
+                    raise RuntimeError("planner left the whole fleet idle but is not done")
+            else:
+                self._idle_since = None
+
+
+def link_statistics(link: Any, station: Any) -> dict[str, Any]:
+    """JSON-ready link and station counters for the summary."""
+    out: dict[str, Any] = {}
+    try:
+        out["channels"] = link.stats_dict()
+    except AttributeError:
+        pass
+    if station is not None:
+        out["station"] = {k: (v if not isinstance(v, float) or math.isfinite(v) else None)
+                          for k, v in station.stats().items()}
+    return out

@@ -1,0 +1,67 @@
+"""A transparent wrapper of the planner that records what passes through it.
+
+The station calls the planner (``observe``, ``next_targets``) on its own schedule; wrapping
+the planner is how the run learns of every vantage point, visibility and decision without
+the station knowing about recordings or metrics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from typing import Any
+
+from fleet.run.state import RunState
+
+
+class ObservedPlanner:
+    """Delegates the ``planning.Planner`` protocol to ``inner``; logs to ``recorder``.
+
+    ``hold`` (set by the run when a cap is reached) makes ``next_targets`` return nothing,
+    so the fleet stops where it is.
+    """
+
+    def __init__(self, inner: Any, state: RunState, recorder: Any) -> None:
+        self.inner = inner
+        self.state = state
+        self.recorder = recorder
+        self.hold = False
+
+    # -- the protocol -------------------------------------------------------------------
+    def observe(self, robot: int, scan: Any) -> Any:
+        vis = self.inner.observe(robot, scan)
+        rec = self.state.robots[robot]
+        rec.vantages.append(tuple(float(v) for v in scan.pose))
+        rec.steps = int(self.inner.steps.get(robot, len(rec.vantages)))
+        t = float(scan.t_s)
+        self.recorder.log_scan(robot, t, scan, vis)
+        self.recorder.log_visibility(robot, rec.steps, t, vis)
+        self.recorder.log_map(self.state.total_steps, t, self.inner.explored_map)
+        return vis
+
+    def next_targets(self, ready: Collection[int]) -> dict[int, Any]:
+        if self.hold:
+            return {}
+        decisions = self.inner.next_targets(ready)
+        for robot, d in sorted(decisions.items()):
+            rec = self.state.robots[robot]
+            self.state.decisions += 1
+            rec.moves += int(bool(d.moves))
+            self.recorder.log_decision(robot, rec.steps, self.state.sim_time_s, d)
+        return decisions
+
+    def remove_robot(self, robot: int) -> None:
+        self.state.event(f"robot {robot} lost; its open horizons return to the fleet", "WARN",
+                         self.recorder)
+        self.inner.remove_robot(robot)
+
+    @property
+    def done(self) -> bool:
+        return bool(self.inner.done)
+
+    @property
+    def explored_map(self) -> Any:
+        return self.inner.explored_map
+
+    @property
+    def steps(self) -> dict[int, int]:
+        return self.inner.steps
