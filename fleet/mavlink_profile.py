@@ -97,6 +97,23 @@ SUPPORTED_MODES = frozenset({RoverMode.MANUAL, RoverMode.HOLD, RoverMode.GUIDED}
 """Modes a simulated vehicle can enter. MANUAL has no RC input here, so it stops like HOLD."""
 
 
+class Every:
+    """A fixed-rate schedule on sim time (no drift; skips missed slots)."""
+
+    def __init__(self, rate_hz: float) -> None:
+        self.period_s = 1.0 / rate_hz
+        self.next_s: float | None = None
+
+    def due(self, t_s: float) -> bool:
+        if self.next_s is None or t_s + 1e-9 >= self.next_s:
+            base = t_s if self.next_s is None else self.next_s
+            self.next_s = base + self.period_s
+            if self.next_s <= t_s:
+                self.next_s = t_s + self.period_s
+            return True
+        return False
+
+
 def new_mav(sysid: int, compid: int) -> mavlink.MAVLink:
     """A MAVLink 2 encoder/decoder for ``(sysid, compid)`` with robust parsing on.
 

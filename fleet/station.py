@@ -50,6 +50,7 @@ from fleet.mavlink_profile import (
     STATION_SYSID,
     TYPE_MASK_POSITION_XY,
     VEHICLE_COMPID,
+    Every,
     RoverMode,
     mavlink,
     messages_per_scan,
@@ -418,7 +419,7 @@ class Station:
         self._pending: list[_Pending] = []
         self._t_s = 0.0
         self._start_s: float | None = None
-        self._next_hb_s = 0.0
+        self._hb = Every(self.config.heartbeat_rate_hz)
         self._planning = False
         self._asked: frozenset[int] | None = None
         self._done_reported = False
@@ -462,8 +463,7 @@ class Station:
             self._start_s = t
         for msg in self.mav.poll(t):
             self._handle(msg)
-        if t + 1e-9 >= self._next_hb_s:
-            self._next_hb_s = max(self._next_hb_s + 1.0 / self.config.heartbeat_rate_hz, t)
+        if self._hb.due(t):
             self._send(mavlink.MAVLink_heartbeat_message(
                 mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3))
         self._retry()

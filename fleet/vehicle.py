@@ -87,6 +87,7 @@ from fleet.mavlink_profile import (
     VEL_IGNORE,
     YAW_IGNORE,
     YAW_RATE_IGNORE,
+    Every,
     RoverMode,
     is_for,
     mavlink,
@@ -234,23 +235,6 @@ class VehicleStats:
     scans_failed: int = 0
 
 
-class _Every:
-    """A fixed-rate schedule on sim time (no drift; skips missed slots)."""
-
-    def __init__(self, rate_hz: float) -> None:
-        self.period_s = 1.0 / rate_hz
-        self.next_s: float | None = None
-
-    def due(self, t_s: float) -> bool:
-        if self.next_s is None or t_s + 1e-9 >= self.next_s:
-            base = t_s if self.next_s is None else self.next_s
-            self.next_s = base + self.period_s
-            if self.next_s <= t_s:
-                self.next_s = t_s + self.period_s
-            return True
-        return False
-
-
 class Vehicle:
     """One simulated robot's autopilot (see the module docstring for the protocol).
 
@@ -292,11 +276,11 @@ class Vehicle:
         self.statustexts: list[tuple[float, int, str]] = []
         self._t_s = 0.0
         self._home: np.ndarray | None = None
-        self._hb = _Every(1.0)
-        self._sys = _Every(1.0)
-        self._home_every = _Every(0.1)
-        self._pose_every = _Every(self.params["SR0_POSITION"])
-        self._scan_every = _Every(self.params["LDR_RATE_HZ"])
+        self._hb = Every(1.0)
+        self._sys = Every(1.0)
+        self._home_every = Every(0.1)
+        self._pose_every = Every(self.params["SR0_POSITION"])
+        self._scan_every = Every(self.params["LDR_RATE_HZ"])
         self._latest_scan: Scan | None = None
 
     # ------------------------------------------------------------------ main loop
@@ -604,9 +588,9 @@ class Vehicle:
                 value = float(int(value))
             self.params[name] = value
             if name == "SR0_POSITION":
-                self._pose_every = _Every(value)
+                self._pose_every = Every(value)
             elif name == "LDR_RATE_HZ":
-                self._scan_every = _Every(value)
+                self._scan_every = Every(value)
         self._send_param(index)
 
     # ------------------------------------------------------------------ summary
