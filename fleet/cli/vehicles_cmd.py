@@ -1,11 +1,56 @@
-"""``fleet vehicles``: serve simulated robots behind real MAVLink endpoints."""
+"""``fleet vehicles``: only the simulated robots, behind a real MAVLink endpoint."""
 
 from __future__ import annotations
 
 import argparse
+import math
+import sys
 
-from fleet.cli._pending import add_pending
+from fleet.cli.errors import UsageError
+from fleet.config import LidarPreset, Motion, RunConfig
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    add_pending(sub, "vehicles", "Serve simulated robots behind real MAVLink endpoints", 6)
+    p = sub.add_parser(
+        "vehicles", help="simulated robots behind a real MAVLink endpoint",
+        description="Simulate the robots of a world (pybullet) as ArduPilot-Rover-like MAVLink "
+                    "vehicles (system ids 1..N) behind one real link, paced to the wall "
+                    "clock, for a ground station elsewhere (fleet station, MAVProxy, QGC).")
+    p.add_argument("--world", default="fig7", metavar="NAME|PATH", help="world (default fig7)")
+    p.add_argument("--serve", required=True, metavar="URL",
+                   help="pymavlink connection string, e.g. udpout:127.0.0.1:14550")
+    p.add_argument("--robots", type=int, default=None, metavar="N",
+                   help="number of robots (default: one per start in the world)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--motion", choices=[m.value for m in Motion], default="physics",
+                   help="physics (default) or teleport")
+    p.add_argument("--lidar", choices=[m.value for m in LidarPreset], default="ideal",
+                   help="sensor model (default ideal)")
+    p.add_argument("--max-sim-time", type=float, default=3600.0, metavar="S",
+                   help="stop after this much sim time, seconds (default 3600)")
+    p.add_argument("--linger", type=float, default=None, metavar="S",
+                   help="stop S seconds after the station falls silent (default: keep going)")
+    p.add_argument("--speed", type=float, default=1.0, metavar="X",
+                   help="sim seconds per wall second (default 1; use the same on the station)")
+    p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
+    p.set_defaults(func=run)
+
+
+def _check_positive(name: str, value: float | None) -> None:
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise UsageError(f"--{name} must be a finite number > 0, got {value}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from fleet.run.remote import serve_vehicles
+
+    _check_positive("speed", args.speed)
+    _check_positive("linger", args.linger)
+    _check_positive("max-sim-time", args.max_sim_time)
+    config = RunConfig(world=args.world, robots=args.robots, seed=args.seed, motion=args.motion,
+                       lidar=args.lidar, max_sim_time_s=args.max_sim_time, gui=args.gui)
+    print(f"fleet vehicles: serving {args.world} on {args.serve}", file=sys.stderr, flush=True)
+    report = serve_vehicles(config, args.serve, speed=args.speed, linger_s=args.linger)
+    poses = ", ".join(f"({x:.2f}, {y:.2f})" for x, y, _ in report.final_poses)
+    print(f"vehicles: {report.ended} after {report.sim_time_s:.1f} s sim; final {poses}")
+    return 0

@@ -90,13 +90,8 @@ class FleetLoop:
                 self.recorder.log_robot(i, t, s, self.footprint)
 
     def _forward_events(self) -> None:
-        events = self.station.events
-        for ev in events[self._events_seen:]:
-            if ev.kind.value in ("lost", "failsafe", "command_failed", "target_refused",
-                                 "stalled", "vehicle_text", "discovered", "done"):
-                who = "" if ev.robot is None else f"robot {ev.robot}: "
-                self.state.event(f"{who}{ev.kind.value}: {ev.text}", ev.level, self.recorder)
-        self._events_seen = len(events)
+        self._events_seen = forward_station_events(self.station, self._events_seen,
+                                                   self.state, self.recorder)
 
     def _phases(self) -> list[str]:
         return [t.phase.value for t in self.station.robots.values()]
@@ -148,6 +143,21 @@ class FleetLoop:
                     raise RuntimeError("planner left the whole fleet idle but is not done")
             else:
                 self._idle_since = None
+
+
+#: Station events worth a line in the summary and the recording's event log.
+FORWARDED_EVENTS = ("lost", "failsafe", "command_failed", "command_rejected", "target_refused",
+                    "stalled", "vehicle_text", "discovered", "done")
+
+
+def forward_station_events(station: Any, seen: int, state: RunState, recorder: Any) -> int:
+    """Copy the station's new notable events into the run's event list; return the count."""
+    events = station.events
+    for ev in events[seen:]:
+        if ev.kind.value in FORWARDED_EVENTS:
+            who = "" if ev.robot is None else f"robot {ev.robot}: "
+            state.event(f"{who}{ev.kind.value}: {ev.text}", ev.level, recorder)
+    return len(events)
 
 
 def link_statistics(link: Any, station: Any) -> dict[str, Any]:

@@ -7,6 +7,7 @@ the station knowing about recordings or metrics.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Collection
 from typing import Any
 
@@ -33,6 +34,8 @@ class ObservedPlanner:
         rec.vantages.append(tuple(float(v) for v in scan.pose))
         rec.steps = int(self.inner.steps.get(robot, len(rec.vantages)))
         t = float(scan.t_s)
+        if math.isinf(self.state.max_range_m):  # a station run learns the range from scans
+            self.state.max_range_m = float(scan.max_range_m)
         self.recorder.log_scan(robot, t, scan, vis)
         self.recorder.log_visibility(robot, rec.steps, t, vis)
         self.recorder.log_map(self.state.total_steps, t, self.inner.explored_map)

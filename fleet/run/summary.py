@@ -54,10 +54,14 @@ def _map_metrics(world: worlds.World, planner: Any) -> dict[str, Any]:
     return out
 
 
-def build_summary(config: RunConfig, world: worlds.World, state: RunState, *,
+def build_summary(config: RunConfig, world: worlds.World | None, state: RunState, *,
                   run_id: str, run_dir: str, wall_time_s: float, started_utc: str,
-                  files: dict[str, str]) -> dict[str, Any]:
-    """The summary as a JSON-ready dict; metrics that fail are reported, not raised."""
+                  files: dict[str, str], world_name: str | None = None) -> dict[str, Any]:
+    """The summary as a JSON-ready dict; metrics that fail are reported, not raised.
+
+    Without a ``world`` (a station run against unknown real vehicles) the ground-truth
+    metrics are null.
+    """
     summary: dict[str, Any] = {
         "schema": SUMMARY_SCHEMA,
         "version": fleet_version(),
@@ -65,7 +69,7 @@ def build_summary(config: RunConfig, world: worlds.World, state: RunState, *,
         "run_dir": run_dir,
         "started_utc": started_utc,
         "ended": state.ended,
-        "world": world.name,
+        "world": world.name if world is not None else (world_name or "unknown"),
         "seed": config.seed,
         "robots": len(state.robots),
         "mode": config.mode.value,
@@ -93,6 +97,11 @@ def build_summary(config: RunConfig, world: worlds.World, state: RunState, *,
         "events": state.events,
         "files": files,
     }
+    if world is None:
+        summary["coverage"] = {"boundary": None, "error": "no ground truth (no world given)"}
+        summary["map_error"] = {"mean_m": None, "p95_m": None, "max_m": None, "n_points": 0,
+                                "free_iou": None}
+        return summary
     try:
         vantages = state.vantage_xy()
         samples = metrics.boundary_samples(world)

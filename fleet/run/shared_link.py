@@ -1,0 +1,76 @@
+"""One real link shared by several vehicles, and pacing a loop to the wall clock.
+
+A telemetry radio or a UDP port carries the traffic of every vehicle behind it; each
+vehicle picks the messages addressed to it. :class:`SharedLink` reads the real link once
+per update and hands every vehicle's end a copy of what arrived.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+
+class SharedEnd:
+    """One vehicle's end of a :class:`SharedLink`."""
+
+    def __init__(self, hub: SharedLink) -> None:
+        self._hub = hub
+        self._buf: list[bytes] = []
+
+    def send(self, data: bytes) -> None:
+        self._hub.link.send(data)
+
+    def recv(self) -> bytes:
+        out, self._buf = b"".join(self._buf), []
+        return out
+
+
+class SharedLink:
+    """Fan the bytes of one link end out to many readers.
+
+    Parameters
+    ----------
+    link : Link
+        The real link end (``send``, ``recv``).
+    """
+
+    def __init__(self, link: Any) -> None:
+        self.link = link
+        self._ends: list[SharedEnd] = []
+
+    def end(self) -> SharedEnd:
+        e = SharedEnd(self)
+        self._ends.append(e)
+        return e
+
+    def pump(self) -> int:
+        """Read what arrived on the link and queue it for every end; return its size."""
+        data = self.link.recv()
+        if data:
+            for e in self._ends:
+                e._buf.append(data)
+        return len(data)
+
+
+class Pacer:
+    """Keep simulated time in step with the wall clock (times ``speed``).
+
+    The wall clock only decides *when* a step runs, never what it computes.
+    """
+
+    def __init__(self, speed: float = 1.0) -> None:
+        if not speed > 0:
+            raise ValueError(f"speed must be > 0, got {speed!r}")
+        self.speed = float(speed)
+        self._t0 = time.monotonic()
+
+    def wall_sim_time(self) -> float:
+        """Sim seconds the wall clock allows so far."""
+        return (time.monotonic() - self._t0) * self.speed
+
+    def wait_until(self, sim_t_s: float) -> None:
+        """Sleep until the wall clock reaches ``sim_t_s`` (scaled by ``speed``)."""
+        ahead = sim_t_s / self.speed - (time.monotonic() - self._t0)
+        if ahead > 0:
+            time.sleep(ahead)
