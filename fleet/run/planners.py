@@ -10,6 +10,11 @@ import worlds
 from fleet.config import PlannerKind, RunConfig
 
 
+#: Clearance beyond the footprint radius kept from seen boundaries by the baselines, metres
+#: (the horizon planner's own default margin).
+BUFFER_MARGIN_M = 0.05
+
+
 def planner_step_cap(config: RunConfig) -> int:
     """The planner's own cap, one above the run's, so that the run (not the planner) says
     ``step_cap`` when it is reached."""
@@ -40,11 +45,9 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
         return planning.HorizonPlanner(n_robots, cfg, rng)
     name = {PlannerKind.FRONTIER: "FrontierPlanner", PlannerKind.RANDOM: "RandomWalkPlanner"}
     cls = getattr(planning, name[config.planner], None)
-    if cls is None:
+    base_cfg = getattr(planning, "BaselineConfig", None)
+    if cls is None or base_cfg is None:
         raise ValueError(f"planner {config.planner.value!r} is not available in this version")
-    cfg_cls = getattr(planning, name[config.planner].replace("Planner", "Config"))
-    kwargs: dict[str, Any] = {"bounds": bounds, "mode": mode, "step_cap": cap}
-    fields = getattr(cfg_cls, "__dataclass_fields__", {})
-    if "footprint_radius_m" in fields:
-        kwargs["footprint_radius_m"] = footprint_radius_m
-    return cls(n_robots, cfg_cls(**{k: v for k, v in kwargs.items() if k in fields}), rng)
+    cfg = base_cfg(bounds=bounds, mode=mode, step_cap=cap,
+                   buffer_m=footprint_radius_m + BUFFER_MARGIN_M)
+    return cls(n_robots, cfg, rng)
