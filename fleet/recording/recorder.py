@@ -48,6 +48,8 @@ PATH_Z_M = 0.03
 TRAIL_SPACING_M = 0.02
 #: Slack of the rate limits, seconds (sim times are sums of float ticks).
 _EPS_S = 1e-9
+#: Longest wait for sinks on close, seconds (a live viewer that is gone cannot block).
+FLUSH_TIMEOUT_S = 5.0
 
 _LEVELS = {
     "TRACE": rr.TextLogLevel.TRACE,
@@ -489,7 +491,10 @@ class Recorder:
                     self._log_trail(robot, track, track.latest[0])
         finally:
             self._closed = True
-            self._rec.flush()
+            try:
+                self._rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+            except RuntimeError as exc:  # an unreachable viewer must not hold the run
+                log.warning("recording: a live viewer did not take the data: %s", exc)
             self._rec.disconnect()
             log.debug("recording closed: %s (%d rows)", self.path, self.rows_logged)
 
