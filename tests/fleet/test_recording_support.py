@@ -1,18 +1,19 @@
 """Small stand-ins and a scripted run for the recording tests (no tests in here).
 
-The world, the scans and their visibility are the real types; decisions and the map are
-minimal objects with the attributes the recorder reads.
+Everything handed to the recorder is of the real types: World, Scan, Visibility,
+Decision, ExploredMap; only the robot state is a small stand-in with x, y, yaw.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
 
-from perception import Horizon, Scan, Visibility, visibility
+from perception import Scan, visibility
+from planning import Decision, DecisionKind, ExploredMap
 from worlds.model import Obstacle, ObstacleKind, Pose2, World
 
 
@@ -24,54 +25,6 @@ def small_world() -> World:
         name="small", domain=(-2.0, -2.0, 2.0, 2.0), obstacles=(box, hole),
         starts=(Pose2(-1.5, -1.5, 0.0), Pose2(1.5, -1.5, math.pi / 2)), target=(1.5, 1.5),
     )
-
-
-@dataclass(frozen=True, eq=False)
-class FakeDecision:
-    robot: int
-    target: np.ndarray
-    waypoints: np.ndarray
-    kind: str
-    reason: str
-    edge: Horizon | None = None
-    step: int = 0
-
-
-@dataclass(eq=False)
-class FakeMap:
-    """A grid over ``bounds``; ``add`` marks cells within the visible radius as free."""
-
-    bounds: tuple[float, float, float, float]
-    resolution_m: float
-    free_mask: np.ndarray = field(init=False)
-    occupied_mask: np.ndarray = field(init=False)
-
-    def __post_init__(self) -> None:
-        xmin, ymin, xmax, ymax = self.bounds
-        nx = int(round((xmax - xmin) / self.resolution_m))
-        ny = int(round((ymax - ymin) / self.resolution_m))
-        self.free_mask = np.zeros((ny, nx), bool)
-        self.occupied_mask = np.zeros((ny, nx), bool)
-
-    def centres(self) -> tuple[np.ndarray, np.ndarray]:
-        xmin, ymin, _, _ = self.bounds
-        ny, nx = self.free_mask.shape
-        xs = xmin + (np.arange(nx) + 0.5) * self.resolution_m
-        ys = ymin + (np.arange(ny) + 0.5) * self.resolution_m
-        return np.meshgrid(xs, ys)
-
-    def add(self, vis: Visibility) -> None:
-        gx, gy = self.centres()
-        d = np.hypot(gx - vis.origin[0], gy - vis.origin[1])
-        self.free_mask |= d < 0.6
-        self.occupied_mask |= np.abs(d - 0.6) < self.resolution_m / 2
-
-    def is_seen(self, points: np.ndarray) -> np.ndarray:
-        xmin, ymin, _, _ = self.bounds
-        pts = np.asarray(points, float).reshape(-1, 2)
-        j = np.clip(((pts[:, 0] - xmin) / self.resolution_m).astype(int), 0, self.free_mask.shape[1] - 1)
-        i = np.clip(((pts[:, 1] - ymin) / self.resolution_m).astype(int), 0, self.free_mask.shape[0] - 1)
-        return self.free_mask[i, j] | self.occupied_mask[i, j]
 
 
 @dataclass(frozen=True)
@@ -99,7 +52,7 @@ def scripted_run(recorder, *, n_steps: int = 4, ticks_per_step: int = 30, dt_s: 
     """
     rng = np.random.default_rng(seed)
     world = small_world()
-    explored = FakeMap(world.domain, 0.05)
+    explored = ExploredMap(world.domain, 0.05)
     poses = {r: np.array([p.x, p.y, p.yaw]) for r, p in enumerate(world.starts)}
     t = 0.0
     logged_steps = {0: 0, 1: 0}
@@ -123,7 +76,7 @@ def scripted_run(recorder, *, n_steps: int = 4, ticks_per_step: int = 30, dt_s: 
             recorder.log_visibility(r, step, t, vis)
             logged_steps[r] += 1
             target = pose[:2] + np.array([0.3, 0.3])
-            decision = FakeDecision(r, target, np.array([pose[:2] + 0.15, target]), "approach",
+            decision = Decision(r, target, np.array([pose[:2] + 0.15, target]), DecisionKind.APPROACH,
                                     f"nearest open horizon of robot {r}",
                                     vis.horizons[step % len(vis.horizons)], step)
             recorder.log_decision(r, step, t, decision)
