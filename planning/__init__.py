@@ -3,14 +3,20 @@
 Pure: it sees only scans, visibility and poses, never ground truth.
 """
 
+from planning.baseline_config import BaselineConfig
 from planning.config import HorizonConfig
 from planning.drive import DriveResult, drive
 from planning.explored_map import ExploredMap
+from planning.frontier import FrontierPlanner
 from planning.horizon_planner import HorizonPlanner
 from planning.protocol import Planner
+from planning.random_walk import RandomWalkPlanner
 from planning.types import Decision, DecisionKind, EdgePolicy, Mode
 
 __all__ = [
+    "BaselineConfig",
+    "FrontierPlanner",
+    "RandomWalkPlanner",
     "Decision",
     "DecisionKind",
     "DriveResult",

@@ -59,6 +59,12 @@ class HorizonConfig:
     flat_shift_m : float or None
         For ``kappa = 0`` the paper shifts ``x_k`` "by a small amount to see the next edge":
         this amount, metres (default ``lambda``).
+    flat_radius_m : float or None
+        Radius of curvature assumed for the overshoot past a horizon whose measured
+        curvature is 0 (a polygon corner), metres (default ``3 lambda``; ``inf`` gives the
+        paper's literal ``r2 = rho(Theta) - r1``).
+    max_approaches : int
+        How often the same horizon may be gone past (see ``edge_book``).
     probe_m : float or None
         Radius around a horizon's occluding point searched for reconstructed surface hidden
         from the vantage point it was found from, metres (default ``max(2 resolution,
@@ -92,8 +98,10 @@ class HorizonConfig:
     half_step_only_when_approaching: bool = True
     half_step_min_m: float | None = None
     step_cap: int = 200
-    kappa_min: float = 1e-3
+    kappa_min: float = 0.05
     flat_shift_m: float | None = None
+    flat_radius_m: float | None = None
+    max_approaches: int = 2
     probe_m: float | None = None
     shadow_tol_m: float = 0.02
     merge_m: float | None = None
@@ -118,6 +126,10 @@ class HorizonConfig:
             object.__setattr__(self, "mode", Mode(self.mode))
         if self.step_cap < 1:
             raise ValueError(f"HorizonConfig.step_cap must be >= 1, got {self.step_cap}")
+        if self.flat_radius_m is not None and not (self.flat_radius_m > 0):
+            raise ValueError(f"HorizonConfig.flat_radius_m must be > 0, got {self.flat_radius_m!r}")
+        if self.max_approaches < 1:
+            raise ValueError(f"HorizonConfig.max_approaches must be >= 1, got {self.max_approaches}")
         if self.max_orthogonal_moves < 0:
             raise ValueError(f"HorizonConfig.max_orthogonal_moves must be >= 0, got {self.max_orthogonal_moves}")
         _positive("HorizonConfig.shadow_tol_m", self.shadow_tol_m, allow_none=False)
@@ -140,6 +152,10 @@ class HorizonConfig:
     @property
     def flat_shift(self) -> float:
         return self.lam if self.flat_shift_m is None else float(self.flat_shift_m)
+
+    @property
+    def flat_radius(self) -> float:
+        return 3.0 * self.lam if self.flat_radius_m is None else float(self.flat_radius_m)
 
     @property
     def probe(self) -> float:

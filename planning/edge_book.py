@@ -1,23 +1,26 @@
 """The list ``L`` of unexplored horizons (Algorithm 1 steps 2, 10, 11, 24; Algorithm 2 step 6).
 
-When is a horizon "seen"? A horizon found from vantage ``x`` hides the surface that goes on
-behind its occluding point ``near``. We call it seen (explored) once some vantage point, of
-any observer, has reconstructed boundary points within ``probe_m`` of ``near`` that lie on
-the hidden side of it (beyond ``near`` along the grazing ray, on the occluder's side; see
-:func:`hidden_side_seen`), or once a free-space probe on the grazing ray just behind
-``near`` (:func:`probe_point`) is visible from another vantage point or lies outside the
-arena (a wall of the arena seen edge-on hides nothing). That is the paper's "remove those edges
+When is a horizon "seen"? A horizon found from vantage ``x`` hides two pieces of surface:
+the occluder's own surface going on behind its occluding point ``near``, and the shadow it
+casts on the far surface next to the far point (the *cast horizon*). We call it seen
+(explored) once some vantage point, of any observer, has reconstructed boundary points
+within ``probe_m`` of ``near`` and within ``probe_m`` of ``far`` that lie hidden from ``x``
+(see :func:`hidden_side_seen`). The near side counts as seen when a probe on the grazing ray
+just behind ``near`` (:func:`probe_point`) lies outside the arena (a wall of the arena seen
+edge-on hides nothing), the far side when there is no far point or it lies outside. That is the paper's "remove those edges
 from L that are currently visible" and, for several observers, "exclude those theta_{j,k}
 for which Xi >= 0", asked of the hidden surface next to the horizon rather than of a single
-point far out: a probe far along the tangent ray of a disc is visible from the front of the
-disc while the surface right behind the horizon is not, so the probe stays within a few
-bins of arc of ``near``.
+point: a free-space probe behind a horizon can be visible from far away while the surface
+right behind the horizon is not (a probe on the tangent ray of a disc is seen from the front
+of the disc), or lie inside the occluder and never be seen at all.
 
 Two detections are the same horizon when their occluding points lie within ``merge_m`` and
 they occlude on the same side; the newer detection replaces the older one (its vantage
 point is the more recent). A horizon that an observer has already gone past (its Algorithm 1
-step is done) is *closed*: later detections of the same horizon are not listed again, which
-bounds the work on horizons whose hidden side can never be reached.
+step is done) is *closed*. The corner of a polygon stays the same point from every vantage
+point, so a closed horizon may be listed again when seen anew, but only up to
+``max_approaches`` times in all: that bounds the work on horizons whose hidden side cannot
+be reached.
 """
 
 from __future__ import annotations
@@ -54,6 +57,9 @@ class OpenEdge:
         The occluding point the hidden surface is searched around.
     claimed_by : int or None
         The robot currently working on it.
+    near_seen, far_seen : bool
+        Whether the hidden surface behind the occluding point, and the cast shadow next to
+        the far point, have been seen (the horizon is explored when both have).
     """
 
     id: int
@@ -62,6 +68,8 @@ class OpenEdge:
     robot: int
     probe: np.ndarray
     claimed_by: int | None = None
+    near_seen: bool = False
+    far_seen: bool = False
 
     @property
     def vantage(self) -> np.ndarray:
@@ -133,36 +141,48 @@ def probe_point(vis: Visibility, horizon: Horizon, tol_m: float) -> np.ndarray:
     return near + a * ray / rng
 
 
-def hidden_side_seen(vis: Visibility, horizon: Horizon, points: np.ndarray, radius_m: float,
-                     tol_m: float) -> bool:
-    """Whether some of ``points`` lie on the hidden side of ``horizon`` close to it.
+def _angle_between(a: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """``(k,)`` bool: angles ``a`` lie on the short arc from ``lo`` to ``hi`` (either order)."""
+    span = (hi - lo + math.pi) % (2 * math.pi) - math.pi
+    rel = (a - lo + math.pi) % (2 * math.pi) - math.pi
+    return (rel * np.sign(span) >= 0) & (np.abs(rel) <= abs(span))
 
-    With ``t`` the unit ray from the vantage point through the occluding point ``near`` and
-    ``n`` the unit normal towards the occluding side, a point ``q`` counts when
-    ``|q - near| <= radius_m``, ``(q - near) . t >= a_min`` and ``(q - near) . n >= -tol_m``,
-    where ``a_min`` is one bin of arc at ``|near - origin|`` plus ``tol_m``: it lies beyond the
-    horizon along the grazing ray, on the occluder's side of it -- where the surface goes on
-    out of sight. The test is geometric rather than ``Xi < 0`` because the hidden surface of a
-    smooth occluder crowds into the one bin next to the jump, where binned ``rho`` cannot
-    tell it from the far side.
+
+def hidden_side_seen(vis: Visibility, horizon: Horizon, points: np.ndarray, radius_m: float,
+                     tol_m: float, centre: np.ndarray | None = None) -> bool:
+    """Whether some of ``points`` (seen from elsewhere) lie hidden behind ``horizon``.
+
+    A point ``q`` within ``radius_m`` of ``centre`` (default the occluding point ``near``;
+    the far point for the cast shadow) counts when either
+
+    * ``Xi(q) < -tol_m`` for the visibility the horizon was found in (plainly in its
+      shadow), or
+    * its bearing lies in the gap between the bearings of ``near`` and of the far point
+      (or of the neighbouring bin when the edge opens onto no return) and it is farther than
+      ``|near - origin| + tol_m``: behind the occluding point, in the bin where binned
+      ``rho`` cannot resolve the jump. The hidden surface of a smooth occluder seen from
+      afar crowds into exactly that gap.
     """
     if points.shape[0] == 0:
         return False
     origin = np.asarray(vis.origin, dtype=float)
     near = np.asarray(horizon.near, dtype=float)
-    d = points - near
-    close = np.hypot(d[:, 0], d[:, 1]) <= radius_m
-    if not close.any():
+    c = near if centre is None else np.asarray(centre, dtype=float)
+    close = points[np.hypot(*(points - c).T) <= radius_m]
+    if close.shape[0] == 0:
         return False
-    ray = near - origin
-    rng = float(np.hypot(*ray))
-    if rng < 1e-12:
-        return False
-    t = ray / rng
-    n = np.array([-t[1], t[0]]) * int(horizon.side)
-    a_min = rng * float(vis.bin_width_rad) + tol_m
-    d = d[close]
-    return bool(np.any((d @ t >= a_min) & (d @ n >= -tol_m)))
+    if np.any(np.asarray(vis.xi(close), dtype=float) < -tol_m):
+        return True
+    a_near = math.atan2(near[1] - origin[1], near[0] - origin[0])
+    if horizon.far is not None:
+        far = np.asarray(horizon.far, dtype=float)
+        a_far = math.atan2(far[1] - origin[1], far[0] - origin[0])
+    else:
+        a_far = a_near - int(horizon.side) * float(vis.bin_width_rad)
+    d = close - origin
+    bearing = np.arctan2(d[:, 1], d[:, 0])
+    behind = np.hypot(d[:, 0], d[:, 1]) > float(np.hypot(*(near - origin))) + tol_m
+    return bool(np.any(behind & _angle_between(bearing, a_near, a_far)))
 
 
 @dataclass
@@ -179,6 +199,9 @@ class EdgeBook:
         How far inside the shadow (``-Xi``) a boundary point must lie to count, metres.
     grazing_tol_m : float
         Straightness tolerance of :func:`is_grazing`, metres.
+    max_approaches : int
+        How many times the same horizon (same place, same side) may be gone past before
+        further detections of it are ignored.
     """
 
     emap: ExploredMap
@@ -186,41 +209,53 @@ class EdgeBook:
     merge_m: float
     shadow_tol_m: float
     grazing_tol_m: float = 0.02
+    max_approaches: int = 2
     open: dict[int, OpenEdge] = field(default_factory=dict)
     closed_near: list[tuple[np.ndarray, int]] = field(default_factory=list)
+    closed_count: int = 0
     _next_id: int = 0
 
-    def _hidden_surface_seen(
-        self, vis: Visibility, horizon: Horizon, points: np.ndarray, probe_seen: Callable[[np.ndarray], bool]
-    ) -> bool:
+    def _sides_seen(self, vis: Visibility, horizon: Horizon, near_pts: np.ndarray,
+                    far_pts: np.ndarray) -> tuple[bool, bool]:
+        """``(near side seen, cast shadow seen)`` given candidate points around each."""
         near = np.asarray(horizon.near, dtype=float)
         probe = probe_point(vis, horizon, self.shadow_tol_m)
         if not bool(self.emap.in_bounds(np.array([near, probe])).all()):
-            return True
-        if hidden_side_seen(vis, horizon, points, self.probe_m, self.shadow_tol_m):
-            return True
-        return probe_seen(probe)
+            near_ok = True
+        else:
+            near_ok = hidden_side_seen(vis, horizon, near_pts, self.probe_m, self.shadow_tol_m)
+        if horizon.far is None or not bool(self.emap.in_bounds(np.asarray(horizon.far)[None, :])[0]):
+            far_ok = True
+        else:
+            far_ok = hidden_side_seen(vis, horizon, far_pts, self.probe_m, self.shadow_tol_m,
+                                      centre=np.asarray(horizon.far, dtype=float))
+        return near_ok, far_ok
 
     def prune(self, vis: Visibility) -> list[OpenEdge]:
-        """Drop the listed horizons whose hidden side ``vis`` shows; returns them."""
+        """Drop the listed horizons whose hidden sides are now seen; returns them."""
         if not self.open:
             return []
         pts = np.asarray(vis.originators, dtype=float)
         pts = pts[np.all(np.isfinite(pts), axis=1)]
-
-        def seen_by_new(p: np.ndarray) -> bool:
-            return bool(np.asarray(vis.xi(p[None, :]), dtype=float)[0] >= 0.0)
-
-        gone = [e for e in self.open.values()
-                if e.vis is not vis and self._hidden_surface_seen(e.vis, e.horizon, pts, seen_by_new)]
+        gone = []
+        for e in self.open.values():
+            if e.vis is vis:
+                continue
+            n_ok, f_ok = self._sides_seen(e.vis, e.horizon, pts, pts)
+            e.near_seen |= n_ok
+            e.far_seen |= f_ok
+            if e.near_seen and e.far_seen:
+                gone.append(e)
         for e in gone:
             del self.open[e.id]
         return gone
 
     def _is_closed(self, near: np.ndarray, side: int) -> bool:
-        return any(
-            s == side and float(np.hypot(*(near - p))) < self.merge_m for p, s in self.closed_near
+        """Whether the horizon has been gone past ``max_approaches`` times already."""
+        count = sum(
+            1 for p, s in self.closed_near if s == side and float(np.hypot(*(near - p))) < self.merge_m
         )
+        return count >= self.max_approaches
 
     def _match_open(self, near: np.ndarray, side: int) -> OpenEdge | None:
         best, best_d = None, self.merge_m
@@ -242,25 +277,25 @@ class EdgeBook:
         if not horizons:
             return shown
         own = len(self.emap.visibilities) - 1
-
-        def seen_by_others(p: np.ndarray) -> bool:
-            return bool(self.emap.xi(p[None, :], exclude=own)[0] >= 0.0)
-
         for h in horizons:
             near = np.asarray(h.near, dtype=float)
             side = int(h.side)
-            around = self.emap.boundary_near(near, self.probe_m, exclude=own)
-            if self._hidden_surface_seen(vis, h, around, seen_by_others) or self._is_closed(near, side):
+            if self._is_closed(near, side) or is_grazing(vis, h, tol_m=self.grazing_tol_m):
                 continue
-            if is_grazing(vis, h, tol_m=self.grazing_tol_m):
+            around_near = self.emap.boundary_near(near, self.probe_m, exclude=own)
+            around_far = (self.emap.boundary_near(np.asarray(h.far), self.probe_m, exclude=own)
+                          if h.far is not None else np.zeros((0, 2)))
+            n_ok, f_ok = self._sides_seen(vis, h, around_near, around_far)
+            if n_ok and f_ok:
                 continue
             match = self._match_open(near, side)
             if match is not None:
                 match.horizon, match.vis, match.probe, match.robot = h, vis, near.copy(), robot
+                match.near_seen, match.far_seen = n_ok, f_ok
                 if match not in shown:
                     shown.append(match)
                 continue
-            edge = OpenEdge(self._next_id, h, vis, robot, near.copy())
+            edge = OpenEdge(self._next_id, h, vis, robot, near.copy(), near_seen=n_ok, far_seen=f_ok)
             self._next_id += 1
             self.open[edge.id] = edge
             shown.append(edge)
@@ -270,6 +305,7 @@ class EdgeBook:
         """Mark a horizon as gone past: drop it and never list it again."""
         self.open.pop(edge.id, None)
         self.closed_near.append((edge.near.copy(), int(edge.horizon.side)))
+        self.closed_count += 1
 
     def release(self, robot: int) -> None:
         """Free every claim held by ``robot``."""

@@ -204,8 +204,24 @@ class ExploredMap:
         return out
 
     def is_seen(self, points: np.ndarray, *, tol_m: float = 0.0, exclude: int | None = None) -> np.ndarray:
-        """``(k,)`` bool: ``Xi_j(p) >= -tol_m`` for some vantage point ``j``."""
-        return self.xi(points, exclude=exclude) >= -tol_m
+        """``(k,)`` bool: ``Xi_j(p) >= -tol_m`` for some vantage point ``j``.
+
+        Exact; asks the most recent visibility functions first and stops as soon as every
+        point is seen.
+        """
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        seen = np.zeros(pts.shape[0], dtype=bool)
+        pending = np.arange(pts.shape[0])
+        for index in range(len(self._visibilities) - 1, -1, -1):
+            if index == exclude:
+                continue
+            xi = np.asarray(self._visibilities[index].xi(pts[pending]), dtype=float)
+            hit = xi >= -tol_m
+            seen[pending[hit]] = True
+            pending = pending[~hit]
+            if pending.size == 0:
+                break
+        return seen
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """``(k,)`` distance from each point to the nearest reconstructed boundary point, m.

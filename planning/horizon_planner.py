@@ -86,7 +86,8 @@ class HorizonPlanner(FleetPlanner):
         )
         self.config = config
         self.rng = rng
-        self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m)
+        self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,
+                             max_approaches=config.max_approaches)
         self._work = [_Work() for _ in range(n_robots)]
         self._min_step = max(config.resolution_m, 0.25 * config.lam)
         self._delta_step = math.radians(3.0)
@@ -201,7 +202,7 @@ class HorizonPlanner(FleetPlanner):
                                flat_shift_m=cfg.flat_shift, delta=float(delta))
             g = StepGeometry(pos.copy(), g.theta_e, g.direction, g.delta, g.rho_e, g.rho_dir,
                              g.kappa, g.r1)
-            planned = g.r1 + overshoot_length(g.rho_dir, g.r1, g.kappa, cfg.kappa_min)
+            planned = g.r1 + overshoot_length(g.rho_dir, g.r1, g.kappa, cfg.kappa_min, cfg.flat_radius)
             free = longest_safe_move(self._map, pos, g.unit, planned, cfg.lam)
             if best is None or free > best[1] + 1e-9:
                 best = (g, free)
@@ -233,7 +234,7 @@ class HorizonPlanner(FleetPlanner):
                 )
                 return Decision(r, target, target[None, :], DecisionKind.HALF_STEP, reason,
                                 edge.horizon, self._steps[r])
-        r2 = overshoot_length(geom.rho_dir, geom.r1, geom.kappa, cfg.kappa_min)
+        r2 = overshoot_length(geom.rho_dir, geom.r1, geom.kappa, cfg.kappa_min, cfg.flat_radius)
         planned = geom.r1 + r2
         length = self._trim(r, pos, unit, planned)
         self.book.close(edge)
@@ -266,7 +267,7 @@ class HorizonPlanner(FleetPlanner):
         if edge.vis is vis and vis is not None:  # detected again from x_{k+1/2}
             kappa_e = abs(float(edge.horizon.curvature))
             src = "re-measured at x_{k+1/2}"
-        r2 = overshoot_length(geom.rho_dir, max(done_r1, 0.0), kappa_e, cfg.kappa_min)
+        r2 = overshoot_length(geom.rho_dir, max(done_r1, 0.0), kappa_e, cfg.kappa_min, cfg.flat_radius)
         length = self._trim(r, pos, geom.unit, r2)
         self.book.close(edge)
         if length <= 0:

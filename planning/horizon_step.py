@@ -18,7 +18,10 @@ Choices where the paper is silent, and why:
   the equilateral triangle around a disc of radius ``1/kappa``, Claim C.2), whatever the
   sign convention of the curvature.
 * ``kappa = 0`` (``|kappa| < kappa_min``): the paper shifts ``x_k`` "by a small amount to see
-  the next edge"; ``r1 = flat_shift_m`` and ``2 tan(pi/3)/kappa = inf``.
+  the next edge"; ``r1 = flat_shift_m``. For the overshoot the literal
+  ``2 tan(pi/3)/kappa = inf`` would run every step past a polygon corner (whose curvature is
+  all in the corner, and reads 0 on the faces) to the far wall; the planner passes a
+  finite ``flat_radius_m`` instead, the radius a corner is treated as having.
 * ``kappa_e`` is the curvature of the same horizon as seen again from ``x_{k+1/2}`` when it
   is detected there, else ``kappa``.
 
@@ -82,10 +85,17 @@ def min_delta(rho_e: float, lam: float) -> float:
     return math.asin(min(1.0, lam / max(rho_e, 1e-12)))
 
 
-def overshoot_length(rho_dir: float, r1: float, kappa_e: float, kappa_min: float) -> float:
-    """``r2 = min(rho(Theta) - r1, 2 tan(pi/3) / kappa_e)``, metres (step 25)."""
+def overshoot_length(
+    rho_dir: float, r1: float, kappa_e: float, kappa_min: float, flat_radius_m: float = math.inf
+) -> float:
+    """``r2 = min(rho(Theta) - r1, 2 tan(pi/3) / kappa_e)``, metres (step 25).
+
+    For ``kappa_e = 0`` the curvature radius is taken as ``flat_radius_m`` (``inf``: the
+    paper's literal ``r2 = rho(Theta) - r1``).
+    """
     k = abs(float(kappa_e))
-    cap = math.inf if (not math.isfinite(k) or k < kappa_min) else 2.0 * TAN_PI_3 / k
+    flat = not math.isfinite(k) or k < kappa_min
+    cap = 2.0 * TAN_PI_3 * flat_radius_m if flat else 2.0 * TAN_PI_3 / k
     return max(0.0, min(rho_dir - r1, cap))
 
 

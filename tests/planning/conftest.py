@@ -125,3 +125,42 @@ def regular_polygon(cx: float, cy: float, r: float, k: int, phase: float = 0.0) 
 @pytest.fixture
 def circle_scene() -> Scene:
     return Scene(discs=[(0.0, 0.0, 0.5)])
+
+
+def random_convex_scene(rng: np.random.Generator, count: int = 4, *, domain=(-2.0, -2.0, 2.0, 2.0),
+                        r_range=(0.15, 0.45), gap: float = 0.45, polygons: bool = True) -> Scene:
+    """Disjoint discs (and convex polygons if ``polygons``), ``gap`` apart and from the walls."""
+    xmin, ymin, xmax, ymax = domain
+    placed: list[tuple[float, float, float]] = []
+    scene = Scene(domain=domain)
+    tries = 0
+    while len(placed) < count and tries < 2000:
+        tries += 1
+        r = float(rng.uniform(*r_range))
+        cx = float(rng.uniform(xmin + r + gap, xmax - r - gap))
+        cy = float(rng.uniform(ymin + r + gap, ymax - r - gap))
+        if any(math.hypot(cx - x, cy - y) < r + q + gap for x, y, q in placed):
+            continue
+        placed.append((cx, cy, r))
+        kind = int(rng.integers(3))
+        if kind == 0 or not polygons:
+            scene.discs.append((cx, cy, r))
+        else:
+            k = int(rng.integers(3, 7))
+            scene.polygons.append(regular_polygon(cx, cy, r, k, float(rng.uniform(0, 2 * math.pi))))
+    return scene
+
+
+def free_start(scene: Scene, rng: np.random.Generator, clearance: float) -> np.ndarray:
+    xmin, ymin, xmax, ymax = scene.domain
+    for _ in range(1000):
+        p = rng.uniform([xmin + clearance, ymin + clearance], [xmax - clearance, ymax - clearance])
+        if not scene.inside(p)[0] and scene.distance(p)[0] > clearance:
+            return np.array([p[0], p[1], float(rng.uniform(-math.pi, math.pi))])
+    raise RuntimeError("no free start found")
+
+
+def coverage(scene: Scene, emap, tol: float = 0.02, spacing: float = 0.02) -> float:
+    """Fraction of boundary samples with ``Xi >= -tol`` for some vantage point."""
+    pts = np.concatenate(scene.boundary_samples(spacing))
+    return float(np.mean(emap.xi(pts) >= -tol))

@@ -1,0 +1,82 @@
+"""Configuration of the baseline planners (random walk, frontier exploration)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from planning.config import _positive
+from planning.explored_map import Bounds, check_bounds
+from planning.types import Mode
+
+
+@dataclass(frozen=True)
+class BaselineConfig:
+    """Parameters shared by :class:`RandomWalkPlanner` and :class:`FrontierPlanner`.
+
+    Attributes
+    ----------
+    bounds : (xmin, ymin, xmax, ymax), metres
+    resolution_m : float
+        Explored-map cell size, metres.
+    buffer_m : float
+        ``lambda``: least distance of a vantage point (and of every move) to a seen boundary.
+    step_cap : int
+        Most vantage points per robot; 400 for the random walk as in Fig. 5.
+    mode : Mode
+        Turns for several robots.
+    min_cluster_cells : int
+        Frontier clusters smaller than this are ignored (Yamauchi's size threshold).
+    frontier_reach_m : float or None
+        A frontier cluster is reached at any traversable cell within this distance of one of
+        its cells, metres (default ``2 lambda + resolution``).
+    samples : int
+        Candidate points drawn per random-walk decision before giving up.
+    probe_m, shadow_tol_m, merge_m : as in ``HorizonConfig``
+        Used to tell when no unexplored horizon is left (the random walk's stopping rule).
+    visibility : perception.VisibilityConfig or None
+    """
+
+    bounds: Bounds
+    resolution_m: float = 0.05
+    buffer_m: float = 0.2
+    step_cap: int = 400
+    mode: Mode = Mode.CONCURRENT
+    min_cluster_cells: int = 3
+    frontier_reach_m: float | None = None
+    samples: int = 512
+    probe_m: float | None = None
+    shadow_tol_m: float = 0.02
+    merge_m: float | None = None
+    visibility: Any = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "bounds", check_bounds(self.bounds, "BaselineConfig.bounds"))
+        _positive("BaselineConfig.resolution_m", self.resolution_m, allow_none=False)
+        _positive("BaselineConfig.buffer_m", self.buffer_m, allow_none=False)
+        _positive("BaselineConfig.frontier_reach_m", self.frontier_reach_m)
+        _positive("BaselineConfig.probe_m", self.probe_m)
+        _positive("BaselineConfig.merge_m", self.merge_m)
+        _positive("BaselineConfig.shadow_tol_m", self.shadow_tol_m, allow_none=False)
+        if self.step_cap < 1:
+            raise ValueError(f"BaselineConfig.step_cap must be >= 1, got {self.step_cap}")
+        if self.min_cluster_cells < 1:
+            raise ValueError(f"BaselineConfig.min_cluster_cells must be >= 1, got {self.min_cluster_cells}")
+        if self.samples < 1:
+            raise ValueError(f"BaselineConfig.samples must be >= 1, got {self.samples}")
+        if not isinstance(self.mode, Mode):
+            object.__setattr__(self, "mode", Mode(self.mode))
+
+    @property
+    def reach(self) -> float:
+        if self.frontier_reach_m is not None:
+            return float(self.frontier_reach_m)
+        return 2.0 * self.buffer_m + self.resolution_m
+
+    @property
+    def probe(self) -> float:
+        return float(self.probe_m) if self.probe_m is not None else max(2 * self.resolution_m, self.buffer_m)
+
+    @property
+    def merge(self) -> float:
+        return float(self.merge_m) if self.merge_m is not None else max(2 * self.resolution_m, 0.5 * self.buffer_m)
