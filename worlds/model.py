@@ -101,6 +101,9 @@ class World:
         Whether the file asked for its obstacles to be pairwise disjoint.
     source : Path or None
         The file it was loaded from.
+    robot_radius_m : float
+        Footprint radius, metres, that the starts were checked against: each start keeps
+        this far from every obstacle and wall, and twice this from every other start.
     """
 
     name: str
@@ -112,6 +115,8 @@ class World:
     note: str = ""
     disjoint: bool = False
     source: Path | None = None
+    robot_radius_m: float = 0.2
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
     _union: BaseGeometry | None = field(default=None, repr=False, compare=False)
 
     @property
