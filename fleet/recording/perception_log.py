@@ -17,7 +17,7 @@ from fleet.recording import entities as ent
 #: Drawing height of the visibility polygon and horizon markers, metres.
 OVERLAY_Z_M = 0.02
 #: ENO samples per bin in the ``rho/eno`` curve.
-ENO_SAMPLES_PER_BIN = 4
+ENO_SAMPLES_PER_BIN = 2
 #: How far behind a horizon's occluding point the "explored" probe looks, in bin widths
 #: of arc at the occluding range (at least 2 cm).
 PROBE_BINS = 2.0

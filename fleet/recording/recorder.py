@@ -44,8 +44,10 @@ APPLICATION_ID = "horizon-fleet"
 LIDAR_Z_M = 0.10
 #: Drawing heights of planar overlays, metres (so they do not z-fight the map).
 PATH_Z_M = 0.03
-#: A trail point is kept when the robot moved at least this far, metres.
+#: A trail point is kept when the robot moved at least this far, metres (at first; the
+#: spacing doubles whenever the trail would exceed ``TRAIL_MAX_POINTS``).
 TRAIL_SPACING_M = 0.02
+TRAIL_MAX_POINTS = 400
 #: Slack of the rate limits, seconds (sim times are sums of float ticks).
 _EPS_S = 1e-9
 #: Longest wait for sinks on close, seconds (a live viewer that is gone cannot block).
@@ -78,6 +80,7 @@ class _RobotTrack:
     latest: tuple[float, float, float, float] | None = None
     trail: list[tuple[float, float]] = field(default_factory=list)
     trail_logged: int = 0
+    trail_spacing: float = TRAIL_SPACING_M
     has_body: bool = False
 
 
@@ -162,7 +165,7 @@ class Recorder:
         robot_ids: Sequence[int] | None = None,
         scan_rate_hz: float = 2.0,
         pose_rate_hz: float = 10.0,
-        trail_period_s: float = 1.0,
+        trail_period_s: float = 2.0,
         recording_id: str | None = None,
     ) -> None:
         if isinstance(lidar_decimation, bool) or int(lidar_decimation) != lidar_decimation \
@@ -285,8 +288,13 @@ class Recorder:
             track.has_body = True
         track.latest = (t, x, y, yaw)
         if not track.trail or math.hypot(x - track.trail[-1][0], y - track.trail[-1][1]) \
-                >= TRAIL_SPACING_M:
+                >= track.trail_spacing:
             track.trail.append((x, y))
+            if len(track.trail) > TRAIL_MAX_POINTS:
+                # Keep the line's size bounded: every other point, twice the spacing.
+                track.trail = track.trail[:-1:2] + track.trail[-1:]
+                track.trail_spacing *= 2.0
+                track.trail_logged = 0
         if t - track.last_pose_t >= self._pose_period - _EPS_S:
             self._log_pose(robot, track, t, x, y, yaw)
         else:
@@ -308,7 +316,10 @@ class Recorder:
             return
         if step is None and len(track.trail) == track.trail_logged:
             return
-        pts = np.column_stack((np.asarray(track.trail), np.full(len(track.trail), PATH_Z_M)))
+        xy = list(track.trail)
+        if track.latest is not None and tuple(track.latest[1:3]) != xy[-1]:
+            xy.append(tuple(track.latest[1:3]))  # the line always ends where the robot is
+        pts = np.column_stack((np.asarray(xy), np.full(len(xy), PATH_Z_M)))
         self._at(t, step)
         self._log(ent.robot_trail(robot),
                   rr.LineStrips3D([pts], colors=[colors.robot_color(robot)], radii=0.006))
@@ -477,6 +488,19 @@ class Recorder:
         self._at(_check_time(t_s), step)
         self._log(ent.EVENTS, rr.TextLog(str(text), level=_LEVELS[key]))
 
+    def log_station_event(self, event: Any) -> None:
+        """Log a :class:`fleet.station.StationEvent`: a decision as :meth:`log_decision`,
+        anything else (retries, failsafes, lost robots...) as a text-log line."""
+        kind = getattr(event.kind, "value", event.kind)
+        robot = event.robot
+        decision = getattr(event, "decision", None)
+        if decision is not None and robot is not None:
+            self.log_decision(robot, int(getattr(decision, "step", 0)), event.t_s, decision)
+            return
+        who = "station" if robot is None else f"robot {robot}"
+        self.log_event(event.t_s, f"{who}: {kind}: {event.text}",
+                       level=getattr(event, "level", "INFO"))
+
     # ------------------------------------------------------------------ the end
 
     def close(self) -> None:
@@ -540,6 +564,9 @@ class NullRecorder:
         pass
 
     def log_event(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+    def log_station_event(self, *args: Any, **kwargs: Any) -> None:
         pass
 
     def close(self) -> None:

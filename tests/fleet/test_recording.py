@@ -221,3 +221,45 @@ def test_null_recorder_takes_a_whole_run_and_writes_nothing(tmp_path, monkeypatc
         info = scripted_run(rec)
     assert info["steps"] == {0: 4, 1: 4}
     assert rec.closed and list(tmp_path.iterdir()) == []
+
+
+def test_trail_stays_bounded_and_spans_the_whole_drive(tmp_path):
+    from tests.fleet.test_recording_support import FakeState
+
+    path = tmp_path / "trail.rrd"
+    with Recorder(path, world=small_world()) as rec:
+        for k in range(2001):  # a 100 m zig-zag, 0.05 m a tick of 0.1 s
+            x = -1.9 + 0.05 * (k % 76) if (k // 76) % 2 == 0 else 1.85 - 0.05 * (k % 76)
+            y = -1.9 + 0.05 * (k // 76) * 0.1
+            rec.log_robot(0, 0.1 * k, FakeState(x, y, 0.0), 0.15)
+    rows = Recording(path).rows(ent.robot_trail(0))
+    strips = rows.first("LineStrips3D:strips")
+    assert max(len(s) for s in strips) <= recorder_mod.TRAIL_MAX_POINTS + 2
+    assert 95 <= rows.n_rows <= 102  # every 2 s of 200 s, and once more on close
+    last = np.asarray(strips[-1])
+    assert last[0][:2] == pytest.approx([-1.9, -1.9], abs=1e-6)
+    assert last[-1][:2] == pytest.approx([x, y], abs=1e-5)
+
+
+def test_station_events_become_text_lines_and_decisions(tmp_path):
+    from fleet.station import EventKind, StationEvent
+    from planning import Decision, DecisionKind
+
+    path = tmp_path / "events.rrd"
+    d = Decision(1, np.array([0.5, 0.5]), np.array([[0.5, 0.5]]), DecisionKind.BACKTRACK,
+                 "back to the vantage point that saw an open horizon", step=3)
+    with Recorder(path, world=small_world()) as rec:
+        rec.log_station_event(StationEvent(2.0, EventKind.COMMAND_RETRY, 0, "SET_MODE try 2"))
+        rec.log_station_event(StationEvent(3.0, EventKind.DECISION, 1, "backtrack", decision=d))
+        rec.log_station_event(StationEvent(4.5, EventKind.LOST, 0, "no heartbeat for 3.1 s",
+                                           level="WARN"))
+    recording = Recording(path)
+    events = recording.rows(ent.EVENTS)
+    texts = events.first("TextLog:text")
+    assert texts[0] == "robot 0: command_retry: SET_MODE try 2"
+    assert texts[1].startswith("robot 1 step 3: backtrack -> (0.50, 0.50)")
+    assert texts[2] == "robot 0: lost: no heartbeat for 3.1 s"
+    assert events.first("TextLog:level") == ["INFO", "INFO", "WARN"]
+    assert events.times[ent.SIM_TIME].tolist() == [2.0, 3.0, 4.5]
+    target = recording.rows(ent.robot_target(1)).first("Points3D:positions")[0]
+    assert target[:2] == pytest.approx([0.5, 0.5])
