@@ -29,12 +29,13 @@ import numpy as np
 def obstacle_curvature(r, r1, r2):
     """Curvature (1/m, convex positive) from ``rho``, ``rho_theta``, ``rho_thetatheta``.
 
-    Returns 0 where the denominator vanishes (no surface).
+    Returns 0 where the denominator vanishes or overflows (no usable surface).
     """
     den = r * r + r1 * r1
-    if not (den > 0.0):
+    den = den * np.sqrt(den)
+    if not (den > 0.0) or not np.isfinite(den):
         return 0.0
-    return -(r * r + 2.0 * r1 * r1 - r * r2) / (den * np.sqrt(den))
+    return -(r * r + 2.0 * r1 * r1 - r * r2) / den
 
 
 @numba.njit(cache=True)

@@ -329,6 +329,10 @@ def _pipeline(
         rho[out] = max_range
     lam = cfg.resolved_tv_weight()
     rho_tv = tv_bins_kernel(rho, state, lam)
+    # Ranges live in [0, M]: the box-constrained ROF minimiser is the clipped one (the
+    # proximal map of TV plus a box indicator is the clip of the TV proximal map); here it
+    # only removes round-off around 0 and M.
+    np.clip(rho_tv, 0.0, max_range, out=rho_tv)
     edges = edge_kernel(rho_tv, state, node_angle, d, cfg.resolved_edge_threshold())
     piece, row_lo, row_hi, a0, z, c, deg = eno_build_kernel(
         rho_tv, state, node_angle, edges, cfg.eno_order, cfg.eno_bias
