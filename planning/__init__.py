@@ -9,8 +9,11 @@ from planning.drive import DriveResult, drive
 from planning.explored_map import ExploredMap
 from planning.frontier import FrontierPlanner
 from planning.horizon_planner import HorizonPlanner
+from planning.illumination import IlluminationConfig, IlluminationResult, optimise_path
+from planning.optimal_path import SightPath, optimal_sight_path
 from planning.protocol import Planner
 from planning.random_walk import RandomWalkPlanner
+from planning.target_finder import TargetFinder
 from planning.types import Decision, DecisionKind, EdgePolicy, Mode
 
 __all__ = [
@@ -24,6 +27,12 @@ __all__ = [
     "ExploredMap",
     "HorizonConfig",
     "HorizonPlanner",
+    "IlluminationConfig",
+    "IlluminationResult",
+    "SightPath",
+    "TargetFinder",
+    "optimal_sight_path",
+    "optimise_path",
     "Mode",
     "Planner",
     "drive",

@@ -318,23 +318,25 @@ class HorizonPlanner(FleetPlanner):
 
     # Algorithm 1 steps 13-14 ---------------------------------------------------
     def _backtrack(self, r: int) -> Decision | None:
-        cfg = self.config
         pos = self._robots[r].position
         pool = [e for e in self.book.open.values() if e.claimed_by is None]
-        if not pool:
-            return None
-        if cfg.policy is EdgePolicy.RANDOM:
-            order = list(self.rng.permutation(len(pool)))
-            pool = [pool[i] for i in order]
+        if self.config.policy is EdgePolicy.RANDOM:
+            pool = [pool[i] for i in self.rng.permutation(len(pool))]
         else:
             pool.sort(key=lambda e: float(np.hypot(*(e.vantage - pos))))
+        return self._backtrack_in_order(r, pool)
+
+    def _backtrack_in_order(self, r: int, pool: list[OpenEdge]) -> Decision | None:
+        cfg = self.config
+        pos = self._robots[r].position
         for edge in pool:
             if float(np.hypot(*(edge.vantage - pos))) <= cfg.merge:
                 d = self._step_for(r, edge, via="listed, seen from here")
                 if d is not None:
                     return d
                 continue
-            waypoints = free_path(self._map, pos, edge.vantage, min(cfg.lam, float(self._map.clearance(edge.vantage)[0])))
+            lam = min(cfg.lam, float(self._map.clearance(edge.vantage)[0]))
+            waypoints = free_path(self._map, pos, edge.vantage, lam)
             if waypoints is None:
                 continue
             others = self._others_points(r)
