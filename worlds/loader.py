@@ -222,7 +222,7 @@ def _generate(rd: Reader, gen: dict, domain, s: float, robot_r: float, wants_sta
         if lobes is not None and np.any(lobes < 1):
             rd.problem(path + ("lobes",), f"must all be >= 1, got {lobes.tolist()}")
             lobes = None
-        if None in (count, size, nonconvexity, gap, lobes, n_starts):
+        if any(v is None for v in (count, size, nonconvexity, gap, lobes, n_starts)):
             return None
         params = dict(count=count, size_range_m=(size[0] * s, size[1] * s), nonconvexity=nonconvexity,
                       min_gap_m=gap * s, lobes=tuple(int(k) for k in lobes))

@@ -16,7 +16,8 @@ star       ``center``, ``radius``, ``cos = []``, ``sin = []``, ``angle_deg = 0``
            ``r(t) = radius + sum_k cos[k-1] cos(k t) + sin[k-1] sin(k t)``, must stay > 0
 terrain    ``raster``, ``level``, ``window = [row0, row1, col0, col1]``, ``step = 1``,
            ``region = [xmin, ymin, xmax, ymax]`` (default: the domain), ``solid = "above"``,
-           ``min_area = 0``: level-set obstacles of an elevation raster (see
+           ``min_area = 0``, ``free_seed = [x, y]`` (optional: only the free pocket holding
+           this point stays free, the others are filled): level-set obstacles of an elevation raster (see
            :mod:`worlds.terrain`); one obstacle per piece, named ``name[k]``
 =========  ===================================================================================
 """
@@ -34,6 +35,9 @@ from worlds.model import Obstacle, ObstacleKind
 from worlds.reader import Reader
 from worlds.toml_lines import Path as KeyPath
 
+TERRAIN_TOL_M = 1e-3
+"""Simplification tolerance of terrain contours, metres."""
+
 _KEYS: dict[ObstacleKind, tuple[str, ...]] = {
     ObstacleKind.CIRCLE: ("center", "radius"),
     ObstacleKind.BOX: ("center", "size", "angle_deg"),
@@ -41,7 +45,8 @@ _KEYS: dict[ObstacleKind, tuple[str, ...]] = {
     ObstacleKind.WALL: ("points", "thickness", "closed"),
     ObstacleKind.SPIRAL: ("center", "r_inner", "r_outer", "turns", "thickness", "angle_deg", "direction"),
     ObstacleKind.STAR: ("center", "radius", "cos", "sin", "angle_deg"),
-    ObstacleKind.TERRAIN: ("raster", "level", "window", "step", "region", "solid", "min_area"),
+    ObstacleKind.TERRAIN: ("raster", "level", "window", "step", "region", "solid", "min_area",
+                           "free_seed"),
 }
 
 
@@ -162,7 +167,7 @@ def _spiral(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> list
     thickness = rd.number(table, path, "thickness", positive=True)
     angle = rd.number(table, path, "angle_deg", 0.0)
     direction = rd.string(table, path, "direction", "ccw", choices=("ccw", "cw"))
-    if None in (c, r_in, r_out, turns, thickness, angle, direction):
+    if any(v is None for v in (c, r_in, r_out, turns, thickness, angle, direction)):
         return []
     if r_out <= r_in:
         rd.problem(path + ("r_outer",), f"must exceed r_inner = {r_in}, got {r_out}")
@@ -212,9 +217,10 @@ def _terrain(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> lis
     region = rd.numbers(table, path, "region", None, length=4)
     solid = rd.string(table, path, "solid", "above", choices=("above", "below"))
     min_area = rd.number(table, path, "min_area", 0.0, minimum=0.0)
+    seed = rd.numbers(table, path, "free_seed", None, length=2)
     if region is None and "region" not in table:
         region = None if ctx.domain_units is None else np.asarray(ctx.domain_units, dtype=float)
-    if None in (raster_name, level, window, step, region, solid, min_area):
+    if any(v is None for v in (raster_name, level, window, step, region, solid, min_area)):
         return []
     if not (region[0] < region[2] and region[1] < region[3]):
         rd.problem(path + ("region",), f"needs xmin < xmax and ymin < ymax, got {region.tolist()}")
@@ -230,11 +236,18 @@ def _terrain(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> lis
                    f"0 <= col0 < col1 <= {z.shape[1]}, got {[r0, r1, c0, c1]}")
         return []
     s = ctx.scale
-    polys = terrain.terrain_polygons(
-        z, window=(r0, r1, c0, c1), step=step, level=level,
-        region_m=tuple(float(v) * s for v in region), solid_above=solid == "above",
-        min_area_m2=min_area * s * s, tol_m=shapes.CURVE_TOL_M,
-    )
+    if seed is None and "free_seed" in table:
+        return []
+    try:
+        polys = terrain.terrain_polygons(
+            z, window=(r0, r1, c0, c1), step=step, level=level,
+            region_m=tuple(float(v) * s for v in region), solid_above=solid == "above",
+            min_area_m2=min_area * s * s, tol_m=TERRAIN_TOL_M,
+            free_seed_m=None if seed is None else (float(seed[0]) * s, float(seed[1]) * s),
+        )
+    except ValueError as exc:
+        rd.problem(path + ("free_seed" if "free_seed" in str(exc) else "window",), str(exc))
+        return []
     if not polys:
         rd.problem(path + ("level",), f"level {level} leaves no obstacle piece of area >= {min_area}")
         return []

@@ -71,6 +71,7 @@ def terrain_polygons(
     solid_above: bool,
     min_area_m2: float,
     tol_m: float,
+    free_seed_m: tuple[float, float] | None = None,
 ) -> list[Polygon]:
     """The level-set obstacles of raster ``z`` on the rectangle ``region_m``.
 
@@ -91,6 +92,9 @@ def terrain_polygons(
         Pieces, and free pockets enclosed in a piece, smaller than this are dropped / filled.
     tol_m : float
         Simplification tolerance, metres.
+    free_seed_m : (x, y) or None, metres
+        If given, only the free component of the region containing this point stays free;
+        every other free pocket is filled into the obstacles, so the free space is connected.
 
     Returns
     -------
@@ -125,5 +129,15 @@ def terrain_polygons(
         for g in getattr(poly, "geoms", [poly]):
             if g.geom_type == "Polygon" and g.area >= min_area_m2:
                 out.append(shapely.geometry.polygon.orient(g, sign=1.0))
+    if free_seed_m is not None:
+        seed = shapely.Point(free_seed_m)
+        free = shapely.box(*region_m).difference(shapely.union_all(out))
+        comps = [g for g in getattr(free, "geoms", [free]) if g.geom_type == "Polygon"]
+        keep = [g for g in comps if g.covers(seed)]
+        if not keep:
+            raise ValueError(f"free_seed ({free_seed_m[0]:.3f}, {free_seed_m[1]:.3f}) m is not in the free space")
+        solid = shapely.box(*region_m).difference(keep[0])
+        out = [shapely.geometry.polygon.orient(g, sign=1.0)
+               for g in getattr(solid, "geoms", [solid]) if g.geom_type == "Polygon" and g.area > 0]
     out.sort(key=lambda p: -p.area)
     return out
