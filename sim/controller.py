@@ -19,12 +19,25 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import Enum
+from typing import NamedTuple
 
 import numpy as np
 
 from perception import Scan
 from sim._checks import non_negative, positive
-from sim.tank import Tank, TankState, wrap
+from sim.tank import Tank, wrap
+
+
+#: Extra reach (m) of the safety check beyond footprint + stop distance + margin: what the
+#: tank may cover between two scans (0.1 s at 0.5 m/s is 5 cm) with room to spare.
+NEAR_SLACK_M = 0.25
+
+
+class _Pose(NamedTuple):
+    x: float
+    y: float
+    yaw: float
+    t_s: float
 
 
 class ControllerStatus(str, Enum):
@@ -102,7 +115,6 @@ class WaypointController:
         self._mark_t = 0.0
         self._mark_dist: float | None = None
         self._mark_err = 0.0
-        self.last_state: TankState | None = None
         self.reason = ""
 
     # -- commands -----------------------------------------------------------------------------
@@ -161,19 +173,29 @@ class WaypointController:
         """
         if scan is not None:
             self._scan = scan
-            self._scan_xy = scan.points()
+            self._scan_xy = self._near_points(scan)
         if not self._status.active:
             return self._status
         if self._countdown > 0:
             self._countdown -= 1
             return self._status
         self._countdown = self._period_ticks - 1
-        return self._act(self.tank.state())
+        return self._act(_Pose(*self.tank.pose_tuple(), self.tank.scene.time_s))
 
-    def _act(self, s: TankState) -> ControllerStatus:
+    def _near_points(self, scan: Scan) -> np.ndarray:
+        """World-frame ``(k, 2)`` returns close enough to matter before the next scan."""
+        tc = self.tank.config
+        reach = tc.footprint_radius_m + self.config.stop_distance_m + self.config.side_margin_m + NEAR_SLACK_M
+        near = np.isfinite(scan.ranges) & (scan.ranges <= reach)
+        if not near.any():
+            return np.empty((0, 2))
+        a = scan.angles[near] + scan.pose[2]
+        r = scan.ranges[near]
+        return scan.pose[:2] + np.column_stack((r * np.cos(a), r * np.sin(a)))
+
+    def _act(self, s: _Pose) -> ControllerStatus:
         c = self.config
         tc = self.tank.config
-        self.last_state = s
         if self._heading is not None:
             dist = 0.0
             err = wrap(self._heading - s.yaw)
@@ -224,7 +246,7 @@ class WaypointController:
         self._mark_t, self._mark_dist, self._mark_err = t_s, dist, err
         return not progressed
 
-    def _blocker(self, s: TankState, dist: float) -> float | None:
+    def _blocker(self, s: _Pose, dist: float) -> float | None:
         """Distance (m) from the front bumper to the nearest return in the way, or None."""
         if self._scan_xy is None or self._scan_xy.shape[0] == 0:
             return None

@@ -12,11 +12,10 @@ import math
 import numpy as np
 
 from perception import Scan
+from sim.beams import HULL_MARGIN_M, BeamPlan, hull_exit
 from sim.lidar_config import LidarConfig
 from sim.tank import Tank
 
-#: Beams start this far outside the own hull, metres, so they never hit their own body.
-HULL_MARGIN_M = 1e-3
 
 
 class Lidar:
@@ -49,6 +48,7 @@ class Lidar:
         self.angles = -math.pi + np.arange(n) * (2.0 * math.pi / n)
         self.angles.setflags(write=False)
         self._next_scan = 0
+        self._own_plan: BeamPlan | None = None
 
     # -- timing -------------------------------------------------------------------------------
     def due(self, t_s: float) -> bool:
@@ -73,44 +73,28 @@ class Lidar:
         ----------
         angles : (n,) float64, sensor-frame radians
         """
-        hl = self.tank.config.length_m / 2
-        hw = self.tank.config.width_m / 2
-        m = self.config.mount_x_m
-        c = np.cos(angles)
-        s = np.abs(np.sin(angles))
-        with np.errstate(divide="ignore"):
-            tx = np.where(c > 0, (hl - m) / c, np.where(c < 0, (-hl - m) / c, np.inf))
-            ty = np.where(s > 0, hw / s, np.inf)
-        return np.minimum(tx, ty) + HULL_MARGIN_M
+        return hull_exit(np.asarray(angles, dtype=float), self.tank.config.length_m / 2,
+                         self.tank.config.width_m / 2, self.config.mount_x_m) + HULL_MARGIN_M
 
     # -- noise --------------------------------------------------------------------------------
     def measure(self, true_ranges: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Apply the sensor model to true ranges.
+        """Apply the sensor model to true ranges (see :mod:`sim.beams` for the draw order).
 
         Parameters
         ----------
-        true_ranges : (n,) float64, metres; inf where the beam hit nothing
+        true_ranges : (n_beams,) float64, metres; inf where the beam hit nothing
         rng : numpy.random.Generator
 
         Returns
         -------
-        (n,) float64, metres; inf = no return
+        (n_beams,) float64, metres; inf = no return
         """
-        c = self.config
-        r = np.array(true_ranges, dtype=float)
-        n = r.shape[0]
-        hit = np.isfinite(r)
-        if c.noisy:
-            eps = rng.standard_normal(n)
-            r[hit] += (c.sigma_m + c.sigma_rel * r[hit]) * eps[hit]
-        if c.quantum_m > 0:
-            r[hit] = np.round(r[hit] / c.quantum_m) * c.quantum_m
-        outside = ~((true_ranges >= c.min_range_m) & (true_ranges <= c.max_range_m)
-                    & (r >= c.min_range_m) & (r <= c.max_range_m))
-        r[outside] = np.inf
-        if c.dropout > 0:
-            r[rng.random(n) < c.dropout] = np.inf
-        return r
+        return self._plan().measure(np.asarray(true_ranges, dtype=float), rng)
+
+    def _plan(self) -> BeamPlan:
+        if self._own_plan is None:
+            self._own_plan = BeamPlan([self])
+        return self._own_plan
 
     def make_scan(self, ranges: np.ndarray, pose: tuple[float, float, float], t_s: float) -> Scan:
         """Wrap measured ranges into a :class:`perception.Scan`."""

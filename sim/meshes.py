@@ -1,10 +1,10 @@
 """Triangle meshes of extruded obstacle footprints (pure numpy and shapely, no pybullet).
 
 Every static obstacle becomes a vertical prism over its footprint: the side walls are
-quads (two triangles) along every ring, exterior and holes alike, and the two caps are a
-constrained Delaunay triangulation of the footprint, so non-convex polygons and polygons
+quads (two triangles) along every ring, exterior and holes alike, and the optional caps are
+a constrained Delaunay triangulation of the footprint, so non-convex polygons and polygons
 with holes (terrain contours) keep their true shape. A ray in the horizontal plane between
-the caps only ever meets the side walls, which lie exactly on the footprint's boundary.
+bottom and top only ever meets the side walls, which lie exactly on the footprint's boundary.
 
 Circles are the one place where the mesh is not the true geometry: a circle of radius
 ``r`` becomes a regular ``n``-gon whose vertices sit at radius ``R = 2 r / (1 + cos(pi/n))``
@@ -77,8 +77,8 @@ def _polygons(geometry: BaseGeometry) -> list[Polygon]:
     raise ValueError(f"cannot extrude a {geometry.geom_type}: obstacles must be polygons")
 
 
-def prism(geometry: BaseGeometry, z0_m: float, z1_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Extrude a polygonal footprint into a closed vertical prism.
+def prism(geometry: BaseGeometry, z0_m: float, z1_m: float, *, caps: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Extrude a polygonal footprint into a vertical prism.
 
     Parameters
     ----------
@@ -86,6 +86,10 @@ def prism(geometry: BaseGeometry, z0_m: float, z1_m: float) -> tuple[np.ndarray,
         Footprint in metres; holes allowed.
     z0_m, z1_m : float
         Bottom and top heights, metres, ``z0_m < z1_m``.
+    caps : bool
+        Close the prism with bottom and top faces. The scene leaves them out: horizontal
+        beams and robots on the ground only ever meet the side walls, and a smaller mesh
+        ray-casts faster.
 
     Returns
     -------
@@ -114,6 +118,8 @@ def prism(geometry: BaseGeometry, z0_m: float, z1_m: float) -> tuple[np.ndarray,
             quads = np.column_stack((i, j, k + j, i, k + j, k + i)).reshape(-1, 3)
             tris.append(quads + count)
             count += 2 * k
+        if not caps:
+            continue
         cap = shapely.constrained_delaunay_triangles(poly)
         for tri in cap.geoms:
             xy = np.asarray(tri.exterior.coords, dtype=float)[:3]

@@ -14,6 +14,11 @@ MAX_RAYS_PER_CALL = 16383
 GROUP_SOLID = 1
 #: Collision group of the ground (beams skip it: the scan plane is horizontal).
 GROUP_GROUND = 2
+#: Collision group of the domain walls: beams skip them, their hits are exact and analytic
+#: (:func:`wall_distance`), which saves a third of the ray-test time.
+GROUP_WALLS = 4
+#: Collision group of the wheels (below the scan plane; beams skip them).
+GROUP_WHEELS = 8
 MASK_ALL = 0xFFFF
 
 _fraction = itemgetter(2)
@@ -53,3 +58,28 @@ def ray_fractions(
             raise RuntimeError(f"pybullet returned {len(res)} ray results for {hi - lo} rays")
         out[lo:hi] = np.fromiter(map(_fraction, res), dtype=float, count=hi - lo)
     return out
+
+
+def wall_distance(ox: np.ndarray, oy: np.ndarray, ux: np.ndarray, uy: np.ndarray,
+                  domain: tuple[float, float, float, float]) -> np.ndarray:
+    """Distance from points inside the domain rectangle to its boundary along directions.
+
+    Parameters
+    ----------
+    ox, oy : (n,) float64, metres
+        Start points.
+    ux, uy : (n,) float64
+        Unit direction vectors.
+    domain : (xmin, ymin, xmax, ymax), metres
+
+    Returns
+    -------
+    (n,) float64, metres, >= 0
+    """
+    xmin, ymin, xmax, ymax = domain
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(ux > 0, xmax - ox, xmin - ox) / ux
+        ty = np.where(uy > 0, ymax - oy, ymin - oy) / uy
+    tx = np.where(ux == 0, np.inf, tx)
+    ty = np.where(uy == 0, np.inf, ty)
+    return np.maximum(np.minimum(tx, ty), 0.0)

@@ -11,9 +11,10 @@ import pybullet as p
 import shapely
 
 from perception import Scan
+from sim.beams import BeamPlan
 from sim.errors import TeleportError
 from sim.lidar import Lidar
-from sim.raybatch import ray_fractions
+from sim.raybatch import ray_fractions, wall_distance
 from sim.scene_config import SceneConfig
 from sim.statics import StaticBodies, build_statics
 from sim.tank import Tank
@@ -66,6 +67,7 @@ class Scene:
         self._tick = 0
         self._tanks: list[Tank] = []
         self._brakes: dict[int, int] = {}
+        self._plan: BeamPlan | None = None
         geoms = [o.geometry for o in world.obstacles]
         self._tree = shapely.STRtree(geoms)
         self._domain = world.domain_polygon()
@@ -176,45 +178,26 @@ class Scene:
     def scan(self, lidars: Sequence[Lidar], rng: np.random.Generator) -> list[Scan]:
         """Scan with every lidar in one batched ray test; return one :class:`Scan` each.
 
-        Random draws, in order: the angular jitter of every lidar (in the order given),
-        then per lidar its range noise and dropout. Each lidar is marked scanned at
-        :attr:`time_s`.
+        Each beam is cast from just outside its own tank's hull to the nearer of its
+        maximum range and the domain wall (the walls are exact axis-aligned planes, so
+        their range is computed, not ray-tested). Robots and obstacles block beams.
+
+        Random draws follow :mod:`sim.beams` (jitter, then range noise, then dropout, each
+        over all lidars in the order given). Each lidar is marked scanned at :attr:`time_s`.
         """
         if not lidars:
             return []
         t = self.time_s
-        poses = []
-        starts = []
-        ends = []
-        spans = []
-        for lidar in lidars:
-            c = lidar.config
-            pose = lidar.sensor_pose(lidar.tank.pose_tuple())
-            poses.append(pose)
-            a = lidar.angles
-            if c.jitter_rad > 0:
-                a = a + c.jitter_rad * rng.standard_normal(a.shape[0])
-            d0 = lidar.hull_exit(a)
-            wa = a + pose[2]
-            u = np.column_stack((np.cos(wa), np.sin(wa)))
-            s = np.empty((a.shape[0], 3))
-            e = np.empty((a.shape[0], 3))
-            s[:, :2] = pose[:2] + d0[:, None] * u
-            e[:, :2] = pose[:2] + c.max_range_m * u
-            s[:, 2] = c.height_m
-            e[:, 2] = c.height_m
-            starts.append(s)
-            ends.append(e)
-            spans.append(d0)
-        frac = ray_fractions(self._client, np.vstack(starts), np.vstack(ends), threads=self.config.ray_threads)
+        plan = self._plan
+        if plan is None or not plan.matches(lidars):
+            plan = self._plan = BeamPlan(lidars)
+        poses = np.array([lid.sensor_pose(lid.tank.pose_tuple()) for lid in lidars])
+        starts, ends, d0, d1, wall = plan.rays(poses, self.world.domain, rng)
+        f = ray_fractions(self._client, starts, ends, threads=self.config.ray_threads)
+        measured = np.split(plan.measure(plan.true_ranges(f, d0, d1, wall), rng), plan.splits)
         scans = []
-        lo = 0
-        for lidar, pose, d0 in zip(lidars, poses, spans):
-            n = d0.shape[0]
-            f = frac[lo:lo + n]
-            lo += n
-            true = np.where(f < 1.0, d0 + f * (lidar.config.max_range_m - d0), np.inf)
-            scans.append(lidar.make_scan(lidar.measure(true, rng), pose, t))
+        for lidar, pose, ranges in zip(lidars, poses, measured):
+            scans.append(lidar.make_scan(ranges, pose, t))
             lidar.mark_scanned(t)
         return scans
 
@@ -238,10 +221,12 @@ class Scene:
         a = np.asarray(angles, dtype=float)
         z = self.config.obstacle_height_m / 2 if height_m is None else height_m
         n = a.shape[0]
+        u = np.column_stack((np.cos(a), np.sin(a)))
+        wall = wall_distance(np.full(n, o[0]), np.full(n, o[1]), u[:, 0], u[:, 1], self.world.domain)
+        d1 = np.maximum(np.minimum(wall, max_range_m), 1e-6)
         s = np.empty((n, 3))
         s[:, 0], s[:, 1], s[:, 2] = o[0], o[1], z
         e = s.copy()
-        e[:, 0] += max_range_m * np.cos(a)
-        e[:, 1] += max_range_m * np.sin(a)
+        e[:, :2] += d1[:, None] * u
         f = ray_fractions(self._client, s, e, threads=self.config.ray_threads)
-        return np.where(f < 1.0, f * max_range_m, np.inf)
+        return np.where(f < 1.0, f * d1, np.where(wall <= max_range_m, wall, np.inf))

@@ -10,7 +10,7 @@ import pybullet as p
 import shapely
 
 from sim import meshes
-from sim.raybatch import GROUP_GROUND, GROUP_SOLID, MASK_ALL
+from sim.raybatch import GROUP_GROUND, GROUP_SOLID, GROUP_WALLS, MASK_ALL
 from sim.scene_config import SceneConfig
 from worlds import ObstacleKind, World
 
@@ -44,7 +44,7 @@ def obstacle_footprints(world: World, tolerance_m: float) -> list[shapely.Geomet
     return out
 
 
-def _mesh_body(client: int, vertices: np.ndarray, indices: np.ndarray) -> int:
+def _mesh_body(client: int, vertices: np.ndarray, indices: np.ndarray, group: int = GROUP_SOLID) -> int:
     shape = p.createCollisionShape(
         p.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist(),
         flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=client,
@@ -52,7 +52,7 @@ def _mesh_body(client: int, vertices: np.ndarray, indices: np.ndarray) -> int:
     if shape < 0:
         raise RuntimeError(f"pybullet refused a mesh of {len(vertices)} vertices")
     body = p.createMultiBody(0.0, shape, physicsClientId=client)
-    p.setCollisionFilterGroupMask(body, -1, GROUP_SOLID, MASK_ALL, physicsClientId=client)
+    p.setCollisionFilterGroupMask(body, -1, group, MASK_ALL, physicsClientId=client)
     return body
 
 
@@ -61,7 +61,8 @@ def build_statics(client: int, world: World, config: SceneConfig) -> StaticBodie
 
     The ground is an infinite plane at z = 0 in :data:`GROUP_GROUND` (beams ignore it). The
     domain walls are one concave mesh of four boxes whose inner faces lie on the domain
-    rectangle. The obstacles are extruded prisms merged into as few concave meshes as
+    rectangle, in :data:`GROUP_WALLS`: robots collide with them, beams stop at them
+    analytically. The obstacles (open prisms, side walls only) are extruded prisms merged into as few concave meshes as
     pybullet accepts (one, unless the world is huge): one merged mesh ray-casts faster than
     many separate bodies and far faster than primitive boxes or cylinders.
     """
@@ -79,14 +80,15 @@ def build_statics(client: int, world: World, config: SceneConfig) -> StaticBodie
         shapely.box(xmin, ymin - t, xmax, ymin),
         shapely.box(xmin, ymax, xmax, ymax + t),
     ]
-    walls = _mesh_body(client, *meshes.merge(meshes.prism(f, 0.0, h) for f in frames))
+    walls = _mesh_body(client, *meshes.merge(meshes.prism(f, 0.0, h, caps=False) for f in frames),
+                       group=GROUP_WALLS)
 
     bodies: list[int] = []
     batch: list[tuple[np.ndarray, np.ndarray]] = []
     size = 0
     for ob, fp in zip(world.obstacles, obstacle_footprints(world, config.circle_tolerance_m)):
         try:
-            part = meshes.prism(fp, 0.0, h)
+            part = meshes.prism(fp, 0.0, h, caps=False)
         except ValueError as err:
             raise ValueError(f"obstacle {ob.name!r} (line {ob.line}): {err}") from None
         if batch and size + part[0].shape[0] > MAX_MESH_VERTICES:

@@ -25,7 +25,7 @@ import pybullet as p
 from shapely.geometry import Polygon
 
 from sim.meshes import box_footprint
-from sim.raybatch import GROUP_SOLID, MASK_ALL
+from sim.raybatch import GROUP_SOLID, GROUP_WHEELS, MASK_ALL
 from sim.tank_config import TankConfig
 from worlds import Pose2
 
@@ -153,8 +153,9 @@ class Tank:
         )
         if body < 0:
             raise RuntimeError("pybullet refused to create the tank body")
-        for link in range(-1, n):
-            p.setCollisionFilterGroupMask(body, link, GROUP_SOLID, MASK_ALL, physicsClientId=client)
+        p.setCollisionFilterGroupMask(body, -1, GROUP_SOLID, MASK_ALL, physicsClientId=client)
+        for link in range(n):
+            p.setCollisionFilterGroupMask(body, link, GROUP_WHEELS, MASK_ALL, physicsClientId=client)
         # pybullet applies a changeDynamics call that carries damping to the base, whatever
         # link it names: damping goes in its own call, friction per link.
         p.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)

@@ -1,0 +1,265 @@
+"""Benchmark: the testbed's physics loop against the bare pybullet work it needs.
+
+Eight tanks drive between seeded waypoints under their :class:`sim.WaypointController`
+at 240 Hz, each with a 1080-beam lidar (``rplidar`` noise) at 10 Hz, in the 15-obstacle
+:func:`reference_world`. Every pybullet call that the loop must make - ``stepSimulation``,
+the one batched ``rayTestBatch`` per scan tick and the ``setJointMotorControlArray``
+commands - is logged with its tick, and replayed on a second, identical scene: the bare
+work. The two alternate in one-second chunks, so machine load hits both alike, and the
+replay ends bit-identical to the testbed (checked), so both did the same physics.
+
+Printed, last line, one JSON object:
+
+``rtf``             simulated seconds per wall second of the testbed loop (one thread)
+``bare_rtf``        the same for the replayed bare pybullet work
+``overhead_ratio``  testbed wall time / bare wall time
+``*_cpu``           the same three from process CPU time, which a machine shared with
+                    other jobs inflates less than wall time
+``teleport_scan_ms``  one teleport plus one 1080-beam scan (scene work included), mean
+``replay_identical``  whether the replay reproduced every tank pose bit for bit
+
+Run: ``python bench/sim_loop.py [--sim-s 10] [--threads 1]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+import types
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pybullet
+import shapely
+from shapely.geometry import Point, Polygon
+
+import sim
+import sim.raybatch
+import sim.tank
+from sim import LidarConfig, Scene, SceneConfig, WaypointController
+from worlds import Obstacle, ObstacleKind, Pose2, World
+
+N_TANKS = 8
+N_BEAMS = 1080
+
+
+def reference_world() -> World:
+    """The benchmark scene: a 10 m x 10 m arena with 15 obstacles and 8 start poses.
+
+    Seven cylinders, seven boxes (three rotated) and one non-convex U-shaped polygon, laid
+    out by hand so that lanes stay open between them.
+    """
+    cylinders = [(-3.0, 3.2, 0.35), (-0.5, 3.6, 0.25), (2.2, 2.6, 0.5), (3.8, -0.2, 0.3),
+                 (-3.6, -0.8, 0.45), (0.6, -1.2, 0.4), (-1.2, -3.8, 0.3)]
+    obstacles = [Obstacle(f"cylinder{i}", ObstacleKind.CIRCLE, Point(x, y).buffer(r, 128),
+                          circle=(x, y, r)) for i, (x, y, r) in enumerate(cylinders)]
+    boxes = [(-1.8, 1.4, 0.8, 0.5, 0.0), (1.0, 1.0, 0.6, 0.6, 0.4), (3.5, 3.8, 1.0, 0.4, 0.0),
+             (3.2, -2.8, 0.7, 1.0, -0.3), (-3.4, -3.4, 0.9, 0.5, 0.0), (2.0, -4.0, 1.2, 0.3, 0.0),
+             (-4.2, 1.3, 0.4, 1.2, 0.2)]
+    for i, (x, y, length, width, yaw) in enumerate(boxes):
+        rect = shapely.affinity.rotate(shapely.box(-length / 2, -width / 2, length / 2, width / 2),
+                                       yaw, use_radians=True, origin=(0, 0))
+        obstacles.append(Obstacle(f"box{i}", ObstacleKind.BOX, shapely.affinity.translate(rect, x, y)))
+    u_shape = Polygon([(-1.0, -0.2), (0.2, -0.2), (0.2, 0.0), (-0.8, 0.0), (-0.8, 1.0),
+                       (0.2, 1.0), (0.2, 1.2), (-1.0, 1.2)])
+    obstacles.append(Obstacle("u_bay", ObstacleKind.POLYGON, shapely.affinity.translate(u_shape, 0.0, -0.4)))
+    starts = tuple(Pose2(x, y, yaw) for x, y, yaw in [
+        (-4.3, 4.3, 0.0), (0.9, 4.3, math.pi), (4.3, 1.4, -math.pi / 2), (4.3, -4.3, math.pi / 2),
+        (-0.2, -2.6, 0.0), (-4.3, -2.2, 0.0), (-2.4, 0.0, math.pi / 2), (1.8, -0.6, 0.0)])
+    return World(name="bench_reference", domain=(-5.0, -5.0, 5.0, 5.0), obstacles=tuple(obstacles),
+                 starts=starts, note="sim benchmark scene: 7 cylinders, 7 boxes, 1 U polygon")
+
+
+def reference_lidar() -> LidarConfig:
+    """1080 beams at 10 Hz with ``rplidar`` noise."""
+    return LidarConfig.preset("rplidar", n_beams=N_BEAMS)
+
+
+def free_points(world: World, rng: np.random.Generator, count: int, clearance_m: float) -> np.ndarray:
+    """``(count, 2)`` seeded points at least ``clearance_m`` from obstacles and walls."""
+    xmin, ymin, xmax, ymax = world.domain
+    inner = shapely.box(xmin + clearance_m, ymin + clearance_m, xmax - clearance_m, ymax - clearance_m)
+    blocked = world.obstacle_union().buffer(clearance_m)
+    out: list[tuple[float, float]] = []
+    while len(out) < count:
+        x, y = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax)
+        pt = Point(x, y)
+        if inner.contains(pt) and not blocked.contains(pt):
+            out.append((x, y))
+    return np.array(out)
+
+
+@dataclass
+class CallLog:
+    """pybullet calls of the loop, stamped with the tick they were made at."""
+
+    scene: Scene
+    events: list[tuple[int, str, tuple, dict]] = field(default_factory=list)
+
+    def wrap(self, name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+        events = self.events
+
+        def logged(*args: Any, **kwargs: Any) -> Any:
+            events.append((self.scene.tick, name, args, kwargs))
+            return fn(*args, **kwargs)
+
+        return logged
+
+
+def install_log(log: CallLog) -> None:
+    """Route the sim package's motor and ray calls through ``log`` (module attributes only)."""
+    for module in (sim.tank, sim.raybatch):
+        proxy = types.ModuleType("pybullet_logged")
+        proxy.__dict__.update(pybullet.__dict__)
+        proxy.setJointMotorControlArray = log.wrap("setJointMotorControlArray", pybullet.setJointMotorControlArray)
+        proxy.rayTestBatch = log.wrap("rayTestBatch", pybullet.rayTestBatch)
+        module.p = proxy  # type: ignore[attr-defined]
+
+
+def build(world: World, config: SceneConfig) -> tuple[Scene, list[sim.Tank]]:
+    scene = Scene(world, config)
+    tanks = [scene.add_tank(pose) for pose in world.starts[:N_TANKS]]
+    return scene, tanks
+
+
+def testbed_chunk(scene: Scene, lidars: list[sim.Lidar], ctls: list[WaypointController],
+                  goals: list[np.ndarray], cursor: list[int], rng: np.random.Generator, ticks: int) -> None:
+    """The testbed loop: scans when due, controllers every tick, new goal on arrival."""
+    n = len(lidars)
+    for _ in range(ticks):
+        t = scene.time_s
+        scans: list[Any] = [None] * n
+        due = [i for i in range(n) if lidars[i].due(t)]
+        if due:
+            for i, scan in zip(due, scene.scan([lidars[i] for i in due], rng)):
+                scans[i] = scan
+        for i, ctl in enumerate(ctls):
+            if not ctl.update(scans[i]).active:
+                cursor[i] += 1
+                ctl.set_target(goals[i][cursor[i] % len(goals[i])])
+        scene.step()
+
+
+def bare_chunk(client: int, per_tick: list[list[tuple[Callable[..., Any], tuple, dict]]]) -> None:
+    """Replay of the logged pybullet work: motor commands, ray batches, steps."""
+    step = pybullet.stepSimulation
+    for calls in per_tick:
+        for fn, args, kwargs in calls:
+            fn(*args, **kwargs)
+        step(physicsClientId=client)
+
+
+def group_events(events: list[tuple[int, str, tuple, dict]], t0: int, t1: int, client: int) -> list[list]:
+    per_tick: list[list] = [[] for _ in range(t1 - t0)]
+    for tick, name, args, kwargs in events:
+        if t0 <= tick < t1:
+            kw = dict(kwargs)
+            kw["physicsClientId"] = client
+            per_tick[tick - t0].append((getattr(pybullet, name), args, kw))
+    return per_tick
+
+
+def teleport_scan_ms(world: World, config: SceneConfig, rng: np.random.Generator, n: int = 40) -> float:
+    """Mean wall time of one teleport plus one 1080-beam scan at a fresh vantage point."""
+    with Scene(world, config) as scene:
+        tank = scene.add_tank(world.starts[0])
+        lidar = sim.Lidar(tank, reference_lidar())
+        points = free_points(world, rng, n, 0.3)
+        yaws = rng.uniform(-math.pi, math.pi, n)
+        t0 = time.perf_counter()
+        for (x, y), yaw in zip(points, yaws):
+            tank.teleport(Pose2(float(x), float(y), float(yaw)))
+            scene.scan([lidar], rng)
+        return (time.perf_counter() - t0) / n * 1e3
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sim-s", type=float, default=10.0, help="simulated seconds to run")
+    ap.add_argument("--chunk-s", type=float, default=1.0, help="interleaving chunk, simulated seconds")
+    ap.add_argument("--threads", type=int, default=1, help="rayTestBatch numThreads")
+    ap.add_argument("--seed", type=int, default=3)
+    args = ap.parse_args(argv)
+
+    world = reference_world()
+    config = SceneConfig(ray_threads=args.threads)
+    scene, tanks = build(world, config)
+    replica, replica_tanks = build(world, config)  # identical: same calls, same bodies
+    log = CallLog(scene)
+    install_log(log)
+    lidars = [sim.Lidar(t, reference_lidar()) for t in tanks]
+    ctls = [WaypointController(t) for t in tanks]
+    goal_rng = np.random.default_rng(args.seed)
+    goals = [free_points(world, goal_rng, 12, 0.35) for _ in tanks]
+    cursor = [0] * len(tanks)
+    for ctl, g in zip(ctls, goals):
+        ctl.set_target(g[0])
+    noise_rng = np.random.default_rng(args.seed + 1)
+
+    chunk = max(1, round(args.chunk_s / scene.dt_s))
+    total = max(1, round(args.sim_s / scene.dt_s))
+    wall_testbed = 0.0
+    wall_bare = 0.0
+    cpu_testbed = 0.0
+    cpu_bare = 0.0
+    done = 0
+    while done < total:
+        n = min(chunk, total - done)
+        log.events.clear()
+        t0, c0 = time.perf_counter(), time.process_time()
+        testbed_chunk(scene, lidars, ctls, goals, cursor, noise_rng, n)
+        wall_testbed += time.perf_counter() - t0
+        cpu_testbed += time.process_time() - c0
+        per_tick = group_events(log.events, done, done + n, replica.client_id)
+        t0, c0 = time.perf_counter(), time.process_time()
+        bare_chunk(replica.client_id, per_tick)
+        wall_bare += time.perf_counter() - t0
+        cpu_bare += time.process_time() - c0
+        done += n
+    arrivals = sum(cursor)
+    identical = all(
+        pybullet.getBasePositionAndOrientation(a.body_id, physicsClientId=scene.client_id)
+        == pybullet.getBasePositionAndOrientation(b.body_id, physicsClientId=replica.client_id)
+        for a, b in zip(tanks, replica_tanks)
+    )
+    statuses = [c.status.value for c in ctls]
+    sim.tank.p = pybullet
+    sim.raybatch.p = pybullet
+    scene.close()
+    replica.close()
+    tele_ms = teleport_scan_ms(world, config, np.random.default_rng(args.seed + 2))
+    sim_s = total * scene.dt_s
+    result = {
+        "bench": "sim_loop",
+        "tanks": len(tanks),
+        "beams": N_BEAMS,
+        "physics_hz": 1.0 / scene.dt_s,
+        "lidar_hz": reference_lidar().rate_hz,
+        "obstacles": len(world.obstacles),
+        "ray_threads": args.threads,
+        "sim_s": sim_s,
+        "testbed_wall_s": round(wall_testbed, 4),
+        "bare_wall_s": round(wall_bare, 4),
+        "rtf": round(sim_s / wall_testbed, 3),
+        "bare_rtf": round(sim_s / wall_bare, 3),
+        "overhead_ratio": round(wall_testbed / wall_bare, 4),
+        "rtf_cpu": round(sim_s / cpu_testbed, 3),
+        "bare_rtf_cpu": round(sim_s / cpu_bare, 3),
+        "overhead_ratio_cpu": round(cpu_testbed / cpu_bare, 4),
+        "teleport_scan_ms": round(tele_ms, 3),
+        "replay_identical": bool(identical),
+        "goals_reached_or_replaced": arrivals,
+        "final_status": statuses,
+    }
+    return result
+
+
+if __name__ == "__main__":
+    out = main()
+    print(f"testbed {out['testbed_wall_s']} s, bare {out['bare_wall_s']} s for {out['sim_s']} sim s", file=sys.stderr)
+    print(json.dumps(out))

@@ -1,0 +1,181 @@
+"""The beams of several lidars as one flat batch: per-beam parameters, geometry, noise.
+
+A :class:`BeamPlan` lays the beams of a list of lidars end to end (lidar 0's beams, then
+lidar 1's ...) with every sensor and hull parameter repeated per beam, so that one scan of
+the whole fleet is a handful of numpy calls over ``(N,)`` arrays rather than dozens per
+lidar. The noise model is the one documented in :class:`sim.lidar_config.LidarConfig`.
+
+Random draws of one scan, in this order: one standard normal per beam of every lidar with
+angular jitter, one per beam of every lidar with range noise, one uniform per beam of every
+lidar with dropout (each in lidar order).
+
+Angular jitter is a Gaussian truncated at :data:`JITTER_CLIP` standard deviations. Each beam
+starts at a *safe* hull exit precomputed for its nominal angle: the largest distance to the
+own chassis boundary over every direction the jitter can reach (a corner, when one lies in
+that interval), plus :data:`HULL_MARGIN_M`. So no beam ever starts inside its own robot,
+and no per-scan hull computation is needed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from sim.raybatch import wall_distance
+
+if TYPE_CHECKING:
+    from sim.lidar import Lidar
+
+#: Beams start this far outside the own hull, metres, so they never hit their own body.
+HULL_MARGIN_M = 1e-3
+#: Angular jitter is clipped at this many standard deviations.
+JITTER_CLIP = 4.0
+
+
+def hull_exit(angles: np.ndarray, half_length: np.ndarray | float, half_width: np.ndarray | float,
+              mount_x: np.ndarray | float) -> np.ndarray:
+    """Distance (m) from a sensor at body ``(mount_x, 0)`` to its chassis rectangle boundary.
+
+    Parameters
+    ----------
+    angles : (n,) float64, sensor-frame radians
+    half_length, half_width, mount_x : float or (n,) float64, metres
+    """
+    c = np.cos(angles)
+    s = np.abs(np.sin(angles))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = (np.copysign(half_length, c) - mount_x) / c
+        ty = half_width / s
+    tx = np.where(c == 0, np.inf, tx)
+    return np.minimum(tx, ty)
+
+
+def safe_exit(angles: np.ndarray, half_length: float, half_width: float, mount_x: float, reach: float) -> np.ndarray:
+    """Largest hull exit over ``[angle - reach, angle + reach]`` for each angle (metres)."""
+    best = np.maximum.reduce([hull_exit(angles + d, half_length, half_width, mount_x) for d in (-reach, 0.0, reach)])
+    if reach <= 0:
+        return best
+    for cx, cy in ((half_length - mount_x, half_width), (half_length - mount_x, -half_width),
+                   (-half_length - mount_x, half_width), (-half_length - mount_x, -half_width)):
+        corner = math.atan2(cy, cx)
+        gap = np.abs((angles - corner + math.pi) % (2 * math.pi) - math.pi)
+        best = np.where(gap <= reach, np.maximum(best, math.hypot(cx, cy)), best)
+    return best
+
+
+class BeamPlan:
+    """Per-beam parameters of a list of lidars (arrays ``(N,)``, SI units)."""
+
+    def __init__(self, lidars: Sequence[Lidar]) -> None:
+        self.lidars = tuple(lidars)
+        cfgs = [lid.config for lid in lidars]
+        self.counts = np.array([c.n_beams for c in cfgs])
+        self.splits = np.cumsum(self.counts)[:-1]
+        self.n = int(self.counts.sum())
+
+        def rep(values: list[float]) -> np.ndarray:
+            return np.repeat(np.asarray(values, dtype=float), self.counts)
+
+        self.angles = np.concatenate([lid.angles for lid in lidars])
+        self.cos0 = np.cos(self.angles)
+        self.sin0 = np.sin(self.angles)
+        self.jitter = rep([c.jitter_rad for c in cfgs])
+        self.sigma_m = rep([c.sigma_m for c in cfgs])
+        self.sigma_rel = rep([c.sigma_rel for c in cfgs])
+        self.quantum = rep([c.quantum_m for c in cfgs])
+        self.min_range = rep([c.min_range_m for c in cfgs])
+        self.max_range = rep([c.max_range_m for c in cfgs])
+        self.dropout = rep([c.dropout for c in cfgs])
+        self.height = rep([c.height_m for c in cfgs])
+        self.start = np.concatenate([
+            safe_exit(lid.angles, lid.tank.config.length_m / 2, lid.tank.config.width_m / 2,
+                      lid.config.mount_x_m, JITTER_CLIP * lid.config.jitter_rad)
+            for lid in lidars
+        ]) + HULL_MARGIN_M
+        self.jittered = self.jitter > 0
+        self.noisy = (self.sigma_m > 0) | (self.sigma_rel > 0)
+        self.dropping = self.dropout > 0
+        self.quantised = self.quantum > 0
+        self._flags = {name: (bool(f.any()), bool(f.all())) for name, f in (
+            ("jitter", self.jittered), ("noise", self.noisy), ("dropout", self.dropping),
+            ("quantum", self.quantised))}
+
+    def matches(self, lidars: Sequence[Lidar]) -> bool:
+        """Whether this plan was built for exactly these lidar objects, in this order."""
+        return len(lidars) == len(self.lidars) and all(a is b for a, b in zip(lidars, self.lidars))
+
+    def _draw(self, name: str, mask: np.ndarray, draw, fill: float) -> np.ndarray:
+        any_, all_ = self._flags[name]
+        if all_:
+            return draw(self.n)
+        out = np.full(self.n, fill)
+        out[mask] = draw(int(mask.sum()))
+        return out
+
+    def rays(self, poses: np.ndarray, domain: tuple[float, float, float, float],
+             rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Ray segments for sensors at ``poses``.
+
+        Parameters
+        ----------
+        poses : (k, 3) float64
+            Sensor ``(x, y, yaw)`` per lidar, world frame.
+        domain : (xmin, ymin, xmax, ymax)
+
+        Returns
+        -------
+        starts, ends : (N, 3) float64, metres
+        d0, d1 : (N,) float64
+            Distances from the sensor to the start and end of each segment, metres.
+        wall : (N,) float64
+            Distance from the sensor to the domain wall along the beam, metres.
+        """
+        if self._flags["jitter"][0]:
+            eps = self._draw("jitter", self.jittered, rng.standard_normal, 0.0)
+            a = self.angles + self.jitter * np.clip(eps, -JITTER_CLIP, JITTER_CLIP)
+            ca, sa = np.cos(a), np.sin(a)
+        else:
+            ca, sa = self.cos0, self.sin0
+        cy = np.repeat(np.cos(poses[:, 2]), self.counts)
+        sy = np.repeat(np.sin(poses[:, 2]), self.counts)
+        ox = np.repeat(poses[:, 0], self.counts)
+        oy = np.repeat(poses[:, 1], self.counts)
+        ux = ca * cy - sa * sy
+        uy = sa * cy + ca * sy
+        wall = wall_distance(ox, oy, ux, uy, domain)
+        d0 = self.start
+        d1 = np.maximum(np.minimum(wall, self.max_range), d0 + 1e-6)
+        starts = np.empty((self.n, 3))
+        ends = np.empty((self.n, 3))
+        starts[:, 0] = ox + d0 * ux
+        starts[:, 1] = oy + d0 * uy
+        starts[:, 2] = self.height
+        ends[:, 0] = ox + d1 * ux
+        ends[:, 1] = oy + d1 * uy
+        ends[:, 2] = self.height
+        return starts, ends, d0, d1, wall
+
+    def true_ranges(self, fractions: np.ndarray, d0: np.ndarray, d1: np.ndarray, wall: np.ndarray) -> np.ndarray:
+        """True ranges (m, inf = nothing within max range) from ray hit fractions."""
+        far = np.where(wall <= self.max_range, wall, np.inf)
+        return np.where(fractions < 1.0, d0 + fractions * (d1 - d0), far)
+
+    def measure(self, true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Measured ranges (m, inf = no return) from true ranges (m, inf = no hit)."""
+        hit = np.isfinite(true)
+        base = np.where(hit, true, 0.0)
+        if self._flags["noise"][0]:
+            eps = self._draw("noise", self.noisy, rng.standard_normal, 0.0)
+            r = base + (self.sigma_m + self.sigma_rel * base) * eps
+        else:
+            r = base
+        if self._flags["quantum"][0]:
+            q = np.where(self.quantised, self.quantum, 1.0)
+            r = np.where(self.quantised, np.round(r / q) * q, r)
+        ok = hit & (true >= self.min_range) & (true <= self.max_range) & (r >= self.min_range) & (r <= self.max_range)
+        if self._flags["dropout"][0]:
+            ok &= self._draw("dropout", self.dropping, rng.random, 1.0) >= self.dropout
+        return np.where(ok, r, np.inf)
