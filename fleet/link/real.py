@@ -38,6 +38,8 @@ class UrlLink:
         self.url = url
         try:
             self._conn = mavutil.mavlink_connection(url, baud=baud, source_system=source_system)
+        except ImportError as exc:  # serial ports need pyserial, which pymavlink does not require
+            raise ValueError(f"UrlLink: cannot open {url!r}: {exc} (serial links need pyserial)") from exc
         except OSError as exc:
             raise ValueError(f"UrlLink: cannot open {url!r}: {exc}") from exc
         self.bytes_sent = 0
