@@ -11,10 +11,13 @@ Which scans are vantage scans (a choice, mirroring :class:`fleet.station.Station
 station observes once per arrival, with the first complete scan taken at rest (speed and
 yaw rate below ``rest_speed_mps`` / ``rest_omega_radps``) after the robot came within
 ``arrival_tolerance_m`` of the last target it sent, or after the robot has been at rest
-short of it for ``stall_timeout_s``. The replay walks the log in file order, tracks the last
-``SET_POSITION_TARGET_LOCAL_NED`` the station sent each robot, and within every stretch of
-at-rest scans takes the first scan that meets the same rule. A robot that never got a
-target (a log of robots driven by something else) has one vantage per stretch of rest.
+short of it for ``stall_timeout_s``. The replay walks the log in file order and tracks the
+last ``SET_POSITION_TARGET_LOCAL_NED`` the station sent each robot (resends of the same
+target do not count); after the start and after each new target one observation is due,
+and it is the first at-rest scan that meets the same rule. This holds for teleporting
+robots too (they are at rest at once, at the target). A robot that never got a target (a
+log of robots driven by something else) has one vantage per stop: its first scan at rest
+after moving.
 
 Robot ``r`` is vehicle system id ``r + 1``. Times are the vehicles' own clocks
 (``time_boot_ms`` / ``time_usec``), which are sim time in a simulated run.
@@ -40,6 +43,8 @@ log = logging.getLogger(__name__)
 
 _STATION_DEFAULTS = StationConfig()
 _TARGET_MSG = "SET_POSITION_TARGET_LOCAL_NED"
+#: Targets closer than this to the last one are resends of it, metres.
+_SAME_TARGET_M = 1e-3
 
 
 @dataclass(frozen=True)
@@ -80,11 +85,11 @@ class ReplayConfig:
 
 
 @dataclass
-class _Stretch:
-    """A stretch of consecutive at-rest scans of one robot."""
+class _Watch:
+    """Per robot: whether an observation is due, and since when it has been at rest."""
 
-    start_s: float
-    taken: bool = False
+    awaiting: bool = True  # at the start, and after every new target
+    rest_start_s: float | None = None
 
 
 @dataclass
@@ -120,16 +125,22 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
     decoder = TelemetryDecoder()
     out = Telemetry()
     last_target: dict[int, np.ndarray] = {}
-    stretch: dict[int, _Stretch | None] = {}
+    watch: dict[int, _Watch] = {}
     for rec in read_tlog(path):
         out.records += 1
         msg = rec.msg
         if msg.get_type() == _TARGET_MSG and msg.get_srcSystem() == cfg.station_sysid:
             robot = int(msg.target_system) - 1
-            if robot >= 0:
-                xy = np.array([float(msg.y), float(msg.x)])  # NED -> ENU
+            if robot < 0:
+                continue
+            xy = np.array([float(msg.y), float(msg.x)])  # NED -> ENU
+            previous = last_target.get(robot)
+            if previous is None or np.hypot(*(xy - previous)) > _SAME_TARGET_M:
                 last_target[robot] = xy
                 out.targets.setdefault(robot, []).append((msg.time_boot_ms / 1000.0, *xy))
+                w = watch.setdefault(robot, _Watch())
+                w.awaiting = True
+                w.rest_start_s = None
             continue
         for sample in decoder.feed(msg):
             robot = sample.sysid - 1
@@ -139,23 +150,25 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
             assert isinstance(sample, ScanSample)
             scan = sample.scan
             out.scans[robot] = out.scans.get(robot, 0) + 1
+            w = watch.setdefault(robot, _Watch())
             pose = decoder.pose_at(sample.sysid, scan.t_s)
             at_rest = pose is not None and pose.speed < cfg.rest_speed_mps \
                 and abs(pose.omega) < cfg.rest_omega_radps
             if not at_rest:
-                stretch[robot] = None
+                w.rest_start_s = None
+                if robot not in last_target:
+                    w.awaiting = True  # no station in the log: every stop is a vantage
                 continue
-            current = stretch.get(robot)
-            if current is None:
-                current = stretch[robot] = _Stretch(scan.t_s)
-            if current.taken:
+            if w.rest_start_s is None:
+                w.rest_start_s = scan.t_s
+            if not w.awaiting:
                 continue
             target = last_target.get(robot)
             arrived = target is None or \
                 math.hypot(scan.pose[0] - target[0], scan.pose[1] - target[1]) <= cfg.arrival_tolerance_m
-            stalled = scan.t_s - current.start_s >= cfg.stall_timeout_s
+            stalled = scan.t_s - w.rest_start_s >= cfg.stall_timeout_s
             if arrived or stalled:
-                current.taken = True
+                w.awaiting = False
                 out.vantages.append((robot, scan))
     out.decoder_counts = decoder.counts()
     return out

@@ -43,7 +43,8 @@ def test_vantages_are_the_scans_the_station_would_observe(scripted):
     assert np.allclose(np.array(got[0])[:, :2], [[-1.5, -1.5], [-1.5, 0.0], [-0.5, 1.6]], atol=1e-5)
     assert np.allclose(np.array(got[1])[:, :2], [[1.5, -1.5], [1.5, 1.5]], atol=1e-5)
     assert tele.decoder_counts["scans_incomplete"] == 0
-    assert len(tele.targets[0]) == 2 and len(tele.targets[1]) == 2
+    # robot 1 was sent E twice (after its stop half way): a resend is not a new target.
+    assert len(tele.targets[0]) == 2 and len(tele.targets[1]) == 1
 
 
 def test_replay_reproduces_the_map_of_the_observed_scans(scripted, tmp_path):
