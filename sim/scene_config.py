@@ -37,7 +37,7 @@ class SceneConfig:
     gravity_mps2: float = 9.81
     obstacle_height_m: float = 0.5
     wall_thickness_m: float = 0.2
-    circle_tolerance_m: float = 0.5e-3
+    circle_tolerance_m: float = 0.1e-3
     ray_threads: int = 1
 
     def __post_init__(self) -> None:
