@@ -511,8 +511,13 @@ class Station:
                 self._event(EventKind.COMMAND_FAILED, track.robot if track else None,
                             f"{p.msg.get_type()} {p.key} unanswered after {p.tries} tries", level="WARN")
                 if track is not None and p.key[0] == "target" and track.phase == Phase.MOVING:
-                    track.target_sent = False
-                    self._abandon_move(track, "target never acknowledged")
+                    if track.pose is not None and not self._at_rest(track.pose):
+                        # No echo, but the robot is on its way (an autopilot that does not
+                        # echo targets, or echoes lost): follow it by telemetry.
+                        track.target_accepted = True
+                    else:
+                        track.target_sent = False
+                        self._abandon_move(track, "target never acknowledged")
                 continue
             p.tries += 1
             p.last_sent_s = self._t_s
@@ -590,6 +595,9 @@ class Station:
                                arrived_s=self._t_s)
             self.robots[sysid] = track
             self._event(EventKind.DISCOVERED, track.robot, f"system {sysid} type {msg.type}")
+            # ArduPilot streams telemetry only when asked; simulated vehicles ignore this.
+            self._send(mavlink.MAVLink_request_data_stream_message(
+                sysid, VEHICLE_COMPID, mavlink.MAV_DATA_STREAM_ALL, 10, 1))
         if track.phase == Phase.LOST:
             return
         track.last_heartbeat_s = self._t_s
@@ -678,7 +686,7 @@ class Station:
                 self._send_target(track, goal)
             return
         pose = track.pose
-        if pose is None or not track.target_accepted:
+        if pose is None:
             return
         cfg = self.config
         final = len(track.waypoints) == 1
@@ -694,7 +702,7 @@ class Station:
             self._event(EventKind.ARRIVED, track.robot, f"({pose.x:.2f}, {pose.y:.2f}), {dist:.3f} m off")
             self._finish_move(track, pose.t_s)
             return
-        if rest:
+        if rest and track.target_accepted:
             if track.rest_since_s is None:
                 track.rest_since_s = self._t_s
             elif self._t_s - track.rest_since_s >= cfg.stall_timeout_s:

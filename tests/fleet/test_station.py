@@ -8,6 +8,7 @@ import pytest
 from fleet.link import ChannelConfig, LinkConfig
 from fleet.mavlink_profile import RoverMode, mavlink
 from fleet.station import EventKind, Phase, StationConfig
+from fleet.vehicle import VehicleConfig
 from tests.fleet.conftest_mav import FakeBody, Rig, ScriptedPlanner
 
 
@@ -130,3 +131,18 @@ def test_station_config_validation():
         StationConfig(command_tries=0)
     with pytest.raises(ValueError, match="n_robots"):
         StationConfig(n_robots=0)
+
+
+def test_an_autopilot_that_never_echoes_targets_is_followed_by_telemetry():
+    # ArduPilot does not answer SET_POSITION_TARGET_LOCAL_NED with POSITION_TARGET_LOCAL_NED
+    planner = ScriptedPlanner({0: [(6.0, 0.0)]})
+    rig = Rig([FakeBody()], planner, vehicle_config=VehicleConfig(arena=(-10, -10, 10, 10), speed_mps=0.5))
+    for v in rig.vehicles:
+        v._send_target_echo = lambda: None  # type: ignore[method-assign]
+    assert rig.run_until(lambda: planner.done and rig.station.robots[1].phase == Phase.READY, 30.0)
+    s = rig.station
+    assert rig.bodies[0].x == pytest.approx(6.0)
+    assert len(rig.bodies[0].moves) == 5  # the target was sent (idempotently) 5 times
+    assert len(_kinds(s, EventKind.COMMAND_FAILED)) == 1
+    assert len(_kinds(s, EventKind.ARRIVED)) == 1
+    assert len(planner.observed) == 2
