@@ -519,6 +519,11 @@ class Vehicle:
         xmin, ymin, xmax, ymax = self.config.arena
         if not (xmin <= target[0] <= xmax and ymin <= target[1] <= ymax):
             return self._refuse(f"({target[0]:.2f}, {target[1]:.2f}) outside arena")
+        if self.target_xy is not None and float(np.hypot(*(target - self.target_xy))) < 1e-6:
+            # The target being followed, again (a retry or a duplicated packet): answer it
+            # without restarting the body.
+            self._send_target_echo()
+            return None
         try:
             self.body.go_to(target, self.params["WP_SPEED"])
         except ValueError as exc:

@@ -142,7 +142,7 @@ def test_an_autopilot_that_never_echoes_targets_is_followed_by_telemetry():
     assert rig.run_until(lambda: planner.done and rig.station.robots[1].phase == Phase.READY, 30.0)
     s = rig.station
     assert rig.bodies[0].x == pytest.approx(6.0)
-    assert len(rig.bodies[0].moves) == 5  # the target was sent (idempotently) 5 times
+    assert len(rig.bodies[0].moves) == 1  # sent 5 times; the vehicle took it once
     assert len(_kinds(s, EventKind.COMMAND_FAILED)) == 1
     assert len(_kinds(s, EventKind.ARRIVED)) == 1
     assert len(planner.observed) == 2
