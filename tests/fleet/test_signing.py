@@ -130,3 +130,28 @@ def test_signed_fleet_runs_end_to_end():
     s = rig.station.mav.check.counts()
     assert v["unsigned"] == v["bad_signature"] == v["replayed"] == 0 and v["accepted"] > 5
     assert s["unsigned"] == s["bad_signature"] == s["replayed"] == 0 and s["accepted"] > 50
+
+
+def test_signatures_interoperate_with_pymavlinks_own_signing():
+    from fleet.mavlink_profile import new_mav
+
+    b = SignedBench()
+    end = b.end
+    b.step(1.0)
+    raw = end.recv()
+    b.step(1.0)
+    raw += end.recv()
+    # pymavlink's parser with the key verifies the vehicle's signatures itself
+    theirs = new_mav(255, 190)
+    theirs.signing.secret_key = KEY
+    msgs = [m for m in theirs.parse_buffer(raw) or [] if m.get_type() != "BAD_DATA"]
+    assert len(msgs) > 20 and all(m._signed for m in msgs)
+    assert theirs.signing.goodsig_count == len(msgs) and theirs.signing.badsig_count == 0
+    # and a pymavlink sender with setup-style signing is accepted by the vehicle
+    sender = new_mav(255, 190)
+    sender.signing.secret_key = KEY
+    sender.signing.sign_outgoing = True
+    sender.signing.timestamp = 10_000_000
+    end.send(bytes(command_long(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1).pack(sender)))
+    b.step(0.1)
+    assert b.vehicle.armed
