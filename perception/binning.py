@@ -22,6 +22,7 @@ Choice: returns at or beyond ``M`` count as no return (eq. 1 maps into ``[0, M)`
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numba
 import numpy as np
@@ -122,7 +123,10 @@ def bin_kernel(world_angles, ranges, max_range, n_bins, max_gap):
     return rho, node_angle, state
 
 
+@lru_cache(maxsize=16)
 def bin_centres(n_bins: int) -> np.ndarray:
-    """``(n_bins,)`` float64 bin-centre angles, radians, in ``[-pi, pi)``."""
+    """``(n_bins,)`` float64 bin-centre angles, radians, in ``[-pi, pi)`` (read-only)."""
     d = TWO_PI / n_bins
-    return -math.pi + (np.arange(n_bins) + 0.5) * d
+    out = -math.pi + (np.arange(n_bins) + 0.5) * d
+    out.setflags(write=False)
+    return out

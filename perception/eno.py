@@ -41,29 +41,34 @@ MAX_ORDER = 4
 
 
 @numba.njit(cache=True)
-def _newton_coefficients(xs, ys, j, lo, hi, p, bias, zrow, crow):
-    """ENO stencil for the interval ``(j, j+1)`` of nodes ``xs, ys`` limited to
-    ``[lo, hi]``; writes the Newton nodes (relative to ``xs[j]``) and coefficients into
-    ``zrow``/``crow`` and returns the degree."""
-    # Divided differences over the growing stencil, computed locally (p <= 4).
+def _divided_differences(xs, ys, n, p, dd):
+    """Fill ``dd[l, i] = f[x_i, ..., x_{i+l}]`` for ``l <= p`` over the first ``n`` nodes."""
+    for i in range(n):
+        dd[0, i] = ys[i]
+    for level in range(1, p + 1):
+        for i in range(n - level):
+            dd[level, i] = (dd[level - 1, i + 1] - dd[level - 1, i]) / (xs[i + level] - xs[i])
+
+
+@numba.njit(cache=True)
+def _newton_coefficients(xs, dd, j, lo, hi, p, bias, z, c, r):
+    """ENO stencil for the interval ``(j, j+1)`` of nodes ``xs`` (divided differences
+    ``dd``) limited to ``[lo, hi]``; writes the Newton nodes (relative to ``xs[j]``) and
+    coefficients into row ``r`` of ``z``/``c`` and returns the degree."""
     s = j
     e = j + 1
-    zrow[0] = 0.0
-    zrow[1] = xs[j + 1] - xs[j]
-    crow[0] = ys[j]
-    crow[1] = (ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j])
+    z[r, 0] = 0.0
+    z[r, 1] = xs[j + 1] - xs[j]
+    c[r, 0] = dd[0, j]
+    c[r, 1] = dd[1, j]
     deg = 1
     for level in range(2, p + 1):
         can_left = s - 1 >= lo
         can_right = e + 1 <= hi
         if not can_left and not can_right:
             break
-        dl = 0.0
-        dr = 0.0
-        if can_left:
-            dl = _divided_difference(xs, ys, s - 1, e)
-        if can_right:
-            dr = _divided_difference(xs, ys, s, e + 1)
+        dl = dd[level, s - 1] if can_left else 0.0
+        dr = dd[level, s] if can_right else 0.0
         n_left = j - s
         n_right = e - (j + 1)
         if can_left and can_right:
@@ -77,27 +82,14 @@ def _newton_coefficients(xs, ys, j, lo, hi, p, bias, zrow, crow):
             go_left = can_left
         if go_left:
             s -= 1
-            zrow[level] = xs[s] - xs[j]
-            crow[level] = dl
+            z[r, level] = xs[s] - xs[j]
+            c[r, level] = dl
         else:
             e += 1
-            zrow[level] = xs[e] - xs[j]
-            crow[level] = dr
+            z[r, level] = xs[e] - xs[j]
+            c[r, level] = dr
         deg = level
     return deg
-
-
-@numba.njit(cache=True)
-def _divided_difference(xs, ys, a, b):
-    """Divided difference ``f[x_a, ..., x_b]`` (b - a <= 4)."""
-    n = b - a + 1
-    t = np.empty(n)
-    for i in range(n):
-        t[i] = ys[a + i]
-    for level in range(1, n):
-        for i in range(n - level):
-            t[i] = (t[i + 1] - t[i]) / (xs[a + i + level] - xs[a + i])
-    return t[0]
 
 
 @numba.njit(cache=True)
@@ -139,6 +131,7 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
     ys = np.empty(m + 2 * p + 2)
     nbin = np.empty(m + 2 * p + 2, np.int64)
     bins = np.empty(m, np.int64)
+    dd = np.zeros((p + 1, m + 2 * p + 2))
     pid = 0
     for start in range(m):
         if not has[start]:
@@ -209,11 +202,12 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
                 nbin[p + k + g] = nbin[src]
             lo = 0
             hi = k + 2 * p
+            _divided_differences(xs, ys, hi + 1, p, dd)
             for i in range(k):
                 j = i + p
                 r = nbin[j]
                 a0[r] = node_angle[r]
-                deg[r] = _newton_coefficients(xs, ys, j, lo, hi, p, bias, z[r], c[r])
+                deg[r] = _newton_coefficients(xs, dd, j, lo, hi, p, bias, z, c, r)
             # Bins before the first node use the wrap interval (last node -> first).
             last = -1
             for q in range(nbins):
@@ -230,10 +224,11 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
             k = k_nodes
             lo = 0
             hi = k - 1
+            _divided_differences(xs, ys, k, p, dd)
             for i in range(k - 1):
                 r = nbin[i]
                 a0[r] = node_angle[r]
-                deg[r] = _newton_coefficients(xs, ys, i, lo, hi, p, bias, z[r], c[r])
+                deg[r] = _newton_coefficients(xs, dd, i, lo, hi, p, bias, z, c, r)
             last = -1
             for q in range(nbins):
                 bb = bins[q]
@@ -250,16 +245,16 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
 
 
 @numba.njit(cache=True)
-def _horner(x, z, c, deg):
-    """Newton polynomial and its first two derivatives at ``x``."""
-    p = c[deg]
+def _horner(x, z, c, r, deg):
+    """Newton polynomial of row ``r`` and its first two derivatives at ``x``."""
+    p = c[r, deg]
     dp = 0.0
     ddp = 0.0
     for level in range(deg - 1, -1, -1):
-        t = x - z[level]
+        t = x - z[r, level]
         ddp = ddp * t + 2.0 * dp
         dp = dp * t + p
-        p = p * t + c[level]
+        p = p * t + c[r, level]
     return p, dp, ddp
 
 
@@ -272,7 +267,7 @@ def eval_in_bin(b, theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg)
         if s == DATA and _wrap(theta - node_angle[b]) < 0.0:
             r = row_lo[b]
         x = _wrap(theta - a0[r])
-        return _horner(x, z[r], c[r], deg[r])
+        return _horner(x, z, c, r, deg[r])
     return rho[b], 0.0, 0.0
 
 
@@ -310,7 +305,7 @@ def node_derivatives_kernel(rho, state, node_angle, row_lo, row_hi, a0, z, c, de
         if state[b] == DATA:
             r = row_hi[b]
             x = _wrap(node_angle[b] - a0[r])
-            _, d1[b], d2[b] = _horner(x, z[r], c[r], deg[r])
+            _, d1[b], d2[b] = _horner(x, z, c, r, deg[r])
     return d1, d2
 
 

@@ -21,16 +21,13 @@ from functools import cached_property
 
 import numpy as np
 
-from perception.binning import DATA, FILLED, NO_RETURN, OUT, bin_centres, bin_kernel
+from perception.binning import DATA, FILLED, NO_RETURN, OUT, bin_centres
 from perception.config import VisibilityConfig
 from perception.curvature import obstacle_curvature_array
-from perception.edges import edge_kernel
-from perception.eno import eno_build_kernel, eno_eval_kernel, node_derivatives_kernel, outline_kernel
-from perception.horizons import Horizon, horizon_kernel, horizons_from_arrays
+from perception.eno import eno_eval_kernel, outline_kernel
+from perception.horizons import Horizon, horizons_from_arrays
+from perception.pipeline import pipeline_kernel
 from perception.scan import Scan
-from perception.tv import condat_kernel, periodic_tv_kernel
-
-import numba
 
 
 @dataclass(frozen=True, eq=False)
@@ -201,45 +198,6 @@ def _check_points(points: np.ndarray) -> np.ndarray:
     return pts
 
 
-@numba.njit(cache=True)
-def tv_bins_kernel(rho, state, lam):
-    """ROF on every run of data bins (open chains cut by bins without data; the whole
-    circle is one periodic chain when every bin holds data)."""
-    m = rho.shape[0]
-    out = rho.copy()
-    if lam <= 0.0:
-        return out
-    has = np.empty(m, np.bool_)
-    n_has = 0
-    for b in range(m):
-        has[b] = state[b] == DATA or state[b] == FILLED
-        if has[b]:
-            n_has += 1
-    if n_has == 0:
-        return out
-    if n_has == m:
-        periodic_tv_kernel(rho, lam, out)
-        return out
-    buf = np.empty(m)
-    res = np.empty(m)
-    for start in range(m):
-        prev = start - 1 if start > 0 else m - 1
-        if not has[start] or has[prev]:
-            continue
-        n = 0
-        b = start
-        while has[b]:
-            buf[n] = rho[b]
-            n += 1
-            b = b + 1 if b + 1 < m else 0
-        condat_kernel(buf[:n], lam, res[:n])
-        b = start
-        for q in range(n):
-            out[b] = res[q]
-            b = b + 1 if b + 1 < m else 0
-    return out
-
-
 def _effective_max_range(max_range_m: float, config: VisibilityConfig) -> float:
     return float(max_range_m) if math.isfinite(max_range_m) else config.unbounded_range_m
 
@@ -321,41 +279,13 @@ def _pipeline(
     fill_empty_as_free: bool,
 ) -> Visibility:
     m = cfg.n_bins
-    d = cfg.bin_width_rad
-    rho, node_angle, state = bin_kernel(angles, ranges, max_range, m, max_gap)
-    if fill_empty_as_free:
-        out = state == OUT
-        state[out] = NO_RETURN
-        rho[out] = max_range
     lam = cfg.resolved_tv_weight()
-    rho_tv = tv_bins_kernel(rho, state, lam)
-    # Ranges live in [0, M]: the box-constrained ROF minimiser is the clipped one (the
-    # proximal map of TV plus a box indicator is the clip of the TV proximal map); here it
-    # only removes round-off around 0 and M.
-    np.clip(rho_tv, 0.0, max_range, out=rho_tv)
-    edges = edge_kernel(rho_tv, state, node_angle, d, cfg.resolved_edge_threshold())
-    piece, row_lo, row_hi, a0, z, c, deg = eno_build_kernel(
-        rho_tv, state, node_angle, edges, cfg.eno_order, cfg.eno_bias
-    )
-    eno = (row_lo, row_hi, a0, z, c, deg)
-    d1, d2 = node_derivatives_kernel(rho_tv, state, node_angle, *eno)
-    kappa = obstacle_curvature_array(rho_tv, d1, d2)
-    kappa[state != DATA] = np.nan
-    piece_deg_ok = cfg.eno_order >= 2
-    if not piece_deg_ok:
-        kappa_for_h = np.full(m, np.nan)
-    else:
-        kappa_for_h = np.where(_piece_supports_curvature(piece, state), kappa, np.nan)
-    harr = horizon_kernel(
-        origin[0], origin[1], rho_tv, state, node_angle, edges, piece, kappa_for_h, max_range,
+    out = pipeline_kernel(
+        angles, ranges, float(origin[0]), float(origin[1]), max_range, m, max_gap,
+        fill_empty_as_free, lam, cfg.resolved_edge_threshold(), cfg.eno_order, cfg.eno_bias,
         cfg.horizon_curvature_nodes, cfg.horizon_curvature_skip,
     )
-    own = state == DATA
-    originators = np.full((m, 2), np.nan)
-    r_own = rho[own]
-    a_own = node_angle[own]
-    originators[own, 0] = origin[0] + r_own * np.cos(a_own)
-    originators[own, 1] = origin[1] + r_own * np.sin(a_own)
+    rho, node_angle, state, rho_tv, edges, piece, eno, kappa, originators, harr = out
     return Visibility(
         origin=origin,
         theta=bin_centres(m),
@@ -374,14 +304,3 @@ def _pipeline(
         _eno=eno,
         _horizon_arrays=harr,
     )
-
-
-def _piece_supports_curvature(piece: np.ndarray, state: np.ndarray) -> np.ndarray:
-    """``(m,) bool``: the bin's piece has at least three originators."""
-    ok = piece >= 0
-    if not ok.any():
-        return ok
-    counts = np.bincount(piece[ok & (state == DATA)], minlength=int(piece.max()) + 1)
-    res = np.zeros(piece.shape[0], bool)
-    res[ok] = counts[piece[ok]] >= 3
-    return res

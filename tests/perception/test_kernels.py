@@ -11,7 +11,7 @@ from perception.curvature import obstacle_curvature_array
 from perception.edges import edge_kernel
 from perception.eno import eno_build_kernel, eno_eval_kernel, node_derivatives_kernel, outline_kernel
 from perception.horizons import horizon_kernel
-from perception.visibility import tv_bins_kernel
+from perception.pipeline import pipeline_kernel, tv_bins_kernel
 from tests.perception.scenes import Circle, Wall, make_scan
 
 
@@ -73,3 +73,12 @@ def test_the_pipeline_outputs_are_those_of_the_kernels(noisy):
     np.testing.assert_array_equal(vis.state, state)
     tv = tv_bins_kernel.py_func(rho, state, cfg.resolved_tv_weight())
     np.testing.assert_allclose(vis.rho_tv, tv, atol=1e-12)
+
+
+def test_fused_pipeline_kernel_matches_python(noisy):
+    scan, cfg = noisy
+    ang = np.ascontiguousarray(scan.angles + scan.pose[2])
+    args = (ang, np.ascontiguousarray(scan.ranges), 0.0, 0.0, 2.5, cfg.n_bins,
+            cfg.resolved_max_beam_gap(scan.n_beams), False, 0.03,
+            cfg.resolved_edge_threshold(), 3, 2.0, 5, 3)
+    assert_same(pipeline_kernel(*args), pipeline_kernel.py_func(*args))
