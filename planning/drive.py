@@ -54,10 +54,15 @@ def drive(
     starts: Sequence[Sequence[float]],
     *,
     max_rounds: int = 2000,
+    arrive: Callable[[int, np.ndarray], np.ndarray] | None = None,
+    on_decision: Callable[[Decision, np.ndarray], None] | None = None,
 ) -> DriveResult:
     """Observe at ``starts`` (``(x, y, yaw)`` each), then follow decisions until done.
 
     ``sense(robot, pose)`` returns the robot's scan at ``pose`` (``(3,)`` x, y, yaw).
+    ``arrive(robot, target)`` may return where the robot really ends up (``(2,)``; default:
+    exactly at the target), to imitate physics motion. ``on_decision(decision, pose)`` is
+    called with each decision and the robot's pose before it moves.
     """
     poses = [np.asarray(s, dtype=float).reshape(-1).copy() for s in starts]
     for i, p in enumerate(poses):
@@ -75,13 +80,16 @@ def drive(
         rounds += 1
         for r, d in decisions.items():
             result.decisions.append(d)
+            if on_decision is not None:
+                on_decision(d, poses[r].copy())
             if not d.moves:
                 continue
             prev = poses[r][:2] if d.waypoints.shape[0] == 1 else d.waypoints[-2]
             leg = d.target - prev
             yaw = float(np.arctan2(leg[1], leg[0])) if np.hypot(*leg) > 1e-12 else poses[r][2]
-            poses[r] = np.array([d.target[0], d.target[1], yaw])
-            paths[r].append(d.target.copy())
+            end = d.target if arrive is None else np.asarray(arrive(r, d.target.copy()), dtype=float)
+            poses[r] = np.array([end[0], end[1], yaw])
+            paths[r].append(end.copy())
             planner.observe(r, sense(r, poses[r]))
     result.paths = [np.array(p) for p in paths]
     result.rounds = rounds

@@ -6,7 +6,10 @@ clearance to every reconstructed boundary point of at least ``min(lambda, c(a))`
 ``c(a)`` is the clearance at the start (a robot that starts, or arrives, closer than
 ``lambda`` may still move away). The end point itself must keep the full ``lambda``. So no
 move crosses a boundary the map has seen, and no vantage point is closer than ``lambda``
-to one.
+to one. Samples are tested against ``need + s^2 / (8 need)`` for sample spacing ``s``:
+between two samples at least that far from a boundary point, the segment stays at least
+``need`` from it (the sag of a chord), so the guarantee holds along the whole segment, not
+only at the samples.
 """
 
 from __future__ import annotations
@@ -19,6 +22,13 @@ from planning.explored_map import ExploredMap
 from planning.grid_path import distances_from, shortcut, walk_back
 
 _EPS = 1e-9
+
+
+def _with_sag(need: float, spacing: float) -> float:
+    """The sample clearance that keeps a chord between samples ``need`` away (minus eps)."""
+    if need <= 0:
+        return -_EPS
+    return need + spacing * spacing / (8.0 * need) - _EPS
 
 
 def segment_samples(a: np.ndarray, b: np.ndarray, spacing_m: float) -> np.ndarray:
@@ -42,9 +52,10 @@ def point_is_safe(emap: ExploredMap, p: np.ndarray, lam: float) -> bool:
 
 def segment_is_safe(emap: ExploredMap, a: np.ndarray, b: np.ndarray, lam: float) -> bool:
     """See the module docstring; ``b`` must also be a safe end point."""
-    s = segment_samples(a, b, 0.25 * emap.resolution_m)
+    spacing = 0.25 * emap.resolution_m
+    s = segment_samples(a, b, spacing)
     c = emap.clearance(s)
-    need = min(lam, float(c[0])) - _EPS
+    need = _with_sag(min(lam, float(c[0])), spacing)
     if np.any(c[1:] < need) or c[-1] < lam - _EPS:
         return False
     if not emap.in_bounds(s).all():
@@ -67,7 +78,7 @@ def longest_safe_move(
     r = np.linspace(0.0, length, n)
     s = start + r[:, None] * np.asarray(unit, dtype=float)
     c = emap.clearance(s)
-    need = min(lam, float(c[0])) - _EPS
+    need = _with_sag(min(lam, float(c[0])), spacing)
     ok = (c >= need) & emap.in_bounds(s)
     ok[1:] &= emap.is_seen(s[1:])
     ok[0] = True

@@ -222,7 +222,9 @@ class HorizonPlanner(FleetPlanner):
         w = self._work[r]
         if half:
             length = self._trim(r, pos, unit, geom.r1)
-            if length > 0:
+            if length > 0 or not cfg.half_step_only_when_approaching:
+                # as written, Algorithm 1 always observes at x_{k+1/2}, even when r1 = 0
+                # makes it x_k itself
                 edge.claimed_by = r
                 w.phase, w.edge, w.geom = Phase.HALF, edge, geom
                 w.orthogonal_run = 0

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
+import shapely
 
 from perception import Scan, VisibilityConfig
 
@@ -67,10 +68,8 @@ class Scene:
         for cx, cy, r in self.discs:
             out |= np.hypot(pts[:, 0] - cx, pts[:, 1] - cy) < r - 1e-9
         for poly in self.polygons:
-            p = np.asarray(poly)
-            e = np.roll(p, -1, axis=0) - p
-            cross = e[None, :, 0] * (pts[:, None, 1] - p[None, :, 1]) - e[None, :, 1] * (pts[:, None, 0] - p[None, :, 0])
-            out |= np.all(cross > 1e-9, axis=1)
+            shape = shapely.Polygon(np.asarray(poly))
+            out |= shapely.contains_xy(shape, pts[:, 0], pts[:, 1])
         return out
 
     def distance(self, points: np.ndarray) -> np.ndarray:
@@ -164,3 +163,67 @@ def coverage(scene: Scene, emap, tol: float = 0.02, spacing: float = 0.02) -> fl
     """Fraction of boundary samples with ``Xi >= -tol`` for some vantage point."""
     pts = np.concatenate(scene.boundary_samples(spacing))
     return float(np.mean(emap.xi(pts) >= -tol))
+
+
+def star_polygon(cx: float, cy: float, radius: float, lobes: int, depth: float, n: int = 720) -> np.ndarray:
+    """``(n, 2)`` CCW outline of ``r(t) = radius (1 + depth cos(lobes t))``.
+
+    For ``depth`` large enough the curvature changes sign ``2 lobes`` times (each lobe has a
+    concave stretch on either side of its neighbour's valley).
+    """
+    t = np.linspace(-math.pi, math.pi, n, endpoint=False)
+    r = radius * (1.0 + depth * np.cos(lobes * t))
+    return np.column_stack((cx + r * np.cos(t), cy + r * np.sin(t)))
+
+
+def curvature_sign_changes(poly: np.ndarray) -> int:
+    """How often the signed curvature of a closed polyline changes sign."""
+    d1 = np.roll(poly, -1, axis=0) - poly
+    d0 = poly - np.roll(poly, 1, axis=0)
+    cross = d0[:, 0] * d1[:, 1] - d0[:, 1] * d1[:, 0]
+    s = np.sign(cross)
+    return int(np.sum(s != np.roll(s, 1)))
+
+
+# ---------------------------------------------------------------------- library worlds
+def world_sensor(world, n_beams: int = N_BEAMS):
+    """``sense(robot, pose) -> Scan`` by the exact ray caster of ``worlds``."""
+    import worlds
+
+    caster = worlds.ray_caster(world)
+    angles = np.linspace(-math.pi, math.pi, n_beams, endpoint=False)
+
+    def sense(robot: int, pose: np.ndarray) -> Scan:
+        pose = np.asarray(pose, dtype=float)
+        ranges = caster.cast(pose[:2], angles + pose[2])
+        return Scan(angles=angles, ranges=ranges, pose=pose)
+
+    return sense
+
+
+def world_starts(world) -> list[tuple[float, float, float]]:
+    return [(s.x, s.y, s.yaw) for s in world.starts]
+
+
+def world_occupancy(world, resolution_m: float) -> np.ndarray:
+    """``(ny, nx)`` bool: cell centres inside an obstacle of the true world."""
+    xmin, ymin, xmax, ymax = world.domain
+    nx = int(math.ceil((xmax - xmin) / resolution_m - 1e-9))
+    ny = int(math.ceil((ymax - ymin) / resolution_m - 1e-9))
+    xs = xmin + (np.arange(nx) + 0.5) * resolution_m
+    ys = ymin + (np.arange(ny) + 0.5) * resolution_m
+    xx, yy = np.meshgrid(xs, ys)
+    return shapely.contains_xy(world.obstacle_union(), xx, yy)
+
+
+def world_boundary_samples(world, spacing: float = 0.02) -> np.ndarray:
+    """``(k, 2)`` points along every obstacle outline of the true world."""
+    pts = []
+    geoms = [o.geometry for o in world.obstacles]
+    for g in geoms:
+        for poly in getattr(g, "geoms", [g]):
+            for ring in [poly.exterior, *poly.interiors]:
+                n = max(8, int(ring.length / spacing))
+                d = np.linspace(0, ring.length, n, endpoint=False)
+                pts.append(np.array([ring.interpolate(x).coords[0] for x in d]))
+    return np.concatenate(pts)

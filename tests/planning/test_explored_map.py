@@ -1,0 +1,78 @@
+"""ExploredMap: union by max, masks, exact queries, grid helpers, monotone growth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from perception import visibility
+from planning import ExploredMap
+from tests.planning.conftest import FAST_VIS, Scene
+
+
+def _vis(scene: Scene, pose):
+    return visibility(scene.sensor(360)(0, np.asarray(pose, dtype=float)), FAST_VIS)
+
+
+def test_phi_is_max_of_xi_and_masks_partition(circle_scene):
+    m = ExploredMap(circle_scene.domain, 0.1)
+    v1 = _vis(circle_scene, (-1.2, -1.2, 0.0))
+    v2 = _vis(circle_scene, (1.2, 1.2, 0.0))
+    m.add(v1)
+    m.add(v2)
+    c = m.cell_centres().reshape(-1, 2)
+    expect = np.maximum(v1.xi(c), v2.xi(c)).reshape(m.shape)
+    assert np.allclose(m.phi, expect)
+    total = m.free_mask.astype(int) + m.occupied_mask.astype(int) + m.unknown_mask.astype(int)
+    assert np.all(total == 1)
+    # the disc's interior is never seen; a cell in front of observer 1 is free
+    assert m.unknown_mask[tuple(m.cell_of([[0.0, 0.0]])[0])]
+    assert m.free_mask[tuple(m.cell_of([[-1.0, -1.0]])[0])]
+    assert m.occupied_mask[tuple(m.cell_of([[-0.36, -0.36]])[0])]
+
+
+def test_is_seen_exact_and_clearance(circle_scene):
+    m = ExploredMap(circle_scene.domain, 0.1)
+    m.add(_vis(circle_scene, (0.0, -1.5, 0.0)))
+    pts = np.array([[0.0, -1.0], [0.0, 1.0], [0.0, -0.6]])
+    assert m.is_seen(pts).tolist() == [True, False, True]
+    # nearest reconstructed boundary point of (0, -1) is the disc's front at (0, -0.5)
+    assert m.clearance(pts[:1])[0] == pytest.approx(0.5, abs=0.02)
+    assert m.explored_fraction() > 0.3
+
+
+def test_grid_helpers_round_trip():
+    m = ExploredMap((-1.0, -2.0, 3.0, 2.0), 0.25)
+    assert m.shape == (16, 16)
+    cells = np.array([[0, 0], [15, 15], [3, 7]])
+    assert np.array_equal(m.cell_of(m.centre_of(cells)), cells)
+    assert m.in_bounds(np.array([[0.0, 0.0], [3.1, 0.0]])).tolist() == [True, False]
+
+
+def test_map_never_shrinks_along_a_run(circle_scene):
+    """phi, the occupied cells and the explored cells (free or occupied) only grow.
+
+    A free cell may turn occupied when a later scan puts a boundary point in it, so the free
+    mask alone is not monotone; what has been explored never becomes unknown again.
+    """
+    m = ExploredMap(circle_scene.domain, 0.1)
+    prev_phi = m.phi.copy()
+    prev_occ = m.occupied_mask
+    prev_explored = ~m.unknown_mask
+    for pose in [(-1.5, -1.5, 0), (1.5, -1.5, 0), (1.5, 1.5, 0), (-1.5, 1.5, 0)]:
+        m.add(_vis(circle_scene, pose))
+        assert np.all(m.phi >= prev_phi)
+        assert np.all(m.occupied_mask >= prev_occ)
+        assert np.all(~m.unknown_mask >= prev_explored)
+        prev_phi, prev_occ, prev_explored = m.phi.copy(), m.occupied_mask, ~m.unknown_mask
+
+
+@pytest.mark.parametrize("bounds", [(0, 0, 0, 1), (0, 0, 1), (0, 0, float("nan"), 1)])
+def test_bad_bounds_raise(bounds):
+    with pytest.raises(ValueError, match="bounds"):
+        ExploredMap(bounds, 0.1)
+
+
+def test_bad_resolution_raises():
+    with pytest.raises(ValueError, match="resolution_m"):
+        ExploredMap((0, 0, 1, 1), 0.0)
