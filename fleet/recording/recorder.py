@@ -152,6 +152,9 @@ class Recorder:
         Sim seconds between updates of a robot's driven-path line.
     recording_id : str or None
         Recording id; None: the name of the file's folder (the run id), else ``"run"``.
+    log_wall_clock : bool
+        Also stamp rows with rerun's wall-clock ``log_time`` timeline (off by default, so
+        that equal runs give equal recordings).
     """
 
     def __init__(
@@ -167,6 +170,7 @@ class Recorder:
         pose_rate_hz: float = 10.0,
         trail_period_s: float = 2.0,
         recording_id: str | None = None,
+        log_wall_clock: bool = False,
     ) -> None:
         if isinstance(lidar_decimation, bool) or int(lidar_decimation) != lidar_decimation \
                 or lidar_decimation < 1:
@@ -202,7 +206,7 @@ class Recorder:
         self._rec = rr.RecordingStream(
             APPLICATION_ID, recording_id=recording_id, send_properties=False,
         )
-        self._rec.set_log_time_enabled(False)
+        self._rec.set_log_time_enabled(bool(log_wall_clock))
         self._rec.set_log_tick_enabled(False)
         sinks: list[Any] = []
         if self.path is not None:

@@ -196,8 +196,9 @@ def _bounds_from_data(telemetry: Telemetry, cfg: ReplayConfig, path: Path) -> tu
         raise ValueError(f"{path}: no poses or scans in the telemetry log; give the arena with a world")
     res, m = cfg.resolution_m, cfg.margin_m
     xmin, ymin, xmax, ymax = extent
-    return (math.floor((xmin - m) / res) * res, math.floor((ymin - m) / res) * res,
-            math.ceil((xmax + m) / res) * res, math.ceil((ymax + m) / res) * res)
+    snap = [math.floor((xmin - m) / res), math.floor((ymin - m) / res),
+            math.ceil((xmax + m) / res), math.ceil((ymax + m) / res)]
+    return tuple(round(k * res, 9) for k in snap)
 
 
 class _ArenaStandIn:

@@ -263,3 +263,13 @@ def test_station_events_become_text_lines_and_decisions(tmp_path):
     assert events.times[ent.SIM_TIME].tolist() == [2.0, 3.0, 4.5]
     target = recording.rows(ent.robot_target(1)).first("Points3D:positions")[0]
     assert target[:2] == pytest.approx([0.5, 0.5])
+
+
+def test_wall_clock_timeline_only_when_asked(tmp_path):
+    from tests.fleet.test_recording_support import FakeState
+
+    for flag, want in ((False, {ent.SIM_TIME}), (True, {ent.SIM_TIME, "log_time"})):
+        path = tmp_path / f"wall-{flag}.rrd"
+        with Recorder(path, world=small_world(), log_wall_clock=flag) as rec:
+            rec.log_robot(0, 0.5, FakeState(0.0, 0.0, 0.0), 0.15)
+        assert set(Recording(path).summary()["timelines"]) == want
