@@ -12,7 +12,9 @@ state          code   meaning, value of ``rho``
 ``DATA``       2      at least one return: ``rho = min`` of its ranges (eq. 2); the
                       minimising point is the bin's *originator* (the set ``P~``)
 ``FILLED``     3      no beam fell in the bin but it lies inside a small gap between
-                      beams (bins finer than the beam spacing): ``rho`` is the smaller
+                      beams (bins finer than the beam spacing), or its beams all
+                      dropped out between two surfaces (a short no-return run, see
+                      ``VisibilityConfig.dropout_fill_bins``): ``rho`` is the smaller
                       ``rho`` of the two flanking bins; it has no originator
 =============  =====  ===================================================================
 
@@ -41,12 +43,14 @@ def _wrap(a: float) -> float:
 
 
 @numba.njit(cache=True)
-def bin_kernel(world_angles, ranges, max_range, n_bins, max_gap):
+def bin_kernel(world_angles, ranges, max_range, n_bins, max_gap, dropout_bins):
     """Bin ``(n,)`` world angles (rad) and ranges (m) into ``n_bins`` polar bins.
 
     Returns ``rho (m,)``, ``node_angle (m,)`` (angle of the originator, NaN if none),
     ``state (m,) int8`` (see the module table). ``max_gap`` (rad) is the largest gap
-    between consecutive beams whose empty bins are filled rather than marked ``OUT``.
+    between consecutive beams whose empty bins are filled rather than marked ``OUT``;
+    runs of at most ``dropout_bins`` no-return bins between surfaces are dropped returns
+    and are filled the same way.
     """
     m = n_bins
     d = TWO_PI / m
@@ -115,12 +119,39 @@ def bin_kernel(world_angles, ranges, max_range, n_bins, max_gap):
                 else:
                     state[bb] = NO_RETURN
         i = j
+    if dropout_bins > 0:
+        _fill_dropouts(rho, state, dropout_bins)
     for b in range(m):
         if state[b] == NO_RETURN:
             rho[b] = max_range
         elif state[b] == OUT:
             rho[b] = 0.0
     return rho, node_angle, state
+
+
+@numba.njit(cache=True)
+def _fill_dropouts(rho, state, max_run):
+    """Fill runs of at most ``max_run`` no-return bins that have a surface on both sides."""
+    m = rho.shape[0]
+    for b in range(m):
+        prev = b - 1 if b > 0 else m - 1
+        if state[b] != NO_RETURN or state[prev] == NO_RETURN:
+            continue
+        if not (state[prev] == DATA or state[prev] == FILLED):
+            continue
+        q = b
+        run = 0
+        while state[q] == NO_RETURN and run <= max_run:
+            q = q + 1 if q + 1 < m else 0
+            run += 1
+        if run > max_run or not (state[q] == DATA or state[q] == FILLED):
+            continue
+        best = rho[prev] if rho[prev] < rho[q] else rho[q]
+        k = b
+        for _ in range(run):
+            state[k] = FILLED
+            rho[k] = best
+            k = k + 1 if k + 1 < m else 0
 
 
 @lru_cache(maxsize=16)

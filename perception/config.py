@@ -11,7 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-#: The weight rule: ``tv_weight = TV_WEIGHT_PER_SIGMA * noise_sigma_m``.
+#: The weight rule: ``tv_weight = TV_WEIGHT_PER_SIGMA * sigma`` with the sensor's range
+#: noise ``sigma = noise_sigma_m + noise_sigma_rel * (median measured range)``.
 #:
 #: Why 1.5: the ROF minimiser of pure noise is the taut string through a tube of radius
 #: ``lambda`` around the running sum of the noise. That running sum is a random walk with
@@ -40,10 +41,19 @@ class VisibilityConfig:
         width ``delta_theta``.
     tv_weight : float or None
         ROF weight ``lambda`` (metres). ``None`` applies the rule
-        ``lambda = TV_WEIGHT_PER_SIGMA * noise_sigma_m`` (see the module constant).
+        ``lambda = TV_WEIGHT_PER_SIGMA * sigma`` with ``sigma = noise_sigma_m +
+        noise_sigma_rel * median range`` (see the module constant).
         ``0`` disables denoising.
     noise_sigma_m : float
         Standard deviation of the range noise of the sensor, metres (0 = noiseless).
+    noise_sigma_rel : float
+        Part of the noise standard deviation proportional to range (per metre), as real
+        LIDARs specify it; the weight rule uses the median measured range of the scan.
+    dropout_fill_bins : int
+        Runs of at most this many no-return bins with a surface on both sides are taken
+        as dropped returns (a real LIDAR loses a beam now and then, e.g. on dark or
+        glancing surfaces) and filled like bins without a beam; 0 turns it off. A gap
+        that narrow (0.5 degrees is 4 cm at 5 m) cannot be passed through anyway.
     unbounded_range_m : float
         The range ``M`` used for no-return bins when the scan itself has no finite
         maximum range (an ideal sensor), metres.
@@ -74,6 +84,8 @@ class VisibilityConfig:
     edge_threshold: float | None = None
     tv_weight: float | None = None
     noise_sigma_m: float = 0.0
+    noise_sigma_rel: float = 0.0
+    dropout_fill_bins: int = 1
     unbounded_range_m: float = 100.0
     max_beam_gap_rad: float | None = None
     horizon_curvature_nodes: int = 5
@@ -94,6 +106,18 @@ class VisibilityConfig:
         if not (math.isfinite(self.noise_sigma_m) and self.noise_sigma_m >= 0):
             raise ValueError(
                 f"VisibilityConfig.noise_sigma_m must be finite and >= 0, got {self.noise_sigma_m!r}"
+            )
+        if not (math.isfinite(self.noise_sigma_rel) and self.noise_sigma_rel >= 0):
+            raise ValueError(
+                f"VisibilityConfig.noise_sigma_rel must be finite and >= 0, got {self.noise_sigma_rel!r}"
+            )
+        if (
+            isinstance(self.dropout_fill_bins, bool)
+            or not isinstance(self.dropout_fill_bins, int)
+            or self.dropout_fill_bins < 0
+        ):
+            raise ValueError(
+                f"VisibilityConfig.dropout_fill_bins must be an int >= 0, got {self.dropout_fill_bins!r}"
             )
         if not (math.isfinite(self.unbounded_range_m) and self.unbounded_range_m > 0):
             raise ValueError(
@@ -140,11 +164,12 @@ class VisibilityConfig:
         """The threshold on ``g`` of eq. 4 actually used."""
         return self.bin_width_rad if self.edge_threshold is None else float(self.edge_threshold)
 
-    def resolved_tv_weight(self) -> float:
-        """The ROF weight ``lambda`` actually used, metres."""
+    def resolved_tv_weight(self, typical_range_m: float = 0.0) -> float:
+        """The ROF weight ``lambda`` actually used, metres, for a scan whose median
+        measured range is ``typical_range_m``."""
         if self.tv_weight is not None:
             return float(self.tv_weight)
-        return TV_WEIGHT_PER_SIGMA * self.noise_sigma_m
+        return TV_WEIGHT_PER_SIGMA * (self.noise_sigma_m + self.noise_sigma_rel * typical_range_m)
 
     def resolved_max_beam_gap(self, n_beams: int) -> float:
         """The field-of-view gap limit for an ``n_beams`` scan, radians."""

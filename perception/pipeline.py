@@ -62,8 +62,8 @@ def tv_bins_kernel(rho, state, lam):
 
 @numba.njit(cache=True)
 def pipeline_kernel(
-    angles, ranges, ox, oy, max_range, n_bins, max_gap, empty_is_free, lam, threshold,
-    order, bias, n_curv, n_skip,
+    angles, ranges, ox, oy, max_range, n_bins, max_gap, dropout_bins, empty_is_free, lam,
+    threshold, order, bias, n_curv, n_skip,
 ):
     """Bin, denoise, detect edges, build ENO, curvature at the originators, horizons.
 
@@ -73,7 +73,7 @@ def pipeline_kernel(
     """
     m = n_bins
     d = 2.0 * np.pi / m
-    rho, node_angle, state = bin_kernel(angles, ranges, max_range, m, max_gap)
+    rho, node_angle, state = bin_kernel(angles, ranges, max_range, m, max_gap, dropout_bins)
     if empty_is_free:
         for b in range(m):
             if state[b] == OUT:

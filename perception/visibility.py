@@ -279,10 +279,14 @@ def _pipeline(
     fill_empty_as_free: bool,
 ) -> Visibility:
     m = cfg.n_bins
-    lam = cfg.resolved_tv_weight()
+    typical = 0.0
+    if cfg.noise_sigma_rel > 0 and cfg.tv_weight is None:
+        seen = ranges[ranges < max_range]
+        typical = float(np.median(seen)) if seen.size else 0.0
+    lam = cfg.resolved_tv_weight(typical)
     out = pipeline_kernel(
         angles, ranges, float(origin[0]), float(origin[1]), max_range, m, max_gap,
-        fill_empty_as_free, lam, cfg.resolved_edge_threshold(), cfg.eno_order, cfg.eno_bias,
+        0 if fill_empty_as_free else cfg.dropout_fill_bins, fill_empty_as_free, lam, cfg.resolved_edge_threshold(), cfg.eno_order, cfg.eno_bias,
         cfg.horizon_curvature_nodes, cfg.horizon_curvature_skip,
     )
     rho, node_angle, state, rho_tv, edges, piece, eno, kappa, originators, harr = out

@@ -35,7 +35,7 @@ def noisy(request):
 def test_pipeline_kernels_match_python(noisy):
     scan, cfg = noisy
     ang = np.ascontiguousarray(scan.angles + scan.pose[2])
-    args = (ang, scan.ranges, 2.5, cfg.n_bins, cfg.resolved_max_beam_gap(scan.n_beams))
+    args = (ang, scan.ranges, 2.5, cfg.n_bins, cfg.resolved_max_beam_gap(scan.n_beams), 1)
     binned = bin_kernel(*args)
     assert_same(binned, bin_kernel.py_func(*args))
     rho, node_angle, state = binned
@@ -67,7 +67,7 @@ def test_the_pipeline_outputs_are_those_of_the_kernels(noisy):
     vis = visibility(scan, cfg)
     ang = np.ascontiguousarray(scan.angles + scan.pose[2])
     rho, node_angle, state = bin_kernel.py_func(
-        ang, scan.ranges, 2.5, cfg.n_bins, cfg.resolved_max_beam_gap(scan.n_beams)
+        ang, scan.ranges, 2.5, cfg.n_bins, cfg.resolved_max_beam_gap(scan.n_beams), 1
     )
     np.testing.assert_array_equal(vis.rho, rho)
     np.testing.assert_array_equal(vis.state, state)
@@ -79,6 +79,6 @@ def test_fused_pipeline_kernel_matches_python(noisy):
     scan, cfg = noisy
     ang = np.ascontiguousarray(scan.angles + scan.pose[2])
     args = (ang, np.ascontiguousarray(scan.ranges), 0.0, 0.0, 2.5, cfg.n_bins,
-            cfg.resolved_max_beam_gap(scan.n_beams), False, 0.03,
+            cfg.resolved_max_beam_gap(scan.n_beams), 1, False, 0.03,
             cfg.resolved_edge_threshold(), 3, 2.0, 5, 3)
     assert_same(pipeline_kernel(*args), pipeline_kernel.py_func(*args))

@@ -204,3 +204,32 @@ def test_results_are_read_only_and_repeatable():
     assert a.tv_weight == pytest.approx(0.015)
     with pytest.raises(ValueError):
         a.rho[0] = 1.0
+
+
+def test_isolated_dropouts_are_filled_but_real_gaps_open_to_free_space():
+    shapes = [Circle((0.0, 0.0), 3.0)]  # a round room: no horizon anywhere
+    scan = make_scan(shapes, (0.5, 0.2), 720, max_range=10.0)
+    r = scan.ranges.copy()
+    r[[100, 300, 301, 500]] = np.inf  # lost returns, one or two beams wide
+    dropped = Scan(angles=scan.angles, ranges=r, pose=scan.pose, max_range_m=10.0)
+    assert visibility(dropped, VisibilityConfig(dropout_fill_bins=2)).horizons == ()
+    one = visibility(dropped, VisibilityConfig(dropout_fill_bins=1))
+    assert len(one.horizons) == 2 and all(h.opens_to_free for h in one.horizons)
+    off = visibility(dropped, VisibilityConfig(dropout_fill_bins=0))
+    assert len(off.horizons) == 6
+    r[200:206] = np.inf  # a real opening, six bins wide
+    gap = Scan(angles=scan.angles, ranges=r, pose=scan.pose, max_range_m=10.0)
+    hs = visibility(gap, VisibilityConfig(dropout_fill_bins=2)).horizons
+    assert len(hs) == 2 and all(h.opens_to_free for h in hs)
+    assert {h.side for h in hs} == {-1, 1}
+
+
+def test_tv_weight_rule_follows_the_noise_model():
+    cfg = VisibilityConfig(noise_sigma_m=0.01, noise_sigma_rel=0.02)
+    assert cfg.resolved_tv_weight(2.0) == pytest.approx(1.5 * (0.01 + 0.04))
+    assert VisibilityConfig(noise_sigma_m=0.01, tv_weight=0.3).resolved_tv_weight(5.0) == 0.3
+    wall = [Wall((2.0, -9.0), (2.0, 9.0)), Wall((-2.0, -9.0), (-2.0, 9.0))]
+    scan = make_scan(wall, (0.0, 0.0), 720, max_range=10.0)
+    vis = visibility(scan, cfg)
+    median = float(np.median(scan.ranges[np.isfinite(scan.ranges)]))
+    assert vis.tv_weight == pytest.approx(1.5 * (0.01 + 0.02 * median))

@@ -1,0 +1,268 @@
+"""Benchmark: the per-scan perception pipeline against the ray test that produced the scan,
+and the exact TV solver against scikit-image's Chambolle iteration.
+
+``pipeline_over_raycast``
+    Median wall time of the whole per-scan pipeline - ``perception.visibility`` (binning,
+    exact TV, edges, ENO p = 3 with both derivatives and the curvature at every
+    originator, horizons), the ``Horizon`` objects, and a curvature profile
+    ``curvature_at(theta)`` over all bin centres - on a noisy 1080-beam scan, over the
+    median wall time of one 1080-beam ``rayTestBatch`` in the reference scene of
+    ``bench/sim_loop.py`` (15 obstacles: cylinders, boxes, one non-convex polygon). When
+    the ``sim`` package or that script is not importable, an equivalent pybullet scene is
+    built here (15 static obstacles in a 4 m arena, one of them a concave mesh).
+``tv_speedup_vs_skimage``
+    ``skimage.restoration.denoise_tv_chambolle`` at its default tolerance over
+    ``perception.tv_denoise_1d`` on the same signal (the binned ranges of that scan) with
+    the same weight (both minimise ``1/2 |x - y|^2 + w TV(x)``; checked by running the
+    Chambolle iteration to convergence).
+``tv_energy_ratio``
+    ROF energy of our output over that of scikit-image's (``<= 1``: ours is the exact
+    minimiser).
+
+The two sides of each ratio alternate in one loop, so machine load hits both alike.
+Run: ``python bench/perception.py [--repeats 200]``. The last line printed is one JSON
+object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+# This script is named like the package it measures: keep its own folder off the path.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
+sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+import pybullet  # noqa: E402
+
+import perception  # noqa: E402
+from perception import Scan, VisibilityConfig, rof_energy, tv_denoise_1d, visibility  # noqa: E402
+
+N_BEAMS = 1080
+
+
+def _load_sim_loop() -> Any | None:
+    path = HERE / "sim_loop.py"
+    if not path.exists():
+        return None
+    try:
+        spec = importlib.util.spec_from_file_location("bench_sim_loop", path)
+        module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+        sys.modules[spec.name] = module  # type: ignore[union-attr]
+        spec.loader.exec_module(module)  # type: ignore[union-attr]
+        return module
+    except Exception:  # the sim side may be mid-change; fall back to our own scene
+        sys.modules.pop("bench_sim_loop", None)
+        return None
+
+
+class ReferenceScene:
+    """The reference scene of ``bench/sim_loop.py``: real scans from ``sim``."""
+
+    name = "sim_loop.reference_world"
+
+    def __init__(self, sim_loop: Any, rng: np.random.Generator) -> None:
+        import sim
+        from worlds import Pose2
+
+        self.world = sim_loop.reference_world()
+        self.scene = sim.Scene(self.world, sim.SceneConfig())
+        self.tank = self.scene.add_tank(self.world.starts[0])
+        self.lidar_config = sim_loop.reference_lidar()
+        self.lidar = sim.Lidar(self.tank, self.lidar_config)
+        self.rng = rng
+        self.points = sim_loop.free_points(self.world, rng, 12, 0.4)
+        self._pose2 = Pose2
+        self.sigma_m = float(self.lidar_config.sigma_m)
+        self.max_range_m = float(self.lidar_config.max_range_m)
+        self.z = float(self.lidar_config.height_m)
+
+    def scans(self) -> list[Scan]:
+        out = []
+        for x, y in self.points:
+            self.tank.teleport(self._pose2(float(x), float(y), float(self.rng.uniform(-math.pi, math.pi))))
+            out.extend(self.scene.scan([self.lidar], self.rng))
+        return out
+
+    def ray_call(self, origin: np.ndarray):
+        import sim.raybatch as rb
+
+        a = np.linspace(-math.pi, math.pi, N_BEAMS, endpoint=False)
+        starts = np.column_stack((np.full(N_BEAMS, origin[0]), np.full(N_BEAMS, origin[1]),
+                                  np.full(N_BEAMS, self.z)))
+        ends = starts + np.column_stack((self.max_range_m * np.cos(a), self.max_range_m * np.sin(a),
+                                         np.zeros(N_BEAMS)))
+        cid = self.scene.client_id
+        return lambda: pybullet.rayTestBatch(starts, ends, numThreads=1,
+                                             collisionFilterMask=rb.GROUP_SOLID, physicsClientId=cid)
+
+    def close(self) -> None:
+        self.scene.close()
+
+
+class OwnScene:
+    """15 static obstacles (cylinders, boxes, one concave mesh) in a 4 m arena."""
+
+    name = "own_4m_arena"
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.cid = pybullet.connect(pybullet.DIRECT)
+        self.rng = rng
+        self.sigma_m = 0.01
+        self.max_range_m = 8.0
+        self.z = 0.2
+        h = 0.25
+        spots = [(-1.4, -1.3), (-0.3, -1.5), (0.9, -1.2), (1.5, -0.2), (1.3, 1.1), (0.3, 1.5),
+                 (-0.9, 1.3), (-1.6, 0.3), (-0.6, -0.5), (0.6, 0.1), (-0.1, 0.8), (1.0, -0.6),
+                 (-1.2, -0.4), (0.2, -0.9)]
+        for i, (x, y) in enumerate(spots):
+            if i % 2 == 0:
+                shape = pybullet.createCollisionShape(pybullet.GEOM_CYLINDER, radius=0.15 + 0.02 * (i % 3),
+                                                      height=2 * h, physicsClientId=self.cid)
+            else:
+                shape = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[0.18, 0.12, h],
+                                                      physicsClientId=self.cid)
+            pybullet.createMultiBody(0, shape, basePosition=[x, y, h], baseOrientation=
+                                     pybullet.getQuaternionFromEuler([0, 0, 0.3 * i]), physicsClientId=self.cid)
+        # A U-shaped prism as one static concave triangle mesh.
+        u = [(-0.3, -0.3), (0.3, -0.3), (0.3, -0.2), (-0.2, -0.2), (-0.2, 0.2), (0.3, 0.2), (0.3, 0.3), (-0.3, 0.3)]
+        verts = [(x, y, 0.0) for x, y in u] + [(x, y, 2 * h) for x, y in u]
+        n = len(u)
+        tris = []
+        for k in range(n):  # side walls
+            j = (k + 1) % n
+            tris += [k, j, n + j, k, n + j, n + k]
+        caps = [(0, 1, 2), (0, 2, 3), (0, 3, 4), (0, 4, 7), (4, 5, 6), (4, 6, 7)]
+        for a, b, c in caps:
+            tris += [a, c, b, n + a, n + b, n + c]
+        mesh = pybullet.createCollisionShape(pybullet.GEOM_MESH, vertices=verts, indices=tris,
+                                             flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=self.cid)
+        pybullet.createMultiBody(0, mesh, basePosition=[-0.2, 0.3, 0.0], physicsClientId=self.cid)
+        for x, y, hx, hy in [(0, 2.05, 2.1, 0.05), (0, -2.05, 2.1, 0.05), (2.05, 0, 0.05, 2.1), (-2.05, 0, 0.05, 2.1)]:
+            wall = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[hx, hy, h], physicsClientId=self.cid)
+            pybullet.createMultiBody(0, wall, basePosition=[x, y, h], physicsClientId=self.cid)
+
+    def _ranges(self, origin: np.ndarray) -> np.ndarray:
+        a = np.linspace(-math.pi, math.pi, N_BEAMS, endpoint=False)
+        starts = np.column_stack((np.full(N_BEAMS, origin[0]), np.full(N_BEAMS, origin[1]), np.full(N_BEAMS, self.z)))
+        ends = starts + np.column_stack((self.max_range_m * np.cos(a), self.max_range_m * np.sin(a), np.zeros(N_BEAMS)))
+        res = pybullet.rayTestBatch(starts, ends, physicsClientId=self.cid)
+        frac = np.array([r[2] for r in res])
+        r = np.where(frac < 1.0, frac * self.max_range_m, np.inf)
+        return r
+
+    def scans(self) -> list[Scan]:
+        out = []
+        a = np.linspace(-math.pi, math.pi, N_BEAMS, endpoint=False)
+        for origin in ([0.0, -0.2], [-1.0, 0.9], [1.2, 0.5], [-1.7, -1.7]):
+            r = self._ranges(np.array(origin))
+            r = np.where(np.isfinite(r), np.abs(r + self.rng.normal(0.0, self.sigma_m, N_BEAMS)), r)
+            out.append(Scan(angles=a, ranges=r, pose=np.array([origin[0], origin[1], 0.0]),
+                            max_range_m=self.max_range_m))
+        return out
+
+    def ray_call(self, origin: np.ndarray):
+        a = np.linspace(-math.pi, math.pi, N_BEAMS, endpoint=False)
+        starts = np.column_stack((np.full(N_BEAMS, origin[0]), np.full(N_BEAMS, origin[1]), np.full(N_BEAMS, self.z)))
+        ends = starts + np.column_stack((self.max_range_m * np.cos(a), self.max_range_m * np.sin(a), np.zeros(N_BEAMS)))
+        return lambda: pybullet.rayTestBatch(starts, ends, physicsClientId=self.cid)
+
+    def close(self) -> None:
+        pybullet.disconnect(self.cid)
+
+
+def pipeline(scan: Scan, config: VisibilityConfig) -> perception.Visibility:
+    vis = visibility(scan, config)
+    vis.horizons  # materialise the Horizon objects
+    vis.curvature_at(vis.theta)
+    return vis
+
+
+def alternate(a, b, repeats: int) -> tuple[float, float]:
+    """Median wall times (s) of ``a()`` and ``b()`` called alternately."""
+    ta, tb = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        a()
+        t1 = time.perf_counter()
+        b()
+        t2 = time.perf_counter()
+        ta.append(t1 - t0)
+        tb.append(t2 - t1)
+    return float(np.median(ta)), float(np.median(tb))
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeats", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    from skimage.restoration import denoise_tv_chambolle
+
+    rng = np.random.default_rng(args.seed)
+    sim_loop = _load_sim_loop()
+    scene: Any
+    try:
+        scene = ReferenceScene(sim_loop, rng) if sim_loop is not None else OwnScene(rng)
+    except Exception:
+        scene = OwnScene(rng)
+    try:
+        scans = scene.scans()
+        config = VisibilityConfig(eno_order=3, noise_sigma_m=max(scene.sigma_m, 0.005))
+        for s in scans:  # compile / load the kernels outside the timing
+            pipeline(s, config)
+        ray_calls = [scene.ray_call(s.origin) for s in scans]
+        per_scan = []
+        for s, ray in zip(scans, ray_calls):
+            ray()
+            t_pipe, t_ray = alternate(lambda: pipeline(s, config), ray, max(1, args.repeats // len(scans)))
+            per_scan.append((t_pipe, t_ray))
+        t_pipe = float(np.median([p for p, _ in per_scan]))
+        t_ray = float(np.median([r for _, r in per_scan]))
+
+        # TV: the binned ranges of one scan, as one open chain of finite values.
+        vis = visibility(scans[0], config)
+        y = np.ascontiguousarray(vis.rho[vis.has_data])
+        w = config.resolved_tv_weight()
+        ours = tv_denoise_1d(y, weight=w)
+        theirs = denoise_tv_chambolle(y, weight=w)
+        t_ours, t_theirs = alternate(lambda: tv_denoise_1d(y, weight=w),
+                                     lambda: denoise_tv_chambolle(y, weight=w), args.repeats)
+        converged = denoise_tv_chambolle(y, weight=w, eps=1e-12, max_num_iter=100000)
+        result = {
+            "pipeline_over_raycast": t_pipe / t_ray,
+            "pipeline_us": t_pipe * 1e6,
+            "raycast_us": t_ray * 1e6,
+            "tv_speedup_vs_skimage": t_theirs / t_ours,
+            "tv_us": t_ours * 1e6,
+            "skimage_tv_us": t_theirs * 1e6,
+            "tv_energy_ratio": rof_energy(ours, y, w) / rof_energy(theirs, y, w),
+            "tv_max_diff_to_converged_chambolle": float(np.max(np.abs(ours - converged))),
+            "tv_samples": int(y.size),
+            "tv_weight": w,
+            "n_beams": N_BEAMS,
+            "n_scans": len(scans),
+            "mean_horizons": float(np.mean([len(visibility(s, config).horizons) for s in scans])),
+            "scene": scene.name,
+            "cpu_count": os.cpu_count(),
+        }
+    finally:
+        scene.close()
+    return result
+
+
+if __name__ == "__main__":
+    out = main()
+    for key, value in out.items():
+        print(f"{key:38s} {value}")
+    print(json.dumps(out))
