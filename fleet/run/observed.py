@@ -17,15 +17,22 @@ from fleet.run.state import RunState
 class ObservedPlanner:
     """Delegates the ``planning.Planner`` protocol to ``inner``; logs to ``recorder``.
 
-    ``hold`` (set by the run when a cap is reached) makes ``next_targets`` return nothing,
-    so the fleet stops where it is.
+    Once a robot has observed from ``max_steps`` vantage points (or ``hold`` is set),
+    ``next_targets`` returns nothing, so the fleet stops where it is and the run ends as
+    ``step_cap`` (unless the planner is done at the same moment).
     """
 
-    def __init__(self, inner: Any, state: RunState, recorder: Any) -> None:
+    def __init__(self, inner: Any, state: RunState, recorder: Any,
+                 max_steps: int | None = None) -> None:
         self.inner = inner
         self.state = state
         self.recorder = recorder
+        self.max_steps = max_steps
         self.hold = False
+
+    @property
+    def capped(self) -> bool:
+        return self.max_steps is not None and self.state.max_robot_steps >= self.max_steps
 
     # -- the protocol -------------------------------------------------------------------
     def observe(self, robot: int, scan: Any) -> Any:
@@ -42,7 +49,8 @@ class ObservedPlanner:
         return vis
 
     def next_targets(self, ready: Collection[int]) -> dict[int, Any]:
-        if self.hold:
+        if self.hold or self.capped:
+            self.hold = True
             return {}
         decisions = self.inner.next_targets(ready)
         for robot, d in sorted(decisions.items()):

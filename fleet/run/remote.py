@@ -183,7 +183,7 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
         planner = make_planner(config, bounds_world, n, tank_cfg.footprint_radius_m,
                                rnd.planner)
         state.planner = planner
-        observed = ObservedPlanner(planner, state, recorder)
+        observed = ObservedPlanner(planner, state, recorder, config.max_steps)
         station = Station(observed, link, StationConfig(n_robots=n), tlog=tlog)
         pacer = Pacer(speed)
         period = 1.0 / COMMS_RATE_HZ

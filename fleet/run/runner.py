@@ -237,7 +237,7 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
     arena = tuple(float(v) for v in world.domain)
     vehicles = [Vehicle(i + 1, body, link.vehicle_end(i + 1), VehicleConfig(arena=arena))
                 for i, body in enumerate(bodies)]
-    observed = ObservedPlanner(planner, state, recorder)
+    observed = ObservedPlanner(planner, state, recorder, config.max_steps)
     station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks)),
                       tlog=tlog)
     loop = FleetLoop(config, scene, tanks, lidars, bodies, vehicles, link, station, observed,

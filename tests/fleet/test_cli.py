@@ -13,7 +13,7 @@ import pytest
 
 from fleet.cli import VERBS, main
 
-SMALL = "fig6"
+SMALL = "fig8"  # four circles, three observers: a short run (two steps each)
 
 
 @pytest.mark.parametrize("verb", VERBS)

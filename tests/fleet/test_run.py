@@ -12,7 +12,7 @@ import planning
 from fleet.config import OutputConfig, RunConfig, load_config
 from fleet.run import WALL_CLOCK_KEYS, resolve_world, run, strip_wall_clock
 
-SMALL = "fig6"  # one obstacle, two observers: the smallest library world
+SMALL = "fig8"  # four circles, three observers: a short run (two steps each)
 
 
 def _run(tmp_path, run_id, **kwargs):
@@ -135,8 +135,9 @@ def test_more_robots_than_starts_are_placed_in_free_space(tmp_path):
     import shapely
 
     assert all(shapely.contains_xy(free, x, y) for x, y, _ in starts)
-    assert [tuple(s[:2]) for s in starts[: len(world.starts)]] == pytest.approx(
-        [(p.x, p.y) for p in world.starts], abs=1e-6)
+    got = np.array([s[:2] for s in starts[: len(world.starts)]])
+    want = np.array([(p.x, p.y) for p in world.starts])
+    assert np.abs(got - want).max() < 1e-4  # telemetry carries float32 positions
 
 
 def test_unknown_world_is_a_value_error_and_writes_nothing(tmp_path):

@@ -146,3 +146,19 @@ def test_an_autopilot_that_never_echoes_targets_is_followed_by_telemetry():
     assert len(_kinds(s, EventKind.COMMAND_FAILED)) == 1
     assert len(_kinds(s, EventKind.ARRIVED)) == 1
     assert len(planner.observed) == 2
+
+
+def test_scans_lost_on_a_lossy_downlink_are_asked_for_again_and_completed():
+    # 720-beam scans are 10 messages: with 30 % loss a single sending is complete only 3 % of
+    # the time; asking again fills in the missing messages
+    link = LinkConfig(downlink=ChannelConfig(loss=0.3, latency_s=0.02))
+    planner = ScriptedPlanner({0: [(1.0, 0.0)]})
+    body = FakeBody(n_beams=720, scan_period_s=0.5)
+    cfg = VehicleConfig(arena=(-5, -5, 5, 5), scan_rate_hz=0.2)  # regular scans every 5 s only
+    rig = Rig([body], planner, link_config=link, seed=3, vehicle_config=cfg,
+              station_config=StationConfig(n_robots=1, heartbeat_rate_hz=4.0, lost_timeout_s=10.0))
+    assert rig.run_until(lambda: planner.done and rig.station.robots[1].phase == Phase.READY, 40.0)
+    st = rig.station.stats()
+    assert st["scan_requests"] >= 2
+    assert len(planner.observed) == 2 and all(sc.n_beams == 720 for _, sc in planner.observed)
+    assert rig.vehicles[0].stats.scans_sent > rig.t_s * 0.2 + 1  # the extra sendings

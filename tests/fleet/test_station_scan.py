@@ -101,10 +101,31 @@ def test_incomplete_scans_are_discarded_and_counted():
     c = dec.counts()
     assert c["scans_complete"] == 1 and c["scans_incomplete"] == 1
     assert c["scan_messages_late"] == 2  # the duplicate of scan 2 and the late part of scan 1
-    # scan 3 is discarded once scan 4 starts
-    s4 = _wire(scan_to_messages(Scan(a, np.full(360, 5.0), np.zeros(3), t_s=3.5, max_range_m=8)))
-    dec.feed(s4[0])
-    assert dec.counts()["scans_incomplete"] == 2
+    # scan 3 is discarded once the newer scan 4 completes
+    s4 = _wire(scan_to_messages(Scan(a, np.full(360, 5.0), np.zeros(3), t_s=3.0005, max_range_m=8)))
+    out = [o for m in s4 for o in dec.feed(m)]
+    assert [o.scan.t_s for o in out] == [3.0005]
+    assert dec.counts()["scans_incomplete"] == 2 and dec.open_scans(3) == 0
+
+
+def test_a_scan_sent_again_fills_in_the_messages_lost_the_first_time():
+    a = -np.pi + np.arange(720) * 2 * np.pi / 720
+    dec = TelemetryDecoder()
+    for m in _wire(_pose_msgs(1.0, 0, 0, 0)):
+        dec.feed(m)
+    first = _wire(scan_to_messages(Scan(a, np.full(720, 2.0), np.zeros(3), t_s=1.0, max_range_m=8)))
+    again = _wire(scan_to_messages(Scan(a, np.full(720, 2.0), np.zeros(3), t_s=1.0, max_range_m=8)))
+    assert len(first) == 10
+    out = [o for m in first[::2] for o in dec.feed(m)]  # the odd messages are lost
+    assert out == [] and dec.open_scans(3) == 1
+    out = [o for m in again[1::4] for o in dec.feed(m)]  # some of them arrive the next time
+    assert out == []
+    out = [o for m in again[3::4] for o in dec.feed(m)]  # and the rest
+    assert len(out) == 1 and np.allclose(out[0].scan.ranges, 2.0) and out[0].scan.n_beams == 720
+    # too many partial scans at once: the oldest is given up
+    for k in range(4):
+        dec.feed(_wire(scan_to_messages(Scan(a, np.ones(720), np.zeros(3), t_s=2.0 + k, max_range_m=8)))[0])
+    assert dec.open_scans(3) == 3 and dec.counts()["scans_incomplete"] == 1
 
 
 def test_poses_from_local_position_and_attitude():

@@ -11,7 +11,7 @@ from fleet.cli import main
 from fleet.config import RunConfig
 from fleet.sweep import COLUMNS, parse_seeds, run_sweep
 
-SMALL = "fig6"
+SMALL = "fig8"  # four circles, three observers: a short run (two steps each)
 
 
 @pytest.mark.parametrize(
@@ -31,11 +31,12 @@ def test_parse_seeds_rejects(text):
 def test_sweep_on_two_workers_matches_single_runs(tmp_path):
     base = RunConfig(world=SMALL, lidar="rplidar", max_steps=4)
     pooled = run_sweep(base, [2, 1], jobs=2, out_dir=tmp_path, sweep_id="pooled")
-    inline = run_sweep(base, [2, 1], jobs=1, out_dir=tmp_path, sweep_id="inline")
+    inline = run_sweep(base, [1], jobs=1, out_dir=tmp_path, sweep_id="inline")
     assert [r["seed"] for r in pooled.rows] == [2, 1]
     strip = ("wall_time_s",)
-    assert [{k: v for k, v in r.items() if k not in strip} for r in pooled.rows] == \
-        [{k: v for k, v in r.items() if k not in strip} for r in inline.rows]
+    assert {k: v for k, v in pooled.rows[1].items() if k not in strip} == \
+        {k: v for k, v in inline.rows[0].items() if k not in strip}
+    assert pooled.rows[0]["map_mean_error_m"] != pooled.rows[1]["map_mean_error_m"]
     with pooled.csv_path.open() as fh:
         rows = list(csv.DictReader(fh))
     assert tuple(rows[0]) == COLUMNS

@@ -16,7 +16,7 @@ import pytest
 from fleet.config import OutputConfig, RunConfig
 from fleet.run import run
 
-WORLD = "fig6"
+WORLD = "fig1"
 
 
 def _free_udp_port() -> int:
