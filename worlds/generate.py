@@ -27,7 +27,7 @@ from worlds.model import Obstacle, ObstacleKind, Pose2, World
 
 FIG5_COUNT = 12
 FIG5_SIZE_RANGE_M = (0.3, 0.45)
-FIG5_NONCONVEXITY = 0.5
+FIG5_NONCONVEXITY = 0.8
 FIG5_LOBES = (1,)
 FIG5_MIN_GAP_M = 0.35
 FIG5_DOMAIN_M = (-2.0, -2.0, 2.0, 2.0)

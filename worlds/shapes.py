@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import shapely
 from shapely.geometry import LinearRing, LineString, Polygon
+from shapely.validation import explain_validity
 
 CURVE_TOL_M = 5e-4
 """Largest distance, metres, between a curved shape and the polygon standing for it."""
@@ -51,7 +52,7 @@ def ring_problem(points: np.ndarray) -> str | None:
         return f"a polygon needs at least 3 points, got {len(points)}"
     ring = LinearRing(points)
     if not ring.is_simple:
-        reason = shapely.validation.explain_validity(Polygon(points))
+        reason = explain_validity(Polygon(points))
         return f"polygon is not simple ({reason})"
     if Polygon(points).area <= 0.0:
         return "polygon has zero area"
