@@ -20,9 +20,15 @@ What it does each update
    ``arrival_tolerance_m`` of the final target and at rest; intermediate waypoints within
    ``waypoint_tolerance_m``); a robot at rest short of its target for ``stall_timeout_s``
    is treated as arrived where it stands.
-4. After arrival it waits for a complete scan taken at rest *after* the arrival, hands it
-   to ``planner.observe``, and marks the robot ready; ``planner.next_targets(ready)`` is
-   asked whenever the ready set changes.
+4. After arrival it waits for a complete scan taken at rest *after* the arrival (asking
+   the vehicle every ``scan_request_s`` to send its newest scan again, which fills in
+   messages lost on the way), hands it to ``planner.observe``, and marks the robot ready;
+   ``planner.next_targets(ready)`` is asked after every new observation and lost robot.
+
+A vehicle that refuses a target because it is not GUIDED or not armed (a failsafe HOLD)
+is put back in GUIDED, armed, and sent the target again; any other refusal ends the move
+where the robot stands (it observes from there and the planner decides again). A robot
+declared lost stays lost (the planner cannot take it back).
 
 Every command is resent after ``command_timeout_s`` without its answer, up to
 ``command_tries`` sends in all (the MAVLink command protocol's 1.5 s and 5 tries); targets
@@ -117,19 +123,22 @@ class TelemetryDecoder:
     Poses combine ``LOCAL_POSITION_NED`` (position, velocity) and ``ATTITUDE`` (heading,
     yaw rate) of the nearest ``time_boot_ms`` (within ``match_s``). Scans are reassembled
     from ``OBSTACLE_DISTANCE`` messages sharing a ``time_usec`` (layout in
-    :mod:`fleet.mavlink_profile`); a scan is emitted once all its messages are in, and
-    discarded (counted in ``incomplete_scans``) when a newer scan starts first; late
-    messages of an older scan are dropped. A scan gets the pose nearest its time (within
+    :mod:`fleet.mavlink_profile`); a scan is emitted once all its messages are in (from one
+    sending or several: a vehicle asked with ``MAV_CMD_REQUEST_MESSAGE`` sends its last scan
+    again). Up to ``max_open`` scans per vehicle may be partly received at once; a scan is
+    discarded (counted in ``incomplete_scans``) when it falls out of those, or when a newer
+    one completes first; messages of a scan older than the last complete one are dropped. A scan gets the pose nearest its time (within
     ``match_s``), or is discarded (``scans_without_pose``).
     """
 
-    def __init__(self, *, history: int = 64, match_s: float = 0.25) -> None:
+    def __init__(self, *, history: int = 64, match_s: float = 0.25, max_open: int = 3) -> None:
         self.match_s = match_s
+        self.max_open = max_open
         self._history = history
         self._positions: dict[int, deque] = {}
         self._attitudes: dict[int, deque] = {}
         self._latest: dict[int, PoseSample] = {}
-        self._open: dict[int, tuple[int, dict[float, Any]]] = {}
+        self._open: dict[int, dict[int, dict[float, Any]]] = {}
         self._last_scan_us: dict[int, int] = {}
         self.complete_scans = 0
         self.incomplete_scans = 0
@@ -190,29 +199,29 @@ class TelemetryDecoder:
     def _scan_part(self, sysid: int, msg: Any) -> list[PoseSample | ScanSample]:
         t_us = int(msg.time_usec)
         if t_us <= self._last_scan_us.get(sysid, -1):
-            self.late_scan_messages += 1
+            self.late_scan_messages += 1  # a duplicate, or a part of a scan already superseded
             return []
-        current = self._open.get(sysid)
-        if current is not None and current[0] != t_us:
-            if t_us < current[0]:
-                self.late_scan_messages += 1
-                return []
-            self.incomplete_scans += 1
-            current = None
-        if current is None:
-            current = (t_us, {})
-            self._open[sysid] = current
-        parts = current[1]
+        groups = self._open.setdefault(sysid, {})
+        parts = groups.get(t_us)
+        if parts is None:
+            parts = groups[t_us] = {}
+            while len(groups) > self.max_open:
+                del groups[min(groups)]
+                self.incomplete_scans += 1
         parts.setdefault(float(msg.angle_offset), msg)
         try:
             need = messages_per_scan(msg)
         except ValueError:
             self.malformed_scans += 1
-            del self._open[sysid]
+            del groups[t_us]
             return []
         if len(parts) < need:
             return []
-        del self._open[sysid]
+        # complete: older scans still open can only be superseded now
+        for old in [k for k in groups if k <= t_us]:
+            if old != t_us:
+                self.incomplete_scans += 1
+            del groups[old]
         self._last_scan_us[sysid] = t_us
         try:
             sectors = messages_to_sectors(list(parts.values()))
@@ -230,6 +239,10 @@ class TelemetryDecoder:
         )
         self.complete_scans += 1
         return [ScanSample(sysid, scan)]
+
+    def open_scans(self, sysid: int) -> int:
+        """How many scans of ``sysid`` are partly received."""
+        return len(self._open.get(sysid, {}))
 
     def counts(self) -> dict[str, int]:
         return {
@@ -311,6 +324,14 @@ class StationConfig:
         At rest short of the target this long: treated as arrived where it stands.
     follow_waypoints : bool
         Send the decision's waypoints one by one (else only its target).
+    scan_request_s : float
+        While a robot at rest waits for a complete scan, ask it this often
+        (``MAV_CMD_REQUEST_MESSAGE`` for ``OBSTACLE_DISTANCE``) to send its newest scan
+        again, so that messages lost on the way are filled in.
+
+    With the defaults (1 Hz heartbeat, the vehicles' 1.5 s failsafe), one lost station
+    heartbeat puts a vehicle in HOLD; the station puts it back in GUIDED and resends its
+    target, but on a lossy link a faster ``heartbeat_rate_hz`` saves those stops.
     signing : SigningConfig or None
     """
 
@@ -319,7 +340,7 @@ class StationConfig:
     heartbeat_rate_hz: float = 1.0
     command_timeout_s: float = 1.5
     command_tries: int = 5
-    lost_timeout_s: float = 3.0
+    lost_timeout_s: float = 5.0
     discovery_timeout_s: float = 5.0
     arrival_tolerance_m: float = 0.15
     waypoint_tolerance_m: float = 0.3
@@ -327,6 +348,7 @@ class StationConfig:
     rest_omega_radps: float = 0.05
     stall_timeout_s: float = 4.0
     follow_waypoints: bool = True
+    scan_request_s: float = 1.0
     signing: SigningConfig | None = None
 
     def __post_init__(self) -> None:
@@ -337,7 +359,8 @@ class StationConfig:
         if self.command_tries < 1:
             raise ValueError(f"StationConfig.command_tries must be >= 1, got {self.command_tries}")
         for name in ("heartbeat_rate_hz", "command_timeout_s", "lost_timeout_s", "arrival_tolerance_m",
-                     "waypoint_tolerance_m", "rest_speed_mps", "rest_omega_radps", "stall_timeout_s"):
+                     "waypoint_tolerance_m", "rest_speed_mps", "rest_omega_radps", "stall_timeout_s",
+                     "scan_request_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"StationConfig.{name} must be finite and > 0, got {value!r}")
@@ -376,6 +399,9 @@ class RobotTrack:
     rest_since_s: float | None = None
     observations: int = 0
     settle_until_s: dict[int, float] = field(default_factory=dict)
+    scan_requested_s: float = -math.inf
+    moved_s: float = -math.inf
+    rest_xy: np.ndarray | None = None
 
     @property
     def goal(self) -> np.ndarray | None:
@@ -426,7 +452,7 @@ class Station:
         self._counts = dict.fromkeys(
             ("commands_sent", "command_retries", "command_failures", "command_rejections",
              "targets_sent", "targets_accepted", "targets_refused", "observations",
-             "decisions", "arrivals", "stalls"), 0)
+             "decisions", "arrivals", "stalls", "scan_requests"), 0)
 
     # ------------------------------------------------------------------ public
     @property
@@ -576,7 +602,13 @@ class Station:
                     self._counts["targets_refused"] += 1
                     self._event(EventKind.TARGET_REFUSED, track.robot, text, level="WARN")
                     track.target_sent = False
-                    self._abandon_move(track, "target refused")
+                    if "GUIDED" in text or "disarmed" in text:
+                        # it fell back to HOLD (failsafe) or was disarmed: the target is
+                        # sent again once the vehicle is GUIDED and armed again
+                        track.mode = None if "GUIDED" in text else track.mode
+                        track.armed = False if "disarmed" in text else track.armed
+                    else:
+                        self._abandon_move(track, "target refused")
 
     def _heartbeat(self, msg: Any) -> None:
         sysid = msg.get_srcSystem()
@@ -618,10 +650,14 @@ class Station:
 
     def _scan(self, track: RobotTrack, scan: Scan) -> None:
         track.scan = scan
-        if track.phase != Phase.AWAIT_SCAN or scan.t_s < track.arrived_s - 1e-9:
+        # a scan taken at rest where the robot came to rest, after its last target was sent
+        # (it may predate the arrival seen in telemetry, which lags the link)
+        if track.phase != Phase.AWAIT_SCAN or scan.t_s < track.moved_s:
             return
         pose = self.decoder.pose_at(track.sysid, scan.t_s)
         if pose is None or not self._at_rest(pose):
+            return
+        if track.rest_xy is not None and float(np.hypot(*(pose.xy - track.rest_xy))) > self.config.arrival_tolerance_m:
             return
         self.planner.observe(track.robot, scan)
         track.observations += 1
@@ -676,6 +712,21 @@ class Station:
                 track.sysid, VEHICLE_COMPID, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
         if track.phase == Phase.MOVING:
             self._follow(track)
+        elif track.phase == Phase.AWAIT_SCAN:
+            self._ask_for_scan(track)
+
+    def _ask_for_scan(self, track: RobotTrack) -> None:
+        pose = track.pose
+        if pose is None or not self._at_rest(pose):
+            return
+        since = max(track.arrived_s, track.scan_requested_s)
+        if self._t_s - since < self.config.scan_request_s:
+            return
+        track.scan_requested_s = self._t_s
+        self._counts["scan_requests"] += 1
+        self._send(mavlink.MAVLink_command_long_message(
+            track.sysid, VEHICLE_COMPID, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+            mavlink.MAVLINK_MSG_ID_OBSTACLE_DISTANCE, 0, 0, 0, 0, 0, 0))
 
     def _follow(self, track: RobotTrack) -> None:
         goal = track.goal
@@ -722,6 +773,7 @@ class Station:
         self._command(track, ("target", x, y), msg)
         track.target_sent = True
         track.target_accepted = False
+        track.moved_s = self._t_s
         track.rest_since_s = None
         self._counts["targets_sent"] += 1
         self._event(EventKind.TARGET_SENT, track.robot, f"({x:.2f}, {y:.2f})")
@@ -729,6 +781,7 @@ class Station:
     def _finish_move(self, track: RobotTrack, arrived_s: float) -> None:
         track.phase = Phase.AWAIT_SCAN
         track.arrived_s = arrived_s
+        track.rest_xy = track.pose.xy if track.pose is not None else None
         track.waypoints = []
         track.target_sent = False
         track.rest_since_s = None

@@ -27,7 +27,10 @@ Commands
 --------
 ``COMMAND_LONG``: ``MAV_CMD_DO_SET_MODE`` (param2 = Rover mode; MANUAL, HOLD and GUIDED are
 supported, other Rover modes are DENIED), ``MAV_CMD_COMPONENT_ARM_DISARM``,
-``MAV_CMD_REQUEST_MESSAGE``; every other command is answered ``MAV_RESULT_UNSUPPORTED``.
+``MAV_CMD_REQUEST_MESSAGE`` (HEARTBEAT, SYS_STATUS, LOCAL_POSITION_NED, ATTITUDE,
+HOME_POSITION, and OBSTACLE_DISTANCE: the last scan sent again, with its ``time_usec``, if
+the body has not moved since, so that a receiver can fill in lost messages, else the newest
+scan); every other command is answered ``MAV_RESULT_UNSUPPORTED``.
 ``SET_MODE`` is accepted too (answered like DO_SET_MODE, as ArduPilot does). Every
 ``COMMAND_LONG`` addressed to us or broadcast (system 0 / component 0) gets a ``COMMAND_ACK``.
 
@@ -109,6 +112,7 @@ REQUESTABLE = {
     mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: "pose",
     mavlink.MAVLINK_MSG_ID_ATTITUDE: "pose",
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: "home",
+    mavlink.MAVLINK_MSG_ID_OBSTACLE_DISTANCE: "scan",
 }
 
 
@@ -282,6 +286,9 @@ class Vehicle:
         self._pose_every = Every(self.params["SR0_POSITION"])
         self._scan_every = Every(self.params["LDR_RATE_HZ"])
         self._latest_scan: Scan | None = None
+        self._last_sent_scan: Scan | None = None
+        self._latest_scan_body: tuple[float, float, float] | None = None
+        self._last_sent_body: tuple[float, float, float] | None = None
 
     # ------------------------------------------------------------------ main loop
     def update(self, t_s: float) -> None:
@@ -302,6 +309,8 @@ class Vehicle:
         scans = self.body.take_scans()
         if scans:
             self._latest_scan = scans[-1]
+            b = self.body.state()
+            self._latest_scan_body = (b.x, b.y, b.yaw)
         self._send_telemetry()
 
     @property
@@ -378,10 +387,26 @@ class Vehicle:
         if self._pose_every.due(t):
             self._send_pose()
         if self._latest_scan is not None and self._scan_every.due(t):
-            self._send_scan(self._latest_scan)
+            self._send_scan(self._latest_scan, self._latest_scan_body)
             self._latest_scan = None
 
-    def _send_scan(self, scan: Scan) -> None:
+    def _send_requested_scan(self) -> None:
+        """The last scan sent again if the body has not moved since (same ``time_usec``, so
+        the receiver fills in what it missed), else the newest scan."""
+        again = self._last_sent_scan is not None and self._last_sent_body is not None
+        if again:
+            s = self.body.state()
+            x, y, yaw = self._last_sent_body  # type: ignore[misc]
+            again = (math.hypot(s.x - x, s.y - y) < 0.005
+                     and abs(math.remainder(s.yaw - yaw, 2 * math.pi)) < 0.005)
+        if again or self._latest_scan is None:
+            assert self._last_sent_scan is not None
+            self._send_scan(self._last_sent_scan, self._last_sent_body)
+        else:
+            self._send_scan(self._latest_scan, self._latest_scan_body)
+            self._latest_scan = None
+
+    def _send_scan(self, scan: Scan, body_pose: tuple[float, float, float] | None = None) -> None:
         try:
             msgs = scan_to_messages(scan)
         except ValueError as exc:
@@ -394,6 +419,8 @@ class Vehicle:
         for m in msgs:
             self._send(m)
         self.stats.scans_sent += 1
+        self._last_sent_scan = scan
+        self._last_sent_body = body_pose
 
     # ------------------------------------------------------------------ receiving
     def _handle(self, msg: mavlink.MAVLink_message) -> None:
@@ -440,6 +467,8 @@ class Vehicle:
             self._ack(msg, cmd, self._arm(msg.param1, msg.param2))
         elif cmd == mavlink.MAV_CMD_REQUEST_MESSAGE:
             what = REQUESTABLE.get(int(msg.param1)) if math.isfinite(msg.param1) else None
+            if what == "scan" and self._latest_scan is None and self._last_sent_scan is None:
+                what = None  # no scan yet
             self._ack(msg, cmd, mavlink.MAV_RESULT_ACCEPTED if what else mavlink.MAV_RESULT_DENIED)
             if what == "heartbeat":
                 self._send(self._heartbeat())
@@ -449,6 +478,8 @@ class Vehicle:
                 self._send_pose()
             elif what == "home":
                 self._send(self._home_position())
+            elif what == "scan":
+                self._send_requested_scan()
         else:
             self._ack(msg, cmd, mavlink.MAV_RESULT_UNSUPPORTED)
 

@@ -154,11 +154,16 @@ def test_scans_lost_on_a_lossy_downlink_are_asked_for_again_and_completed():
     link = LinkConfig(downlink=ChannelConfig(loss=0.3, latency_s=0.02))
     planner = ScriptedPlanner({0: [(1.0, 0.0)]})
     body = FakeBody(n_beams=720, scan_period_s=0.5)
-    cfg = VehicleConfig(arena=(-5, -5, 5, 5), scan_rate_hz=0.2)  # regular scans every 5 s only
+    cfg = VehicleConfig(arena=(-5, -5, 5, 5), scan_rate_hz=0.1)  # regular scans every 10 s only
     rig = Rig([body], planner, link_config=link, seed=3, vehicle_config=cfg,
               station_config=StationConfig(n_robots=1, heartbeat_rate_hz=4.0, lost_timeout_s=10.0))
     assert rig.run_until(lambda: planner.done and rig.station.robots[1].phase == Phase.READY, 40.0)
     st = rig.station.stats()
     assert st["scan_requests"] >= 2
     assert len(planner.observed) == 2 and all(sc.n_beams == 720 for _, sc in planner.observed)
-    assert rig.vehicles[0].stats.scans_sent > rig.t_s * 0.2 + 1  # the extra sendings
+    # each observation came within 6 s of coming to rest: from the same scan sent again
+    # (a fresh scan each time would be complete with probability 0.7**10 = 3 % a sending)
+    rest = [_kinds(rig.station, EventKind.DISCOVERED)[0].t_s, _kinds(rig.station, EventKind.ARRIVED)[0].t_s]
+    seen = [e.t_s for e in _kinds(rig.station, EventKind.OBSERVED)]
+    assert all(0 < b - a < 6.0 for a, b in zip(rest, seen))
+    assert rig.t_s < 20.0
