@@ -65,6 +65,11 @@ class HorizonConfig:
         paper's literal ``r2 = rho(Theta) - r1``).
     max_approaches : int
         How often the same horizon may be gone past (see ``edge_book``).
+    skip_grazing_edges : bool
+        Ignore edges that :func:`planning.edge_book.is_grazing` calls a flat surface seen
+        edge-on or a concave turn (off by default: every detected edge is a horizon, as in
+        the paper; walls of the arena are dismissed anyway because the probe behind them lies
+        outside the arena).
     probe_m : float or None
         Radius around a horizon's occluding point searched for reconstructed surface hidden
         from the vantage point it was found from, metres (default ``max(2 resolution,
@@ -102,6 +107,7 @@ class HorizonConfig:
     flat_shift_m: float | None = None
     flat_radius_m: float | None = None
     max_approaches: int = 2
+    skip_grazing_edges: bool = False
     probe_m: float | None = None
     shadow_tol_m: float = 0.02
     merge_m: float | None = None

@@ -210,6 +210,7 @@ class EdgeBook:
     shadow_tol_m: float
     grazing_tol_m: float = 0.02
     max_approaches: int = 2
+    skip_grazing: bool = False
     open: dict[int, OpenEdge] = field(default_factory=dict)
     closed_near: list[tuple[np.ndarray, int]] = field(default_factory=list)
     closed_count: int = 0
@@ -280,7 +281,7 @@ class EdgeBook:
         for h in horizons:
             near = np.asarray(h.near, dtype=float)
             side = int(h.side)
-            if self._is_closed(near, side) or is_grazing(vis, h, tol_m=self.grazing_tol_m):
+            if self._is_closed(near, side) or (self.skip_grazing and is_grazing(vis, h, tol_m=self.grazing_tol_m)):
                 continue
             around_near = self.emap.boundary_near(near, self.probe_m, exclude=own)
             around_far = (self.emap.boundary_near(np.asarray(h.far), self.probe_m, exclude=own)

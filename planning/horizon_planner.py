@@ -87,7 +87,8 @@ class HorizonPlanner(FleetPlanner):
         self.config = config
         self.rng = rng
         self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,
-                             max_approaches=config.max_approaches)
+                             max_approaches=config.max_approaches,
+                             skip_grazing=config.skip_grazing_edges)
         self._work = [_Work() for _ in range(n_robots)]
         self._min_step = max(config.resolution_m, 0.25 * config.lam)
         self._delta_step = math.radians(3.0)

@@ -1,0 +1,71 @@
+"""Random walk (Fig. 5 control) and frontier exploration (Yamauchi 1997)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import worlds
+
+from planning import BaselineConfig, DecisionKind, FrontierPlanner, RandomWalkPlanner, drive
+from planning.frontier import frontier_cells
+from tests.planning.conftest import FAST_VIS, Scene, world_sensor, world_starts
+
+LAM = 0.15
+
+
+def test_random_walk_stops_at_its_cap():
+    scene = Scene(discs=[(-0.7, 0.6, 0.35), (0.8, -0.5, 0.4), (0.9, 1.2, 0.3)])
+    cfg = BaselineConfig(bounds=scene.domain, resolution_m=0.1, buffer_m=LAM, step_cap=12,
+                         visibility=FAST_VIS)
+    p = RandomWalkPlanner(1, cfg, np.random.default_rng(5))
+    res = drive(p, scene.sensor(360), [(-1.6, -1.6, 0.0)])
+    assert res.finished
+    assert p.steps[0] == 12 and len(p.book.open) > 0  # stopped by the cap, not explored
+    moves = [d for d in res.decisions if d.moves]
+    assert all(d.kind is DecisionKind.RANDOM for d in moves)
+    assert len(moves) == 11
+    # every draw lay in the region visible from where the robot stood, lambda from walls
+    for path in res.paths:
+        assert not scene.inside(path).any()
+        assert np.all(scene.distance(path) >= LAM - 1e-9)
+
+
+def test_random_walk_is_reproducible_and_uses_the_rng():
+    scene = Scene(discs=[(0.0, 0.0, 0.5)])
+    cfg = BaselineConfig(bounds=scene.domain, resolution_m=0.1, buffer_m=LAM, step_cap=6, visibility=FAST_VIS)
+    runs = []
+    for seed in (1, 1, 2):
+        p = RandomWalkPlanner(1, cfg, np.random.default_rng(seed))
+        runs.append(drive(p, scene.sensor(360), [(-1.6, -1.6, 0.0)]).paths[0])
+    assert np.array_equal(runs[0], runs[1])
+    assert not np.array_equal(runs[0], runs[2])
+
+
+@pytest.mark.parametrize("name", ["fig1", "fig4a", "fig6", "fig7", "fig8", "fig9", "fig10"])
+def test_frontier_baseline_completes_on_library_worlds(name):
+    w = worlds.load_world(name)
+    cfg = BaselineConfig(bounds=w.domain, resolution_m=0.1, buffer_m=LAM, step_cap=80, visibility=FAST_VIS)
+    p = FrontierPlanner(len(w.starts), cfg, np.random.default_rng(0))
+    res = drive(p, world_sensor(w, 360), world_starts(w))
+    assert res.finished and max(p.steps.values()) < 80
+    labels, n = p.frontier_clusters()
+    assert n == 0
+    m = p.explored_map
+    # what is left unknown and touches free space is only what no footprint could see from
+    assert m.explored_fraction() > 0.6
+    for path in res.paths:
+        assert np.all(m.clearance(path[1:]) >= LAM - 1e-9)
+
+
+def test_frontier_cells_definition():
+    free = np.zeros((7, 7), bool)
+    free[:, :3] = True
+    unknown = ~free
+    occupied = np.zeros_like(free)
+    f = frontier_cells(free, unknown, occupied)
+    assert f[:, 2].all() and not f[:, :2].any()
+    occupied[:, 3] = True  # a seen wall between free and unknown: no frontier
+    unknown[:, 3] = False
+    assert not frontier_cells(free, unknown, occupied).any()

@@ -1,0 +1,97 @@
+"""Path post-processing (Section 4): exposure goes up, every point stays free."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import worlds
+
+from planning import HorizonConfig, HorizonPlanner, IlluminationConfig, drive, optimise_path
+from planning.grid_visibility import segment_clear, signed_visibility, visible_mask
+from planning.illumination import delta, heaviside, resample
+from tests.planning.conftest import FAST_VIS, world_occupancy, world_sensor, world_starts
+
+LAM = 0.15
+
+
+def _explore(name: str, res: float):
+    w = worlds.load_world(name)
+    p = HorizonPlanner(1, HorizonConfig(bounds=w.domain, resolution_m=res, buffer_m=LAM,
+                                        visibility=FAST_VIS, step_cap=80), np.random.default_rng(0))
+    run = drive(p, world_sensor(w), world_starts(w))
+    assert run.finished
+    return w, p.explored_map, run.paths[0]
+
+
+def _check_free(w, path):
+    truth = world_occupancy(w, 0.01)
+    assert not w.obstacle_union().contains(__import__("shapely").MultiPoint(path))
+    for a, b in zip(path[:-1], path[1:]):
+        assert segment_clear(truth, w.domain, 0.01, a, b)
+
+
+@pytest.mark.parametrize(("name", "res", "C", "gain"), [("fig10", 0.05, 15.0, 1.0), ("fig11", 0.1, 20.0, 1.05)])
+def test_problem_41_raises_exposure_and_keeps_points_free(name, res, C, gain):
+    w, m, path = _explore(name, res)
+    cfg = IlluminationConfig(C=C, lam=0.1, mu=1.0, dt=0.005, n_iter=30, length_scale_m=w.scale,
+                             min_clearance_m=0.1)
+    out = optimise_path(path, ~m.free_mask, m.bounds, m.resolution_m, cfg, free_mask=m.free_mask)
+    assert out.path.shape == path.shape
+    assert np.array_equal(out.path[0], path[0]) and np.array_equal(out.path[-1], path[-1])
+    assert out.exposure_ratio[0] == 1.0 and out.exposure_ratio.shape == (31,)
+    assert out.exposure_ratio[-1] > gain, out.exposure_ratio
+    assert out.smooth_exposure_ratio[-1] > 1.0
+    assert np.max(np.hypot(*(out.path - path).T)) > 0.05  # it did move
+    _check_free(w, out.path)
+    # known-map constraint: every point free on the explored map, segments clear of it
+    occ = ~m.free_mask
+    for a, b in zip(out.path[:-1], out.path[1:]):
+        assert segment_clear(occ, m.bounds, m.resolution_m, a, b)
+
+
+def test_problem_42_resamples_and_stays_free():
+    w, m, path = _explore("fig10", 0.1)
+    cfg = IlluminationConfig(C=100.0, lam=0.001, mu=1.0, dt=0.005, n_iter=8, ds=0.15,
+                             length_scale_m=w.scale, min_clearance_m=0.1)
+    out = optimise_path(path[:4], ~m.free_mask, m.bounds, m.resolution_m, cfg, free_mask=m.free_mask)
+    gaps = np.hypot(*np.diff(out.initial, axis=0).T)
+    assert out.initial.shape[0] > 4 and np.all(gaps <= 0.15 * w.scale + 1e-9)
+    for q in path[:4]:  # gamma is a subset of gamma~
+        assert np.min(np.hypot(*(out.initial - q).T)) < 1e-12
+    assert out.path.shape == out.initial.shape
+    assert np.all(np.isfinite(out.exposure_ratio))
+    _check_free(w, out.path)
+
+
+def test_smoothed_heaviside_and_delta():
+    s = np.linspace(-1, 1, 2001)
+    eps = 0.05
+    assert heaviside(np.array([0.0]), eps)[0] == pytest.approx(0.5)
+    assert np.all(np.diff(heaviside(s, eps)) > 0)
+    # delta is the derivative of H and integrates to about 1 over a wide window
+    num = np.gradient(heaviside(s, eps), s)
+    assert np.allclose(num[5:-5], delta(s, eps)[5:-5], rtol=1e-3)
+    assert np.trapezoid(delta(s, eps), s) == pytest.approx(1 - 2 * np.arctan(eps) / np.pi, rel=1e-3)
+
+
+def test_grid_visibility_of_a_box_shadow():
+    occ = np.zeros((40, 40), bool)
+    occ[18:22, 18:22] = True  # a 0.4 m block at the centre of [-2, 2]^2
+    b = (-2.0, -2.0, 2.0, 2.0)
+    vis = visible_mask(occ, b, 0.1, np.array([-1.5, 0.0]), 720)
+    assert vis[20, 5] and not vis[20, 30] and not vis[19, 20]
+    phi = signed_visibility(occ, b, 0.1, np.array([-1.5, 0.0]), 720)
+    assert phi[20, 5] > 0 > phi[20, 30]
+
+
+def test_resample_spacing():
+    pts = resample(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.5]]), 0.3)
+    assert pts.shape[0] == 4 + 2 + 1
+    assert np.all(np.hypot(*np.diff(pts, axis=0).T) <= 0.3 + 1e-12)
+
+
+def test_optimise_path_rejects_a_point_in_an_obstacle():
+    occ = np.zeros((20, 20), bool)
+    occ[8:12, 8:12] = True
+    with pytest.raises(ValueError, match=r"path\[1\]"):
+        optimise_path(np.array([[-0.9, -0.9], [0.0, 0.0], [0.9, 0.9]]), occ, (-1, -1, 1, 1), 0.1)
