@@ -30,19 +30,26 @@ import sys
 import time
 import types
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
-import numpy as np
-import pybullet
-import shapely
-from shapely.geometry import Point, Polygon
+# Run as a script, this folder comes first on sys.path, and its perception.py (a sibling
+# benchmark) would shadow the perception package: drop the folder, add the project root.
+HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
+sys.path.insert(0, str(HERE.parent))
 
-import sim
-import sim.raybatch
-import sim.tank
-from sim import LidarConfig, Scene, SceneConfig, WaypointController
-from worlds import Obstacle, ObstacleKind, Pose2, World
+import numpy as np  # noqa: E402
+import pybullet  # noqa: E402
+import shapely  # noqa: E402
+import shapely.affinity  # noqa: E402
+from shapely.geometry import Point, Polygon  # noqa: E402
+
+import sim  # noqa: E402
+import sim.raybatch  # noqa: E402
+import sim.tank  # noqa: E402
+from sim import LidarConfig, Scene, SceneConfig, WaypointController  # noqa: E402
+from worlds import Obstacle, ObstacleKind, Pose2, World  # noqa: E402
 
 N_TANKS = 8
 N_BEAMS = 1080
@@ -94,12 +101,16 @@ def free_points(world: World, rng: np.random.Generator, count: int, clearance_m:
     return np.array(out)
 
 
-@dataclass
 class CallLog:
-    """pybullet calls of the loop, stamped with the tick they were made at."""
+    """pybullet calls of the loop, stamped with the tick they were made at.
 
-    scene: Scene
-    events: list[tuple[int, str, tuple, dict]] = field(default_factory=list)
+    (A plain class: this file is also loaded by ``bench/perception.py`` without being
+    registered as a module, where dataclasses cannot resolve their module.)
+    """
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        self.events: list[tuple[int, str, tuple, dict]] = []
 
     def wrap(self, name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
         events = self.events
@@ -171,6 +182,7 @@ def teleport_scan_ms(world: World, config: SceneConfig, rng: np.random.Generator
         lidar = sim.Lidar(tank, reference_lidar())
         points = free_points(world, rng, n, 0.3)
         yaws = rng.uniform(-math.pi, math.pi, n)
+        scene.scan([lidar], rng)  # warm-up: compiles or loads the scan kernels
         t0 = time.perf_counter()
         for (x, y), yaw in zip(points, yaws):
             tank.teleport(Pose2(float(x), float(y), float(yaw)))
@@ -188,6 +200,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
     world = reference_world()
     config = SceneConfig(ray_threads=args.threads)
+    # First, and also the warm-up: the scan kernels are compiled (or loaded) on first use.
+    tele_ms = teleport_scan_ms(world, config, np.random.default_rng(args.seed + 2))
     scene, tanks = build(world, config)
     replica, replica_tanks = build(world, config)  # identical: same calls, same bodies
     log = CallLog(scene)
@@ -232,7 +246,6 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     sim.raybatch.p = pybullet
     scene.close()
     replica.close()
-    tele_ms = teleport_scan_ms(world, config, np.random.default_rng(args.seed + 2))
     sim_s = total * scene.dt_s
     result = {
         "bench": "sim_loop",

@@ -24,15 +24,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim.raybatch import wall_distance
+from sim.beam_kernels import JITTER_CLIP, measured_ranges, ray_segments
 
 if TYPE_CHECKING:
     from sim.lidar import Lidar
 
 #: Beams start this far outside the own hull, metres, so they never hit their own body.
 HULL_MARGIN_M = 1e-3
-#: Angular jitter is clipped at this many standard deviations.
-JITTER_CLIP = 4.0
 
 
 def hull_exit(angles: np.ndarray, half_length: np.ndarray | float, half_width: np.ndarray | float,
@@ -99,6 +97,9 @@ class BeamPlan:
         self.noisy = (self.sigma_m > 0) | (self.sigma_rel > 0)
         self.dropping = self.dropout > 0
         self.quantised = self.quantum > 0
+        self.lidar_of = np.repeat(np.arange(len(self.lidars)), self.counts)
+        self._zeros = np.zeros(self.n)
+        self._ones = np.ones(self.n)
         self._flags = {name: (bool(f.any()), bool(f.all())) for name, f in (
             ("jitter", self.jittered), ("noise", self.noisy), ("dropout", self.dropping),
             ("quantum", self.quantised))}
@@ -116,7 +117,7 @@ class BeamPlan:
         return out
 
     def rays(self, poses: np.ndarray, domain: tuple[float, float, float, float],
-             rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+             rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Ray segments for sensors at ``poses``.
 
         Parameters
@@ -128,54 +129,41 @@ class BeamPlan:
         Returns
         -------
         starts, ends : (N, 3) float64, metres
-        d0, d1 : (N,) float64
-            Distances from the sensor to the start and end of each segment, metres.
+            Each segment runs from :attr:`start` to ``d1`` metres from its sensor.
+        d1 : (N,) float64, metres
         wall : (N,) float64
             Distance from the sensor to the domain wall along the beam, metres.
         """
         if self._flags["jitter"][0]:
             eps = self._draw("jitter", self.jittered, rng.standard_normal, 0.0)
-            a = self.angles + self.jitter * np.clip(eps, -JITTER_CLIP, JITTER_CLIP)
-            ca, sa = np.cos(a), np.sin(a)
         else:
-            ca, sa = self.cos0, self.sin0
-        cy = np.repeat(np.cos(poses[:, 2]), self.counts)
-        sy = np.repeat(np.sin(poses[:, 2]), self.counts)
-        ox = np.repeat(poses[:, 0], self.counts)
-        oy = np.repeat(poses[:, 1], self.counts)
-        ux = ca * cy - sa * sy
-        uy = sa * cy + ca * sy
-        wall = wall_distance(ox, oy, ux, uy, domain)
-        d0 = self.start
-        d1 = np.maximum(np.minimum(wall, self.max_range), d0 + 1e-6)
+            eps = self._zeros
         starts = np.empty((self.n, 3))
         ends = np.empty((self.n, 3))
-        starts[:, 0] = ox + d0 * ux
-        starts[:, 1] = oy + d0 * uy
-        starts[:, 2] = self.height
-        ends[:, 0] = ox + d1 * ux
-        ends[:, 1] = oy + d1 * uy
-        ends[:, 2] = self.height
-        return starts, ends, d0, d1, wall
+        d1 = np.empty(self.n)
+        wall = np.empty(self.n)
+        ray_segments(self.lidar_of, np.ascontiguousarray(poses, dtype=float), self.angles, self.cos0,
+                     self.sin0, self.jitter, eps, self.start, self.max_range, self.height,
+                     np.asarray(domain, dtype=float), starts, ends, d1, wall)
+        return starts, ends, d1, wall
 
-    def true_ranges(self, fractions: np.ndarray, d0: np.ndarray, d1: np.ndarray, wall: np.ndarray) -> np.ndarray:
-        """True ranges (m, inf = nothing within max range) from ray hit fractions."""
-        far = np.where(wall <= self.max_range, wall, np.inf)
-        return np.where(fractions < 1.0, d0 + fractions * (d1 - d0), far)
+    def ranges(self, fractions: np.ndarray, d1: np.ndarray, wall: np.ndarray,
+               rng: np.random.Generator) -> np.ndarray:
+        """Measured ranges (m, inf = no return) from ray hit fractions (1 = no hit)."""
+        return self._measured(fractions, self.start, d1, wall, rng)
 
     def measure(self, true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Measured ranges (m, inf = no return) from true ranges (m, inf = no hit)."""
         hit = np.isfinite(true)
-        base = np.where(hit, true, 0.0)
-        if self._flags["noise"][0]:
-            eps = self._draw("noise", self.noisy, rng.standard_normal, 0.0)
-            r = base + (self.sigma_m + self.sigma_rel * base) * eps
-        else:
-            r = base
-        if self._flags["quantum"][0]:
-            q = np.where(self.quantised, self.quantum, 1.0)
-            r = np.where(self.quantised, np.round(r / q) * q, r)
-        ok = hit & (true >= self.min_range) & (true <= self.max_range) & (r >= self.min_range) & (r <= self.max_range)
-        if self._flags["dropout"][0]:
-            ok &= self._draw("dropout", self.dropping, rng.random, 1.0) >= self.dropout
-        return np.where(ok, r, np.inf)
+        at = np.where(hit, true, 0.0)
+        return self._measured(np.where(hit, 0.0, 1.0), at, at, np.full(self.n, np.inf), rng)
+
+    def _measured(self, fractions: np.ndarray, d0: np.ndarray, d1: np.ndarray, wall: np.ndarray,
+                  rng: np.random.Generator) -> np.ndarray:
+        eps = self._draw("noise", self.noisy, rng.standard_normal, 0.0) if self._flags["noise"][0] else self._zeros
+        uni = self._draw("dropout", self.dropping, rng.random, 1.0) if self._flags["dropout"][0] else self._ones
+        out = np.empty(self.n)
+        measured_ranges(np.ascontiguousarray(fractions, dtype=float), d0, d1, wall, self.min_range,
+                        self.max_range, self.sigma_m, self.sigma_rel, eps, self.quantum, uni,
+                        self.dropout, out)
+        return out

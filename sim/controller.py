@@ -52,7 +52,8 @@ class ControllerStatus(str, Enum):
 
     @property
     def active(self) -> bool:
-        return self in (ControllerStatus.TURNING, ControllerStatus.DRIVING)
+        """Whether the tank is under way (turning or driving)."""
+        return self is ControllerStatus.TURNING or self is ControllerStatus.DRIVING
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,7 @@ class WaypointController:
         self._target: np.ndarray | None = None
         self._heading: float | None = None
         self._status = ControllerStatus.IDLE
+        self._active = False
         self._scan: Scan | None = None
         self._scan_xy: np.ndarray | None = None
         self._mark_t = 0.0
@@ -149,16 +151,19 @@ class WaypointController:
         self._target = None
         self._heading = None
         self._status = ControllerStatus.IDLE
+        self._active = False
         self.tank.set_track_speeds(0.0, 0.0)
 
     def _start(self, status: ControllerStatus) -> None:
         self._status = status
+        self._active = True
         self._countdown = 0
         self._mark_dist = None
         self.reason = ""
 
     def _stop(self, status: ControllerStatus, reason: str = "") -> ControllerStatus:
         self._status = status
+        self._active = False
         self.reason = reason
         self.tank.set_track_speeds(0.0, 0.0)
         return status
@@ -174,7 +179,7 @@ class WaypointController:
         if scan is not None:
             self._scan = scan
             self._scan_xy = self._near_points(scan)
-        if not self._status.active:
+        if not self._active:
             return self._status
         if self._countdown > 0:
             self._countdown -= 1

@@ -57,6 +57,7 @@ class Scene:
                 numSolverIterations=self.config.solver_iterations,
                 deterministicOverlappingPairs=1,
                 numSubSteps=0,
+                enableConeFriction=int(self.config.cone_friction),
                 physicsClientId=c,
             )
             p.setGravity(0.0, 0.0, -self.config.gravity_mps2, physicsClientId=c)
@@ -192,9 +193,9 @@ class Scene:
         if plan is None or not plan.matches(lidars):
             plan = self._plan = BeamPlan(lidars)
         poses = np.array([lid.sensor_pose(lid.tank.pose_tuple()) for lid in lidars])
-        starts, ends, d0, d1, wall = plan.rays(poses, self.world.domain, rng)
+        starts, ends, d1, wall = plan.rays(poses, self.world.domain, rng)
         f = ray_fractions(self._client, starts, ends, threads=self.config.ray_threads)
-        measured = np.split(plan.measure(plan.true_ranges(f, d0, d1, wall), rng), plan.splits)
+        measured = np.split(plan.ranges(f, d1, wall, rng), plan.splits)
         scans = []
         for lidar, pose, ranges in zip(lidars, poses, measured):
             scans.append(lidar.make_scan(ranges, pose, t))

@@ -30,6 +30,10 @@ class SceneConfig:
         times more than a mesh, hence the tessellation.
     ray_threads : int
         ``numThreads`` passed to pybullet's batched ray test (1 = the calling thread).
+    cone_friction : bool
+        pybullet's friction-cone contact model. Off by default: the two-direction
+        (pyramid) approximation steps about 15 % faster and the tanks drive and turn to the
+        same tolerances.
     """
 
     physics_rate_hz: float = 240.0
@@ -39,6 +43,7 @@ class SceneConfig:
     wall_thickness_m: float = 0.2
     circle_tolerance_m: float = 0.1e-3
     ray_threads: int = 1
+    cone_friction: bool = False
 
     def __post_init__(self) -> None:
         positive("SceneConfig", "physics_rate_hz", self.physics_rate_hz)

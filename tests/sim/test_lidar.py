@@ -155,3 +155,52 @@ def test_sensor_pose_includes_mount_offset(wall_scene, rng):
     # Sensor-frame -pi is world -y: the domain wall at y = -6 m, 6.6 m from the sensor.
     assert s.angles[0] == -math.pi
     assert s.ranges[0] == pytest.approx(6.6, abs=1e-4)
+
+
+def test_jittered_beams_never_start_inside_the_own_hull(rng):
+    from sim.beams import HULL_MARGIN_M, JITTER_CLIP, BeamPlan, hull_exit
+
+    with sim.Scene(make_world(half=5.0)) as scene:
+        tank = scene.add_tank(Pose2(0.0, 0.0, 0.3))
+        cfg = LidarConfig(n_beams=720, jitter_rad=math.radians(2.0), mount_x_m=0.05, max_range_m=20.0)
+        lidar = sim.Lidar(tank, cfg)
+        plan = BeamPlan([lidar])
+        hl, hw = tank.config.length_m / 2, tank.config.width_m / 2
+        reach = JITTER_CLIP * cfg.jitter_rad
+        for d in np.linspace(-reach, reach, 41):
+            exits = hull_exit(lidar.angles + d, hl, hw, cfg.mount_x_m)
+            assert np.all(exits <= plan.start - HULL_MARGIN_M + 1e-12)
+        # With heavy jitter the tank alone in its arena only ever sees the domain walls.
+        for _ in range(5):
+            s = scene.scan([lidar], rng)[0]
+            assert s.ranges.min() >= 4.5  # walls are >= 4.8 m away; a self-hit would read < 0.3 m
+
+
+def test_beam_kernels_match_their_plain_python_twins(rng):
+    from sim.beam_kernels import measured_ranges, ray_segments
+
+    n, k = 500, 3
+    lidar_of = rng.integers(0, k, n)
+    poses = np.column_stack((rng.uniform(-3, 3, k), rng.uniform(-3, 3, k), rng.uniform(-3, 3, k)))
+    angles = rng.uniform(-math.pi, math.pi, n)
+    jitter = np.where(rng.random(n) < 0.5, 0.01, 0.0)
+    eps = rng.standard_normal(n) * 2
+    args = (lidar_of, poses, angles, np.cos(angles), np.sin(angles), jitter, eps,
+            rng.uniform(0.1, 0.2, n), np.full(n, 6.0), np.full(n, 0.1), np.array([-4.0, -4.0, 4.0, 4.0]))
+    outs = [(np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n)) for _ in range(2)]
+    ray_segments(*args, *outs[0])
+    ray_segments.py_func(*args, *outs[1])
+    for a, b in zip(*outs):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+    starts, ends, d1, wall = outs[0]
+    assert np.all(wall <= math.hypot(8, 8)) and np.all(d1 <= 6.0 + 1e-9)
+    frac = np.where(rng.random(n) < 0.3, 1.0, rng.random(n))
+    margs = (frac, args[7], d1, wall, np.full(n, 0.15), np.full(n, 6.0), np.full(n, 0.01),
+             np.full(n, 0.01), rng.standard_normal(n), np.where(rng.random(n) < 0.5, 0.01, 0.0),
+             rng.random(n), np.full(n, 0.1))
+    got, ref = np.empty(n), np.empty(n)
+    measured_ranges(*margs, got)
+    measured_ranges.py_func(*margs, ref)
+    np.testing.assert_array_equal(np.isfinite(got), np.isfinite(ref))
+    np.testing.assert_allclose(got[np.isfinite(got)], ref[np.isfinite(ref)], rtol=1e-12)
+    assert 0.05 < np.mean(~np.isfinite(got)) < 0.9
