@@ -73,8 +73,9 @@ def explored_flags(vis: Any, explored_map: Any) -> np.ndarray:
 
 
 def log_perception(rec: rr.RecordingStream, robot: int, vis: Any,
-                   explored: np.ndarray | None, explored_map: Any) -> int:
-    """Log ``vis`` for ``robot``; returns the number of rows logged."""
+                   explored: np.ndarray | None, explored_map: Any) -> tuple[int, np.ndarray]:
+    """Log ``vis`` for ``robot``; returns the number of rows logged and the ``(k,)`` bool
+    explored flag of each horizon."""
     rows = 0
     color = colors.robot_color(robot)
     origin = np.asarray(vis.origin, dtype=float).reshape(2)
@@ -150,4 +151,4 @@ def log_perception(rec: rr.RecordingStream, robot: int, vis: Any,
         np.column_stack((h_theta, h_rho)).reshape(-1, 2), colors=hcolors or None,
         radii=0.03, labels=labels or None))
     rows += 3
-    return rows
+    return rows, flags

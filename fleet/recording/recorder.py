@@ -77,6 +77,8 @@ class _RobotTrack:
     last_scan_t: float = -math.inf
     last_trail_t: float = -math.inf
     pending: tuple[float, float, float, float] | None = None  # (t, x, y, yaw) not yet logged
+    path_length_m: float = 0.0
+    length_logged: float = -1.0
     latest: tuple[float, float, float, float] | None = None
     trail: list[tuple[float, float]] = field(default_factory=list)
     trail_logged: int = 0
@@ -290,6 +292,8 @@ class Recorder:
                 static=True,
             )
             track.has_body = True
+        if track.latest is not None:
+            track.path_length_m += math.hypot(x - track.latest[1], y - track.latest[2])
         track.latest = (t, x, y, yaw)
         if not track.trail or math.hypot(x - track.trail[-1][0], y - track.trail[-1][1]) \
                 >= track.trail_spacing:
@@ -330,6 +334,13 @@ class Recorder:
         track.trail_logged = len(track.trail)
         if t is not None:
             track.last_trail_t = t
+        self._log_length(robot, track)
+
+    def _log_length(self, robot: int, track: _RobotTrack) -> None:
+        """``metrics/path_length/<id>`` at the time (and step) already set."""
+        if track.length_logged != track.path_length_m:
+            self._log(ent.metric("path_length", robot), rr.Scalars(track.path_length_m))
+            track.length_logged = track.path_length_m
 
     def log_scan(self, robot: int, t_s: float, scan: Any, vis: Any = None) -> None:
         """Log a scan's hits, coloured by range.
@@ -382,7 +393,9 @@ class Recorder:
         self._log_trail(robot, track, t, step)
         self._at(t, step)
         flags = None if explored is None else np.asarray(explored, dtype=bool)
-        self.rows_logged += log_perception(self._rec, robot, vis, flags, self._map)
+        rows, flags = log_perception(self._rec, robot, vis, flags, self._map)
+        self.rows_logged += rows
+        self._log(ent.metric("open_horizons", robot), rr.Scalars(float(np.count_nonzero(~flags))))
 
     def log_decision(self, robot: int, step: int, t_s: float, decision: Any) -> None:
         """Log a planner decision: commanded target, planned path, chosen edge, reason."""
@@ -448,6 +461,9 @@ class Recorder:
             colormap=rr.components.Colormap.RvizMap, opacity=0.6,
         ))
         self._map = explored_map
+        fraction = getattr(explored_map, "explored_fraction", None)
+        if callable(fraction):
+            self._log(ent.metric("explored_fraction"), rr.Scalars(float(fraction())))
 
     # ------------------------------------------------------------------ metrics, events
 
@@ -517,6 +533,8 @@ class Recorder:
                     self._log_pose(robot, track, *track.pending)
                 if track.latest is not None:
                     self._log_trail(robot, track, track.latest[0])
+                    self._at(track.latest[0])
+                    self._log_length(robot, track)
         finally:
             self._closed = True
             try:
