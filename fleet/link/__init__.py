@@ -11,12 +11,15 @@ a real telemetry link without changing either.
 - :class:`UrlLink` (:mod:`fleet.link.real`): a pymavlink connection string
   (``udpin:0.0.0.0:14550``, ``udpout:host:port``, ``tcp:host:port``, ``tcpin:0.0.0.0:5760``,
   ``/dev/ttyUSB0`` with ``baud``) used as a plain byte pipe.
+- :class:`MavEndpoint` (:mod:`fleet.link.endpoint`): MAVLink messages over any link end,
+  with signing and tlog; what the vehicle and the station talk through.
 """
 
 from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
 
+from fleet.link.endpoint import MavEndpoint
 from fleet.link.real import UrlLink, open_link
 from fleet.link.sim import ChannelConfig, ChannelStats, LinkConfig, SimLink, SimLinkEnd
 
@@ -39,6 +42,7 @@ __all__ = [
     "ChannelStats",
     "Link",
     "LinkConfig",
+    "MavEndpoint",
     "SimLink",
     "SimLinkEnd",
     "UrlLink",

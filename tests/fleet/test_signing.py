@@ -155,3 +155,23 @@ def test_signatures_interoperate_with_pymavlinks_own_signing():
     end.send(bytes(command_long(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1).pack(sender)))
     b.step(0.1)
     assert b.vehicle.armed
+
+
+def test_station_drops_replayed_telemetry():
+    sc = SigningConfig(KEY)
+    planner = ScriptedPlanner({0: []})
+    rig = Rig([FakeBody()], planner, vehicle_config=VehicleConfig(arena=(-5, -5, 5, 5), signing=sc),
+              station_config=StationConfig(n_robots=1, signing=sc))
+    end = rig.link.vehicle_end(1)
+    captured: list[bytes] = []
+    original = end.send
+    end.send = lambda data: (captured.append(bytes(data)), original(data))[1]  # type: ignore[method-assign]
+    rig.run_until(lambda: False, 2.0)
+    before = rig.station.mav.check.counts()
+    assert before["replayed"] == 0 and before["accepted"] == len(captured)
+    for frame in captured[:10]:  # an eavesdropper sends recorded telemetry again
+        original(frame)
+    rig.step(1)
+    after = rig.station.mav.check.counts()
+    assert after["replayed"] == 10
+    assert after["unsigned"] == after["bad_signature"] == 0
