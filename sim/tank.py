@@ -53,6 +53,11 @@ def yaw_of(quaternion: tuple[float, float, float, float]) -> float:
     return wrap(math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)))
 
 
+def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    """pybullet ``(x, y, z, w)`` quaternion of a rotation by ``yaw`` about +z."""
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
 @dataclass(frozen=True)
 class TankState:
     """Typed planar state of a tank; see the module docstring for the table."""
@@ -138,7 +143,7 @@ class Tank:
             baseMass=c.mass_kg - n * wheel_mass,
             baseCollisionShapeIndex=base_shape,
             basePosition=[pose.x, pose.y, c.body_z_m],
-            baseOrientation=p.getQuaternionFromEuler([0, 0, pose.yaw]),
+            baseOrientation=yaw_quaternion(pose.yaw),
             linkMasses=[wheel_mass] * n,
             linkCollisionShapeIndices=[wheel_shape] * n,
             linkVisualShapeIndices=[-1] * n,
@@ -235,7 +240,8 @@ class Tank:
     def base_z_tilt(self) -> tuple[float, float]:
         """Chassis centre height (m) and tilt of the body z axis from vertical (rad)."""
         pos, orn = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._client)
-        zz = p.getMatrixFromQuaternion(orn)[8]
+        qx, qy = orn[0], orn[1]
+        zz = 1.0 - 2.0 * (qx * qx + qy * qy)  # z component of the body z axis
         return pos[2], math.acos(max(-1.0, min(1.0, zz)))
 
     # -- teleport ---------------------------------------------------------------------------
@@ -251,7 +257,7 @@ class Tank:
         self._scene.check_free(pose, self.config, ignore=self.index)
         c = self.config
         p.resetBasePositionAndOrientation(
-            self.body_id, [pose.x, pose.y, c.body_z_m], p.getQuaternionFromEuler([0, 0, pose.yaw]),
+            self.body_id, [pose.x, pose.y, c.body_z_m], yaw_quaternion(pose.yaw),
             physicsClientId=self._client,
         )
         p.resetBaseVelocity(self.body_id, [0, 0, 0], [0, 0, 0], physicsClientId=self._client)

@@ -139,3 +139,31 @@ def test_world_with_polygon_obstacle_builds_and_bad_geometry_is_named():
     bad = make_world(Obstacle("blob", ObstacleKind.POLYGON, Polygon()))
     with pytest.raises(ValueError, match="obstacle 'blob'"):
         sim.Scene(bad)
+
+
+def test_every_pybullet_call_names_its_client():
+    import ast
+    from pathlib import Path
+
+    missing = []
+    for path in sorted(Path(sim.__file__).parent.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                    and isinstance(node.func.value, ast.Name) and node.func.value.id == "p"
+                    and node.func.attr != "connect"
+                    and not any(k.arg == "physicsClientId" for k in node.keywords)):
+                missing.append(f"{path.name}:{node.lineno} p.{node.func.attr}")
+    assert missing == []
+
+
+def test_batches_beyond_pybullets_ray_limit_are_split(mixed_scene):
+    from sim.raybatch import MAX_RAYS_PER_CALL
+
+    n = MAX_RAYS_PER_CALL + 5000
+    angles = np.linspace(-math.pi, math.pi, n, endpoint=False)
+    whole = mixed_scene.raycast(np.array([0.0, 0.0]), angles, 20.0)
+    parts = np.concatenate([mixed_scene.raycast(np.array([0.0, 0.0]), a, 20.0)
+                            for a in np.array_split(angles, 4)])
+    assert whole.shape == (n,)
+    np.testing.assert_array_equal(whole, parts)
+    assert np.all(np.isfinite(whole))  # inside walls every beam returns
