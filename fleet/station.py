@@ -547,6 +547,8 @@ class Station:
                 continue
             p.tries += 1
             p.last_sent_s = self._t_s
+            if p.msg.get_type() == "COMMAND_LONG":
+                p.msg.confirmation = min(p.tries - 1, 255)  # as the command protocol asks
             self._counts["command_retries"] += 1
             self._event(EventKind.COMMAND_RETRY, track.robot if track else None,
                         f"{p.msg.get_type()} {p.key} try {p.tries}")

@@ -9,7 +9,7 @@ from fleet.link import ChannelConfig, LinkConfig
 from fleet.mavlink_profile import RoverMode, mavlink
 from fleet.station import EventKind, Phase, StationConfig
 from fleet.vehicle import VehicleConfig
-from tests.fleet.conftest_mav import FakeBody, Rig, ScriptedPlanner
+from tests.fleet.conftest_mav import FakeBody, Rig, ScriptedPlanner, decode_all
 
 
 def _kinds(station, kind):
@@ -43,6 +43,10 @@ def test_commands_are_retried_every_1_5_s_up_to_5_tries_on_a_dead_uplink():
     planner = ScriptedPlanner({0: [(1.0, 0.0)]})
     rig = Rig([FakeBody()], planner, link_config=link,
               station_config=StationConfig(n_robots=1, lost_timeout_s=60.0))
+    frames: list[bytes] = []
+    end = rig.station.mav.link
+    original = end.send
+    end.send = lambda data: (frames.append(bytes(data)), original(data))[1]
     rig.run_until(lambda: False, 9.0)
     s = rig.station
     retries = _kinds(s, EventKind.COMMAND_RETRY)
@@ -54,6 +58,10 @@ def test_commands_are_retried_every_1_5_s_up_to_5_tries_on_a_dead_uplink():
     assert failed and "after 5 tries" in failed[0].text
     assert failed[0].t_s - mode_retries[-1].t_s == pytest.approx(1.5, abs=0.021)
     assert rig.bodies[0].moves == []
+    # what went on the air: the same command five times, confirmation 0, 1, 2, 3, 4
+    sent = [m for m in decode_all(b"".join(frames)) if m.get_type() == "COMMAND_LONG"
+            and m.command == mavlink.MAV_CMD_DO_SET_MODE]
+    assert [m.confirmation for m in sent[:5]] == [0, 1, 2, 3, 4]
 
 
 def test_retries_get_commands_through_a_lossy_link():
