@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from fleet.frames import yaw_ned_to_enu
+from fleet.frames import enu_to_ned, ned_to_enu, yaw_ned_to_enu
 from fleet.link.endpoint import MavEndpoint
 from fleet.mavlink_profile import (
     STATION_COMPID,
@@ -159,7 +159,9 @@ class TelemetryDecoder:
             return None
         t, n, e, vn, ve = pos
         _, yaw_ned, yawspeed = att
-        return PoseSample(sysid, t, e, n, float(yaw_ned_to_enu(yaw_ned)), ve, vn, -yawspeed)
+        x, y = (float(c) for c in ned_to_enu(np.array([n, e])))
+        vx, vy = (float(c) for c in ned_to_enu(np.array([vn, ve])))
+        return PoseSample(sysid, t, x, y, float(yaw_ned_to_enu(yaw_ned)), vx, vy, -yawspeed)
 
     def _nearest(self, samples: deque | None, t_s: float) -> tuple | None:
         if not samples:
@@ -588,7 +590,7 @@ class Station:
                 self._event(EventKind.COMMAND_REJECTED, track.robot,
                             f"command {msg.command} result {msg.result}", level="WARN")
         elif kind == "POSITION_TARGET_LOCAL_NED":
-            x, y = msg.y, msg.x  # NED -> ENU
+            x, y = (float(c) for c in ned_to_enu(np.array([msg.x, msg.y])))
             p = self._resolve(sysid, "target",
                               lambda p: math.hypot(p.key[1] - x, p.key[2] - y) < 0.01)
             if p is not None:
@@ -768,9 +770,10 @@ class Station:
 
     def _send_target(self, track: RobotTrack, goal: np.ndarray) -> None:
         x, y = float(goal[0]), float(goal[1])
+        north, east = (float(c) for c in enu_to_ned(np.array([x, y])))
         msg = mavlink.MAVLink_set_position_target_local_ned_message(
             time_boot_ms(self._t_s), track.sysid, VEHICLE_COMPID, mavlink.MAV_FRAME_LOCAL_NED,
-            TYPE_MASK_POSITION_XY, y, x, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            TYPE_MASK_POSITION_XY, north, east, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self._pending = [p for p in self._pending if not (p.sysid == track.sysid and p.key[0] == "target")]
         self._command(track, ("target", x, y), msg)
         track.target_sent = True

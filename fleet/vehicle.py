@@ -79,7 +79,7 @@ from typing import Protocol
 
 import numpy as np
 
-from fleet.frames import enu_to_ned, frd_offset_to_ned, yaw_enu_to_ned
+from fleet.frames import enu_to_ned, frd_offset_to_ned, ned_to_enu, yaw_enu_to_ned
 from fleet.link.endpoint import MavEndpoint
 from fleet.mavlink_profile import (
     ACC_IGNORE,
@@ -351,8 +351,8 @@ class Vehicle:
         )
 
     def _pose_messages(self, x: float, y: float, yaw: float, v: float, omega: float, t_s: float) -> list:
-        n, e = float(y), float(x)
-        vn, ve = v * math.sin(yaw), v * math.cos(yaw)
+        n, e = (float(c) for c in enu_to_ned(np.array([x, y])))
+        vn, ve = (float(c) for c in enu_to_ned(np.array([v * math.cos(yaw), v * math.sin(yaw)])))
         ms = time_boot_ms(t_s)
         return [
             mavlink.MAVLink_local_position_ned_message(ms, n, e, 0.0, vn, ve, 0.0),
@@ -361,7 +361,7 @@ class Vehicle:
 
     def _home_position(self) -> mavlink.MAVLink_message:
         home = self._home if self._home is not None else np.zeros(2)
-        n, e = float(home[1]), float(home[0])
+        n, e = (float(c) for c in enu_to_ned(home))
         lat = self.config.origin_lat_deg + math.degrees(n / 6378137.0)
         lon = self.config.origin_lon_deg + math.degrees(e / (6378137.0 * max(math.cos(math.radians(lat)), 1e-6)))
         return mavlink.MAVLink_home_position_message(
@@ -411,7 +411,8 @@ class Vehicle:
             msgs = scan_to_messages(scan)
         except ValueError as exc:
             self.stats.scans_failed += 1
-            log.warning("vehicle %d: scan at %.3f s not sent: %s", self.sysid, scan.t_s, exc)
+            level = logging.WARNING if self.stats.scans_failed == 1 else logging.DEBUG
+            log.log(level, "vehicle %d: scan at %.3f s not sent: %s", self.sysid, scan.t_s, exc)
             return
         s = self.body.state()
         for m in self._pose_messages(scan.pose[0], scan.pose[1], scan.pose[2], s.v, s.omega, scan.t_s):
@@ -539,14 +540,14 @@ class Vehicle:
         if not (math.isfinite(x) and math.isfinite(y)):
             return self._refuse("NaN or infinite position")
         s = self.body.state()
-        here_ne = np.array([s.y, s.x])
+        here_ne = enu_to_ned(np.array([s.x, s.y]))
         if frame == mavlink.MAV_FRAME_LOCAL_NED:
             ne = np.array([x, y])
         elif frame == mavlink.MAV_FRAME_LOCAL_OFFSET_NED:
             ne = here_ne + (x, y)
         else:
             ne = here_ne + frd_offset_to_ned(x, y, float(yaw_enu_to_ned(s.yaw)))
-        target = np.array([ne[1], ne[0]])
+        target = ned_to_enu(np.asarray(ne, dtype=float))
         xmin, ymin, xmax, ymax = self.config.arena
         if not (xmin <= target[0] <= xmax and ymin <= target[1] <= ymax):
             return self._refuse(f"({target[0]:.2f}, {target[1]:.2f}) outside arena")
