@@ -158,3 +158,17 @@ def test_tank_config_validation():
         TankConfig(track_width_m=0.3)
     with pytest.raises(ValueError, match="TankConfig.mass_kg must be a finite number > 0"):
         TankConfig(mass_kg=-1.0)
+
+
+def test_robots_collide_with_each_other():
+    with sim.Scene(make_world(half=4.0)) as scene:
+        a = scene.add_tank(Pose2(-1.0, 0.0, 0.0))
+        b = scene.add_tank(Pose2(0.0, 0.0, 0.0))
+        a.set_track_speeds(0.5, 0.5)  # blind: nothing stops it but b's body
+        touched = False
+        for _ in range(6):
+            scene.step(120)
+            sa, sb = a.state(), b.state()
+            assert sb.x - sa.x >= a.config.length_m - 5e-3  # never inside each other
+            touched |= len(p.getContactPoints(a.body_id, b.body_id, physicsClientId=scene.client_id)) > 0
+        assert touched
