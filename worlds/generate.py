@@ -65,8 +65,10 @@ def _place(rng, blobs: list[Polygon], domain, min_gap_m) -> list[Polygon] | None
     for blob in blobs:
         coords = np.asarray(blob.exterior.coords)
         radius = float(np.max(np.hypot(coords[:, 0], coords[:, 1])))
-        core = np.asarray(shapely.maximum_inscribed_circle(blob, 1e-3).coords)
-        core_xy, core_r = core[0], float(np.hypot(*(core[1] - core[0])))
+        # a disc inside the blob (about its centroid; any inner disc will do)
+        centroid = blob.centroid
+        core_xy = np.array([centroid.x, centroid.y])
+        core_r = float(blob.exterior.distance(centroid)) if blob.contains(centroid) else 0.0
         bx0, by0, bx1, by1 = blob.bounds
         lo_x, hi_x = x0 + min_gap_m - bx0, x1 - min_gap_m - bx1
         lo_y, hi_y = y0 + min_gap_m - by0, y1 - min_gap_m - by1

@@ -19,7 +19,7 @@ from shapely.validation import explain_validity
 CURVE_TOL_M = 5e-4
 """Largest distance, metres, between a curved shape and the polygon standing for it."""
 
-_MIN_CURVE_SAMPLES = 16
+_MIN_CURVE_SAMPLES = 64
 
 
 def circle_vertex_count(radius_m: float, tol_m: float = CURVE_TOL_M) -> int:
