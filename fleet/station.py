@@ -18,8 +18,8 @@ What it does each update
    sends targets (``SET_POSITION_TARGET_LOCAL_NED``, ``MAV_FRAME_LOCAL_NED``, type mask 3580),
    one waypoint at a time when ``follow_waypoints``; detects arrival from telemetry (within
    ``arrival_tolerance_m`` of the final target and at rest; intermediate waypoints within
-   ``waypoint_tolerance_m``); a robot at rest short of its target for ``stall_timeout_s``
-   is treated as arrived where it stands.
+   ``waypoint_tolerance_m``); a robot at rest short of its target for ``stall_timeout_s``,
+   or one that reports "Stopped short", is treated as arrived where it stands.
 4. After arrival it waits for a complete scan taken at rest *after* the arrival (asking
    the vehicle every ``scan_request_s`` to send its newest scan again, which fills in
    messages lost on the way), hands it to ``planner.observe``, and marks the robot ready;
@@ -600,6 +600,10 @@ class Station:
         elif kind == "STATUSTEXT":
             text = msg.text if isinstance(msg.text, str) else bytes(msg.text).decode("ascii", "replace")
             self._event(EventKind.VEHICLE_TEXT, track.robot, text)
+            if text.startswith("Stopped short") and track.phase == Phase.MOVING and track.pose is not None:
+                self._counts["stalls"] += 1
+                self._event(EventKind.STALLED, track.robot, text, level="WARN")
+                self._finish_move(track, track.pose.t_s)
             if text.startswith("Target refused"):
                 p = self._resolve(sysid, "target", lambda p: True)
                 if p is not None and track.phase == Phase.MOVING:

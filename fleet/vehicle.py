@@ -42,7 +42,9 @@ the heading); the position is used when the type mask leaves it on and everythin
 target that mixes position with other parts: so does this vehicle. Velocity-, heading- or
 turn-rate-only targets, which Rover honours, are refused here because the body only goes
 to points. Refusals (NaN, outside the arena, disarmed, not in GUIDED, bad frame or mask,
-a body that cannot go there) are sent as ``STATUSTEXT`` saying why.
+a body that cannot go there) are sent as ``STATUSTEXT`` saying why. A body that stops short
+of its target on its own (``body.status`` STUCK or BLOCKED, if it has a status) is reported
+as ``STATUSTEXT`` "Stopped short: stuck" / "... blocked".
 
 Failsafe
 --------
@@ -289,6 +291,7 @@ class Vehicle:
         self._last_sent_scan: Scan | None = None
         self._latest_scan_body: tuple[float, float, float] | None = None
         self._last_sent_body: tuple[float, float, float] | None = None
+        self._body_status: str | None = None
 
     # ------------------------------------------------------------------ main loop
     def update(self, t_s: float) -> None:
@@ -306,6 +309,7 @@ class Vehicle:
                 log.debug("vehicle %d: %s refused: %s", self.sysid, msg.get_type(), exc)
                 self._say(mavlink.MAV_SEVERITY_WARNING, f"{msg.get_type()} refused: {exc}")
         self._check_failsafe()
+        self._check_body_status()
         scans = self.body.take_scans()
         if scans:
             self._latest_scan = scans[-1]
@@ -571,6 +575,15 @@ class Vehicle:
         self._send(mavlink.MAVLink_position_target_local_ned_message(
             time_boot_ms(self._t_s), mavlink.MAV_FRAME_LOCAL_NED, 3580, tn, te, 0.0,
             0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+
+    def _check_body_status(self) -> None:
+        # A body may say why it stopped (SimBody: the controller's STUCK / BLOCKED).
+        status = getattr(self.body, "status", None)
+        value = str(getattr(status, "value", status)) if status is not None else None
+        if value != self._body_status:
+            self._body_status = value
+            if value in ("stuck", "blocked") and self.target_xy is not None:
+                self._say(mavlink.MAV_SEVERITY_WARNING, f"Stopped short: {value}")
 
     def _check_failsafe(self) -> None:
         if self.last_gcs_heartbeat_s is None or not self.params["FS_GCS_ENABLE"]:

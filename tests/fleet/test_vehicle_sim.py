@@ -159,3 +159,19 @@ def test_station_drives_a_physics_tank_through_scripted_vantage_points():
         assert not [e for e in rig.station.events if e.kind in (EventKind.LOST, EventKind.COMMAND_FAILED)]
     finally:
         rig.close()
+
+
+def test_physics_tank_blocked_by_an_obstacle_says_it_stopped_short(physics):
+    r = physics
+    r.step(0.5)
+    r.command(command_long(1, mavlink.MAV_CMD_DO_SET_MODE, 1, RoverMode.GUIDED))
+    r.command(command_long(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1))
+    r.command(position_target(1, 0.0, 2.0))  # 2 m east: the middle of the box
+    for _ in range(40):
+        r.step(0.25)
+        if any(m.text.startswith("Stopped short") for m in r.gcs.of_type("STATUSTEXT")):
+            break
+    texts = [m.text for m in r.gcs.of_type("STATUSTEXT")]
+    assert "Stopped short: blocked" in texts
+    s = r.tank.state()
+    assert 0.5 < s.x < 1.6 - 0.1 and abs(s.v) < 0.05  # stopped before the box face at 1.6 m
