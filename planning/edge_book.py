@@ -7,7 +7,8 @@ casts on the far surface next to the far point (the *cast horizon*). We call it 
 within ``probe_m`` of ``near`` and within ``probe_m`` of ``far`` that lie hidden from ``x``
 (see :func:`hidden_side_seen`). The near side counts as seen when a probe on the grazing ray
 just behind ``near`` (:func:`probe_point`) lies outside the arena (a wall of the arena seen
-edge-on hides nothing), the far side when there is no far point or it lies outside. That is the paper's "remove those edges
+edge-on hides nothing; then the whole horizon counts as seen), the far side when there is no
+far point or it lies outside. That is the paper's "remove those edges
 from L that are currently visible" and, for several observers, "exclude those theta_{j,k}
 for which Xi >= 0", asked of the hidden surface next to the horizon rather than of a single
 point: a free-space probe behind a horizon can be visible from far away while the surface
@@ -222,7 +223,7 @@ class EdgeBook:
         near = np.asarray(horizon.near, dtype=float)
         probe = probe_point(vis, horizon, self.shadow_tol_m)
         if not bool(self.emap.in_bounds(np.array([near, probe])).all()):
-            near_ok = True
+            return True, True  # an arena wall seen edge-on hides nothing
         else:
             near_ok = hidden_side_seen(vis, horizon, near_pts, self.probe_m, self.shadow_tol_m)
         if horizon.far is None or not bool(self.emap.in_bounds(np.asarray(horizon.far)[None, :])[0]):

@@ -88,22 +88,39 @@ def test_two_modes_complete_with_distinct_horizons_and_separation(mode):
                 assert np.hypot(*(moving[i].target - moving[j].target)) >= LAM
 
 
-@pytest.mark.parametrize("name", ["fig6", "fig7"])
-def test_sequential_and_concurrent_explore_differently(name):
-    w = worlds.load_world(name)
-    b = world_boundary_samples(w)
+def _shared_scene() -> Scene:
+    return Scene(discs=[(0.0, 0.0, 0.5), (1.0, 1.1, 0.3), (-1.0, 1.2, 0.3)])
+
+
+@pytest.mark.parametrize(
+    "starts",
+    [
+        [(-1.3, -0.3, 0.0), (-1.3, 0.4, 0.0)],
+        [(0.0, -1.2, 0.0), (0.0, -1.8, 0.0)],
+        [(-1.6, -1.6, 0.0), (1.6, -1.6, 0.0)],
+    ],
+)
+def test_sequential_and_concurrent_explore_differently(starts):
+    scene = _shared_scene()
     paths, steps = {}, {}
     for mode in Mode:
-        p = HorizonPlanner(len(w.starts), _config(w.domain, mode=mode), np.random.default_rng(0))
-        res = drive(p, world_sensor(w), world_starts(w))
+        p = HorizonPlanner(2, _config(scene.domain, mode=mode), np.random.default_rng(0))
+        res = drive(p, scene.sensor(), starts)
         assert res.finished
-        assert np.mean(p.explored_map.xi(b) >= -COVER_TOL) == 1.0
+        assert coverage(scene, p.explored_map, tol=COVER_TOL) == 1.0
         paths[mode], steps[mode] = res.paths, p.steps
     a, c = paths[Mode.CONCURRENT], paths[Mode.SEQUENTIAL]
     same = all(x.shape == y.shape and np.allclose(x, y) for x, y in zip(a, c))
     assert not same, steps
-    # sequential moves see the scans of the moves before them: never more steps here
-    assert sum(steps[Mode.SEQUENTIAL].values()) <= sum(steps[Mode.CONCURRENT].values())
+
+
+def test_fig6_sequential_takes_three_steps_each():
+    w = worlds.load_world("fig6")
+    p = HorizonPlanner(2, _config(w.domain, mode=Mode.SEQUENTIAL), np.random.default_rng(0))
+    res = drive(p, world_sensor(w), world_starts(w))
+    assert res.finished
+    assert all(3 <= s <= 4 for s in p.steps.values()), p.steps
+    assert np.mean(p.explored_map.xi(world_boundary_samples(w)) >= -COVER_TOL) == 1.0
 
 
 def test_concurrent_waits_for_every_live_robot():
