@@ -44,6 +44,12 @@ class Lidar:
                 f"LidarConfig.mount_x_m {self.config.mount_x_m} puts the sensor outside tank "
                 f"{tank.index}'s chassis (half length {hl} m)"
             )
+        top = tank.scene.config.obstacle_height_m
+        if not self.config.height_m < top:
+            raise ValueError(
+                f"LidarConfig.height_m {self.config.height_m} m puts the scan plane above the "
+                f"obstacles ({top} m high in this scene): the beams would fly over them"
+            )
         n = self.config.n_beams
         self.angles = -math.pi + np.arange(n) * (2.0 * math.pi / n)
         self.angles.setflags(write=False)

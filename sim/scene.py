@@ -14,6 +14,7 @@ from perception import Scan
 from sim.beams import BeamPlan
 from sim.errors import TeleportError
 from sim.lidar import Lidar
+from sim.meshes import box_footprint
 from sim.raybatch import ray_fractions, wall_distance
 from sim.scene_config import SceneConfig
 from sim.statics import StaticBodies, build_statics
@@ -72,6 +73,7 @@ class Scene:
         geoms = [o.geometry for o in world.obstacles]
         self._tree = shapely.STRtree(geoms)
         self._domain = world.domain_polygon()
+        self._inner = self._domain.buffer(-TELEPORT_CLEARANCE_M, join_style=2)
 
     # -- lifetime -----------------------------------------------------------------------------
     @property
@@ -149,11 +151,9 @@ class Scene:
         :data:`TELEPORT_CLEARANCE_M` from every obstacle and from every other robot (robot
         ``ignore`` excepted).
         """
-        from sim.meshes import box_footprint
-
         fp = box_footprint(pose.x, pose.y, pose.yaw, config.length_m, config.width_m)
         where = f"pose (x={pose.x:.3f} m, y={pose.y:.3f} m, yaw={math.degrees(pose.yaw):.1f} deg)"
-        if not self._domain.buffer(-TELEPORT_CLEARANCE_M).contains(fp):
+        if not self._inner.contains(fp):
             raise TeleportError(
                 f"{where} is not free: the footprint leaves the domain {self.world.domain}",
                 pose=pose, obstacle="domain boundary",

@@ -204,3 +204,11 @@ def test_beam_kernels_match_their_plain_python_twins(rng):
     np.testing.assert_array_equal(np.isfinite(got), np.isfinite(ref))
     np.testing.assert_allclose(got[np.isfinite(got)], ref[np.isfinite(ref)], rtol=1e-12)
     assert 0.05 < np.mean(~np.isfinite(got)) < 0.9
+
+
+def test_lidar_mount_must_see_the_obstacles_and_sit_inside_the_chassis(wall_scene):
+    _, tank = wall_scene
+    with pytest.raises(ValueError, match="above the obstacles"):
+        sim.Lidar(tank, LidarConfig(height_m=0.6))
+    with pytest.raises(ValueError, match="outside tank 0's chassis"):
+        sim.Lidar(tank, LidarConfig(mount_x_m=0.2))
