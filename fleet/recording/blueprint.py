@@ -7,6 +7,7 @@ metric time series and the text log of decisions and events.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import rerun.blueprint as rrb
@@ -23,6 +24,12 @@ def _top_down_eye(domain: tuple[float, float, float, float] | None) -> rrb.EyeCo
     return rrb.EyeControls3D(
         position=(cx, cy, height), look_target=(cx, cy, 0.0), eye_up=(0.0, 1.0, 0.0),
     )
+
+
+def _rho_bounds(domain: tuple[float, float, float, float] | None) -> rrb.VisualBounds2D:
+    """Frame ``theta`` in ``[-pi, pi]`` and ranges up to the arena's diagonal (metres)."""
+    top = 5.0 if domain is None else math.hypot(domain[2] - domain[0], domain[3] - domain[1])
+    return rrb.VisualBounds2D(x_range=(-math.pi, math.pi), y_range=(0.0, top))
 
 
 def _scene_contents() -> list[str]:
@@ -52,16 +59,19 @@ def default_blueprint(
         name="Map (top-down)", origin="/", contents=_scene_contents(),
         eye_controls=_top_down_eye(domain),
     )
+    bounds = _rho_bounds(domain)
     if robot_ids:
         rho_views = [
             rrb.Spatial2DView(
                 name=f"rho(theta) robot {r}", origin=f"/{ent.perception_rho_root(r)}",
+                visual_bounds=bounds,
             )
             for r in robot_ids
         ]
         rho: rrb.Container | rrb.View = rrb.Tabs(*rho_views)
     else:
-        rho = rrb.Spatial2DView(name="rho(theta)", origin=f"/{ent.PERCEPTION}")
+        rho = rrb.Spatial2DView(name="rho(theta)", origin=f"/{ent.PERCEPTION}",
+                                visual_bounds=bounds)
     series = rrb.TimeSeriesView(
         name="Metrics", origin="/", contents=[f"+ /{ent.METRICS}/**", f"+ /{ent.LINK}/**"],
     )
