@@ -37,9 +37,26 @@ FILLED = 3
 TWO_PI = 2.0 * math.pi
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _wrap(a: float) -> float:
-    return (a + math.pi) % TWO_PI - math.pi
+    """Wrap to ``[-pi, pi)`` (floor form: cheaper than the float ``%`` in compiled code)."""
+    w = a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
+    if w >= math.pi:
+        w -= TWO_PI
+    elif w < -math.pi:
+        w += TWO_PI
+    return w
+
+
+@numba.njit(cache=True, inline="always")
+def _mod_turn(a: float) -> float:
+    """``a`` modulo one turn, in ``[0, 2 pi)``."""
+    w = a - TWO_PI * math.floor(a / TWO_PI)
+    if w >= TWO_PI:
+        w -= TWO_PI
+    elif w < 0.0:
+        w += TWO_PI
+    return w
 
 
 @numba.njit(cache=True)
@@ -102,7 +119,7 @@ def bin_kernel(world_angles, ranges, max_range, n_bins, max_gap, dropout_bins):
         while count[(start + j) % m] == 0:
             j += 1
         q = (start + j) % m
-        gap = (a_lo[q] - a_hi[p]) % TWO_PI
+        gap = _mod_turn(a_lo[q] - a_hi[p])
         if gap == 0.0:
             gap = TWO_PI
         if gap <= max_gap:

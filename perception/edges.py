@@ -35,7 +35,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI
+from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI, _mod_turn
 
 
 @numba.njit(cache=True)
@@ -78,7 +78,7 @@ def edge_kernel(rho, state, node_angle, bin_width, threshold):
                 q = j
             span = gap * bin_width
             if state[p] == DATA and state[q] == DATA:
-                da = (node_angle[q] - node_angle[p]) % TWO_PI
+                da = _mod_turn(node_angle[q] - node_angle[p])
                 if da > span:
                     span = da
             s = (rho[q] - rho[p]) / span

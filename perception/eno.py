@@ -51,45 +51,53 @@ def _divided_differences(xs, ys, n, p, dd):
 
 
 @numba.njit(cache=True)
-def _newton_coefficients(xs, dd, j, lo, hi, p, bias, z, c, r):
-    """ENO stencil for the interval ``(j, j+1)`` of nodes ``xs`` (divided differences
-    ``dd``) limited to ``[lo, hi]``; writes the Newton nodes (relative to ``xs[j]``) and
-    coefficients into row ``r`` of ``z``/``c`` and returns the degree."""
-    s = j
-    e = j + 1
-    z[r, 0] = 0.0
-    z[r, 1] = xs[j + 1] - xs[j]
-    c[r, 0] = dd[0, j]
-    c[r, 1] = dd[1, j]
-    deg = 1
-    for level in range(2, p + 1):
-        can_left = s - 1 >= lo
-        can_right = e + 1 <= hi
-        if not can_left and not can_right:
-            break
-        dl = dd[level, s - 1] if can_left else 0.0
-        dr = dd[level, s] if can_right else 0.0
-        n_left = j - s
-        n_right = e - (j + 1)
-        if can_left and can_right:
-            if n_left < n_right:
-                go_left = abs(dl) <= bias * abs(dr)
-            elif n_right < n_left:
-                go_left = bias * abs(dl) < abs(dr)
+def _eno_intervals(xs, dd, first, count, lo, hi, p, bias, nbin, node_angle, a0, z, c, deg):
+    """ENO stencils and Newton coefficients of the intervals ``(j, j+1)`` for ``j`` in
+    ``first .. first + count - 1`` of the nodes ``xs`` (divided differences ``dd``),
+    stencils limited to ``[lo, hi]``. Interval ``j`` is stored in row ``nbin[j]``: its
+    Newton nodes relative to ``xs[j]`` in ``z``, coefficients in ``c``, degree in ``deg``.
+
+    One call per piece, with the per-interval work written inline: in compiled code a
+    call per interval passing arrays costs more than the stencil choice itself.
+    """
+    for j in range(first, first + count):
+        r = nbin[j]
+        a0[r] = node_angle[r]
+        s = j
+        e = j + 1
+        z[r, 0] = 0.0
+        z[r, 1] = xs[j + 1] - xs[j]
+        c[r, 0] = dd[0, j]
+        c[r, 1] = dd[1, j]
+        dg = 1
+        for level in range(2, p + 1):
+            can_left = s - 1 >= lo
+            can_right = e + 1 <= hi
+            if not can_left and not can_right:
+                break
+            dl = dd[level, s - 1] if can_left else 0.0
+            dr = dd[level, s] if can_right else 0.0
+            if can_left and can_right:
+                n_left = j - s
+                n_right = e - (j + 1)
+                if n_left < n_right:
+                    go_left = abs(dl) <= bias * abs(dr)
+                elif n_right < n_left:
+                    go_left = bias * abs(dl) < abs(dr)
+                else:
+                    go_left = abs(dl) <= abs(dr)
             else:
-                go_left = abs(dl) <= abs(dr)
-        else:
-            go_left = can_left
-        if go_left:
-            s -= 1
-            z[r, level] = xs[s] - xs[j]
-            c[r, level] = dl
-        else:
-            e += 1
-            z[r, level] = xs[e] - xs[j]
-            c[r, level] = dr
-        deg = level
-    return deg
+                go_left = can_left
+            if go_left:
+                s -= 1
+                z[r, level] = xs[s] - xs[j]
+                c[r, level] = dl
+            else:
+                e += 1
+                z[r, level] = xs[e] - xs[j]
+                c[r, level] = dr
+            dg = level
+        deg[r] = dg
 
 
 @numba.njit(cache=True)
@@ -203,11 +211,7 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
             lo = 0
             hi = k + 2 * p
             _divided_differences(xs, ys, hi + 1, p, dd)
-            for i in range(k):
-                j = i + p
-                r = nbin[j]
-                a0[r] = node_angle[r]
-                deg[r] = _newton_coefficients(xs, dd, j, lo, hi, p, bias, z, c, r)
+            _eno_intervals(xs, dd, p, k, lo, hi, p, bias, nbin, node_angle, a0, z, c, deg)
             # Bins before the first node use the wrap interval (last node -> first).
             last = -1
             for q in range(nbins):
@@ -225,10 +229,7 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
             lo = 0
             hi = k - 1
             _divided_differences(xs, ys, k, p, dd)
-            for i in range(k - 1):
-                r = nbin[i]
-                a0[r] = node_angle[r]
-                deg[r] = _newton_coefficients(xs, dd, i, lo, hi, p, bias, z, c, r)
+            _eno_intervals(xs, dd, 0, k - 1, lo, hi, p, bias, nbin, node_angle, a0, z, c, deg)
             last = -1
             for q in range(nbins):
                 bb = bins[q]
@@ -245,30 +246,61 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
 
 
 @numba.njit(cache=True)
-def _horner(x, z, c, r, deg):
-    """Newton polynomial of row ``r`` and its first two derivatives at ``x``."""
-    p = c[r, deg]
-    dp = 0.0
-    ddp = 0.0
-    for level in range(deg - 1, -1, -1):
-        t = x - z[r, level]
-        ddp = ddp * t + 2.0 * dp
-        dp = dp * t + p
-        p = p * t + c[r, level]
-    return p, dp, ddp
+def eval_bins_kernel(bins, theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg):
+    """``(k,)`` value, first and second derivative at world angles ``theta (k,)``, each
+    with the polynomial of bin ``bins[k]`` (Horner's rule on the Newton form).
+
+    Bins without data give their binned value and zero derivatives.
+    """
+    n = theta.shape[0]
+    v = np.empty(n)
+    d1 = np.empty(n)
+    d2 = np.empty(n)
+    for k in range(n):
+        b = bins[k]
+        sb = state[b]
+        if sb == DATA or sb == FILLED:
+            t = theta[k]
+            r = row_hi[b]
+            if sb == DATA and _wrap(t - node_angle[b]) < 0.0:
+                r = row_lo[b]
+            x = _wrap(t - a0[r])
+            dg = deg[r]
+            p = c[r, dg]
+            dp = 0.0
+            ddp = 0.0
+            for level in range(dg - 1, -1, -1):
+                u = x - z[r, level]
+                ddp = ddp * u + 2.0 * dp
+                dp = dp * u + p
+                p = p * u + c[r, level]
+            v[k] = p
+            d1[k] = dp
+            d2[k] = ddp
+        else:
+            v[k] = rho[b]
+            d1[k] = 0.0
+            d2[k] = 0.0
+    return v, d1, d2
 
 
 @numba.njit(cache=True)
-def eval_in_bin(b, theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg):
-    """Value, first and second derivative at ``theta`` using bin ``b``'s polynomial."""
-    s = state[b]
-    if s == DATA or s == FILLED:
-        r = row_hi[b]
-        if s == DATA and _wrap(theta - node_angle[b]) < 0.0:
-            r = row_lo[b]
-        x = _wrap(theta - a0[r])
-        return _horner(x, z, c, r, deg[r])
-    return rho[b], 0.0, 0.0
+def bins_of(theta, m):
+    """``(k,) int64`` bin of each world angle, and the angles wrapped to ``[-pi, pi)``."""
+    d = TWO_PI / m
+    n = theta.shape[0]
+    bins = np.empty(n, np.int64)
+    wrapped = np.empty(n)
+    for k in range(n):
+        t = _wrap(theta[k])
+        b = int((t + math.pi) / d)
+        if b >= m:
+            b = m - 1
+        elif b < 0:
+            b = 0
+        bins[k] = b
+        wrapped[k] = t
+    return bins, wrapped
 
 
 @numba.njit(cache=True)
@@ -278,21 +310,8 @@ def eno_eval_kernel(theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg
     Bins without data give their binned value (``M`` for no return, 0 outside the field
     of view) and zero derivatives.
     """
-    m = rho.shape[0]
-    d = TWO_PI / m
-    n = theta.shape[0]
-    v = np.empty(n)
-    d1 = np.empty(n)
-    d2 = np.empty(n)
-    for k in range(n):
-        t = _wrap(theta[k])
-        b = int((t + math.pi) / d)
-        if b >= m:
-            b = m - 1
-        elif b < 0:
-            b = 0
-        v[k], d1[k], d2[k] = eval_in_bin(b, t, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg)
-    return v, d1, d2
+    bins, t = bins_of(theta, rho.shape[0])
+    return eval_bins_kernel(bins, t, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg)
 
 
 @numba.njit(cache=True)
@@ -301,11 +320,22 @@ def node_derivatives_kernel(rho, state, node_angle, row_lo, row_hi, a0, z, c, de
     m = rho.shape[0]
     d1 = np.full(m, np.nan)
     d2 = np.full(m, np.nan)
+    n = 0
     for b in range(m):
         if state[b] == DATA:
-            r = row_hi[b]
-            x = _wrap(node_angle[b] - a0[r])
-            _, d1[b], d2[b] = _horner(x, z, c, r, deg[r])
+            n += 1
+    bins = np.empty(n, np.int64)
+    theta = np.empty(n)
+    k = 0
+    for b in range(m):
+        if state[b] == DATA:
+            bins[k] = b
+            theta[k] = node_angle[b]
+            k += 1
+    _, e1, e2 = eval_bins_kernel(bins, theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg)
+    for k in range(n):
+        d1[bins[k]] = e1[k]
+        d2[bins[k]] = e2[k]
     return d1, d2
 
 
@@ -314,15 +344,16 @@ def outline_kernel(rho, state, node_angle, row_lo, row_hi, a0, z, c, deg):
     """``(2m,)`` ranges at both ends of every bin (each end evaluated in its own bin)."""
     m = rho.shape[0]
     d = TWO_PI / m
-    out = np.empty(2 * m)
+    bins = np.empty(2 * m, np.int64)
+    theta = np.empty(2 * m)
     for b in range(m):
         lo = -math.pi + b * d
-        hi = lo + d
-        out[2 * b], _, _ = eval_in_bin(b, lo, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg)
-        out[2 * b + 1], _, _ = eval_in_bin(
-            b, hi, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg
-        )
-    return out
+        bins[2 * b] = b
+        bins[2 * b + 1] = b
+        theta[2 * b] = lo
+        theta[2 * b + 1] = lo + d
+    v, _, _ = eval_bins_kernel(bins, theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg)
+    return v
 
 
 def is_data(state: np.ndarray) -> np.ndarray:

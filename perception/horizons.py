@@ -140,10 +140,19 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
         near[k, 1] = oy + r * math.sin(a)
         near_r[k] = r
         side[k] = step
-        if n_found > n_skip:
-            curv[k] = np.median(buf[n_skip:n_found])
-        elif n_found >= 1:
-            curv[k] = np.median(buf[:n_found])
+        if n_found >= 1:
+            lo = n_skip if n_found > n_skip else 0
+            # Median of buf[lo:n_found] by insertion sort in place (a handful of values).
+            for a_i in range(lo + 1, n_found):
+                key = buf[a_i]
+                q = a_i - 1
+                while q >= lo and buf[q] > key:
+                    buf[q + 1] = buf[q]
+                    q -= 1
+                buf[q + 1] = key
+            cnt = n_found - lo
+            mid = lo + cnt // 2
+            curv[k] = buf[mid] if cnt % 2 == 1 else 0.5 * (buf[mid - 1] + buf[mid])
         bound[k] = -math.pi + (i + 1) * d
         if bound[k] >= math.pi:
             bound[k] -= TWO_PI
