@@ -299,6 +299,27 @@ def _feed(digest: Any, arr: pa.Array) -> None:
         digest.update(repr(arr.to_pylist()).encode())
 
 
+def blueprint_views(path: str | os.PathLike[str]) -> dict[str, str]:
+    """The default layout stored in a recording: view name -> view class
+    (``"3D"``, ``"2D"``, ``"TimeSeries"``, ``"TextLog"``...); empty without a blueprint."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        reader = RrdReader(Path(path))
+        stores = reader.blueprints()
+        if not stores:
+            return {}
+        out = {}
+        for chunk in reader.stream(store=stores[0]):
+            batch = chunk.to_record_batch()
+            names = batch.schema.names
+            if "ViewBlueprint:display_name" in names and "ViewBlueprint:class_identifier" in names:
+                for name, cls in zip(batch.column("ViewBlueprint:display_name").to_pylist(),
+                                     batch.column("ViewBlueprint:class_identifier").to_pylist()):
+                    if name and cls:
+                        out[_one(name)] = _one(cls)
+    return dict(sorted(out.items()))
+
+
 def summarize(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Summary of a recording file; see :meth:`Recording.summary`."""
     return Recording(path).summary()

@@ -173,8 +173,14 @@ def test_horizon_colours_follow_explored_flags(tmp_path):
 
 
 def test_blueprint_and_properties_hold_no_wall_clock(recorded):
+    from fleet.recording.readback import blueprint_views
+
     path, _, recording = recorded
     assert recording.has_blueprint
+    assert blueprint_views(path) == {
+        "3-D scene": "3D", "Map (top-down)": "3D", "Metrics": "TimeSeries",
+        "Decisions and events": "TextLog", "rho(theta) robot 0": "2D", "rho(theta) robot 1": "2D",
+    }
     props = recording.rows("/__properties")
     assert sorted(props.columns) == ["RecordingInfo:name"]
     assert props.first("RecordingInfo:name") == [path.parent.name]
