@@ -77,6 +77,17 @@ class Obstacle:
     circle: tuple[float, float, float] | None = None
     line: int = 0
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.kind, ObstacleKind):
+            raise ValueError(f"Obstacle {self.name!r}: kind must be an ObstacleKind, got {self.kind!r}")
+        if getattr(self.geometry, "geom_type", None) not in ("Polygon", "MultiPolygon"):
+            raise ValueError(f"Obstacle {self.name!r}: geometry must be a shapely (Multi)Polygon, "
+                             f"got {type(self.geometry).__name__}")
+        if self.circle is not None:
+            cx, cy, r = self.circle
+            if not (math.isfinite(cx) and math.isfinite(cy) and math.isfinite(r) and r > 0):
+                raise ValueError(f"Obstacle {self.name!r}: circle must be finite with r > 0, got {self.circle}")
+
 
 @dataclass(frozen=True)
 class World:
@@ -118,6 +129,16 @@ class World:
     robot_radius_m: float = 0.2
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
     _union: BaseGeometry | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        x0, y0, x1, y1 = self.domain
+        if not (all(math.isfinite(v) for v in self.domain) and x0 < x1 and y0 < y1):
+            raise ValueError(f"World {self.name!r}: domain must be finite (xmin, ymin, xmax, ymax) "
+                             f"with xmin < xmax and ymin < ymax, got {self.domain}")
+        if not (math.isfinite(self.scale) and self.scale > 0):
+            raise ValueError(f"World {self.name!r}: scale must be > 0, got {self.scale!r}")
+        if not (math.isfinite(self.robot_radius_m) and self.robot_radius_m > 0):
+            raise ValueError(f"World {self.name!r}: robot_radius_m must be > 0, got {self.robot_radius_m!r}")
 
     @property
     def width_m(self) -> float:
