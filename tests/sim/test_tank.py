@@ -37,7 +37,14 @@ def test_drives_two_metres_straight(open_scene):
     tank.teleport(Pose2(-3.0, 0.0, 0.0))
     ctl = WaypointController(tank)
     ctl.set_target((-1.0, 0.0))
-    assert run_until_done(scene, ctl) is ControllerStatus.ARRIVED
+    drift = 0.0
+    for _ in range(int(8.0 / scene.dt_s)):
+        if not ctl.update(None).active:
+            break
+        scene.step()
+        drift = max(drift, abs(tank.state().y))
+    assert ctl.status is ControllerStatus.ARRIVED
+    assert drift < 0.005  # straight: under 5 mm off the line all the way
     scene.step(48)  # let it settle after the stop
     s = tank.state()
     assert math.hypot(s.x + 1.0, s.y) <= 0.05
