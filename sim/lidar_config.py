@@ -20,8 +20,8 @@ class LidarConfig:
     reported as ``inf`` (no return) when the beam drops out (probability ``dropout``), hits
     nothing within ``max_range_m``, or when ``r`` or ``\\tilde r`` falls outside
     ``[min_range_m, max_range_m]``. Each beam is cast along its nominal direction plus a
-    Gaussian angular jitter but reported at its nominal angle, as a real spinning sensor
-    does with encoder error.
+    Gaussian angular jitter (truncated at 4 sigma) but reported at its nominal angle, as a
+    real spinning sensor does with encoder error.
 
     Attributes
     ----------
@@ -40,7 +40,7 @@ class LidarConfig:
     quantum_m : float
         Range quantisation step, metres (0 = none).
     jitter_rad : float
-        Standard deviation of the beam direction error, radians.
+        Standard deviation of the beam direction error, radians (truncated at 4 sigma).
     height_m : float
         Height of the scan plane above the ground, metres. The default cuts through the
         tank chassis, so robots occlude each other's beams.
