@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
+import weakref
 from collections.abc import Sequence
 
 import numpy as np
@@ -29,6 +30,11 @@ log = logging.getLogger(__name__)
 TELEPORT_CLEARANCE_M = 1e-3
 
 
+def _disconnect(client: int) -> None:
+    if p.getConnectionInfo(physicsClientId=client)["isConnected"]:
+        p.disconnect(physicsClientId=client)
+
+
 class Scene:
     """One pybullet DIRECT client (GUI when ``gui=True``) holding one world.
 
@@ -50,6 +56,8 @@ class Scene:
         if self._client < 0:
             raise RuntimeError("pybullet could not open a physics client")
         self._closed = False
+        # A scene dropped without close() still frees its client when collected.
+        self._finalizer = weakref.finalize(self, _disconnect, self._client)
         try:
             c = self._client
             p.resetSimulation(physicsClientId=c)
@@ -73,7 +81,7 @@ class Scene:
         geoms = [o.geometry for o in world.obstacles]
         self._tree = shapely.STRtree(geoms)
         self._domain = world.domain_polygon()
-        self._inner = self._domain.buffer(-TELEPORT_CLEARANCE_M, join_style=2)
+        self._inner = self._domain.buffer(-TELEPORT_CLEARANCE_M, join_style="mitre")
 
     # -- lifetime -----------------------------------------------------------------------------
     @property
@@ -84,7 +92,7 @@ class Scene:
         """Disconnect the pybullet client (idempotent)."""
         if not self._closed:
             self._closed = True
-            p.disconnect(physicsClientId=self._client)
+            self._finalizer()
 
     def __enter__(self) -> Scene:
         return self

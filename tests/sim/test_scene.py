@@ -167,3 +167,13 @@ def test_batches_beyond_pybullets_ray_limit_are_split(mixed_scene):
     assert whole.shape == (n,)
     np.testing.assert_array_equal(whole, parts)
     assert np.all(np.isfinite(whole))  # inside walls every beam returns
+
+
+def test_a_dropped_scene_frees_its_client():
+    import gc
+
+    scene = sim.Scene(make_world(half=2.0))
+    cid = scene.client_id
+    del scene
+    gc.collect()
+    assert p.getConnectionInfo(physicsClientId=cid)["isConnected"] == 0
