@@ -12,7 +12,8 @@ import math
 from dataclasses import dataclass
 
 #: The weight rule: ``tv_weight = TV_WEIGHT_PER_SIGMA * sigma`` with the sensor's range
-#: noise ``sigma = noise_sigma_m + noise_sigma_rel * (median measured range)``.
+#: noise ``sigma = noise_sigma_m + noise_sigma_rel * (mean binned range)``, the mean over
+#: the bins with a return.
 #:
 #: Why 1.5: the ROF minimiser of pure noise is the taut string through a tube of radius
 #: ``lambda`` around the running sum of the noise. That running sum is a random walk with
@@ -39,16 +40,22 @@ class VisibilityConfig:
         Threshold on the edge detector ``g`` of eq. 4: an edge lies between bins ``i`` and
         ``i + 1`` when ``g < edge_threshold``. ``None`` means the paper's choice, the bin
         width ``delta_theta``.
+    edge_length_scale_m : float
+        Length unit of eq. 4, metres: ranges are divided by it before the slope test
+        (see :mod:`perception.edges`). 1 m by default; a paper world scaled by ``scale``
+        metres per unit reproduces the paper's edges with ``edge_length_scale_m =
+        scale``.
     tv_weight : float or None
         ROF weight ``lambda`` (metres). ``None`` applies the rule
         ``lambda = TV_WEIGHT_PER_SIGMA * sigma`` with ``sigma = noise_sigma_m +
-        noise_sigma_rel * median range`` (see the module constant).
+        noise_sigma_rel * mean binned range`` (see the module constant).
         ``0`` disables denoising.
     noise_sigma_m : float
         Standard deviation of the range noise of the sensor, metres (0 = noiseless).
     noise_sigma_rel : float
         Part of the noise standard deviation proportional to range (per metre), as real
-        LIDARs specify it; the weight rule uses the median measured range of the scan.
+        LIDARs specify it; the weight rule uses the mean range over the bins with a
+        return (one ROF weight per scan).
     dropout_fill_bins : int
         Runs of at most this many no-return bins with a surface on both sides are taken
         as dropped returns (a real LIDAR loses a beam now and then, e.g. on dark or
@@ -82,6 +89,7 @@ class VisibilityConfig:
     n_bins: int = 720
     eno_order: int = 3
     edge_threshold: float | None = None
+    edge_length_scale_m: float = 1.0
     tv_weight: float | None = None
     noise_sigma_m: float = 0.0
     noise_sigma_rel: float = 0.0
@@ -100,6 +108,10 @@ class VisibilityConfig:
         if self.edge_threshold is not None and not (0.0 < self.edge_threshold < 1.0):
             raise ValueError(
                 f"VisibilityConfig.edge_threshold must lie in (0, 1), got {self.edge_threshold!r}"
+            )
+        if not (math.isfinite(self.edge_length_scale_m) and self.edge_length_scale_m > 0):
+            raise ValueError(
+                f"VisibilityConfig.edge_length_scale_m must be finite and > 0, got {self.edge_length_scale_m!r}"
             )
         if self.tv_weight is not None and not (math.isfinite(self.tv_weight) and self.tv_weight >= 0):
             raise ValueError(f"VisibilityConfig.tv_weight must be finite and >= 0, got {self.tv_weight!r}")
@@ -165,8 +177,8 @@ class VisibilityConfig:
         return self.bin_width_rad if self.edge_threshold is None else float(self.edge_threshold)
 
     def resolved_tv_weight(self, typical_range_m: float = 0.0) -> float:
-        """The ROF weight ``lambda`` actually used, metres, for a scan whose median
-        measured range is ``typical_range_m``."""
+        """The ROF weight ``lambda`` actually used, metres, for a scan whose mean binned
+        range is ``typical_range_m``."""
         if self.tv_weight is not None:
             return float(self.tv_weight)
         return TV_WEIGHT_PER_SIGMA * (self.noise_sigma_m + self.noise_sigma_rel * typical_range_m)

@@ -12,6 +12,15 @@ and an edge lies there when :math:`g_i <` ``threshold`` (default: the bin width
 :math:`\delta\theta`, the paper's "natural choice"). The detector runs on the denoised
 :math:`\tilde\rho` (Section 2.3: noise alone would otherwise raise edges everywhere).
 
+Units: eq. 4 compares a slope in range units per radian with a dimensionless threshold,
+so it depends on the length unit; the paper's worlds live in ``[-1, 1]^2``. Ranges are
+divided by ``VisibilityConfig.edge_length_scale_m`` (default 1 m) before the test: a
+world built from the paper's at ``scale`` metres per unit detects the paper's edges with
+``edge_length_scale_m = scale``. With the default and a large world, surfaces seen at a
+grazing angle (``rho_theta = rho tan(phi)`` beyond ``sqrt(1 / threshold - 1)``, about
+10.7 m/rad at 0.5-degree bins) break into short pieces with horizons (the failure of
+Assumption A.1 the paper notes for the canyon terrain).
+
 The angular step in the denominator (choice): the larger of the bin-centre distance and
 the distance between the two originators. With one beam every other bin (beams coarser
 than the bins) neighbouring originators can be two bins apart, and the bin-centre
@@ -39,7 +48,7 @@ from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI, _mod_turn
 
 
 @numba.njit(cache=True)
-def edge_kernel(rho, state, node_angle, bin_width, threshold):
+def edge_kernel(rho, state, node_angle, bin_width, threshold, length_scale):
     """``(m,) bool``: ``edge[i]`` is True when an edge lies between bins ``i`` and ``i+1``."""
     m = rho.shape[0]
     edge = np.zeros(m, np.bool_)
@@ -81,7 +90,7 @@ def edge_kernel(rho, state, node_angle, bin_width, threshold):
                 da = _mod_turn(node_angle[q] - node_angle[p])
                 if da > span:
                     span = da
-            s = (rho[q] - rho[p]) / span
+            s = (rho[q] - rho[p]) / (span * length_scale)
             g = 1.0 / (1.0 + s * s)
             edge[i] = g < threshold
         elif (di and sj == NO_RETURN) or (dj and si == NO_RETURN):

@@ -184,23 +184,16 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
 
 
 def horizons_from_arrays(arrays: tuple) -> tuple[Horizon, ...]:
-    """Horizon objects from the output of :func:`horizon_kernel`."""
+    """Horizon objects from the output of :func:`horizon_kernel`.
+
+    ``near``/``far`` are read-only views into the kernel's ``(k, 2)`` arrays.
+    """
     index, theta, near, far, side, curv, free, near_r, far_r, bound = arrays
+    near.setflags(write=False)
+    far.setflags(write=False)
+    cols = (theta.tolist(), index.tolist(), side.tolist(), curv.tolist(), free.tolist(),
+            near_r.tolist(), far_r.tolist(), bound.tolist())
     out = []
-    for k in range(index.shape[0]):
-        is_free = bool(free[k])
-        out.append(
-            Horizon(
-                theta=float(theta[k]),
-                index=int(index[k]),
-                near=near[k].copy(),
-                far=None if is_free else far[k].copy(),
-                side=int(side[k]),
-                curvature=float(curv[k]),
-                opens_to_free=is_free,
-                near_range=float(near_r[k]),
-                far_range=float(far_r[k]),
-                boundary_theta=float(bound[k]),
-            )
-        )
+    for k, (t, i, sd, cv, fr, nr, frr, bd) in enumerate(zip(*cols)):
+        out.append(Horizon(t, i, near[k], None if fr else far[k], sd, cv, fr, nr, frr, bd))
     return tuple(out)

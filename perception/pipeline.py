@@ -62,14 +62,18 @@ def tv_bins_kernel(rho, state, lam):
 
 @numba.njit(cache=True)
 def pipeline_kernel(
-    angles, ranges, ox, oy, max_range, n_bins, max_gap, dropout_bins, empty_is_free, lam,
-    threshold, order, bias, n_curv, n_skip,
+    angles, ranges, ox, oy, max_range, n_bins, max_gap, dropout_bins, empty_is_free,
+    tv_fixed, tv_per_sigma, sigma0, sigma_rel, threshold, length_scale, order, bias, n_curv,
+    n_skip,
 ):
     """Bin, denoise, detect edges, build ENO, curvature at the originators, horizons.
 
+    The TV weight is ``tv_fixed`` when it is ``>= 0``, otherwise the rule
+    ``tv_per_sigma * (sigma0 + sigma_rel * mean range of the bins with a return)``.
+
     Returns ``(rho, node_angle, state, rho_tv, edges, piece, eno, kappa, originators,
-    horizons)`` where ``eno = (row_lo, row_hi, a0, z, c, deg)`` and ``horizons`` is the
-    tuple of :func:`~perception.horizons.horizon_kernel`.
+    horizons, lam)`` where ``eno = (row_lo, row_hi, a0, z, c, deg)``, ``horizons`` is the
+    tuple of :func:`~perception.horizons.horizon_kernel` and ``lam`` the TV weight used.
     """
     m = n_bins
     d = 2.0 * np.pi / m
@@ -79,6 +83,17 @@ def pipeline_kernel(
             if state[b] == OUT:
                 state[b] = NO_RETURN
                 rho[b] = max_range
+    if tv_fixed >= 0.0:
+        lam = tv_fixed
+    else:
+        total = 0.0
+        count_data = 0
+        for b in range(m):
+            if state[b] == DATA:
+                total += rho[b]
+                count_data += 1
+        typical = total / count_data if count_data > 0 else 0.0
+        lam = tv_per_sigma * (sigma0 + sigma_rel * typical)
     rho_tv = tv_bins_kernel(rho, state, lam)
     # Ranges live in [0, M]: the box-constrained ROF minimiser is the clipped one (the
     # proximal map of TV plus a box indicator is the clip of the TV proximal map); here it
@@ -88,7 +103,7 @@ def pipeline_kernel(
             rho_tv[b] = 0.0
         elif rho_tv[b] > max_range:
             rho_tv[b] = max_range
-    edges = edge_kernel(rho_tv, state, node_angle, d, threshold)
+    edges = edge_kernel(rho_tv, state, node_angle, d, threshold, length_scale)
     piece, row_lo, row_hi, a0, z, c, deg = eno_build_kernel(rho_tv, state, node_angle, edges, order, bias)
     d1, d2 = node_derivatives_kernel(rho_tv, state, node_angle, row_lo, row_hi, a0, z, c, deg)
     kappa = obstacle_curvature_array(rho_tv, d1, d2)
@@ -112,4 +127,4 @@ def pipeline_kernel(
             kappa_h[b] = np.nan
     harr = horizon_kernel(ox, oy, rho_tv, state, node_angle, edges, piece, kappa_h, max_range, n_curv, n_skip)
     eno = (row_lo, row_hi, a0, z, c, deg)
-    return rho, node_angle, state, rho_tv, edges, piece, eno, kappa, originators, harr
+    return rho, node_angle, state, rho_tv, edges, piece, eno, kappa, originators, harr, lam

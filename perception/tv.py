@@ -35,6 +35,8 @@ References
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -205,15 +207,15 @@ def periodic_tv_kernel(y, lam, out):
 
 
 def _check_signal(y: np.ndarray, weight: float) -> np.ndarray:
-    arr = np.asarray(y, dtype=np.float64)
+    arr = np.ascontiguousarray(y, dtype=np.float64)
     if arr.ndim != 1:
         raise ValueError(f"signal must be 1-D, got shape {arr.shape}")
-    bad = np.flatnonzero(~np.isfinite(arr))
-    if bad.size:
+    if not np.isfinite(arr).all():
+        bad = np.flatnonzero(~np.isfinite(arr))
         raise ValueError(f"signal[{bad[0]}] is {arr[bad[0]]!r}: the signal must be finite")
-    if not (np.isfinite(weight) and weight >= 0):
+    if not (math.isfinite(weight) and weight >= 0):
         raise ValueError(f"weight must be finite and >= 0, got {weight!r}")
-    return np.ascontiguousarray(arr)
+    return arr
 
 
 def tv_denoise_1d(signal: np.ndarray, *, weight: float, periodic: bool = False) -> np.ndarray:

@@ -22,7 +22,7 @@ from functools import cached_property
 import numpy as np
 
 from perception.binning import DATA, FILLED, NO_RETURN, OUT, bin_centres
-from perception.config import VisibilityConfig
+from perception.config import TV_WEIGHT_PER_SIGMA, VisibilityConfig
 from perception.curvature import obstacle_curvature_array
 from perception.eno import eno_eval_kernel, outline_kernel
 from perception.horizons import Horizon, horizons_from_arrays
@@ -279,17 +279,15 @@ def _pipeline(
     fill_empty_as_free: bool,
 ) -> Visibility:
     m = cfg.n_bins
-    typical = 0.0
-    if cfg.noise_sigma_rel > 0 and cfg.tv_weight is None:
-        seen = ranges[ranges < max_range]
-        typical = float(np.median(seen)) if seen.size else 0.0
-    lam = cfg.resolved_tv_weight(typical)
     out = pipeline_kernel(
         angles, ranges, float(origin[0]), float(origin[1]), max_range, m, max_gap,
-        0 if fill_empty_as_free else cfg.dropout_fill_bins, fill_empty_as_free, lam, cfg.resolved_edge_threshold(), cfg.eno_order, cfg.eno_bias,
+        0 if fill_empty_as_free else cfg.dropout_fill_bins, fill_empty_as_free,
+        -1.0 if cfg.tv_weight is None else float(cfg.tv_weight), TV_WEIGHT_PER_SIGMA,
+        cfg.noise_sigma_m, cfg.noise_sigma_rel, cfg.resolved_edge_threshold(),
+        cfg.edge_length_scale_m, cfg.eno_order, cfg.eno_bias,
         cfg.horizon_curvature_nodes, cfg.horizon_curvature_skip,
     )
-    rho, node_angle, state, rho_tv, edges, piece, eno, kappa, originators, harr = out
+    rho, node_angle, state, rho_tv, edges, piece, eno, kappa, originators, harr, lam = out
     return Visibility(
         origin=origin,
         theta=bin_centres(m),

@@ -41,7 +41,7 @@ def test_pipeline_kernels_match_python(noisy):
     rho, node_angle, state = binned
     tv = tv_bins_kernel(rho, state, 0.03)
     assert_same(tv, tv_bins_kernel.py_func(rho, state, 0.03))
-    e_args = (tv, state, node_angle, cfg.bin_width_rad, cfg.resolved_edge_threshold())
+    e_args = (tv, state, node_angle, cfg.bin_width_rad, cfg.resolved_edge_threshold(), 1.0)
     edges = edge_kernel(*e_args)
     assert_same(edges, edge_kernel.py_func(*e_args))
     b_args = (tv, state, node_angle, edges, 3, 2.0)
@@ -79,6 +79,6 @@ def test_fused_pipeline_kernel_matches_python(noisy):
     scan, cfg = noisy
     ang = np.ascontiguousarray(scan.angles + scan.pose[2])
     args = (ang, np.ascontiguousarray(scan.ranges), 0.0, 0.0, 2.5, cfg.n_bins,
-            cfg.resolved_max_beam_gap(scan.n_beams), 1, False, 0.03,
-            cfg.resolved_edge_threshold(), 3, 2.0, 5, 3)
+            cfg.resolved_max_beam_gap(scan.n_beams), 1, False, -1.0, 1.5, 0.01, 0.01,
+            cfg.resolved_edge_threshold(), 1.0, 3, 2.0, 5, 3)
     assert_same(pipeline_kernel(*args), pipeline_kernel.py_func(*args))

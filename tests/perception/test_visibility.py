@@ -231,5 +231,22 @@ def test_tv_weight_rule_follows_the_noise_model():
     wall = [Wall((2.0, -9.0), (2.0, 9.0)), Wall((-2.0, -9.0), (-2.0, 9.0))]
     scan = make_scan(wall, (0.0, 0.0), 720, max_range=10.0)
     vis = visibility(scan, cfg)
-    median = float(np.median(scan.ranges[np.isfinite(scan.ranges)]))
-    assert vis.tv_weight == pytest.approx(1.5 * (0.01 + 0.02 * median))
+    mean = float(np.mean(vis.rho[vis.state == 2]))
+    assert vis.tv_weight == pytest.approx(1.5 * (0.01 + 0.02 * mean))
+
+
+def test_edge_length_scale_makes_eq4_unit_free():
+    # The same scene in paper units and scaled by 5 (metres per unit) gives the same
+    # edges when eq. 4 measures ranges in that unit.
+    unit = [Circle((0.4, 0.1), 0.2), Circle((-0.3, 0.5), 0.15),
+            Wall((-0.9, -0.9), (0.9, -0.9)), Wall((0.9, -0.9), (0.9, 0.9))]
+    big = [Circle((5 * s.centre[0], 5 * s.centre[1]), 5 * s.radius) if isinstance(s, Circle)
+           else Wall(tuple(5 * np.asarray(s.a)), tuple(5 * np.asarray(s.b))) for s in unit]
+    a = visibility(make_scan(unit, (-0.1, -0.2), 1080, max_range=3.0))
+    b = visibility(make_scan(big, (-0.5, -1.0), 1080, max_range=15.0),
+                   VisibilityConfig(edge_length_scale_m=5.0))
+    np.testing.assert_array_equal(a.edges, b.edges)
+    assert len(a.horizons) == len(b.horizons) >= 4
+    # Measured in metres instead, the big world's grazing walls break into more pieces.
+    c = visibility(make_scan(big, (-0.5, -1.0), 1080, max_range=15.0))
+    assert c.edges.sum() > b.edges.sum()
