@@ -78,11 +78,7 @@ def read_obstacle(ctx: ObstacleContext, table: dict[str, Any], path: KeyPath) ->
     kind = ObstacleKind(kind_name)
     rd.check_keys(table, path, ("kind", "name") + _KEYS[kind])
     before = rd.count
-    try:
-        obstacles = _READERS[kind](ctx, table, path, name)
-    except ValueError as exc:  # geometry construction refused the (already typed) values
-        rd.problem(path, str(exc))
-        return []
+    obstacles = _READERS[kind](ctx, table, path, name)
     return [] if rd.count > before else obstacles
 
 
