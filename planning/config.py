@@ -45,11 +45,15 @@ class HorizonConfig:
     order : tuple of int or None
         The order of turns in sequential mode (default ``0, 1, ..., n-1``).
     half_step_only_when_approaching : bool
-        The paper's modified Algorithm 1 (its default, used for all its results): the
-        intermediate point ``x_{k+1/2}`` is inserted only when the observer is still
-        approaching the horizon, i.e. when ``r1 >= half_step_min_m``. Otherwise the move to
-        ``x_{k+1}`` is a single APPROACH of length ``r1 + r2``. ``False`` inserts it always,
-        as Algorithm 1 is written.
+        The paper's modified Algorithm 1 (its default, used for all its results) inserts the
+        intermediate point ``x_{k+1/2}`` "only when approaching a cast horizon". The paper
+        does not define the phrase further; we read it as: only while the observer is still
+        approaching the horizon, i.e. when ``r1 >= half_step_min_m`` (farther from the
+        tangent point than the tangent length ``tan(pi/3)/kappa``). Otherwise the move to
+        ``x_{k+1}`` is one APPROACH of length ``r1 + r2``. Why: with ``r1 = 0`` the half step
+        of Algorithm 1 as written is ``x_k`` itself, a wasted observation, and from the
+        vertex of the triangle of Claim C.2 the next vertex is one overshoot away. ``False``
+        inserts it always (a zero-length HALF_STEP when ``r1 = 0``), as Algorithm 1 is written.
     half_step_min_m : float or None
         Threshold on ``r1`` for the above (default ``lambda``).
     step_cap : int

@@ -27,7 +27,6 @@ be reached.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -128,11 +127,10 @@ def is_grazing(vis: Visibility, horizon: Horizon, *, tol_m: float) -> bool:
 
 
 def probe_point(vis: Visibility, horizon: Horizon, tol_m: float) -> np.ndarray:
-    """``(2,)`` a free-space probe just behind the horizon, on its grazing ray, metres.
+    """``(2,)`` a point just behind the horizon on its grazing ray, metres.
 
-    At ``2 a_min`` past ``near`` along the ray from the vantage point (``a_min`` as in
-    :func:`hidden_side_seen`): hidden from that vantage point by construction, close enough
-    to the occluder that only vantage points seeing round it see the probe.
+    ``2 (|near - origin| dtheta + tol_m)`` past ``near`` along the ray from the vantage point.
+    When it lies outside the arena, the occluding point is on an arena wall seen edge-on.
     """
     origin = np.asarray(vis.origin, dtype=float)
     near = np.asarray(horizon.near, dtype=float)
@@ -224,8 +222,7 @@ class EdgeBook:
         probe = probe_point(vis, horizon, self.shadow_tol_m)
         if not bool(self.emap.in_bounds(np.array([near, probe])).all()):
             return True, True  # an arena wall seen edge-on hides nothing
-        else:
-            near_ok = hidden_side_seen(vis, horizon, near_pts, self.probe_m, self.shadow_tol_m)
+        near_ok = hidden_side_seen(vis, horizon, near_pts, self.probe_m, self.shadow_tol_m)
         if horizon.far is None or not bool(self.emap.in_bounds(np.asarray(horizon.far)[None, :])[0]):
             far_ok = True
         else:
