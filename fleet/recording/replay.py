@@ -7,17 +7,19 @@ its planner, and runs them through the same perception (``perception.visibility`
 mapping (``planning.ExploredMap``) code as a live run. It writes a recording and a
 summary.
 
-Which scans are vantage scans (a choice, mirroring :class:`fleet.station.Station`): the
-station observes once per arrival, with the first complete scan taken at rest (speed and
-yaw rate below ``rest_speed_mps`` / ``rest_omega_radps``) after the robot came within
-``arrival_tolerance_m`` of the last target it sent, or after the robot has been at rest
-short of it for ``stall_timeout_s``. The replay walks the log in file order and tracks the
-last ``SET_POSITION_TARGET_LOCAL_NED`` the station sent each robot (resends of the same
-target do not count); after the start and after each new target one observation is due,
-and it is the first at-rest scan that meets the same rule. This holds for teleporting
-robots too (they are at rest at once, at the target). A robot that never got a target (a
-log of robots driven by something else) has one vantage per stop: its first scan at rest
-after moving.
+Which scans are vantage scans (a choice, mirroring :class:`fleet.station.Station`, whose
+tlog records each packet with the station time it was received): after the start and
+after each new target one observation is due. The robot has arrived when a received pose
+is at rest (speed and yaw rate below ``rest_speed_mps`` / ``rest_omega_radps``) within
+``arrival_tolerance_m`` of the target, or has been at rest short of it for
+``stall_timeout_s``; the observation is the first at-rest scan taken no earlier than that
+pose and received after it (the station handles a packet before it checks arrival). A
+robot's target is the ``POSITION_TARGET_LOCAL_NED`` its vehicle answers an accepted target
+with (so targets sent in body or offset frames, or refused, count as the vehicle took
+them); for a vehicle that never answers so, the station's absolute
+``SET_POSITION_TARGET_LOCAL_NED`` commands. Resends of the same target do not count. This
+holds for teleporting robots too (at rest at once, at the target). Before any target (and
+in a log without a station) the observation is the first scan at rest after moving.
 
 Robot ``r`` is vehicle system id ``r + 1``. Times are the vehicles' own clocks
 (``time_boot_ms`` / ``time_usec``), which are sim time in a simulated run.
@@ -36,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from fleet.recording.recorder import NullRecorder, Recorder
+from fleet.mavlink_profile import mavlink
 from fleet.recording.tlog_read import read_tlog
 from fleet.station import PoseSample, ScanSample, StationConfig, TelemetryDecoder
 
@@ -43,6 +46,8 @@ log = logging.getLogger(__name__)
 
 _STATION_DEFAULTS = StationConfig()
 _TARGET_MSG = "SET_POSITION_TARGET_LOCAL_NED"
+_ECHO_MSG = "POSITION_TARGET_LOCAL_NED"
+_LOCAL_NED = mavlink.MAV_FRAME_LOCAL_NED
 #: Targets closer than this to the last one are resends of it, metres.
 _SAME_TARGET_M = 1e-3
 
@@ -86,10 +91,32 @@ class ReplayConfig:
 
 @dataclass
 class _Watch:
-    """Per robot: whether an observation is due, and since when it has been at rest."""
+    """Per robot, as the station keeps it: whether an observation is due, when the robot
+    arrived (``(received, pose time)`` seconds) and since when it has been at rest
+    (received time)."""
 
     awaiting: bool = True  # at the start, and after every new target
-    rest_start_s: float | None = None
+    arrived: tuple[float, float] | None = None
+    rest_since: float | None = None
+
+
+def _at_rest(pose: PoseSample, cfg: ReplayConfig) -> bool:
+    return pose.speed < cfg.rest_speed_mps and abs(pose.omega) < cfg.rest_omega_radps
+
+
+def _check_arrival(w: _Watch, pose: PoseSample, received_s: float, target: np.ndarray,
+                   cfg: ReplayConfig) -> None:
+    """The station's arrival test on a newly received pose: at rest within the tolerance
+    of the target, or at rest anywhere for ``stall_timeout_s``."""
+    if not _at_rest(pose, cfg):
+        w.rest_since = None
+        return
+    if math.hypot(pose.x - target[0], pose.y - target[1]) <= cfg.arrival_tolerance_m:
+        w.arrived = (received_s, pose.t_s)
+    elif w.rest_since is None:
+        w.rest_since = received_s
+    elif received_s - w.rest_since >= cfg.stall_timeout_s:
+        w.arrived = (received_s, pose.t_s)
 
 
 @dataclass
@@ -119,55 +146,81 @@ class Telemetry:
                 float(allp[:, 0].max()), float(allp[:, 1].max()))
 
 
+def _target_of(msg: Any, station_sysid: int, echoing: set[int]
+               ) -> tuple[int, float, np.ndarray] | None:
+    """``(robot, t_s, xy)`` when ``msg`` sets a robot's target, else None.
+
+    A vehicle's ``POSITION_TARGET_LOCAL_NED`` is the target it accepted, whatever frame it
+    was sent in; robots that never send one are followed by the station's absolute
+    (``MAV_FRAME_LOCAL_NED``) commands.
+    """
+    kind = msg.get_type()
+    if kind == _ECHO_MSG and msg.get_srcSystem() != station_sysid:
+        robot = int(msg.get_srcSystem()) - 1
+    elif kind == _TARGET_MSG and msg.get_srcSystem() == station_sysid:
+        robot = int(msg.target_system) - 1
+        if robot in echoing or msg.coordinate_frame != _LOCAL_NED:
+            return None
+    else:
+        return None
+    if robot < 0:
+        return None
+    xy = np.array([float(msg.y), float(msg.x)])  # NED -> ENU
+    if not np.all(np.isfinite(xy)):
+        return None
+    return robot, msg.time_boot_ms / 1000.0, xy
+
+
 def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None = None) -> Telemetry:
     """Decode a tlog and pick its vantage scans (see the module docstring)."""
     cfg = config or ReplayConfig()
     decoder = TelemetryDecoder()
     out = Telemetry()
+    records = list(read_tlog(path))
+    echoing = {int(r.msg.get_srcSystem()) - 1 for r in records
+               if r.msg.get_type() == _ECHO_MSG and r.msg.get_srcSystem() != cfg.station_sysid}
     last_target: dict[int, np.ndarray] = {}
     watch: dict[int, _Watch] = {}
-    for rec in read_tlog(path):
+    for rec in records:
         out.records += 1
         msg = rec.msg
-        if msg.get_type() == _TARGET_MSG and msg.get_srcSystem() == cfg.station_sysid:
-            robot = int(msg.target_system) - 1
-            if robot < 0:
-                continue
-            xy = np.array([float(msg.y), float(msg.x)])  # NED -> ENU
+        target = _target_of(msg, cfg.station_sysid, echoing)
+        if target is not None:
+            robot, t_s, xy = target
             previous = last_target.get(robot)
             if previous is None or np.hypot(*(xy - previous)) > _SAME_TARGET_M:
                 last_target[robot] = xy
-                out.targets.setdefault(robot, []).append((msg.time_boot_ms / 1000.0, *xy))
+                out.targets.setdefault(robot, []).append((t_s, *xy))
                 w = watch.setdefault(robot, _Watch())
                 w.awaiting = True
-                w.rest_start_s = None
+                w.arrived = None
+                w.rest_since = None
             continue
         for sample in decoder.feed(msg):
             robot = sample.sysid - 1
+            w = watch.setdefault(robot, _Watch())
+            target = last_target.get(robot)
             if isinstance(sample, PoseSample):
                 out.poses.setdefault(robot, []).append(sample)
+                if w.awaiting and target is not None and w.arrived is None:
+                    _check_arrival(w, sample, rec.t_s, target, cfg)
                 continue
             assert isinstance(sample, ScanSample)
             scan = sample.scan
             out.scans[robot] = out.scans.get(robot, 0) + 1
-            w = watch.setdefault(robot, _Watch())
             pose = decoder.pose_at(sample.sysid, scan.t_s)
-            at_rest = pose is not None and pose.speed < cfg.rest_speed_mps \
-                and abs(pose.omega) < cfg.rest_omega_radps
-            if not at_rest:
-                w.rest_start_s = None
-                if robot not in last_target:
-                    w.awaiting = True  # no station in the log: every stop is a vantage
+            at_rest = pose is not None and _at_rest(pose, cfg)
+            if target is None:
+                # No target yet (the start, or no station in the log): the first scan at
+                # rest after moving.
+                if not at_rest:
+                    w.awaiting = True
+                elif w.awaiting:
+                    w.awaiting = False
+                    out.vantages.append((robot, scan))
                 continue
-            if w.rest_start_s is None:
-                w.rest_start_s = scan.t_s
-            if not w.awaiting:
-                continue
-            target = last_target.get(robot)
-            arrived = target is None or \
-                math.hypot(scan.pose[0] - target[0], scan.pose[1] - target[1]) <= cfg.arrival_tolerance_m
-            stalled = scan.t_s - w.rest_start_s >= cfg.stall_timeout_s
-            if arrived or stalled:
+            if (w.awaiting and w.arrived is not None and at_rest and rec.t_s > w.arrived[0]
+                    and scan.t_s >= w.arrived[1] - 1e-9):
                 w.awaiting = False
                 out.vantages.append((robot, scan))
     out.decoder_counts = decoder.counts()

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from fleet.recording import Recording, mapgrid
@@ -51,3 +52,7 @@ def test_replay_of_the_tlog_rebuilds_the_live_map(fig7_run, tmp_path):
     assert mapgrid.iou(codes != mapgrid.UNKNOWN, ~live_map.unknown_mask) >= 0.99
     replayed = Recording(tmp_path / "replay" / "recording.rrd")
     assert replayed.vantage_steps() == live.vantage_steps()
+    for robot, points in enumerate(fig7_run.summary["vantage_points"]):
+        got = result.vantages[robot]
+        assert got.shape == (len(points), 3)
+        assert np.allclose(got[:, :2], np.array(points)[:, :2], atol=1e-6)
