@@ -135,3 +135,42 @@ def test_cached_per_world():
     w = worlds.load_world("fig8")
     assert worlds.ray_caster(w) is worlds.ray_caster(w)
     assert worlds.ray_caster(w).n_edges == 4  # circles are analytic: only the walls are edges
+
+
+def _all_pairs(world, origin, angles):
+    """Plain reference: every ray against every polygon edge and wall, circles analytic."""
+    caster = worlds.ray_caster(world)
+    d = np.column_stack([np.cos(angles), np.sin(angles)])
+    w, e = caster.p - origin, caster.d
+    den = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[None, :, 0] * e[None, :, 1] - w[None, :, 1] * e[None, :, 0]) / den
+        u = (w[None, :, 0] * d[:, None, 1] - w[None, :, 1] * d[:, None, 0]) / den
+    best = np.where((den != 0) & (t >= 0) & (u >= -1e-12) & (u <= 1 + 1e-12), t, np.inf).min(axis=1)
+    for cx, cy, r in caster.circles:
+        b = d[:, 0] * (cx - origin[0]) + d[:, 1] * (cy - origin[1])
+        disc = b * b - ((cx - origin[0]) ** 2 + (cy - origin[1]) ** 2 - r * r)
+        tc = np.where(disc >= 0, b - np.sqrt(np.maximum(disc, 0)), np.inf)
+        best = np.minimum(best, np.where(tc >= 0, tc, np.inf))
+    return best
+
+
+@pytest.mark.parametrize("name", ["fig5", "fig4c", "fig11", "fig1"])
+def test_interval_pairing_equals_all_pairs(name):
+    """Pairing edges only with the rays in their angular interval loses no hit: equal to
+    the all-pairs cast, including rays at exactly -pi and +pi and at edge endpoints."""
+    w = worlds.load_world(name)
+    rng = np.random.default_rng(5)
+    free = w.free_space()
+    angles = np.concatenate([np.linspace(-np.pi, np.pi, 1441), rng.uniform(-4, 4, 200)])
+    origins = [s.xy for s in w.starts]
+    while len(origins) < 6:
+        p = rng.uniform(w.domain[:2], w.domain[2:])
+        if free.contains(shapely.Point(p)):
+            origins.append(p)
+    for o in origins:
+        # rays aimed exactly at polygon vertices too
+        verts = worlds.ray_caster(w).p[::7]
+        at_vertices = np.arctan2(verts[:, 1] - o[1], verts[:, 0] - o[0])
+        a = np.concatenate([angles, at_vertices])
+        np.testing.assert_allclose(worlds.raycast(w, o, a), _all_pairs(w, o, a), rtol=0, atol=1e-9)
