@@ -17,6 +17,8 @@ Printed, last line, one JSON object:
                     other jobs inflates less than wall time
 ``teleport_scan_ms``  one teleport plus one 1080-beam scan (scene work included), mean
 ``replay_identical``  whether the replay reproduced every tank pose bit for bit
+``bare_ray_batch_ms_cpu``, ``bare_step_us_cpu``  one 8640-ray batch and one physics step
+                    of the bare work (CPU time), to show where the time goes
 
 Run: ``python bench/sim_loop.py [--sim-s 10] [--threads 1]``.
 """
@@ -242,6 +244,18 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for a, b in zip(tanks, replica_tanks)
     )
     statuses = [c.status.value for c in ctls]
+    # Where the bare time goes: one logged ray batch and plain steps, timed on the replica.
+    ray_calls = [(a, kw) for _, name, a, kw in log.events if name == "rayTestBatch"]
+    a, kw = ray_calls[-1]
+    kw = dict(kw, physicsClientId=replica.client_id)
+    c0 = time.process_time()
+    for _ in range(10):
+        pybullet.rayTestBatch(*a, **kw)
+    ray_ms = (time.process_time() - c0) / 10 * 1e3
+    c0 = time.process_time()
+    for _ in range(240):
+        pybullet.stepSimulation(physicsClientId=replica.client_id)
+    step_us = (time.process_time() - c0) / 240 * 1e6
     sim.tank.p = pybullet
     sim.raybatch.p = pybullet
     scene.close()
@@ -265,6 +279,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "bare_rtf_cpu": round(sim_s / cpu_bare, 3),
         "overhead_ratio_cpu": round(cpu_testbed / cpu_bare, 4),
         "teleport_scan_ms": round(tele_ms, 3),
+        "bare_ray_batch_ms_cpu": round(ray_ms, 2),
+        "bare_step_us_cpu": round(step_us, 1),
         "replay_identical": bool(identical),
         "goals_reached_or_replaced": arrivals,
         "final_status": statuses,
