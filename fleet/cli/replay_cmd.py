@@ -30,12 +30,17 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--resolution must be > 0 metres, got {args.resolution}")
     out = Path(args.out) if args.out is not None else tlog.parent / "replay"
     world = _load_world(args.world) if args.world is not None else None
+    live = tlog.parent / "recording.rrd"
     result = replay_tlog(tlog, out_dir=out, world=world, record=not args.no_record,
-                         config=ReplayConfig(resolution_m=args.resolution))
+                         config=ReplayConfig(resolution_m=args.resolution),
+                         compare_with=live if live.is_file() else None)
     s = result.summary
     steps = ", ".join(f"robot {r}: {n}" for r, n in s["steps"].items()) or "none"
     print(f"fleet replay: {s['records']} packets, vantage steps {steps}, "
           f"explored {100 * s['explored_fraction']:.1f}% -> {out}", file=sys.stderr)
+    if s.get("live_free_iou") is not None:
+        print(f"fleet replay: free space agrees with the live recording: IoU "
+              f"{s['live_free_iou']:.4f}", file=sys.stderr)
     return 0
 
 

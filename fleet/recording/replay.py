@@ -271,6 +271,7 @@ def replay_tlog(
     world: Any = None,
     config: ReplayConfig | None = None,
     record: bool = True,
+    compare_with: str | os.PathLike[str] | None = None,
 ) -> ReplayResult:
     """Rebuild poses, scans, visibility, map and horizons from a telemetry log.
 
@@ -286,6 +287,9 @@ def replay_tlog(
     config : ReplayConfig or None
     record : bool
         Write ``recording.rrd`` (needs ``out_dir``).
+    compare_with : path or None
+        The live run's ``recording.rrd``: the summary then gives the IoU of the replayed
+        free space with the last map logged live (``live_free_iou``) and the live steps.
     """
     from perception import visibility
     from planning import ExploredMap
@@ -330,11 +334,29 @@ def replay_tlog(
         "decoder": telemetry.decoder_counts,
         "recording": rrd.name if rrd is not None else None,
     }
+    if compare_with is not None:
+        summary.update(_compare(explored, Path(compare_with)))
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "replay.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     log.info("replayed %s: %d vantages", path, summary["total_steps"])
     return ReplayResult(explored, bounds, vantages, rrd, summary)
+
+
+def _compare(explored: Any, live_rrd: Path) -> dict[str, Any]:
+    """How the replay agrees with a live recording: free-space IoU and steps."""
+    from fleet.recording import mapgrid
+    from fleet.recording.readback import Recording
+
+    live = Recording(live_rrd)
+    maps = live.maps()
+    out: dict[str, Any] = {"live_steps": live.vantage_steps(), "live_free_iou": None}
+    if maps:
+        grid = maps[-1][2]
+        codes = mapgrid.encode(explored)
+        if codes.shape == grid.codes.shape:
+            out["live_free_iou"] = mapgrid.iou(codes == mapgrid.FREE, grid.free_mask)
+    return out
 
 
 def _last_time(telemetry: Telemetry) -> float:

@@ -3,6 +3,7 @@ with its summary, and replaying its telemetry.tlog alone rebuilds its explored m
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -56,3 +57,14 @@ def test_replay_of_the_tlog_rebuilds_the_live_map(fig7_run, tmp_path):
         got = result.vantages[robot]
         assert got.shape == (len(points), 3)
         assert np.allclose(got[:, :2], np.array(points)[:, :2], atol=1e-6)
+
+
+def test_cli_on_the_run_folder_compares_with_the_live_recording(fig7_run, tmp_path, capsys):
+    from fleet.cli import main
+
+    out = tmp_path / "cli-replay"
+    assert main(["replay", str(fig7_run.run_dir), "--world", "fig7", "--out", str(out)]) == 0
+    data = json.loads((out / "replay.json").read_text())
+    assert data["live_free_iou"] >= 0.99
+    assert data["live_steps"] == data["steps"]
+    assert "IoU" in capsys.readouterr().err
