@@ -10,7 +10,7 @@ import pytest
 from shapely.geometry import Polygon
 
 import sim
-from sim import ControllerStatus, LidarConfig, WaypointController, meshes
+from sim import LidarConfig, WaypointController, meshes
 from tests.sim.helpers import box, circle, exact_ranges, make_world, mixed_world
 from worlds import Obstacle, ObstacleKind, Pose2
 
