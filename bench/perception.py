@@ -12,10 +12,12 @@ and the exact TV solver against scikit-image's Chambolle iteration.
     the ``sim`` package or that script is not importable, an equivalent pybullet scene is
     built here (15 static obstacles in a 4 m arena, one of them a concave mesh).
 ``tv_speedup_vs_skimage``
-    ``skimage.restoration.denoise_tv_chambolle`` at its default tolerance over
+    Median time of ``skimage.restoration.denoise_tv_chambolle`` at its default tolerance
+    over that of
     ``perception.tv_denoise_1d`` on the same signal (the binned ranges of that scan) with
     the same weight (both minimise ``1/2 |x - y|^2 + w TV(x)``; checked by running the
-    Chambolle iteration to convergence).
+    Chambolle iteration to convergence); ``tv_speedup_vs_skimage_min`` is the same from
+    the fastest runs, which a loaded machine disturbs least.
 ``tv_energy_ratio``
     ROF energy of our output over that of scikit-image's (``<= 1``: ours is the exact
     minimiser).
@@ -194,8 +196,9 @@ def pipeline_with_objects(scan: Scan, config: VisibilityConfig) -> perception.Vi
     return vis
 
 
-def alternate(a, b, repeats: int) -> tuple[float, float]:
-    """Median wall times (s) of ``a()`` and ``b()`` called alternately."""
+def alternate(a, b, repeats: int, stat=np.median) -> tuple[float, float]:
+    """Wall times (s, ``stat`` of the runs: median by default) of ``a()`` and ``b()``
+    called alternately."""
     ta, tb = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -205,7 +208,7 @@ def alternate(a, b, repeats: int) -> tuple[float, float]:
         t2 = time.perf_counter()
         ta.append(t1 - t0)
         tb.append(t2 - t1)
-    return float(np.median(ta)), float(np.median(tb))
+    return float(stat(ta)), float(stat(tb))
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -250,6 +253,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         theirs = denoise_tv_chambolle(y, weight=w)
         t_ours, t_theirs = alternate(lambda: tv_denoise_1d(y, weight=w),
                                      lambda: denoise_tv_chambolle(y, weight=w), args.repeats)
+        t_ours_min, t_theirs_min = alternate(lambda: tv_denoise_1d(y, weight=w),
+                                             lambda: denoise_tv_chambolle(y, weight=w), args.repeats,
+                                             stat=np.min)
         converged = denoise_tv_chambolle(y, weight=w, eps=1e-12, max_num_iter=100000)
         result = {
             "pipeline_over_raycast": t_pipe / t_ray,
@@ -258,6 +264,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "pipeline_with_horizon_objects_over_raycast": t_obj / t_ray,
             "horizon_objects_us": (t_obj - t_pipe) * 1e6,
             "tv_speedup_vs_skimage": t_theirs / t_ours,
+            "tv_speedup_vs_skimage_min": t_theirs_min / t_ours_min,
             "tv_us": t_ours * 1e6,
             "skimage_tv_us": t_theirs * 1e6,
             "tv_energy_ratio": rof_energy(ours, y, w) / rof_energy(theirs, y, w),

@@ -71,9 +71,17 @@ def pipeline_kernel(
     The TV weight is ``tv_fixed`` when it is ``>= 0``, otherwise the rule
     ``tv_per_sigma * (sigma0 + sigma_rel * mean range of the bins with a return)``.
 
-    Returns ``(rho, node_angle, state, rho_tv, edges, piece, eno, kappa, originators,
-    horizons, lam)`` where ``eno = (row_lo, row_hi, a0, z, c, deg)``, ``horizons`` is the
-    tuple of :func:`~perception.horizons.horizon_kernel` and ``lam`` the TV weight used.
+    Returns ``(floats, ints, state, edges, zc, originators, h_floats, h_ints, lam)``,
+    packed so that few arrays cross back into Python (each costs a boxing):
+
+    * ``floats (5, m)``: ``rho``, ``node_angle``, ``rho_tv``, ENO ``a0``, ``kappa``;
+    * ``ints (4, m) int64``: ``piece``, ENO ``row_lo``, ``row_hi``, ``deg``;
+    * ``state (m,) int8``, ``edges (m,) bool``, ``zc (2, m, 5)``: ENO ``z`` and ``c``;
+    * ``originators (m, 2)``;
+    * ``h_floats (k, 10)``: horizon ``theta``, ``near`` (2), ``far`` (2), ``curvature``,
+      ``near_range``, ``far_range``, ``boundary_theta``, and a spare column;
+      ``h_ints (k, 3) int64``: ``index``, ``side``, ``opens_to_free``;
+    * ``lam``: the TV weight used.
     """
     m = n_bins
     d = 2.0 * np.pi / m
@@ -125,6 +133,39 @@ def pipeline_kernel(
     for b in range(m):
         if order < 2 or piece[b] < 0 or count[piece[b]] < 3:
             kappa_h[b] = np.nan
-    harr = horizon_kernel(ox, oy, rho_tv, state, node_angle, edges, piece, kappa_h, max_range, n_curv, n_skip)
-    eno = (row_lo, row_hi, a0, z, c, deg)
-    return rho, node_angle, state, rho_tv, edges, piece, eno, kappa, originators, harr, lam
+    h_index, h_theta, h_near, h_far, h_side, h_curv, h_free, h_nr, h_fr, h_bound = horizon_kernel(
+        ox, oy, rho_tv, state, node_angle, edges, piece, kappa_h, max_range, n_curv, n_skip
+    )
+    floats = np.empty((5, m))
+    ints = np.empty((4, m), np.int64)
+    zc = np.empty((2, m, z.shape[1]))
+    for b in range(m):
+        floats[0, b] = rho[b]
+        floats[1, b] = node_angle[b]
+        floats[2, b] = rho_tv[b]
+        floats[3, b] = a0[b]
+        floats[4, b] = kappa[b]
+        ints[0, b] = piece[b]
+        ints[1, b] = row_lo[b]
+        ints[2, b] = row_hi[b]
+        ints[3, b] = deg[b]
+        for q in range(z.shape[1]):
+            zc[0, b, q] = z[b, q]
+            zc[1, b, q] = c[b, q]
+    k = h_index.shape[0]
+    h_floats = np.zeros((k, 10))
+    h_ints = np.empty((k, 3), np.int64)
+    for i in range(k):
+        h_floats[i, 0] = h_theta[i]
+        h_floats[i, 1] = h_near[i, 0]
+        h_floats[i, 2] = h_near[i, 1]
+        h_floats[i, 3] = h_far[i, 0]
+        h_floats[i, 4] = h_far[i, 1]
+        h_floats[i, 5] = h_curv[i]
+        h_floats[i, 6] = h_nr[i]
+        h_floats[i, 7] = h_fr[i]
+        h_floats[i, 8] = h_bound[i]
+        h_ints[i, 0] = h_index[i]
+        h_ints[i, 1] = h_side[i]
+        h_ints[i, 2] = 1 if h_free[i] else 0
+    return floats, ints, state, edges, zc, originators, h_floats, h_ints, lam

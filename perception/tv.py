@@ -206,16 +206,19 @@ def periodic_tv_kernel(y, lam, out):
         out[(cut + i) % n] = xr[i]
 
 
-def _check_signal(y: np.ndarray, weight: float) -> np.ndarray:
-    arr = np.ascontiguousarray(y, dtype=np.float64)
-    if arr.ndim != 1:
-        raise ValueError(f"signal must be 1-D, got shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        bad = np.flatnonzero(~np.isfinite(arr))
-        raise ValueError(f"signal[{bad[0]}] is {arr[bad[0]]!r}: the signal must be finite")
-    if not (math.isfinite(weight) and weight >= 0):
-        raise ValueError(f"weight must be finite and >= 0, got {weight!r}")
-    return arr
+@numba.njit(cache=True)
+def checked_tv_kernel(y, lam, out, periodic):
+    """Index of the first non-finite sample of ``y`` (then ``out`` is untouched), or -1
+    after writing the (periodic) ROF minimiser into ``out``: validation and solve in one
+    compiled call."""
+    for i in range(y.shape[0]):
+        if not np.isfinite(y[i]):
+            return i
+    if periodic:
+        periodic_tv_kernel(y, lam, out)
+    else:
+        condat_kernel(y, lam, out)
+    return -1
 
 
 def tv_denoise_1d(signal: np.ndarray, *, weight: float, periodic: bool = False) -> np.ndarray:
@@ -234,13 +237,22 @@ def tv_denoise_1d(signal: np.ndarray, *, weight: float, periodic: bool = False) 
     -------
     (n,) float64
         The minimiser :math:`\hat x`.
+
+    Raises
+    ------
+    ValueError
+        If ``signal`` is not 1-D or holds a non-finite value (named by index), or the
+        weight is negative or not finite.
     """
-    y = _check_signal(signal, weight)
+    y = np.ascontiguousarray(signal, dtype=np.float64)
+    if y.ndim != 1:
+        raise ValueError(f"signal must be 1-D, got shape {y.shape}")
+    if not (math.isfinite(weight) and weight >= 0):
+        raise ValueError(f"weight must be finite and >= 0, got {weight!r}")
     out = np.empty_like(y)
-    if periodic:
-        periodic_tv_kernel(y, float(weight), out)
-    else:
-        condat_kernel(y, float(weight), out)
+    bad = checked_tv_kernel(y, float(weight), out, bool(periodic))
+    if bad >= 0:
+        raise ValueError(f"signal[{bad}] is {y[bad]!r}: the signal must be finite")
     return out
 
 

@@ -287,7 +287,12 @@ def _pipeline(
         cfg.edge_length_scale_m, cfg.eno_order, cfg.eno_bias,
         cfg.horizon_curvature_nodes, cfg.horizon_curvature_skip,
     )
-    rho, node_angle, state, rho_tv, edges, piece, eno, kappa, originators, harr, lam = out
+    floats, ints, state, edges, zc, originators, hf, hi, lam = out
+    rho, node_angle, rho_tv, a0, kappa = floats
+    piece, row_lo, row_hi, deg = ints
+    eno = (row_lo, row_hi, a0, zc[0], zc[1], deg)
+    harr = (hi[:, 0], hf[:, 0], hf[:, 1:3], hf[:, 3:5], hi[:, 1], hf[:, 5], hi[:, 2] != 0,
+            hf[:, 6], hf[:, 7], hf[:, 8])
     return Visibility(
         origin=origin,
         theta=bin_centres(m),
