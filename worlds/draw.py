@@ -52,7 +52,8 @@ def draw_world(world: World, ax, *, labels: bool = True) -> None:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     if labels:
-        ax.set_title(f"{world.name}: {len(world.obstacles)} obstacles, {len(world.starts)} starts")
+        n_ob, n_st = len(world.obstacles), len(world.starts)
+        ax.set_title(f"{world.name}: {n_ob} obstacle{'s' * (n_ob != 1)}, {n_st} start{'s' * (n_st != 1)}")
 
 
 def render_png(world: World, path: str | os.PathLike, *, size_px: int = 800) -> None:

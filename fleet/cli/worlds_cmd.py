@@ -44,7 +44,8 @@ def _first_line(text: str) -> str:
 def _list(args: argparse.Namespace) -> int:
     for name in worlds.library_names():
         w = worlds.load_world(name)
-        print(f"{name:10s} {len(w.obstacles):3d} obstacles  {len(w.starts)} starts  "
+        n_st = len(w.starts)
+        print(f"{name:10s} {len(w.obstacles):3d} obstacles  {n_st} start{'s' * (n_st != 1)}  "
               f"{w.width_m:.2f} x {w.height_m:.2f} m  {_first_line(w.note)}")
     return 0
 
