@@ -4,8 +4,10 @@ Everything in a :class:`World` is in metres, in the ENU world frame (x east, y n
 already multiplied by the world file's ``scale``. The world files themselves are written
 in the paper's units (its worlds live in ``[-1, 1]^2``) and scaled on load.
 
-Obstacle geometry is a :mod:`shapely` polygon. Circles additionally keep their exact
-centre and radius so that ray casters can treat them analytically.
+Obstacle geometry is a :mod:`shapely` polygon. Curved shapes are polygons within 0.5 mm of
+the ideal curve (:data:`worlds.shapes.CURVE_TOL_M`; circles are inscribed regular
+polygons); circles additionally keep their exact centre and radius so that ray casters can
+treat them analytically (:func:`worlds.raycast` does).
 """
 
 from __future__ import annotations
