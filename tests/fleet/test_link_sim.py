@@ -243,3 +243,19 @@ def test_heavy_corruption_is_still_never_decoded():
     assert link.stats()[1]["downlink"].corrupted > 1300
     assert all(bytes(m.get_msgbuf()) in originals for m in valid)
     assert others <= {"BAD_DATA"} | {t for t in others if t.startswith("UNKNOWN")}
+
+
+def test_one_vehicles_telemetry_fits_a_57600_baud_radio():
+    # 10 Hz poses and 2 Hz 720-beam scans (10 OBSTACLE_DISTANCE messages each) stay under
+    # the radio's 5760 bytes/s, so nothing is dropped, only queued behind scan bursts
+    from fleet.station import Phase
+    from tests.fleet.conftest_mav import FakeBody, Rig, ScriptedPlanner
+
+    planner = ScriptedPlanner({0: [(1.0, 0.0), (1.0, 1.0)]})
+    rig = Rig([FakeBody(n_beams=720)], planner, link_config=LinkConfig.symmetric(latency_s=0.02, baud=57600.0))
+    assert rig.run_until(lambda: planner.done and rig.station.robots[1].phase == Phase.READY, 30.0)
+    down = rig.link.stats()[1]["downlink"]
+    assert down.dropped == 0 and down.lost == 0
+    assert 0.6 * 5760 < down.bytes_sent / rig.t_s < 5760
+    assert down.mean_latency_s > 0.02 + 0.05  # queueing behind 1.8 kB scan bursts
+    assert rig.station.stats()["scans_incomplete"] == 0
