@@ -503,7 +503,7 @@ class Station:
             self._done_reported = True
             self._event(EventKind.DONE, None, "planner done" if self.planner.done else "every robot is lost")
 
-    # ------------------------------------------------------------------ helpers
+    # ------------------------------------------------------------------ internals
     def _event(self, kind: EventKind, robot: int | None, text: str, *, decision: Any = None,
                level: str = "INFO") -> None:
         self.events.append(StationEvent(self._t_s, kind, robot, text, decision, level))

@@ -108,7 +108,7 @@ def test_pymavlink_gcs_sees_a_rover_sets_guided_arms_and_drives_it(served):
     assert gcs.conn.flightmode == "HOLD"
     gcs.beat()
 
-    # parameters through the client's own helpers
+    # parameters through the client's own methods
     gcs.conn.param_set_send("WP_SPEED", 2.0)
     pv = gcs.wait("PARAM_VALUE", lambda m: m.param_id == "WP_SPEED")
     assert pv is not None and pv.param_value == pytest.approx(2.0)
