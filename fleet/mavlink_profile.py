@@ -23,20 +23,20 @@ commands                    ``COMMAND_LONG`` (answered by ``COMMAND_ACK``),
 
 from __future__ import annotations
 
+import math
 import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import IntEnum
 
+import numpy as np
+
+from perception.scan import Scan, wrap_angle
+
+# pymavlink reads MAVLINK20 when mavutil is first imported: set it before that import.
 os.environ.setdefault("MAVLINK20", "1")
 
-import math  # noqa: E402
-from collections.abc import Sequence  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
-from enum import IntEnum  # noqa: E402
-
-import numpy as np  # noqa: E402
-
 from pymavlink import mavutil  # noqa: E402
-
-from perception.scan import Scan, wrap_angle  # noqa: E402
 
 mavlink = mavutil.mavlink
 """The MAVLink 2 ``ardupilotmega`` dialect module (message classes and constants)."""
