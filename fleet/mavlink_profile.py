@@ -14,7 +14,8 @@ station system id           255 (ArduPilot's default ground station id)
 heartbeat                   1 Hz, ``MAV_TYPE_GROUND_ROVER``,
                             ``MAV_AUTOPILOT_ARDUPILOTMEGA``, Rover mode numbers
 pose telemetry              ``LOCAL_POSITION_NED`` + ``ATTITUDE`` at 10 Hz
-scan telemetry              ``OBSTACLE_DISTANCE``, 72 sectors a message
+scan telemetry              ``OBSTACLE_DISTANCE``, 72 sectors a message (layout below);
+                            ``MAV_CMD_REQUEST_MESSAGE`` for it sends the last scan again
 commands                    ``COMMAND_LONG`` (answered by ``COMMAND_ACK``),
                             ``SET_POSITION_TARGET_LOCAL_NED`` (answered by
                             ``POSITION_TARGET_LOCAL_NED`` when accepted)
