@@ -37,8 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from fleet.recording.recorder import NullRecorder, Recorder
 from fleet.mavlink_profile import mavlink
+from fleet.recording.recorder import NullRecorder, Recorder
 from fleet.recording.tlog_read import read_tlog
 from fleet.station import PoseSample, ScanSample, StationConfig, TelemetryDecoder
 
@@ -391,8 +391,8 @@ def _log_poses_and_vantages(recorder: Any, telemetry: Telemetry, explored: Any,
         else:
             vis = visibility(payload, cfg.visibility) if cfg.visibility is not None else visibility(payload)
             explored.add(vis)
+            steps[robot] += 1  # vantage points so far, the start included (as live runs count)
             recorder.log_scan(robot, t, payload, vis)
             recorder.log_visibility(robot, steps[robot], t, vis)
-            steps[robot] += 1
             recorder.log_map(sum(steps.values()), t, explored)
 

@@ -53,6 +53,9 @@ def test_replay_of_the_tlog_rebuilds_the_live_map(fig7_run, tmp_path):
     assert mapgrid.iou(codes != mapgrid.UNKNOWN, ~live_map.unknown_mask) >= 0.99
     replayed = Recording(tmp_path / "replay" / "recording.rrd")
     assert replayed.vantage_steps() == live.vantage_steps()
+    # the maps come at the same sim times and steps as live
+    assert np.allclose([(t, s) for t, s, _ in replayed.maps()],
+                       [(t, s) for t, s, _ in live.maps()], atol=1e-6)
     for robot, points in enumerate(fig7_run.summary["vantage_points"]):
         got = result.vantages[robot]
         assert got.shape == (len(points), 3)
