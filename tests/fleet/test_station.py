@@ -175,3 +175,33 @@ def test_scans_lost_on_a_lossy_downlink_are_asked_for_again_and_completed():
     seen = [e.t_s for e in _kinds(rig.station, EventKind.OBSERVED)]
     assert all(0 < b - a < 6.0 for a, b in zip(rest, seen))
     assert rig.t_s < 20.0
+
+
+def test_whoever_answers_is_planned_with_when_no_robot_count_is_given():
+    planner = ScriptedPlanner({0: [(1.0, 0.0)], 1: [(-1.0, 2.0)]})
+    rig = Rig([FakeBody(0, 0), FakeBody(0, 2)], planner,
+              station_config=StationConfig(n_robots=None, discovery_timeout_s=1.0))
+    assert rig.run_until(lambda: planner.done and all(
+        rig.station.robots[s].phase == Phase.READY for s in (1, 2)), 20.0)
+    assert planner.removed == []
+    assert _kinds(rig.station, EventKind.DECISION)[0].t_s >= 1.0  # waited for discovery
+    assert [(b.x, b.y) for b in rig.bodies] == [pytest.approx((1.0, 0.0)), pytest.approx((-1.0, 2.0))]
+
+
+def test_a_bad_link_slows_the_fleet_down_but_it_gets_everywhere():
+    # 20 % loss, 200 ms latency with jitter, 1 % corruption, both ways: failsafes trip on
+    # lost station heartbeats and are recovered, commands are retried, scans are re-sent
+    link = LinkConfig.symmetric(latency_s=0.2, jitter_s=0.05, loss=0.2, corrupt=0.01)
+    script = {0: [(1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], 1: [(-1.0, 2.0), (-1.0, 3.0)]}
+    planner = ScriptedPlanner({k: list(v) for k, v in script.items()})
+    rig = Rig([FakeBody(0, 0, n_beams=360), FakeBody(0, 2, n_beams=360)], planner, link_config=link, seed=8)
+    assert rig.run_until(lambda: planner.done and all(
+        rig.station.robots[s].phase == Phase.READY for s in (1, 2)), 120.0)
+    assert [(b.x, b.y) for b in rig.bodies] == [pytest.approx((0.0, 1.0)), pytest.approx((-1.0, 3.0))]
+    for robot in (0, 1):
+        poses = [sc.pose[:2] for r, sc in planner.observed if r == robot]
+        start = [(0.0, 0.0)] if robot == 0 else [(0.0, 2.0)]
+        assert np.allclose(poses, start + script[robot], atol=0.15)
+    st = rig.station.stats()
+    assert st["robots_lost"] == 0 and st["command_retries"] > 0
+    assert st["bad_frames"] > 0  # corrupted frames reached the station and were refused
