@@ -205,3 +205,4 @@ def test_a_bad_link_slows_the_fleet_down_but_it_gets_everywhere():
     st = rig.station.stats()
     assert st["robots_lost"] == 0 and st["command_retries"] > 0
     assert st["bad_frames"] > 0  # corrupted frames reached the station and were refused
+    assert sum(v.stats.failsafes for v in rig.vehicles) > 0  # and were recovered from
