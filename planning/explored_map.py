@@ -26,7 +26,6 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import ndimage
 from scipy.spatial import cKDTree
 
 if TYPE_CHECKING:
@@ -255,17 +254,10 @@ class ExploredMap:
         return self._tree.data[idx].reshape(-1, 2)
 
     def clearance_grid(self) -> np.ndarray:
-        """``(ny, nx)`` distance of each cell centre to the nearest occupied cell, metres.
-
-        Exact Euclidean distance transform of the occupancy, minus half a cell so that it
-        never overstates the distance to the boundary points inside the occupied cell.
-        """
+        """``(ny, nx)`` distance of each cell centre to the nearest reconstructed boundary
+        point, metres (exact nearest-neighbour distance; ``inf`` before any boundary)."""
         if self._clearance_grid is None:
-            if not self._hits.any():
-                self._clearance_grid = np.full(self.shape, np.inf)
-            else:
-                dist = ndimage.distance_transform_edt(~self._hits) * self.resolution_m
-                self._clearance_grid = np.maximum(dist - 0.5 * math.sqrt(2) * self.resolution_m, 0.0)
+            self._clearance_grid = self.clearance(self._centres).reshape(self.shape)
         return self._clearance_grid
 
     def traversable_mask(self, clearance_m: float) -> np.ndarray:

@@ -6,10 +6,10 @@ by its reconstructed boundary, makes no frontier through gaps between boundary s
 Frontier cells are grouped into 8-connected clusters; clusters of fewer than
 ``min_cluster_cells`` are ignored. The robot goes to the nearest cluster by path length
 through known free space: to the traversable cell (free, ``lambda`` from every occupied
-cell) within ``frontier_reach_m`` of the cluster with the smallest Dijkstra distance. A
-cluster that is still a frontier after a robot has stood within reach of it is dropped for
-good (it cannot be seen from where a footprint can go). Exploration ends when no cluster is
-left.
+cell) within ``frontier_reach_m`` of the cluster with the smallest Dijkstra distance.
+Frontier cells that are still frontier after a robot has stood within reach of them are
+dropped for good (they cannot be seen from where a footprint can go). Exploration ends when
+no cluster is left.
 """
 
 from __future__ import annotations
@@ -67,18 +67,23 @@ class FrontierPlanner(FleetPlanner):
             sizes = ndimage.sum_labels(np.ones_like(labels), labels, index=np.arange(1, n + 1))
             small = np.flatnonzero(sizes < self.config.min_cluster_cells) + 1
             labels[np.isin(labels, small)] = 0
-            # drop clusters a robot has already stood within reach of
+            # frontier cells a robot has already stood within reach of cannot be seen from
+            # where a footprint can go: drop them (and clusters left too small)
             centres = m.cell_centres()
             for p in self._visited:
-                near = np.hypot(centres[..., 0] - p[0], centres[..., 1] - p[1]) <= self.config.reach
-                for lab in np.unique(labels[near & (labels > 0)]):
-                    self._dropped |= labels == lab
-                    labels[labels == lab] = 0
+                near = np.hypot(centres[..., 0] - p[0], centres[..., 1] - p[1]) <= self.config.reach + 0.5 * m.resolution_m
+                self._dropped |= near & (labels > 0)
             self._visited.clear()
-            kept = np.unique(labels[labels > 0])
-            remap = np.zeros(labels.max() + 1, dtype=int)
-            remap[kept] = np.arange(1, kept.size + 1)
-            labels, n = remap[labels], int(kept.size)
+            front &= ~self._dropped
+            labels, n = ndimage.label(front, structure=np.ones((3, 3), bool))
+            if n:
+                sizes = ndimage.sum_labels(np.ones_like(labels), labels, index=np.arange(1, n + 1))
+                small = np.flatnonzero(sizes < self.config.min_cluster_cells) + 1
+                labels[np.isin(labels, small)] = 0
+                kept = np.unique(labels[labels > 0])
+                remap = np.zeros(labels.max() + 1, dtype=int)
+                remap[kept] = np.arange(1, kept.size + 1)
+                labels, n = remap[labels], int(kept.size)
         self._cache = (m.version, labels, n)
         return labels, n
 

@@ -164,3 +164,31 @@ def test_step_cap_stops_the_run():
     res = drive(p, scene.sensor(360), [(-1.7, -1.7, 0.0)])
     assert res.finished and p.steps[0] == 3
     assert p.open_edges  # not explored, stopped by the cap
+
+
+def test_noisy_scans_still_finish_safely():
+    """Range noise (sigma 1 cm, denoised by perception's TV step) does not break the run."""
+    from perception import Scan, VisibilityConfig
+
+    sigma = 0.01
+    vc = VisibilityConfig(n_bins=360, noise_sigma_m=sigma)
+    covs = []
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        scene = random_convex_scene(rng, 4)
+        start = free_start(scene, rng, 0.25)
+        clean = scene.sensor(720)
+        noise = np.random.default_rng(1000 + seed)
+
+        def sense(robot, pose, clean=clean, noise=noise):
+            s = clean(robot, pose)
+            return Scan(angles=s.angles, ranges=s.ranges + noise.normal(0.0, sigma, s.ranges.shape), pose=s.pose)
+
+        cfg = HorizonConfig(bounds=scene.domain, resolution_m=0.1, buffer_m=LAM, visibility=vc, step_cap=60)
+        p = HorizonPlanner(1, cfg, np.random.default_rng(seed))
+        res = drive(p, sense, [start])
+        assert res.finished and p.steps[0] < 60
+        assert not scene.inside(res.paths[0]).any()
+        assert np.all(scene.distance(res.paths[0][1:]) >= LAM - 3 * sigma)
+        covs.append(coverage(scene, p.explored_map, tol=COVER_TOL))
+    assert np.mean(covs) >= 0.97 and min(covs) >= 0.9, covs
