@@ -51,6 +51,7 @@ class PlannerKind(str, Enum):
     HORIZON = "horizon"
     FRONTIER = "frontier"
     RANDOM = "random"
+    TARGET = "target"  # horizon chasing towards the world's target until it is seen (3.3.4)
 
 
 class Policy(str, Enum):

@@ -11,6 +11,11 @@ fig5       step-count histograms over seeded random worlds (12 non-convex obstac
 fig6       two observers, one obstacle: 3 steps each
 fig7       two observers, three non-convex obstacles: 4 steps
 fig8       three observers, four circles: 3 steps
+fig9       target finding among disks: path length against the optimal path that
+           sees the target on the known map (paper: 2.6215 against 2.2033)
+fig10      illumination post-processing of an Algorithm 1 path, two circles: about 1 %
+           more exposure
+fig11      the same on terrain with circular holes: about 23 % more exposure
 =========  ==========================================================================
 
 The paper's numbers are quoted as ``paper``; they are what the figure shows, not targets
@@ -214,6 +219,116 @@ def _mean(values: list[Any]) -> float | None:
     return sum(v) / len(v) if v else None
 
 
+def true_occupancy(world: Any, resolution_m: float) -> tuple[np.ndarray, tuple[float, ...]]:
+    """``(ny, nx)`` bool grid of the true obstacles (cell centres inside), and its bounds.
+
+    The outermost ring of cells is marked occupied too, so that clearance from the domain
+    walls counts like clearance from obstacles.
+    """
+    import shapely
+
+    xmin, ymin, xmax, ymax = world.domain
+    nx = int(math.ceil((xmax - xmin) / resolution_m - 1e-9))
+    ny = int(math.ceil((ymax - ymin) / resolution_m - 1e-9))
+    xs = xmin + (np.arange(nx) + 0.5) * resolution_m
+    ys = ymin + (np.arange(ny) + 0.5) * resolution_m
+    gx, gy = np.meshgrid(xs, ys)
+    if world.obstacles:
+        occ = np.asarray(shapely.contains_xy(world.obstacle_union(), gx, gy), dtype=bool)
+    else:
+        occ = np.zeros((ny, nx), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    return occ, (xmin, ymin, xmin + nx * resolution_m, ymin + ny * resolution_m)
+
+
+def fig9(ctx: Context) -> dict[str, Any]:
+    """Target finding: the run's path against the shortest path that sees the target.
+
+    The optimal path is computed on the *true* map (a 1 cm grid) with the robot's footprint
+    as clearance, since the robot cannot pass closer to an obstacle than that.
+    """
+    import planning
+    import sim
+    from fleet.run import resolve_world
+
+    world = resolve_world("fig9")
+    s = ctx.run(RunConfig(world="fig9", robots=1, planner=PlannerKind.TARGET, seed=ctx.seed),
+                "fig9")
+    start = np.asarray(s["vantage_points"][0][0][:2])
+    res = 0.01
+    occ, bounds = true_occupancy(world, res)
+    clearance = sim.TankConfig().footprint_radius_m
+    best = planning.optimal_sight_path(occ, bounds, res, start, np.asarray(world.target),
+                                       clearance_m=clearance)
+    found = s["path_length_m"]["per_robot"][0]
+    fig, (ax,) = _figure()
+    draw_world(ax, world)
+    draw_paths(ax, s)
+    ax.plot(best.path[:, 0], best.path[:, 1], "--", color="tab:green", label="optimal")
+    ax.plot(*world.target, "D", color="gold", ms=10, mec="k")
+    ax.set_title(f"Fig. 9: path {found:.2f} m, optimal {best.length_m:.2f} m "
+                 f"(ratio {found / max(best.length_m, 1e-9):.2f}; paper 1.19)", fontsize=9)
+    ax.legend(fontsize=8)
+    _save(fig, ctx.out_dir / "fig9.png")
+    return {
+        "ended": s["ended"], "target_seen": (s.get("target") or {}).get("seen"),
+        "path_length_m": found, "optimal_length_m": best.length_m,
+        "optimal_error_bound_m": best.error_bound_m,
+        "ratio": found / best.length_m if best.length_m > 0 else None,
+        "paper": {"path": 2.6215, "optimal": 2.2033, "ratio": round(2.6215 / 2.2033, 4),
+                  "units": "paper units (1 unit = 2 m here)"},
+        "steps": s["steps"]["per_robot"][0],
+    }
+
+
+def _illumination(ctx: Context, world_name: str, c_level: float, paper_gain: float,
+                  title: str) -> dict[str, Any]:
+    """Explore with Algorithm 1, then run the exposure flow (11) on the vantage points."""
+    import planning
+    from fleet.run import resolve_world, run
+
+    world = resolve_world(world_name)
+    result = run(RunConfig(world=world_name, robots=1, seed=ctx.seed),
+                 OutputConfig(out_dir=ctx.out_dir / "runs", run_id=world_name,
+                              no_record=not ctx.record, progress=False))
+    s = result.summary
+    emap = result.explored_map
+    path = np.asarray(s["vantage_points"][0], dtype=float)[:, :2]
+    cfg = planning.IlluminationConfig(C=c_level, lam=0.1, mu=1.0, length_scale_m=world.scale)
+    out = planning.optimise_path(path, np.asarray(emap.occupied_mask), emap.bounds,
+                                 emap.resolution_m, cfg, free_mask=np.asarray(emap.free_mask))
+    ratio = np.asarray(out.exposure_ratio, dtype=float)
+    fig, (ax, ax2) = _figure(2)
+    draw_world(ax, world)
+    ax.plot(out.initial[:, 0], out.initial[:, 1], "--o", color="tab:green", ms=4,
+            label="Algorithm 1 path")
+    ax.plot(out.path[:, 0], out.path[:, 1], "-o", color="tab:red", ms=4, label="optimised")
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=9)
+    ax2.plot(out.times, ratio, "-", color="tab:red")
+    ax2.set_xlabel("flow time t (paper units)")
+    ax2.set_ylabel("total exposure / initial")
+    ax2.set_title(f"gain {100 * (ratio[-1] - 1):.1f} % (paper about {100 * paper_gain:.0f} %)",
+                  fontsize=9)
+    _save(fig, ctx.out_dir / f"{world_name}.png")
+    return {
+        "ended": s["ended"], "vantage_points": int(path.shape[0]),
+        "exposure_gain": float(ratio[-1] - 1.0), "exposure_gain_max": float(ratio.max() - 1.0),
+        "paper_gain": paper_gain, "C": c_level, "iterations": int(ratio.shape[0] - 1),
+        "rejected_updates": int(out.rejected),
+        "path_length_initial_m": float(np.hypot(*np.diff(out.initial, axis=0).T).sum()),
+        "path_length_optimised_m": float(np.hypot(*np.diff(out.path, axis=0).T).sum()),
+    }
+
+
+def fig10(ctx: Context) -> dict[str, Any]:
+    return _illumination(ctx, "fig10", 15.0, 0.01, "Fig. 10: two circles, C = 15")
+
+
+def fig11(ctx: Context) -> dict[str, Any]:
+    return _illumination(ctx, "fig11", 20.0, 0.23, "Fig. 11: terrain with holes, C = 20")
+
+
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e for e in (
         Experiment("fig4a", "single observer, non-convex obstacles (7 steps)", fig4a),
@@ -221,6 +336,10 @@ EXPERIMENTS: dict[str, Experiment] = {
         Experiment("fig6", "two observers, one obstacle (3 steps each)", fig6),
         Experiment("fig7", "two observers, three non-convex obstacles (4 steps)", fig7),
         Experiment("fig8", "three observers, four circles (3 steps)", fig8),
+        Experiment("fig9", "target finding: path length against the optimal path", fig9),
+        Experiment("fig10", "exposure post-processing, two circles (about 1 % gain)", fig10),
+        Experiment("fig11", "exposure post-processing, terrain with holes (about 23 %)",
+                   fig11),
     )
 }
 

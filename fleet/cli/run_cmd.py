@@ -138,6 +138,9 @@ def format_summary(result) -> str:
         + ("" if iou is None else f", free-space IoU {iou:.3f}"),
         f"  results in {result.run_dir}",
     ]
+    if "target" in s:
+        lines.insert(4, f"  target {s['target']['xy']}: "
+                        + ("seen" if s["target"]["seen"] else "not seen"))
     if result.recording is not None:
         lines.append(f"  open the recording: fleet view {result.run_dir}   "
                      f"(or: rerun {result.recording})")

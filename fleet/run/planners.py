@@ -39,10 +39,14 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     policy = planning.EdgePolicy(config.policy.value)
     bounds = tuple(float(b) for b in world.domain)
     cap = planner_step_cap(config)
-    if config.planner is PlannerKind.HORIZON:
+    if config.planner in (PlannerKind.HORIZON, PlannerKind.TARGET):
         cfg = planning.HorizonConfig(bounds=bounds, mode=mode, policy=policy, step_cap=cap,
                                      footprint_radius_m=footprint_radius_m)
-        return planning.HorizonPlanner(n_robots, cfg, rng)
+        if config.planner is PlannerKind.HORIZON:
+            return planning.HorizonPlanner(n_robots, cfg, rng)
+        if world.target is None:
+            raise ValueError(f"world {world.name!r} has no target: --planner target needs one")
+        return planning.TargetFinder(n_robots, cfg, rng, target=np.asarray(world.target))
     name = {PlannerKind.FRONTIER: "FrontierPlanner", PlannerKind.RANDOM: "RandomWalkPlanner"}
     cls = getattr(planning, name[config.planner], None)
     base_cfg = getattr(planning, "BaselineConfig", None)

@@ -15,14 +15,14 @@ import logging
 import math
 import shutil
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import worlds
-from fleet.config import OutputConfig, RunConfig, config_to_toml
+from fleet.config import OutputConfig, PlannerKind, RunConfig, config_to_toml
 from fleet.progress import Progress
 from fleet.tlog import TlogWriter
 from fleet.run.ids import create_run_dir
@@ -54,6 +54,8 @@ class RunResult:
         The content of ``summary.json``.
     recording : Path or None
         The recording file, if one was written.
+    explored_map : planning.ExploredMap or None
+        The planner's map at the end (in memory only; for post-processing).
     """
 
     run_id: str
@@ -61,6 +63,7 @@ class RunResult:
     ended: str
     summary: dict[str, Any]
     recording: Path | None
+    explored_map: Any = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
@@ -99,6 +102,12 @@ def resolve_world(ref: str) -> worlds.World:
         raise ValueError(f"world {ref!r}: no such library world or file ({exc})") from None
 
 
+def check_planner_fits(config: RunConfig, world: worlds.World) -> None:
+    """Refuse, before anything runs, a planner the world cannot serve."""
+    if config.planner is PlannerKind.TARGET and world.target is None:
+        raise ValueError(f"world {world.name!r} has no target; --planner target needs one")
+
+
 def resolve_robots(config: RunConfig, world: worlds.World) -> int:
     return config.robots if config.robots is not None else max(1, len(world.starts))
 
@@ -129,6 +138,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     output = output or OutputConfig()
     world = resolve_world(config.world)
     n = resolve_robots(config, world)
+    check_planner_fits(config, world)
     rnd = RunRandom.from_seed(config.seed)
 
     import sim  # the scene is built only once the inputs are known to be good
@@ -217,7 +227,8 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         rec_file = Path(files["recording"])
         rec_file = rec_file if rec_file.is_absolute() or rec_file.parent != Path(".") \
             else run_dir / rec_file
-    return RunResult(run_id, run_dir, state.ended, summary, rec_file)
+    emap = getattr(state.planner, "explored_map", None)
+    return RunResult(run_id, run_dir, state.ended, summary, rec_file, emap)
 
 
 def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list[Any],

@@ -97,6 +97,11 @@ def build_summary(config: RunConfig, world: worlds.World | None, state: RunState
         "events": state.events,
         "files": files,
     }
+    finder = state.planner
+    if world is not None and world.target is not None and hasattr(finder, "target_visible"):
+        summary["target"] = {"xy": [float(v) for v in world.target],
+                             "seen": bool(finder.target_visible()),
+                             "seen_by": getattr(finder, "found_by", None)}
     if world is None:
         summary["coverage"] = {"boundary": None, "error": "no ground truth (no world given)"}
         summary["map_error"] = {"mean_m": None, "p95_m": None, "max_m": None, "n_points": 0,
