@@ -213,6 +213,10 @@ class RunConfig:
         return dataclasses.replace(self, **changes)
 
 
+#: URL schemes a rerun viewer listens on (``--connect``).
+VIEWER_URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
+
+
 @dataclass(frozen=True)
 class OutputConfig:
     """Where a run writes and what it shows; never an input to results.
@@ -259,6 +263,11 @@ class OutputConfig:
                     f"got {rid!r}"
                 )
         _integer("lidar-decimation", self.lidar_decimation, low=1, high=10_000)
+        if self.connect is not None and not str(self.connect).startswith(VIEWER_URL_SCHEMES):
+            raise ValueError(
+                f"--connect must be a rerun viewer URL starting with "
+                f"{', '.join(VIEWER_URL_SCHEMES)}, e.g. rerun+http://127.0.0.1:9876/proxy; "
+                f"got {self.connect!r}")
         if self.no_record and self.record is not None:
             raise ValueError("--record and --no-record contradict each other")
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
 from fleet.cli.errors import UsageError
 from fleet.config import LidarPreset, Motion, RunConfig
@@ -49,7 +48,6 @@ def run(args: argparse.Namespace) -> int:
     _check_positive("max-sim-time", args.max_sim_time)
     config = RunConfig(world=args.world, robots=args.robots, seed=args.seed, motion=args.motion,
                        lidar=args.lidar, max_sim_time_s=args.max_sim_time, gui=args.gui)
-    print(f"fleet vehicles: serving {args.world} on {args.serve}", file=sys.stderr, flush=True)
     report = serve_vehicles(config, args.serve, speed=args.speed, linger_s=args.linger)
     poses = ", ".join(f"({x:.2f}, {y:.2f})" for x, y, _ in report.final_poses)
     print(f"vehicles: {report.ended} after {report.sim_time_s:.1f} s sim; final {poses}")

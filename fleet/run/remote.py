@@ -32,7 +32,7 @@ from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
 from fleet.run.planners import make_planner
 from fleet.run.recorder import open_recorder
-from fleet.run.runner import RunResult, _one_line, resolve_robots
+from fleet.run.runner import RunResult, _one_line, check_planner_fits, resolve_robots
 from fleet.run.seeds import RunRandom
 from fleet.run.shared_link import Pacer, SharedLink
 from fleet.run.state import RobotRecord, RunState
@@ -44,7 +44,12 @@ log = logging.getLogger(__name__)
 def _open(url: str, source_system: int) -> Any:
     from fleet.link import UrlLink
 
-    return UrlLink(url, source_system=source_system)
+    try:
+        return UrlLink(url, source_system=source_system)
+    except Exception as exc:  # pymavlink raises anything from OSError to int() errors
+        if isinstance(exc, ValueError) and str(exc).startswith("UrlLink"):
+            raise
+        raise ValueError(f"cannot open link {url!r}: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -70,20 +75,25 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
     ValueError
         Unknown world, bad URL (cannot open), no room for the robots.
     """
-    import sim
     from fleet.run.runner import resolve_world
-    from fleet.sim_body import SimBody
-    from fleet.vehicle import Vehicle, VehicleConfig
 
     world = resolve_world(config.world)
     n = resolve_robots(config, world)
-    rnd = RunRandom.from_seed(config.seed)
-    lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
-    tank_cfg = sim.TankConfig()
-    poses = start_poses(world, n, tank_cfg.footprint_radius_m, rnd.placement)
-    link = _open(url, source_system=1)
+    link = _open(url, source_system=1)  # before pybullet loads: bad URLs fail quietly
+    try:
+        import sim
+        from fleet.sim_body import SimBody
+        from fleet.vehicle import Vehicle, VehicleConfig
+
+        rnd = RunRandom.from_seed(config.seed)
+        lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
+        tank_cfg = sim.TankConfig()
+        poses = start_poses(world, n, tank_cfg.footprint_radius_m, rnd.placement)
+        scene = sim.Scene(world, gui=config.gui)
+    except BaseException:
+        link.close()
+        raise
     hub = SharedLink(link)
-    scene = sim.Scene(world, gui=config.gui)
     ended = "interrupted"
     heard = False
     try:
@@ -152,6 +162,7 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
     bounds_world = world if world is not None else worlds.World(
         "arena", tuple(float(v) for v in arena), (), ())  # type: ignore[arg-type]
     n = resolve_robots(config, bounds_world)
+    check_planner_fits(config, bounds_world)
     rnd = RunRandom.from_seed(config.seed)
     import sim
 
