@@ -1,0 +1,41 @@
+"""The dispatcher's own promises: one line and exit 2 for mistakes, quiet on a closed pipe."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fleet.cli import VERBS, main
+
+
+def test_unknown_verb_is_one_line_and_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["fly"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "fly" in err[0]
+
+
+@pytest.mark.parametrize("verb", VERBS)
+def test_every_verb_has_help(verb: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main([verb, "--help"])
+    assert exc.value.code == 0
+    assert f"fleet {verb}" in capsys.readouterr().out
+
+
+def test_closed_pipe_ends_quietly() -> None:
+    exe = shutil.which("fleet", path=str(Path(sys.executable).parent))
+    if exe is None:
+        pytest.skip("the fleet console script is not installed")
+    proc = subprocess.Popen([exe, "worlds", "list"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()  # the reader goes away before the first line
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=60)
+    assert "Traceback" not in err
+    assert proc.returncode in (0, 141)
