@@ -7,7 +7,8 @@ and the exact TV solver against scikit-image's Chambolle iteration.
     (eq. 28) at every originator, and the horizons with all their fields (as arrays; the
     ``Horizon`` objects are built on first access of ``vis.horizons`` and timed apart as
     ``horizon_objects_us``) - on a noisy 1080-beam scan, over the median wall time of one
-    1080-beam ``rayTestBatch`` in the reference scene of
+    1080-beam ``rayTestBatch`` (``_min``: the same from the fastest runs of each scan,
+    which a loaded machine disturbs least) in the reference scene of
     ``bench/sim_loop.py`` (15 obstacles: cylinders, boxes, one non-convex polygon). When
     the ``sim`` package or that script is not importable, an equivalent pybullet scene is
     built here (15 static obstacles in a 4 m arena, one of them a concave mesh).
@@ -238,6 +239,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             per_scan.append((t_pipe, t_ray))
         t_pipe = float(np.median([p for p, _ in per_scan]))
         t_ray = float(np.median([r for _, r in per_scan]))
+        per_scan_min = []
+        for s, ray in zip(scans, ray_calls):
+            per_scan_min.append(alternate(lambda: pipeline(s, config), ray,
+                                          max(1, args.repeats // len(scans)), stat=np.min))
+        t_pipe_min = float(np.median([p for p, _ in per_scan_min]))
+        t_ray_min = float(np.median([r for _, r in per_scan_min]))
         with_objects = []
         for s in scans:
             t_obj, _ = alternate(lambda: pipeline_with_objects(s, config), lambda: None,
@@ -259,6 +266,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         converged = denoise_tv_chambolle(y, weight=w, eps=1e-12, max_num_iter=100000)
         result = {
             "pipeline_over_raycast": t_pipe / t_ray,
+            "pipeline_over_raycast_min": t_pipe_min / t_ray_min,
             "pipeline_us": t_pipe * 1e6,
             "raycast_us": t_ray * 1e6,
             "pipeline_with_horizon_objects_over_raycast": t_obj / t_ray,

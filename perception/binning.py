@@ -37,7 +37,7 @@ FILLED = 3
 TWO_PI = 2.0 * math.pi
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _wrap(a: float) -> float:
     """Wrap to ``[-pi, pi)`` (floor form: cheaper than the float ``%`` in compiled code)."""
     w = a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
@@ -48,7 +48,7 @@ def _wrap(a: float) -> float:
     return w
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _mod_turn(a: float) -> float:
     """``a`` modulo one turn, in ``[0, 2 pi)``."""
     w = a - TWO_PI * math.floor(a / TWO_PI)

@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def obstacle_curvature(r, r1, r2):
     """Curvature (1/m, convex positive) from ``rho``, ``rho_theta``, ``rho_thetatheta``.
 
