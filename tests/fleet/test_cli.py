@@ -48,6 +48,12 @@ BAD = [
     (["sweep", "--seeds", "9:3"], "seeds"),
     (["sweep", "--jobs", "0"], "--jobs"),
     (["reproduce", "fig99"], "unknown experiment"),
+    (["run", "--connect", "localhost:9876"], "--connect must be a rerun viewer URL"),
+    (["run", "--world", "fig8", "--planner", "target"], "has no target"),
+    (["vehicles", "--serve", "nonsense:xx"], "cannot open link"),
+    (["vehicles", "--serve", "udpout:127.0.0.1:9", "--speed", "0"], "--speed"),
+    (["station", "--connect", "udpin:127.0.0.1:9"], "give --world"),
+    (["station", "--connect", "udpin:127.0.0.1:9", "--arena", "1,2"], "--arena"),
 ]
 
 
