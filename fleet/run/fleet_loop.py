@@ -22,6 +22,7 @@ log = logging.getLogger(__name__)
 
 COMMS_RATE_HZ = 60.0  # vehicles, link and station update rate, Hz of sim time
 POSE_LOG_PERIOD_S = 0.1  # robots' poses go to the recording at 10 Hz of sim time
+LINK_LOG_PERIOD_S = 1.0  # link quality goes to the recording once a sim second
 IDLE_TIMEOUT_S = 10.0  # whole fleet ready, planner not done, nothing asked: a stall
 
 
@@ -78,6 +79,7 @@ class FleetLoop:
         self._next_pose_log = 0.0
         self._idle_since: float | None = None
         self._events_seen = 0
+        self._next_link_log = LINK_LOG_PERIOD_S
 
     def _track_bodies(self, t: float) -> None:
         log_now = t + 1e-12 >= self._next_pose_log
@@ -92,6 +94,15 @@ class FleetLoop:
     def _forward_events(self) -> None:
         self._events_seen = forward_station_events(self.station, self._events_seen,
                                                    self.state, self.recorder)
+
+    def _log_link(self, t: float) -> None:
+        """Per robot: the downlink's lost-or-dropped fraction and mean latency so far."""
+        for sysid, channels in self.link.stats().items():
+            down = channels.get("downlink")
+            if down is None or not down.sent:
+                continue
+            loss = (down.lost + down.dropped) / down.sent
+            self.recorder.log_link(int(sysid) - 1, t, loss=loss, latency_s=down.mean_latency_s)
 
     def _phases(self) -> list[str]:
         return [t.phase.value for t in self.station.robots.values()]
@@ -125,6 +136,9 @@ class FleetLoop:
             self.station.update(t)
             self.link.advance(t)
             self._forward_events()
+            if t + 1e-9 >= self._next_link_log:
+                self._next_link_log = t + LINK_LOG_PERIOD_S
+                self._log_link(t)
             if self.progress is not None:
                 self.progress.update(t, self.state.max_robot_steps, cfg.max_steps)
             if self.station.done:

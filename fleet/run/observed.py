@@ -45,7 +45,10 @@ class ObservedPlanner:
             self.state.max_range_m = float(scan.max_range_m)
         self.recorder.log_scan(robot, t, scan, vis)
         self.recorder.log_visibility(robot, rec.steps, t, vis)
-        self.recorder.log_map(self.state.total_steps, t, self.inner.explored_map)
+        emap = self.inner.explored_map
+        self.recorder.log_map(self.state.total_steps, t, emap)
+        self.recorder.log_metrics(t, steps={robot: rec.steps},
+                                  explored_fraction=float(emap.explored_fraction()))
         return vis
 
     def next_targets(self, ready: Collection[int]) -> dict[int, Any]:
