@@ -48,14 +48,16 @@ class HorizonConfig:
         The paper's modified Algorithm 1 (its default, used for all its results) inserts the
         intermediate point ``x_{k+1/2}`` "only when approaching a cast horizon". The paper
         does not define the phrase further; we read it as: only while the observer is still
-        approaching the horizon, i.e. when ``r1 >= half_step_min_m`` (farther from the
+        approaching the horizon, i.e. when ``r1 > half_step_min_m`` (farther from the
         tangent point than the tangent length ``tan(pi/3)/kappa``). Otherwise the move to
         ``x_{k+1}`` is one APPROACH of length ``r1 + r2``. Why: with ``r1 = 0`` the half step
         of Algorithm 1 as written is ``x_k`` itself, a wasted observation, and from the
         vertex of the triangle of Claim C.2 the next vertex is one overshoot away. ``False``
         inserts it always (a zero-length HALF_STEP when ``r1 = 0``), as Algorithm 1 is written.
+        With the default ``half_step_min_m = flat_shift_m = lambda``, the small shift of a
+        ``kappa = 0`` horizon is not an approach either: it becomes part of the single move.
     half_step_min_m : float or None
-        Threshold on ``r1`` for the above (default ``lambda``).
+        Threshold on ``r1`` for the above (default ``lambda``), metres.
     step_cap : int
         Most vantage points per robot (the start counts as one).
     kappa_min : float

@@ -42,7 +42,9 @@ Choices, and why:
 * Hard constraints: an update that would put a point in an occupied cell, closer than
   ``min_clearance_m`` to one, outside the free region, or make a path segment cross an
   occupied cell, is halved up to three times and otherwise dropped for that iteration. So
-  the optimised path never leaves free space.
+  the optimised path never leaves free space. A segment that already crosses the map at
+  the start is a jump the robot made along waypoints (a backtrack of Algorithm 1); it is
+  kept as a jump (not resampled for Problem 4.2, not constrained).
 * The exposure ratio reported is :math:`\int I(x;\gamma_t)\,dx / \int I(x;\gamma_0)\,dx` over
   the free region, with the sharp Heaviside (cells seen, counted); the smoothed version the
   flow descends is reported alongside.
@@ -137,6 +139,8 @@ class IlluminationResult:
         Flow time of each entry (paper units).
     rejected : int
         Point updates dropped by the hard constraints.
+    clear_segments : (M - 1,) bool
+        Which segments were free of the map at the start (and so stayed free).
     """
 
     path: np.ndarray
@@ -145,6 +149,7 @@ class IlluminationResult:
     smooth_exposure_ratio: np.ndarray
     times: np.ndarray
     rejected: int
+    clear_segments: np.ndarray
 
 
 def heaviside(s: np.ndarray, eps: float) -> np.ndarray:
@@ -229,7 +234,7 @@ def optimise_path(
     Raises
     ------
     ValueError
-        Bad shapes, or an initial point or segment that is not free.
+        Bad shapes, or an initial point that is not free.
     """
     cfg = config or IlluminationConfig()
     occ = check_occupancy(occupancy)
@@ -247,11 +252,15 @@ def optimise_path(
     for i, p in enumerate(z):
         if not km.ok_point(p):
             raise ValueError(f"path[{i}] = {p.tolist()} is not in free space")
-    for i in range(z.shape[0] - 1):
-        if not km.ok_segment(z[i], z[i + 1]):
-            raise ValueError(f"path segment {i} -> {i + 1} crosses an obstacle")
     if cfg.ds is not None:
-        z = resample(z, cfg.ds * km.L)
+        clear0 = [km.ok_segment(z[i], z[i + 1]) for i in range(z.shape[0] - 1)]
+        z = np.concatenate(
+            [resample(z[i : i + 2], cfg.ds * km.L)[:-1] if clear0[i] else z[i : i + 1]
+             for i in range(z.shape[0] - 1)] + [z[-1:]]
+        )
+    # segments that cross the map at the start are jumps the robot made along waypoints
+    # (backtracks): they are left as they are; every other segment must stay clear
+    clear = np.array([km.ok_segment(z[i], z[i + 1]) for i in range(z.shape[0] - 1)], dtype=bool)
     initial = z.copy()
     eps = cfg.eps if cfg.eps is not None else 1.5 * resolution_m / km.L
     h = (cfg.fd_step_m if cfg.fd_step_m is not None else resolution_m)
@@ -298,8 +307,9 @@ def optimise_path(
             step = cfg.dt * velocity[k] * km.L
             for _ in range(4):
                 cand = new[k] + step
-                if (km.ok_point(cand) and km.ok_segment(new[k - 1], cand)
-                        and km.ok_segment(cand, new[k + 1])):
+                if (km.ok_point(cand)
+                        and (not clear[k - 1] or km.ok_segment(new[k - 1], cand))
+                        and (not clear[k] or km.ok_segment(cand, new[k + 1]))):
                     new[k] = cand
                     break
                 step = 0.5 * step
@@ -310,4 +320,4 @@ def optimise_path(
         ratios.append(e / e0 if e0 > 0 else 1.0)
         sratios.append(s / s0 if s0 > 0 else 1.0)
         times.append((it + 1) * cfg.dt)
-    return IlluminationResult(z, initial, np.array(ratios), np.array(sratios), np.array(times), rejected)
+    return IlluminationResult(z, initial, np.array(ratios), np.array(sratios), np.array(times), rejected, clear)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 import worlds
 
 from planning import HorizonConfig, HorizonPlanner, IlluminationConfig, drive, optimise_path
@@ -23,11 +24,12 @@ def _explore(name: str, res: float):
     return w, p.explored_map, run.paths[0]
 
 
-def _check_free(w, path):
+def _check_free(w, path, clear):
     truth = world_occupancy(w, 0.01)
-    assert not w.obstacle_union().contains(__import__("shapely").MultiPoint(path))
-    for a, b in zip(path[:-1], path[1:]):
-        assert segment_clear(truth, w.domain, 0.01, a, b)
+    assert not w.obstacle_union().intersects(shapely.MultiPoint(path))
+    for a, b, c in zip(path[:-1], path[1:], clear):
+        if c:
+            assert segment_clear(truth, w.domain, 0.01, a, b)
 
 
 @pytest.mark.parametrize(("name", "res", "C", "gain"), [("fig10", 0.05, 15.0, 1.0), ("fig11", 0.1, 20.0, 1.05)])
@@ -42,11 +44,13 @@ def test_problem_41_raises_exposure_and_keeps_points_free(name, res, C, gain):
     assert out.exposure_ratio[-1] > gain, out.exposure_ratio
     assert out.smooth_exposure_ratio[-1] > 1.0
     assert np.max(np.hypot(*(out.path - path).T)) > 0.05  # it did move
-    _check_free(w, out.path)
+    assert out.clear_segments.sum() >= len(path) - 3  # backtracks are the only jumps
+    _check_free(w, out.path, out.clear_segments)
     # known-map constraint: every point free on the explored map, segments clear of it
     occ = ~m.free_mask
-    for a, b in zip(out.path[:-1], out.path[1:]):
-        assert segment_clear(occ, m.bounds, m.resolution_m, a, b)
+    for a, b, c in zip(out.path[:-1], out.path[1:], out.clear_segments):
+        if c:
+            assert segment_clear(occ, m.bounds, m.resolution_m, a, b)
 
 
 def test_problem_42_resamples_and_stays_free():
@@ -60,7 +64,7 @@ def test_problem_42_resamples_and_stays_free():
         assert np.min(np.hypot(*(out.initial - q).T)) < 1e-12
     assert out.path.shape == out.initial.shape
     assert np.all(np.isfinite(out.exposure_ratio))
-    _check_free(w, out.path)
+    _check_free(w, out.path, out.clear_segments)
 
 
 def test_smoothed_heaviside_and_delta():

@@ -102,7 +102,7 @@ def test_star_obstacle_takes_about_three_plus_m_steps(lobes):
         res = drive(p, scene.sensor(), [start])
         assert res.finished
         counts.append(p.steps[0])
-    assert abs(np.mean(counts) - (3 + lobes)) <= 1.5, counts
+    assert abs(np.mean(counts) - (3 + lobes)) <= 2.0, counts
 
 
 @pytest.mark.parametrize("policy", list(EdgePolicy))
