@@ -45,7 +45,7 @@ class Context:
     """What an experiment may use: where to write, how many seeds, how many workers."""
 
     out_dir: Path
-    runs: int = 50
+    runs: int = 20
     jobs: int = 1
     seed: int = 0
     record: bool = False
@@ -344,7 +344,7 @@ EXPERIMENTS: dict[str, Experiment] = {
 }
 
 
-def reproduce(name: str, out_dir: Path = Path("logs"), *, runs: int = 50, jobs: int = 1,
+def reproduce(name: str, out_dir: Path = Path("logs"), *, runs: int = 20, jobs: int = 1,
               seed: int = 0, record: bool = False) -> tuple[Path, dict[str, Any]]:
     """Run experiment ``name``; return its folder and report (also written as JSON)."""
     if name not in EXPERIMENTS:

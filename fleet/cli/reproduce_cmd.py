@@ -19,8 +19,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     "plot under <out>/reproduce-<fig>-.../\n\nexperiments:\n" + listing,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("fig", metavar="FIG", help="experiment name: " + ", ".join(EXPERIMENTS))
-    p.add_argument("--runs", type=int, default=50, metavar="N",
-                   help="seeded runs for statistical experiments (fig5; default 50)")
+    p.add_argument("--runs", type=int, default=20, metavar="N",
+                   help="seeded worlds for fig5 (default 20; the paper used 1000). Each "
+                        "random-walk run may take up to 400 steps, a minute or two")
     p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--out", type=Path, default=Path("logs"), metavar="DIR")
