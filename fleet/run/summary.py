@@ -70,6 +70,7 @@ def build_summary(config: RunConfig, world: worlds.World | None, state: RunState
         "started_utc": started_utc,
         "ended": state.ended,
         "world": world.name if world is not None else (world_name or "unknown"),
+        "world_ref": config.world,
         "seed": config.seed,
         "robots": len(state.robots),
         "mode": config.mode.value,
