@@ -209,17 +209,24 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
             state.sim_time_s = float(scene.time_s)
         state.event(f"run ended: {state.ended}", "INFO" if state.ended in
                     ("completed", "step_cap", "time_cap") else "ERROR", recorder)
-        summary = build_summary(
-            config.replace(robots=n), world, state, run_id=run_id, run_dir=str(run_dir),
-            wall_time_s=time.monotonic() - wall0, started_utc=started.isoformat(
-                timespec="seconds"), files=files)
-        write_json(run_dir / "summary.json", summary)
-        _close_quietly(recorder, state, summary)
-        if scene is not None:
-            try:
-                scene.close()
-            except Exception:  # pragma: no cover - closing must not mask the result
-                log.exception("closing the scene failed")
+        summary: dict[str, Any] = {"run_id": run_id, "ended": state.ended}
+        try:
+            summary = build_summary(
+                config.replace(robots=n), world, state, run_id=run_id, run_dir=str(run_dir),
+                wall_time_s=time.monotonic() - wall0, started_utc=started.isoformat(
+                    timespec="seconds"), files=files)
+        except Exception as exc:  # still say how the run ended
+            log.exception("building the summary failed")
+            summary["summary_error"] = _one_line(exc)
+        try:
+            write_json(run_dir / "summary.json", summary)
+        finally:
+            _close_quietly(recorder, state, summary)
+            if scene is not None:
+                try:
+                    scene.close()
+                except Exception:  # pragma: no cover - closing must not mask the result
+                    log.exception("closing the scene failed")
     if interrupted:
         raise KeyboardInterrupt
     rec_file = None
