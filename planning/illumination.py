@@ -141,6 +141,8 @@ class IlluminationResult:
         Point updates dropped by the hard constraints.
     clear_segments : (M - 1,) bool
         Which segments were free of the map at the start (and so stayed free).
+    energy : (n_iter + 1,) float64
+        The functional (10) (or (12)) with the smoothed Heaviside, paper units.
     """
 
     path: np.ndarray
@@ -150,6 +152,7 @@ class IlluminationResult:
     times: np.ndarray
     rejected: int
     clear_segments: np.ndarray
+    energy: np.ndarray
 
 
 def heaviside(s: np.ndarray, eps: float) -> np.ndarray:
@@ -266,6 +269,19 @@ def optimise_path(
     h = (cfg.fd_step_m if cfg.fd_step_m is not None else resolution_m)
     mask = free.astype(float)
 
+    def energy(points: np.ndarray, phis: list[np.ndarray]) -> float:
+        zp = points / km.L
+        steps = np.diff(zp, axis=0)
+        lengths = np.hypot(steps[:, 0], steps[:, 1])
+        if cfg.ds is None:
+            reg = 0.5 * float(np.sum(lengths**2))
+        else:
+            reg = 0.5 * float(np.sum((lengths - cfg.ds) ** 2))
+        illum = sum(heaviside(ph, eps) for ph in phis)
+        fit = 0.5 * cfg.lam * float(np.sum((illum - cfg.C) ** 2 * w * mask) * km.dx)
+        rho = [km.rho(points[k], math.atan2(steps[k, 1], steps[k, 0])) for k in range(len(steps))]
+        return reg + fit + cfg.mu * float(np.sum(lengths - np.array(rho)))
+
     def exposure(points: np.ndarray) -> tuple[float, float, list[np.ndarray]]:
         phis = [km.phi(p) for p in points]
         sharp = sum((ph >= 0).astype(float) for ph in phis)
@@ -274,6 +290,7 @@ def optimise_path(
 
     e0, s0, phis = exposure(z)
     ratios, sratios, times = [1.0], [1.0], [0.0]
+    energies = [energy(z, phis)]
     rejected = 0
     n = z.shape[0]
     for it in range(cfg.n_iter):
@@ -317,7 +334,9 @@ def optimise_path(
                 rejected += 1
         z = new
         e, s, phis = exposure(z)
+        energies.append(energy(z, phis))
         ratios.append(e / e0 if e0 > 0 else 1.0)
         sratios.append(s / s0 if s0 > 0 else 1.0)
         times.append((it + 1) * cfg.dt)
-    return IlluminationResult(z, initial, np.array(ratios), np.array(sratios), np.array(times), rejected, clear)
+    return IlluminationResult(z, initial, np.array(ratios), np.array(sratios), np.array(times), rejected, clear,
+                              np.array(energies))

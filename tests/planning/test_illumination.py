@@ -43,6 +43,8 @@ def test_problem_41_raises_exposure_and_keeps_points_free(name, res, C, gain):
     assert out.exposure_ratio[0] == 1.0 and out.exposure_ratio.shape == (31,)
     assert out.exposure_ratio[-1] > gain, out.exposure_ratio
     assert out.smooth_exposure_ratio[-1] > 1.0
+    # the flow descends the functional (10)
+    assert out.energy[-1] < out.energy[0]
     assert np.max(np.hypot(*(out.path - path).T)) > 0.05  # it did move
     assert out.clear_segments.sum() >= len(path) - 3  # backtracks are the only jumps
     _check_free(w, out.path, out.clear_segments)
