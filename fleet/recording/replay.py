@@ -7,19 +7,8 @@ its planner, and runs them through the same perception (``perception.visibility`
 mapping (``planning.ExploredMap``) code as a live run. It writes a recording and a
 summary.
 
-Which scans are vantage scans (a choice, mirroring :class:`fleet.station.Station`, whose
-tlog records each packet with the station time it was received): after the start and
-after each new target one observation is due. The robot has arrived when a received pose
-is at rest (speed and yaw rate below ``rest_speed_mps`` / ``rest_omega_radps``) within
-``arrival_tolerance_m`` of the target, or has been at rest short of it for
-``stall_timeout_s``; the observation is the first at-rest scan taken no earlier than that
-pose and received after it (the station handles a packet before it checks arrival). A
-robot's target is the ``POSITION_TARGET_LOCAL_NED`` its vehicle answers an accepted target
-with (so targets sent in body or offset frames, or refused, count as the vehicle took
-them); for a vehicle that never answers so, the station's absolute
-``SET_POSITION_TARGET_LOCAL_NED`` commands. Resends of the same target do not count. This
-holds for teleporting robots too (at rest at once, at the target). Before any target (and
-in a log without a station) the observation is the first scan at rest after moving.
+Which scans are vantage scans is decided by :class:`fleet.recording.vantage_rule.VantageRule`,
+which replays the station's observe cycle on the logged packets.
 
 Robot ``r`` is vehicle system id ``r + 1``. Times are the vehicles' own clocks
 (``time_boot_ms`` / ``time_usec``), which are sim time in a simulated run.
@@ -40,16 +29,12 @@ import numpy as np
 from fleet.mavlink_profile import mavlink
 from fleet.recording.recorder import NullRecorder, Recorder
 from fleet.recording.tlog_read import read_tlog
+from fleet.recording.vantage_rule import ECHO_MSG, TARGET_MSG, RuleConfig, VantageRule
 from fleet.station import PoseSample, ScanSample, StationConfig, TelemetryDecoder
 
 log = logging.getLogger(__name__)
 
 _STATION_DEFAULTS = StationConfig()
-_TARGET_MSG = "SET_POSITION_TARGET_LOCAL_NED"
-_ECHO_MSG = "POSITION_TARGET_LOCAL_NED"
-_LOCAL_NED = mavlink.MAV_FRAME_LOCAL_NED
-#: Targets closer than this to the last one are resends of it, metres.
-_SAME_TARGET_M = 1e-3
 
 
 @dataclass(frozen=True)
@@ -90,36 +75,6 @@ class ReplayConfig:
 
 
 @dataclass
-class _Watch:
-    """Per robot, as the station keeps it: whether an observation is due, when the robot
-    arrived (``(received, pose time)`` seconds) and since when it has been at rest
-    (received time)."""
-
-    awaiting: bool = True  # at the start, and after every new target
-    arrived: tuple[float, float] | None = None
-    rest_since: float | None = None
-
-
-def _at_rest(pose: PoseSample, cfg: ReplayConfig) -> bool:
-    return pose.speed < cfg.rest_speed_mps and abs(pose.omega) < cfg.rest_omega_radps
-
-
-def _check_arrival(w: _Watch, pose: PoseSample, received_s: float, target: np.ndarray,
-                   cfg: ReplayConfig) -> None:
-    """The station's arrival test on a newly received pose: at rest within the tolerance
-    of the target, or at rest anywhere for ``stall_timeout_s``."""
-    if not _at_rest(pose, cfg):
-        w.rest_since = None
-        return
-    if math.hypot(pose.x - target[0], pose.y - target[1]) <= cfg.arrival_tolerance_m:
-        w.arrived = (received_s, pose.t_s)
-    elif w.rest_since is None:
-        w.rest_since = received_s
-    elif received_s - w.rest_since >= cfg.stall_timeout_s:
-        w.arrived = (received_s, pose.t_s)
-
-
-@dataclass
 class Telemetry:
     """What a tlog holds, decoded, in file order.
 
@@ -146,83 +101,36 @@ class Telemetry:
                 float(allp[:, 0].max()), float(allp[:, 1].max()))
 
 
-def _target_of(msg: Any, station_sysid: int, echoing: set[int]
-               ) -> tuple[int, float, np.ndarray] | None:
-    """``(robot, t_s, xy)`` when ``msg`` sets a robot's target, else None.
-
-    A vehicle's ``POSITION_TARGET_LOCAL_NED`` is the target it accepted, whatever frame it
-    was sent in; robots that never send one are followed by the station's absolute
-    (``MAV_FRAME_LOCAL_NED``) commands.
-    """
-    kind = msg.get_type()
-    if kind == _ECHO_MSG and msg.get_srcSystem() != station_sysid:
-        robot = int(msg.get_srcSystem()) - 1
-    elif kind == _TARGET_MSG and msg.get_srcSystem() == station_sysid:
-        robot = int(msg.target_system) - 1
-        if robot in echoing or msg.coordinate_frame != _LOCAL_NED:
-            return None
-    else:
-        return None
-    if robot < 0:
-        return None
-    xy = np.array([float(msg.y), float(msg.x)])  # NED -> ENU
-    if not np.all(np.isfinite(xy)):
-        return None
-    return robot, msg.time_boot_ms / 1000.0, xy
-
-
 def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None = None) -> Telemetry:
     """Decode a tlog and pick its vantage scans (see the module docstring)."""
     cfg = config or ReplayConfig()
     decoder = TelemetryDecoder()
     out = Telemetry()
     records = list(read_tlog(path))
-    echoing = {int(r.msg.get_srcSystem()) - 1 for r in records
-               if r.msg.get_type() == _ECHO_MSG and r.msg.get_srcSystem() != cfg.station_sysid}
-    last_target: dict[int, np.ndarray] = {}
-    watch: dict[int, _Watch] = {}
-    for rec in records:
+    answering = {int(r.msg.get_srcSystem()) - 1 for r in records
+                 if r.msg.get_type() == ECHO_MSG and r.msg.get_srcSystem() != cfg.station_sysid}
+    commanded = {int(r.msg.target_system) - 1 for r in records
+                 if r.msg.get_type() == TARGET_MSG and r.msg.get_srcSystem() == cfg.station_sysid
+                 and r.msg.coordinate_frame == mavlink.MAV_FRAME_LOCAL_NED}
+    rule = VantageRule(RuleConfig(cfg.arrival_tolerance_m, cfg.rest_speed_mps,
+                                  cfg.rest_omega_radps, cfg.stall_timeout_s, cfg.station_sysid),
+                       answering - commanded)
+    for index, rec in enumerate(records):
         out.records += 1
         msg = rec.msg
-        target = _target_of(msg, cfg.station_sysid, echoing)
-        if target is not None:
-            robot, t_s, xy = target
-            previous = last_target.get(robot)
-            if previous is None or np.hypot(*(xy - previous)) > _SAME_TARGET_M:
-                last_target[robot] = xy
-                out.targets.setdefault(robot, []).append((t_s, *xy))
-                w = watch.setdefault(robot, _Watch())
-                w.awaiting = True
-                w.arrived = None
-                w.rest_since = None
-            continue
+        rule.message(msg, rec.t_s, index)
         for sample in decoder.feed(msg):
             robot = sample.sysid - 1
-            w = watch.setdefault(robot, _Watch())
-            target = last_target.get(robot)
             if isinstance(sample, PoseSample):
                 out.poses.setdefault(robot, []).append(sample)
-                if w.awaiting and target is not None and w.arrived is None:
-                    _check_arrival(w, sample, rec.t_s, target, cfg)
+                rule.pose(robot, sample, rec.t_s, index)
                 continue
             assert isinstance(sample, ScanSample)
-            scan = sample.scan
             out.scans[robot] = out.scans.get(robot, 0) + 1
-            pose = decoder.pose_at(sample.sysid, scan.t_s)
-            at_rest = pose is not None and _at_rest(pose, cfg)
-            if target is None:
-                # No target yet (the start, or no station in the log): the first scan at
-                # rest after moving.
-                if not at_rest:
-                    w.awaiting = True
-                elif w.awaiting:
-                    w.awaiting = False
-                    out.vantages.append((robot, scan))
-                continue
-            if (w.awaiting and w.arrived is not None and at_rest and rec.t_s > w.arrived[0]
-                    and scan.t_s >= w.arrived[1] - 1e-9):
-                w.awaiting = False
-                out.vantages.append((robot, scan))
+            pose = decoder.pose_at(sample.sysid, sample.scan.t_s)
+            if rule.scan(robot, sample.scan, pose, rec.t_s, index):
+                out.vantages.append((robot, sample.scan))
+    out.targets = rule.targets
     out.decoder_counts = decoder.counts()
     return out
 
