@@ -80,6 +80,11 @@ class OpenEdge:
         return np.asarray(self.horizon.near, dtype=float)
 
 
+def bin_width(vis: Visibility) -> float:
+    """The polar bin width of ``vis``, radians (``2 pi / m`` for its ``m`` uniform bins)."""
+    return 2.0 * math.pi / max(int(np.asarray(vis.theta).shape[0]), 1)
+
+
 def is_grazing(vis: Visibility, horizon: Horizon, *, tol_m: float) -> bool:
     """Whether an edge hides nothing: a flat surface seen edge-on, or a concave turn.
 
@@ -97,7 +102,10 @@ def is_grazing(vis: Visibility, horizon: Horizon, *, tol_m: float) -> bool:
     if horizon.far is None:
         return False
     m = int(np.asarray(vis.theta).shape[0])
-    piece = np.asarray(vis.piece)
+    piece = getattr(vis, "piece", None)
+    if piece is None:
+        return False
+    piece = np.asarray(piece)
     orig = np.asarray(vis.originators, dtype=float)
     side = int(horizon.side)
     i0 = int(horizon.index)
@@ -136,7 +144,7 @@ def probe_point(vis: Visibility, horizon: Horizon, tol_m: float) -> np.ndarray:
     near = np.asarray(horizon.near, dtype=float)
     ray = near - origin
     rng = max(float(np.hypot(*ray)), 1e-12)
-    a = 2.0 * (rng * float(vis.bin_width_rad) + tol_m)
+    a = 2.0 * (rng * bin_width(vis) + tol_m)
     return near + a * ray / rng
 
 
@@ -177,7 +185,7 @@ def hidden_side_seen(vis: Visibility, horizon: Horizon, points: np.ndarray, radi
         far = np.asarray(horizon.far, dtype=float)
         a_far = math.atan2(far[1] - origin[1], far[0] - origin[0])
     else:
-        a_far = a_near - int(horizon.side) * float(vis.bin_width_rad)
+        a_far = a_near - int(horizon.side) * bin_width(vis)
     d = close - origin
     bearing = np.arctan2(d[:, 1], d[:, 0])
     behind = np.hypot(d[:, 0], d[:, 1]) > float(np.hypot(*(near - origin))) + tol_m

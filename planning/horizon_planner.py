@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from planning.config import HorizonConfig
-from planning.edge_book import EdgeBook, OpenEdge
+from planning.edge_book import EdgeBook, OpenEdge, bin_width
 from planning.fleet_base import FleetPlanner
 from planning.free_space import free_path, longest_safe_move
 from planning.horizon_step import StepGeometry, min_delta, overshoot_length, plan_half_step
@@ -194,7 +194,7 @@ class HorizonPlanner(FleetPlanner):
         pos = self._robots[r].position
         rho_e = float(edge.horizon.near_range)
         # the tangent point lies up to one bin past the last sample of the occluder
-        margin = rho_e * float(edge.vis.bin_width_rad) + cfg.shadow_tol_m
+        margin = rho_e * bin_width(edge.vis) + cfg.shadow_tol_m
         d0 = min_delta(rho_e, cfg.lam + margin)
         best: tuple[StepGeometry, float] | None = None
         deltas = list(np.arange(d0, 0.5 * math.pi + 1e-9, self._delta_step))
