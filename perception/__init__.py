@@ -1,6 +1,25 @@
 """Visibility of point clouds: scans to visibility function, TV, ENO, curvature, horizons.
 
-Pure numpy/scipy (with numba kernels): no I/O, no project imports, never any ground truth.
+Section 2 and Appendices A-B of Landa & Tsai. Pure numpy/scipy with numba kernels (each
+tested against its plain-Python twin): no I/O, no project imports, never ground truth.
+
+=====================  ================================================================
+module                 what it holds
+=====================  ================================================================
+``scan``               the :class:`Scan` contract
+``config``             :class:`VisibilityConfig` and the TV weight rule
+``binning``            projection onto the polar grid, minimum per bin (eq. 1-2)
+``tv``                 exact 1-D ROF denoising (Condat's direct algorithm, periodic too)
+``edges``              the edge detector of eq. 4
+``eno``                ENO interpolation on the continuous pieces (Section 2.2)
+``curvature``          eq. 28 and its sign convention
+``horizons``           :class:`Horizon` and their extraction
+``pipeline``           the per-scan pipeline fused into one compiled call
+``visibility``         :class:`Visibility`, :func:`visibility`, :func:`visibility_from_points`
+``levelset``           the distance-like level set ``phi`` on a grid, joint visibility (eq. 5-7)
+``boundary``           visible obstacle boundaries as world polylines
+``dynamics``           visibility and horizon motion under observer motion (eq. 22-30)
+=====================  ================================================================
 """
 
 from perception.boundary import boundary_points, visible_boundaries
