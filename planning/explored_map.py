@@ -222,6 +222,26 @@ class ExploredMap:
                 break
         return seen
 
+    def horizon_seen(self, vis: Visibility, horizon: object, *, radius_m: float | None = None,
+                     tol_m: float = 0.02) -> bool:
+        """Whether what ``horizon`` (found in ``vis``) hides has been seen from elsewhere.
+
+        The test of :mod:`planning.edge_book`: reconstructed boundary points from other
+        vantage points lie hidden behind the occluding point and next to the far point
+        (within ``radius_m``, default two cells), or the horizon is an arena wall seen edge-on.
+        """
+        from planning.edge_book import EdgeBook
+
+        radius = 2.0 * self.resolution_m if radius_m is None else float(radius_m)
+        own = next((i for i, v in enumerate(self._visibilities) if v is vis), None)
+        near = np.asarray(horizon.near, dtype=float)  # type: ignore[attr-defined]
+        far = horizon.far  # type: ignore[attr-defined]
+        near_pts = self.boundary_near(near, radius, exclude=own)
+        far_pts = self.boundary_near(np.asarray(far, dtype=float), radius, exclude=own) if far is not None else near_pts[:0]
+        book = EdgeBook(self, radius, radius, tol_m)
+        near_ok, far_ok = book._sides_seen(vis, horizon, near_pts, far_pts)  # type: ignore[arg-type]
+        return bool(near_ok and far_ok)
+
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """``(k,)`` distance from each point to the nearest reconstructed boundary point, m.
 

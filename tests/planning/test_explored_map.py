@@ -76,3 +76,17 @@ def test_bad_bounds_raise(bounds):
 def test_bad_resolution_raises():
     with pytest.raises(ValueError, match="resolution_m"):
         ExploredMap((0, 0, 1, 1), 0.0)
+
+
+def test_horizon_seen_once_observed_from_round_the_disc(circle_scene):
+    m = ExploredMap(circle_scene.domain, 0.1)
+    v1 = _vis(circle_scene, (0.0, -1.5, 0.0))
+    m.add(v1)
+    disc = [h for h in v1.horizons if np.hypot(*h.near) < 0.52]
+    assert len(disc) == 2
+    assert not any(m.horizon_seen(v1, h) for h in disc)
+    # from the east, the disc's east flank (behind the eastern horizon) comes into view
+    m.add(_vis(circle_scene, (1.5, 0.0, 0.0)))
+    east = max(disc, key=lambda h: h.near[0])
+    west = min(disc, key=lambda h: h.near[0])
+    assert m.horizon_seen(v1, east) and not m.horizon_seen(v1, west)
