@@ -120,31 +120,39 @@ class Recording:
         return self._entities[key]
 
     def summary(self) -> dict[str, Any]:
-        """Entity paths, row counts, timeline ranges, vantage steps, and a content hash."""
+        """Entity paths, row counts, timeline ranges, vantage steps, and content hashes
+        (of everything, and per entity: its timelines and component values)."""
         digest = hashlib.sha256()
         entities: dict[str, Any] = {}
         span: dict[str, list[float]] = {}
         for path in self.entity_paths:
             rows = self._entities[path]
             digest.update(path.encode())
+            own = hashlib.sha256()
             timelines = {}
             for name, t in sorted(rows.times.items()):
                 on = t[np.isfinite(t)]
                 digest.update(name.encode())
                 digest.update(np.nan_to_num(t, nan=-1.0).tobytes())
+                own.update(name.encode())
+                own.update(np.nan_to_num(t, nan=-1.0).tobytes())
                 if on.size:
                     timelines[name] = [float(on.min()), float(on.max()), int(on.size)]
                     lo, hi, n = span.get(name, [math.inf, -math.inf, 0])
                     span[name] = [min(lo, float(on.min())), max(hi, float(on.max())),
                                   n + int(on.size)]
             for name, column in sorted(rows.columns.items()):
-                digest.update(name.encode())
-                _feed(digest, column)
+                part = hashlib.sha256()
+                part.update(name.encode())
+                _feed(part, column)
+                digest.update(part.digest())
+                own.update(part.digest())
             entities[path] = {
                 "rows": rows.n_rows,
                 "static_rows": int(rows.static.sum()),
                 "components": sorted(rows.columns),
                 "timelines": timelines,
+                "hash": own.hexdigest()[:16],
             }
         return {
             "entities": entities,

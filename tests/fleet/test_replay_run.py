@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from fleet.recording import Recording, mapgrid
+from fleet.recording import entities as ent
 from fleet.recording.replay import replay_tlog
 from fleet.run import LinkFaults, OutputConfig, RunConfig, run
 
@@ -53,6 +54,15 @@ def test_replay_of_the_tlog_rebuilds_the_live_map(fig7_run, tmp_path):
     assert mapgrid.iou(codes != mapgrid.UNKNOWN, ~live_map.unknown_mask) >= 0.99
     replayed = Recording(tmp_path / "replay" / "recording.rrd")
     assert replayed.vantage_steps() == live.vantage_steps()
+    # the same perception and mapping code on the same scans: identical rows
+    a, b = live.summary()["entities"], replayed.summary()["entities"]
+    for robot in range(2):
+        for path in (ent.perception_polygon(robot), ent.perception_horizons(robot),
+                     ent.perception_rho(robot, "raw"), ent.perception_rho(robot, "tv"),
+                     ent.perception_rho(robot, "eno"), ent.robot_lidar_raw(robot),
+                     ent.robot_lidar_denoised(robot)):
+            assert a["/" + path]["hash"] == b["/" + path]["hash"], path
+    assert a["/map/grid"]["hash"] == b["/map/grid"]["hash"]
     # the maps come at the same sim times and steps as live
     assert np.allclose([(t, s) for t, s, _ in replayed.maps()],
                        [(t, s) for t, s, _ in live.maps()], atol=1e-6)
