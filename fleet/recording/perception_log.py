@@ -65,10 +65,18 @@ def horizon_probes(vis: Any) -> np.ndarray:
 
 
 def explored_flags(vis: Any, explored_map: Any) -> np.ndarray:
-    """``(k,)`` bool: which horizons the map has seen behind (all False without a map)."""
+    """``(k,)`` bool: which horizons count as explored (all False without a map).
+
+    The planner's own test when the map has one (``horizon_seen``: what the horizon hides
+    has been seen from elsewhere); otherwise whether the map has seen the point just
+    behind the occluding point (:func:`horizon_probes`).
+    """
     n = len(vis.horizons)
     if explored_map is None or n == 0:
         return np.zeros(n, dtype=bool)
+    seen = getattr(explored_map, "horizon_seen", None)
+    if callable(seen):
+        return np.array([bool(seen(vis, h)) for h in vis.horizons], dtype=bool)
     return np.asarray(explored_map.is_seen(horizon_probes(vis)), dtype=bool).reshape(n)
 
 

@@ -296,3 +296,29 @@ def test_recorder_derives_path_length_open_horizons_and_explored_fraction(record
     open_h = recording.rows(ent.metric("open_horizons", 1)).first("Scalars:scalars")
     n_h = [len(h) for h in recording.rows(ent.perception_horizons(1)).values("Points3D:positions")]
     assert len(open_h) == 4 and all(0 <= o <= n for o, n in zip(open_h, n_h))
+
+
+def test_default_horizon_flags_are_the_planners_test(tmp_path):
+    from perception import visibility
+    from planning import ExploredMap
+    from tests.fleet.test_recording_support import FakeState, fake_scan
+
+    world = small_world()
+    explored = ExploredMap(world.domain, 0.05)
+    rng = np.random.default_rng(4)
+    scans = [fake_scan(np.array(p), 0.0, 1.0 + i, rng) for i, p in enumerate([(-1.0, -1.0), (-0.6, -0.9)])]
+    vis = [visibility(s) for s in scans]
+    path = tmp_path / "flags.rrd"
+    with Recorder(path, world=world) as rec:
+        for i, v in enumerate(vis):
+            explored.add(v)
+            rec.log_robot(0, 1.0 + i, FakeState(*scans[i].pose), 0.15)
+            rec.log_map(i + 1, 1.0 + i, explored)
+            rec.log_visibility(0, i + 1, 1.0 + i, v)
+    want = [explored.horizon_seen(vis[1], h) for h in vis[1].horizons]
+    assert 0 < sum(want) < len(want)  # the second view has an explored and an open horizon
+    got = Recording(path).rows(ent.perception_horizons(0)).values("Points3D:colors")[1]
+    explored_rgb = tuple(colors.EXPLORED)
+    assert [((c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255) == explored_rgb for c in got] == want
+    opened = Recording(path).rows(ent.metric("open_horizons", 0)).first("Scalars:scalars")
+    assert opened[1] == len(want) - sum(want)
