@@ -316,26 +316,30 @@ def eno_eval_kernel(theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg
 
 @numba.njit(cache=True)
 def node_derivatives_kernel(rho, state, node_angle, row_lo, row_hi, a0, z, c, deg):
-    """``(m,)`` first and second derivatives at each bin's node (NaN where no node)."""
+    """``(m,)`` first and second derivatives at each bin's node (NaN where no node).
+
+    A node is the left end of its own interval (``x = 0`` there) except at the last node
+    of a piece, which uses the interval before it.
+    """
     m = rho.shape[0]
     d1 = np.full(m, np.nan)
     d2 = np.full(m, np.nan)
-    n = 0
     for b in range(m):
-        if state[b] == DATA:
-            n += 1
-    bins = np.empty(n, np.int64)
-    theta = np.empty(n)
-    k = 0
-    for b in range(m):
-        if state[b] == DATA:
-            bins[k] = b
-            theta[k] = node_angle[b]
-            k += 1
-    _, e1, e2 = eval_bins_kernel(bins, theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg)
-    for k in range(n):
-        d1[bins[k]] = e1[k]
-        d2[bins[k]] = e2[k]
+        if state[b] != DATA:
+            continue
+        r = row_hi[b]
+        x = 0.0 if r == b else _wrap(node_angle[b] - a0[r])
+        dg = deg[r]
+        p = c[r, dg]
+        dp = 0.0
+        ddp = 0.0
+        for level in range(dg - 1, -1, -1):
+            u = x - z[r, level]
+            ddp = ddp * u + 2.0 * dp
+            dp = dp * u + p
+            p = p * u + c[r, level]
+        d1[b] = dp
+        d2[b] = ddp
     return d1, d2
 
 

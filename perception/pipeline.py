@@ -71,13 +71,12 @@ def pipeline_kernel(
     The TV weight is ``tv_fixed`` when it is ``>= 0``, otherwise the rule
     ``tv_per_sigma * (sigma0 + sigma_rel * mean range of the bins with a return)``.
 
-    Returns ``(floats, ints, state, edges, zc, originators, h_floats, h_ints, lam)``,
+    Returns ``(floats, ints, state, edges, zc, h_floats, h_ints, lam)``,
     packed so that few arrays cross back into Python (each costs a boxing):
 
     * ``floats (5, m)``: ``rho``, ``node_angle``, ``rho_tv``, ENO ``a0``, ``kappa``;
     * ``ints (4, m) int64``: ``piece``, ENO ``row_lo``, ``row_hi``, ``deg``;
     * ``state (m,) int8``, ``edges (m,) bool``, ``zc (2, m, 5)``: ENO ``z`` and ``c``;
-    * ``originators (m, 2)``;
     * ``h_floats (k, 10)``: horizon ``theta``, ``near`` (2), ``far`` (2), ``curvature``,
       ``near_range``, ``far_range``, ``boundary_theta``, and a spare column;
       ``h_ints (k, 3) int64``: ``index``, ``side``, ``opens_to_free``;
@@ -115,7 +114,6 @@ def pipeline_kernel(
     piece, row_lo, row_hi, a0, z, c, deg = eno_build_kernel(rho_tv, state, node_angle, edges, order, bias)
     d1, d2 = node_derivatives_kernel(rho_tv, state, node_angle, row_lo, row_hi, a0, z, c, deg)
     kappa = obstacle_curvature_array(rho_tv, d1, d2)
-    originators = np.full((m, 2), np.nan)
     # Pieces with fewer than three originators (or ENO order 1) carry no curvature.
     n_piece = 0
     for b in range(m):
@@ -125,8 +123,6 @@ def pipeline_kernel(
     for b in range(m):
         if state[b] == DATA:
             count[piece[b]] += 1
-            originators[b, 0] = ox + rho[b] * np.cos(node_angle[b])
-            originators[b, 1] = oy + rho[b] * np.sin(node_angle[b])
         else:
             kappa[b] = np.nan
     kappa_h = kappa.copy()
@@ -168,4 +164,4 @@ def pipeline_kernel(
         h_ints[i, 0] = h_index[i]
         h_ints[i, 1] = h_side[i]
         h_ints[i, 2] = 1 if h_free[i] else 0
-    return floats, ints, state, edges, zc, originators, h_floats, h_ints, lam
+    return floats, ints, state, edges, zc, h_floats, h_ints, lam

@@ -47,6 +47,8 @@ class Visibility:
     ``rho_tv``          (m,) float64    TV-denoised ``rho`` (equal to ``rho`` at weight 0)
     ``max_range_m``     float           ``M``: the range of no-return bins, metres
     ``horizons``        tuple           :class:`~perception.horizons.Horizon`, by bin
+                                        (``originators`` and ``horizons`` are built on
+                                        first access from arrays the pipeline computed)
     ``state``           (m,) int8       bin states (``perception.binning`` table)
     ``node_angle``      (m,) float64    world angle of each bin's originator, NaN if none
     ``edges``           (m,) bool       ``edges[i]``: an edge between bins ``i``, ``i+1``
@@ -63,7 +65,6 @@ class Visibility:
     theta: np.ndarray
     rho: np.ndarray
     has_data: np.ndarray
-    originators: np.ndarray
     rho_tv: np.ndarray
     max_range_m: float
     state: np.ndarray
@@ -83,13 +84,23 @@ class Visibility:
             if arr.shape != (m,):
                 raise ValueError(f"Visibility.{name} must have shape ({m},), got {arr.shape}")
             arr.setflags(write=False)
-        if self.originators.shape != (m, 2):
-            raise ValueError(f"Visibility.originators must have shape ({m}, 2), got {self.originators.shape}")
-        self.originators.setflags(write=False)
         self.origin.setflags(write=False)
         self.theta.setflags(write=False)
 
-    # ------------------------------------------------------------------ horizons
+    # ------------------------------------------------------------------ derived views
+    @cached_property
+    def originators(self) -> np.ndarray:
+        """``(m, 2)`` world points that gave each bin its minimum (``P~``), NaN rows where
+        none (built on first access from ``node_angle`` and ``rho``)."""
+        own = self.state == DATA
+        out = np.full((self.n_bins, 2), np.nan)
+        a = self.node_angle[own]
+        r = self.rho[own]
+        out[own, 0] = self.origin[0] + r * np.cos(a)
+        out[own, 1] = self.origin[1] + r * np.sin(a)
+        out.setflags(write=False)
+        return out
+
     @cached_property
     def horizons(self) -> tuple[Horizon, ...]:
         """The horizons, one per detected edge, ordered by bin."""
@@ -287,7 +298,7 @@ def _pipeline(
         cfg.edge_length_scale_m, cfg.eno_order, cfg.eno_bias,
         cfg.horizon_curvature_nodes, cfg.horizon_curvature_skip,
     )
-    floats, ints, state, edges, zc, originators, hf, hi, lam = out
+    floats, ints, state, edges, zc, hf, hi, lam = out
     rho, node_angle, rho_tv, a0, kappa = floats
     piece, row_lo, row_hi, deg = ints
     eno = (row_lo, row_hi, a0, zc[0], zc[1], deg)
@@ -298,7 +309,6 @@ def _pipeline(
         theta=bin_centres(m),
         rho=rho,
         has_data=(state == DATA) | (state == FILLED),
-        originators=originators,
         rho_tv=rho_tv,
         max_range_m=max_range,
         state=state,
