@@ -44,7 +44,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI, _mod_turn
+from perception.binning import DATA, FILLED, NO_RETURN, _mod_turn
 
 
 @numba.njit(cache=True)
