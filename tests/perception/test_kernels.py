@@ -82,3 +82,65 @@ def test_fused_pipeline_kernel_matches_python(noisy):
             cfg.resolved_max_beam_gap(scan.n_beams), 1, False, -1.0, 1.5, 0.01, 0.01,
             cfg.resolved_edge_threshold(), 1.0, 3, 2.0, 5, 3)
     assert_same(pipeline_kernel(*args), pipeline_kernel.py_func(*args))
+
+
+def test_helper_kernels_match_python():
+    from perception.binning import _fill_dropouts, _mod_turn, _wrap
+    from perception.curvature import obstacle_curvature
+    from perception.eno import _divided_differences, _eno_intervals, bins_of, eval_bins_kernel
+    from perception.tv import checked_tv_kernel
+
+    rng = np.random.default_rng(12)
+    for a in np.concatenate((rng.uniform(-20, 20, 200), [-np.pi, np.pi, 0.0, 2 * np.pi, -3 * np.pi])):
+        assert _wrap(a) == pytest.approx(_wrap.py_func(a), abs=1e-12)
+        assert -np.pi <= _wrap(a) < np.pi
+        assert 0.0 <= _mod_turn(a) < 2 * np.pi
+        assert _mod_turn(a) == pytest.approx(_mod_turn.py_func(a), abs=1e-12)
+    for r, r1, r2 in rng.normal(size=(50, 3)):
+        assert obstacle_curvature(r, r1, r2) == pytest.approx(obstacle_curvature.py_func(r, r1, r2), rel=1e-12)
+    # Dropout filling.
+    state = rng.choice(np.array([1, 2, 2, 2], np.int8), size=90)
+    rho = np.where(state == 2, rng.uniform(1, 2, 90), 5.0)
+    s1, r1 = state.copy(), rho.copy()
+    s2, r2 = state.copy(), rho.copy()
+    _fill_dropouts(r1, s1, 2)
+    _fill_dropouts.py_func(r2, s2, 2)
+    np.testing.assert_array_equal(s1, s2)
+    np.testing.assert_array_equal(r1, r2)
+    # Divided differences and ENO intervals on scattered nodes.
+    n, p = 40, 3
+    xs = np.sort(rng.uniform(0, 3, n))
+    ys = np.sin(3 * xs) + (xs > 1.5)
+    dd1 = np.zeros((p + 1, n))
+    dd2 = np.zeros((p + 1, n))
+    _divided_differences(xs, ys, n, p, dd1)
+    _divided_differences.py_func(xs, ys, n, p, dd2)
+    np.testing.assert_allclose(dd1, dd2, rtol=1e-12)
+    nbin = np.arange(n)
+    outs = []
+    for fn in (_eno_intervals, _eno_intervals.py_func):
+        a0, z, c, deg = np.zeros(n), np.zeros((n, 5)), np.zeros((n, 5)), np.zeros(n, np.int64)
+        fn(xs, dd1, 0, n - 1, 0, n - 1, p, 2.0, nbin, xs, a0, z, c, deg)
+        outs.append((a0, z, c, deg))
+    assert_same(tuple(outs[0]), tuple(outs[1]))
+    theta = rng.uniform(-7, 7, 64)
+    assert_same(bins_of(theta, 90), bins_of.py_func(theta, 90))
+    y = rng.normal(size=77)
+    for periodic in (False, True):
+        o1, o2 = np.empty(77), np.empty(77)
+        assert checked_tv_kernel(y, 0.3, o1, periodic) == checked_tv_kernel.py_func(y, 0.3, o2, periodic) == -1
+        np.testing.assert_allclose(o1, o2, atol=1e-12)
+    bad = y.copy()
+    bad[5] = np.inf
+    assert checked_tv_kernel(bad, 0.3, np.empty(77), False) == 5
+
+
+def test_eval_bins_kernel_matches_python(noisy):
+    scan, cfg = noisy
+    from perception.eno import eval_bins_kernel
+
+    vis = visibility(scan, cfg)
+    bins = np.arange(cfg.n_bins)
+    theta = vis.theta.copy()
+    args = (bins, theta, vis.rho_tv, vis.state, vis.node_angle, *vis._eno)
+    assert_same(eval_bins_kernel(*args), eval_bins_kernel.py_func(*args))
