@@ -142,6 +142,8 @@ class FleetLoop:
             if self.progress is not None:
                 self.progress.update(t, self.state.max_robot_steps, cfg.max_steps)
             if self.station.done:
+                if len(self.station.lost_robots()) >= n:
+                    raise RuntimeError("every robot was lost")
                 return "completed"
             phases = self._phases()
             settled = bool(phases) and all(p in ("ready", "lost") for p in phases)

@@ -220,6 +220,8 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
                 else:
                     rec.move_to(pose.x, pose.y, pose.yaw)
             if station.done:
+                if len(station.lost_robots()) >= n:
+                    raise RuntimeError("every robot was lost")
                 state.ended = "completed"
                 break
             if state.max_robot_steps >= config.max_steps:
