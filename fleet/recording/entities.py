@@ -37,10 +37,10 @@ entity path                            archetype                        timeline
                                        failsafes, lost robots)
 =====================================  ===============================  ======================
 
-Besides what the run logs under ``metrics/``, the recorder itself writes
-``metrics/path_length/<id>`` (metres driven, from the poses it is given, every
-``trail_period_s`` and on close), ``metrics/open_horizons/<id>`` (horizons of the latest
-vantage step not yet explored) and ``metrics/explored_fraction`` (of the map, each step).
+Besides what the run logs under ``metrics/`` (``steps/<id>``, ``explored_fraction``, the
+final figures), the recorder itself writes ``metrics/path_length/<id>`` (metres driven,
+from the poses it is given, every ``trail_period_s`` and on close) and
+``metrics/open_horizons/<id>`` (horizons of the latest vantage step not yet explored).
 
 The ``rho`` plots are 2-D: x is the bin angle ``theta`` (radians, world frame), y the range
 in metres (rerun's 2-D views draw y downwards). Everything else is 3-D in the ENU world

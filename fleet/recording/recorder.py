@@ -461,9 +461,6 @@ class Recorder:
             colormap=rr.components.Colormap.RvizMap, opacity=0.6,
         ))
         self._map = explored_map
-        fraction = getattr(explored_map, "explored_fraction", None)
-        if callable(fraction):
-            self._log(ent.metric("explored_fraction"), rr.Scalars(float(fraction())))
 
     # ------------------------------------------------------------------ metrics, events
 

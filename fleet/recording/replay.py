@@ -303,4 +303,6 @@ def _log_poses_and_vantages(recorder: Any, telemetry: Telemetry, explored: Any,
             recorder.log_scan(robot, t, payload, vis)
             recorder.log_visibility(robot, steps[robot], t, vis)
             recorder.log_map(sum(steps.values()), t, explored)
+            recorder.log_metrics(t, steps={robot: steps[robot]},
+                                 explored_fraction=float(explored.explored_fraction()))
 

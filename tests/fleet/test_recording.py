@@ -36,7 +36,7 @@ def test_documented_paths_exist_and_nothing_else(recorded):
     expected |= {f"/{ent.MAP_GRID}", f"/{ent.EVENTS}", f"/{ent.WORLD_TARGET}",
                  "/metrics/coverage", "/metrics/open_horizons", "/metrics/planned_length/0",
                  "/metrics/planned_length/1", "/metrics/path_length/0", "/metrics/path_length/1",
-                 "/metrics/open_horizons/0", "/metrics/explored_fraction",
+                 "/metrics/open_horizons/0",
                  "/link/0/loss", "/link/0/latency_ms",
                  "/perception/0/edge", "/robots/1/target", "/robots/1/path"}
     assert expected <= paths, sorted(expected - paths)
@@ -283,16 +283,12 @@ def test_wall_clock_timeline_only_when_asked(tmp_path):
         assert set(Recording(path).summary()["timelines"]) == want
 
 
-def test_recorder_derives_path_length_open_horizons_and_explored_fraction(recorded):
+def test_recorder_derives_path_length_and_open_horizons(recorded):
     _, info, recording = recorded
     # each robot is given 120 poses (0.01, 0.01) m apart: 119 legs from the first one
     length = recording.rows(ent.metric("path_length", 0)).first("Scalars:scalars")
     assert length[-1] == pytest.approx(119 * math.hypot(0.01, 0.01), rel=1e-9)
     assert all(b >= a for a, b in zip(length, length[1:]))
-    fractions = recording.rows(ent.metric("explored_fraction")).first("Scalars:scalars")
-    assert len(fractions) == 4
-    assert all(b >= a for a, b in zip(fractions, fractions[1:]))  # the map never shrinks
-    assert fractions[-1] == pytest.approx(info["map"].explored_fraction(), abs=1e-12)
     open_h = recording.rows(ent.metric("open_horizons", 1)).first("Scalars:scalars")
     n_h = [len(h) for h in recording.rows(ent.perception_horizons(1)).values("Points3D:positions")]
     assert len(open_h) == 4 and all(0 <= o <= n for o, n in zip(open_h, n_h))

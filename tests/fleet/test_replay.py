@@ -65,6 +65,11 @@ def test_replay_reproduces_the_map_of_the_observed_scans(scripted, tmp_path):
     assert np.array_equal(grid.codes, mapgrid.encode(result.explored_map))
     last = recording.last_poses()
     assert last[1][1:3] == pytest.approx((1.5, 1.5), abs=1e-5)
+    fractions = recording.rows("metrics/explored_fraction").first("Scalars:scalars")
+    assert len(fractions) == 5
+    assert all(b >= a for a, b in zip(fractions, fractions[1:]))  # the map never shrinks
+    assert fractions[-1] == pytest.approx(result.explored_map.explored_fraction(), abs=1e-12)
+    assert recording.rows("metrics/steps/0").first("Scalars:scalars") == [1.0, 2.0, 3.0]
 
 
 def test_bounds_from_the_data_cover_every_pose_and_hit(scripted, tmp_path):
