@@ -238,6 +238,21 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     return RunResult(run_id, run_dir, state.ended, summary, rec_file, emap)
 
 
+def vehicle_scan_rate_hz(config: RunConfig, lidars: list[Any]) -> float:
+    """Scans per second a vehicle sends (its ``LDR_RATE_HZ``).
+
+    Teleporting robots over an unlimited link send every scan their LIDAR takes, so that a
+    vantage step costs one LIDAR period of sim time instead of the 2 Hz default of a real
+    radio; physics runs and links with a bandwidth keep the vehicle's default.
+    """
+    from fleet.vehicle import VehicleConfig
+
+    default = VehicleConfig().scan_rate_hz
+    if config.motion.value != "teleport" or config.link.bandwidth_bps is not None:
+        return default
+    return max(default, min(float(lidar.config.rate_hz) for lidar in lidars))
+
+
 def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list[Any],
                  lidars: list[Any], planner: Any, state: RunState, recorder: Any,
                  rnd: RunRandom, progress: Any, tank_cfg: Any, tlog: Any) -> tuple[Any, Any, Any]:
@@ -253,7 +268,8 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
               for t, lidar in zip(tanks, lidars)]
     link = SimLink(link_config(config.link), rnd.link)
     arena = tuple(float(v) for v in world.domain)
-    vehicles = [Vehicle(i + 1, body, link.vehicle_end(i + 1), VehicleConfig(arena=arena))
+    vcfg = VehicleConfig(arena=arena, scan_rate_hz=vehicle_scan_rate_hz(config, lidars))
+    vehicles = [Vehicle(i + 1, body, link.vehicle_end(i + 1), vcfg)
                 for i, body in enumerate(bodies)]
     observed = ObservedPlanner(planner, state, recorder, config.max_steps)
     station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks)),
