@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
+from perception import VisibilityConfig
 from planning.config import _positive
 from planning.explored_map import Bounds, check_bounds
 from planning.types import Mode
@@ -48,10 +48,20 @@ class BaselineConfig:
     probe_m: float | None = None
     shadow_tol_m: float = 0.02
     merge_m: float | None = None
-    visibility: Any = None
+    visibility: VisibilityConfig | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "bounds", check_bounds(self.bounds, "BaselineConfig.bounds"))
+        if self.visibility is not None and not isinstance(self.visibility, VisibilityConfig):
+            raise ValueError(
+                "BaselineConfig.visibility must be a perception.VisibilityConfig or None, "
+                f"got {type(self.visibility).__name__}"
+            )
+        if self.visibility is not None and not isinstance(self.visibility, VisibilityConfig):
+            raise ValueError(
+                f"BaselineConfig.visibility must be a perception.VisibilityConfig or None, "
+                f"got {type(self.visibility).__name__}"
+            )
         _positive("BaselineConfig.resolution_m", self.resolution_m, allow_none=False)
         _positive("BaselineConfig.buffer_m", self.buffer_m, allow_none=False)
         _positive("BaselineConfig.frontier_reach_m", self.frontier_reach_m)

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
 
+from perception import VisibilityConfig
 from planning.explored_map import Bounds, check_bounds
 from planning.types import EdgePolicy, Mode
 
-if TYPE_CHECKING:
-    from perception import VisibilityConfig
 
 
 def _positive(name: str, value: float | None, *, allow_none: bool = True, allow_zero: bool = False) -> None:
@@ -120,10 +118,15 @@ class HorizonConfig:
     separation_m: float | None = None
     max_orthogonal_moves: int = 1
     orthogonal_step_m: float | None = None
-    visibility: Any = None
+    visibility: VisibilityConfig | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "bounds", check_bounds(self.bounds, "HorizonConfig.bounds"))
+        if self.visibility is not None and not isinstance(self.visibility, VisibilityConfig):
+            raise ValueError(
+                "HorizonConfig.visibility must be a perception.VisibilityConfig or None, "
+                f"got {type(self.visibility).__name__}"
+            )
         _positive("HorizonConfig.resolution_m", self.resolution_m, allow_none=False)
         _positive("HorizonConfig.footprint_radius_m", self.footprint_radius_m, allow_none=False, allow_zero=True)
         _positive("HorizonConfig.clearance_margin_m", self.clearance_margin_m, allow_none=False, allow_zero=True)
@@ -184,6 +187,3 @@ class HorizonConfig:
     @property
     def separation(self) -> float:
         return 2.0 * self.lam if self.separation_m is None else float(self.separation_m)
-
-    def visibility_config(self) -> VisibilityConfig | None:
-        return self.visibility

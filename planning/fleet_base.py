@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from perception import visibility
 from planning.explored_map import ExploredMap
 from planning.types import Decision, DecisionKind, Mode
 
@@ -88,8 +89,6 @@ class FleetPlanner:
         return [r for r, s in enumerate(self._robots) if s.alive]
 
     def observe(self, robot: int, scan: Scan) -> Visibility:
-        from perception import visibility
-
         self._check_robot(robot)
         vis = visibility(scan, self._vis_config) if self._vis_config is not None else visibility(scan)
         self.observe_visibility(robot, vis, heading=float(scan.pose[2]))
