@@ -76,6 +76,9 @@ class Visibility:
     config: VisibilityConfig
     _eno: tuple = field(repr=False)
     _horizon_arrays: tuple = field(repr=False)
+    #: ``(rho_tv, state, node_angle)`` as private writable views for the kernels (one
+    #: compiled signature; the public fields are read-only views of the same memory).
+    _kernel_bins: tuple = field(repr=False, default=())
 
     def __post_init__(self) -> None:
         m = self.theta.shape[0]
@@ -86,6 +89,8 @@ class Visibility:
             arr.setflags(write=False)
         self.origin.setflags(write=False)
         self.theta.setflags(write=False)
+        if not self._kernel_bins:
+            object.__setattr__(self, "_kernel_bins", (self.rho_tv, self.state, self.node_angle))
 
     # ------------------------------------------------------------------ derived views
     @cached_property
@@ -127,7 +132,7 @@ class Visibility:
     # ------------------------------------------------------------------ evaluation
     def _eval(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t = _check_angles(theta)
-        return eno_eval_kernel(t, self.rho_tv, self.state, self.node_angle, *self._eno)
+        return eno_eval_kernel(t, *self._kernel_bins, *self._eno)
 
     def rho_at(self, theta: np.ndarray) -> np.ndarray:
         """ENO interpolant of ``rho_tv`` at world angles ``theta (k,)`` rad -> ``(k,)`` m.
@@ -170,7 +175,7 @@ class Visibility:
         no-return range ``M`` where no return, the origin outside the field of view);
         consecutive duplicates removed.
         """
-        r = outline_kernel(self.rho_tv, self.state, self.node_angle, *self._eno)
+        r = outline_kernel(*self._kernel_bins, *self._eno)
         m = self.n_bins
         d = 2.0 * math.pi / m
         lo = -math.pi + np.arange(m) * d
@@ -232,9 +237,11 @@ def visibility(scan: Scan, config: VisibilityConfig | None = None) -> Visibility
     cfg = VisibilityConfig() if config is None else config
     m_range = _effective_max_range(scan.max_range_m, cfg)
     angles = scan.angles + scan.pose[2]
+    # A writable copy of the ranges: the kernel then has one compiled signature for scans
+    # and point clouds alike (a read-only array is a different type to the compiler).
     return _pipeline(
         np.ascontiguousarray(angles),
-        np.ascontiguousarray(scan.ranges),
+        np.array(scan.ranges, dtype=np.float64),
         scan.pose[:2].copy(),
         m_range,
         cfg,
@@ -320,4 +327,5 @@ def _pipeline(
         config=cfg,
         _eno=eno,
         _horizon_arrays=harr,
+        _kernel_bins=(floats[2], state.view(), floats[1]),
     )

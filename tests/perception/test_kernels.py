@@ -142,5 +142,5 @@ def test_eval_bins_kernel_matches_python(noisy):
     vis = visibility(scan, cfg)
     bins = np.arange(cfg.n_bins)
     theta = vis.theta.copy()
-    args = (bins, theta, vis.rho_tv, vis.state, vis.node_angle, *vis._eno)
+    args = (bins, theta, *vis._kernel_bins, *vis._eno)
     assert_same(eval_bins_kernel(*args), eval_bins_kernel.py_func(*args))
