@@ -172,6 +172,9 @@ class RunConfig:
         Cap on simulated time, seconds (> 0).
     gui : bool
         Open the pybullet GUI (results do not depend on it).
+    signing_key : str or None
+        Path of a 32-byte MAVLink 2 signing key shared by the station and the vehicles;
+        None for an unsigned link. The file must not be readable by group or others.
     """
 
     world: str = "fig7"
@@ -186,6 +189,7 @@ class RunConfig:
     max_steps: int = 100
     max_sim_time_s: float = 900.0
     gui: bool = False
+    signing_key: str | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.world, (str, os.PathLike)) or not str(self.world).strip():
@@ -208,6 +212,10 @@ class RunConfig:
         )
         if not isinstance(self.gui, bool):
             raise ValueError(f"gui must be true or false, got {self.gui!r}")
+        if self.signing_key is not None:
+            if not isinstance(self.signing_key, (str, os.PathLike)) or not str(self.signing_key):
+                raise ValueError(f"signing_key must be a file path, got {self.signing_key!r}")
+            object.__setattr__(self, "signing_key", str(self.signing_key))
 
     def replace(self, **changes: Any) -> RunConfig:
         return dataclasses.replace(self, **changes)
@@ -275,7 +283,7 @@ class OutputConfig:
 # ---------------------------------------------------------------------------- TOML
 
 _RUN_KEYS = ("world", "robots", "seed", "mode", "motion", "planner", "policy", "lidar",
-             "max_steps", "max_sim_time_s", "gui")
+             "max_steps", "max_sim_time_s", "gui", "signing_key")
 _LINK_KEYS = ("loss", "latency_s", "jitter_s", "corrupt", "bandwidth_bps")
 
 

@@ -54,6 +54,9 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
                    help="cap on any robot's vantage steps (default 100)")
     g.add_argument("--max-sim-time", type=float, default=None, metavar="S",
                    help="cap on simulated time, seconds (default 900)")
+    g.add_argument("--signing-key", default=None, metavar="FILE",
+                   help="sign the MAVLink link with this 32-byte key (mode 600); "
+                        "unsigned, forged and replayed packets are dropped")
     lk = p.add_argument_group("simulated link faults")
     lk.add_argument("--loss", type=float, default=None, metavar="P", help="packet loss in [0, 1)")
     lk.add_argument("--latency", type=float, default=None, metavar="S", help="one-way delay, s")
@@ -92,7 +95,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 _FLAG_FIELDS = {"world": "world", "robots": "robots", "seed": "seed", "mode": "mode",
                 "motion": "motion", "planner": "planner", "policy": "policy",
                 "lidar": "lidar", "max_steps": "max_steps", "max_sim_time": "max_sim_time_s",
-                "gui": "gui"}
+                "gui": "gui", "signing_key": "signing_key"}
 _LINK_FIELDS = {"loss": "loss", "latency": "latency_s", "jitter": "jitter_s",
                 "corrupt": "corrupt", "bandwidth": "bandwidth_bps"}
 

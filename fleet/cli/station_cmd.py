@@ -48,6 +48,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=Path("logs"), metavar="DIR")
     p.add_argument("--run-id", default=None)
     p.add_argument("--no-record", action="store_true", help="write no recording")
+    p.add_argument("--signing-key", default=None, metavar="FILE",
+                   help="MAVLink 2 signing key (32 bytes, mode 600), the same as the vehicles'")
     p.set_defaults(func=run)
 
 
@@ -63,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("give --world (bounds and ground truth) or --arena (bounds only)")
     config = RunConfig(world=args.world or "unknown", robots=args.robots, seed=args.seed,
                        mode=args.mode, planner=args.planner, policy=args.policy,
-                       max_steps=args.max_steps, max_sim_time_s=args.max_sim_time)
+                       max_steps=args.max_steps, max_sim_time_s=args.max_sim_time,
+                       signing_key=args.signing_key)
     output = OutputConfig(out_dir=args.out, run_id=args.run_id, no_record=args.no_record)
     result = run_station(config, args.connect, output, world=world, arena=arena,
                          speed=args.speed)

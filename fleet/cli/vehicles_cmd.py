@@ -32,6 +32,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--speed", type=float, default=1.0, metavar="X",
                    help="sim seconds per wall second (default 1; use the same on the station)")
     p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
+    p.add_argument("--signing-key", default=None, metavar="FILE",
+                   help="MAVLink 2 signing key (32 bytes, mode 600), the same as the station's")
     p.set_defaults(func=run)
 
 
@@ -47,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
     _check_positive("linger", args.linger)
     _check_positive("max-sim-time", args.max_sim_time)
     config = RunConfig(world=args.world, robots=args.robots, seed=args.seed, motion=args.motion,
-                       lidar=args.lidar, max_sim_time_s=args.max_sim_time, gui=args.gui)
+                       lidar=args.lidar, max_sim_time_s=args.max_sim_time, gui=args.gui,
+                       signing_key=args.signing_key)
     report = serve_vehicles(config, args.serve, speed=args.speed, linger_s=args.linger)
     poses = ", ".join(f"({x:.2f}, {y:.2f})" for x, y, _ in report.final_poses)
     print(f"vehicles: {report.ended} after {report.sim_time_s:.1f} s sim; final {poses}")

@@ -32,7 +32,8 @@ from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
 from fleet.run.planners import make_planner
 from fleet.run.recorder import open_recorder
-from fleet.run.runner import RunResult, _one_line, check_planner_fits, resolve_robots
+from fleet.run.runner import RunResult, _one_line, check_planner_fits, resolve_robots,
+                              signing_config
 from fleet.run.seeds import RunRandom
 from fleet.run.shared_link import Pacer, SharedLink
 from fleet.run.state import RobotRecord, RunState
@@ -79,6 +80,7 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
 
     world = resolve_world(config.world)
     n = resolve_robots(config, world)
+    signing = signing_config(config)
     link = _open(url, source_system=1)  # before pybullet loads: bad URLs fail quietly
     try:
         import sim
@@ -103,7 +105,7 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
         bodies = [SimBody(t, lidar, sim.WaypointController(t), motion=motion)
                   for t, lidar in zip(tanks, lidars)]
         arena = tuple(float(v) for v in world.domain)
-        vehicles = [Vehicle(i + 1, b, hub.end(), VehicleConfig(arena=arena))
+        vehicles = [Vehicle(i + 1, b, hub.end(), VehicleConfig(arena=arena, signing=signing))
                     for i, b in enumerate(bodies)]
         every = max(1, round(1.0 / (COMMS_RATE_HZ * scene.dt_s)))
         pacer = Pacer(speed)
@@ -163,6 +165,7 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
         "arena", tuple(float(v) for v in arena), (), ())  # type: ignore[arg-type]
     n = resolve_robots(config, bounds_world)
     check_planner_fits(config, bounds_world)
+    signing = signing_config(config)
     rnd = RunRandom.from_seed(config.seed)
     import sim
 
@@ -195,7 +198,7 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
                                rnd.planner)
         state.planner = planner
         observed = ObservedPlanner(planner, state, recorder, config.max_steps)
-        station = Station(observed, link, StationConfig(n_robots=n), tlog=tlog)
+        station = Station(observed, link, StationConfig(n_robots=n, signing=signing), tlog=tlog)
         pacer = Pacer(speed)
         period = 1.0 / COMMS_RATE_HZ
         k = 0

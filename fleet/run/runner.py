@@ -139,6 +139,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     world = resolve_world(config.world)
     n = resolve_robots(config, world)
     check_planner_fits(config, world)
+    signing = signing_config(config)
     rnd = RunRandom.from_seed(config.seed)
 
     import sim  # the scene is built only once the inputs are known to be good
@@ -188,7 +189,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         tlog = TlogWriter(run_dir / "telemetry.tlog")
         files["telemetry"] = "telemetry.tlog"
         driver, link, station = _build_fleet(config, world, scene, tanks, lidars, planner,
-                                             state, recorder, rnd, progress, tank_cfg, tlog)
+                                             state, recorder, rnd, progress, tank_cfg, tlog, signing)
         state.ended = driver.run()
     except KeyboardInterrupt:
         state.ended = "interrupted"
@@ -253,9 +254,26 @@ def vehicle_scan_rate_hz(config: RunConfig, lidars: list[Any]) -> float:
     return max(default, min(float(lidar.config.rate_hz) for lidar in lidars))
 
 
+def signing_config(config: RunConfig) -> Any:
+    """The run's MAVLink signing setup from ``config.signing_key``, or None (unsigned).
+
+    Loaded before anything is built, so that a missing, short or world-readable key file is
+    a one-line error and not a half-made run folder.
+    """
+    if config.signing_key is None:
+        return None
+    from fleet.signing import SigningConfig
+
+    try:
+        return SigningConfig.from_file(config.signing_key)
+    except OSError as exc:
+        raise ValueError(f"signing key {config.signing_key}: {exc.strerror or exc}") from None
+
+
 def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list[Any],
                  lidars: list[Any], planner: Any, state: RunState, recorder: Any,
-                 rnd: RunRandom, progress: Any, tank_cfg: Any, tlog: Any) -> tuple[Any, Any, Any]:
+                 rnd: RunRandom, progress: Any, tank_cfg: Any, tlog: Any,
+                 signing: Any = None) -> tuple[Any, Any, Any]:
     """Bodies, vehicles, the simulated link and the station around ``planner``."""
     import sim
     from fleet.link import SimLink
@@ -268,12 +286,12 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
               for t, lidar in zip(tanks, lidars)]
     link = SimLink(link_config(config.link), rnd.link)
     arena = tuple(float(v) for v in world.domain)
-    vcfg = VehicleConfig(arena=arena, scan_rate_hz=vehicle_scan_rate_hz(config, lidars))
+    vcfg = VehicleConfig(arena=arena, scan_rate_hz=vehicle_scan_rate_hz(config, lidars),
+                         signing=signing)
     vehicles = [Vehicle(i + 1, body, link.vehicle_end(i + 1), vcfg)
                 for i, body in enumerate(bodies)]
     observed = ObservedPlanner(planner, state, recorder, config.max_steps)
-    station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks)),
-                      tlog=tlog)
+    station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks), signing=signing), tlog=tlog)
     loop = FleetLoop(config, scene, tanks, lidars, bodies, vehicles, link, station, observed,
                      state, recorder, rnd.lidar, progress=progress, footprint=tank_cfg)
     return loop, link, station
