@@ -32,8 +32,8 @@ from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
 from fleet.run.planners import make_planner
 from fleet.run.recorder import open_recorder
-from fleet.run.runner import RunResult, _one_line, check_planner_fits, resolve_robots,
-                              signing_config
+from fleet.run.runner import (RunResult, _one_line, check_planner_fits, resolve_robots,
+                              signing_config)
 from fleet.run.seeds import RunRandom
 from fleet.run.shared_link import Pacer, SharedLink
 from fleet.run.state import RobotRecord, RunState
