@@ -258,10 +258,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         w = vis.tv_weight
         ours = tv_denoise_1d(y, weight=w)
         theirs = denoise_tv_chambolle(y, weight=w)
+        tv_repeats = max(args.repeats, 1000)
         t_ours, t_theirs = alternate(lambda: tv_denoise_1d(y, weight=w),
-                                     lambda: denoise_tv_chambolle(y, weight=w), args.repeats)
+                                     lambda: denoise_tv_chambolle(y, weight=w), tv_repeats)
         t_ours_min, t_theirs_min = alternate(lambda: tv_denoise_1d(y, weight=w),
-                                             lambda: denoise_tv_chambolle(y, weight=w), args.repeats,
+                                             lambda: denoise_tv_chambolle(y, weight=w), tv_repeats,
                                              stat=np.min)
         converged = denoise_tv_chambolle(y, weight=w, eps=1e-12, max_num_iter=100000)
         result = {

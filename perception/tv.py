@@ -244,13 +244,16 @@ def tv_denoise_1d(signal: np.ndarray, *, weight: float, periodic: bool = False) 
         If ``signal`` is not 1-D or holds a non-finite value (named by index), or the
         weight is negative or not finite.
     """
-    y = np.ascontiguousarray(signal, dtype=np.float64)
+    y = signal
+    if not (type(y) is np.ndarray and y.dtype == np.float64 and y.flags.c_contiguous):
+        y = np.ascontiguousarray(signal, dtype=np.float64)
     if y.ndim != 1:
         raise ValueError(f"signal must be 1-D, got shape {y.shape}")
-    if not (math.isfinite(weight) and weight >= 0):
+    lam = float(weight)
+    if not (lam >= 0.0 and lam != math.inf):  # also rejects NaN
         raise ValueError(f"weight must be finite and >= 0, got {weight!r}")
-    out = np.empty_like(y)
-    bad = checked_tv_kernel(y, float(weight), out, bool(periodic))
+    out = np.empty(y.shape[0])
+    bad = checked_tv_kernel(y, lam, out, bool(periodic))
     if bad >= 0:
         raise ValueError(f"signal[{bad}] is {y[bad]!r}: the signal must be finite")
     return out
