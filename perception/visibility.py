@@ -21,7 +21,7 @@ from functools import cached_property
 
 import numpy as np
 
-from perception.binning import DATA, FILLED, NO_RETURN, OUT, bin_centres
+from perception.binning import DATA, NO_RETURN, OUT, bin_centres
 from perception.config import TV_WEIGHT_PER_SIGMA, VisibilityConfig
 from perception.curvature import obstacle_curvature_array
 from perception.eno import eno_eval_kernel, outline_kernel
@@ -81,12 +81,14 @@ class Visibility:
     _kernel_bins: tuple = field(repr=False, default=())
 
     def __post_init__(self) -> None:
-        m = self.theta.shape[0]
-        for name in ("rho", "has_data", "rho_tv", "state", "node_angle", "edges", "curvature", "piece"):
-            arr = getattr(self, name)
-            if arr.shape != (m,):
-                raise ValueError(f"Visibility.{name} must have shape ({m},), got {arr.shape}")
-            arr.setflags(write=False)
+        shape = self.theta.shape
+        arrays = (self.rho, self.has_data, self.rho_tv, self.state, self.node_angle, self.edges,
+                  self.curvature, self.piece)
+        for k, arr in enumerate(arrays):
+            if arr.shape != shape:
+                name = ("rho", "has_data", "rho_tv", "state", "node_angle", "edges", "curvature", "piece")[k]
+                raise ValueError(f"Visibility.{name} must have shape {shape}, got {arr.shape}")
+            arr.flags.writeable = False
         self.origin.setflags(write=False)
         self.theta.setflags(write=False)
         if not self._kernel_bins:
@@ -109,7 +111,11 @@ class Visibility:
     @cached_property
     def horizons(self) -> tuple[Horizon, ...]:
         """The horizons, one per detected edge, ordered by bin."""
-        return horizons_from_arrays(self._horizon_arrays)
+        hf, hi = self._horizon_arrays
+        return horizons_from_arrays(
+            (hi[:, 0], hf[:, 0], hf[:, 1:3], hf[:, 3:5], hi[:, 1], hf[:, 5], hi[:, 2] != 0,
+             hf[:, 6], hf[:, 7], hf[:, 8])
+        )
 
     @property
     def n_bins(self) -> int:
@@ -309,13 +315,11 @@ def _pipeline(
     rho, node_angle, rho_tv, a0, kappa = floats
     piece, row_lo, row_hi, deg = ints
     eno = (row_lo, row_hi, a0, zc[0], zc[1], deg)
-    harr = (hi[:, 0], hf[:, 0], hf[:, 1:3], hf[:, 3:5], hi[:, 1], hf[:, 5], hi[:, 2] != 0,
-            hf[:, 6], hf[:, 7], hf[:, 8])
     return Visibility(
         origin=origin,
         theta=bin_centres(m),
         rho=rho,
-        has_data=(state == DATA) | (state == FILLED),
+        has_data=state >= DATA,  # DATA or FILLED (see perception.binning)
         rho_tv=rho_tv,
         max_range_m=max_range,
         state=state,
@@ -326,6 +330,6 @@ def _pipeline(
         tv_weight=lam,
         config=cfg,
         _eno=eno,
-        _horizon_arrays=harr,
+        _horizon_arrays=(hf, hi),
         _kernel_bins=(floats[2], state.view(), floats[1]),
     )
