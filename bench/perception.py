@@ -23,7 +23,8 @@ and the exact TV solver against scikit-image's Chambolle iteration.
     ROF energy of our output over that of scikit-image's (``<= 1``: ours is the exact
     minimiser).
 
-The two sides of each ratio alternate in one loop, so machine load hits both alike.
+The two sides of each ratio run in alternating blocks of ten calls in one loop, so
+machine load hits both alike.
 Run: ``python bench/perception.py [--repeats 200]``. The last line printed is one JSON
 object.
 """
@@ -197,18 +198,21 @@ def pipeline_with_objects(scan: Scan, config: VisibilityConfig) -> perception.Vi
     return vis
 
 
-def alternate(a, b, repeats: int, stat=np.median) -> tuple[float, float]:
-    """Wall times (s, ``stat`` of the runs: median by default) of ``a()`` and ``b()``
-    called alternately."""
+def alternate(a, b, repeats: int, stat=np.median, block: int = 10) -> tuple[float, float]:
+    """Per-call wall times (s; ``stat`` of the calls, median by default) of ``a()`` and
+    ``b()``, run in alternating blocks of ``block`` calls: machine load hits both alike,
+    and each side runs warm (single alternation would run every short call on caches
+    just flushed by the other side)."""
     ta, tb = [], []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        a()
-        t1 = time.perf_counter()
-        b()
-        t2 = time.perf_counter()
-        ta.append(t1 - t0)
-        tb.append(t2 - t1)
+    for _ in range(max(1, repeats // block)):
+        for _ in range(block):
+            t0 = time.perf_counter()
+            a()
+            ta.append(time.perf_counter() - t0)
+        for _ in range(block):
+            t0 = time.perf_counter()
+            b()
+            tb.append(time.perf_counter() - t0)
     return float(stat(ta)), float(stat(tb))
 
 
@@ -235,20 +239,20 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         per_scan = []
         for s, ray in zip(scans, ray_calls):
             ray()
-            t_pipe, t_ray = alternate(lambda: pipeline(s, config), ray, max(1, args.repeats // len(scans)))
+            t_pipe, t_ray = alternate(lambda: pipeline(s, config), ray, max(10, args.repeats // len(scans)))
             per_scan.append((t_pipe, t_ray))
         t_pipe = float(np.median([p for p, _ in per_scan]))
         t_ray = float(np.median([r for _, r in per_scan]))
         per_scan_min = []
         for s, ray in zip(scans, ray_calls):
             per_scan_min.append(alternate(lambda: pipeline(s, config), ray,
-                                          max(1, args.repeats // len(scans)), stat=np.min))
+                                          max(10, args.repeats // len(scans)), stat=np.min))
         t_pipe_min = float(np.median([p for p, _ in per_scan_min]))
         t_ray_min = float(np.median([r for _, r in per_scan_min]))
         with_objects = []
         for s in scans:
             t_obj, _ = alternate(lambda: pipeline_with_objects(s, config), lambda: None,
-                                 max(1, args.repeats // len(scans)))
+                                 max(10, args.repeats // len(scans)))
             with_objects.append(t_obj)
         t_obj = float(np.median(with_objects))
 
