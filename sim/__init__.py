@@ -24,6 +24,10 @@ Determinism: a fixed time step, a fixed solver iteration count and
 generator bit-identical, tick by tick.
 """
 
+from sim._quiet_import import import_pybullet
+
+import_pybullet()  # before any module below does `import pybullet`
+
 from sim.controller import ControllerConfig, ControllerStatus, WaypointController
 from sim.errors import TeleportError
 from sim.lidar import Lidar
