@@ -71,12 +71,14 @@ def pipeline_kernel(
     The TV weight is ``tv_fixed`` when it is ``>= 0``, otherwise the rule
     ``tv_per_sigma * (sigma0 + sigma_rel * mean range of the bins with a return)``.
 
-    Returns ``(floats, ints, state, edges, zc, h_floats, h_ints, lam)``,
+    Returns ``(floats, ints, flags, zc, h_floats, h_ints, lam)``,
     packed so that few arrays cross back into Python (each costs a boxing):
 
     * ``floats (5, m)``: ``rho``, ``node_angle``, ``rho_tv``, ENO ``a0``, ``kappa``;
     * ``ints (4, m) int64``: ``piece``, ENO ``row_lo``, ``row_hi``, ``deg``;
-    * ``state (m,) int8``, ``edges (m,) bool``, ``zc (2, m, 5)``: ENO ``z`` and ``c``;
+    * ``flags (3, m) int8``: ``state``, ``edges`` and ``has_data`` (DATA or FILLED) as
+      0/1 (a row viewed as bool is the boolean array);
+    * ``zc (2, m, 5)``: ENO ``z`` and ``c``;
     * ``h_floats (k, 10)``: horizon ``theta``, ``near`` (2), ``far`` (2), ``curvature``,
       ``near_range``, ``far_range``, ``boundary_theta``, and a spare column;
       ``h_ints (k, 3) int64``: ``index``, ``side``, ``opens_to_free``;
@@ -134,6 +136,7 @@ def pipeline_kernel(
     )
     floats = np.empty((5, m))
     ints = np.empty((4, m), np.int64)
+    flags = np.empty((3, m), np.int8)
     zc = np.empty((2, m, z.shape[1]))
     for b in range(m):
         floats[0, b] = rho[b]
@@ -145,6 +148,9 @@ def pipeline_kernel(
         ints[1, b] = row_lo[b]
         ints[2, b] = row_hi[b]
         ints[3, b] = deg[b]
+        flags[0, b] = state[b]
+        flags[1, b] = 1 if edges[b] else 0
+        flags[2, b] = 1 if state[b] == DATA or state[b] == FILLED else 0
         for q in range(z.shape[1]):
             zc[0, b, q] = z[b, q]
             zc[1, b, q] = c[b, q]
@@ -164,4 +170,4 @@ def pipeline_kernel(
         h_ints[i, 0] = h_index[i]
         h_ints[i, 1] = h_side[i]
         h_ints[i, 2] = 1 if h_free[i] else 0
-    return floats, ints, state, edges, zc, h_floats, h_ints, lam
+    return floats, ints, flags, zc, h_floats, h_ints, lam

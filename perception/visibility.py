@@ -242,16 +242,18 @@ def visibility(scan: Scan, config: VisibilityConfig | None = None) -> Visibility
         raise TypeError(f"visibility() needs a perception.Scan, got {type(scan).__name__}")
     cfg = VisibilityConfig() if config is None else config
     m_range = _effective_max_range(scan.max_range_m, cfg)
-    angles = scan.angles + scan.pose[2]
-    # A writable copy of the ranges: the kernel then has one compiled signature for scans
-    # and point clouds alike (a read-only array is a different type to the compiler).
+    pose = scan.pose
+    # A Scan holds validated 1-D float64 arrays: the world angles are a fresh contiguous
+    # array, and the ranges get a writable copy, so that the kernel has one compiled
+    # signature for scans and point clouds alike (a read-only array is a different type
+    # to the compiler).
     return _pipeline(
-        np.ascontiguousarray(angles),
-        np.array(scan.ranges, dtype=np.float64),
-        scan.pose[:2].copy(),
+        scan.angles + pose[2],
+        scan.ranges.copy(),
+        pose[:2].copy(),
         m_range,
         cfg,
-        cfg.resolved_max_beam_gap(scan.n_beams),
+        cfg.resolved_max_beam_gap(scan.angles.shape[0]),
         fill_empty_as_free=False,
     )
 
@@ -303,33 +305,41 @@ def _pipeline(
     fill_empty_as_free: bool,
 ) -> Visibility:
     m = cfg.n_bins
-    out = pipeline_kernel(
-        angles, ranges, float(origin[0]), float(origin[1]), max_range, m, max_gap,
-        0 if fill_empty_as_free else cfg.dropout_fill_bins, fill_empty_as_free,
-        -1.0 if cfg.tv_weight is None else float(cfg.tv_weight), TV_WEIGHT_PER_SIGMA,
-        cfg.noise_sigma_m, cfg.noise_sigma_rel, cfg.resolved_edge_threshold(),
-        cfg.edge_length_scale_m, cfg.eno_order, cfg.eno_bias,
-        cfg.horizon_curvature_nodes, cfg.horizon_curvature_skip,
+    params = cfg.kernel_params
+    if fill_empty_as_free:
+        params = (0,) + params[1:]  # a point cloud has no dropouts to fill
+    floats, ints, flags, zc, hf, hi, lam = pipeline_kernel(
+        angles, ranges, origin[0], origin[1], max_range, m, max_gap, params[0], fill_empty_as_free,
+        *params[1:],
     )
-    floats, ints, state, edges, zc, hf, hi, lam = out
-    rho, node_angle, rho_tv, a0, kappa = floats
-    piece, row_lo, row_hi, deg = ints
-    eno = (row_lo, row_hi, a0, zc[0], zc[1], deg)
-    return Visibility(
+    # Writable views for the kernels first, then the arrays go read-only; views taken
+    # after that (the public fields) are read-only too.
+    kernel_bins = (floats[2], flags[0], floats[1])
+    floats.setflags(write=False)
+    ints.setflags(write=False)
+    flags.setflags(write=False)
+    zc.setflags(write=False)
+    origin.setflags(write=False)
+    # Every array comes from the kernel with shape (m,): the checks of __post_init__
+    # cannot fail here, so the fields are set directly (the frozen dataclass's own
+    # __init__ costs a round trip per field).
+    vis = object.__new__(Visibility)
+    vis.__dict__.update(
         origin=origin,
         theta=bin_centres(m),
-        rho=rho,
-        has_data=state >= DATA,  # DATA or FILLED (see perception.binning)
-        rho_tv=rho_tv,
+        rho=floats[0],
+        has_data=flags[2].view(np.bool_),
+        rho_tv=floats[2],
         max_range_m=max_range,
-        state=state,
-        node_angle=node_angle,
-        edges=edges,
-        curvature=kappa,
-        piece=piece,
+        state=flags[0],
+        node_angle=floats[1],
+        edges=flags[1].view(np.bool_),
+        curvature=floats[4],
+        piece=ints[0],
         tv_weight=lam,
         config=cfg,
-        _eno=eno,
+        _eno=(ints[1], ints[2], floats[3], zc[0], zc[1], ints[3]),
         _horizon_arrays=(hf, hi),
-        _kernel_bins=(floats[2], state.view(), floats[1]),
+        _kernel_bins=kernel_bins,
     )
+    return vis
