@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planning.explored_map import ExploredMap
+from planning.explored_map import ExploredMap, within_discs
 
 if TYPE_CHECKING:
     from perception import Horizon, Visibility
@@ -60,6 +60,10 @@ class OpenEdge:
     near_seen, far_seen : bool
         Whether the hidden surface behind the occluding point, and the cast shadow next to
         the far point, have been seen (the horizon is explored when both have).
+    by_teammate : bool
+        The occluding point lay on a teammate's body when it was last detected: a horizon
+        that will likely open by itself once the teammate moves on, so it is chosen only
+        when nothing else is left.
     """
 
     id: int
@@ -70,6 +74,7 @@ class OpenEdge:
     claimed_by: int | None = None
     near_seen: bool = False
     far_seen: bool = False
+    by_teammate: bool = False
 
     @property
     def vantage(self) -> np.ndarray:
@@ -274,10 +279,13 @@ class EdgeBook:
                 best, best_d = e, d
         return best
 
-    def ingest(self, robot: int, vis: Visibility) -> list[OpenEdge]:
+    def ingest(self, robot: int, vis: Visibility, *,
+               teammates: tuple[np.ndarray, float] | None = None) -> list[OpenEdge]:
         """List the horizons of ``vis`` not yet seen; returns the open edges ``vis`` shows.
 
-        ``vis`` must already be in the explored map.
+        ``vis`` must already be in the explored map. Horizons whose occluding point lies in
+        a ``teammates = (centres, radius)`` disc (a teammate's body) are listed with
+        ``by_teammate`` set.
         """
         shown: list[OpenEdge] = []
         horizons = list(vis.horizons)
@@ -295,14 +303,17 @@ class EdgeBook:
             n_ok, f_ok = self._sides_seen(vis, h, around_near, around_far)
             if n_ok and f_ok:
                 continue
+            by_teammate = teammates is not None and bool(within_discs(near[None, :], *teammates)[0])
             match = self._match_open(near, side)
             if match is not None:
                 match.horizon, match.vis, match.probe, match.robot = h, vis, near.copy(), robot
                 match.near_seen, match.far_seen = n_ok, f_ok
+                match.by_teammate = by_teammate
                 if match not in shown:
                     shown.append(match)
                 continue
-            edge = OpenEdge(self._next_id, h, vis, robot, near.copy(), near_seen=n_ok, far_seen=f_ok)
+            edge = OpenEdge(self._next_id, h, vis, robot, near.copy(), near_seen=n_ok, far_seen=f_ok,
+                            by_teammate=by_teammate)
             self._next_id += 1
             self.open[edge.id] = edge
             shown.append(edge)

@@ -57,6 +57,7 @@ class FleetPlanner:
         order: tuple[int, ...] | None,
         step_cap: int,
         visibility_config: object | None,
+        teammate_radius_m: float | None = None,
     ) -> None:
         if n_robots < 1:
             raise ValueError(f"n_robots must be >= 1, got {n_robots}")
@@ -72,6 +73,9 @@ class FleetPlanner:
         self._turn = 0
         self._step_cap = int(step_cap)
         self._vis_config = visibility_config
+        if teammate_radius_m is not None and not (teammate_radius_m > 0):
+            raise ValueError(f"teammate_radius_m must be > 0 or None, got {teammate_radius_m!r}")
+        self._teammate_radius = teammate_radius_m
         self._observations = 0
         self.decisions: list[Decision] = []
 
@@ -110,6 +114,29 @@ class FleetPlanner:
         self._map.add(vis)
         self._observations += 1
         self._after_observe(robot, vis)
+
+    def teammate_discs(self, robot: int) -> tuple[np.ndarray, float] | None:
+        """Where ``robot``'s teammates may stand: ``(centres (k, 2) m, radius m)``, or None.
+
+        A teammate's body blocks beams like an obstacle does, but it will move: the
+        silhouette it casts is a horizon to chase last (the map keeps its returns as it
+        keeps every return, so a replay of the telemetry rebuilds the same map). The centres are each other live
+        robot's last vantage point and, while it is on its way, its committed target (a
+        robot between the two is not masked). None when masking is off
+        (``teammate_radius_m=None``) or there is no teammate.
+        """
+        if self._teammate_radius is None:
+            return None
+        centres = []
+        for j, other in enumerate(self._robots):
+            if j == robot or not other.alive or other.vis is None:
+                continue
+            centres.append(other.position)
+            if other.awaiting and other.target is not None:
+                centres.append(np.asarray(other.target, dtype=float))
+        if not centres:
+            return None
+        return np.array(centres, dtype=float), float(self._teammate_radius)
 
     def remove_robot(self, robot: int) -> None:
         self._check_robot(robot)

@@ -83,6 +83,7 @@ class HorizonPlanner(FleetPlanner):
             order=config.order,
             step_cap=config.step_cap,
             visibility_config=config.visibility,
+            teammate_radius_m=config.lam if n_robots > 1 else None,
         )
         self.config = config
         self.rng = rng
@@ -96,7 +97,8 @@ class HorizonPlanner(FleetPlanner):
     # ---------------------------------------------------------------- state updates
     def _after_observe(self, robot: int, vis: Visibility) -> None:
         self.book.prune(vis)
-        self._work[robot].shown = tuple(self.book.ingest(robot, vis))
+        self._work[robot].shown = tuple(self.book.ingest(robot, vis,
+                                                         teammates=self.teammate_discs(robot)))
 
     def _on_removed(self, robot: int) -> None:
         self.book.release(robot)
@@ -148,6 +150,9 @@ class HorizonPlanner(FleetPlanner):
 
     # edge choice (step 9) ------------------------------------------------------
     def _choose(self, r: int, candidates: list[OpenEdge]) -> OpenEdge:
+        # a horizon cast by a teammate's body only when no other is left (it will likely
+        # open by itself once that teammate moves on)
+        candidates = [e for e in candidates if not e.by_teammate] or candidates
         pos = self._robots[r].position
         policy = self.config.policy
         dist = [float(np.hypot(*(e.near - pos))) for e in candidates]

@@ -33,7 +33,8 @@ class RandomWalkPlanner(FleetPlanner):
             raise ValueError(f"config must be a BaselineConfig, got {type(config).__name__}")
         super().__init__(n_robots, bounds=config.bounds, resolution_m=config.resolution_m,
                          mode=config.mode, order=None, step_cap=config.step_cap,
-                         visibility_config=config.visibility)
+                         visibility_config=config.visibility,
+                         teammate_radius_m=config.buffer_m if n_robots > 1 else None)
         self.config = config
         self.rng = rng
         self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m)

@@ -19,7 +19,7 @@ def _load_world(ref: str):
 
 
 def run(args: argparse.Namespace) -> int:
-    from fleet.recording.replay import ReplayConfig, replay_tlog
+    from fleet.recording.replay import ReplayConfig, perception_settings_of_run, replay_tlog
 
     tlog = Path(args.tlog)
     if tlog.is_dir():
@@ -32,7 +32,8 @@ def run(args: argparse.Namespace) -> int:
     world = _load_world(args.world) if args.world is not None else None
     live = tlog.parent / "recording.rrd"
     result = replay_tlog(tlog, out_dir=out, world=world, record=not args.no_record,
-                         config=ReplayConfig(resolution_m=args.resolution),
+                         config=ReplayConfig(resolution_m=args.resolution,
+                                             visibility=perception_settings_of_run(tlog.parent)),
                          compare_with=live if live.is_file() else None)
     s = result.summary
     steps = ", ".join(f"robot {r}: {n}" for r, n in s["steps"].items()) or "none"

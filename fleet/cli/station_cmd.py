@@ -8,7 +8,7 @@ from pathlib import Path
 
 from fleet.cli.errors import UsageError
 from fleet.cli.run_cmd import format_summary
-from fleet.config import Mode, OutputConfig, PlannerKind, Policy, RunConfig
+from fleet.config import LidarPreset, Mode, OutputConfig, PlannerKind, Policy, RunConfig
 
 
 def _arena(text: str) -> tuple[float, float, float, float]:
@@ -41,6 +41,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mode", choices=[m.value for m in Mode], default="concurrent")
     p.add_argument("--planner", choices=[m.value for m in PlannerKind], default="horizon")
     p.add_argument("--policy", choices=[m.value for m in Policy], default="nearest")
+    p.add_argument("--lidar", choices=[m.value for m in LidarPreset], default="ideal",
+                   help="the vehicles' sensor model, for the perception settings (default ideal)")
     p.add_argument("--max-steps", type=int, default=100, metavar="N")
     p.add_argument("--max-sim-time", type=float, default=900.0, metavar="S")
     p.add_argument("--speed", type=float, default=1.0, metavar="X",
@@ -65,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("give --world (bounds and ground truth) or --arena (bounds only)")
     config = RunConfig(world=args.world or "unknown", robots=args.robots, seed=args.seed,
                        mode=args.mode, planner=args.planner, policy=args.policy,
+                       lidar=args.lidar,
                        max_steps=args.max_steps, max_sim_time_s=args.max_sim_time,
                        signing_key=args.signing_key)
     output = OutputConfig(out_dir=args.out, run_id=args.run_id, no_record=args.no_record)

@@ -74,6 +74,27 @@ class ReplayConfig:
             raise ValueError(f"ReplayConfig.margin_m must be finite and >= 0, got {self.margin_m!r}")
 
 
+def perception_settings_of_run(run_dir: str | os.PathLike[str]) -> Any:
+    """The ``perception.VisibilityConfig`` a live run's station used, or None.
+
+    A run folder's ``config.toml`` names the world and the sensor preset; the station's
+    perception settings follow from them (:func:`fleet.run.planners.visibility_config`),
+    so a replay of that run's telemetry perceives every scan exactly as the run did. None
+    when the folder has no ``config.toml`` (a tlog from elsewhere: perception's defaults).
+    """
+    toml = Path(run_dir) / "config.toml"
+    if not toml.is_file():
+        return None
+    import sim
+    from fleet.config import load_config
+    from fleet.run.planners import visibility_config
+    from fleet.run.runner import resolve_world
+
+    config = load_config(toml)
+    return visibility_config(config, resolve_world(config.world),
+                             sim.LidarConfig.preset(config.lidar.value))
+
+
 @dataclass
 class Telemetry:
     """What a tlog holds, decoded, in file order.

@@ -21,8 +21,29 @@ def planner_step_cap(config: RunConfig) -> int:
     return config.max_steps + 1
 
 
+def visibility_config(config: RunConfig, world: worlds.World, lidar: Any) -> Any:
+    """The perception settings a station would be configured with for this fleet.
+
+    They come from the sensor's data sheet and the arena's length unit, never from the
+    obstacles: one polar bin per beam (so a sparse sensor is not read as gaps between
+    beams), the sensor's noise figures for the TV weight rule, and eq. 4's length unit set
+    to the world's metres per paper unit (``scale``), so that a wall seen at a grazing
+    angle is the continuous piece the paper's eq. 4 makes of it and not a run of spurious
+    edges.
+    """
+    import perception
+
+    return perception.VisibilityConfig(
+        n_bins=int(lidar.n_beams),
+        noise_sigma_m=float(lidar.sigma_m),
+        noise_sigma_rel=float(lidar.sigma_rel),
+        edge_length_scale_m=float(world.scale),
+    )
+
+
 def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
-                 footprint_radius_m: float, rng: np.random.Generator) -> Any:
+                 footprint_radius_m: float, rng: np.random.Generator,
+                 visibility: Any = None) -> Any:
     """The planner of ``config.planner`` for ``n_robots`` robots.
 
     The planner is told the arena bounds and the robot's footprint (what a real fleet would
@@ -41,7 +62,8 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     cap = planner_step_cap(config)
     if config.planner in (PlannerKind.HORIZON, PlannerKind.TARGET):
         cfg = planning.HorizonConfig(bounds=bounds, mode=mode, policy=policy, step_cap=cap,
-                                     footprint_radius_m=footprint_radius_m)
+                                     footprint_radius_m=footprint_radius_m,
+                                     visibility=visibility)
         if config.planner is PlannerKind.HORIZON:
             return planning.HorizonPlanner(n_robots, cfg, rng)
         if world.target is None:
@@ -53,5 +75,5 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     if cls is None or base_cfg is None:
         raise ValueError(f"planner {config.planner.value!r} is not available in this version")
     cfg = base_cfg(bounds=bounds, mode=mode, step_cap=cap,
-                   buffer_m=footprint_radius_m + BUFFER_MARGIN_M)
+                   buffer_m=footprint_radius_m + BUFFER_MARGIN_M, visibility=visibility)
     return cls(n_robots, cfg, rng)

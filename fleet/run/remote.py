@@ -30,7 +30,7 @@ from fleet.run.ids import create_run_dir
 from fleet.run.observed import ObservedPlanner
 from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
-from fleet.run.planners import make_planner
+from fleet.run.planners import make_planner, visibility_config
 from fleet.run.recorder import open_recorder
 from fleet.run.runner import (RunResult, _one_line, check_planner_fits, resolve_robots,
                               signing_config)
@@ -195,7 +195,8 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
     interrupted = False
     try:
         planner = make_planner(config, bounds_world, n, tank_cfg.footprint_radius_m,
-                               rnd.planner)
+                               rnd.planner, visibility_config(
+                                   config, bounds_world, sim.LidarConfig.preset(config.lidar.value)))
         state.planner = planner
         observed = ObservedPlanner(planner, state, recorder, config.max_steps)
         station = Station(observed, link, StationConfig(n_robots=n, signing=signing), tlog=tlog)

@@ -30,7 +30,7 @@ from fleet.run.fleet_loop import FleetLoop, link_config, link_statistics
 from fleet.run.observed import ObservedPlanner
 from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
-from fleet.run.planners import make_planner
+from fleet.run.planners import make_planner, visibility_config
 from fleet.run.recorder import open_recorder
 from fleet.run.seeds import RunRandom
 from fleet.run.state import RobotRecord, RunState
@@ -183,7 +183,8 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         scene = sim.Scene(world, gui=config.gui)
         tanks = [scene.add_tank(p, tank_cfg) for p in poses]
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
-        planner = make_planner(config, world, n, tank_cfg.footprint_radius_m, rnd.planner)
+        planner = make_planner(config, world, n, tank_cfg.footprint_radius_m, rnd.planner,
+                               visibility_config(config, world, lidar_cfg))
         state.planner = planner
         state.event(f"start: {n} robot(s) in {world.name}", recorder=recorder)
         tlog = TlogWriter(run_dir / "telemetry.tlog")

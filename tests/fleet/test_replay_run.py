@@ -11,7 +11,7 @@ import pytest
 
 from fleet.recording import Recording, mapgrid
 from fleet.recording import entities as ent
-from fleet.recording.replay import replay_tlog
+from fleet.recording.replay import ReplayConfig, perception_settings_of_run, replay_tlog
 from fleet.run import LinkFaults, OutputConfig, RunConfig, run
 
 
@@ -46,7 +46,10 @@ def test_replay_of_the_tlog_rebuilds_the_live_map(fig7_run, tmp_path):
     live = Recording(fig7_run.recording)
     _, _, live_map = live.maps()[-1]
     tlog = fig7_run.run_dir / "telemetry.tlog"
-    result = replay_tlog(tlog, out_dir=tmp_path / "replay", world=worlds.load_world("fig7"))
+    config = ReplayConfig(visibility=perception_settings_of_run(fig7_run.run_dir))
+    assert config.visibility is not None
+    result = replay_tlog(tlog, out_dir=tmp_path / "replay", world=worlds.load_world("fig7"),
+                         config=config)
     assert result.summary["steps"] == live.vantage_steps()
     codes = mapgrid.encode(result.explored_map)
     assert codes.shape == live_map.codes.shape
