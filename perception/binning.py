@@ -39,7 +39,11 @@ TWO_PI = 2.0 * math.pi
 
 @numba.njit(cache=True)
 def _wrap(a: float) -> float:
-    """Wrap to ``[-pi, pi)`` (floor form: cheaper than the float ``%`` in compiled code)."""
+    """Wrap to ``[-pi, pi)`` (floor form: cheaper than the float ``%`` in compiled code;
+    angles already in range are returned as they are, which the floor form would give
+    too up to round-off)."""
+    if -math.pi <= a < math.pi:
+        return a
     w = a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
     if w >= math.pi:
         w -= TWO_PI
@@ -69,14 +73,28 @@ def bin_kernel(world_angles, ranges, max_range, n_bins, max_gap, dropout_bins):
     runs of at most ``dropout_bins`` no-return bins between surfaces are dropped returns
     and are filled the same way.
     """
+    rho = np.empty(n_bins)
+    node_angle = np.empty(n_bins)
+    state = np.empty(n_bins, np.int8)
+    bin_into(world_angles, ranges, max_range, n_bins, max_gap, dropout_bins, rho, node_angle, state)
+    return rho, node_angle, state
+
+
+@numba.njit(cache=True)
+def bin_into(world_angles, ranges, max_range, n_bins, max_gap, dropout_bins, rho, node_angle, state):
+    """:func:`bin_kernel` writing into ``rho``, ``node_angle``, ``state`` (each ``(m,)``,
+    any prior content), so that a caller can bin straight into rows of packed outputs."""
     m = n_bins
     d = TWO_PI / m
-    rho = np.full(m, np.inf)
-    node_angle = np.full(m, np.nan)
     count = np.zeros(m, np.int64)
-    a_lo = np.full(m, np.inf)
-    a_hi = np.full(m, -np.inf)
-    state = np.zeros(m, np.int8)
+    a_lo = np.empty(m)
+    a_hi = np.empty(m)
+    for b in range(m):
+        rho[b] = np.inf
+        node_angle[b] = np.nan
+        state[b] = 0
+        a_lo[b] = np.inf
+        a_hi[b] = -np.inf
     n = world_angles.shape[0]
     for k in range(n):
         a = _wrap(world_angles[k])
@@ -102,23 +120,27 @@ def bin_kernel(world_angles, ranges, max_range, n_bins, max_gap, dropout_bins):
     if n_nonempty == 0:
         for b in range(m):
             rho[b] = 0.0
-        return rho, node_angle, state
+        return
     # Fill the runs of empty bins that lie inside a small gap between beams.
     start = 0
     while count[start] == 0:
         start += 1
-    # Walk once around the circle starting at a non-empty bin.
+    # Walk once around the circle starting at a non-empty bin (indices wrapped by one
+    # conditional subtraction: an integer ``%`` per bin costs a division).
     i = 0
     while i < m:
-        b = (start + i) % m
+        b = start + i
+        if b >= m:
+            b -= m
         if count[b] > 0:
             i += 1
             continue
-        p = (b - 1) % m
+        p = b - 1 if b > 0 else m - 1
         j = i
-        while count[(start + j) % m] == 0:
+        q = b
+        while count[q] == 0:
             j += 1
-        q = (start + j) % m
+            q = q + 1 if q + 1 < m else 0
         gap = _mod_turn(a_lo[q] - a_hi[p])
         if gap == 0.0:
             gap = TWO_PI
@@ -128,13 +150,14 @@ def bin_kernel(world_angles, ranges, max_range, n_bins, max_gap, dropout_bins):
                 best = rho[p]
             if state[q] == DATA and rho[q] < best:
                 best = rho[q]
+            bb = b
             for k in range(i, j):
-                bb = (start + k) % m
                 if np.isfinite(best):
                     state[bb] = FILLED
                     rho[bb] = best
                 else:
                     state[bb] = NO_RETURN
+                bb = bb + 1 if bb + 1 < m else 0
         i = j
     if dropout_bins > 0:
         _fill_dropouts(rho, state, dropout_bins)
@@ -143,7 +166,6 @@ def bin_kernel(world_angles, ranges, max_range, n_bins, max_gap, dropout_bins):
             rho[b] = max_range
         elif state[b] == OUT:
             rho[b] = 0.0
-    return rho, node_angle, state
 
 
 @numba.njit(cache=True)

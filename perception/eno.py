@@ -110,13 +110,32 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
     nodes relative to ``a0``), ``c (m, 5)`` (Newton coefficients), ``deg (m,) int64``.
     """
     m = rho.shape[0]
-    piece = np.full(m, -1, np.int64)
-    row_lo = np.full(m, -1, np.int64)
-    row_hi = np.full(m, -1, np.int64)
-    a0 = np.zeros(m)
-    z = np.zeros((m, MAX_ORDER + 1))
-    c = np.zeros((m, MAX_ORDER + 1))
-    deg = np.zeros(m, np.int64)
+    piece = np.empty(m, np.int64)
+    row_lo = np.empty(m, np.int64)
+    row_hi = np.empty(m, np.int64)
+    a0 = np.empty(m)
+    z = np.empty((m, MAX_ORDER + 1))
+    c = np.empty((m, MAX_ORDER + 1))
+    deg = np.empty(m, np.int64)
+    eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row_hi, a0, z, c, deg)
+    return piece, row_lo, row_hi, a0, z, c, deg
+
+
+@numba.njit(cache=True)
+def eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row_hi, a0, z, c, deg):
+    """:func:`eno_build_kernel` writing into its outputs (``piece, row_lo, row_hi, a0, z,
+    c, deg``, any prior content), so that a caller can build straight into rows of packed
+    outputs."""
+    m = rho.shape[0]
+    for b in range(m):
+        piece[b] = -1
+        row_lo[b] = -1
+        row_hi[b] = -1
+        a0[b] = 0.0
+        deg[b] = 0
+        for q in range(z.shape[1]):
+            z[b, q] = 0.0
+            c[b, q] = 0.0
     has = np.zeros(m, np.bool_)
     for b in range(m):
         has[b] = state[b] == DATA or state[b] == FILLED
@@ -131,7 +150,7 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
         if has[b]:
             n_has += 1
     if n_has == 0:
-        return piece, row_lo, row_hi, a0, z, c, deg
+        return
     periodic = n_link == m
     p = order
     # Scratch arrays for the nodes of one piece (with periodic ghosts).
@@ -218,7 +237,7 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
                 bb = bins[q]
                 if state[bb] == DATA:
                     last += 1
-                    row_lo[bb] = nbin[p + (last - 1 + k) % k]
+                    row_lo[bb] = nbin[p + (last - 1 if last > 0 else k - 1)]
                     row_hi[bb] = nbin[p + last]
                 else:
                     rr = nbin[p + last] if last >= 0 else nbin[p + k - 1]
@@ -242,7 +261,6 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
                     row_lo[bb] = rr
                     row_hi[bb] = rr
         pid += 1
-    return piece, row_lo, row_hi, a0, z, c, deg
 
 
 @numba.njit(cache=True)

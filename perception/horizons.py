@@ -128,7 +128,11 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
                     n_found += 1
                 if n_found >= n_buf:
                     break
-            b = (b + step) % m
+            b += step
+            if b >= m:
+                b = 0
+            elif b < 0:
+                b = m - 1
         if first >= 0:
             a = node_angle[first]
         else:
@@ -169,7 +173,11 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
                 if state[b] == DATA:
                     ffirst = b
                     break
-                b = (b - step) % m
+                b -= step
+                if b >= m:
+                    b = 0
+                elif b < 0:
+                    b = m - 1
             if ffirst >= 0:
                 fa = node_angle[ffirst]
                 fr = rho[ffirst]

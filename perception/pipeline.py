@@ -5,7 +5,9 @@ order of Section 2 of the paper: :func:`~perception.binning.bin_kernel` (eq. 2),
 :func:`tv_bins_kernel` (Section 2.3), :func:`~perception.edges.edge_kernel` (eq. 4),
 :func:`~perception.eno.eno_build_kernel` (Section 2.2), the ENO derivatives and the
 curvature (eq. 28) at every originator, and :func:`~perception.horizons.horizon_kernel`.
-Each of those is tested against its plain-Python twin; this module only composes them.
+Each of those is tested against its plain-Python twin; this module only composes them,
+through their ``*_into`` forms, which write straight into rows of the packed outputs (no
+copy at the end, few arrays to box).
 """
 
 from __future__ import annotations
@@ -13,10 +15,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from perception.binning import DATA, FILLED, NO_RETURN, OUT, bin_kernel
-from perception.curvature import obstacle_curvature_array
+from perception.binning import DATA, FILLED, NO_RETURN, OUT, bin_into
+from perception.curvature import obstacle_curvature
 from perception.edges import edge_kernel
-from perception.eno import eno_build_kernel, node_derivatives_kernel
+from perception.eno import MAX_ORDER, eno_build_into, node_derivatives_kernel
 from perception.horizons import horizon_kernel
 from perception.tv import condat_kernel, periodic_tv_kernel
 
@@ -25,30 +27,34 @@ from perception.tv import condat_kernel, periodic_tv_kernel
 def tv_bins_kernel(rho, state, lam):
     """ROF on every run of data bins (open chains cut by bins without data; the whole
     circle is one periodic chain when every bin holds data)."""
+    out = np.empty(rho.shape[0])
+    tv_bins_into(rho, state, lam, out)
+    return out
+
+
+@numba.njit(cache=True)
+def tv_bins_into(rho, state, lam, out):
+    """:func:`tv_bins_kernel` writing into ``out (m,)`` (any prior content)."""
     m = rho.shape[0]
-    out = rho.copy()
-    if lam <= 0.0:
-        return out
-    has = np.empty(m, np.bool_)
     n_has = 0
     for b in range(m):
-        has[b] = state[b] == DATA or state[b] == FILLED
-        if has[b]:
+        out[b] = rho[b]
+        if state[b] == DATA or state[b] == FILLED:
             n_has += 1
-    if n_has == 0:
-        return out
+    if lam <= 0.0 or n_has == 0:
+        return
     if n_has == m:
         periodic_tv_kernel(rho, lam, out)
-        return out
+        return
     buf = np.empty(m)
     res = np.empty(m)
     for start in range(m):
         prev = start - 1 if start > 0 else m - 1
-        if not has[start] or has[prev]:
+        if not (state[start] == DATA or state[start] == FILLED) or (state[prev] == DATA or state[prev] == FILLED):
             continue
         n = 0
         b = start
-        while has[b]:
+        while state[b] == DATA or state[b] == FILLED:
             buf[n] = rho[b]
             n += 1
             b = b + 1 if b + 1 < m else 0
@@ -57,7 +63,6 @@ def tv_bins_kernel(rho, state, lam):
         for q in range(n):
             out[b] = res[q]
             b = b + 1 if b + 1 < m else 0
-    return out
 
 
 @numba.njit(cache=True)
@@ -86,7 +91,19 @@ def pipeline_kernel(
     """
     m = n_bins
     d = 2.0 * np.pi / m
-    rho, node_angle, state = bin_kernel(angles, ranges, max_range, m, max_gap, dropout_bins)
+    # The packed outputs; every stage writes straight into its rows.
+    floats = np.empty((5, m))
+    ints = np.empty((4, m), np.int64)
+    flags = np.empty((3, m), np.int8)
+    zc = np.empty((2, m, MAX_ORDER + 1))
+    rho = floats[0]
+    node_angle = floats[1]
+    rho_tv = floats[2]
+    a0 = floats[3]
+    kappa = floats[4]
+    piece = ints[0]
+    state = flags[0]
+    bin_into(angles, ranges, max_range, m, max_gap, dropout_bins, rho, node_angle, state)
     if empty_is_free:
         for b in range(m):
             if state[b] == OUT:
@@ -103,7 +120,7 @@ def pipeline_kernel(
                 count_data += 1
         typical = total / count_data if count_data > 0 else 0.0
         lam = tv_per_sigma * (sigma0 + sigma_rel * typical)
-    rho_tv = tv_bins_kernel(rho, state, lam)
+    tv_bins_into(rho, state, lam, rho_tv)
     # Ranges live in [0, M]: the box-constrained ROF minimiser is the clipped one (the
     # proximal map of TV plus a box indicator is the clip of the TV proximal map); here it
     # only removes round-off around 0 and M.
@@ -113,18 +130,25 @@ def pipeline_kernel(
         elif rho_tv[b] > max_range:
             rho_tv[b] = max_range
     edges = edge_kernel(rho_tv, state, node_angle, d, threshold, length_scale)
-    piece, row_lo, row_hi, a0, z, c, deg = eno_build_kernel(rho_tv, state, node_angle, edges, order, bias)
-    d1, d2 = node_derivatives_kernel(rho_tv, state, node_angle, row_lo, row_hi, a0, z, c, deg)
-    kappa = obstacle_curvature_array(rho_tv, d1, d2)
-    # Pieces with fewer than three originators (or ENO order 1) carry no curvature.
+    eno_build_into(rho_tv, state, node_angle, edges, order, bias, piece, ints[1], ints[2], a0, zc[0], zc[1],
+                   ints[3])
+    d1, d2 = node_derivatives_kernel(rho_tv, state, node_angle, ints[1], ints[2], a0, zc[0], zc[1], ints[3])
+    # Curvature at the originators; pieces with fewer than three originators (or ENO
+    # order 1) carry none for the horizons.
     n_piece = 0
     for b in range(m):
         if piece[b] + 1 > n_piece:
             n_piece = piece[b] + 1
     count = np.zeros(n_piece + 1, np.int64)
     for b in range(m):
+        flags[1, b] = 1 if edges[b] else 0
+        flags[2, b] = 1 if state[b] == DATA or state[b] == FILLED else 0
         if state[b] == DATA:
             count[piece[b]] += 1
+            if np.isfinite(rho_tv[b]) and np.isfinite(d1[b]) and np.isfinite(d2[b]):
+                kappa[b] = obstacle_curvature(rho_tv[b], d1[b], d2[b])
+            else:
+                kappa[b] = 0.0  # as obstacle_curvature_array
         else:
             kappa[b] = np.nan
     kappa_h = kappa.copy()
@@ -134,26 +158,6 @@ def pipeline_kernel(
     h_index, h_theta, h_near, h_far, h_side, h_curv, h_free, h_nr, h_fr, h_bound = horizon_kernel(
         ox, oy, rho_tv, state, node_angle, edges, piece, kappa_h, max_range, n_curv, n_skip
     )
-    floats = np.empty((5, m))
-    ints = np.empty((4, m), np.int64)
-    flags = np.empty((3, m), np.int8)
-    zc = np.empty((2, m, z.shape[1]))
-    for b in range(m):
-        floats[0, b] = rho[b]
-        floats[1, b] = node_angle[b]
-        floats[2, b] = rho_tv[b]
-        floats[3, b] = a0[b]
-        floats[4, b] = kappa[b]
-        ints[0, b] = piece[b]
-        ints[1, b] = row_lo[b]
-        ints[2, b] = row_hi[b]
-        ints[3, b] = deg[b]
-        flags[0, b] = state[b]
-        flags[1, b] = 1 if edges[b] else 0
-        flags[2, b] = 1 if state[b] == DATA or state[b] == FILLED else 0
-        for q in range(z.shape[1]):
-            zc[0, b, q] = z[b, q]
-            zc[1, b, q] = c[b, q]
     k = h_index.shape[0]
     h_floats = np.zeros((k, 10))
     h_ints = np.empty((k, 3), np.int64)

@@ -159,9 +159,13 @@ def periodic_tv_kernel(y, lam, out):
             best = dj
             cut = j
     yr = np.empty(n)
-    for i in range(n):
-        yr[i] = y[(cut + i) % n]
-    yp = yr.copy()
+    yp = np.empty(n)
+    for i in range(n - cut):
+        yr[i] = y[cut + i]
+        yp[i] = y[cut + i]
+    for i in range(n - cut, n):
+        yr[i] = y[cut + i - n]
+        yp[i] = y[cut + i - n]
     xr = np.empty(n)
     d0 = yr[0] - yr[n - 1]
     t = lam if d0 >= 0.0 else -lam
@@ -202,8 +206,10 @@ def periodic_tv_kernel(y, lam, out):
             yp[0] = yr[0] - mid
             yp[n - 1] = yr[n - 1] + mid
             condat_kernel(yp, lam, xr)
-    for i in range(n):
-        out[(cut + i) % n] = xr[i]
+    for i in range(n - cut):
+        out[cut + i] = xr[i]
+    for i in range(n - cut, n):
+        out[cut + i - n] = xr[i]
 
 
 @numba.njit(cache=True)

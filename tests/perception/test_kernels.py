@@ -61,6 +61,43 @@ def test_pipeline_kernels_match_python(noisy):
     assert_same(horizon_kernel(*h_args), horizon_kernel.py_func(*h_args))
 
 
+def test_into_kernels_match_python(noisy):
+    # The *_into forms the fused pipeline calls (the allocating kernels above call their
+    # compiled form, so their own twins are checked here), on outputs full of garbage.
+    from perception.binning import bin_into
+    from perception.eno import eno_build_into
+    from perception.pipeline import tv_bins_into
+
+    scan, cfg = noisy
+    m = cfg.n_bins
+    ang = np.ascontiguousarray(scan.angles + scan.pose[2])
+    args = (ang, np.array(scan.ranges), 2.5, m, cfg.resolved_max_beam_gap(scan.n_beams), 1)
+    outs = []
+    for fn in (bin_into, bin_into.py_func):
+        o = (np.full(m, 7.0), np.full(m, -3.0), np.full(m, 9, np.int8))
+        fn(*args, *o)
+        outs.append(o)
+    assert_same(outs[0], outs[1])
+    assert_same(outs[0], bin_kernel.py_func(*args))
+    rho, node_angle, state = outs[0]
+    tvs = []
+    for fn in (tv_bins_into, tv_bins_into.py_func):
+        o = np.full(m, 5.0)
+        fn(rho, state, 0.03, o)
+        tvs.append(o)
+    assert_same(tvs[0], tvs[1])
+    tv = tvs[0]
+    edges = edge_kernel(tv, state, node_angle, cfg.bin_width_rad, cfg.resolved_edge_threshold(), 1.0)
+    built = []
+    for fn in (eno_build_into, eno_build_into.py_func):
+        o = (np.full(m, 4, np.int64), np.full(m, 4, np.int64), np.full(m, 4, np.int64), np.full(m, 2.0),
+             np.full((m, 5), 2.0), np.full((m, 5), 2.0), np.full(m, 4, np.int64))
+        fn(tv, state, node_angle, edges, 3, 2.0, *o)
+        built.append(o)
+    assert_same(built[0], built[1])
+    assert_same(built[0], eno_build_kernel.py_func(tv, state, node_angle, edges, 3, 2.0))
+
+
 def test_the_pipeline_outputs_are_those_of_the_kernels(noisy):
     # visibility() is the composition of the kernels above, nothing else.
     scan, cfg = noisy
