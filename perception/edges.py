@@ -44,7 +44,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from perception.binning import DATA, FILLED, NO_RETURN, _mod_turn
+from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI, _mod_turn
 
 
 @numba.njit(cache=True)
@@ -52,6 +52,9 @@ def edge_kernel(rho, state, node_angle, bin_width, threshold, length_scale):
     """``(m,) bool``: ``edge[i]`` is True when an edge lies between bins ``i`` and ``i+1``."""
     m = rho.shape[0]
     edge = np.zeros(m, np.bool_)
+    # g < threshold  <=>  s^2 > 1 / threshold - 1 with s = drho / (span L): compared as
+    # drho^2 > k (span L)^2, without a division per bin pair.
+    k = 1.0 / threshold - 1.0
     for i in range(m):
         j = i + 1 if i + 1 < m else 0
         si = state[i]
@@ -87,12 +90,14 @@ def edge_kernel(rho, state, node_angle, bin_width, threshold, length_scale):
                 q = j
             span = gap * bin_width
             if state[p] == DATA and state[q] == DATA:
-                da = _mod_turn(node_angle[q] - node_angle[p])
+                da = node_angle[q] - node_angle[p]
+                if not (0.0 <= da < TWO_PI):
+                    da = _mod_turn(da)
                 if da > span:
                     span = da
-            s = (rho[q] - rho[p]) / (span * length_scale)
-            g = 1.0 / (1.0 + s * s)
-            edge[i] = g < threshold
+            dr = rho[q] - rho[p]
+            sl = span * length_scale
+            edge[i] = dr * dr > k * (sl * sl)
         elif (di and sj == NO_RETURN) or (dj and si == NO_RETURN):
             edge[i] = True
     return edge

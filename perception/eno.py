@@ -98,6 +98,9 @@ def _eno_intervals(xs, dd, first, count, lo, hi, p, bias, nbin, node_angle, a0, 
                 c[r, level] = dr
             dg = level
         deg[r] = dg
+        for level in range(dg + 1, z.shape[1]):  # unused levels: defined, never read
+            z[r, level] = 0.0
+            c[r, level] = 0.0
 
 
 @numba.njit(cache=True)
@@ -127,15 +130,20 @@ def eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row
     c, deg``, any prior content), so that a caller can build straight into rows of packed
     outputs."""
     m = rho.shape[0]
+    n_col = z.shape[1]
     for b in range(m):
         piece[b] = -1
         row_lo[b] = -1
         row_hi[b] = -1
         a0[b] = 0.0
         deg[b] = 0
-        for q in range(z.shape[1]):
-            z[b, q] = 0.0
-            c[b, q] = 0.0
+        if state[b] != DATA:
+            for q in range(n_col):
+                z[b, q] = 0.0
+                c[b, q] = 0.0
+    # The rows of DATA bins (one per node) are written in full below - by
+    # _eno_intervals, or zeroed first where a node owns no interval - so that the
+    # outputs never hold stale memory without writing 2 * 5 * m zeros up front.
     has = np.zeros(m, np.bool_)
     for b in range(m):
         has[b] = state[b] == DATA or state[b] == FILLED
@@ -202,6 +210,9 @@ def eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row
             continue
         if k_nodes == 1:
             r = nbin[0]
+            for q in range(n_col):
+                z[r, q] = 0.0
+                c[r, q] = 0.0
             a0[r] = node_angle[r]
             c[r, 0] = ys[0]
             deg[r] = 0
@@ -249,6 +260,10 @@ def eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row
             hi = k - 1
             _divided_differences(xs, ys, k, p, dd)
             _eno_intervals(xs, dd, 0, k - 1, lo, hi, p, bias, nbin, node_angle, a0, z, c, deg)
+            r = nbin[k - 1]  # the last node owns no interval
+            for q in range(n_col):
+                z[r, q] = 0.0
+                c[r, q] = 0.0
             last = -1
             for q in range(nbins):
                 bb = bins[q]
