@@ -276,6 +276,8 @@ class OutputConfig:
                 f"--connect must be a rerun viewer URL starting with "
                 f"{', '.join(VIEWER_URL_SCHEMES)}, e.g. rerun+http://127.0.0.1:9876/proxy; "
                 f"got {self.connect!r}")
+        if self.record is not None and self.record.is_dir():
+            raise ValueError(f"--record {self.record}: is a folder; give the .rrd file to write")
         if self.no_record and self.record is not None:
             raise ValueError("--record and --no-record contradict each other")
 

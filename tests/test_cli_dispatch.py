@@ -37,5 +37,24 @@ def test_closed_pipe_ends_quietly() -> None:
     proc.stdout.close()  # the reader goes away before the first line
     err = proc.stderr.read().decode()
     proc.wait(timeout=60)
-    assert "Traceback" not in err
-    assert proc.returncode in (0, 141)
+    assert err == ""
+    assert proc.returncode == 141
+
+
+@pytest.mark.parametrize("argv", [
+    ["worlds", "show", "fig7", "--png", "{dir}"],
+    ["worlds", "show", "fig7", "--png", "{file}/x.png"],
+    ["run", "--world", "fig6", "--record", "{dir}", "--out", "{dir}"],
+    ["run", "--world", "{dir}"],
+    ["vehicles", "--world", "fig6", "--serve", "udpout:127.0.0.1:99999"],
+])
+def test_path_and_value_mistakes_are_one_line(argv: list[str], tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    folder = tmp_path / "adir"
+    folder.mkdir()
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    args = [a.format(dir=folder, file=afile) for a in argv]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"fleet {argv[0]}: error:"), err

@@ -80,6 +80,8 @@ def resolve(ref: str | os.PathLike) -> Path:
     path = Path(text)
     if path.is_file():
         return path
+    if path.is_dir():
+        raise WorldError([f"{text}:0: (file): is a folder, not a world file"])
     raise WorldError([f"{text}:0: (file): no such file or library world "
                       f"(library: {', '.join(library_names())})"])
 

@@ -49,18 +49,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     try:
-        return int(args.func(args) or 0)
-    except (UsageError, ValueError, FileNotFoundError) as exc:
-        print(f"fleet {args.verb}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"fleet {args.verb}: interrupted", file=sys.stderr)
-        return 130
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # inside the try: a reader that went away is handled below
+        return code
     except BrokenPipeError:
         # The reader went away (`fleet worlds list | head`): stop quietly, as Unix tools do.
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+    except (UsageError, ValueError, OverflowError) as exc:
+        print(f"fleet {args.verb}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a path that is a folder, not a folder, missing, not writable ...
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"fleet {args.verb}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"fleet {args.verb}: error: out of memory (is a world, a grid resolution or a "
+              f"count far too large?)", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"fleet {args.verb}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover
