@@ -103,5 +103,11 @@ class Scan:
 
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
-    """Wrap radians to ``[-pi, pi)``; works elementwise on arrays."""
-    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+    """Wrap radians to ``[-pi, pi)``; works elementwise on arrays.
+
+    The floating-point remainder alone can round an angle just below ``-pi`` up to ``+pi``
+    (``(a + pi) % 2 pi`` is then ``2 pi``); that case is folded back, so the upper end is
+    always open.
+    """
+    w = (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+    return np.where(w >= np.pi, w - 2.0 * np.pi, w)

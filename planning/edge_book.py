@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from planning.explored_map import ExploredMap, within_discs
+from perception import wrap_angle
 
 if TYPE_CHECKING:
     from perception import Horizon, Visibility
@@ -155,8 +156,8 @@ def probe_point(vis: Visibility, horizon: Horizon, tol_m: float) -> np.ndarray:
 
 def _angle_between(a: np.ndarray, lo: float, hi: float) -> np.ndarray:
     """``(k,)`` bool: angles ``a`` lie on the short arc from ``lo`` to ``hi`` (either order)."""
-    span = (hi - lo + math.pi) % (2 * math.pi) - math.pi
-    rel = (a - lo + math.pi) % (2 * math.pi) - math.pi
+    span = float(wrap_angle(hi - lo))
+    rel = wrap_angle(np.asarray(a, dtype=float) - lo)
     return (rel * np.sign(span) >= 0) & (np.abs(rel) <= abs(span))
 
 

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from perception import wrap_angle
 
 if TYPE_CHECKING:
     from perception import Horizon, Visibility
@@ -123,7 +124,7 @@ def plan_half_step(
         delta = min_delta(rho_e, lam)
     # the free side is opposite the occluding piece (side = +1: occluder counter-clockwise)
     direction = theta_e - int(horizon.side) * delta
-    direction = (direction + math.pi) % (2.0 * math.pi) - math.pi
+    direction = float(wrap_angle(direction))
     rho_dir = float(np.asarray(vis.rho_at(np.array([direction])), dtype=float)[0])
     kappa = abs(float(horizon.curvature))
     if not math.isfinite(kappa) or kappa < kappa_min:

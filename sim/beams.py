@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sim.beam_kernels import JITTER_CLIP, measured_ranges, ray_segments
+from perception.scan import wrap_angle
 
 if TYPE_CHECKING:
     from sim.lidar import Lidar
@@ -59,7 +60,7 @@ def safe_exit(angles: np.ndarray, half_length: float, half_width: float, mount_x
     for cx, cy in ((half_length - mount_x, half_width), (half_length - mount_x, -half_width),
                    (-half_length - mount_x, half_width), (-half_length - mount_x, -half_width)):
         corner = math.atan2(cy, cx)
-        gap = np.abs((angles - corner + math.pi) % (2 * math.pi) - math.pi)
+        gap = np.abs(wrap_angle(angles - corner))
         best = np.where(gap <= reach, np.maximum(best, math.hypot(cx, cy)), best)
     return best
 

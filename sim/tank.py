@@ -43,8 +43,10 @@ BRAKE_DELAY_S = 0.1
 
 
 def wrap(angle: float) -> float:
-    """Wrap one angle to [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+    """Wrap one angle to [-pi, pi): the scalar twin of :func:`perception.wrap_angle` (no
+    numpy call: it runs for every tank on every physics tick)."""
+    w = (angle + math.pi) % (2.0 * math.pi) - math.pi
+    return w - 2.0 * math.pi if w >= math.pi else w
 
 
 def yaw_of(quaternion: tuple[float, float, float, float]) -> float:

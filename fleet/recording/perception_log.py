@@ -13,6 +13,7 @@ import rerun as rr
 
 from fleet.recording import colors
 from fleet.recording import entities as ent
+from perception import wrap_angle
 
 #: Drawing height of the visibility polygon and horizon markers, metres.
 OVERLAY_Z_M = 0.02
@@ -120,7 +121,7 @@ def log_perception(rec: rr.RecordingStream, robot: int, vis: Any,
     n_fine = max(2, ENO_SAMPLES_PER_BIN * theta.size)
     lo = float(theta[0]) if theta.size else -math.pi
     fine = np.linspace(lo, lo + 2.0 * math.pi, n_fine, endpoint=False)
-    fine = (fine + math.pi) % (2.0 * math.pi) - math.pi
+    fine = wrap_angle(fine)
     fine.sort()
     eno = np.asarray(vis.rho_at(fine), dtype=float)
     eno = np.where(np.isfinite(eno), np.minimum(eno, top), np.nan)
