@@ -227,6 +227,9 @@ def checked_tv_kernel(y, lam, out, periodic):
     return -1
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 def tv_denoise_1d(signal: np.ndarray, *, weight: float, periodic: bool = False) -> np.ndarray:
     r"""The exact ROF minimiser of a 1-D signal (see the module docstring).
 
@@ -251,15 +254,15 @@ def tv_denoise_1d(signal: np.ndarray, *, weight: float, periodic: bool = False) 
         weight is negative or not finite.
     """
     y = signal
-    if not (type(y) is np.ndarray and y.dtype == np.float64 and y.flags.c_contiguous):
+    if not (type(y) is np.ndarray and y.dtype is _FLOAT64 and y.flags.c_contiguous):
         y = np.ascontiguousarray(signal, dtype=np.float64)
     if y.ndim != 1:
         raise ValueError(f"signal must be 1-D, got shape {y.shape}")
-    lam = float(weight)
+    lam = weight if type(weight) is float else float(weight)
     if not (lam >= 0.0 and lam != math.inf):  # also rejects NaN
         raise ValueError(f"weight must be finite and >= 0, got {weight!r}")
-    out = np.empty(y.shape[0])
-    bad = checked_tv_kernel(y, lam, out, bool(periodic))
+    out = np.empty_like(y)
+    bad = checked_tv_kernel(y, lam, out, periodic is True or bool(periodic))
     if bad >= 0:
         raise ValueError(f"signal[{bad}] is {y[bad]!r}: the signal must be finite")
     return out
