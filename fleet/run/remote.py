@@ -32,8 +32,8 @@ from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
 from fleet.run.planners import make_planner, visibility_config
 from fleet.run.recorder import open_recorder
-from fleet.run.runner import (RunResult, _one_line, check_planner_fits, resolve_robots,
-                              signing_config)
+from fleet.run.runner import (RunResult, _one_line, build_vehicles, check_planner_fits,
+                              resolve_robots, signing_config)
 from fleet.run.seeds import RunRandom
 from fleet.run.shared_link import Pacer, SharedLink
 from fleet.run.state import RobotRecord, RunState
@@ -84,8 +84,6 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
     link = _open(url, source_system=1)  # before pybullet loads: bad URLs fail quietly
     try:
         import sim
-        from fleet.sim_body import SimBody
-        from fleet.vehicle import Vehicle, VehicleConfig
 
         rnd = RunRandom.from_seed(config.seed)
         lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
@@ -101,12 +99,8 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
     try:
         tanks = [scene.add_tank(p, tank_cfg) for p in poses]
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
-        motion = sim.Motion(config.motion.value)
-        bodies = [SimBody(t, lidar, sim.WaypointController(t), motion=motion)
-                  for t, lidar in zip(tanks, lidars)]
-        arena = tuple(float(v) for v in world.domain)
-        vehicles = [Vehicle(i + 1, b, hub.end(), VehicleConfig(arena=arena, signing=signing))
-                    for i, b in enumerate(bodies)]
+        bodies, vehicles = build_vehicles(config, world, tanks, lidars,
+                                          [hub.end() for _ in tanks], signing)
         every = max(1, round(1.0 / (COMMS_RATE_HZ * scene.dt_s)))
         pacer = Pacer(speed)
         tick = 0

@@ -255,6 +255,24 @@ def vehicle_scan_rate_hz(config: RunConfig, lidars: list[Any]) -> float:
     return max(default, min(float(lidar.config.rate_hz) for lidar in lidars))
 
 
+def build_vehicles(config: RunConfig, world: worlds.World, tanks: list[Any], lidars: list[Any],
+                   ends: list[Any], signing: Any) -> tuple[list[Any], list[Any]]:
+    """The on-board side of every tank: a body adapter and a vehicle on its link end
+    (system ids 1..N); the same for ``fleet run`` and ``fleet vehicles``."""
+    import sim
+    from fleet.sim_body import SimBody
+    from fleet.vehicle import Vehicle, VehicleConfig
+
+    motion = sim.Motion(config.motion.value)
+    bodies = [SimBody(t, lidar, sim.WaypointController(t), motion=motion)
+              for t, lidar in zip(tanks, lidars)]
+    vcfg = VehicleConfig(arena=tuple(float(v) for v in world.domain),
+                         scan_rate_hz=vehicle_scan_rate_hz(config, lidars), signing=signing)
+    vehicles = [Vehicle(i + 1, body, end, vcfg)
+                for i, (body, end) in enumerate(zip(bodies, ends))]
+    return bodies, vehicles
+
+
 def signing_config(config: RunConfig) -> Any:
     """The run's MAVLink signing setup from ``config.signing_key``, or None (unsigned).
 
@@ -276,21 +294,13 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
                  rnd: RunRandom, progress: Any, tank_cfg: Any, tlog: Any,
                  signing: Any = None) -> tuple[Any, Any, Any]:
     """Bodies, vehicles, the simulated link and the station around ``planner``."""
-    import sim
     from fleet.link import SimLink
-    from fleet.sim_body import SimBody
     from fleet.station import Station, StationConfig
-    from fleet.vehicle import Vehicle, VehicleConfig
 
-    motion = sim.Motion(config.motion.value)
-    bodies = [SimBody(t, lidar, sim.WaypointController(t), motion=motion)
-              for t, lidar in zip(tanks, lidars)]
     link = SimLink(link_config(config.link), rnd.link)
-    arena = tuple(float(v) for v in world.domain)
-    vcfg = VehicleConfig(arena=arena, scan_rate_hz=vehicle_scan_rate_hz(config, lidars),
-                         signing=signing)
-    vehicles = [Vehicle(i + 1, body, link.vehicle_end(i + 1), vcfg)
-                for i, body in enumerate(bodies)]
+    bodies, vehicles = build_vehicles(config, world, tanks, lidars,
+                                      [link.vehicle_end(i + 1) for i in range(len(tanks))],
+                                      signing)
     observed = ObservedPlanner(planner, state, recorder, config.max_steps)
     station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks), signing=signing), tlog=tlog)
     loop = FleetLoop(config, scene, tanks, lidars, bodies, vehicles, link, station, observed,
