@@ -46,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--jobs must be >= 1, got {jobs}")
     if args.sweep_id is not None:
         OutputConfig(run_id=args.sweep_id)  # same naming rule as a run id
+    if args.seed is not None:
+        raise UsageError("a sweep runs once per seed of --seeds; --seed is for fleet run")
     seeds = parse_seeds(args.seeds)
     base = config_from_args(args)
     done = []
