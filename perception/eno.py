@@ -109,16 +109,16 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
 
     Returns ``piece (m,) int64`` (piece id, -1 where no data), ``row_lo, row_hi (m,)
     int64`` (the polynomial row used for angles below / at-or-above the bin's node; -1
-    where no data), ``a0 (m,)`` (reference angle of each row, rad), ``z (m, 5)`` (Newton
-    nodes relative to ``a0``), ``c (m, 5)`` (Newton coefficients), ``deg (m,) int64``.
+    where no data), ``a0 (m,)`` (reference angle of each row, rad), ``z (m, order + 1)`` (Newton
+    nodes relative to ``a0``), ``c (m, order + 1)`` (Newton coefficients), ``deg (m,) int64``.
     """
     m = rho.shape[0]
     piece = np.empty(m, np.int64)
     row_lo = np.empty(m, np.int64)
     row_hi = np.empty(m, np.int64)
     a0 = np.empty(m)
-    z = np.empty((m, MAX_ORDER + 1))
-    c = np.empty((m, MAX_ORDER + 1))
+    z = np.empty((m, order + 1))
+    c = np.empty((m, order + 1))
     deg = np.empty(m, np.int64)
     eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row_hi, a0, z, c, deg)
     return piece, row_lo, row_hi, a0, z, c, deg

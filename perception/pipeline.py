@@ -18,7 +18,7 @@ import numpy as np
 from perception.binning import DATA, FILLED, NO_RETURN, OUT, bin_into
 from perception.curvature import obstacle_curvature
 from perception.edges import edge_kernel
-from perception.eno import MAX_ORDER, eno_build_into, node_derivatives_kernel
+from perception.eno import eno_build_into, node_derivatives_kernel
 from perception.horizons import horizon_kernel
 from perception.tv import condat_kernel, periodic_tv_kernel
 
@@ -83,7 +83,7 @@ def pipeline_kernel(
     * ``ints (4, m) int64``: ``piece``, ENO ``row_lo``, ``row_hi``, ``deg``;
     * ``flags (3, m) int8``: ``state``, ``edges`` and ``has_data`` (DATA or FILLED) as
       0/1 (a row viewed as bool is the boolean array);
-    * ``zc (2, m, 5)``: ENO ``z`` and ``c``;
+    * ``zc (2, m, order + 1)``: ENO ``z`` and ``c``;
     * ``h_floats (k, 10)``: horizon ``theta``, ``near`` (2), ``far`` (2), ``curvature``,
       ``near_range``, ``far_range``, ``boundary_theta``, and a spare column;
       ``h_ints (k, 3) int64``: ``index``, ``side``, ``opens_to_free``;
@@ -95,7 +95,7 @@ def pipeline_kernel(
     floats = np.empty((5, m))
     ints = np.empty((4, m), np.int64)
     flags = np.empty((3, m), np.int8)
-    zc = np.empty((2, m, MAX_ORDER + 1))
+    zc = np.empty((2, m, order + 1))
     rho = floats[0]
     node_angle = floats[1]
     rho_tv = floats[2]
@@ -145,16 +145,19 @@ def pipeline_kernel(
         flags[2, b] = 1 if state[b] == DATA or state[b] == FILLED else 0
         if state[b] == DATA:
             count[piece[b]] += 1
+    kappa_h = np.empty(m)
+    for b in range(m):
+        if state[b] == DATA:
             if np.isfinite(rho_tv[b]) and np.isfinite(d1[b]) and np.isfinite(d2[b]):
                 kappa[b] = obstacle_curvature(rho_tv[b], d1[b], d2[b])
             else:
                 kappa[b] = 0.0  # as obstacle_curvature_array
         else:
             kappa[b] = np.nan
-    kappa_h = kappa.copy()
-    for b in range(m):
         if order < 2 or piece[b] < 0 or count[piece[b]] < 3:
             kappa_h[b] = np.nan
+        else:
+            kappa_h[b] = kappa[b]
     h_index, h_theta, h_near, h_far, h_side, h_curv, h_free, h_nr, h_fr, h_bound = horizon_kernel(
         ox, oy, rho_tv, state, node_angle, edges, piece, kappa_h, max_range, n_curv, n_skip
     )

@@ -158,27 +158,27 @@ def periodic_tv_kernel(y, lam, out):
         if dj > best:
             best = dj
             cut = j
-    yr = np.empty(n)
+    # The rotated signal; only its two ends change with t, so keep those apart.
     yp = np.empty(n)
     for i in range(n - cut):
-        yr[i] = y[cut + i]
         yp[i] = y[cut + i]
     for i in range(n - cut, n):
-        yr[i] = y[cut + i - n]
         yp[i] = y[cut + i - n]
+    y_first = yp[0]
+    y_last = yp[n - 1]
     xr = np.empty(n)
-    d0 = yr[0] - yr[n - 1]
+    d0 = y_first - y_last
     t = lam if d0 >= 0.0 else -lam
-    yp[0] = yr[0] - t
-    yp[n - 1] = yr[n - 1] + t
+    yp[0] = y_first - t
+    yp[n - 1] = y_last + t
     condat_kernel(yp, lam, xr)
     h = _wrap_gap(xr)
     ok = (t > 0.0 and h >= 0.0) or (t < 0.0 and h <= 0.0)
     if not ok:
         # The other boundary of the band.
         t2 = -t
-        yp[0] = yr[0] - t2
-        yp[n - 1] = yr[n - 1] + t2
+        yp[0] = y_first - t2
+        yp[n - 1] = y_last + t2
         condat_kernel(yp, lam, xr)
         h2 = _wrap_gap(xr)
         ok2 = (t2 > 0.0 and h2 >= 0.0) or (t2 < 0.0 and h2 <= 0.0)
@@ -190,8 +190,8 @@ def periodic_tv_kernel(y, lam, out):
                 mid = 0.5 * (lo + hi)
                 if mid == lo or mid == hi:
                     break
-                yp[0] = yr[0] - mid
-                yp[n - 1] = yr[n - 1] + mid
+                yp[0] = y_first - mid
+                yp[n - 1] = y_last + mid
                 condat_kernel(yp, lam, xr)
                 hm = _wrap_gap(xr)
                 if hm > 0.0:
@@ -203,8 +203,8 @@ def periodic_tv_kernel(y, lam, out):
                     hi = mid
                     break
             mid = 0.5 * (lo + hi)
-            yp[0] = yr[0] - mid
-            yp[n - 1] = yr[n - 1] + mid
+            yp[0] = y_first - mid
+            yp[n - 1] = y_last + mid
             condat_kernel(yp, lam, xr)
     for i in range(n - cut):
         out[cut + i] = xr[i]

@@ -91,7 +91,7 @@ def test_into_kernels_match_python(noisy):
     built = []
     for fn in (eno_build_into, eno_build_into.py_func):
         o = (np.full(m, 4, np.int64), np.full(m, 4, np.int64), np.full(m, 4, np.int64), np.full(m, 2.0),
-             np.full((m, 5), 2.0), np.full((m, 5), 2.0), np.full(m, 4, np.int64))
+             np.full((m, 4), 2.0), np.full((m, 4), 2.0), np.full(m, 4, np.int64))
         fn(tv, state, node_angle, edges, 3, 2.0, *o)
         built.append(o)
     assert_same(built[0], built[1])
