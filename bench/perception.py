@@ -14,14 +14,20 @@ and the exact TV solver against scikit-image's Chambolle iteration.
     built here (15 static obstacles in a 4 m arena, one of them a concave mesh).
 ``tv_speedup_vs_skimage``
     Median time of ``skimage.restoration.denoise_tv_chambolle`` at its default tolerance
-    over that of
-    ``perception.tv_denoise_1d`` on the same signal (the binned ranges of that scan) with
-    the same weight (both minimise ``1/2 |x - y|^2 + w TV(x)``; checked by running the
-    Chambolle iteration to convergence); ``tv_speedup_vs_skimage_min`` is the same from
-    the fastest runs, which a loaded machine disturbs least.
+    over that of ``perception.tv_denoise_1d`` on the same signal with the same weight
+    (both minimise ``1/2 |x - y|^2 + w TV(x)``; checked by running the Chambolle
+    iteration to convergence), per scan, then the median over the scans (the
+    ``_range`` is the spread over the scans: scikit-image's iteration count varies
+    several-fold with the signal). The signal is each scan's 1080 beam ranges, no-return
+    beams at the maximum range as the binning stores them: the issue asks for the
+    speed-up "on the same signal" and sizes the direct solver's floor at 1080 samples,
+    the scan's beams. ``tv_speedup_vs_skimage_binned`` is the same on each scan's binned
+    ranges (the bins holding data, 720 at the default grid), the signal the pipeline
+    itself denoises; both are printed. ``_min``: the same from the fastest runs, which
+    a loaded machine disturbs least.
 ``tv_energy_ratio``
-    ROF energy of our output over that of scikit-image's (``<= 1``: ours is the exact
-    minimiser).
+    ROF energy of our output over that of scikit-image's on the first scan's signal
+    (``<= 1``: ours is the exact minimiser).
 
 The two sides of each ratio run in alternating blocks of ten calls in one loop, so
 machine load hits both alike.
@@ -256,19 +262,50 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             with_objects.append(t_obj)
         t_obj = float(np.median(with_objects))
 
-        # TV: the binned ranges of one scan, as one open chain of finite values.
-        vis = visibility(scans[0], config)
-        y = np.ascontiguousarray(vis.rho[vis.has_data])
-        w = vis.tv_weight
-        ours = tv_denoise_1d(y, weight=w)
-        theirs = denoise_tv_chambolle(y, weight=w)
-        tv_repeats = max(args.repeats, 1000)
-        t_ours, t_theirs = alternate(lambda: tv_denoise_1d(y, weight=w),
-                                     lambda: denoise_tv_chambolle(y, weight=w), tv_repeats)
-        t_ours_min, t_theirs_min = alternate(lambda: tv_denoise_1d(y, weight=w),
-                                             lambda: denoise_tv_chambolle(y, weight=w), tv_repeats,
-                                             stat=np.min)
-        converged = denoise_tv_chambolle(y, weight=w, eps=1e-12, max_num_iter=100000)
+        # TV, on two signals per scan, each given to both solvers with the scan's weight:
+        # the scan's own beams (1080 samples, the signal the issue names; no-return beams
+        # at the maximum range M, as the binning stores them), and the scan's binned
+        # ranges (the bins holding data, as one open chain: the signal the pipeline
+        # denoises). Scikit-image's iteration count, and so its time, varies several-fold
+        # from scan to scan, so the ratio is the median over every scan of the per-scan
+        # ratio of medians (the spread is reported too).
+        tv_repeats = max(args.repeats, 200)
+        signals: dict[str, list[tuple[np.ndarray, float]]] = {"beams": [], "binned": []}
+        for s in scans:
+            vis = visibility(s, config)
+            beams = np.where(np.isfinite(s.ranges), s.ranges, vis.max_range_m)
+            signals["beams"].append((np.ascontiguousarray(beams), vis.tv_weight))
+            signals["binned"].append((np.ascontiguousarray(vis.rho[vis.has_data]), vis.tv_weight))
+        tv: dict[str, Any] = {}
+        for name, sigs in signals.items():
+            ratios, ratios_min, ours_us, theirs_us = [], [], [], []
+            for y, w in sigs:
+                tv_denoise_1d(y, weight=w)
+                denoise_tv_chambolle(y, weight=w)
+                t_ours, t_theirs = alternate(lambda: tv_denoise_1d(y, weight=w),
+                                             lambda: denoise_tv_chambolle(y, weight=w), tv_repeats)
+                t_ours_min, t_theirs_min = alternate(lambda: tv_denoise_1d(y, weight=w),
+                                                     lambda: denoise_tv_chambolle(y, weight=w),
+                                                     tv_repeats // 2, stat=np.min)
+                ratios.append(t_theirs / t_ours)
+                ratios_min.append(t_theirs_min / t_ours_min)
+                ours_us.append(t_ours * 1e6)
+                theirs_us.append(t_theirs * 1e6)
+            y, w = sigs[0]
+            ours = tv_denoise_1d(y, weight=w)
+            theirs = denoise_tv_chambolle(y, weight=w)
+            converged = denoise_tv_chambolle(y, weight=w, eps=1e-12, max_num_iter=100000)
+            tv[name] = {
+                "speedup": float(np.median(ratios)),
+                "speedup_min": float(np.median(ratios_min)),
+                "speedup_range": [float(np.min(ratios)), float(np.max(ratios))],
+                "us": float(np.median(ours_us)),
+                "skimage_us": float(np.median(theirs_us)),
+                "samples": int(np.median([y.size for y, _ in sigs])),
+                "energy_ratio": rof_energy(ours, y, w) / rof_energy(theirs, y, w),
+                "max_diff_to_converged": float(np.max(np.abs(ours - converged))),
+            }
+        b, g = tv["beams"], tv["binned"]
         result = {
             "pipeline_over_raycast": t_pipe / t_ray,
             "pipeline_over_raycast_min": t_pipe_min / t_ray_min,
@@ -276,14 +313,26 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "raycast_us": t_ray * 1e6,
             "pipeline_with_horizon_objects_over_raycast": t_obj / t_ray,
             "horizon_objects_us": (t_obj - t_pipe) * 1e6,
-            "tv_speedup_vs_skimage": t_theirs / t_ours,
-            "tv_speedup_vs_skimage_min": t_theirs_min / t_ours_min,
-            "tv_us": t_ours * 1e6,
-            "skimage_tv_us": t_theirs * 1e6,
-            "tv_energy_ratio": rof_energy(ours, y, w) / rof_energy(theirs, y, w),
-            "tv_max_diff_to_converged_chambolle": float(np.max(np.abs(ours - converged))),
-            "tv_samples": int(y.size),
-            "tv_weight": w,
+            "tv_signal": "each scan's 1080 beam ranges (no return at M), the signal the issue names; "
+                         "tv_*_binned: each scan's binned ranges (the bins with data), the signal "
+                         "the pipeline denoises; median over the scans of per-scan ratios",
+            "tv_speedup_vs_skimage": b["speedup"],
+            "tv_speedup_vs_skimage_min": b["speedup_min"],
+            "tv_speedup_vs_skimage_range": b["speedup_range"],
+            "tv_us": b["us"],
+            "skimage_tv_us": b["skimage_us"],
+            "tv_samples": b["samples"],
+            "tv_energy_ratio": b["energy_ratio"],
+            "tv_max_diff_to_converged_chambolle": b["max_diff_to_converged"],
+            "tv_speedup_vs_skimage_binned": g["speedup"],
+            "tv_speedup_vs_skimage_binned_min": g["speedup_min"],
+            "tv_speedup_vs_skimage_binned_range": g["speedup_range"],
+            "tv_us_binned": g["us"],
+            "skimage_tv_us_binned": g["skimage_us"],
+            "tv_samples_binned": g["samples"],
+            "tv_energy_ratio_binned": g["energy_ratio"],
+            "tv_max_diff_to_converged_chambolle_binned": g["max_diff_to_converged"],
+            "tv_weight": signals["beams"][0][1],
             "n_beams": N_BEAMS,
             "n_scans": len(scans),
             "mean_horizons": float(np.mean([len(visibility(s, config).horizons) for s in scans])),
