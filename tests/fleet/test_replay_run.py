@@ -84,3 +84,18 @@ def test_cli_on_the_run_folder_compares_with_the_live_recording(fig7_run, tmp_pa
     assert data["live_free_iou"] >= 0.99
     assert data["live_steps"] == data["steps"]
     assert "IoU" in capsys.readouterr().err
+
+
+def test_two_runs_with_the_same_seed_record_the_same_content(fig7_run, tmp_path):
+    from fleet.recording.readback import summarize
+
+    again = run(RunConfig(world="fig7", robots=2, seed=3, lidar="rplidar", max_steps=6,
+                          link=LinkFaults(loss=0.02, latency_s=0.02)),
+                OutputConfig(out_dir=tmp_path, run_id="fig7-replay"))
+    first, second = summarize(fig7_run.recording), summarize(again.recording)
+    assert first == second
+    assert first["entities"]  # a summary with content, not two empty ones
+    other = run(RunConfig(world="fig7", robots=2, seed=4, lidar="rplidar", max_steps=6,
+                          link=LinkFaults(loss=0.02, latency_s=0.02)),
+                OutputConfig(out_dir=tmp_path, run_id="fig7-other"))
+    assert summarize(other.recording) != first
