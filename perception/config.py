@@ -204,8 +204,19 @@ class VisibilityConfig:
             self.horizon_curvature_skip,
         )
 
+    @cached_property
+    def _beam_gaps(self) -> dict[int, float]:
+        return {}
+
     def resolved_max_beam_gap(self, n_beams: int) -> float:
-        """The field-of-view gap limit for an ``n_beams`` scan, radians."""
-        if self.max_beam_gap_rad is not None:
-            return float(self.max_beam_gap_rad)
-        return max(2.0 * self.bin_width_rad, 3.0 * 2.0 * math.pi / max(n_beams, 1))
+        """The field-of-view gap limit for an ``n_beams`` scan, radians (remembered per
+        beam count)."""
+        gaps = self._beam_gaps
+        gap = gaps.get(n_beams)
+        if gap is None:
+            if self.max_beam_gap_rad is not None:
+                gap = float(self.max_beam_gap_rad)
+            else:
+                gap = max(2.0 * self.bin_width_rad, 3.0 * 2.0 * math.pi / max(n_beams, 1))
+            gaps[n_beams] = gap
+        return gap

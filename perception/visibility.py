@@ -241,17 +241,19 @@ def visibility(scan: Scan, config: VisibilityConfig | None = None) -> Visibility
     if not isinstance(scan, Scan):
         raise TypeError(f"visibility() needs a perception.Scan, got {type(scan).__name__}")
     cfg = VisibilityConfig() if config is None else config
-    m_range = _effective_max_range(scan.max_range_m, cfg)
+    m_range = scan.max_range_m
+    if not math.isfinite(m_range):
+        m_range = cfg.unbounded_range_m
     pose = scan.pose
-    # A Scan holds validated 1-D float64 arrays: the world angles are a fresh contiguous
-    # array, and the ranges get a writable copy, so that the kernel has one compiled
-    # signature for scans and point clouds alike (a read-only array is a different type
-    # to the compiler).
+    # A Scan holds validated, read-only 1-D float64 arrays: the world angles are a fresh
+    # contiguous array, and the ranges get a writable copy, so that the kernel has one
+    # compiled signature for scans and point clouds alike (a read-only array is a
+    # different type to the compiler). The origin is a read-only view of the pose.
     return _pipeline(
         scan.angles + pose[2],
         scan.ranges.copy(),
-        pose[:2].copy(),
-        m_range,
+        pose[:2],
+        float(m_range),
         cfg,
         cfg.resolved_max_beam_gap(scan.angles.shape[0]),
         fill_empty_as_free=False,
