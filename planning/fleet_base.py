@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from perception import visibility
+from planning.baseline_config import BaselineConfig
 from planning.explored_map import ExploredMap
 from planning.types import Decision, DecisionKind, Mode
 
@@ -238,3 +239,17 @@ class FleetPlanner:
 
     def _decide(self, r: int) -> Decision:
         raise NotImplementedError
+
+
+class BaselinePlanner(FleetPlanner):
+    """Common set-up of the baseline planners (random walk, frontier) from a
+    :class:`planning.baseline_config.BaselineConfig`."""
+
+    def __init__(self, n_robots: int, config: BaselineConfig, rng: np.random.Generator) -> None:
+        if not isinstance(config, BaselineConfig):
+            raise ValueError(f"config must be a BaselineConfig, got {type(config).__name__}")
+        super().__init__(n_robots, bounds=config.bounds, resolution_m=config.resolution_m,
+                         mode=config.mode, order=None, step_cap=config.step_cap,
+                         visibility_config=config.visibility)
+        self.config = config
+        self.rng = rng

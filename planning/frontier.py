@@ -21,7 +21,7 @@ import numpy as np
 from scipy import ndimage
 
 from planning.baseline_config import BaselineConfig
-from planning.fleet_base import FleetPlanner
+from planning.fleet_base import BaselinePlanner
 from planning.free_space import point_is_safe, segment_is_safe
 from planning.grid_path import distances_from, shortcut, walk_back
 from planning.types import Decision, DecisionKind
@@ -38,18 +38,11 @@ def frontier_cells(free: np.ndarray, unknown: np.ndarray, occupied: np.ndarray) 
     return free & ~grown & ndimage.binary_dilation(unk, structure=four)
 
 
-class FrontierPlanner(FleetPlanner):
+class FrontierPlanner(BaselinePlanner):
     """Nearest-frontier exploration; see the module docstring."""
 
     def __init__(self, n_robots: int, config: BaselineConfig, rng: np.random.Generator) -> None:
-        if not isinstance(config, BaselineConfig):
-            raise ValueError(f"config must be a BaselineConfig, got {type(config).__name__}")
-        super().__init__(n_robots, bounds=config.bounds, resolution_m=config.resolution_m,
-                         mode=config.mode, order=None, step_cap=config.step_cap,
-                         visibility_config=config.visibility,
-                         teammate_radius_m=config.buffer_m if n_robots > 1 else None)
-        self.config = config
-        self.rng = rng
+        super().__init__(n_robots, config, rng)
         self._dropped = np.zeros(self._map.shape, dtype=bool)
         self._visited: list[np.ndarray] = []
         self._cache: tuple[int, np.ndarray, int] | None = None

@@ -17,7 +17,7 @@ import numpy as np
 
 from planning.baseline_config import BaselineConfig
 from planning.edge_book import EdgeBook
-from planning.fleet_base import FleetPlanner
+from planning.fleet_base import BaselinePlanner
 from planning.free_space import segment_is_safe
 from planning.types import Decision, DecisionKind
 
@@ -25,18 +25,11 @@ if TYPE_CHECKING:
     from perception import Visibility
 
 
-class RandomWalkPlanner(FleetPlanner):
+class RandomWalkPlanner(BaselinePlanner):
     """Random walk in the visible region; see the module docstring."""
 
     def __init__(self, n_robots: int, config: BaselineConfig, rng: np.random.Generator) -> None:
-        if not isinstance(config, BaselineConfig):
-            raise ValueError(f"config must be a BaselineConfig, got {type(config).__name__}")
-        super().__init__(n_robots, bounds=config.bounds, resolution_m=config.resolution_m,
-                         mode=config.mode, order=None, step_cap=config.step_cap,
-                         visibility_config=config.visibility,
-                         teammate_radius_m=config.buffer_m if n_robots > 1 else None)
-        self.config = config
-        self.rng = rng
+        super().__init__(n_robots, config, rng)
         self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m)
 
     def _after_observe(self, robot: int, vis: Visibility) -> None:
