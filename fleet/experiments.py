@@ -33,6 +33,8 @@ from typing import Any
 
 import numpy as np
 
+import worlds
+
 from fleet.config import OutputConfig, PlannerKind, RunConfig
 from fleet.run.ids import create_run_dir
 from fleet.run.outputs import write_json
@@ -79,19 +81,10 @@ def _figure(ncols: int = 1):
 
 
 def draw_world(ax: Any, world: Any) -> None:
-    """Obstacles filled grey and the domain outlined, equal axes, metres."""
-    xmin, ymin, xmax, ymax = world.domain
-    ax.plot([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin], "k-", lw=1)
-    for obstacle in world.obstacles:
-        for poly in getattr(obstacle.geometry, "geoms", [obstacle.geometry]):
-            x, y = poly.exterior.xy
-            ax.fill(x, y, color="0.75", ec="0.35", lw=0.8)
-            for ring in poly.interiors:
-                xi, yi = ring.xy
-                ax.fill(xi, yi, color="white", ec="0.35", lw=0.8)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    """The world as ``fleet worlds show`` draws it, without its title."""
+    from worlds.draw import draw_world as draw
+
+    draw(world, ax, labels=False)
 
 
 def draw_paths(ax: Any, summary: dict[str, Any]) -> None:
@@ -220,25 +213,12 @@ def _mean(values: list[Any]) -> float | None:
 
 
 def true_occupancy(world: Any, resolution_m: float) -> tuple[np.ndarray, tuple[float, ...]]:
-    """``(ny, nx)`` bool grid of the true obstacles (cell centres inside), and its bounds.
-
-    The outermost ring of cells is marked occupied too, so that clearance from the domain
-    walls counts like clearance from obstacles.
-    """
-    import shapely
-
-    xmin, ymin, xmax, ymax = world.domain
-    nx = int(math.ceil((xmax - xmin) / resolution_m - 1e-9))
-    ny = int(math.ceil((ymax - ymin) / resolution_m - 1e-9))
-    xs = xmin + (np.arange(nx) + 0.5) * resolution_m
-    ys = ymin + (np.arange(ny) + 0.5) * resolution_m
-    gx, gy = np.meshgrid(xs, ys)
-    if world.obstacles:
-        occ = np.asarray(shapely.contains_xy(world.obstacle_union(), gx, gy), dtype=bool)
-    else:
-        occ = np.zeros((ny, nx), dtype=bool)
+    """``(ny, nx)`` bool grid of the true obstacles (:func:`worlds.occupancy_grid`), and its
+    bounds, with the outermost ring of cells marked occupied too, so that clearance from
+    the domain walls counts like clearance from obstacles."""
+    occ, bounds = worlds.occupancy_grid(world, resolution_m)
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
-    return occ, (xmin, ymin, xmin + nx * resolution_m, ymin + ny * resolution_m)
+    return occ, bounds
 
 
 def fig9(ctx: Context) -> dict[str, Any]:

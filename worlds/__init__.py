@@ -6,6 +6,7 @@ exact 2-D ray caster over true geometry.
   with ``"file:line: key: problem"`` lines (format: :mod:`worlds.loader`,
   :mod:`worlds.obstacle_specs`).
 - :func:`raycast` / :class:`RayCaster`: what an ideal planar range sensor reads.
+- :func:`occupancy_grid`: the true obstacles rasterised (for metrics and comparisons).
 - :func:`random_world`, :func:`fig5_world`: generated worlds of star-shaped blobs.
 - :mod:`worlds.draw`: matplotlib drawing (``render_png``).
 """
@@ -14,6 +15,7 @@ from worlds.errors import WorldError
 from worlds.generate import fig5_world, random_world
 from worlds.loader import check_world_file, library_names, load_world, parse_world
 from worlds.model import Obstacle, ObstacleKind, Pose2, World
+from worlds.raster import occupancy_grid
 from worlds.raycast import RayCaster, ray_caster, raycast
 
 __all__ = [
@@ -27,6 +29,7 @@ __all__ = [
     "fig5_world",
     "library_names",
     "load_world",
+    "occupancy_grid",
     "parse_world",
     "random_world",
     "ray_caster",

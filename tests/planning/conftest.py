@@ -207,13 +207,9 @@ def world_starts(world) -> list[tuple[float, float, float]]:
 
 def world_occupancy(world, resolution_m: float) -> np.ndarray:
     """``(ny, nx)`` bool: cell centres inside an obstacle of the true world."""
-    xmin, ymin, xmax, ymax = world.domain
-    nx = int(math.ceil((xmax - xmin) / resolution_m - 1e-9))
-    ny = int(math.ceil((ymax - ymin) / resolution_m - 1e-9))
-    xs = xmin + (np.arange(nx) + 0.5) * resolution_m
-    ys = ymin + (np.arange(ny) + 0.5) * resolution_m
-    xx, yy = np.meshgrid(xs, ys)
-    return shapely.contains_xy(world.obstacle_union(), xx, yy)
+    import worlds
+
+    return worlds.occupancy_grid(world, resolution_m)[0]
 
 
 def world_boundary_samples(world, spacing: float = 0.02) -> np.ndarray:
