@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
 import worlds
@@ -27,4 +26,5 @@ def test_a_disc_covers_its_area_and_the_grid_its_domain() -> None:
 def test_bad_resolution_is_refused() -> None:
     with pytest.raises(ValueError, match="resolution_m"):
         worlds.occupancy_grid(worlds.load_world("fig10"), 0.0)
-    assert not np.isnan(worlds.occupancy_grid(worlds.load_world("fig1"), 0.1)[0]).any()
+    with pytest.raises(ValueError, match="resolution_m"):
+        worlds.occupancy_grid(worlds.load_world("fig10"), float("nan"))
