@@ -191,17 +191,40 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
     return index, theta, near, far, side, curv, free, near_r, far_r, bound
 
 
+_HORIZON_FIELDS = ("theta", "index", "near", "far", "side", "curvature", "opens_to_free", "near_range",
+                   "far_range", "boundary_theta")
+
+
 def horizons_from_arrays(arrays: tuple) -> tuple[Horizon, ...]:
     """Horizon objects from the output of :func:`horizon_kernel`.
 
-    ``near``/``far`` are read-only views into the kernel's ``(k, 2)`` arrays.
+    ``near``/``far`` are read-only views into the kernel's ``(k, 2)`` arrays. The kernel
+    gives ``side`` in ``{-1, +1}`` and a far point exactly where the edge does not open
+    to free space, so the objects are filled through their slots without re-running
+    ``Horizon.__post_init__`` (half the cost of a horizon, which a planner pays for every
+    scan).
     """
     index, theta, near, far, side, curv, free, near_r, far_r, bound = arrays
     near.setflags(write=False)
     far.setflags(write=False)
     cols = (theta.tolist(), index.tolist(), side.tolist(), curv.tolist(), free.tolist(),
             near_r.tolist(), far_r.tolist(), bound.tolist())
+    s_theta, s_index, s_near, s_far, s_side, s_curv, s_free, s_nr, s_fr, s_bd = (
+        Horizon.__dict__[name].__set__ for name in _HORIZON_FIELDS
+    )
+    new = object.__new__
     out = []
     for k, (t, i, sd, cv, fr, nr, frr, bd) in enumerate(zip(*cols)):
-        out.append(Horizon(t, i, near[k], None if fr else far[k], sd, cv, fr, nr, frr, bd))
+        h = new(Horizon)
+        s_theta(h, t)
+        s_index(h, i)
+        s_near(h, near[k])
+        s_far(h, None if fr else far[k])
+        s_side(h, sd)
+        s_curv(h, cv)
+        s_free(h, fr)
+        s_nr(h, nr)
+        s_fr(h, frr)
+        s_bd(h, bd)
+        out.append(h)
     return tuple(out)

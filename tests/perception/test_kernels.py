@@ -181,3 +181,27 @@ def test_eval_bins_kernel_matches_python(noisy):
     theta = vis.theta.copy()
     args = (bins, theta, *vis._kernel_bins, *vis._eno)
     assert_same(eval_bins_kernel(*args), eval_bins_kernel.py_func(*args))
+
+
+def test_horizon_objects_are_those_the_validating_constructor_builds(noisy):
+    # horizons_from_arrays fills the slots directly; every object must be one that
+    # Horizon(...) (with its checks) accepts and builds identically.
+    import dataclasses
+
+    from perception.horizons import Horizon
+
+    scan, cfg = noisy
+    hs = visibility(scan, cfg).horizons
+    assert len(hs) >= 4
+    for h in hs:
+        fields = {f.name: getattr(h, f.name) for f in dataclasses.fields(Horizon)}
+        again = Horizon(**fields)
+        for name, value in fields.items():
+            other = getattr(again, name)
+            if value is None or other is None:
+                assert value is None and other is None, name
+            else:
+                np.testing.assert_array_equal(np.asarray(value), np.asarray(other), err_msg=name)
+        assert h.side in (-1, 1)
+        assert (h.far is None) == h.opens_to_free
+        assert type(h.index) is int and type(h.theta) is float and type(h.opens_to_free) is bool
