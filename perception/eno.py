@@ -144,10 +144,10 @@ def eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row
     # The rows of DATA bins (one per node) are written in full below - by
     # _eno_intervals, or zeroed first where a node owns no interval - so that the
     # outputs never hold stale memory without writing 2 * 5 * m zeros up front.
-    has = np.zeros(m, np.bool_)
+    has = np.empty(m, np.bool_)
     for b in range(m):
         has[b] = state[b] == DATA or state[b] == FILLED
-    link = np.zeros(m, np.bool_)
+    link = np.empty(m, np.bool_)
     n_link = 0
     n_has = 0
     for b in range(m):
@@ -166,7 +166,9 @@ def eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row
     ys = np.empty(m + 2 * p + 2)
     nbin = np.empty(m + 2 * p + 2, np.int64)
     bins = np.empty(m, np.int64)
-    dd = np.zeros((p + 1, m + 2 * p + 2))
+    # Divided differences: _eno_intervals reads only entries whose nodes lie inside the
+    # current piece's stencil bounds, all written by _divided_differences for that piece.
+    dd = np.empty((p + 1, m + 2 * p + 2))
     pid = 0
     for start in range(m):
         if not has[start]:
