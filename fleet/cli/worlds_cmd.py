@@ -44,8 +44,9 @@ def _first_line(text: str) -> str:
 def _list(args: argparse.Namespace) -> int:
     for name in worlds.library_names():
         w = worlds.load_world(name)
-        n_st = len(w.starts)
-        print(f"{name:10s} {len(w.obstacles):3d} obstacles  {n_st} start{'s' * (n_st != 1)}  "
+        n_ob, n_st = len(w.obstacles), len(w.starts)
+        print(f"{name:10s} {n_ob:3d} obstacle{'s' * (n_ob != 1)} {' ' * (n_ob == 1)} "
+              f"{n_st} start{'s' * (n_st != 1)}  "
               f"{w.width_m:.2f} x {w.height_m:.2f} m  {_first_line(w.note)}")
     return 0
 
