@@ -75,7 +75,6 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -658,8 +657,3 @@ class Vehicle:
             "scans_failed": s.scans_failed,
             **self.mav.counts(),
         }
-
-
-def make_vehicles(bodies: Sequence[Body], link: object, config: VehicleConfig | None = None) -> list[Vehicle]:
-    """One :class:`Vehicle` per body on a :class:`fleet.link.SimLink`, sysids 1..N."""
-    return [Vehicle(i + 1, b, link.vehicle_end(i + 1), config) for i, b in enumerate(bodies)]  # type: ignore[attr-defined]

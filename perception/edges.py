@@ -101,10 +101,3 @@ def edge_kernel(rho, state, node_angle, bin_width, threshold, length_scale):
         elif (di and sj == NO_RETURN) or (dj and si == NO_RETURN):
             edge[i] = True
     return edge
-
-
-def edge_detector(rho: np.ndarray, bin_width: float) -> np.ndarray:
-    """``(m,)`` float64 values of ``g_i`` of eq. 4 on a periodic ``rho (m,)`` (metres)."""
-    rho = np.asarray(rho, dtype=float)
-    s = (np.roll(rho, -1) - rho) / bin_width
-    return 1.0 / (1.0 + s * s)

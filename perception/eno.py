@@ -395,11 +395,6 @@ def outline_kernel(rho, state, node_angle, row_lo, row_hi, a0, z, c, deg):
     return v
 
 
-def is_data(state: np.ndarray) -> np.ndarray:
-    """``(m,) bool``: the bin holds a surface value (``DATA`` or ``FILLED``)."""
-    return (state == DATA) | (state == FILLED)
-
-
 def no_return(state: np.ndarray) -> np.ndarray:
     """``(m,) bool``: the bin is in view with no return."""
     return state == NO_RETURN

@@ -130,11 +130,6 @@ class Visibility:
         """``(m,) bool``: bins in view with no return."""
         return self.state == NO_RETURN
 
-    @property
-    def in_view(self) -> np.ndarray:
-        """``(m,) bool``: bins inside the sensor's field of view."""
-        return self.state != OUT
-
     # ------------------------------------------------------------------ evaluation
     def _eval(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t = _check_angles(theta)

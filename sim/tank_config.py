@@ -97,8 +97,3 @@ class TankConfig:
     def body_z_m(self) -> float:
         """Height of the chassis centre (the base frame origin) at rest on flat ground."""
         return self.ground_clearance_m + self.height_m / 2
-
-    @property
-    def max_omega_radps(self) -> float:
-        """Turn rate in place with both tracks at full speed, rad/s."""
-        return 2.0 * self.max_track_speed_mps / self.track_width_m

@@ -65,10 +65,6 @@ class Pacer:
         self.speed = float(speed)
         self._t0 = time.monotonic()
 
-    def wall_sim_time(self) -> float:
-        """Sim seconds the wall clock allows so far."""
-        return (time.monotonic() - self._t0) * self.speed
-
     def wait_until(self, sim_t_s: float) -> None:
         """Sleep until the wall clock reaches ``sim_t_s`` (scaled by ``speed``)."""
         ahead = sim_t_s / self.speed - (time.monotonic() - self._t0)
