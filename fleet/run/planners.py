@@ -52,7 +52,7 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     Raises
     ------
     ValueError
-        When the chosen planner is not available in this installation.
+        When the target finder is asked for in a world without a target.
     """
     import planning
 
@@ -69,11 +69,9 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
         if world.target is None:
             raise ValueError(f"world {world.name!r} has no target: --planner target needs one")
         return planning.TargetFinder(n_robots, cfg, rng, target=np.asarray(world.target))
-    name = {PlannerKind.FRONTIER: "FrontierPlanner", PlannerKind.RANDOM: "RandomWalkPlanner"}
-    cls = getattr(planning, name[config.planner], None)
-    base_cfg = getattr(planning, "BaselineConfig", None)
-    if cls is None or base_cfg is None:
-        raise ValueError(f"planner {config.planner.value!r} is not available in this version")
-    cfg = base_cfg(bounds=bounds, mode=mode, step_cap=cap,
-                   buffer_m=footprint_radius_m + BUFFER_MARGIN_M, visibility=visibility)
+    cls = {PlannerKind.FRONTIER: planning.FrontierPlanner,
+           PlannerKind.RANDOM: planning.RandomWalkPlanner}[config.planner]
+    cfg = planning.BaselineConfig(bounds=bounds, mode=mode, step_cap=cap,
+                                  buffer_m=footprint_radius_m + BUFFER_MARGIN_M,
+                                  visibility=visibility)
     return cls(n_robots, cfg, rng)

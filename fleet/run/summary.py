@@ -26,29 +26,12 @@ def fleet_version() -> str:
         return "0+unknown"
 
 
-def cell_centres(explored_map: Any) -> np.ndarray:
-    """``(ny, nx, 2)`` world coordinates of the explored map's cells, metres.
-
-    Uses the map's own ``cell_centres()`` when it has one; otherwise cells of
-    ``resolution_m`` tile the bounds from ``(xmin, ymin)``, row index along y.
-    """
-    own = getattr(explored_map, "cell_centres", None)
-    if callable(own):
-        return np.asarray(own(), dtype=float)
-    ny, nx = np.asarray(explored_map.phi).shape
-    xmin, ymin, xmax, ymax = explored_map.bounds
-    xs = xmin + (np.arange(nx) + 0.5) * ((xmax - xmin) / nx)
-    ys = ymin + (np.arange(ny) + 0.5) * ((ymax - ymin) / ny)
-    gx, gy = np.meshgrid(xs, ys)
-    return np.stack([gx, gy], axis=-1)
-
-
 def _map_metrics(world: worlds.World, planner: Any) -> dict[str, Any]:
     emap = getattr(planner, "explored_map", None) if planner is not None else None
     if emap is None:
         return {"mean_m": None, "p95_m": None, "max_m": None, "n_points": 0, "free_iou": None}
     err = metrics.map_error(world, emap.boundary_points(), np.asarray(emap.free_mask),
-                            cell_centres(emap))
+                            emap.cell_centres())
     out = err.as_dict()
     out["explored_fraction"] = float(emap.explored_fraction())
     return out
