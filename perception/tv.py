@@ -141,6 +141,17 @@ def _wrap_gap(x):
 
 
 @numba.njit(cache=True)
+def _cut_trial(yp, y_first, y_last, t, lam, xr):
+    """Solve the open chain cut at the wrap with the wrap dual fixed at ``t`` (the ends of
+    ``yp`` shifted by ``-t`` and ``+t``) into ``xr``; returns the wrap gap ``xr[0] - xr[-1]``."""
+    n = yp.shape[0]
+    yp[0] = y_first - t
+    yp[n - 1] = y_last + t
+    condat_kernel(yp, lam, xr)
+    return _wrap_gap(xr)
+
+
+@numba.njit(cache=True)
 def periodic_tv_kernel(y, lam, out):
     """Periodic ROF minimiser of ``y (n,)`` (``x_n = x_0``), written into ``out``."""
     n = y.shape[0]
@@ -169,18 +180,12 @@ def periodic_tv_kernel(y, lam, out):
     xr = np.empty(n)
     d0 = y_first - y_last
     t = lam if d0 >= 0.0 else -lam
-    yp[0] = y_first - t
-    yp[n - 1] = y_last + t
-    condat_kernel(yp, lam, xr)
-    h = _wrap_gap(xr)
+    h = _cut_trial(yp, y_first, y_last, t, lam, xr)
     ok = (t > 0.0 and h >= 0.0) or (t < 0.0 and h <= 0.0)
     if not ok:
         # The other boundary of the band.
         t2 = -t
-        yp[0] = y_first - t2
-        yp[n - 1] = y_last + t2
-        condat_kernel(yp, lam, xr)
-        h2 = _wrap_gap(xr)
+        h2 = _cut_trial(yp, y_first, y_last, t2, lam, xr)
         ok2 = (t2 > 0.0 and h2 >= 0.0) or (t2 < 0.0 and h2 <= 0.0)
         if not ok2:
             # The root of the decreasing function h(t) lies strictly inside the band.
@@ -190,10 +195,7 @@ def periodic_tv_kernel(y, lam, out):
                 mid = 0.5 * (lo + hi)
                 if mid == lo or mid == hi:
                     break
-                yp[0] = y_first - mid
-                yp[n - 1] = y_last + mid
-                condat_kernel(yp, lam, xr)
-                hm = _wrap_gap(xr)
+                hm = _cut_trial(yp, y_first, y_last, mid, lam, xr)
                 if hm > 0.0:
                     lo = mid
                 elif hm < 0.0:
@@ -202,10 +204,7 @@ def periodic_tv_kernel(y, lam, out):
                     lo = mid
                     hi = mid
                     break
-            mid = 0.5 * (lo + hi)
-            yp[0] = y_first - mid
-            yp[n - 1] = y_last + mid
-            condat_kernel(yp, lam, xr)
+            _cut_trial(yp, y_first, y_last, 0.5 * (lo + hi), lam, xr)
     for i in range(n - cut):
         out[cut + i] = xr[i]
     for i in range(n - cut, n):
