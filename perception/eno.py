@@ -281,6 +281,21 @@ def eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row
 
 
 @numba.njit(cache=True)
+def _newton_horner(x, zr, cr, dg):
+    """Value and first two derivatives at ``x`` of the Newton-form polynomial of degree
+    ``dg`` with nodes ``zr`` and coefficients ``cr`` (Horner's scheme, differentiated)."""
+    p = cr[dg]
+    dp = 0.0
+    ddp = 0.0
+    for level in range(dg - 1, -1, -1):
+        u = x - zr[level]
+        ddp = ddp * u + 2.0 * dp
+        dp = dp * u + p
+        p = p * u + cr[level]
+    return p, dp, ddp
+
+
+@numba.njit(cache=True)
 def eval_bins_kernel(bins, theta, rho, state, node_angle, row_lo, row_hi, a0, z, c, deg):
     """``(k,)`` value, first and second derivative at world angles ``theta (k,)``, each
     with the polynomial of bin ``bins[k]`` (Horner's rule on the Newton form).
@@ -299,16 +314,7 @@ def eval_bins_kernel(bins, theta, rho, state, node_angle, row_lo, row_hi, a0, z,
             r = row_hi[b]
             if sb == DATA and _wrap(t - node_angle[b]) < 0.0:
                 r = row_lo[b]
-            x = _wrap(t - a0[r])
-            dg = deg[r]
-            p = c[r, dg]
-            dp = 0.0
-            ddp = 0.0
-            for level in range(dg - 1, -1, -1):
-                u = x - z[r, level]
-                ddp = ddp * u + 2.0 * dp
-                dp = dp * u + p
-                p = p * u + c[r, level]
+            p, dp, ddp = _newton_horner(_wrap(t - a0[r]), z[r], c[r], deg[r])
             v[k] = p
             d1[k] = dp
             d2[k] = ddp
@@ -364,15 +370,7 @@ def node_derivatives_kernel(rho, state, node_angle, row_lo, row_hi, a0, z, c, de
             continue
         r = row_hi[b]
         x = 0.0 if r == b else _wrap(node_angle[b] - a0[r])
-        dg = deg[r]
-        p = c[r, dg]
-        dp = 0.0
-        ddp = 0.0
-        for level in range(dg - 1, -1, -1):
-            u = x - z[r, level]
-            ddp = ddp * u + 2.0 * dp
-            dp = dp * u + p
-            p = p * u + c[r, level]
+        _, dp, ddp = _newton_horner(x, z[r], c[r], deg[r])
         d1[b] = dp
         d2[b] = ddp
     return d1, d2
