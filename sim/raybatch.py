@@ -10,16 +10,25 @@ import pybullet as p
 #: pybullet 3.2.7 silently returns a short result at 16384 rays per call and raises above.
 MAX_RAYS_PER_CALL = 16383
 
-#: Collision group of everything beams can hit (obstacles, walls, robots).
-GROUP_SOLID = 1
+#: Broadphase group of Bullet's own ray callback (``DefaultFilter``, mask all). Bullet
+#: narrowphase-tests a ray against a body only when the body's collision *mask* has this bit;
+#: pybullet's ``collisionFilterMask`` is applied afterwards, to hits already computed. So a
+#: body that beams must skip keeps this bit out of its mask (:data:`MASK_UNSEEN`) and costs a
+#: ray nothing, where a body only excluded by ``collisionFilterMask`` costs a full ray test.
+#: No body is in this group, so the bit never changes which bodies touch.
+BEAM_PROBE = 1
 #: Collision group of the ground (beams skip it: the scan plane is horizontal).
 GROUP_GROUND = 2
 #: Collision group of the domain walls: beams skip them, their hits are exact and analytic
-#: (:func:`wall_distance`), which saves a third of the ray-test time.
+#: (:func:`wall_distance`).
 GROUP_WALLS = 4
 #: Collision group of the wheels (below the scan plane; beams skip them).
 GROUP_WHEELS = 8
+#: Collision group of everything beams can hit (obstacles and robot chassis).
+GROUP_SOLID = 16
 MASK_ALL = 0xFFFF
+#: Mask of the bodies beams skip: they touch every group but are never ray-tested.
+MASK_UNSEEN = MASK_ALL & ~BEAM_PROBE
 
 _fraction = itemgetter(2)
 

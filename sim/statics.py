@@ -10,7 +10,7 @@ import pybullet as p
 import shapely
 
 from sim import meshes
-from sim.raybatch import GROUP_GROUND, GROUP_SOLID, GROUP_WALLS, MASK_ALL
+from sim.raybatch import GROUP_GROUND, GROUP_SOLID, GROUP_WALLS, MASK_ALL, MASK_UNSEEN
 from sim.scene_config import SceneConfig
 from worlds import ObstacleKind, World
 
@@ -44,7 +44,8 @@ def obstacle_footprints(world: World, tolerance_m: float) -> list[shapely.Geomet
     return out
 
 
-def _mesh_body(client: int, vertices: np.ndarray, indices: np.ndarray, group: int = GROUP_SOLID) -> int:
+def _mesh_body(client: int, vertices: np.ndarray, indices: np.ndarray, group: int = GROUP_SOLID,
+               mask: int = MASK_ALL) -> int:
     shape = p.createCollisionShape(
         p.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist(),
         flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=client,
@@ -52,7 +53,7 @@ def _mesh_body(client: int, vertices: np.ndarray, indices: np.ndarray, group: in
     if shape < 0:
         raise RuntimeError(f"pybullet refused a mesh of {len(vertices)} vertices")
     body = p.createMultiBody(0.0, shape, physicsClientId=client)
-    p.setCollisionFilterGroupMask(body, -1, group, MASK_ALL, physicsClientId=client)
+    p.setCollisionFilterGroupMask(body, -1, group, mask, physicsClientId=client)
     return body
 
 
@@ -68,7 +69,7 @@ def build_statics(client: int, world: World, config: SceneConfig) -> StaticBodie
     """
     plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=client)
     ground = p.createMultiBody(0.0, plane, physicsClientId=client)
-    p.setCollisionFilterGroupMask(ground, -1, GROUP_GROUND, MASK_ALL, physicsClientId=client)
+    p.setCollisionFilterGroupMask(ground, -1, GROUP_GROUND, MASK_UNSEEN, physicsClientId=client)
     p.changeDynamics(ground, -1, lateralFriction=1.0, physicsClientId=client)
 
     h = config.obstacle_height_m
@@ -81,7 +82,7 @@ def build_statics(client: int, world: World, config: SceneConfig) -> StaticBodie
         shapely.box(xmin, ymax, xmax, ymax + t),
     ]
     walls = _mesh_body(client, *meshes.merge(meshes.prism(f, 0.0, h, caps=False) for f in frames),
-                       group=GROUP_WALLS)
+                       group=GROUP_WALLS, mask=MASK_UNSEEN)
 
     bodies: list[int] = []
     batch: list[tuple[np.ndarray, np.ndarray]] = []

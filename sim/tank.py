@@ -25,7 +25,7 @@ import pybullet as p
 from shapely.geometry import Polygon
 
 from sim.meshes import box_footprint
-from sim.raybatch import GROUP_SOLID, GROUP_WHEELS, MASK_ALL
+from sim.raybatch import GROUP_SOLID, GROUP_WHEELS, MASK_ALL, MASK_UNSEEN
 from sim.tank_config import TankConfig
 from worlds import Pose2
 
@@ -40,6 +40,13 @@ CASTER_GAP_M = 0.002
 BRAKE_GAIN = 0.5
 #: Time (s) between a zero track command and the brake engaging (the wheels stop first).
 BRAKE_DELAY_S = 0.1
+#: Contact points farther apart than this (m) are left out of the solver. Bullet keeps up to
+#: four points per contact manifold within its breaking distance (2 cm) and, by default,
+#: solves them all: on a rolling sphere wheel the points it rolled off lift away but stay in
+#: the manifold, so each wheel carried about four constraints where one touches. Zero keeps
+#: only touching (or penetrating) points: about 1.7x fewer physics-step cost with 8 tanks,
+#: same drive and turn tolerances.
+CONTACT_PROCESSING_THRESHOLD_M = 0.0
 
 
 def wrap(angle: float) -> float:
@@ -162,16 +169,18 @@ class Tank:
             raise RuntimeError("pybullet refused to create the tank body")
         p.setCollisionFilterGroupMask(body, -1, GROUP_SOLID, MASK_ALL, physicsClientId=client)
         for link in range(n):
-            p.setCollisionFilterGroupMask(body, link, GROUP_WHEELS, MASK_ALL, physicsClientId=client)
+            p.setCollisionFilterGroupMask(body, link, GROUP_WHEELS, MASK_UNSEEN, physicsClientId=client)
         # pybullet applies a changeDynamics call that carries damping to the base, whatever
         # link it names: damping goes in its own call, friction per link.
         p.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
         # Friction anchors stop the slow creep of resting contacts under the iterative solver.
         p.changeDynamics(body, -1, lateralFriction=c.caster_friction, rollingFriction=0.0,
-                         spinningFriction=0.0, frictionAnchor=1, physicsClientId=client)
+                         spinningFriction=0.0, frictionAnchor=1,
+                         contactProcessingThreshold=CONTACT_PROCESSING_THRESHOLD_M, physicsClientId=client)
         for link in range(n):
             p.changeDynamics(body, link, lateralFriction=c.wheel_friction, rollingFriction=0.0,
-                             spinningFriction=0.0, frictionAnchor=1, physicsClientId=client)
+                             spinningFriction=0.0, frictionAnchor=1,
+                             contactProcessingThreshold=CONTACT_PROCESSING_THRESHOLD_M, physicsClientId=client)
         return body
 
     # -- commands ---------------------------------------------------------------------------
