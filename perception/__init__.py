@@ -9,7 +9,7 @@ module                 what it holds
 ``scan``               the :class:`Scan` contract
 ``config``             :class:`VisibilityConfig` and the TV weight rule
 ``binning``            projection onto the polar grid, minimum per bin (eq. 1-2)
-``tv``                 exact 1-D ROF denoising (Condat's direct algorithm, periodic too)
+``tv``                 exact 1-D ROF denoising (linear-time dynamic programming, periodic too)
 ``edges``              the edge detector of eq. 4
 ``eno``                ENO interpolation on the continuous pieces (Section 2.2)
 ``curvature``          eq. 28 and its sign convention

@@ -20,7 +20,7 @@ from perception.curvature import obstacle_curvature
 from perception.edges import edge_kernel
 from perception.eno import eno_build_into, node_derivatives_kernel
 from perception.horizons import horizon_kernel
-from perception.tv import condat_kernel, periodic_tv_kernel
+from perception.tv import open_tv_into, periodic_tv_kernel, tv_workspace
 
 
 @numba.njit(cache=True)
@@ -48,6 +48,7 @@ def tv_bins_into(rho, state, lam, out):
         return
     buf = np.empty(m)
     res = np.empty(m)
+    knots, bounds = tv_workspace(m)
     for start in range(m):
         prev = start - 1 if start > 0 else m - 1
         if not (state[start] == DATA or state[start] == FILLED) or (state[prev] == DATA or state[prev] == FILLED):
@@ -58,7 +59,7 @@ def tv_bins_into(rho, state, lam, out):
             buf[n] = rho[b]
             n += 1
             b = b + 1 if b + 1 < m else 0
-        condat_kernel(buf[:n], lam, res[:n])
+        open_tv_into(buf[:n], lam, res[:n], knots, bounds)
         b = start
         for q in range(n):
             out[b] = res[q]

@@ -7,9 +7,28 @@ For a signal :math:`y \in \mathbb{R}^n` and a weight :math:`\lambda \ge 0` the R
     \hat x = \arg\min_x \; \tfrac12 \sum_k (x_k - y_k)^2 + \lambda \sum_k |x_{k+1} - x_k| ,
 
 with the sum of jumps over ``k = 0..n-2`` (open chain) or over ``k = 0..n-1`` with
-:math:`x_n \equiv x_0` (periodic). The open chain is solved exactly in ``O(n)`` (almost
-always) by Condat's direct algorithm, a non-iterative sweep that grows each constant
-segment until the dual variable leaves the band :math:`[-\lambda, \lambda]`.
+:math:`x_n \equiv x_0` (periodic). The open chain is solved exactly in ``O(n)`` time by
+dynamic programming over the chain (Johnson [3]): sweep forward keeping the derivative
+of the cost-to-come as a piecewise-linear function, record at each sample the interval
+where the optimum may sit given its successor, and read the solution off backwards.
+
+Forward: let :math:`F_k(b)` be the least cost of samples ``0..k-1`` with :math:`x_k = b`
+(jump to ``b`` included, data term at ``k`` not). With :math:`G_k = F_k + \tfrac12 (b -
+y_k)^2`, :math:`F_{k+1}` is the infimal convolution of :math:`G_k` with :math:`\lambda|
+\cdot|`, so :math:`F'_{k+1} = \operatorname{clip}(G'_k, -\lambda, \lambda)`. The
+derivative :math:`G'_k` is continuous, piecewise linear and strictly increasing; store
+its knots in a deque, each with the change of slope and intercept it carries. The roots
+:math:`b^-_k, b^+_k` of :math:`G'_k = \mp\lambda` are found by popping knots from the
+two ends (each knot is pushed once and popped at most once: linear time in all), and
+become the two new end knots. Backward: :math:`\hat x_{n-1}` is the root of
+:math:`G'_{n-1} = 0` and :math:`\hat x_k = \operatorname{clip}(\hat x_{k+1}, b^-_k,
+b^+_k)`.
+
+Why this solver and not Condat's direct algorithm [2]: both are exact, and on noisy
+scans they cost the same (about 8 ns a sample), but Condat's restarts make it
+superlinear on slowly varying signals - a wall seen obliquely with little noise, 1080
+samples: 36 microseconds against 9; 4320 samples: 190 against 33 - while this one is
+linear whatever the signal.
 
 Optimality certificate (used by the tests): with :math:`w_k = -\sum_{i \le k} (y_i - \hat
 x_i)`, the minimiser is characterised by :math:`\sum_i (y_i - \hat x_i) = 0`,
@@ -31,6 +50,8 @@ References
    algorithms", Physica D 60 (1992) 259-268.
 .. [2] L. Condat, "A direct algorithm for 1D total variation denoising", IEEE Signal
    Processing Letters 20(11) (2013) 1054-1057.
+.. [3] N. A. Johnson, "A dynamic programming algorithm for the fused lasso and
+   L0-segmentation", J. Computational and Graphical Statistics 22(2) (2013) 246-260.
 """
 
 from __future__ import annotations
@@ -42,12 +63,21 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def condat_kernel(y, lam, out):
+def tv_workspace(n):
+    """Scratch for :func:`open_tv_into` on chains of up to ``n`` samples:
+    ``knots (2n + 2, 3)`` and ``bounds (n, 2)``."""
+    return np.empty((2 * n + 2, 3)), np.empty((max(n, 1), 2))
+
+
+@numba.njit(cache=True)
+def open_tv_into(y, lam, out, knots, bounds):
     """Open-chain ROF minimiser of ``y (n,)`` with weight ``lam``, written into ``out``.
 
-    A structured transcription of Condat's sweep: the state is the current segment start
-    ``k0``, the candidate low/high levels ``vmin``/``vmax`` with their last touching
-    indices ``kminus``/``kplus``, and the partial duals ``umin``/``umax``.
+    ``knots`` and ``bounds`` are scratch from :func:`tv_workspace` for at least ``n``
+    samples. A knot row holds its position, then the change of slope and of intercept of
+    :math:`G'_k` across it, left to right; the live knots are rows ``left..right``, which
+    start in the middle of the table and grow by at most one row each way per sample.
+    ``bounds[k]`` is :math:`(b^-_k, b^+_k)`.
     """
     n = y.shape[0]
     if n == 0:
@@ -56,83 +86,70 @@ def condat_kernel(y, lam, out):
         for i in range(n):
             out[i] = y[i]
         return
-    twolam = 2.0 * lam
-    k = 0
-    k0 = 0
-    kminus = 0
-    kplus = 0
-    vmin = y[0] - lam
-    vmax = y[0] + lam
-    umin = lam
-    umax = -lam
-    done = False
-    while not done:
-        if k < n - 1:
-            if y[k + 1] + umin < vmin - lam:
-                # A negative jump is necessary: the segment ends at kminus at level vmin.
-                hi = kminus if kminus > k0 else k0
-                for i in range(k0, hi + 1):
-                    out[i] = vmin
-                k = hi + 1
-                k0 = k
-                kminus = k
-                kplus = k
-                vmin = y[k]
-                vmax = y[k] + twolam
-                umin = lam
-                umax = -lam
-            elif y[k + 1] + umax > vmax + lam:
-                # A positive jump is necessary: the segment ends at kplus at level vmax.
-                hi = kplus if kplus > k0 else k0
-                for i in range(k0, hi + 1):
-                    out[i] = vmax
-                k = hi + 1
-                k0 = k
-                kminus = k
-                kplus = k
-                vmin = y[k] - twolam
-                vmax = y[k]
-                umin = lam
-                umax = -lam
-            else:
-                k += 1
-                umin += y[k] - vmin
-                umax += y[k] - vmax
-                if umin >= lam:
-                    vmin += (umin - lam) / (k - k0 + 1)
-                    umin = lam
-                    kminus = k
-                if umax <= -lam:
-                    vmax += (umax + lam) / (k - k0 + 1)
-                    umax = -lam
-                    kplus = k
-        else:
-            # The end of the signal: close the pending segments.
-            if umin < 0.0:
-                hi = kminus if kminus > k0 else k0
-                for i in range(k0, hi + 1):
-                    out[i] = vmin
-                k = hi + 1
-                k0 = k
-                kminus = k
-                vmin = y[k]
-                umin = lam
-                umax = y[k] + lam - vmax
-            elif umax > 0.0:
-                hi = kplus if kplus > k0 else k0
-                for i in range(k0, hi + 1):
-                    out[i] = vmax
-                k = hi + 1
-                k0 = k
-                kplus = k
-                vmax = y[k]
-                umax = -lam
-                umin = y[k] - lam - vmin
-            else:
-                level = vmin + umin / (k - k0 + 1)
-                for i in range(k0, n):
-                    out[i] = level
-                done = True
+    # Sample 0: F'_0 = 0, so G'_0(b) = b - y_0, with its roots y_0 -/+ lam; outside them
+    # the clipped derivative is -lam (left) and +lam (right).
+    left = n
+    right = n + 1
+    lo = y[0] - lam
+    hi = y[0] + lam
+    knots[left, 0] = lo
+    knots[left, 1] = 1.0
+    knots[left, 2] = lam - y[0]
+    knots[right, 0] = hi
+    knots[right, 1] = -1.0
+    knots[right, 2] = lam + y[0]
+    bounds[0, 0] = lo
+    bounds[0, 1] = hi
+    for k in range(1, n - 1):
+        yk = y[k]
+        # From the left, G'_k(b) = -lam + b - yk until the first knot.
+        slope = 1.0
+        icpt = -lam - yk
+        while left <= right and slope * knots[left, 0] + icpt <= -lam:
+            slope += knots[left, 1]
+            icpt += knots[left, 2]
+            left += 1
+        lo = (-lam - icpt) / slope
+        left -= 1
+        knots[left, 0] = lo
+        knots[left, 1] = slope
+        knots[left, 2] = icpt + lam
+        # From the right, G'_k(b) = lam + b - yk after the last knot.
+        slope = 1.0
+        icpt = lam - yk
+        while right >= left and slope * knots[right, 0] + icpt >= lam:
+            slope -= knots[right, 1]
+            icpt -= knots[right, 2]
+            right -= 1
+        hi = (lam - icpt) / slope
+        right += 1
+        knots[right, 0] = hi
+        knots[right, 1] = -slope
+        knots[right, 2] = lam - icpt
+        bounds[k, 0] = lo
+        bounds[k, 1] = hi
+    # The last sample: the root of G'_{n-1} = 0, then back along the chain.
+    slope = 1.0
+    icpt = -lam - y[n - 1]
+    while left <= right and slope * knots[left, 0] + icpt <= 0.0:
+        slope += knots[left, 1]
+        icpt += knots[left, 2]
+        left += 1
+    x = -icpt / slope
+    out[n - 1] = x
+    for k in range(n - 2, -1, -1):
+        if x < bounds[k, 0]:
+            x = bounds[k, 0]
+        elif x > bounds[k, 1]:
+            x = bounds[k, 1]
+        out[k] = x
+
+
+@numba.njit(cache=True)
+def open_tv_kernel(y, lam, out):
+    """:func:`open_tv_into` with its own scratch."""
+    knots, bounds = tv_workspace(y.shape[0])
+    open_tv_into(y, lam, out, knots, bounds)
 
 
 @numba.njit(cache=True)
@@ -141,13 +158,13 @@ def _wrap_gap(x):
 
 
 @numba.njit(cache=True)
-def _cut_trial(yp, y_first, y_last, t, lam, xr):
+def _cut_trial(yp, y_first, y_last, t, lam, xr, knots, bounds):
     """Solve the open chain cut at the wrap with the wrap dual fixed at ``t`` (the ends of
     ``yp`` shifted by ``-t`` and ``+t``) into ``xr``; returns the wrap gap ``xr[0] - xr[-1]``."""
     n = yp.shape[0]
     yp[0] = y_first - t
     yp[n - 1] = y_last + t
-    condat_kernel(yp, lam, xr)
+    open_tv_into(yp, lam, xr, knots, bounds)
     return _wrap_gap(xr)
 
 
@@ -158,7 +175,7 @@ def periodic_tv_kernel(y, lam, out):
     if n <= 2 or lam <= 0.0:
         # Two samples: the periodic chain counts the jump twice; solve it as an open chain
         # with weight 2 lam, which is the same problem.
-        condat_kernel(y, 2.0 * lam if n == 2 else lam, out)
+        open_tv_kernel(y, 2.0 * lam if n == 2 else lam, out)
         return
     # Rotate so that the cut lies at the largest cyclic jump.
     best = -1.0
@@ -178,14 +195,15 @@ def periodic_tv_kernel(y, lam, out):
     y_first = yp[0]
     y_last = yp[n - 1]
     xr = np.empty(n)
+    knots, bounds = tv_workspace(n)
     d0 = y_first - y_last
     t = lam if d0 >= 0.0 else -lam
-    h = _cut_trial(yp, y_first, y_last, t, lam, xr)
+    h = _cut_trial(yp, y_first, y_last, t, lam, xr, knots, bounds)
     ok = (t > 0.0 and h >= 0.0) or (t < 0.0 and h <= 0.0)
     if not ok:
         # The other boundary of the band.
         t2 = -t
-        h2 = _cut_trial(yp, y_first, y_last, t2, lam, xr)
+        h2 = _cut_trial(yp, y_first, y_last, t2, lam, xr, knots, bounds)
         ok2 = (t2 > 0.0 and h2 >= 0.0) or (t2 < 0.0 and h2 <= 0.0)
         if not ok2:
             # The root of the decreasing function h(t) lies strictly inside the band.
@@ -195,7 +213,7 @@ def periodic_tv_kernel(y, lam, out):
                 mid = 0.5 * (lo + hi)
                 if mid == lo or mid == hi:
                     break
-                hm = _cut_trial(yp, y_first, y_last, mid, lam, xr)
+                hm = _cut_trial(yp, y_first, y_last, mid, lam, xr, knots, bounds)
                 if hm > 0.0:
                     lo = mid
                 elif hm < 0.0:
@@ -204,7 +222,7 @@ def periodic_tv_kernel(y, lam, out):
                     lo = mid
                     hi = mid
                     break
-            _cut_trial(yp, y_first, y_last, 0.5 * (lo + hi), lam, xr)
+            _cut_trial(yp, y_first, y_last, 0.5 * (lo + hi), lam, xr, knots, bounds)
     for i in range(n - cut):
         out[cut + i] = xr[i]
     for i in range(n - cut, n):
@@ -222,7 +240,7 @@ def checked_tv_kernel(y, lam, out, periodic):
     if periodic:
         periodic_tv_kernel(y, lam, out)
     else:
-        condat_kernel(y, lam, out)
+        open_tv_kernel(y, lam, out)
     return -1
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from perception import VisibilityConfig, total_variation, tv_denoise_1d, visibility
-from perception.tv import condat_kernel, periodic_tv_kernel, rof_energy
+from perception.tv import open_tv_into, open_tv_kernel, periodic_tv_kernel, rof_energy, tv_workspace
 from tests.perception.scenes import Circle, Wall, cast, make_scan
 
 CERT_TOL = 1e-9
@@ -118,8 +118,14 @@ def test_input_is_not_modified_and_bad_input_is_named():
         tv_denoise_1d(y, weight=-1.0)
 
 
-@pytest.mark.parametrize("kernel", [condat_kernel, periodic_tv_kernel])
-def test_jitted_kernel_matches_its_python_twin(kernel):
+def _open_twin(y, lam, out):
+    # The whole open solver in plain Python, scratch included.
+    open_tv_into.py_func(y, lam, out, *tv_workspace.py_func(y.shape[0]))
+
+
+@pytest.mark.parametrize("kernel, twin", [(open_tv_kernel, _open_twin),
+                                          (periodic_tv_kernel, periodic_tv_kernel.py_func)])
+def test_jitted_kernel_matches_its_python_twin(kernel, twin):
     rng = np.random.default_rng(5)
     for _ in range(30):
         n = int(rng.integers(1, 120))
@@ -128,8 +134,20 @@ def test_jitted_kernel_matches_its_python_twin(kernel):
         a = np.empty(n)
         b = np.empty(n)
         kernel(y, lam, a)
-        kernel.py_func(y, lam, b)
+        twin(y, lam, b)
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+def test_long_slowly_varying_signals_are_solved_exactly():
+    # A wall seen obliquely: ranges 1/cos over +-1.2 rad, little noise, up to 8640 samples
+    # (the signals on which a restarting sweep degrades; the solver stays exact).
+    rng = np.random.default_rng(11)
+    for n in (1080, 8640):
+        y = 1.0 / np.cos(np.linspace(-1.2, 1.2, n)) + 0.002 * rng.normal(size=n)
+        for lam in (0.005, 0.0567, 0.5):
+            x = tv_denoise_1d(y, weight=lam)
+            assert certificate_violation(x, y, lam, False) < CERT_TOL
+            assert rof_energy(x, y, lam) <= rof_energy(y, y, lam)
 
 
 def _room_scene():
