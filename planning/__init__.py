@@ -14,6 +14,7 @@ from planning.optimal_path import SightPath, optimal_sight_path
 from planning.protocol import Planner
 from planning.random_walk import RandomWalkPlanner
 from planning.target_finder import TargetFinder
+from planning.teammates import TeammateBodies
 from planning.types import Decision, DecisionKind, EdgePolicy, Mode
 
 __all__ = [
@@ -31,6 +32,7 @@ __all__ = [
     "IlluminationResult",
     "SightPath",
     "TargetFinder",
+    "TeammateBodies",
     "optimal_sight_path",
     "optimise_path",
     "Mode",

@@ -27,12 +27,13 @@ be reached.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planning.explored_map import ExploredMap, within_discs
+from planning.explored_map import ExploredMap
 from perception import wrap_angle
 
 if TYPE_CHECKING:
@@ -62,9 +63,11 @@ class OpenEdge:
         Whether the hidden surface behind the occluding point, and the cast shadow next to
         the far point, have been seen (the horizon is explored when both have).
     by_teammate : bool
-        The occluding point lay on a teammate's body when it was last detected: a horizon
-        that will likely open by itself once the teammate moves on, so it is chosen only
-        when nothing else is left.
+        The occluding point is a teammate's body return (:mod:`planning.teammates`) in the
+        scan it was last detected in. Nothing of the environment lies behind a body, so
+        its near side counts as seen; what is left is the shadow the body casts on the far
+        surface, which will likely open by itself once the teammate moves on, so such a
+        horizon is chosen only when nothing else is left.
     """
 
     id: int
@@ -215,6 +218,12 @@ class EdgeBook:
     max_approaches : int
         How many times the same horizon (same place, same side) may be gone past before
         further detections of it are ignored.
+    on_body : callable or None
+        ``on_body(vis, points (k, 2)) -> (k,) bool``: which points of the observation
+        ``vis`` are teammates' body returns (:meth:`planning.teammates.TeammateBodies.on_body`).
+        A horizon whose occluding point is one hides nothing behind it (near side seen);
+        one whose far point is one casts its shadow on a robot, not on the environment,
+        so only its near side is left to see (far side seen).
     """
 
     emap: ExploredMap
@@ -224,6 +233,7 @@ class EdgeBook:
     grazing_tol_m: float = 0.02
     max_approaches: int = 2
     skip_grazing: bool = False
+    on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None
     open: dict[int, OpenEdge] = field(default_factory=dict)
     closed_near: list[tuple[np.ndarray, int]] = field(default_factory=list)
     closed_count: int = 0
@@ -244,12 +254,45 @@ class EdgeBook:
                                       centre=np.asarray(horizon.far, dtype=float))
         return near_ok, far_ok
 
-    def prune(self, vis: Visibility) -> list[OpenEdge]:
-        """Drop the listed horizons whose hidden sides are now seen; returns them."""
+    def _body_sides(self, vis: Visibility, horizon: Horizon) -> tuple[bool, bool]:
+        """``(near is a body return, far is a body return)``."""
+        if self.on_body is None:
+            return False, False
+        far = horizon.far
+        pts = [np.asarray(horizon.near, dtype=float)]
+        if far is not None:
+            pts.append(np.asarray(far, dtype=float))
+        flags = np.asarray(self.on_body(vis, np.array(pts)), dtype=bool)
+        return bool(flags[0]), bool(flags[1]) if far is not None else False
+
+    def remark(self) -> list[OpenEdge]:
+        """Apply :attr:`on_body` again to every listed horizon (a teammate's position may
+        become known after the scan that showed it); drop those now seen, return them."""
+        gone = []
+        for e in self.open.values():
+            near_body, far_body = self._body_sides(e.vis, e.horizon)
+            e.by_teammate = near_body
+            e.near_seen |= near_body
+            e.far_seen |= far_body
+            if e.near_seen and e.far_seen:
+                gone.append(e)
+        for e in gone:
+            del self.open[e.id]
+        return gone
+
+    def prune(self, vis: Visibility, points: np.ndarray | None = None) -> list[OpenEdge]:
+        """Drop the listed horizons whose hidden sides are now seen; returns them.
+
+        ``points (k, 2)``: the boundary points ``vis`` added to the map (default: its
+        finite originators).
+        """
         if not self.open:
             return []
-        pts = np.asarray(vis.originators, dtype=float)
-        pts = pts[np.all(np.isfinite(pts), axis=1)]
+        if points is None:
+            pts = np.asarray(vis.originators, dtype=float)
+            pts = pts[np.all(np.isfinite(pts), axis=1)]
+        else:
+            pts = np.asarray(points, dtype=float).reshape(-1, 2)
         gone = []
         for e in self.open.values():
             if e.vis is vis:
@@ -280,13 +323,11 @@ class EdgeBook:
                 best, best_d = e, d
         return best
 
-    def ingest(self, robot: int, vis: Visibility, *,
-               teammates: tuple[np.ndarray, float] | None = None) -> list[OpenEdge]:
+    def ingest(self, robot: int, vis: Visibility) -> list[OpenEdge]:
         """List the horizons of ``vis`` not yet seen; returns the open edges ``vis`` shows.
 
-        ``vis`` must already be in the explored map. Horizons whose occluding point lies in
-        a ``teammates = (centres, radius)`` disc (a teammate's body) are listed with
-        ``by_teammate`` set.
+        ``vis`` must already be in the explored map. Horizons whose occluding point is a
+        teammate's body return (:attr:`on_body`) are listed with ``by_teammate`` set.
         """
         shown: list[OpenEdge] = []
         horizons = list(vis.horizons)
@@ -302,9 +343,11 @@ class EdgeBook:
             around_far = (self.emap.boundary_near(np.asarray(h.far), self.probe_m, exclude=own)
                           if h.far is not None else np.zeros((0, 2)))
             n_ok, f_ok = self._sides_seen(vis, h, around_near, around_far)
+            by_teammate, far_body = self._body_sides(vis, h)
+            n_ok |= by_teammate
+            f_ok |= far_body
             if n_ok and f_ok:
                 continue
-            by_teammate = teammates is not None and bool(within_discs(near[None, :], *teammates)[0])
             match = self._match_open(near, side)
             if match is not None:
                 match.horizon, match.vis, match.probe, match.robot = h, vis, near.copy(), robot

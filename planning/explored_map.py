@@ -83,7 +83,9 @@ class ExploredMap:
         self._hits = np.zeros((self.ny, self.nx), dtype=bool)
         self._centres = self.cell_centres().reshape(-1, 2)
         self._visibilities: list[Visibility] = []
-        self._boundary: list[np.ndarray] = []
+        self._boundary: list[np.ndarray] = []  # kept boundary points, per visibility
+        self._raw: list[np.ndarray] = []  # every finite hit point, per visibility
+        self._keep: list[np.ndarray] = []  # which of them are boundary, per visibility
         self._owner: np.ndarray | None = None
         self._tree: cKDTree | None = None
         self._clearance_grid: np.ndarray | None = None
@@ -132,21 +134,55 @@ class ExploredMap:
         return (pts[:, 0] >= xmin) & (pts[:, 0] <= xmax) & (pts[:, 1] >= ymin) & (pts[:, 1] <= ymax)
 
     # ------------------------------------------------------------------ accumulate
-    def add(self, vis: Visibility) -> None:
-        """Union one visibility function into the map (``phi = max(phi, Xi)``)."""
+    def add(self, vis: Visibility) -> int:
+        """Union one visibility function into the map (``phi = max(phi, Xi)``); returns its
+        index (its position in :attr:`visibilities`)."""
         xi = np.asarray(vis.xi(self._centres), dtype=float).reshape(self.ny, self.nx)
         np.maximum(self._phi, np.where(np.isfinite(xi), xi, self._unseen), out=self._phi)
-        pts = np.asarray(vis.originators, dtype=float)
-        pts = pts[np.all(np.isfinite(pts), axis=1)]
-        if pts.size:
-            self._boundary.append(pts.copy())
-            inside = pts[self.in_bounds(pts)]
-            if inside.size:
-                rc = self.cell_of(inside)
-                self._hits[rc[:, 0], rc[:, 1]] = True
-        else:
-            self._boundary.append(np.zeros((0, 2)))
+        pts = np.asarray(vis.originators, dtype=float).reshape(-1, 2)
+        pts = pts[np.all(np.isfinite(pts), axis=1)].copy()
+        self._raw.append(pts)
+        self._keep.append(np.ones(pts.shape[0], dtype=bool))
+        self._boundary.append(pts)
+        self._mark_hits(pts)
         self._visibilities.append(vis)
+        self._changed()
+        return len(self._visibilities) - 1
+
+    def drop_boundary(self, index: int, drop: np.ndarray) -> None:
+        """Leave out of the reconstructed boundary the hit points of visibility ``index``
+        flagged in ``drop`` (``(k,)`` bool over :meth:`raw_boundary_of`; cumulative: points
+        dropped before stay dropped). The visibility function itself is unchanged."""
+        raw = self.raw_boundary_of(index)
+        drop = np.asarray(drop, dtype=bool).reshape(-1)
+        if drop.shape[0] != raw.shape[0]:
+            raise ValueError(f"ExploredMap.drop_boundary: drop has {drop.shape[0]} flags, "
+                             f"visibility {index} has {raw.shape[0]} hit points")
+        self._keep[index] &= ~drop
+        self._boundary[index] = raw[self._keep[index]]
+        self._hits[:] = False
+        for pts in self._boundary:
+            self._mark_hits(pts)
+        self._changed()
+
+    def raw_boundary_of(self, index: int) -> np.ndarray:
+        """``(k, 2)`` every finite hit point of visibility ``index``, metres."""
+        if not (-len(self._raw) <= index < len(self._raw)):
+            raise ValueError(f"ExploredMap: no visibility with index {index} ({len(self._raw)} added)")
+        return self._raw[index]
+
+    def boundary_of(self, index: int) -> np.ndarray:
+        """``(k, 2)`` the hit points of visibility ``index`` kept as boundary, metres."""
+        self.raw_boundary_of(index)
+        return self._boundary[index]
+
+    def _mark_hits(self, pts: np.ndarray) -> None:
+        inside = pts[self.in_bounds(pts)] if pts.size else pts
+        if inside.size:
+            rc = self.cell_of(inside)
+            self._hits[rc[:, 0], rc[:, 1]] = True
+
+    def _changed(self) -> None:
         self._tree = None
         self._owner = None
         self._clearance_grid = None

@@ -24,6 +24,7 @@ import numpy as np
 from perception import visibility
 from planning.baseline_config import BaselineConfig
 from planning.explored_map import ExploredMap
+from planning.teammates import TeammateBodies
 from planning.types import Decision, DecisionKind, Mode
 
 if TYPE_CHECKING:
@@ -77,6 +78,7 @@ class FleetPlanner:
         if teammate_radius_m is not None and not (teammate_radius_m > 0):
             raise ValueError(f"teammate_radius_m must be > 0 or None, got {teammate_radius_m!r}")
         self._teammate_radius = teammate_radius_m
+        self.bodies = TeammateBodies(self._map, n_robots, teammate_radius_m)
         self._observations = 0
         self.decisions: list[Decision] = []
 
@@ -112,32 +114,9 @@ class FleetPlanner:
         st.vis = vis
         st.position = np.asarray(vis.origin, dtype=float).copy()
         st.heading = heading
-        self._map.add(vis)
+        self.bodies.observed(robot, vis)
         self._observations += 1
         self._after_observe(robot, vis)
-
-    def teammate_discs(self, robot: int) -> tuple[np.ndarray, float] | None:
-        """Where ``robot``'s teammates may stand: ``(centres (k, 2) m, radius m)``, or None.
-
-        A teammate's body blocks beams like an obstacle does, but it will move: the
-        silhouette it casts is a horizon to chase last (the map keeps its returns as it
-        keeps every return, so a replay of the telemetry rebuilds the same map). The centres are each other live
-        robot's last vantage point and, while it is on its way, its committed target (a
-        robot between the two is not masked). None when masking is off
-        (``teammate_radius_m=None``) or there is no teammate.
-        """
-        if self._teammate_radius is None:
-            return None
-        centres = []
-        for j, other in enumerate(self._robots):
-            if j == robot or not other.alive or other.vis is None:
-                continue
-            centres.append(other.position)
-            if other.awaiting and other.target is not None:
-                centres.append(np.asarray(other.target, dtype=float))
-        if not centres:
-            return None
-        return np.array(centres, dtype=float), float(self._teammate_radius)
 
     def remove_robot(self, robot: int) -> None:
         self._check_robot(robot)
@@ -145,6 +124,7 @@ class FleetPlanner:
         if st.alive:
             st.alive = False
             st.awaiting = False
+            self.bodies.lost(robot)
             self._on_removed(robot)
             log.info("robot %d removed", robot)
 
@@ -202,6 +182,7 @@ class FleetPlanner:
         if d.moves:
             st.awaiting = True
             st.target = d.target.copy()
+            self.bodies.commanded(r, d.waypoints)
             st.idle_since = -1
         else:
             st.idle_since = self._observations
@@ -250,6 +231,7 @@ class BaselinePlanner(FleetPlanner):
             raise ValueError(f"config must be a BaselineConfig, got {type(config).__name__}")
         super().__init__(n_robots, bounds=config.bounds, resolution_m=config.resolution_m,
                          mode=config.mode, order=None, step_cap=config.step_cap,
-                         visibility_config=config.visibility)
+                         visibility_config=config.visibility,
+                         teammate_radius_m=config.buffer_m)
         self.config = config
         self.rng = rng

@@ -83,22 +83,24 @@ class HorizonPlanner(FleetPlanner):
             order=config.order,
             step_cap=config.step_cap,
             visibility_config=config.visibility,
-            teammate_radius_m=config.lam if n_robots > 1 else None,
+            teammate_radius_m=config.lam,
         )
         self.config = config
         self.rng = rng
         self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,
                              max_approaches=config.max_approaches,
-                             skip_grazing=config.skip_grazing_edges)
+                             skip_grazing=config.skip_grazing_edges,
+                             on_body=self.bodies.on_body)
         self._work = [_Work() for _ in range(n_robots)]
         self._min_step = max(config.resolution_m, 0.25 * config.lam)
         self._delta_step = math.radians(3.0)
 
     # ---------------------------------------------------------------- state updates
     def _after_observe(self, robot: int, vis: Visibility) -> None:
-        self.book.prune(vis)
-        self._work[robot].shown = tuple(self.book.ingest(robot, vis,
-                                                         teammates=self.teammate_discs(robot)))
+        index = self.bodies.index_of(vis)
+        self.book.prune(vis, None if index is None else self._map.boundary_of(index))
+        self.book.remark()
+        self._work[robot].shown = tuple(self.book.ingest(robot, vis))
 
     def _on_removed(self, robot: int) -> None:
         self.book.release(robot)
@@ -130,7 +132,11 @@ class HorizonPlanner(FleetPlanner):
                     return d
             elif edge is not None:
                 log.debug("robot %d: horizon %d was seen while backtracking", r, edge.id)
-        candidates = [e for e in w.shown if e.id in self.book.open and e.claimed_by in (None, r)]
+        # a horizon cast by a teammate's body comes after the orthogonal move and after
+        # every other open horizon of the fleet (the backtracking pool lists it last): it
+        # will likely open by itself once that teammate moves on
+        candidates = [e for e in w.shown if e.id in self.book.open and e.claimed_by in (None, r)
+                      and not e.by_teammate]
         while candidates:
             edge = self._choose(r, candidates)
             candidates.remove(edge)
@@ -150,9 +156,6 @@ class HorizonPlanner(FleetPlanner):
 
     # edge choice (step 9) ------------------------------------------------------
     def _choose(self, r: int, candidates: list[OpenEdge]) -> OpenEdge:
-        # a horizon cast by a teammate's body only when no other is left (it will likely
-        # open by itself once that teammate moves on)
-        candidates = [e for e in candidates if not e.by_teammate] or candidates
         pos = self._robots[r].position
         policy = self.config.policy
         dist = [float(np.hypot(*(e.near - pos))) for e in candidates]
@@ -330,8 +333,9 @@ class HorizonPlanner(FleetPlanner):
         pool = [e for e in self.book.open.values() if e.claimed_by is None]
         if self.config.policy is EdgePolicy.RANDOM:
             pool = [pool[i] for i in self.rng.permutation(len(pool))]
+            pool.sort(key=lambda e: e.by_teammate)
         else:
-            pool.sort(key=lambda e: float(np.hypot(*(e.vantage - pos))))
+            pool.sort(key=lambda e: (e.by_teammate, float(np.hypot(*(e.vantage - pos)))))
         return self._backtrack_in_order(r, pool)
 
     def _backtrack_in_order(self, r: int, pool: list[OpenEdge]) -> Decision | None:

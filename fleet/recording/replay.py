@@ -53,6 +53,13 @@ class ReplayConfig:
         System id whose target commands count as the station's.
     visibility : perception.VisibilityConfig or None
         Passed to ``perception.visibility`` (None: its defaults, as the live planner).
+    teammate_bodies : bool
+        Drop teammates' body returns from the map by the live planner's rule
+        (:mod:`planning.teammates`), fed with the same events: every target sent to a
+        robot, every vantage scan.
+    teammate_radius_m : float or None
+        That rule's body radius, metres (None: the live horizon planner's buffer
+        ``lambda`` for the simulated tank's footprint).
     """
 
     resolution_m: float = 0.05
@@ -63,6 +70,8 @@ class ReplayConfig:
     stall_timeout_s: float = _STATION_DEFAULTS.stall_timeout_s
     station_sysid: int = _STATION_DEFAULTS.sysid
     visibility: Any = None
+    teammate_bodies: bool = True
+    teammate_radius_m: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("resolution_m", "arrival_tolerance_m", "rest_speed_mps",
@@ -72,6 +81,22 @@ class ReplayConfig:
                 raise ValueError(f"ReplayConfig.{name} must be finite and > 0, got {value!r}")
         if not (math.isfinite(self.margin_m) and self.margin_m >= 0):
             raise ValueError(f"ReplayConfig.margin_m must be finite and >= 0, got {self.margin_m!r}")
+        r = self.teammate_radius_m
+        if r is not None and not (math.isfinite(r) and r > 0):
+            raise ValueError(f"ReplayConfig.teammate_radius_m must be finite and > 0 or None, got {r!r}")
+
+    def body_radius_m(self) -> float | None:
+        """The teammate body radius the replay uses (None: the rule is off)."""
+        if not self.teammate_bodies:
+            return None
+        if self.teammate_radius_m is not None:
+            return float(self.teammate_radius_m)
+        import planning
+        import sim
+
+        lam = planning.HorizonConfig(bounds=(0.0, 0.0, 1.0, 1.0),
+                                     footprint_radius_m=sim.TankConfig().footprint_radius_m).lam
+        return float(lam)
 
 
 def perception_settings_of_run(run_dir: str | os.PathLike[str]) -> Any:
@@ -221,7 +246,7 @@ def replay_tlog(
         free space with the last map logged live (``live_free_iou``) and the live steps.
     """
     from perception import visibility
-    from planning import ExploredMap
+    from planning import ExploredMap, TeammateBodies
 
     cfg = config or ReplayConfig()
     path = Path(tlog)
@@ -234,6 +259,8 @@ def replay_tlog(
         bounds = _bounds_from_data(telemetry, cfg, path)
         scene_world = _ArenaStandIn(bounds)
     explored = ExploredMap(bounds, cfg.resolution_m)
+    n_ids = max(set(robots) | set(telemetry.targets), default=0) + 1
+    bodies = TeammateBodies(explored, n_ids, cfg.body_radius_m())
 
     out = None if out_dir is None else Path(out_dir)
     rrd = out / "recording.rrd" if (out is not None and record) else None
@@ -241,7 +268,7 @@ def replay_tlog(
                      if rrd is not None else NullRecorder())
     steps = {r: 0 for r in robots}
     with recorder:
-        _log_poses_and_vantages(recorder, telemetry, explored, steps, cfg, visibility)
+        _log_poses_and_vantages(recorder, telemetry, bodies, steps, cfg, visibility)
         recorder.log_event(_last_time(telemetry), f"replay of {path.name}: "
                            f"{len(telemetry.vantages)} vantage scans of {len(robots)} robot(s)")
     vantages = {
@@ -294,9 +321,12 @@ def _last_time(telemetry: Telemetry) -> float:
     return max(times, default=0.0)
 
 
-def _log_poses_and_vantages(recorder: Any, telemetry: Telemetry, explored: Any,
+def _log_poses_and_vantages(recorder: Any, telemetry: Telemetry, bodies: Any,
                             steps: dict[int, int], cfg: ReplayConfig, visibility: Any) -> None:
-    """Feed the recorder poses and vantages merged in time order, updating the map."""
+    """Feed the recorder poses and vantages merged in time order, updating the map
+    (``bodies``: the ``planning.TeammateBodies`` over it) with the same events as the live
+    planner: each target sent, each vantage scan."""
+    explored = bodies.emap
     events: list[tuple[float, int, int, Any]] = []  # (t, kind order, seq, payload)
     seq = 0
     for robot, poses in telemetry.poses.items():
@@ -311,15 +341,22 @@ def _log_poses_and_vantages(recorder: Any, telemetry: Telemetry, explored: Any,
         events.append((scan.t_s, 2, seq, (robot, scan)))
         seq += 1
     events.sort(key=lambda e: (e[0], e[1], e[2]))
+    sent: list[tuple[float, int, np.ndarray]] = []  # targets not yet told to the body rule
     for t, kind, _, (robot, payload) in events:
         t = max(t, 0.0)
         if kind == 0:
             recorder.log_robot(robot, t, payload)
         elif kind == 1:
             recorder.log_target(robot, t, payload)
+            sent.append((t, robot, payload))
         else:
+            # a target sent at the very time of a scan was planned from it (the station
+            # observes, then plans): it tells the body rule about the move after the scan
+            for ts, r_sent, xy in [e for e in sent if e[0] < t]:
+                bodies.commanded(r_sent, xy[None, :])
+            sent = [e for e in sent if e[0] >= t]
             vis = visibility(payload, cfg.visibility) if cfg.visibility is not None else visibility(payload)
-            explored.add(vis)
+            bodies.observed(robot, vis)
             steps[robot] += 1  # vantage points so far, the start included (as live runs count)
             recorder.log_scan(robot, t, payload, vis)
             recorder.log_visibility(robot, steps[robot], t, vis)
