@@ -1,4 +1,4 @@
-"""Batched pybullet ray tests: chunking under pybullet's limit, fractions out."""
+"""Batched pybullet ray tests: one batch per scan tick, handed over in pieces, fractions out."""
 
 from __future__ import annotations
 
@@ -9,6 +9,12 @@ import pybullet as p
 
 #: pybullet 3.2.7 silently returns a short result at 16384 rays per call and raises above.
 MAX_RAYS_PER_CALL = 16383
+#: Rays handed to pybullet per ``rayTestBatch`` call. A call builds one Python tuple (with
+#: two nested ones) per ray; past about 1000 rays that result outgrows the caches and every
+#: ray costs about a quarter more (measured on the 8 x 1080-beam benchmark scene: 512 rays
+#: per call 0.80 x, 1080 0.84 x, 2048 0.97 x the time of one 8640-ray call). The extra
+#: calls cost microseconds each. Results do not depend on the split: rays are independent.
+RAYS_PER_CALL = 512
 
 #: Broadphase group of Bullet's own ray callback (``DefaultFilter``, mask all). Bullet
 #: narrowphase-tests a ray against a body only when the body's collision *mask* has this bit;
@@ -45,7 +51,9 @@ def ray_fractions(
     starts, ends : (n, 3) float64, metres
         Ray start and end points in the world frame.
     threads : int
-        ``numThreads`` for pybullet.
+        ``numThreads`` for pybullet. With one thread the rays go in pieces of
+        :data:`RAYS_PER_CALL`; with more, in pieces of :data:`MAX_RAYS_PER_CALL`, so that
+        each call has enough rays to share out.
 
     Returns
     -------
@@ -57,8 +65,9 @@ def ray_fractions(
     if ends.shape != starts.shape or starts.ndim != 2 or starts.shape[1] != 3:
         raise ValueError(f"ray starts {starts.shape} and ends {ends.shape} must both be (n, 3)")
     out = np.empty(n, dtype=float)
-    for lo in range(0, n, MAX_RAYS_PER_CALL):
-        hi = min(lo + MAX_RAYS_PER_CALL, n)
+    step = RAYS_PER_CALL if threads == 1 else MAX_RAYS_PER_CALL
+    for lo in range(0, n, step):
+        hi = min(lo + step, n)
         res = p.rayTestBatch(
             starts[lo:hi], ends[lo:hi], numThreads=threads,
             collisionFilterMask=GROUP_SOLID, physicsClientId=client_id,

@@ -16,10 +16,6 @@ from worlds import ObstacleKind, World
 
 log = logging.getLogger(__name__)
 
-#: Largest vertex count put into one pybullet mesh; bigger obstacle sets get several bodies.
-MAX_MESH_VERTICES = 60_000
-
-
 @dataclass(frozen=True)
 class StaticBodies:
     """pybullet body ids of a scene's static geometry."""
@@ -63,9 +59,13 @@ def build_statics(client: int, world: World, config: SceneConfig) -> StaticBodie
     The ground is an infinite plane at z = 0 in :data:`GROUP_GROUND` (beams ignore it). The
     domain walls are one concave mesh of four boxes whose inner faces lie on the domain
     rectangle, in :data:`GROUP_WALLS`: robots collide with them, beams stop at them
-    analytically. The obstacles (open prisms, side walls only) are extruded prisms merged into as few concave meshes as
-    pybullet accepts (one, unless the world is huge): one merged mesh ray-casts faster than
-    many separate bodies and far faster than primitive boxes or cylinders.
+    analytically. Each obstacle is one static concave mesh: its extruded prism, side walls
+    only (open). Meshes ray-cast far faster than primitive cylinders; one body per obstacle
+    rather than one merged mesh lets the broadphase drop the obstacles a beam's box misses
+    and keeps each robot's contact pairs to the obstacles near it (measured on the
+    benchmark scene: 0.92 x the ray-batch time of one merged mesh).
+
+    ``StaticBodies.obstacles[i]`` is the body of ``world.obstacles[i]``.
     """
     plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=client)
     ground = p.createMultiBody(0.0, plane, physicsClientId=client)
@@ -85,19 +85,11 @@ def build_statics(client: int, world: World, config: SceneConfig) -> StaticBodie
                        group=GROUP_WALLS, mask=MASK_UNSEEN)
 
     bodies: list[int] = []
-    batch: list[tuple[np.ndarray, np.ndarray]] = []
-    size = 0
     for ob, fp in zip(world.obstacles, obstacle_footprints(world, config.circle_tolerance_m)):
         try:
             part = meshes.prism(fp, 0.0, h, caps=False)
         except ValueError as err:
             raise ValueError(f"obstacle {ob.name!r} (line {ob.line}): {err}") from None
-        if batch and size + part[0].shape[0] > MAX_MESH_VERTICES:
-            bodies.append(_mesh_body(client, *meshes.merge(batch)))
-            batch, size = [], 0
-        batch.append(part)
-        size += part[0].shape[0]
-    if batch:
-        bodies.append(_mesh_body(client, *meshes.merge(batch)))
+        bodies.append(_mesh_body(client, *part))
     log.debug("scene %s: %d obstacle mesh bodies", world.name, len(bodies))
     return StaticBodies(ground=ground, walls=walls, obstacles=tuple(bodies))
