@@ -11,11 +11,16 @@ motion         ``go_to(xy, speed_mps)``
 =============  =========================================================================
 PHYSICS        the controller turns the tank towards ``xy`` and drives there under
                pybullet dynamics, at most ``speed_mps``
-TELEPORT       the tank is set at ``xy`` at once, facing the direction of travel (kept
-               when the move is shorter than 1 mm); ``sim.TeleportError`` (a
-               ``ValueError``) if the footprint there is not free, which the vehicle
-               turns into a refusal
+TELEPORT       the tank is set at ``xy`` at once, facing the direction of travel from
+               where it was last placed (its start or its last teleport; kept when the
+               move is shorter than 1 mm); ``sim.TeleportError`` (a ``ValueError``) if
+               the footprint there is not free, which the vehicle turns into a refusal
 =============  =========================================================================
+
+The heading of a teleport is taken from where the tank was *placed*, not from where it
+stands: a chassis set down settles by about a millimetre in its first second under
+pybullet, so the heading from its current position would depend on how long it waited
+before the command came (which, behind a real link, is wall-clock timing).
 """
 
 from __future__ import annotations
@@ -52,6 +57,8 @@ class SimBody:
         self.controller = controller if controller is not None else WaypointController(tank)
         self._scans: list[Scan] = []
         self.status = ControllerStatus.IDLE
+        s = tank.state()
+        self._placed = (float(s.x), float(s.y))  # where a teleport last set the tank, m
 
     # -- called by the run loop ------------------------------------------------------------
     def tick(self, scan: Scan | None = None) -> ControllerStatus:
@@ -72,9 +79,10 @@ class SimBody:
             raise ValueError(f"SimBody.go_to: target must be 2 finite numbers, got {target_xy!r}")
         if self.motion is Motion.TELEPORT:
             s = self.tank.state()
-            dx, dy = xy[0] - s.x, xy[1] - s.y
+            dx, dy = xy[0] - self._placed[0], xy[1] - self._placed[1]
             yaw = math.atan2(dy, dx) if math.hypot(dx, dy) > 1e-3 else s.yaw
             self.tank.teleport(Pose2(float(xy[0]), float(xy[1]), yaw))
+            self._placed = (float(xy[0]), float(xy[1]))
             self.status = ControllerStatus.ARRIVED
             return
         cfg = self.controller.config

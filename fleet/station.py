@@ -16,14 +16,25 @@ What it does each update
 3. Per robot: declares it lost when its heartbeat has been silent ``lost_timeout_s``
    (``planner.remove_robot``); puts it in GUIDED and arms it (``COMMAND_LONG``, retried);
    sends targets (``SET_POSITION_TARGET_LOCAL_NED``, ``MAV_FRAME_LOCAL_NED``, type mask 3580),
-   one waypoint at a time when ``follow_waypoints``; detects arrival from telemetry (within
-   ``arrival_tolerance_m`` of the final target and at rest; intermediate waypoints within
-   ``waypoint_tolerance_m``); a robot at rest short of its target for ``stall_timeout_s``,
-   or one that reports "Stopped short", is treated as arrived where it stands.
-4. After arrival it waits for a complete scan taken at rest *after* the arrival (asking
-   the vehicle every ``scan_request_s`` to send its newest scan again, which fills in
-   messages lost on the way), hands it to ``planner.observe``, and marks the robot ready;
-   ``planner.next_targets(ready)`` is asked after every new observation and lost robot.
+   one waypoint at a time when ``follow_waypoints``.
+4. On each pose sample as it is decoded (not once an update), and only on samples the
+   vehicle took after its answer to the current target (``time_boot_ms``): intermediate
+   waypoints are passed within ``waypoint_tolerance_m``; the robot has arrived within
+   ``arrival_tolerance_m`` of the final target and at rest; a robot at rest short of its
+   target for ``stall_timeout_s`` of the vehicle's time, or one that reports "Stopped
+   short", is treated as arrived where it stands.
+5. After arrival it waits for a complete scan taken at rest where the robot came to rest,
+   no earlier than the arriving pose on the vehicle's clock (asking the vehicle every
+   ``scan_request_s`` to send its newest scan again, which fills in messages lost on the
+   way), and marks the robot ready. Once no live robot is on its way or waiting for its
+   scan, the accepted scans go to ``planner.observe`` in robot order
+   (``observe_together``), and ``planner.next_targets(ready)`` is asked after every new
+   observation and lost robot.
+
+Times of the vehicles (poses, scans, target answers) are never compared with the
+station's own clock: behind a real link the two start at different moments. So which
+scan is a robot's observation, and what the planner is told in which order, depend only on
+what each vehicle sent, not on how its messages were delayed or batched on the way.
 
 A vehicle that refuses a target because it is not GUIDED or not armed (a failsafe HOLD)
 is put back in GUIDED, armed, and sent the target again; any other refusal ends the move
@@ -312,8 +323,10 @@ class StationConfig:
     ----------
     n_robots : int or None
         Robots expected (system ids 1..n). Planning starts when all have been heard, or
-        after ``discovery_timeout_s`` with those heard (the others are declared lost).
-        ``None``: whoever is heard within ``discovery_timeout_s``.
+        ``discovery_timeout_s`` after the first was heard, with those heard (the others are
+        declared lost). ``None``: whoever is heard within ``discovery_timeout_s`` of the
+        first. (Timed from the first vehicle, not from the station's start, so that a
+        station may be started long before its vehicles.)
     command_timeout_s, command_tries : float, int
         Resend a command after this long without answer, up to this many sends in all.
     lost_timeout_s : float
@@ -326,6 +339,15 @@ class StationConfig:
         At rest short of the target this long: treated as arrived where it stands.
     follow_waypoints : bool
         Send the decision's waypoints one by one (else only its target).
+    observe_together : bool
+        Hand the accepted scans to ``planner.observe`` only once no live robot is on its
+        way or waiting for its scan, all at once in robot order. Both turn modes of the
+        planning package decide only then anyway (concurrent: when every robot has
+        observed; sequential: when nobody is on the way), so no decision comes later; what
+        this fixes is the *order* of the observations, which the planner's horizon book
+        depends on: it no longer follows which robot's scan happened to arrive first.
+        ``False``: each scan as soon as it is accepted, for planners that dispatch robots
+        one at a time as they come in.
     scan_request_s : float
         While a robot at rest waits for a complete scan, ask it this often
         (``MAV_CMD_REQUEST_MESSAGE`` for ``OBSTACLE_DISTANCE``) to send its newest scan
@@ -350,6 +372,7 @@ class StationConfig:
     rest_omega_radps: float = 0.05
     stall_timeout_s: float = 4.0
     follow_waypoints: bool = True
+    observe_together: bool = True
     scan_request_s: float = 1.0
     signing: SigningConfig | None = None
 
@@ -393,7 +416,9 @@ class RobotTrack:
     last_heartbeat_s: float = 0.0
     pose: PoseSample | None = None
     scan: Scan | None = None
-    arrived_s: float = 0.0
+    observation: Scan | None = None  # accepted, not yet handed to the planner
+    arrived_s: float = -math.inf  # vehicle clock: the pose sample that showed arrival
+    await_since_s: float = 0.0  # station clock: when the wait for a scan began
     decision: Any = None
     waypoints: list[np.ndarray] = field(default_factory=list)
     target_sent: bool = False
@@ -402,7 +427,7 @@ class RobotTrack:
     observations: int = 0
     settle_until_s: dict[int, float] = field(default_factory=dict)
     scan_requested_s: float = -math.inf
-    moved_s: float = -math.inf
+    moved_s: float = -math.inf  # vehicle clock: when it took the current target
     rest_xy: np.ndarray | None = None
 
     @property
@@ -487,8 +512,6 @@ class Station:
     def update(self, t_s: float) -> None:
         """One station step at sim time ``t_s``."""
         self._t_s = t = float(t_s)
-        if self._start_s is None:
-            self._start_s = t
         for msg in self.mav.poll(t):
             self._handle(msg)
         if self._hb.due(t):
@@ -543,6 +566,7 @@ class Station:
                         # No echo, but the robot is on its way (an autopilot that does not
                         # echo targets, or echoes lost): follow it by telemetry.
                         track.target_accepted = True
+                        track.moved_s = track.pose.t_s
                     else:
                         track.target_sent = False
                         self._abandon_move(track, "target never acknowledged")
@@ -569,6 +593,7 @@ class Station:
         for sample in self.decoder.feed(msg):
             if isinstance(sample, PoseSample):
                 track.pose = sample
+                self._progress(track, sample)
             else:
                 self._scan(track, sample.scan)
         if kind == "COMMAND_ACK":
@@ -595,6 +620,7 @@ class Station:
                               lambda p: math.hypot(p.key[1] - x, p.key[2] - y) < 0.01)
             if p is not None:
                 track.target_accepted = True
+                track.moved_s = msg.time_boot_ms / 1000.0  # the vehicle's clock
                 self._counts["targets_accepted"] += 1
                 self._event(EventKind.TARGET_ACCEPTED, track.robot, f"({x:.2f}, {y:.2f})")
         elif kind == "STATUSTEXT":
@@ -632,7 +658,7 @@ class Station:
             if self._planning and n is None:
                 return  # late arrivals are not added to a running plan
             track = RobotTrack(sysid=sysid, robot=sysid - 1, last_heartbeat_s=self._t_s,
-                               arrived_s=self._t_s)
+                               await_since_s=self._t_s)
             self.robots[sysid] = track
             self._event(EventKind.DISCOVERED, track.robot, f"system {sysid} type {msg.type}")
             # ArduPilot streams telemetry only when asked; simulated vehicles ignore this.
@@ -658,20 +684,18 @@ class Station:
 
     def _scan(self, track: RobotTrack, scan: Scan) -> None:
         track.scan = scan
-        # a scan taken at rest where the robot came to rest, after its last target was sent
-        # (it may predate the arrival seen in telemetry, which lags the link)
-        if track.phase != Phase.AWAIT_SCAN or scan.t_s < track.moved_s:
+        # The first complete scan taken at rest, where the robot came to rest, no earlier
+        # (on the vehicle's clock) than the pose that showed the arrival: which scan that is
+        # depends on the vehicle's messages alone, not on how they were batched in transit.
+        if track.phase != Phase.AWAIT_SCAN or scan.t_s < track.arrived_s:
             return
         pose = self.decoder.pose_at(track.sysid, scan.t_s)
         if pose is None or not self._at_rest(pose):
             return
         if track.rest_xy is not None and float(np.hypot(*(pose.xy - track.rest_xy))) > self.config.arrival_tolerance_m:
             return
-        self.planner.observe(track.robot, scan)
-        track.observations += 1
+        track.observation = scan
         track.phase = Phase.READY
-        self._asked = None  # a new observation: ask the planner again
-        self._counts["observations"] += 1
         self._event(EventKind.OBSERVED, track.robot, f"scan at {scan.t_s:.2f} s from ({scan.pose[0]:.2f}, {scan.pose[1]:.2f})")
 
     # ------------------------------------------------------------------ robots
@@ -682,7 +706,11 @@ class Station:
         if self._planning:
             return
         n = self.config.n_robots
-        waited = self._t_s - (self._start_s or 0.0)
+        if self._start_s is None:
+            if not self.robots:
+                return
+            self._start_s = self._t_s  # the first vehicle heard starts the discovery wait
+        waited = self._t_s - self._start_s
         if n is not None and len(self.robots) == n:
             self._planning = True
         elif waited >= self.config.discovery_timeout_s and self.robots:
@@ -727,7 +755,7 @@ class Station:
         pose = track.pose
         if pose is None or not self._at_rest(pose):
             return
-        since = max(track.arrived_s, track.scan_requested_s)
+        since = max(track.await_since_s, track.scan_requested_s)
         if self._t_s - since < self.config.scan_request_s:
             return
         track.scan_requested_s = self._t_s
@@ -737,15 +765,22 @@ class Station:
             mavlink.MAVLINK_MSG_ID_OBSTACLE_DISTANCE, 0, 0, 0, 0, 0, 0))
 
     def _follow(self, track: RobotTrack) -> None:
+        """Send the current waypoint when it has not been sent (or must be sent again)."""
         goal = track.goal
-        if goal is None:
-            return
-        if not track.target_sent:
-            if track.guided_and_armed:
-                self._send_target(track, goal)
-            return
-        pose = track.pose
-        if pose is None:
+        if goal is not None and not track.target_sent and track.guided_and_armed:
+            self._send_target(track, goal)
+
+    def _progress(self, track: RobotTrack, pose: PoseSample) -> None:
+        """Waypoints, arrival and stalls, judged on each pose sample as it is decoded.
+
+        Only samples the vehicle took once it had the current target count (its answer's
+        ``time_boot_ms``, on the vehicle's clock), so that a pose in flight when the target
+        was sent never passes for progress, and each decision is a function of the
+        vehicle's own telemetry stream, whatever its timing on the way.
+        """
+        goal = track.goal
+        if track.phase != Phase.MOVING or goal is None or not track.target_accepted \
+                or pose.t_s < track.moved_s:
             return
         cfg = self.config
         final = len(track.waypoints) == 1
@@ -761,10 +796,10 @@ class Station:
             self._event(EventKind.ARRIVED, track.robot, f"({pose.x:.2f}, {pose.y:.2f}), {dist:.3f} m off")
             self._finish_move(track, pose.t_s)
             return
-        if rest and track.target_accepted:
+        if rest:
             if track.rest_since_s is None:
-                track.rest_since_s = self._t_s
-            elif self._t_s - track.rest_since_s >= cfg.stall_timeout_s:
+                track.rest_since_s = pose.t_s
+            elif pose.t_s - track.rest_since_s >= cfg.stall_timeout_s:
                 self._counts["stalls"] += 1
                 self._event(EventKind.STALLED, track.robot,
                             f"at rest {dist:.2f} m from ({goal[0]:.2f}, {goal[1]:.2f})", level="WARN")
@@ -782,14 +817,16 @@ class Station:
         self._command(track, ("target", x, y), msg)
         track.target_sent = True
         track.target_accepted = False
-        track.moved_s = self._t_s
+        track.moved_s = math.inf  # until the vehicle answers with its own time
         track.rest_since_s = None
         self._counts["targets_sent"] += 1
         self._event(EventKind.TARGET_SENT, track.robot, f"({x:.2f}, {y:.2f})")
 
     def _finish_move(self, track: RobotTrack, arrived_s: float) -> None:
+        """Wait for a scan taken no earlier than ``arrived_s`` (vehicle clock)."""
         track.phase = Phase.AWAIT_SCAN
         track.arrived_s = arrived_s
+        track.await_since_s = self._t_s
         track.rest_xy = track.pose.xy if track.pose is not None else None
         track.waypoints = []
         track.target_sent = False
@@ -798,13 +835,30 @@ class Station:
 
     def _abandon_move(self, track: RobotTrack, why: str) -> None:
         pose = track.pose
-        self._finish_move(track, pose.t_s if pose is not None else self._t_s)
+        self._finish_move(track, pose.t_s if pose is not None else -math.inf)
 
     # ------------------------------------------------------------------ planning
-    def _plan(self) -> None:
-        if not self._planning or self.planner.done:
+    def _hand_over(self) -> None:
+        """Give the planner the observations accepted so far, in robot order."""
+        live = sorted((r for r in self.robots.values() if r.phase != Phase.LOST), key=lambda r: r.robot)
+        if self.config.observe_together and any(r.phase in (Phase.MOVING, Phase.AWAIT_SCAN) for r in live):
             return
-        ready = frozenset(r.robot for r in self.robots.values() if r.phase == Phase.READY)
+        for track in live:
+            if track.observation is not None:
+                self.planner.observe(track.robot, track.observation)
+                track.observation = None
+                track.observations += 1
+                self._counts["observations"] += 1
+                self._asked = None  # a new observation: ask the planner again
+
+    def _plan(self) -> None:
+        if not self._planning:
+            return
+        self._hand_over()
+        if self.planner.done:
+            return
+        ready = frozenset(r.robot for r in self.robots.values()
+                          if r.phase == Phase.READY and r.observation is None)
         if not ready or ready == self._asked:
             return
         self._asked = ready

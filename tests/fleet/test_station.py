@@ -103,8 +103,27 @@ def test_missing_robot_is_lost_after_discovery_timeout():
     rig = Rig([FakeBody()], planner, station_config=StationConfig(n_robots=2, discovery_timeout_s=2.0))
     assert rig.run_until(lambda: planner.done and rig.station.robots[1].phase == Phase.READY, 10.0)
     assert planner.removed == [1]
-    assert _kinds(rig.station, EventKind.LOST)[0].t_s == pytest.approx(2.0, abs=0.03)
+    # the wait is timed from the first vehicle heard, not from the station's start
+    heard = _kinds(rig.station, EventKind.DISCOVERED)[0].t_s
+    assert _kinds(rig.station, EventKind.LOST)[0].t_s - heard == pytest.approx(2.0, abs=0.03)
     assert (rig.bodies[0].x, rig.bodies[0].y) == pytest.approx((1.0, 0.0))
+
+
+def test_a_station_started_long_before_its_vehicles_waits_for_all_of_them():
+    # up 8 s before the first vehicle, and the second comes 1 s after the first: the
+    # discovery wait starts with the first vehicle heard, so neither is declared lost
+    planner = ScriptedPlanner({0: [(1.0, 0.0)], 1: [(2.0, 2.0)]})
+    rig = Rig([FakeBody(), FakeBody(0, 2)], planner, station_config=StationConfig(n_robots=2))
+    rig.alive = [False, False]
+    rig.run_until(lambda: False, 8.0)
+    assert rig.station.robots == {}
+    rig.alive[0] = True
+    rig.run_until(lambda: False, 1.0)
+    rig.alive[1] = True
+    assert rig.run_until(lambda: planner.done and all(
+        rig.station.robots[s].phase == Phase.READY for s in (1, 2)), 10.0)
+    assert planner.removed == [] and rig.station.lost_robots() == []
+    assert [(b.x, b.y) for b in rig.bodies] == [pytest.approx((1.0, 0.0)), pytest.approx((2.0, 2.0))]
 
 
 def test_vehicle_failsafe_then_station_resumes_the_move():
