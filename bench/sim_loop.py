@@ -17,8 +17,10 @@ Printed, last line, one JSON object:
                     other jobs inflates less than wall time
 ``teleport_scan_ms``  one teleport plus one 1080-beam scan (scene work included), mean
 ``replay_identical``  whether the replay reproduced every tank pose bit for bit
-``bare_ray_batch_ms_cpu``, ``bare_step_us_cpu``  one 8640-ray batch and one physics step
-                    of the bare work (CPU time), to show where the time goes
+``bare_ray_batch_ms_cpu``, ``bare_step_us_cpu``  one 8640-ray batch (all the calls it is
+                    handed over in) and one physics step of the bare work (CPU time), to
+                    show where the time goes
+``ray_calls_per_scan``  pybullet calls one fleet scan is handed over in
 
 Run: ``python bench/sim_loop.py [--sim-s 10] [--threads 1]``.
 """
@@ -244,13 +246,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for a, b in zip(tanks, replica_tanks)
     )
     statuses = [c.status.value for c in ctls]
-    # Where the bare time goes: one logged ray batch and plain steps, timed on the replica.
-    ray_calls = [(a, kw) for _, name, a, kw in log.events if name == "rayTestBatch"]
-    a, kw = ray_calls[-1]
-    kw = dict(kw, physicsClientId=replica.client_id)
+    # Where the bare time goes: the last scan tick's ray batch (all its calls) and plain
+    # steps, timed on the replica.
+    last = max(tick for tick, name, _, _ in log.events if name == "rayTestBatch")
+    ray_calls = [(a, dict(kw, physicsClientId=replica.client_id))
+                 for tick, name, a, kw in log.events if name == "rayTestBatch" and tick == last]
     c0 = time.process_time()
     for _ in range(10):
-        pybullet.rayTestBatch(*a, **kw)
+        for a, kw in ray_calls:
+            pybullet.rayTestBatch(*a, **kw)
     ray_ms = (time.process_time() - c0) / 10 * 1e3
     c0 = time.process_time()
     for _ in range(240):
@@ -281,6 +285,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "teleport_scan_ms": round(tele_ms, 3),
         "bare_ray_batch_ms_cpu": round(ray_ms, 2),
         "bare_step_us_cpu": round(step_us, 1),
+        "ray_calls_per_scan": len(ray_calls),
         "replay_identical": bool(identical),
         "goals_reached_or_replaced": arrivals,
         "final_status": statuses,

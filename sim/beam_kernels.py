@@ -40,16 +40,19 @@ def ray_segments(lidar_of, poses, angles, cos0, sin0, jitter, eps, start, max_ra
         Distance from the sensor to the segment end and to the domain wall, metres.
     """
     xmin, ymin, xmax, ymax = domain[0], domain[1], domain[2], domain[3]
+    k = -1
+    ox = oy = cy = sy = 0.0
     for i in range(angles.shape[0]):
-        k = lidar_of[i]
-        ox, oy, yaw = poses[k, 0], poses[k, 1], poses[k, 2]
+        if lidar_of[i] != k:  # the sensor's trigonometry once per lidar, not per beam
+            k = lidar_of[i]
+            ox, oy, yaw = poses[k, 0], poses[k, 1], poses[k, 2]
+            cy, sy = math.cos(yaw), math.sin(yaw)
         if jitter[i] > 0.0:
             e = min(max(eps[i], -JITTER_CLIP), JITTER_CLIP)
             a = angles[i] + jitter[i] * e
             c, s = math.cos(a), math.sin(a)
         else:
             c, s = cos0[i], sin0[i]
-        cy, sy = math.cos(yaw), math.sin(yaw)
         ux = c * cy - s * sy
         uy = s * cy + c * sy
         tx = math.inf

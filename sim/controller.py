@@ -25,6 +25,7 @@ import numpy as np
 
 from perception import Scan
 from sim._checks import non_negative, positive
+from sim.safety_kernel import gap_ahead
 from sim.tank import Tank, wrap
 
 
@@ -257,13 +258,6 @@ class WaypointController:
             return None
         c = self.config
         tc = self.tank.config
-        d = self._scan_xy - (s.x, s.y)
-        cy, sy = math.cos(s.yaw), math.sin(s.yaw)
-        fwd = d[:, 0] * cy + d[:, 1] * sy
-        lat = -d[:, 0] * sy + d[:, 1] * cy
-        gap = fwd - tc.length_m / 2
-        ahead = (np.abs(lat) <= tc.width_m / 2 + c.side_margin_m) & (gap > -0.01)
-        ahead &= (gap < c.stop_distance_m) & (fwd < dist + tc.length_m / 2 + c.side_margin_m)
-        if not np.any(ahead):
-            return None
-        return float(gap[ahead].min())
+        gap = gap_ahead(self._scan_xy, s.x, s.y, s.yaw, tc.length_m / 2, tc.width_m / 2 + c.side_margin_m,
+                        c.stop_distance_m, dist + tc.length_m / 2 + c.side_margin_m)
+        return None if gap == math.inf else gap

@@ -54,16 +54,18 @@ class Lidar:
         self.angles = -math.pi + np.arange(n) * (2.0 * math.pi / n)
         self.angles.setflags(write=False)
         self._next_scan = 0
+        self._due_s = -1e-9  # when the next scan falls due (checked every physics tick)
         self._own_plan: BeamPlan | None = None
 
     # -- timing -------------------------------------------------------------------------------
     def due(self, t_s: float) -> bool:
         """Whether a scan is due at sim time ``t_s``: scans fall at ``k / rate_hz``."""
-        return t_s >= self._next_scan * self.config.period_s - 1e-9
+        return t_s >= self._due_s
 
     def mark_scanned(self, t_s: float) -> None:
         """Record that a scan was taken at ``t_s``; the next falls on the next period."""
         self._next_scan = math.floor(t_s * self.config.rate_hz + 1e-6) + 1
+        self._due_s = self._next_scan * self.config.period_s - 1e-9
 
     # -- geometry -----------------------------------------------------------------------------
     def sensor_pose(self, body: tuple[float, float, float]) -> tuple[float, float, float]:

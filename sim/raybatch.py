@@ -75,6 +75,7 @@ def ray_fractions(
         if len(res) != hi - lo:
             raise RuntimeError(f"pybullet returned {len(res)} ray results for {hi - lo} rays")
         out[lo:hi] = np.fromiter(map(_fraction, res), dtype=float, count=hi - lo)
+        del res  # freed before the next call builds its result, which then reuses the memory
     return out
 
 
