@@ -20,7 +20,8 @@ class BaselineConfig:
     resolution_m : float
         Explored-map cell size, metres.
     buffer_m : float
-        ``lambda``: least distance of a vantage point (and of every move) to a seen boundary.
+        ``lambda``: least distance of a vantage point (and of every move) to a seen boundary;
+        also the body radius of :mod:`planning.teammates` (a teammate's chassis plus margin).
     step_cap : int
         Most vantage points per robot; 400 for the random walk as in Fig. 5.
     mode : Mode

@@ -33,7 +33,9 @@ class HorizonConfig:
         Explored-map cell size, metres.
     footprint_radius_m, clearance_margin_m : float
         The robot's footprint radius and an extra margin, metres. The buffer ``lambda`` of
-        Algorithm 1 step 20 defaults to their sum.
+        Algorithm 1 step 20 defaults to their sum; ``lambda`` is also the body radius of
+        :mod:`planning.teammates` (every robot has the same footprint; the margin covers the
+        range noise on a teammate's chassis).
     buffer_m : float or None
         ``lambda`` itself, metres (overrides the footprint rule).
     policy : EdgePolicy

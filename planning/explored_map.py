@@ -18,6 +18,11 @@ mask              meaning
 
 ``is_seen`` and ``xi`` answer exactly, from the stored visibility functions, not from the
 grid; the grid serves path search, frontiers, recording and post-processing.
+
+Hit points that are no boundary of the environment (a teammate's chassis, see
+:mod:`planning.teammates`) can be taken out of the reconstructed boundary afterwards with
+:meth:`ExploredMap.drop_boundary`; the visibility functions keep them (what lay behind was
+not seen).
 """
 
 from __future__ import annotations

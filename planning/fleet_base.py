@@ -10,6 +10,10 @@ current snapshot) and :meth:`FleetPlanner._finished`. This class applies the tur
 * sequential -- one robot at a time in ``order``; a robot's turn comes only when no robot
   is still on its way, so it plans with the scans of every move before it. Robots with
   nothing to do get DONE and the turn passes on within the same call.
+
+Every observation goes into the explored map through :class:`planning.teammates.TeammateBodies`
+(``teammate_radius_m``; None: off), told of every move sent and every robot removed, so
+that returns from teammates' chassis are no boundary of the map.
 """
 
 from __future__ import annotations
