@@ -17,14 +17,20 @@ TELEPORT       the tank is set at ``xy`` at once, facing the direction of travel
                the footprint there is not free, which the vehicle turns into a refusal
 =============  =========================================================================
 
-The heading of a teleport is taken from where the tank was *placed*, not from where it
-stands: a chassis set down settles by about a millimetre in its first second under
-pybullet, so the heading from its current position would depend on how long it waited
-before the command came (which, behind a real link, is wall-clock timing).
+A chassis set down by pybullet (at its start or by a teleport) settles: it slides back by
+about 1.4 mm over its first second, most of it between 0.5 s and 1 s. A teleporting body is
+the paper's observer *placed* at its vantage point, so it is held there: after each of its
+LIDAR scans it is set at the pose it was placed at again (a choice: once a scan, not every
+tick, which costs a quarter of the scene's step time per robot; between two scans at
+10 Hz it settles by microns). Without that, two scans of one vantage point would differ
+by when they were taken after the arrival, which on a lossy link, or behind a real link
+paced to the wall clock, is timing and not the plan. For the same reason the heading of a
+teleport is the direction from where the tank was placed, not from where it has slid to.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import replace
 
@@ -34,6 +40,8 @@ from perception.scan import Scan
 from sim import Lidar, Motion, Tank, TankState, WaypointController
 from sim.controller import ControllerStatus
 from worlds.model import Pose2
+
+log = logging.getLogger(__name__)
 
 
 class SimBody:
@@ -58,7 +66,7 @@ class SimBody:
         self._scans: list[Scan] = []
         self.status = ControllerStatus.IDLE
         s = tank.state()
-        self._placed = (float(s.x), float(s.y))  # where a teleport last set the tank, m
+        self._placed = Pose2(float(s.x), float(s.y), float(s.yaw))  # where it was last set
 
     # -- called by the run loop ------------------------------------------------------------
     def tick(self, scan: Scan | None = None) -> ControllerStatus:
@@ -67,6 +75,11 @@ class SimBody:
             self._scans.append(scan)
         if self.motion is Motion.PHYSICS:
             self.status = self.controller.update(scan)
+        elif scan is not None:
+            try:
+                self.tank.teleport(self._placed)  # held where it was placed (see the module doc)
+            except ValueError as exc:  # pragma: no cover - its own place was free a scan ago
+                log.debug("tank not held at %s: %s", self._placed, exc)
         return self.status
 
     # -- the Body interface ----------------------------------------------------------------
@@ -78,11 +91,11 @@ class SimBody:
         if xy.shape != (2,) or not np.all(np.isfinite(xy)):
             raise ValueError(f"SimBody.go_to: target must be 2 finite numbers, got {target_xy!r}")
         if self.motion is Motion.TELEPORT:
-            s = self.tank.state()
-            dx, dy = xy[0] - self._placed[0], xy[1] - self._placed[1]
-            yaw = math.atan2(dy, dx) if math.hypot(dx, dy) > 1e-3 else s.yaw
-            self.tank.teleport(Pose2(float(xy[0]), float(xy[1]), yaw))
-            self._placed = (float(xy[0]), float(xy[1]))
+            dx, dy = xy[0] - self._placed.x, xy[1] - self._placed.y
+            yaw = math.atan2(dy, dx) if math.hypot(dx, dy) > 1e-3 else self._placed.yaw
+            pose = Pose2(float(xy[0]), float(xy[1]), yaw)
+            self.tank.teleport(pose)
+            self._placed = pose
             self.status = ControllerStatus.ARRIVED
             return
         cfg = self.controller.config

@@ -348,6 +348,15 @@ class StationConfig:
         depends on: it no longer follows which robot's scan happened to arrive first.
         ``False``: each scan as soon as it is accepted, for planners that dispatch robots
         one at a time as they come in.
+    wait_for_teammates : bool
+        When a robot comes to rest, the scans of the others not yet handed to the planner
+        are set aside: each of them waits for a scan taken no earlier than its first pose
+        received after that, so that no observation shows a teammate half way through its
+        move (a chassis where it will not stay) and the fleet's observations of a round
+        see the same world however the link delayed each robot's commands. A choice:
+        "after" is judged by receipt at the station, never by comparing two vehicles'
+        clocks, which need not agree; a pose received after the arrival was sent after it
+        when both robots' links have the same latency (jitter can blur it).
     scan_request_s : float
         While a robot at rest waits for a complete scan, ask it this often
         (``MAV_CMD_REQUEST_MESSAGE`` for ``OBSTACLE_DISTANCE``) to send its newest scan
@@ -373,6 +382,7 @@ class StationConfig:
     stall_timeout_s: float = 4.0
     follow_waypoints: bool = True
     observe_together: bool = True
+    wait_for_teammates: bool = True
     scan_request_s: float = 1.0
     signing: SigningConfig | None = None
 
@@ -429,6 +439,7 @@ class RobotTrack:
     scan_requested_s: float = -math.inf
     moved_s: float = -math.inf  # vehicle clock: when it took the current target
     rest_xy: np.ndarray | None = None
+    fresh: bool = False  # a teammate came to rest since: wait for a pose received after that
 
     @property
     def goal(self) -> np.ndarray | None:
@@ -479,7 +490,7 @@ class Station:
         self._counts = dict.fromkeys(
             ("commands_sent", "command_retries", "command_failures", "command_rejections",
              "targets_sent", "targets_accepted", "targets_refused", "observations",
-             "decisions", "arrivals", "stalls", "scan_requests"), 0)
+             "decisions", "arrivals", "stalls", "scan_requests", "observations_retaken"), 0)
 
     # ------------------------------------------------------------------ public
     @property
@@ -593,6 +604,9 @@ class Station:
         for sample in self.decoder.feed(msg):
             if isinstance(sample, PoseSample):
                 track.pose = sample
+                if track.fresh:
+                    track.fresh = False
+                    track.arrived_s = max(track.arrived_s, sample.t_s)
                 self._progress(track, sample)
             else:
                 self._scan(track, sample.scan)
@@ -687,7 +701,7 @@ class Station:
         # The first complete scan taken at rest, where the robot came to rest, no earlier
         # (on the vehicle's clock) than the pose that showed the arrival: which scan that is
         # depends on the vehicle's messages alone, not on how they were batched in transit.
-        if track.phase != Phase.AWAIT_SCAN or scan.t_s < track.arrived_s:
+        if track.phase != Phase.AWAIT_SCAN or track.fresh or scan.t_s < track.arrived_s:
             return
         pose = self.decoder.pose_at(track.sysid, scan.t_s)
         if pose is None or not self._at_rest(pose):
@@ -832,6 +846,24 @@ class Station:
         track.target_sent = False
         track.rest_since_s = None
         self._pending = [p for p in self._pending if not (p.sysid == track.sysid and p.key[0] == "target")]
+        if self.config.wait_for_teammates:
+            self._teammate_came_to_rest(track)
+
+    def _teammate_came_to_rest(self, track: RobotTrack) -> None:
+        """The scans of the others that are waiting to be handed over may show ``track``
+        still on its way: each of them must come from a scan taken no earlier than its
+        first pose received from now on."""
+        for other in self.robots.values():
+            if other is track or other.phase not in (Phase.AWAIT_SCAN, Phase.READY):
+                continue
+            if other.phase == Phase.READY:
+                if other.observation is None:
+                    continue  # already with the planner: an earlier round
+                other.observation = None
+                other.phase = Phase.AWAIT_SCAN
+                other.await_since_s = self._t_s
+                self._counts["observations_retaken"] += 1
+            other.fresh = True
 
     def _abandon_move(self, track: RobotTrack, why: str) -> None:
         pose = track.pose

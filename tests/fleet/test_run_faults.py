@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from fleet.config import LinkFaults, OutputConfig, RunConfig
@@ -32,8 +31,10 @@ def test_fig7_completes_over_a_bad_radio_in_ten_of_ten_seeds(tmp_path: Path) -> 
         bad_frames += s["link"]["station"]["bad_frames"]
     # the faults were really there, and the CRC caught the damaged telemetry
     assert corrupted > 0 and bad_frames > 0
-    # averaged over the seeds, the bad radio costs under 20 % more vantage steps
-    assert np.mean(steps) <= 1.2 * perfect["steps"]["total"], (steps, perfect["steps"])
+    # in every seed the bad radio costs under 20 % more vantage steps than the perfect link
+    # (a station that observes only once the fleet is at rest where it was sent sees the
+    # same world whatever the link did to the timing)
+    assert max(steps) <= 1.2 * perfect["steps"]["total"], (steps, perfect["steps"])
 
 
 def test_a_robot_that_dies_mid_run_leaves_the_other_to_finish(tmp_path: Path,
