@@ -3,9 +3,9 @@
 Eight tanks drive between seeded waypoints under their :class:`sim.WaypointController`
 at 240 Hz, each with a 1080-beam lidar (``rplidar`` noise) at 10 Hz, in the 15-obstacle
 :func:`reference_world`. Every pybullet call that the loop must make - ``stepSimulation``,
-the one batched ``rayTestBatch`` per scan tick and the ``setJointMotorControlArray``
-commands - is logged with its tick, and replayed on a second, identical scene: the bare
-work. The two alternate in one-second chunks, so machine load hits both alike, and the
+the one ray batch per scan tick (its ``rayTestBatch`` calls) and the
+``setJointMotorControlArray`` commands - is logged with its tick, and replayed on a second,
+identical scene: the bare work. The two alternate in one-second chunks, so machine load hits both alike, and the
 replay ends bit-identical to the testbed (checked), so both did the same physics.
 
 Printed, last line, one JSON object:
@@ -23,6 +23,46 @@ Printed, last line, one JSON object:
 ``ray_calls_per_scan``  pybullet calls one fleet scan is handed over in
 
 Run: ``python bench/sim_loop.py [--sim-s 10] [--threads 1]``.
+
+What makes the scene cheap for pybullet
+---------------------------------------
+Each lever was timed alone, side by side with the scene before it in one process
+(minimum over 25 alternating trials on the shared 2-core machine; medians agree within
+about 0.1), on the 8640 rays of one fleet scan or on 24 physics steps of 8 driving tanks.
+Ratio = time with the lever / time without it. All kept levers leave every ray result
+bit-identical.
+
+=================================================================  =======  ==========
+lever                                                              ratio    kept
+=================================================================  =======  ==========
+rays: ground, walls, wheels out of Bullet's ray test (their masks  0.65     yes
+  lack the ray callback's group; ``collisionFilterMask`` alone
+  filters hits only after the full narrowphase test)
+rays: one mesh body per obstacle instead of one merged mesh        0.88     yes
+rays: 512 rays per ``rayTestBatch`` call instead of one call       0.79     yes
+  (1080: 0.84, 2048: 0.97, 4096: 1.00; the per-ray result tuples
+  outgrow the caches)
+rays: the three together                                           0.52     yes
+rays: circle tolerance 0.25 mm / 1 mm instead of 0.1 mm            ~1.0     no (noise)
+rays: circle tolerance 5 mm                                        0.92     no: grazing
+  beams then miss by metres
+rays: prisms 0.2 m tall instead of 0.5 m                           1.01     no
+rays: no body ray-tested at all (the floor: pybullet's per-ray     0.56     -
+  plumbing and result tuples, out of reach from Python)
+physics: contact points solved only when touching (contact         0.57     yes
+  processing threshold 0 on the tank links; wheels alone 0.63)
+physics: 5 solver iterations instead of 10 (after the above)       0.92     no: accuracy
+physics: friction anchors off                                      0.99     no
+physics: wheels collide with the ground only                       1.02     no
+physics: walls as four boxes instead of one mesh                   0.97     no (noise)
+physics: contact breaking threshold 5 mm (after the above)         0.99     no
+physics: split impulse off, island size 1024, cone friction on     1.0      no
+loop: the controller's safety check compiled (per control call     -        yes
+  32 us -> 0.2 us) and the near-return filter (26 us -> 2 us)
+=================================================================  =======  ==========
+
+Before these levers (same command, same machine): ``rtf`` 2.2, ``bare_rtf`` 2.45,
+``overhead_ratio`` 1.12, ``bare_ray_batch_ms_cpu`` 31.5, ``bare_step_us_cpu`` 364.
 """
 
 from __future__ import annotations
@@ -120,7 +160,12 @@ class CallLog:
         events = self.events
 
         def logged(*args: Any, **kwargs: Any) -> Any:
-            events.append((self.scene.tick, name, args, kwargs))
+            # Array arguments are logged as copies: a logged view would keep the testbed's
+            # whole per-scan ray arrays alive for the chunk, and the fresh memory each new
+            # scan then needs cost the testbed about 10 % of its time (measured), which is
+            # the log's cost, not the testbed's. The copies are charged to the testbed.
+            kept = tuple(np.array(a) if isinstance(a, np.ndarray) else a for a in args)
+            events.append((self.scene.tick, name, kept, kwargs))
             return fn(*args, **kwargs)
 
         return logged

@@ -25,7 +25,7 @@ import numpy as np
 
 from perception import Scan
 from sim._checks import non_negative, positive
-from sim.safety_kernel import gap_ahead
+from sim.safety_kernel import gap_ahead, near_returns
 from sim.tank import Tank, wrap
 
 
@@ -192,12 +192,8 @@ class WaypointController:
         """World-frame ``(k, 2)`` returns close enough to matter before the next scan."""
         tc = self.tank.config
         reach = tc.footprint_radius_m + self.config.stop_distance_m + self.config.side_margin_m + NEAR_SLACK_M
-        near = np.isfinite(scan.ranges) & (scan.ranges <= reach)
-        if not near.any():
-            return np.empty((0, 2))
-        a = scan.angles[near] + scan.pose[2]
-        r = scan.ranges[near]
-        return scan.pose[:2] + np.column_stack((r * np.cos(a), r * np.sin(a)))
+        x, y, yaw = scan.pose
+        return near_returns(scan.ranges, scan.angles, float(x), float(y), float(yaw), reach)
 
     def _act(self, s: _Pose) -> ControllerStatus:
         c = self.config

@@ -1,8 +1,10 @@
-"""The controller's safety check as one compiled loop (numba; the Python twin is ``.py_func``).
+"""The controller's safety check as compiled loops (numba; the Python twins are ``.py_func``).
 
-The check runs at every control instant of every driving tank (60 Hz each) over the returns
-of the last scan near the robot, often a couple of hundred points; as a dozen numpy passes
-it cost about 30 us per call, a fifth of the testbed's own loop time on the benchmark.
+At each scan the returns near the robot are kept in the world frame (:func:`near_returns`);
+at every control instant of every driving tank (60 Hz each) the nearest of them in the lane
+ahead is found (:func:`gap_ahead`), often over a couple of hundred points. As a dozen numpy
+passes each, the two cost about 40 and 30 us per call, a fifth of the testbed's own loop
+time on the benchmark.
 """
 
 from __future__ import annotations
@@ -55,3 +57,39 @@ def gap_ahead(xy: np.ndarray, x: float, y: float, yaw: float, half_length_m: flo
         if abs(lat) <= half_lane_m and gap > -BEHIND_BUMPER_M and gap < stop_m and fwd < reach_m:
             best = min(best, gap)
     return best
+
+
+@numba.njit(cache=True)
+def near_returns(ranges: np.ndarray, angles: np.ndarray, x: float, y: float, yaw: float,
+                 reach_m: float) -> np.ndarray:  # pragma: no cover - compiled
+    """World-frame points of the returns within ``reach_m`` of the sensor.
+
+    Parameters
+    ----------
+    ranges : (n,) float64, metres; inf = no return
+    angles : (n,) float64, sensor-frame radians
+    x, y, yaw : float
+        Sensor pose at scan time, metres and radians.
+    reach_m : float
+        Largest range kept, metres.
+
+    Returns
+    -------
+    (k, 2) float64, metres
+        ``(x + r cos(yaw + a), y + r sin(yaw + a))`` for every beam with ``r <= reach_m``, in
+        beam order.
+    """
+    k = 0
+    for i in range(ranges.shape[0]):
+        if ranges[i] <= reach_m:
+            k += 1
+    out = np.empty((k, 2))
+    j = 0
+    for i in range(ranges.shape[0]):
+        r = ranges[i]
+        if r <= reach_m:
+            a = angles[i] + yaw
+            out[j, 0] = x + r * math.cos(a)
+            out[j, 1] = y + r * math.sin(a)
+            j += 1
+    return out

@@ -18,7 +18,8 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class StaticBodies:
-    """pybullet body ids of a scene's static geometry."""
+    """pybullet body ids of a scene's static geometry (``obstacles[i]`` is the body of the
+    world's obstacle ``i``)."""
 
     ground: int
     walls: int
@@ -63,7 +64,7 @@ def build_statics(client: int, world: World, config: SceneConfig) -> StaticBodie
     only (open). Meshes ray-cast far faster than primitive cylinders; one body per obstacle
     rather than one merged mesh lets the broadphase drop the obstacles a beam's box misses
     and keeps each robot's contact pairs to the obstacles near it (measured on the
-    benchmark scene: 0.92 x the ray-batch time of one merged mesh).
+    benchmark scene: 0.88 x the ray-batch time of one merged mesh).
 
     ``StaticBodies.obstacles[i]`` is the body of ``world.obstacles[i]``.
     """

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.safety_kernel import BEHIND_BUMPER_M, gap_ahead
+from sim.safety_kernel import BEHIND_BUMPER_M, gap_ahead, near_returns
 
 
 def numpy_gap(xy, x, y, yaw, half_length, half_lane, stop, reach):
@@ -43,3 +43,18 @@ def test_lane_edges_and_the_target_limit():
     assert gap_ahead(pts[3:], 0.0, 0.0, yaw, 0.15, 0.2, 0.12, 5.0) == math.inf  # behind the bumper
     assert gap_ahead(pts[:1], 0.0, 0.0, yaw, 0.15, 0.2, 0.12, 0.19) == math.inf  # beyond the target
     assert gap_ahead(np.empty((0, 2)), 0.0, 0.0, yaw, 0.15, 0.2, 0.12, 5.0) == math.inf
+
+
+def test_near_returns_match_numpy_and_keep_beam_order(rng):
+    n = 1080
+    angles = -math.pi + np.arange(n) * (2 * math.pi / n)
+    ranges = np.where(rng.random(n) < 0.2, np.inf, rng.uniform(0.15, 3.0, n))
+    x, y, yaw, reach = 1.5, -2.0, 2.5, 0.7
+    keep = ranges <= reach
+    a = angles[keep] + yaw
+    ref = np.column_stack((x + ranges[keep] * np.cos(a), y + ranges[keep] * np.sin(a)))
+    for fn in (near_returns, near_returns.py_func):
+        got = fn(ranges, angles, x, y, yaw, reach)
+        assert got.shape == (int(keep.sum()), 2) and 50 < got.shape[0] < n
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+    assert near_returns(np.full(n, np.inf), angles, x, y, yaw, reach).shape == (0, 2)
