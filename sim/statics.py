@@ -16,6 +16,7 @@ from worlds import ObstacleKind, World
 
 log = logging.getLogger(__name__)
 
+
 @dataclass(frozen=True)
 class StaticBodies:
     """pybullet body ids of a scene's static geometry (``obstacles[i]`` is the body of the

@@ -44,8 +44,8 @@ BRAKE_DELAY_S = 0.1
 #: four points per contact manifold within its breaking distance (2 cm) and, by default,
 #: solves them all: on a rolling sphere wheel the points it rolled off lift away but stay in
 #: the manifold, so each wheel carried about four constraints where one touches. Zero keeps
-#: only touching (or penetrating) points: about 1.7x fewer physics-step cost with 8 tanks,
-#: same drive and turn tolerances.
+#: only touching (or penetrating) points: a physics step with 8 driving tanks then costs
+#: 0.57 x as much, and the tanks drive and turn to the same tolerances.
 CONTACT_PROCESSING_THRESHOLD_M = 0.0
 
 
