@@ -42,7 +42,11 @@ the heading); the position is used when the type mask leaves it on and everythin
 target that mixes position with other parts: so does this vehicle. Velocity-, heading- or
 turn-rate-only targets, which Rover honours, are refused here because the body only goes
 to points. Refusals (NaN, outside the arena, disarmed, not in GUIDED, bad frame or mask,
-a body that cannot go there) are sent as ``STATUSTEXT`` saying why. A body that stops short
+a body that cannot go there) are sent as ``STATUSTEXT`` saying why. A target whose
+``time_boot_ms`` is earlier than that of the last target taken from the same sender (by
+less than :data:`STALE_TARGET_WINDOW_MS`) is a packet the link delivered late, and is
+ignored without a word: it would send the robot back (ArduPilot does not check this; a
+sender that leaves the field 0 is never checked). A body that stops short
 of its target on its own (``body.status`` STUCK or BLOCKED, if it has a status) is reported
 as ``STATUSTEXT`` "Stopped short: stuck" / "... blocked".
 
@@ -107,6 +111,10 @@ log = logging.getLogger(__name__)
 
 BODY_FRAMES = (mavlink.MAV_FRAME_BODY_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED)
 TARGET_FRAMES = (mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_OFFSET_NED, *BODY_FRAMES)
+#: A target stamped (``time_boot_ms``) earlier than the last one taken from the same station,
+#: by less than this, is a late packet and is ignored; a larger step back is a restarted
+#: station, whose clock began again.
+STALE_TARGET_WINDOW_MS = 10_000
 REQUESTABLE = {
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: "heartbeat",
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: "sys_status",
@@ -235,6 +243,7 @@ class VehicleStats:
     targets_accepted: int = 0
     targets_refused: int = 0
     targets_ignored: int = 0
+    targets_stale: int = 0
     failsafes: int = 0
     scans_sent: int = 0
     scans_failed: int = 0
@@ -291,6 +300,7 @@ class Vehicle:
         self._latest_scan_body: tuple[float, float, float] | None = None
         self._last_sent_body: tuple[float, float, float] | None = None
         self._body_status: str | None = None
+        self._target_stamps: dict[int, int] = {}  # sender -> time_boot_ms of its last target taken
 
     # ------------------------------------------------------------------ main loop
     def update(self, t_s: float) -> None:
@@ -559,11 +569,21 @@ class Vehicle:
             # without restarting the body.
             self._send_target_echo()
             return None
+        stamp = int(msg.time_boot_ms)
+        last = self._target_stamps.get(msg.get_srcSystem())
+        if stamp and last is not None and last - STALE_TARGET_WINDOW_MS < stamp < last:
+            # Sent before the target we took from the same station: a packet the link held
+            # back or duplicated late. Taking it would send the robot back.
+            self.stats.targets_stale += 1
+            log.debug("vehicle %d: stale target (%d ms < %d ms) ignored", self.sysid, stamp, last)
+            return None
         try:
             self.body.go_to(target, self.params["WP_SPEED"])
         except ValueError as exc:
             return self._refuse(str(exc))
         self.target_xy = target
+        if stamp:
+            self._target_stamps[msg.get_srcSystem()] = stamp
         self.stats.targets_accepted += 1
         self._send_target_echo()
         return None
@@ -652,6 +672,7 @@ class Vehicle:
             "targets_accepted": s.targets_accepted,
             "targets_refused": s.targets_refused,
             "targets_ignored": s.targets_ignored,
+            "targets_stale": s.targets_stale,
             "failsafes": s.failsafes,
             "scans_sent": s.scans_sent,
             "scans_failed": s.scans_failed,

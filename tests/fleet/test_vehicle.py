@@ -176,6 +176,28 @@ def test_type_masks_position_used_other_parts_ignored_or_refused():
     assert len(b.body.moves) == 1
 
 
+def _stamped_target(x_ned: float, y_ned: float, stamp_ms: int):
+    msg = position_target(1, x_ned, y_ned)
+    msg.time_boot_ms = stamp_ms
+    return msg
+
+
+def test_a_target_sent_before_the_one_being_followed_does_not_move_the_robot_back():
+    b = Bench()
+    b.step(0.5)
+    b.guided_and_armed()
+    b.send(_stamped_target(1.0, 1.0, 31_000))
+    b.send(_stamped_target(2.0, 2.0, 32_000))
+    assert len(b.body.moves) == 2
+    b.send(_stamped_target(1.0, 1.0, 31_000))  # the first one again, delivered late
+    assert len(b.body.moves) == 2 and b.vehicle.stats.targets_stale == 1
+    assert b.vehicle.target_xy == pytest.approx((2.0, 2.0))
+    b.send(_stamped_target(3.0, 3.0, 5_000))  # 27 s back: a station that started again
+    b.send(_stamped_target(0.5, 0.5, 0))  # a sender that does not stamp its targets
+    assert len(b.body.moves) == 4 and b.vehicle.stats.targets_stale == 1
+    assert b.vehicle.target_xy == pytest.approx((0.5, 0.5))
+
+
 def test_broadcast_targets_are_accepted_and_other_systems_ignored():
     b = Bench()
     b.step(0.5)
