@@ -26,8 +26,9 @@ What it does each update
 5. After arrival it waits for a complete scan taken at rest where the robot came to rest,
    no earlier than the arriving pose on the vehicle's clock (asking the vehicle every
    ``scan_request_s`` to send its newest scan again, which fills in messages lost on the
-   way), and marks the robot ready. Once no live robot is on its way or waiting for its
-   scan, the accepted scans go to ``planner.observe`` in robot order
+   way), and marks the robot ready. When a robot comes to rest, the others' scans not yet
+   handed over are set aside for ones taken after it (``wait_for_teammates``). Once no
+   live robot is on its way or waiting for its scan, the accepted scans go to ``planner.observe`` in robot order
    (``observe_together``), and ``planner.next_targets(ready)`` is asked after every new
    observation and lost robot.
 

@@ -225,3 +225,23 @@ def test_a_bad_link_slows_the_fleet_down_but_it_gets_everywhere():
     assert st["robots_lost"] == 0 and st["command_retries"] > 0
     assert st["bad_frames"] > 0  # corrupted frames reached the station and were refused
     assert sum(v.stats.failsafes for v in rig.vehicles) > 0  # and were recovered from
+
+
+def test_a_round_is_observed_in_robot_order_from_scans_taken_once_both_are_at_rest():
+    # robot 1 has 0.5 m to go, robot 0 has 3 m: robot 1 is at rest long before robot 0, yet
+    # its observation is a scan taken after robot 0 came to rest (no teammate half way in
+    # it), and the planner gets robot 0's scan first, as in every round
+    planner = ScriptedPlanner({0: [(3.0, 0.0)], 1: [(0.5, 2.0)]}, concurrent=True)
+    rig = Rig([FakeBody(0, 0), FakeBody(0, 2)], planner)
+    assert rig.run_until(lambda: planner.done and len(planner.observed) == 4 and all(
+        rig.station.robots[s].phase == Phase.READY for s in (1, 2)), 30.0)
+    assert [r for r, _ in planner.observed] == [0, 1, 0, 1]
+    arrived = {e.robot: e.t_s for e in _kinds(rig.station, EventKind.ARRIVED)}
+    assert arrived[0] - arrived[1] > 4.0  # 2.5 m more at 0.5 m/s
+    (_, scan0), (_, scan1) = planner.observed[2:]
+    assert scan0.pose[:2] == pytest.approx((3.0, 0.0), abs=0.15)
+    assert scan1.pose[:2] == pytest.approx((0.5, 2.0), abs=0.15)
+    # robot 0's arrival was seen at the station one link delay after it happened: robot 1's
+    # scan was taken later than that, not in the 4 s it stood waiting
+    assert scan1.t_s >= arrived[0] - 0.1
+    assert rig.station.stats()["observations_retaken"] >= 1
