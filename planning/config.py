@@ -48,11 +48,17 @@ class HorizonConfig:
         The paper's modified Algorithm 1 (its default, used for all its results) inserts the
         intermediate point ``x_{k+1/2}`` "only when approaching a cast horizon". The paper
         does not define the phrase further; we read it as: only while the observer is still
-        approaching the horizon, i.e. when ``r1 > half_step_min_m`` (farther from the
-        tangent point than the tangent length ``tan(pi/3)/kappa``). Otherwise the move to
-        ``x_{k+1}`` is one APPROACH of length ``r1 + r2``. Why: with ``r1 = 0`` the half step
-        of Algorithm 1 as written is ``x_k`` itself, a wasted observation, and from the
-        vertex of the triangle of Claim C.2 the next vertex is one overshoot away. ``False``
+        approaching the horizon from afar, i.e. when ``x_{k+1/2}`` at least halves the range
+        to the occluding point: ``r1 > max(half_step_min_m, rho(theta_e) / 2)``. Otherwise
+        the move to ``x_{k+1}`` is one APPROACH of length ``r1 + r2``. Why: the paper
+        motivates ``x_{k+1/2}`` by homogeneous coverage (the observer kept at a uniform
+        distance from the boundary gives the same level of detail everywhere); the arc per
+        bin on the occluder grows with the range, so the extra observation is worth a step
+        when it at least doubles the sampling density at the horizon -- for a disc of radius
+        ``1/kappa``, when ``rho(theta_e) > 2 tan(pi/3)/kappa``, twice the tangent length at
+        the vertex of Claim C.2's triangle. Closer than that, the single move goes along the
+        same ray through ``x_{k+1/2}`` to the same ``x_{k+1}``. With ``r1 = 0`` the half step
+        of Algorithm 1 as written is ``x_k`` itself, a wasted observation. ``False``
         inserts it always (a zero-length HALF_STEP when ``r1 = 0``), as Algorithm 1 is written.
         With the default ``half_step_min_m = flat_shift_m = lambda``, the small shift of a
         ``kappa = 0`` horizon is not an approach either: it becomes part of the single move.

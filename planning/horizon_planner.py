@@ -7,9 +7,9 @@ Per robot, a decision is made from its latest visibility ``rho_{x_k}``:
 3. Otherwise the open horizons its current view shows (not seen by any vantage point of any
    observer -- Algorithm 2 step 6 -- and not claimed by another robot): pick one by the
    edge policy (step 9); the rest stay in ``L`` (step 10). The step (steps 16-21) is a
-   HALF_STEP to ``x_{k+1/2}``, or -- in the paper's modified variant, when the observer is
-   already within ``r1 <= half_step_min_m`` of the tangent point -- a single APPROACH of length
-   ``r1 + r2``. The horizon is closed once its step is sent.
+   HALF_STEP to ``x_{k+1/2}``, or -- in the paper's modified variant, when ``x_{k+1/2}`` would
+   not halve the range to the horizon, or ``r1 <= half_step_min_m`` -- a single APPROACH of
+   length ``r1 + r2``. The horizon is closed once its step is sent.
 4. No horizon in view: with several observers, a robot that has not yet approached any
    horizon moves orthogonally to its nearest neighbour (Algorithm 2 step 10, at most
    ``max_orthogonal_moves`` times in a row); otherwise it backtracks (step 14) along a
@@ -227,7 +227,9 @@ class HorizonPlanner(FleetPlanner):
         unit = geom.unit
         kappa_txt = "kappa=0 (flat)" if geom.kappa == 0 else f"kappa={geom.kappa:.3g}/m"
         dtxt = f"delta={geom.delta:.3f}"
-        half = (not cfg.half_step_only_when_approaching) or geom.r1 > cfg.half_step_min
+        # x_{k+1/2} when it at least halves the range to the horizon (HorizonConfig)
+        half = (not cfg.half_step_only_when_approaching) or geom.r1 > max(cfg.half_step_min,
+                                                                          0.5 * geom.rho_e)
         w = self._work[r]
         if half:
             length = self._trim(r, pos, unit, geom.r1)

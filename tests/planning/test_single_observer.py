@@ -143,6 +143,26 @@ def test_half_step_always_switch_inserts_x_half_before_every_overshoot():
     assert q.steps[0] < p.steps[0]
 
 
+@pytest.mark.parametrize(("distance", "kind"), [(1.08, DecisionKind.APPROACH), (2.04, DecisionKind.HALF_STEP)])
+def test_x_half_only_when_it_halves_the_range_to_the_horizon(distance, kind):
+    # disc of radius 0.4: tangent length at the triangle's vertex tan(pi/3) 0.4 = 0.69 m
+    scene = Scene(discs=[(0.0, 0.0, 0.4)])
+    start = np.array([-distance, 0.0]) @ np.array([[1.0, 1.0], [-1.0, 1.0]]) / math.sqrt(2.0)
+    p = HorizonPlanner(1, _config(scene), np.random.default_rng(0))
+    p.observe(0, scene.sensor()(0, np.array([*start, 0.0])))
+    d = p.next_targets({0})[0]
+    assert d.edge is not None
+    rho_e = float(d.edge.near_range)
+    r1 = rho_e - math.tan(math.pi / 3) * 0.4
+    # range to the horizon 1.0 m (r1 = 0.31 m < rho_e / 2) or 2.0 m (r1 = 1.31 m > rho_e / 2)
+    assert (r1 > 0.5 * rho_e) is (kind is DecisionKind.HALF_STEP)
+    assert d.kind is kind
+    if kind is DecisionKind.APPROACH:  # one move through x_{k+1/2} on to x_{k+1}
+        assert np.hypot(*(d.target - start)) > r1 + LAM
+    else:
+        assert np.hypot(*(d.target - start)) == pytest.approx(r1, abs=0.1)
+
+
 def test_tolerates_arriving_off_target():
     """Physics motion stops a little off the target; plans start from the scanned pose."""
     scene = Scene(discs=[(-0.7, 0.6, 0.35), (0.8, -0.5, 0.4)])
