@@ -56,15 +56,16 @@ class Scan:
         pose = np.asarray(self.pose, dtype=float)
         if pose.shape != (3,):
             raise ValueError(f"Scan.pose must have shape (3,), got {pose.shape}")
-        bad = np.flatnonzero(~np.isfinite(angles))
-        if bad.size:
-            raise ValueError(f"Scan.angles[{bad[0]}] is {angles[bad[0]]!r}: angles must be finite")
-        bad = np.flatnonzero(np.isnan(ranges))
-        if bad.size:
-            raise ValueError(f"Scan.ranges[{bad[0]}] is NaN: use inf for no return")
-        bad = np.flatnonzero(ranges < 0)
-        if bad.size:
-            raise ValueError(f"Scan.ranges[{bad[0]}] is {ranges[bad[0]]!r}: ranges must be >= 0")
+        # One pass per array on the good path; the first bad index only when there is one.
+        if not np.isfinite(angles).all():
+            bad = np.flatnonzero(~np.isfinite(angles))[0]
+            raise ValueError(f"Scan.angles[{bad}] is {angles[bad]!r}: angles must be finite")
+        if not (ranges >= 0).all():  # false for NaN too
+            nan = np.flatnonzero(np.isnan(ranges))
+            if nan.size:
+                raise ValueError(f"Scan.ranges[{nan[0]}] is NaN: use inf for no return")
+            bad = np.flatnonzero(ranges < 0)[0]
+            raise ValueError(f"Scan.ranges[{bad}] is {ranges[bad]!r}: ranges must be >= 0")
         bad = np.flatnonzero(~np.isfinite(pose))
         if bad.size:
             raise ValueError(f"Scan.pose[{bad[0]}] is {pose[bad[0]]!r}: the pose must be finite")
