@@ -39,17 +39,6 @@ if TYPE_CHECKING:
 Bounds = tuple[float, float, float, float]
 
 
-def within_discs(points: np.ndarray, centres: np.ndarray, radius_m: float) -> np.ndarray:
-    """``(k,)`` bool: which of ``points (k, 2)`` lie within ``radius_m`` of any of
-    ``centres (c, 2)`` (metres)."""
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    c = np.asarray(centres, dtype=float).reshape(-1, 2)
-    if not len(c) or not len(pts):
-        return np.zeros(len(pts), dtype=bool)
-    d2 = ((pts[:, None, :] - c[None, :, :]) ** 2).sum(axis=2)
-    return (d2 <= radius_m * radius_m).any(axis=1)
-
-
 def check_bounds(bounds: Bounds, where: str = "bounds") -> Bounds:
     """Validate ``(xmin, ymin, xmax, ymax)`` in metres and return it as floats."""
     try:
