@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from fleet.config import LinkFaults, OutputConfig, RunConfig
+from fleet.link.endpoint import MavEndpoint
 from fleet.run import run
 from fleet.vehicle import Vehicle
 
@@ -17,11 +18,39 @@ def _out(tmp_path: Path, run_id: str) -> OutputConfig:
     return OutputConfig(no_record=True, out_dir=tmp_path, run_id=run_id)
 
 
-def test_fig7_completes_over_a_bad_radio_in_ten_of_ten_seeds(tmp_path: Path) -> None:
+class FrameWatch:
+    """Every frame any endpoint sent, and every decoded message that is not one of them."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        self.sent: set[bytes] = set()
+        self.decoded = 0
+        self.foreign: list[str] = []
+        send_raw, poll = MavEndpoint.send_raw, MavEndpoint.poll
+
+        def watched_send_raw(ep: MavEndpoint, frame: bytes, t_s: float) -> None:
+            self.sent.add(bytes(frame))
+            send_raw(ep, frame, t_s)
+
+        def watched_poll(ep: MavEndpoint, t_s: float) -> list:
+            msgs = poll(ep, t_s)
+            for m in msgs:
+                self.decoded += 1
+                if bytes(m.get_msgbuf()) not in self.sent:
+                    self.foreign.append(m.get_type())
+            return msgs
+
+        monkeypatch.setattr(MavEndpoint, "send_raw", watched_send_raw)
+        monkeypatch.setattr(MavEndpoint, "poll", watched_poll)
+
+
+def test_fig7_completes_over_a_bad_radio_in_ten_of_ten_seeds(tmp_path: Path,
+                                                             monkeypatch: pytest.MonkeyPatch) -> None:
     faults = LinkFaults(loss=0.2, latency_s=0.2, corrupt=0.01)
     perfect = run(RunConfig(world="fig7"), _out(tmp_path, "perfect")).summary
+    watch = FrameWatch(monkeypatch)
     steps, corrupted, bad_frames = [], 0, 0
     for seed in SEEDS:
+        watch.sent.clear()
         s = run(RunConfig(world="fig7", seed=seed, link=faults), _out(tmp_path, f"s{seed}")).summary
         assert s["ended"] == "completed", (seed, s["ended"])
         assert s["coverage"]["boundary"] >= 0.8, seed
@@ -29,8 +58,10 @@ def test_fig7_completes_over_a_bad_radio_in_ten_of_ten_seeds(tmp_path: Path) -> 
         channels = s["link"]["channels"].values()
         corrupted += sum(c["downlink"]["corrupted"] for c in channels)
         bad_frames += s["link"]["station"]["bad_frames"]
-    # the faults were really there, and the CRC caught the damaged telemetry
+    # the faults were really there, the CRC caught the damaged telemetry, and no message
+    # either side decoded differed by a bit from a frame that was sent
     assert corrupted > 0 and bad_frames > 0
+    assert watch.decoded > 10_000 and watch.foreign == []
     # in every seed the bad radio costs under 20 % more vantage steps than the perfect link
     # (a station that observes only once the fleet is at rest where it was sent sees the
     # same world whatever the link did to the timing)
