@@ -5,7 +5,10 @@ the occluder's own surface going on behind its occluding point ``near``, and the
 casts on the far surface next to the far point (the *cast horizon*). We call it seen
 (explored) once some vantage point, of any observer, has reconstructed boundary points
 within ``probe_m`` of ``near`` and within ``probe_m`` of ``far`` that lie hidden from ``x``
-(see :func:`hidden_side_seen`). The near side counts as seen when a probe on the grazing ray
+(see :func:`hidden_side_seen`), and, on the near side, the stretch between ``near`` and the
+closest such point is no deeper in the joint map's shadow than a bin can resolve
+(:func:`gap_depth`, :meth:`EdgeBook.gap_tol`): seen surface somewhere behind a horizon does
+not make the surface between it and the horizon seen. The near side counts as seen when a probe on the grazing ray
 just behind ``near`` (:func:`probe_point`) lies outside the arena (a wall of the arena seen
 edge-on hides nothing; then the whole horizon counts as seen), the far side when there is no
 far point or it lies outside. That is the paper's "remove those edges
@@ -179,16 +182,21 @@ def hidden_side_seen(vis: Visibility, horizon: Horizon, points: np.ndarray, radi
       ``rho`` cannot resolve the jump. The hidden surface of a smooth occluder seen from
       afar crowds into exactly that gap.
     """
+    return hidden_points(vis, horizon, points, radius_m, tol_m, centre).shape[0] > 0
+
+
+def hidden_points(vis: Visibility, horizon: Horizon, points: np.ndarray, radius_m: float,
+                  tol_m: float, centre: np.ndarray | None = None) -> np.ndarray:
+    """``(j, 2)`` those of ``points (k, 2)`` that :func:`hidden_side_seen` counts, metres."""
     if points.shape[0] == 0:
-        return False
+        return points.reshape(0, 2)
     origin = np.asarray(vis.origin, dtype=float)
     near = np.asarray(horizon.near, dtype=float)
     c = near if centre is None else np.asarray(centre, dtype=float)
     close = points[np.hypot(*(points - c).T) <= radius_m]
     if close.shape[0] == 0:
-        return False
-    if np.any(np.asarray(vis.xi(close), dtype=float) < -tol_m):
-        return True
+        return close
+    shadowed = np.asarray(vis.xi(close), dtype=float) < -tol_m
     a_near = math.atan2(near[1] - origin[1], near[0] - origin[0])
     if horizon.far is not None:
         far = np.asarray(horizon.far, dtype=float)
@@ -198,7 +206,27 @@ def hidden_side_seen(vis: Visibility, horizon: Horizon, points: np.ndarray, radi
     d = close - origin
     bearing = np.arctan2(d[:, 1], d[:, 0])
     behind = np.hypot(d[:, 0], d[:, 1]) > float(np.hypot(*(near - origin))) + tol_m
-    return bool(np.any(behind & _angle_between(bearing, a_near, a_far)))
+    return close[shadowed | (behind & _angle_between(bearing, a_near, a_far))]
+
+
+def gap_depth(emap: ExploredMap, near: np.ndarray, hidden: np.ndarray, n: int = 9) -> float:
+    """How deep the joint map's shadow reaches between a horizon and the hidden surface
+    seen nearest it, metres: ``-min max_j Xi_j`` over ``n`` points strictly inside the
+    chord from ``near (2,)`` to the point of ``hidden (k, 2)`` closest to it (0 when
+    ``hidden`` is empty).
+
+    On a convex occluder the chord runs just inside the surface it spans (by the sagitta,
+    ``g^2 kappa / 8``: under a centimetre for the gaps met here), so when some scan has
+    shown that stretch of surface the chord lies within about a bin of the seen region;
+    when none has, the chord lies in the shadow of every scan.
+    """
+    if hidden.shape[0] == 0:
+        return 0.0
+    near = np.asarray(near, dtype=float)
+    d = np.hypot(*(hidden - near).T)
+    q = hidden[int(np.argmin(d))]
+    t = np.linspace(0.0, 1.0, n + 2)[1:-1, None]
+    return max(0.0, -float(np.min(emap.xi(near + (q - near) * t))))
 
 
 @dataclass
@@ -246,13 +274,28 @@ class EdgeBook:
         probe = probe_point(vis, horizon, self.shadow_tol_m)
         if not bool(self.emap.in_bounds(np.array([near, probe])).all()):
             return True, True  # an arena wall seen edge-on hides nothing
-        near_ok = hidden_side_seen(vis, horizon, near_pts, self.probe_m, self.shadow_tol_m)
+        hidden = hidden_points(vis, horizon, near_pts, self.probe_m, self.shadow_tol_m)
+        near_ok = hidden.shape[0] > 0 and gap_depth(self.emap, near, hidden) <= self.gap_tol(vis)
         if horizon.far is None or not bool(self.emap.in_bounds(np.asarray(horizon.far)[None, :])[0]):
             far_ok = True
         else:
             far_ok = hidden_side_seen(vis, horizon, far_pts, self.probe_m, self.shadow_tol_m,
                                       centre=np.asarray(horizon.far, dtype=float))
         return near_ok, far_ok
+
+    def gap_tol(self, vis: Visibility) -> float:
+        """How deep a shadow between a horizon and the hidden surface seen nearest it may
+        be and still count as seen (:func:`gap_depth`), metres: one bin arc at the arena's
+        diagonal plus ``shadow_tol_m``.
+
+        A binned visibility function cannot resolve a shadow thinner than a bin: a sliver
+        that deep lies in the bin of the occluding point, behind it, in every scan that
+        comes near it, and is as seen as the map can make it. A deeper shadow is surface
+        that no scan has shown, although scans from either side of it may each have seen
+        hidden surface of the other's horizon close by (one stopped at its own horizon,
+        another at the shadow of a third obstacle).
+        """
+        return bin_width(vis) * self.emap.diagonal + self.shadow_tol_m
 
     def _body_sides(self, vis: Visibility, horizon: Horizon) -> tuple[bool, bool]:
         """``(near is a body return, far is a body return)``."""

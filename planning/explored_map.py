@@ -62,6 +62,11 @@ class ExploredMap:
     resolution_m : float
         Cell size, metres. Cell ``(i, j)`` (row ``i`` along y, column ``j`` along x) has its
         centre at ``(xmin + (j + 1/2) res, ymin + (i + 1/2) res)``.
+
+    Attributes
+    ----------
+    diagonal : float
+        Length of the diagonal of ``bounds``, metres (the longest range inside the arena).
     """
 
     def __init__(self, bounds: Bounds, resolution_m: float) -> None:
@@ -72,7 +77,8 @@ class ExploredMap:
         self.resolution_m = float(resolution_m)
         self.nx = max(1, int(math.ceil((xmax - xmin) / resolution_m - 1e-9)))
         self.ny = max(1, int(math.ceil((ymax - ymin) / resolution_m - 1e-9)))
-        self._unseen = -math.hypot(xmax - xmin, ymax - ymin)
+        self.diagonal = math.hypot(xmax - xmin, ymax - ymin)  # metres
+        self._unseen = -self.diagonal
         self._phi = np.full((self.ny, self.nx), self._unseen)
         self._hits = np.zeros((self.ny, self.nx), dtype=bool)
         self._centres = self.cell_centres().reshape(-1, 2)

@@ -90,3 +90,37 @@ def test_horizon_seen_once_observed_from_round_the_disc(circle_scene):
     east = max(disc, key=lambda h: h.near[0])
     west = min(disc, key=lambda h: h.near[0])
     assert m.horizon_seen(v1, east) and not m.horizon_seen(v1, west)
+
+
+def test_horizon_with_an_unseen_sliver_between_it_and_seen_hidden_surface_stays_unseen():
+    """A scan far round a disc shows hidden surface 0.17 m behind a horizon, but a third disc
+    shadowed the stretch between (seed 0 of the fifty-layout test): the horizon is not seen
+    until a scan shows that stretch too."""
+    from planning.edge_book import EdgeBook, gap_depth, hidden_points, hidden_side_seen
+
+    scene = Scene(discs=[(-0.5566, -1.1098, 0.3411), (0.9543, 0.2465, 0.3940),
+                         (-1.1489, 0.8258, 0.3948), (-0.0370, 1.0181, 0.2431)])
+    sliver = np.array([[-0.863, 1.098]])  # on the third disc, behind the horizon
+    for extra, seen in [(None, False), ((-0.5, 1.5, 0.0), True)]:
+        m = ExploredMap(scene.domain, 0.1)
+        for x, y in [(1.5192, -0.4977), (1.5431, 0.9507), (0.1551, 0.6756), (-0.5463, 0.2590),
+                     (-1.8322, 0.2423)]:
+            m.add(_vis(scene, (x, y, 0.0)))
+        vx = _vis(scene, (-1.6024, 1.6112, 0.0))
+        own = m.add(vx)
+        if extra is not None:
+            m.add(_vis(scene, extra))
+        h = min(vx.horizons, key=lambda h: float(np.hypot(*(np.asarray(h.near) - [-1.0, 1.19]))))
+        assert np.hypot(*(np.asarray(h.near) - [-1.0067, 1.1941])) < 0.01
+        pts = m.boundary_near(h.near, 0.2, exclude=own)
+        hidden = hidden_points(vx, h, pts, 0.2, 0.02)
+        # some hidden surface is seen either way: the old test alone called the horizon seen
+        assert hidden_side_seen(vx, h, pts, 0.2, 0.02)
+        tol = EdgeBook(m, 0.2, 0.1, 0.02).gap_tol(vx)
+        assert tol == pytest.approx(np.radians(1.0) * np.hypot(4.0, 4.0) + 0.02)
+        depth = gap_depth(m, h.near, hidden)
+        if seen:
+            assert depth < 0.01 and m.xi(sliver)[0] > -0.01
+        else:
+            assert depth > tol + 0.05 and m.xi(sliver)[0] < -0.15
+        assert m.horizon_seen(vx, h, radius_m=0.2) == seen

@@ -86,8 +86,7 @@ def test_fifty_convex_layouts_terminate_and_see_every_boundary():
         assert log.crossed == 0, seed
         for path in res.paths:
             assert not scene.inside(path).any()
-    assert complete >= 46, (complete, worst)
-    assert worst >= 0.98
+    assert complete == 50, (complete, worst)
     assert 5 <= np.mean(steps) <= 20
 
 
