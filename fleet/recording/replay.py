@@ -55,7 +55,7 @@ class ReplayConfig:
         Passed to ``perception.visibility`` (None: its defaults, as the live planner).
     teammate_bodies : bool
         Drop teammates' body returns from the map by the live planner's rule
-        (:mod:`planning.teammates`), fed with the same events: every target sent to a
+        (:mod:`planning.teammates`), fed with the same events: every move decided for a
         robot, every vantage scan.
     teammate_radius_m : float or None
         That rule's body radius, metres (None: the live horizon planner's buffer
@@ -125,11 +125,15 @@ class Telemetry:
     """What a tlog holds, decoded, in file order.
 
     ``poses[r]``: PoseSample list; ``vantages``: ``(robot, scan)`` in the order the station
-    would have observed them; ``targets[r]``: ``(x, y)`` targets sent; ``scans[r]``: count.
+    would have observed them, ``handed_s`` the station time at which it did;
+    ``targets[r]``: ``(t, x, y)`` targets sent; ``moves``: ``(t, robot, waypoints)`` per
+    move the station decided; ``scans[r]``: count.
     """
 
     poses: dict[int, list[PoseSample]] = field(default_factory=dict)
     vantages: list[tuple[int, Any]] = field(default_factory=list)
+    handed_s: list[float] = field(default_factory=list)
+    moves: list[tuple[float, int, list[np.ndarray]]] = field(default_factory=list)
     targets: dict[int, list[tuple[float, float, float]]] = field(default_factory=dict)
     scans: dict[int, int] = field(default_factory=dict)
     records: int = 0
@@ -158,24 +162,45 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
     commanded = {int(r.msg.target_system) - 1 for r in records
                  if r.msg.get_type() == TARGET_MSG and r.msg.get_srcSystem() == cfg.station_sysid
                  and r.msg.coordinate_frame == mavlink.MAV_FRAME_LOCAL_NED}
-    rule = VantageRule(RuleConfig(cfg.arrival_tolerance_m, cfg.rest_speed_mps,
-                                  cfg.rest_omega_radps, cfg.stall_timeout_s, cfg.station_sysid),
-                       answering - commanded)
-    for index, rec in enumerate(records):
+    robots = {int(r.msg.get_srcSystem()) - 1 for r in records
+              if r.msg.get_srcSystem() != cfg.station_sysid and 1 <= r.msg.get_srcSystem() <= 254}
+    rule = VantageRule(RuleConfig(cfg.arrival_tolerance_m, cfg.rest_speed_mps, cfg.rest_omega_radps,
+                                  cfg.stall_timeout_s, cfg.station_sysid,
+                                  command_timeout_s=_STATION_DEFAULTS.command_timeout_s,
+                                  command_tries=_STATION_DEFAULTS.command_tries,
+                                  lost_timeout_s=_STATION_DEFAULTS.lost_timeout_s),
+                       robots, answering - commanded)
+    sent_in_update: dict[tuple[float, int], list[np.ndarray]] = {}
+    for rec in records:
+        m = rec.msg
+        if m.get_srcSystem() == cfg.station_sysid and m.get_type() == TARGET_MSG:
+            sent_in_update.setdefault((rec.t_s, int(m.target_system)), []).append(
+                np.array([float(m.y), float(m.x)]))
+    for rec in records:
         out.records += 1
         msg = rec.msg
-        rule.message(msg, rec.t_s, index)
+        src = msg.get_srcSystem()
+        rule.begin(rec.t_s)
+        if src == cfg.station_sysid:
+            rule.station_packet(msg, rec.t_s)
+            continue
+        samples: list[tuple[str, Any, Any]] = []
         for sample in decoder.feed(msg):
             robot = sample.sysid - 1
             if isinstance(sample, PoseSample):
                 out.poses.setdefault(robot, []).append(sample)
-                rule.pose(robot, sample, rec.t_s, index)
+                samples.append(("pose", sample, None))
                 continue
             assert isinstance(sample, ScanSample)
             out.scans[robot] = out.scans.get(robot, 0) + 1
-            pose = decoder.pose_at(sample.sysid, sample.scan.t_s)
-            if rule.scan(robot, sample.scan, pose, rec.t_s, index):
-                out.vantages.append((robot, sample.scan))
+            samples.append(("scan", sample.scan, decoder.pose_at(sample.sysid, sample.scan.t_s)))
+        # The station logs what it received in an update before what it sent in it.
+        redirect = sent_in_update.get((rec.t_s, src), ())
+        rule.vehicle_packet(src - 1, msg, samples, sent_after=redirect)
+    rule.finish()
+    out.vantages = rule.vantages
+    out.handed_s = rule.handed_s
+    out.moves = rule.moves
     out.targets = rule.targets
     out.decoder_counts = decoder.counts()
     return out
@@ -325,7 +350,7 @@ def _log_poses_and_vantages(recorder: Any, telemetry: Telemetry, bodies: Any,
                             steps: dict[int, int], cfg: ReplayConfig, visibility: Any) -> None:
     """Feed the recorder poses and vantages merged in time order, updating the map
     (``bodies``: the ``planning.TeammateBodies`` over it) with the same events as the live
-    planner: each target sent, each vantage scan."""
+    planner, in its order: each move decided (its waypoints), each vantage scan."""
     explored = bodies.emap
     events: list[tuple[float, int, int, Any]] = []  # (t, kind order, seq, payload)
     seq = 0
@@ -337,24 +362,29 @@ def _log_poses_and_vantages(recorder: Any, telemetry: Telemetry, bodies: Any,
         for t, x, y in targets:
             events.append((t, 1, seq, (robot, np.array([x, y]))))
             seq += 1
-    for robot, scan in telemetry.vantages:
-        events.append((scan.t_s, 2, seq, (robot, scan)))
+    # Vantages in the order the station handed them over, at that time (the robots'
+    # scans of one round go to the planner together, in robot order).
+    for (robot, scan), handed in zip(telemetry.vantages, telemetry.handed_s):
+        events.append((handed, 2, seq, (robot, scan)))
         seq += 1
     events.sort(key=lambda e: (e[0], e[1], e[2]))
-    sent: list[tuple[float, int, np.ndarray]] = []  # targets not yet told to the body rule
+    moves = sorted(telemetry.moves, key=lambda m: m[0])
+    told = 0  # moves told to the body rule so far
     for t, kind, _, (robot, payload) in events:
+        if kind == 2:
+            # Before this observation the live planner had decided every move the station
+            # began before handing it over (a move begun at that very update was planned
+            # from it), with all its waypoints.
+            while told < len(moves) and moves[told][0] < t:
+                bodies.commanded(moves[told][1], np.array(moves[told][2]))
+                told += 1
+            t = payload.t_s  # logged at the scan's own time, as live
         t = max(t, 0.0)
         if kind == 0:
             recorder.log_robot(robot, t, payload)
         elif kind == 1:
             recorder.log_target(robot, t, payload)
-            sent.append((t, robot, payload))
         else:
-            # a target sent at the very time of a scan was planned from it (the station
-            # observes, then plans): it tells the body rule about the move after the scan
-            for ts, r_sent, xy in [e for e in sent if e[0] < t]:
-                bodies.commanded(r_sent, xy[None, :])
-            sent = [e for e in sent if e[0] >= t]
             vis = visibility(payload, cfg.visibility) if cfg.visibility is not None else visibility(payload)
             bodies.observed(robot, vis)
             steps[robot] += 1  # vantage points so far, the start included (as live runs count)

@@ -77,6 +77,18 @@ class _Log:
             time_boot_ms(t), robot + 1, VEHICLE_COMPID, mavlink.MAV_FRAME_LOCAL_NED,
             TYPE_MASK_POSITION_XY, xy[1], xy[0], 0, 0, 0, 0, 0, 0, 0, 0, 0)
         self.w.write(t, msg.pack(self.station))
+        # the vehicle's answer, received in the same update
+        echo = mavlink.MAVLink_position_target_local_ned_message(
+            time_boot_ms(t), mavlink.MAV_FRAME_LOCAL_NED, TYPE_MASK_POSITION_XY, xy[1], xy[0],
+            0, 0, 0, 0, 0, 0, 0, 0, 0)
+        self.w.write(t, echo.pack(self._mav(robot + 1)))
+
+    def heartbeat(self, t, robot):
+        msg = mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_GROUND_ROVER, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+            mavlink.MAV_MODE_FLAG_SAFETY_ARMED | mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 15,
+            mavlink.MAV_STATE_ACTIVE, 3)
+        self.w.write(t, msg.pack(self._mav(robot + 1)))
 
     def telemetry(self, t, robot, x, y, yaw, vx, vy):
         mav = self._mav(robot + 1)
@@ -140,6 +152,12 @@ def write_scripted_tlog(path) -> dict:
                 pos = goal
         timelines[robot] = steps
         states[robot] = 0.0
+    # Vehicles keep reporting, at rest, until the last one is done (as a station's log
+    # goes on until its run ends).
+    longest = max(len(steps) for steps in timelines.values()) + 10
+    for steps in timelines.values():
+        last = next(s for s in reversed(steps) if s[0] == "pose")
+        steps += [("pose", last[1].copy(), 0.0, np.zeros(2))] * (longest - len(steps))
     # Interleave the robots tick by tick; a target is logged at the tick it precedes.
     t = 0.0
     idx = {r: 0 for r in plans}
@@ -151,6 +169,8 @@ def write_scripted_tlog(path) -> dict:
     while any(idx[r] < len(timelines[r]) for r in plans):
         t = round(t + DT_S, 9)
         for r in plans:
+            if round(t / DT_S) % 10 == 1:
+                log.heartbeat(t, r)  # 1 Hz, first at the first tick
             while idx[r] < len(timelines[r]) and timelines[r][idx[r]][0] == "target":
                 goal = timelines[r][idx[r]][1]
                 log.target(t, r, goal)
