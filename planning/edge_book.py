@@ -8,7 +8,11 @@ within ``probe_m`` of ``near`` and within ``probe_m`` of ``far`` that lie hidden
 (see :func:`hidden_side_seen`), and, on the near side, the stretch between ``near`` and the
 closest such point is no deeper in the joint map's shadow than a bin can resolve
 (:func:`gap_depth`, :meth:`EdgeBook.gap_tol`): seen surface somewhere behind a horizon does
-not make the surface between it and the horizon seen. The near side counts as seen when a probe on the grazing ray
+not make the surface between it and the horizon seen. The far side is asked the same of the
+stretch between the far point and the hidden surface seen nearest it: within ``probe_m`` of
+the far point there may be seen surface that is not the shadow's continuation at all (the
+other face of a wall thinner than ``probe_m``, whose chord to the far point runs through the
+wall, deep in every scan's shadow). The near side counts as seen when a probe on the grazing ray
 just behind ``near`` (:func:`probe_point`) lies outside the arena (a wall of the arena seen
 edge-on hides nothing; then the whole horizon counts as seen), the far side when there is no
 far point or it lies outside. That is the paper's "remove those edges
@@ -24,7 +28,9 @@ point is the more recent). A horizon that an observer has already gone past (its
 step is done) is *closed*. The corner of a polygon stays the same point from every vantage
 point, so a closed horizon may be listed again when seen anew, but only up to
 ``max_approaches`` times in all: that bounds the work on horizons whose hidden side cannot
-be reached.
+be reached. Going past a horizon closes it only if the observation from where the step
+ended leaves none of its hidden sides unseen (:meth:`EdgeBook.reopen_if_unseen`): otherwise
+it is listed again, marked ``retry``, within the same ``max_approaches`` bound.
 """
 
 from __future__ import annotations
@@ -71,6 +77,10 @@ class OpenEdge:
         its near side counts as seen; what is left is the shadow the body casts on the far
         surface, which will likely open by itself once the teammate moves on, so such a
         horizon is chosen only when nothing else is left.
+    retry : bool
+        It was gone past once and the step's observation left a hidden side unseen
+        (:meth:`EdgeBook.reopen_if_unseen`); the planner's next attempt goes to a point past
+        it by a path rather than repeating the step from the same vantage point.
     """
 
     id: int
@@ -82,6 +92,7 @@ class OpenEdge:
     near_seen: bool = False
     far_seen: bool = False
     by_teammate: bool = False
+    retry: bool = False
 
     @property
     def vantage(self) -> np.ndarray:
@@ -279,8 +290,9 @@ class EdgeBook:
         if horizon.far is None or not bool(self.emap.in_bounds(np.asarray(horizon.far)[None, :])[0]):
             far_ok = True
         else:
-            far_ok = hidden_side_seen(vis, horizon, far_pts, self.probe_m, self.shadow_tol_m,
-                                      centre=np.asarray(horizon.far, dtype=float))
+            far = np.asarray(horizon.far, dtype=float)
+            hidden_far = hidden_points(vis, horizon, far_pts, self.probe_m, self.shadow_tol_m, centre=far)
+            far_ok = hidden_far.shape[0] > 0 and gap_depth(self.emap, far, hidden_far) <= self.gap_tol(vis)
         return near_ok, far_ok
 
     def gap_tol(self, vis: Visibility) -> float:
@@ -405,6 +417,37 @@ class EdgeBook:
             self.open[edge.id] = edge
             shown.append(edge)
         return shown
+
+    def reopen_if_unseen(self, edge: OpenEdge) -> bool:
+        """List a horizon that was gone past again when its hidden sides are still unseen.
+
+        Called once the observer sent past ``edge`` has observed from where its step ended.
+        The step aims at a point past the horizon, but the buffer or another obstacle may
+        have turned it away before the surface behind the horizon came into view; closing
+        the horizon then drops surface that a later step could show. It is listed again
+        (``retry`` set, unclaimed) when, with every boundary point of the map now known,
+        :meth:`_sides_seen` still finds a side unseen, no open horizon stands at the same
+        place, and it has been gone past fewer than ``max_approaches`` times. Returns
+        whether it was listed again.
+        """
+        near = edge.near
+        side = int(edge.horizon.side)
+        if edge.id in self.open or self._is_closed(near, side) or self._match_open(near, side) is not None:
+            return False
+        own = next((i for i, v in enumerate(self.emap.visibilities) if v is edge.vis), None)
+        around_near = self.emap.boundary_near(near, self.probe_m, exclude=own)
+        far = edge.horizon.far
+        around_far = (self.emap.boundary_near(np.asarray(far), self.probe_m, exclude=own)
+                      if far is not None else np.zeros((0, 2)))
+        n_ok, f_ok = self._sides_seen(edge.vis, edge.horizon, around_near, around_far)
+        edge.near_seen |= n_ok
+        edge.far_seen |= f_ok
+        if edge.near_seen and edge.far_seen:
+            return False
+        edge.retry = True
+        edge.claimed_by = None
+        self.open[edge.id] = edge
+        return True
 
     def close(self, edge: OpenEdge) -> None:
         """Mark a horizon as gone past: drop it and never list it again."""

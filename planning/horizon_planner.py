@@ -9,7 +9,13 @@ Per robot, a decision is made from its latest visibility ``rho_{x_k}``:
    edge policy (step 9); the rest stay in ``L`` (step 10). The step (steps 16-21) is a
    HALF_STEP to ``x_{k+1/2}``, or -- in the paper's modified variant, when ``x_{k+1/2}`` would
    not halve the range to the horizon, or ``r1 <= half_step_min_m`` -- a single APPROACH of
-   length ``r1 + r2``. The horizon is closed once its step is sent.
+   length ``r1 + r2``. When that straight move is shorter than ``lambda`` and ends short
+   of the occluding point (another obstacle or the buffer cuts it), the robot goes instead,
+   along a collision-free path, to a point past the horizon (:meth:`HorizonPlanner._routed_pass`).
+   The horizon is closed once its step is sent, and listed again (once more at most, within
+   ``max_approaches``) if the observation where the step ends still leaves a hidden side of
+   it unseen (:meth:`planning.edge_book.EdgeBook.reopen_if_unseen`); such a horizon is then
+   gone past by the path, from wherever the robot is.
 4. No horizon in view: with several observers, a robot that has not yet approached any
    horizon moves orthogonally to its nearest neighbour (Algorithm 2 step 10, at most
    ``max_orthogonal_moves`` times in a row); otherwise it backtracks (step 14) along a
@@ -35,7 +41,7 @@ import numpy as np
 from planning.config import HorizonConfig
 from planning.edge_book import EdgeBook, OpenEdge, bin_width
 from planning.fleet_base import FleetPlanner
-from planning.free_space import free_path, longest_safe_move
+from planning.free_space import free_path, longest_safe_move, point_is_safe
 from planning.horizon_step import StepGeometry, min_delta, overshoot_length, plan_half_step
 from planning.types import Decision, DecisionKind, EdgePolicy
 
@@ -92,6 +98,7 @@ class HorizonPlanner(FleetPlanner):
                              skip_grazing=config.skip_grazing_edges,
                              on_body=self.bodies.on_body)
         self._work = [_Work() for _ in range(n_robots)]
+        self._passed: list[list[OpenEdge]] = [[] for _ in range(n_robots)]
         self._min_step = max(config.resolution_m, 0.25 * config.lam)
         self._delta_step = math.radians(3.0)
 
@@ -101,9 +108,21 @@ class HorizonPlanner(FleetPlanner):
         self.book.prune(vis, None if index is None else self._map.boundary_of(index))
         self.book.remark()
         self._work[robot].shown = tuple(self.book.ingest(robot, vis))
+        for edge in self._passed[robot]:
+            if self.book.reopen_if_unseen(edge):
+                log.debug("robot %d: horizon %d still hides unseen surface; listed again", robot, edge.id)
+        self._passed[robot] = []
+
+    def _passed_by(self, r: int, edge: OpenEdge) -> None:
+        """``r`` was sent past ``edge``: close it, and look at it again once ``r`` has
+        observed from where the step ends (:meth:`EdgeBook.reopen_if_unseen`)."""
+        self.book.close(edge)
+        if not edge.retry:
+            self._passed[r].append(edge)
 
     def _on_removed(self, robot: int) -> None:
         self.book.release(robot)
+        self._passed[robot] = []
         self._work[robot] = _Work()
 
     def _finished(self) -> bool:
@@ -250,10 +269,16 @@ class HorizonPlanner(FleetPlanner):
         r2 = overshoot_length(geom.rho_dir, geom.r1, geom.kappa, cfg.kappa_min, cfg.flat_radius)
         planned = geom.r1 + r2
         length = self._trim(r, pos, unit, planned)
-        self.book.close(edge)
+        if length < cfg.lam and not self._gets_past(edge, pos + length * unit):
+            d = self._routed_pass(r, edge, geom.kappa, via=via,
+                                  why=f"the move along Theta={geom.direction:.3f} stops short of it after {length:.3f} m")
+            if d is not None:
+                return d
         if length <= 0:
+            self.book.close(edge)
             log.debug("robot %d: horizon %d has no safe move past it; closed", r, edge.id)
             return None
+        self._passed_by(r, edge)
         w.phase, w.edge, w.geom = Phase.READY, None, None
         w.orthogonal_run = 0
         w.approached += 1
@@ -264,6 +289,75 @@ class HorizonPlanner(FleetPlanner):
         )
         return Decision(r, target, target[None, :], DecisionKind.APPROACH, reason, edge.horizon,
                         self._steps[r])
+
+    @staticmethod
+    def _grazing_frame(edge: OpenEdge) -> tuple[np.ndarray, np.ndarray]:
+        """``(ray, free)``: unit vectors along the grazing ray from the horizon's vantage point
+        through its occluding point, and across it towards the free side (away from the
+        occluder)."""
+        ray = edge.near - edge.vantage
+        ray = ray / max(float(np.hypot(*ray)), 1e-12)
+        side = int(edge.horizon.side)
+        free = np.array([ray[1], -ray[0]]) if side > 0 else np.array([-ray[1], ray[0]])
+        return ray, free
+
+    def _gets_past(self, edge: OpenEdge, end: np.ndarray) -> bool:
+        """Whether a move ending at ``end (2,)`` comes at least abreast of the occluding
+        point (beyond the line through it across the grazing ray): only from there does the
+        surface behind the horizon turn towards the observer."""
+        ray, _ = self._grazing_frame(edge)
+        return float((np.asarray(end, dtype=float) - edge.near) @ ray) >= 0.0
+
+    def _routed_pass(self, r: int, edge: OpenEdge, kappa: float, *, via: str,
+                     why: str) -> Decision | None:
+        """The step past a horizon when the straight move along ``Theta`` cannot get past it.
+
+        The straight move of steps 16-25 may be cut short (by another obstacle the ray of
+        ``Theta`` runs into, or by the buffer) before it comes abreast of the occluding
+        point. A cut move longer than ``lambda`` still shows a new view, from which the
+        horizon is listed again if it still hides surface; a shorter one barely changes the
+        view, and going that short way and closing the horizon would drop surface that a
+        robot standing past the horizon would see. The same holds for a horizon listed again
+        after its step (``retry``): repeating the step from its vantage point would repeat
+        the move that did not show it. The point Algorithm 1 aims at, ``lambda`` (plus
+        the margin of :meth:`_direction`) beside the occluding point on the free side and the
+        overshoot ``r2`` beyond it along the grazing ray, lies in space the horizon's own scan
+        saw (the free side of the grazing ray, before the far surface), so the robot is sent
+        there along a collision-free path through known free space, as it backtracks
+        (Algorithm 1 step 14). Candidates, nearest the occluder first: offsets ``1, 1.5, 2``
+        times that clearance, overshoots ``r2`` and ``lambda``; the first that keeps
+        ``lambda`` to every seen boundary, ``separation_m`` to the other robots' targets and
+        can be reached is taken. None when none can (the horizon is then closed as before).
+        """
+        cfg = self.config
+        pos = self._robots[r].position
+        ray, free = self._grazing_frame(edge)
+        clear = cfg.lam + float(edge.horizon.near_range) * bin_width(edge.vis) + cfg.shadow_tol_m
+        r2 = overshoot_length(math.inf, 0.0, kappa, cfg.kappa_min, cfg.flat_radius)
+        others = self._others_points(r)
+        for k in (1.0, 1.5, 2.0):
+            for ahead in (r2, cfg.lam):
+                goal = edge.near + k * clear * free + ahead * ray
+                if not point_is_safe(self._map, goal, cfg.lam):
+                    continue
+                if others.size and np.min(np.hypot(*(others - goal).T)) < cfg.separation:
+                    continue
+                waypoints = free_path(self._map, pos, goal, cfg.lam)
+                if waypoints is None:
+                    continue
+                self._passed_by(r, edge)
+                w = self._work[r]
+                w.phase, w.edge, w.geom = Phase.READY, None, None
+                w.orthogonal_run = 0
+                w.approached += 1
+                reason = (
+                    f"past horizon {edge.id} ({via}) by a path: {why}; to {goal.round(3).tolist()}, "
+                    f"{k * clear:.3f} m beside its occluding point and {ahead:.3f} m beyond, "
+                    f"{len(waypoints)} waypoint(s)"
+                )
+                return Decision(r, goal.copy(), waypoints, DecisionKind.APPROACH, reason,
+                                edge.horizon, self._steps[r])
+        return None
 
     def _overshoot(self, r: int) -> Decision | None:
         cfg = self.config
@@ -282,10 +376,11 @@ class HorizonPlanner(FleetPlanner):
             src = "re-measured at x_{k+1/2}"
         r2 = overshoot_length(geom.rho_dir, max(done_r1, 0.0), kappa_e, cfg.kappa_min, cfg.flat_radius)
         length = self._trim(r, pos, geom.unit, r2)
-        self.book.close(edge)
         if length <= 0:
+            self.book.close(edge)
             log.debug("robot %d: no safe overshoot past horizon %d", r, edge.id)
             return None
+        self._passed_by(r, edge)
         target = pos + length * geom.unit
         ktxt = "kappa_e=0 (flat)" if kappa_e < cfg.kappa_min else f"kappa_e={kappa_e:.3g}/m ({src})"
         reason = (
@@ -344,6 +439,13 @@ class HorizonPlanner(FleetPlanner):
         cfg = self.config
         pos = self._robots[r].position
         for edge in pool:
+            if edge.retry:
+                d = self._routed_pass(r, edge, abs(float(edge.horizon.curvature)), via="listed again",
+                                      why="the step from its vantage point did not show its hidden side")
+                if d is not None:
+                    return d
+                self.book.close(edge)
+                continue
             if float(np.hypot(*(edge.vantage - pos))) <= cfg.merge:
                 d = self._step_for(r, edge, via="listed, seen from here")
                 if d is not None:
