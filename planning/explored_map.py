@@ -276,8 +276,8 @@ class ExploredMap:
         The test of :mod:`planning.edge_book`: reconstructed boundary points from other
         vantage points lie hidden behind the occluding point and next to the far point
         (within ``radius_m``, default two cells), with no shadow deeper than a bin between
-        the occluding point and the nearest of them (:func:`planning.edge_book.gap_depth`),
-        or the horizon is an arena wall seen edge-on.
+        the occluding point, and the far point, and the nearest of the points around each
+        (:func:`planning.edge_book.gap_depth`), or the horizon is an arena wall seen edge-on.
         """
         from planning.edge_book import EdgeBook
 

@@ -1,0 +1,129 @@
+"""Horizons are not dropped while a later step could still show what they hide.
+
+Three rules (``planning.edge_book``, ``planning.horizon_planner``): the cast shadow next to a
+horizon's far point is seen only when the stretch to the hidden surface seen nearest it is
+no deeper in the joint shadow than a bin (seen surface on the far face of a thick wall does
+not count); a horizon gone past is listed again when the step's observation leaves a side
+unseen; a step that cannot get past its horizon in a straight line goes there by a path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from perception import visibility
+from planning import DecisionKind, ExploredMap, HorizonConfig, HorizonPlanner
+from planning.edge_book import EdgeBook, gap_depth, hidden_points, hidden_side_seen
+from planning.free_space import segment_samples
+from tests.planning.conftest import FAST_VIS, Scene
+
+LAM = 0.15
+A = (0.0, -1.5)  # in front of the disc; its east horizon casts a shadow on the wall
+BEHIND = (0.5, 1.6)  # behind the wall: sees its far face only
+BETWEEN = (0.35, 0.5)  # between disc and wall: sees the shadowed stretch
+
+
+def _scene() -> Scene:
+    wall = np.array([[-1.5, 0.8], [1.5, 0.8], [1.5, 1.2], [-1.5, 1.2]])  # 0.4 m thick
+    return Scene(discs=[(0.0, 0.0, 0.3)], polygons=[wall])
+
+
+def _vis(scene: Scene, xy):
+    return visibility(scene.sensor(720)(0, np.array([xy[0], xy[1], 0.0])), FAST_VIS)
+
+
+def _east(vis):
+    """The disc's east horizon seen from ``A``: its far point is on the wall's near face."""
+    h = max((h for h in vis.horizons if h.far is not None and abs(h.far[1] - 0.8) < 0.05),
+            key=lambda h: h.near[0])
+    assert np.hypot(*(np.asarray(h.near) - [0.288, -0.083])) < 0.02
+    assert np.hypot(*(np.asarray(h.far) - [0.51, 0.8])) < 0.03
+    return h
+
+
+@pytest.mark.parametrize(("extra", "far_seen"), [((), False), ((BEHIND,), False),
+                                                  ((BEHIND, BETWEEN), True)])
+def test_far_face_of_a_thick_wall_does_not_see_the_cast_shadow(extra, far_seen):
+    scene = _scene()
+    m = ExploredMap(scene.domain, 0.1)
+    va = _vis(scene, A)
+    own = m.add(va)
+    for xy in extra:
+        m.add(_vis(scene, xy))
+    h = _east(va)
+    far = np.asarray(h.far, dtype=float)
+    pts = m.boundary_near(far, 0.5, exclude=own)
+    hidden = hidden_points(va, h, pts, 0.5, 0.02, centre=far)
+    book = EdgeBook(m, 0.5, 0.2, 0.02)
+    tol = book.gap_tol(va)
+    assert tol == pytest.approx(np.radians(1.0) * np.hypot(4.0, 4.0) + 0.02)
+    _, f_ok = book._sides_seen(va, h, m.boundary_near(h.near, 0.5, exclude=own), pts)
+    assert f_ok == far_seen
+    if BEHIND in extra:
+        # the old test alone (hidden surface within the probe radius) called it seen
+        assert hidden_side_seen(va, h, pts, 0.5, 0.02, centre=far)
+    if far_seen:
+        assert gap_depth(m, far, hidden) < 0.01
+    elif extra:
+        # the chord from the far point to the far face runs through the wall
+        assert gap_depth(m, far, hidden) > tol + 0.1
+
+
+def test_a_horizon_gone_past_is_listed_again_while_a_side_is_unseen():
+    scene = _scene()
+    m = ExploredMap(scene.domain, 0.1)
+    book = EdgeBook(m, 0.5, 0.2, 0.02, max_approaches=2)
+    va = _vis(scene, A)
+    m.add(va)
+    h = _east(va)
+    edge = next(e for e in book.ingest(0, va) if np.hypot(*(e.near - np.asarray(h.near))) < 1e-9)
+    book.close(edge)
+    m.add(_vis(scene, BEHIND))  # the step "ended" behind the wall: nothing of it seen
+    assert book.reopen_if_unseen(edge)
+    assert edge.id in book.open and edge.retry and edge.claimed_by is None
+    assert not (edge.near_seen and edge.far_seen)
+    assert not book.reopen_if_unseen(edge)  # already listed
+    # gone past a second time: max_approaches reached, it stays closed whatever is unseen
+    book.close(edge)
+    assert not book.reopen_if_unseen(edge) and edge.id not in book.open
+    # with the stretch between disc and wall seen, a fresh copy is not listed again
+    m2 = ExploredMap(scene.domain, 0.1)
+    book2 = EdgeBook(m2, 0.5, 0.2, 0.02, max_approaches=2)
+    m2.add(va)
+    e2 = next(e for e in book2.ingest(0, va) if np.hypot(*(e.near - np.asarray(h.near))) < 1e-9)
+    book2.close(e2)
+    m2.add(_vis(scene, BETWEEN))
+    assert not book2.reopen_if_unseen(e2)
+    assert e2.near_seen and e2.far_seen and e2.id not in book2.open
+
+
+def test_routed_pass_ends_past_the_horizon_on_its_free_side_by_a_safe_path():
+    scene = _scene()
+    p = HorizonPlanner(1, HorizonConfig(bounds=scene.domain, resolution_m=0.1, buffer_m=LAM,
+                                        visibility=FAST_VIS), np.random.default_rng(0))
+    p.observe(0, scene.sensor(720)(0, np.array([A[0], A[1], 0.0])))
+    h = _east(p.explored_map.visibilities[0])
+    edge = next(e for e in p.open_edges if np.hypot(*(e.near - np.asarray(h.near))) < 1e-9)
+    d = p._routed_pass(0, edge, abs(float(h.curvature)), via="test", why="test")
+    assert d is not None and d.kind is DecisionKind.APPROACH
+    ray, free = p._grazing_frame(edge)
+    assert float(ray @ free) == pytest.approx(0.0, abs=1e-12)
+    # the free side is the side away from the disc
+    assert float((edge.near - np.array([0.0, 0.0])) @ free) > 0
+    off = d.target - edge.near
+    assert float(off @ ray) > 0.0  # beyond the occluding point
+    assert float(off @ free) >= LAM  # and at least lambda beside it
+    assert p._gets_past(edge, d.target) and not p._gets_past(edge, np.asarray(A))
+    assert np.array_equal(d.waypoints[-1], d.target)
+    assert float(p.explored_map.clearance(d.target)[0]) >= LAM - 1e-9
+    legs = np.vstack((np.asarray(A), d.waypoints))
+    for a, b in zip(legs[:-1], legs[1:]):
+        s = segment_samples(a, b, 0.01)
+        assert not scene.inside(s).any()
+        assert float(np.min(scene.distance(s))) >= LAM - 0.1  # lambda on the map, within a cell
+    assert edge.id not in p.book.open and p._passed[0] == [edge]
+    # observing where the pass ends: listed again exactly when a side is still unseen
+    p.observe(0, scene.sensor(720)(0, np.array([d.target[0], d.target[1], 0.0])))
+    assert (edge.id in p.book.open) == (not (edge.near_seen and edge.far_seen))
+    assert p._passed[0] == []
