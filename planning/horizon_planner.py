@@ -325,9 +325,13 @@ class HorizonPlanner(FleetPlanner):
         saw (the free side of the grazing ray, before the far surface), so the robot is sent
         there along a collision-free path through known free space, as it backtracks
         (Algorithm 1 step 14). Candidates, nearest the occluder first: offsets ``1, 1.5, 2``
-        times that clearance, overshoots ``r2`` and ``lambda``; the first that keeps
-        ``lambda`` to every seen boundary, ``separation_m`` to the other robots' targets and
-        can be reached is taken. None when none can (the horizon is then closed as before).
+        times that clearance, overshoots ``r2`` and ``lambda``; then, where the arena wall or
+        another obstacle leaves no room beyond the occluding point (a box near a wall), the
+        same distances from it turned back from the free normal towards the vantage point by
+        30 and 60 degrees (a surface that turns sharply behind a corner shows from there).
+        The first that keeps ``lambda`` to every seen boundary, ``separation_m`` to the other
+        robots' targets and can be reached is taken. None when none can (the horizon is then
+        closed as before).
         """
         cfg = self.config
         pos = self._robots[r].position
@@ -335,28 +339,32 @@ class HorizonPlanner(FleetPlanner):
         clear = cfg.lam + float(edge.horizon.near_range) * bin_width(edge.vis) + cfg.shadow_tol_m
         r2 = overshoot_length(math.inf, 0.0, kappa, cfg.kappa_min, cfg.flat_radius)
         others = self._others_points(r)
-        for k in (1.0, 1.5, 2.0):
-            for ahead in (r2, cfg.lam):
-                goal = edge.near + k * clear * free + ahead * ray
-                if not point_is_safe(self._map, goal, cfg.lam):
-                    continue
-                if others.size and np.min(np.hypot(*(others - goal).T)) < cfg.separation:
-                    continue
-                waypoints = free_path(self._map, pos, goal, cfg.lam)
-                if waypoints is None:
-                    continue
-                self._passed_by(r, edge)
-                w = self._work[r]
-                w.phase, w.edge, w.geom = Phase.READY, None, None
-                w.orthogonal_run = 0
-                w.approached += 1
-                reason = (
-                    f"past horizon {edge.id} ({via}) by a path: {why}; to {goal.round(3).tolist()}, "
-                    f"{k * clear:.3f} m beside its occluding point and {ahead:.3f} m beyond, "
-                    f"{len(waypoints)} waypoint(s)"
-                )
-                return Decision(r, goal.copy(), waypoints, DecisionKind.APPROACH, reason,
-                                edge.horizon, self._steps[r])
+        goals = [edge.near + k * clear * free + ahead * ray for k in (1.0, 1.5, 2.0) for ahead in (r2, cfg.lam)]
+        # last resort, where the arena or another obstacle leaves no room beyond: beside the
+        # occluding point, turned back towards the vantage point by 30 and 60 degrees
+        goals += [edge.near + k * clear * (math.cos(a) * free - math.sin(a) * ray)
+                  for k in (1.0, 1.5, 2.0) for a in (math.radians(30.0), math.radians(60.0))]
+        for goal in goals:
+            if not point_is_safe(self._map, goal, cfg.lam):
+                continue
+            if others.size and np.min(np.hypot(*(others - goal).T)) < cfg.separation:
+                continue
+            waypoints = free_path(self._map, pos, goal, cfg.lam)
+            if waypoints is None:
+                continue
+            self._passed_by(r, edge)
+            w = self._work[r]
+            w.phase, w.edge, w.geom = Phase.READY, None, None
+            w.orthogonal_run = 0
+            w.approached += 1
+            off = goal - edge.near
+            reason = (
+                f"past horizon {edge.id} ({via}) by a path: {why}; to {goal.round(3).tolist()}, "
+                f"{float(off @ free):.3f} m beside its occluding point and {float(off @ ray):.3f} m beyond, "
+                f"{len(waypoints)} waypoint(s)"
+            )
+            return Decision(r, goal.copy(), waypoints, DecisionKind.APPROACH, reason,
+                            edge.horizon, self._steps[r])
         return None
 
     def _overshoot(self, r: int) -> Decision | None:
