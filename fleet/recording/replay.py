@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from fleet.mavlink_profile import mavlink
+from fleet.mavlink_profile import VEHICLE_COMPID, mavlink
 from fleet.recording.recorder import NullRecorder, Recorder
 from fleet.recording.tlog_read import read_tlog
 from fleet.recording.vantage_rule import ECHO_MSG, TARGET_MSG, RuleConfig, VantageRule
@@ -56,7 +56,8 @@ class ReplayConfig:
     teammate_bodies : bool
         Drop teammates' body returns from the map by the live planner's rule
         (:mod:`planning.teammates`), fed with the same events: every move decided for a
-        robot, every vantage scan.
+        robot (with the waypoints the station sent: a move cut short keeps only those),
+        every robot lost, every vantage scan.
     teammate_radius_m : float or None
         That rule's body radius, metres (None: the live horizon planner's buffer
         ``lambda`` for the simulated tank's footprint).
@@ -127,13 +128,15 @@ class Telemetry:
     ``poses[r]``: PoseSample list; ``vantages``: ``(robot, scan)`` in the order the station
     would have observed them, ``handed_s`` the station time at which it did;
     ``targets[r]``: ``(t, x, y)`` targets sent; ``moves``: ``(t, robot, waypoints)`` per
-    move the station decided; ``scans[r]``: count.
+    move the station decided (the waypoints it sent for it); ``lost``: ``(t, robot)`` per
+    robot it declared lost; ``scans[r]``: count.
     """
 
     poses: dict[int, list[PoseSample]] = field(default_factory=dict)
     vantages: list[tuple[int, Any]] = field(default_factory=list)
     handed_s: list[float] = field(default_factory=list)
     moves: list[tuple[float, int, list[np.ndarray]]] = field(default_factory=list)
+    lost: list[tuple[float, int]] = field(default_factory=list)
     targets: dict[int, list[tuple[float, float, float]]] = field(default_factory=dict)
     scans: dict[int, int] = field(default_factory=dict)
     records: int = 0
@@ -162,8 +165,12 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
     commanded = {int(r.msg.target_system) - 1 for r in records
                  if r.msg.get_type() == TARGET_MSG and r.msg.get_srcSystem() == cfg.station_sysid
                  and r.msg.coordinate_frame == mavlink.MAV_FRAME_LOCAL_NED}
+    # The robots: every system that sent a vehicle heartbeat (the station plans once each
+    # of them is heard of; another ground station or a companion computer is no robot).
     robots = {int(r.msg.get_srcSystem()) - 1 for r in records
-              if r.msg.get_srcSystem() != cfg.station_sysid and 1 <= r.msg.get_srcSystem() <= 254}
+              if r.msg.get_type() == "HEARTBEAT" and r.msg.get_srcSystem() != cfg.station_sysid
+              and 1 <= r.msg.get_srcSystem() <= 254 and r.msg.get_srcComponent() == VEHICLE_COMPID
+              and r.msg.type != mavlink.MAV_TYPE_GCS}
     rule = VantageRule(RuleConfig(cfg.arrival_tolerance_m, cfg.rest_speed_mps, cfg.rest_omega_radps,
                                   cfg.stall_timeout_s, cfg.station_sysid,
                                   command_timeout_s=_STATION_DEFAULTS.command_timeout_s,
@@ -201,6 +208,7 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
     out.vantages = rule.vantages
     out.handed_s = rule.handed_s
     out.moves = rule.moves
+    out.lost = rule.lost
     out.targets = rule.targets
     out.decoder_counts = decoder.counts()
     return out
@@ -350,7 +358,8 @@ def _log_poses_and_vantages(recorder: Any, telemetry: Telemetry, bodies: Any,
                             steps: dict[int, int], cfg: ReplayConfig, visibility: Any) -> None:
     """Feed the recorder poses and vantages merged in time order, updating the map
     (``bodies``: the ``planning.TeammateBodies`` over it) with the same events as the live
-    planner, in its order: each move decided (its waypoints), each vantage scan."""
+    planner, in its order: each move decided (the waypoints sent for it), each robot
+    lost, each vantage scan."""
     explored = bodies.emap
     events: list[tuple[float, int, int, Any]] = []  # (t, kind order, seq, payload)
     seq = 0
@@ -368,15 +377,21 @@ def _log_poses_and_vantages(recorder: Any, telemetry: Telemetry, bodies: Any,
         events.append((handed, 2, seq, (robot, scan)))
         seq += 1
     events.sort(key=lambda e: (e[0], e[1], e[2]))
-    moves = sorted(telemetry.moves, key=lambda m: m[0])
-    told = 0  # moves told to the body rule so far
+    # What the live planner heard between observations: each move decided (with the
+    # waypoints the station sent for it; one cut short keeps only those), each robot lost.
+    news = sorted([(t, 0, robot, np.array(wps)) for t, robot, wps in telemetry.moves]
+                  + [(t, 1, robot, None) for t, robot in telemetry.lost], key=lambda e: (e[0], e[1]))
+    told = 0
     for t, kind, _, (robot, payload) in events:
         if kind == 2:
-            # Before this observation the live planner had decided every move the station
-            # began before handing it over (a move begun at that very update was planned
-            # from it), with all its waypoints.
-            while told < len(moves) and moves[told][0] < t:
-                bodies.commanded(moves[told][1], np.array(moves[told][2]))
+            # Before this observation the planner had heard what happened before the station
+            # handed it over (a move begun at that very update was planned from it).
+            while told < len(news) and news[told][0] < t:
+                _, what, r_news, wps = news[told]
+                if what == 0:
+                    bodies.commanded(r_news, wps)
+                else:
+                    bodies.lost(r_news)
                 told += 1
             t = payload.t_s  # logged at the scan's own time, as live
         t = max(t, 0.0)

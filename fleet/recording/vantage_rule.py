@@ -32,7 +32,10 @@ guess from the robots' motion alone), step for step as :mod:`fleet.station` desc
 
 What the tlog cannot show, and is approximated: the station's updates in which nothing
 was sent or received (a loss or a retry running out is seen at the next packet's
-stamp), and decisions that could not be sent at once (a vehicle in HOLD).
+stamp); decisions that could not be sent at once (a vehicle in HOLD); the waypoints of a
+move that ended before they were sent; and a robot that arrived, had its scan in the same
+update and was sent its next move at once, which looks like one passing a waypoint (taken
+for that).
 
 Times: packet stamps (station clock) for heartbeats and retries, the vehicles' own clocks
 (``time_boot_ms`` / ``time_usec``) for poses, scans and answers; in a simulated run both
@@ -123,6 +126,8 @@ class VantageRule:
         #: ``(stamp, robot, waypoints)`` of each move the station decided, in order: the
         #: first target it sent for the move and each further waypoint
         self.moves: list[tuple[float, int, list[np.ndarray]]] = []
+        #: ``(stamp, robot)`` of each robot the station declared lost
+        self.lost: list[tuple[float, int]] = []
         self._move_of: dict[int, list[np.ndarray]] = {}
         self.targets: dict[int, list[tuple[float, float, float]]] = {}
 
@@ -136,11 +141,12 @@ class VantageRule:
             self._end_update()
         self._stamp = stamp
         cfg = self.cfg
-        for r in self._robots.values():
+        for i, r in self._robots.items():
             if r.phase == _Phase.LOST or r.heard_s is None:
                 continue
             if stamp - r.heard_s > cfg.lost_timeout_s:
                 r.phase = _Phase.LOST
+                self.lost.append((stamp, i))
                 continue
             p = r.pending
             if p and p["tries"] >= cfg.command_tries and stamp - p["sent_s"] >= cfg.command_timeout_s - 1e-9:
@@ -269,7 +275,9 @@ class VantageRule:
             return
         rest = self._at_rest(pose)
         if rest and math.hypot(pose.x - r.target[0], pose.y - r.target[1]) <= self.cfg.arrival_tolerance_m:
-            # A further target in this update: it passed an intermediate waypoint.
+            # Another target in this update: it passed an intermediate waypoint. (A robot
+            # that arrived, had its scan in the same update and was sent its next move at
+            # once looks the same in a log; the rule takes it for a waypoint.)
             if not any(np.hypot(*(xy - r.target)) > ANSWER_MATCH_M for xy in sent_after):
                 self._stop(r, pose.t_s)
             return

@@ -197,3 +197,4 @@ def test_a_silent_robot_is_lost_and_the_other_goes_on_alone():
     f.vehicle(5.2, 0, heartbeat(0))  # 5.1 s since robot 1's heartbeat: lost
     assert f.end() == [(0, 0.1), (1, 0.1), (0, 5.1)]
     assert f.rule.handed_s[-1] == 5.2
+    assert f.rule.lost == [(5.2, 1)]  # what the replay tells the map's teammate rule
