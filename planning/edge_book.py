@@ -327,13 +327,29 @@ class EdgeBook:
         for e in self.open.values():
             near_body, far_body = self._body_sides(e.vis, e.horizon)
             e.by_teammate = near_body
-            e.near_seen |= near_body
-            e.far_seen |= far_body
-            if e.near_seen and e.far_seen:
+            if self._mark(e, near_body, far_body):
                 gone.append(e)
+        return self._drop(gone)
+
+    @staticmethod
+    def _mark(edge: OpenEdge, near_ok: bool, far_ok: bool) -> bool:
+        """Record sides now seen; whether both are."""
+        edge.near_seen |= near_ok
+        edge.far_seen |= far_ok
+        return edge.near_seen and edge.far_seen
+
+    def _drop(self, gone: list[OpenEdge]) -> list[OpenEdge]:
         for e in gone:
             del self.open[e.id]
         return gone
+
+    def _sides_seen_around(self, vis: Visibility, horizon: Horizon, own: int | None) -> tuple[bool, bool]:
+        """:meth:`_sides_seen` against the map's boundary within ``probe_m`` of the horizon's
+        near and far points, the points of observation ``own`` left out."""
+        around_near = self.emap.boundary_near(np.asarray(horizon.near, dtype=float), self.probe_m, exclude=own)
+        around_far = (self.emap.boundary_near(np.asarray(horizon.far), self.probe_m, exclude=own)
+                      if horizon.far is not None else np.zeros((0, 2)))
+        return self._sides_seen(vis, horizon, around_near, around_far)
 
     def prune(self, vis: Visibility, points: np.ndarray | None = None) -> list[OpenEdge]:
         """Drop the listed horizons whose hidden sides are now seen; returns them.
@@ -352,14 +368,9 @@ class EdgeBook:
         for e in self.open.values():
             if e.vis is vis:
                 continue
-            n_ok, f_ok = self._sides_seen(e.vis, e.horizon, pts, pts)
-            e.near_seen |= n_ok
-            e.far_seen |= f_ok
-            if e.near_seen and e.far_seen:
+            if self._mark(e, *self._sides_seen(e.vis, e.horizon, pts, pts)):
                 gone.append(e)
-        for e in gone:
-            del self.open[e.id]
-        return gone
+        return self._drop(gone)
 
     def _is_closed(self, near: np.ndarray, side: int) -> bool:
         """Whether the horizon has been gone past ``max_approaches`` times already."""
@@ -394,10 +405,7 @@ class EdgeBook:
             side = int(h.side)
             if self._is_closed(near, side) or (self.skip_grazing and is_grazing(vis, h, tol_m=self.grazing_tol_m)):
                 continue
-            around_near = self.emap.boundary_near(near, self.probe_m, exclude=own)
-            around_far = (self.emap.boundary_near(np.asarray(h.far), self.probe_m, exclude=own)
-                          if h.far is not None else np.zeros((0, 2)))
-            n_ok, f_ok = self._sides_seen(vis, h, around_near, around_far)
+            n_ok, f_ok = self._sides_seen_around(vis, h, own)
             by_teammate, far_body = self._body_sides(vis, h)
             n_ok |= by_teammate
             f_ok |= far_body
@@ -435,14 +443,7 @@ class EdgeBook:
         if edge.id in self.open or self._is_closed(near, side) or self._match_open(near, side) is not None:
             return False
         own = next((i for i, v in enumerate(self.emap.visibilities) if v is edge.vis), None)
-        around_near = self.emap.boundary_near(near, self.probe_m, exclude=own)
-        far = edge.horizon.far
-        around_far = (self.emap.boundary_near(np.asarray(far), self.probe_m, exclude=own)
-                      if far is not None else np.zeros((0, 2)))
-        n_ok, f_ok = self._sides_seen(edge.vis, edge.horizon, around_near, around_far)
-        edge.near_seen |= n_ok
-        edge.far_seen |= f_ok
-        if edge.near_seen and edge.far_seen:
+        if self._mark(edge, *self._sides_seen_around(edge.vis, edge.horizon, own)):
             return False
         edge.retry = True
         edge.claimed_by = None
