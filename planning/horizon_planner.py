@@ -257,15 +257,10 @@ class HorizonPlanner(FleetPlanner):
                 # makes it x_k itself
                 edge.claimed_by = r
                 w.phase, w.edge, w.geom = Phase.HALF, edge, geom
-                w.orthogonal_run = 0
-                w.approached += 1
-                target = pos + length * unit
-                reason = (
+                return self._straight_step(
+                    r, edge, pos + length * unit, DecisionKind.HALF_STEP,
                     f"half step towards horizon {edge.id} ({via}) at theta_e={geom.theta_e:.3f} rad, "
-                    f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m -> {length:.3f} m, {kappa_txt}"
-                )
-                return Decision(r, target, target[None, :], DecisionKind.HALF_STEP, reason,
-                                edge.horizon, self._steps[r])
+                    f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m -> {length:.3f} m, {kappa_txt}")
         r2 = overshoot_length(geom.rho_dir, geom.r1, geom.kappa, cfg.kappa_min, cfg.flat_radius)
         planned = geom.r1 + r2
         length = self._trim(r, pos, unit, planned)
@@ -280,15 +275,18 @@ class HorizonPlanner(FleetPlanner):
             return None
         self._passed_by(r, edge)
         w.phase, w.edge, w.geom = Phase.READY, None, None
+        return self._straight_step(
+            r, edge, pos + length * unit, DecisionKind.APPROACH,
+            f"past horizon {edge.id} ({via}) in one move: theta_e={geom.theta_e:.3f} rad, "
+            f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m + r2={r2:.3f} m -> {length:.3f} m, {kappa_txt}")
+
+    def _straight_step(self, r: int, edge: OpenEdge, target: np.ndarray, kind: DecisionKind,
+                       reason: str) -> Decision:
+        """A straight move to ``target (2,)`` for ``edge``, counted as an approach."""
+        w = self._work[r]
         w.orthogonal_run = 0
         w.approached += 1
-        target = pos + length * unit
-        reason = (
-            f"past horizon {edge.id} ({via}) in one move: theta_e={geom.theta_e:.3f} rad, "
-            f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m + r2={r2:.3f} m -> {length:.3f} m, {kappa_txt}"
-        )
-        return Decision(r, target, target[None, :], DecisionKind.APPROACH, reason, edge.horizon,
-                        self._steps[r])
+        return Decision(r, target, target[None, :], kind, reason, edge.horizon, self._steps[r])
 
     @staticmethod
     def _grazing_frame(edge: OpenEdge) -> tuple[np.ndarray, np.ndarray]:
