@@ -48,7 +48,7 @@ def tv_bins_into(rho, state, lam, out):
         return
     buf = np.empty(m)
     res = np.empty(m)
-    knots, bounds = tv_workspace(m)
+    work = tv_workspace(m)
     for start in range(m):
         prev = start - 1 if start > 0 else m - 1
         if not (state[start] == DATA or state[start] == FILLED) or (state[prev] == DATA or state[prev] == FILLED):
@@ -59,7 +59,7 @@ def tv_bins_into(rho, state, lam, out):
             buf[n] = rho[b]
             n += 1
             b = b + 1 if b + 1 < m else 0
-        open_tv_into(buf[:n], lam, res[:n], knots, bounds)
+        open_tv_into(buf[:n], lam, res[:n], work)
         b = start
         for q in range(n):
             out[b] = res[q]

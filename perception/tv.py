@@ -64,92 +64,128 @@ import numpy as np
 
 @numba.njit(cache=True)
 def tv_workspace(n):
-    """Scratch for :func:`open_tv_into` on chains of up to ``n`` samples:
-    ``knots (2n + 2, 3)`` and ``bounds (n, 2)``."""
-    return np.empty((2 * n + 2, 3)), np.empty((max(n, 1), 2))
+    """Scratch for :func:`open_tv_into` on chains of up to ``n`` samples: one ``(7n + 12,)``
+    float64 array (three knot tables of ``2n + 4`` rows and the upper bounds, see there)."""
+    return np.empty(7 * max(n, 1) + 12)
 
 
-@numba.njit(cache=True)
-def open_tv_into(y, lam, out, knots, bounds):
-    """Open-chain ROF minimiser of ``y (n,)`` with weight ``lam``, written into ``out``.
+@numba.njit(cache=True, error_model="numpy")
+def open_tv_into(y, lam, out, work):
+    """Open-chain ROF minimiser of ``y (n,)`` with weight ``lam``, written into ``out``;
+    returns the index of the first non-finite sample of ``y`` (then ``out`` holds
+    garbage), or -1.
 
-    ``knots`` and ``bounds`` are scratch from :func:`tv_workspace` for at least ``n``
-    samples. A knot row holds its position, then the change of slope and of intercept of
-    :math:`G'_k` across it, left to right; the live knots are rows ``left..right``, which
-    start in the middle of the table and grow by at most one row each way per sample.
-    ``bounds[k]`` is :math:`(b^-_k, b^+_k)`.
+    ``work`` is scratch from :func:`tv_workspace` for at least ``n`` samples, laid out
+    as three tables of ``w = 2n + 4`` rows - the knot positions, then the change of slope
+    and of intercept of :math:`G'_k` across each knot, left to right - then the upper
+    bounds :math:`b^+_k`; the lower bounds :math:`b^-_k` are kept in ``out`` until the
+    backward pass overwrites them. The live knots are rows ``left..right``, which start
+    in the middle of the table and grow by at most one row each way per sample; the rows
+    just outside them hold the positions ``-inf`` and ``+inf`` (sentinels), so that the
+    pops stop without a separate bounds test.
+
+    Written for speed (see the module docstring for what was measured): the indices are
+    unsigned (no negative-index wrap test), division by zero cannot occur (the slopes
+    are >= 1) so its check is compiled out (``error_model="numpy"``), and the
+    finiteness of each sample is tested as it is read (``v - v`` is 0 only for finite
+    ``v``).
     """
     n = y.shape[0]
     if n == 0:
-        return
+        return -1
+    y0 = y[0]
+    if y0 - y0 != 0.0:
+        return 0
     if n == 1 or lam <= 0.0:
         for i in range(n):
-            out[i] = y[i]
-        return
+            yi = y[i]
+            if yi - yi != 0.0:
+                return i
+            out[i] = yi
+        return -1
+    one = np.uint64(1)
+    w = np.uint64(2 * n + 4)
+    pos = np.uint64(0)
+    dsl = w
+    dic = w + w
+    upper = dic + w
     # Sample 0: F'_0 = 0, so G'_0(b) = b - y_0, with its roots y_0 -/+ lam; outside them
     # the clipped derivative is -lam (left) and +lam (right).
-    left = n
-    right = n + 1
-    lo = y[0] - lam
-    hi = y[0] + lam
-    knots[left, 0] = lo
-    knots[left, 1] = 1.0
-    knots[left, 2] = lam - y[0]
-    knots[right, 0] = hi
-    knots[right, 1] = -1.0
-    knots[right, 2] = lam + y[0]
-    bounds[0, 0] = lo
-    bounds[0, 1] = hi
+    left = np.uint64(n + 1)
+    right = left + one
+    lo = y0 - lam
+    hi = y0 + lam
+    work[pos + left] = lo
+    work[dsl + left] = 1.0
+    work[dic + left] = lam - y0
+    work[pos + right] = hi
+    work[dsl + right] = -1.0
+    work[dic + right] = lam + y0
+    work[pos + left - one] = -np.inf
+    work[pos + right + one] = np.inf
+    out[0] = lo
+    work[upper] = hi
+    nlam = -lam
     for k in range(1, n - 1):
         yk = y[k]
+        if yk - yk != 0.0:
+            return k
         # From the left, G'_k(b) = -lam + b - yk until the first knot.
         slope = 1.0
-        icpt = -lam - yk
-        while left <= right and slope * knots[left, 0] + icpt <= -lam:
-            slope += knots[left, 1]
-            icpt += knots[left, 2]
-            left += 1
-        lo = (-lam - icpt) / slope
-        left -= 1
-        knots[left, 0] = lo
-        knots[left, 1] = slope
-        knots[left, 2] = icpt + lam
+        icpt = nlam - yk
+        while slope * work[pos + left] + icpt <= nlam:
+            slope += work[dsl + left]
+            icpt += work[dic + left]
+            left += one
+        lo = (nlam - icpt) / slope
+        left -= one
+        work[pos + left] = lo
+        work[dsl + left] = slope
+        work[dic + left] = icpt + lam
+        work[pos + left - one] = -np.inf
         # From the right, G'_k(b) = lam + b - yk after the last knot.
         slope = 1.0
         icpt = lam - yk
-        while right >= left and slope * knots[right, 0] + icpt >= lam:
-            slope -= knots[right, 1]
-            icpt -= knots[right, 2]
-            right -= 1
+        while slope * work[pos + right] + icpt >= lam:
+            slope -= work[dsl + right]
+            icpt -= work[dic + right]
+            right -= one
         hi = (lam - icpt) / slope
-        right += 1
-        knots[right, 0] = hi
-        knots[right, 1] = -slope
-        knots[right, 2] = lam - icpt
-        bounds[k, 0] = lo
-        bounds[k, 1] = hi
+        right += one
+        work[pos + right] = hi
+        work[dsl + right] = -slope
+        work[dic + right] = lam - icpt
+        work[pos + right + one] = np.inf
+        out[k] = lo
+        work[upper + np.uint64(k)] = hi
     # The last sample: the root of G'_{n-1} = 0, then back along the chain.
+    yl = y[n - 1]
+    if yl - yl != 0.0:
+        return n - 1
     slope = 1.0
-    icpt = -lam - y[n - 1]
-    while left <= right and slope * knots[left, 0] + icpt <= 0.0:
-        slope += knots[left, 1]
-        icpt += knots[left, 2]
-        left += 1
+    icpt = nlam - yl
+    while slope * work[pos + left] + icpt <= 0.0:
+        slope += work[dsl + left]
+        icpt += work[dic + left]
+        left += one
     x = -icpt / slope
     out[n - 1] = x
     for k in range(n - 2, -1, -1):
-        if x < bounds[k, 0]:
-            x = bounds[k, 0]
-        elif x > bounds[k, 1]:
-            x = bounds[k, 1]
+        b = out[k]
+        if x < b:
+            x = b
+        else:
+            b = work[upper + np.uint64(k)]
+            if x > b:
+                x = b
         out[k] = x
+    return -1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def open_tv_kernel(y, lam, out):
-    """:func:`open_tv_into` with its own scratch."""
-    knots, bounds = tv_workspace(y.shape[0])
-    open_tv_into(y, lam, out, knots, bounds)
+    """:func:`open_tv_into` with its own scratch (same return)."""
+    return open_tv_into(y, lam, out, tv_workspace(y.shape[0]))
 
 
 @numba.njit(cache=True)
@@ -158,13 +194,13 @@ def _wrap_gap(x):
 
 
 @numba.njit(cache=True)
-def _cut_trial(yp, y_first, y_last, t, lam, xr, knots, bounds):
+def _cut_trial(yp, y_first, y_last, t, lam, xr, work):
     """Solve the open chain cut at the wrap with the wrap dual fixed at ``t`` (the ends of
     ``yp`` shifted by ``-t`` and ``+t``) into ``xr``; returns the wrap gap ``xr[0] - xr[-1]``."""
     n = yp.shape[0]
     yp[0] = y_first - t
     yp[n - 1] = y_last + t
-    open_tv_into(yp, lam, xr, knots, bounds)
+    open_tv_into(yp, lam, xr, work)
     return _wrap_gap(xr)
 
 
@@ -195,15 +231,15 @@ def periodic_tv_kernel(y, lam, out):
     y_first = yp[0]
     y_last = yp[n - 1]
     xr = np.empty(n)
-    knots, bounds = tv_workspace(n)
+    work = tv_workspace(n)
     d0 = y_first - y_last
     t = lam if d0 >= 0.0 else -lam
-    h = _cut_trial(yp, y_first, y_last, t, lam, xr, knots, bounds)
+    h = _cut_trial(yp, y_first, y_last, t, lam, xr, work)
     ok = (t > 0.0 and h >= 0.0) or (t < 0.0 and h <= 0.0)
     if not ok:
         # The other boundary of the band.
         t2 = -t
-        h2 = _cut_trial(yp, y_first, y_last, t2, lam, xr, knots, bounds)
+        h2 = _cut_trial(yp, y_first, y_last, t2, lam, xr, work)
         ok2 = (t2 > 0.0 and h2 >= 0.0) or (t2 < 0.0 and h2 <= 0.0)
         if not ok2:
             # The root of the decreasing function h(t) lies strictly inside the band.
@@ -213,7 +249,7 @@ def periodic_tv_kernel(y, lam, out):
                 mid = 0.5 * (lo + hi)
                 if mid == lo or mid == hi:
                     break
-                hm = _cut_trial(yp, y_first, y_last, mid, lam, xr, knots, bounds)
+                hm = _cut_trial(yp, y_first, y_last, mid, lam, xr, work)
                 if hm > 0.0:
                     lo = mid
                 elif hm < 0.0:
@@ -222,7 +258,7 @@ def periodic_tv_kernel(y, lam, out):
                     lo = mid
                     hi = mid
                     break
-            _cut_trial(yp, y_first, y_last, 0.5 * (lo + hi), lam, xr, knots, bounds)
+            _cut_trial(yp, y_first, y_last, 0.5 * (lo + hi), lam, xr, work)
     for i in range(n - cut):
         out[cut + i] = xr[i]
     for i in range(n - cut, n):
@@ -231,16 +267,15 @@ def periodic_tv_kernel(y, lam, out):
 
 @numba.njit(cache=True)
 def checked_tv_kernel(y, lam, out, periodic):
-    """Index of the first non-finite sample of ``y`` (then ``out`` is untouched), or -1
+    """Index of the first non-finite sample of ``y`` (then ``out`` holds garbage), or -1
     after writing the (periodic) ROF minimiser into ``out``: validation and solve in one
-    compiled call."""
+    compiled call (the open chain tests each sample as its sweep reads it)."""
+    if not periodic:
+        return open_tv_kernel(y, lam, out)
     for i in range(y.shape[0]):
         if not np.isfinite(y[i]):
             return i
-    if periodic:
-        periodic_tv_kernel(y, lam, out)
-    else:
-        open_tv_kernel(y, lam, out)
+    periodic_tv_kernel(y, lam, out)
     return -1
 
 
@@ -279,7 +314,9 @@ def tv_denoise_1d(signal: np.ndarray, *, weight: float, periodic: bool = False) 
     if not (lam >= 0.0 and lam != math.inf):  # also rejects NaN
         raise ValueError(f"weight must be finite and >= 0, got {weight!r}")
     out = np.empty_like(y)
-    bad = checked_tv_kernel(y, lam, out, periodic is True or bool(periodic))
+    # The open chain, the common case, calls its solver directly (one compiled call of
+    # three arguments: the call's cost grows with their number).
+    bad = checked_tv_kernel(y, lam, out, True) if periodic else open_tv_kernel(y, lam, out)
     if bad >= 0:
         raise ValueError(f"signal[{bad}] is {y[bad]!r}: the signal must be finite")
     return out

@@ -120,7 +120,7 @@ def test_input_is_not_modified_and_bad_input_is_named():
 
 def _open_twin(y, lam, out):
     # The whole open solver in plain Python, scratch included.
-    open_tv_into.py_func(y, lam, out, *tv_workspace.py_func(y.shape[0]))
+    open_tv_into.py_func(y, lam, out, tv_workspace.py_func(y.shape[0]))
 
 
 @pytest.mark.parametrize("kernel, twin", [(open_tv_kernel, _open_twin),
