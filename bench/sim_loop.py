@@ -12,9 +12,14 @@ Printed, last line, one JSON object:
 
 ``rtf``             simulated seconds per wall second of the testbed loop (one thread)
 ``bare_rtf``        the same for the replayed bare pybullet work
-``overhead_ratio``  testbed wall time / bare wall time
+``overhead_ratio``  testbed wall time / bare wall time: the median over the chunks of
+                    the per-chunk ratio (a burst of load from another job lands in one
+                    chunk and moves a ratio of totals by several per cent)
+``overhead_ratio_total``  the same as a ratio of the totals
 ``*_cpu``           the same three from process CPU time, which a machine shared with
                     other jobs inflates less than wall time
+``log_wall_s``      wall time spent logging the testbed's pybullet calls (copying their
+                    array arguments), taken off the testbed's wall and CPU times
 ``teleport_scan_ms``  one teleport plus one 1080-beam scan (scene work included), mean
 ``replay_identical``  whether the replay reproduced every tank pose bit for bit
 ``bare_ray_batch_ms_cpu``, ``bare_step_us_cpu``  one 8640-ray batch (all the calls it is
@@ -155,17 +160,27 @@ class CallLog:
     def __init__(self, scene: Scene) -> None:
         self.scene = scene
         self.events: list[tuple[int, str, tuple, dict]] = []
+        #: Wall time (s) spent logging since the last :meth:`clear`: the bench's instrument,
+        #: taken off the testbed's time.
+        self.cost_s = 0.0
+
+    def clear(self) -> None:
+        self.events.clear()
+        self.cost_s = 0.0
 
     def wrap(self, name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
         events = self.events
+        clock = time.perf_counter
 
         def logged(*args: Any, **kwargs: Any) -> Any:
-            # Array arguments are logged as copies: a logged view would keep the testbed's
-            # whole per-scan ray arrays alive for the chunk, and the fresh memory each new
-            # scan then needs cost the testbed about 10 % of its time (measured), which is
-            # the log's cost, not the testbed's. The copies are charged to the testbed.
+            # Array arguments are logged as copies: the scene reuses its ray buffers scan
+            # after scan, so a logged view would replay the last scan's rays. The copies
+            # (and the two clock reads) are timed and taken off the testbed's time; what
+            # they cost the caches after them is not, and stays charged to the testbed.
+            t0 = clock()
             kept = tuple(np.array(a) if isinstance(a, np.ndarray) else a for a in args)
             events.append((self.scene.tick, name, kept, kwargs))
+            self.cost_s += clock() - t0
             return fn(*args, **kwargs)
 
         return logged
@@ -270,19 +285,29 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     wall_bare = 0.0
     cpu_testbed = 0.0
     cpu_bare = 0.0
+    chunk_ratios: list[float] = []
+    chunk_ratios_cpu: list[float] = []
+    log_s = 0.0
     done = 0
     while done < total:
         n = min(chunk, total - done)
-        log.events.clear()
+        log.clear()
         t0, c0 = time.perf_counter(), time.process_time()
         testbed_chunk(scene, lidars, ctls, goals, cursor, noise_rng, n)
-        wall_testbed += time.perf_counter() - t0
-        cpu_testbed += time.process_time() - c0
+        dt_testbed = time.perf_counter() - t0 - log.cost_s
+        dc_testbed = time.process_time() - c0 - log.cost_s
+        log_s += log.cost_s
         per_tick = group_events(log.events, done, done + n, replica.client_id)
         t0, c0 = time.perf_counter(), time.process_time()
         bare_chunk(replica.client_id, per_tick)
-        wall_bare += time.perf_counter() - t0
-        cpu_bare += time.process_time() - c0
+        dt_bare = time.perf_counter() - t0
+        dc_bare = time.process_time() - c0
+        wall_testbed += dt_testbed
+        cpu_testbed += dc_testbed
+        wall_bare += dt_bare
+        cpu_bare += dc_bare
+        chunk_ratios.append(dt_testbed / dt_bare)
+        chunk_ratios_cpu.append(dc_testbed / dc_bare)
         done += n
     arrivals = sum(cursor)
     identical = all(
@@ -323,10 +348,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "bare_wall_s": round(wall_bare, 4),
         "rtf": round(sim_s / wall_testbed, 3),
         "bare_rtf": round(sim_s / wall_bare, 3),
-        "overhead_ratio": round(wall_testbed / wall_bare, 4),
+        "overhead_ratio": round(float(np.median(chunk_ratios)), 4),
+        "overhead_ratio_total": round(wall_testbed / wall_bare, 4),
+        "overhead_ratio_chunks": [round(r, 3) for r in chunk_ratios],
         "rtf_cpu": round(sim_s / cpu_testbed, 3),
         "bare_rtf_cpu": round(sim_s / cpu_bare, 3),
-        "overhead_ratio_cpu": round(cpu_testbed / cpu_bare, 4),
+        "overhead_ratio_cpu": round(float(np.median(chunk_ratios_cpu)), 4),
+        "log_wall_s": round(log_s, 4),
         "teleport_scan_ms": round(tele_ms, 3),
         "bare_ray_batch_ms_cpu": round(ray_ms, 2),
         "bare_step_us_cpu": round(step_us, 1),

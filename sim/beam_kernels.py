@@ -13,6 +13,9 @@ import numba
 import numpy as np
 
 JITTER_CLIP = 4.0
+#: Below this jitter angle (rad, 2 degrees) a jittered beam direction is the nominal one
+#: turned by series for cos and sin; above it, a cosine and a sine of the angle.
+SMALL_JITTER_RAD = 0.035
 
 
 @numba.njit(cache=True)
@@ -48,9 +51,19 @@ def ray_segments(lidar_of, poses, angles, cos0, sin0, jitter, eps, start, max_ra
             ox, oy, yaw = poses[k, 0], poses[k, 1], poses[k, 2]
             cy, sy = math.cos(yaw), math.sin(yaw)
         if jitter[i] > 0.0:
-            e = min(max(eps[i], -JITTER_CLIP), JITTER_CLIP)
-            a = angles[i] + jitter[i] * e
-            c, s = math.cos(a), math.sin(a)
+            j = jitter[i] * min(max(eps[i], -JITTER_CLIP), JITTER_CLIP)
+            if -SMALL_JITTER_RAD < j < SMALL_JITTER_RAD:
+                # The nominal direction turned by j, with cos j and sin j from their
+                # Taylor series (terms to j^6 and j^7: the first term left out is below
+                # 2e-16 here): a quarter of the cost of a cosine and a sine per beam.
+                j2 = j * j
+                cj = 1.0 - j2 / 2.0 * (1.0 - j2 / 12.0 * (1.0 - j2 / 30.0))
+                sj = j * (1.0 - j2 / 6.0 * (1.0 - j2 / 20.0 * (1.0 - j2 / 42.0)))
+                c = cos0[i] * cj - sin0[i] * sj
+                s = sin0[i] * cj + cos0[i] * sj
+            else:
+                a = angles[i] + j
+                c, s = math.cos(a), math.sin(a)
         else:
             c, s = cos0[i], sin0[i]
         ux = c * cy - s * sy

@@ -101,6 +101,15 @@ class BeamPlan:
         self.lidar_of = np.repeat(np.arange(len(self.lidars)), self.counts)
         self._zeros = np.zeros(self.n)
         self._ones = np.ones(self.n)
+        # Scratch of :meth:`rays` and :meth:`ranges`, reused scan after scan: fresh
+        # arrays of this size (200 kB each at 8 x 1080 beams) come from new pages, and
+        # their page faults cost as much as the kernels that fill them.
+        self._starts = np.empty((self.n, 3))
+        self._ends = np.empty((self.n, 3))
+        self._d1 = np.empty(self.n)
+        self._wall = np.empty(self.n)
+        self._fractions = np.empty(self.n)
+        self._ranges = np.empty(self.n)
         self._flags = {name: (bool(f.any()), bool(f.all())) for name, f in (
             ("jitter", self.jittered), ("noise", self.noisy), ("dropout", self.dropping),
             ("quantum", self.quantised))}
@@ -134,36 +143,42 @@ class BeamPlan:
         d1 : (N,) float64, metres
         wall : (N,) float64
             Distance from the sensor to the domain wall along the beam, metres.
+
+        The four arrays are this plan's scratch: the next call overwrites them.
         """
         if self._flags["jitter"][0]:
             eps = self._draw("jitter", self.jittered, rng.standard_normal, 0.0)
         else:
             eps = self._zeros
-        starts = np.empty((self.n, 3))
-        ends = np.empty((self.n, 3))
-        d1 = np.empty(self.n)
-        wall = np.empty(self.n)
+        starts, ends, d1, wall = self._starts, self._ends, self._d1, self._wall
         ray_segments(self.lidar_of, np.ascontiguousarray(poses, dtype=float), self.angles, self.cos0,
                      self.sin0, self.jitter, eps, self.start, self.max_range, self.height,
                      np.asarray(domain, dtype=float), starts, ends, d1, wall)
         return starts, ends, d1, wall
 
+    def fractions_buffer(self) -> np.ndarray:
+        """``(N,)`` scratch for the ray hit fractions of one scan (reused by every scan)."""
+        return self._fractions
+
     def ranges(self, fractions: np.ndarray, d1: np.ndarray, wall: np.ndarray,
                rng: np.random.Generator) -> np.ndarray:
-        """Measured ranges (m, inf = no return) from ray hit fractions (1 = no hit)."""
-        return self._measured(fractions, self.start, d1, wall, rng)
+        """Measured ranges (m, inf = no return) from ray hit fractions (1 = no hit).
+
+        The result is this plan's scratch, overwritten by the next call: copy what must
+        outlive it (a :class:`perception.Scan` copies its ranges).
+        """
+        return self._measured(fractions, self.start, d1, wall, rng, self._ranges)
 
     def measure(self, true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Measured ranges (m, inf = no return) from true ranges (m, inf = no hit)."""
         hit = np.isfinite(true)
         at = np.where(hit, true, 0.0)
-        return self._measured(np.where(hit, 0.0, 1.0), at, at, np.full(self.n, np.inf), rng)
+        return self._measured(np.where(hit, 0.0, 1.0), at, at, np.full(self.n, np.inf), rng, np.empty(self.n))
 
     def _measured(self, fractions: np.ndarray, d0: np.ndarray, d1: np.ndarray, wall: np.ndarray,
-                  rng: np.random.Generator) -> np.ndarray:
+                  rng: np.random.Generator, out: np.ndarray) -> np.ndarray:
         eps = self._draw("noise", self.noisy, rng.standard_normal, 0.0) if self._flags["noise"][0] else self._zeros
         uni = self._draw("dropout", self.dropping, rng.random, 1.0) if self._flags["dropout"][0] else self._ones
-        out = np.empty(self.n)
         measured_ranges(np.ascontiguousarray(fractions, dtype=float), d0, d1, wall, self.min_range,
                         self.max_range, self.sigma_m, self.sigma_rel, eps, self.quantum, uni,
                         self.dropout, out)

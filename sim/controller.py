@@ -19,8 +19,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import Enum
-from typing import NamedTuple
-
 import numpy as np
 
 from perception import Scan
@@ -32,13 +30,6 @@ from sim.tank import Tank, wrap
 #: Extra reach (m) of the safety check beyond footprint + stop distance + margin: what the
 #: tank may cover between two scans (0.1 s at 0.5 m/s is 5 cm) with room to spare.
 NEAR_SLACK_M = 0.25
-
-
-class _Pose(NamedTuple):
-    x: float
-    y: float
-    yaw: float
-    t_s: float
 
 
 class ControllerStatus(str, Enum):
@@ -106,10 +97,18 @@ class WaypointController:
 
     def __init__(self, tank: Tank, config: ControllerConfig | None = None) -> None:
         self.tank = tank
-        self.config = config or ControllerConfig()
-        self._period_ticks = max(1, round(1.0 / (self.config.control_rate_hz * tank.scene.dt_s)))
+        self.config = c = config or ControllerConfig()
+        tc = tank.config
+        self._scene = tank.scene
+        self._period_ticks = max(1, round(1.0 / (c.control_rate_hz * self._scene.dt_s)))
+        # Constants of the control law, worked out once (it runs 60 times a second a tank).
+        self._half_track = tc.track_width_m / 2
+        self._vmax = tc.max_track_speed_mps if c.max_speed_mps is None else min(c.max_speed_mps,
+                                                                                tc.max_track_speed_mps)
+        self._half_length = tc.length_m / 2
+        self._corridor = tc.width_m / 2 + c.side_margin_m
         self._countdown = 0
-        self._target: np.ndarray | None = None
+        self._target: tuple[float, float] | None = None
         self._heading: float | None = None
         self._status = ControllerStatus.IDLE
         self._active = False
@@ -128,14 +127,14 @@ class WaypointController:
     @property
     def target(self) -> np.ndarray | None:
         """``(2,)`` current target, metres, or None."""
-        return None if self._target is None else self._target.copy()
+        return None if self._target is None else np.array(self._target)
 
     def set_target(self, xy: np.ndarray | tuple[float, float]) -> None:
         """Go to ``xy`` (metres, world frame): turn toward it in place, then drive."""
         t = np.asarray(xy, dtype=float)
         if t.shape != (2,) or not np.all(np.isfinite(t)):
             raise ValueError(f"WaypointController.set_target: target must be finite (2,), got {xy!r}")
-        self._target = t
+        self._target = (float(t[0]), float(t[1]))
         self._heading = None
         self._start(ControllerStatus.TURNING)
 
@@ -186,7 +185,8 @@ class WaypointController:
             self._countdown -= 1
             return self._status
         self._countdown = self._period_ticks - 1
-        return self._act(_Pose(*self.tank.pose_tuple(), self.tank.scene.time_s))
+        x, y, yaw = self.tank.pose_tuple()
+        return self._act(x, y, yaw, self._scene.time_s)
 
     def _near_points(self, scan: Scan) -> np.ndarray:
         """World-frame ``(k, 2)`` returns close enough to matter before the next scan."""
@@ -195,26 +195,25 @@ class WaypointController:
         x, y, yaw = scan.pose
         return near_returns(scan.ranges, scan.angles, float(x), float(y), float(yaw), reach)
 
-    def _act(self, s: _Pose) -> ControllerStatus:
+    def _act(self, x: float, y: float, yaw: float, t_s: float) -> ControllerStatus:
         c = self.config
-        tc = self.tank.config
         if self._heading is not None:
             dist = 0.0
-            err = wrap(self._heading - s.yaw)
+            err = wrap(self._heading - yaw)
             if abs(err) <= c.heading_tolerance_rad:
                 return self._stop(ControllerStatus.ARRIVED)
         else:
             assert self._target is not None
-            dx = self._target[0] - s.x
-            dy = self._target[1] - s.y
+            dx = self._target[0] - x
+            dy = self._target[1] - y
             dist = math.hypot(dx, dy)
             if dist <= c.arrive_tolerance_m:
                 return self._stop(ControllerStatus.ARRIVED)
-            err = wrap(math.atan2(dy, dx) - s.yaw)
-        if self._stuck(s.t_s, dist, abs(err)):
+            err = wrap(math.atan2(dy, dx) - yaw)
+        if self._stuck(t_s, dist, abs(err)):
             return self._stop(ControllerStatus.STUCK, f"no progress in {c.stuck_window_s:g} s")
-        half_track = tc.track_width_m / 2
-        vmax = tc.max_track_speed_mps if c.max_speed_mps is None else min(c.max_speed_mps, tc.max_track_speed_mps)
+        half_track = self._half_track
+        vmax = self._vmax
         turning = self._status is ControllerStatus.TURNING
         if turning and self._heading is None and abs(err) <= c.drive_heading_rad:
             turning = False
@@ -227,7 +226,7 @@ class WaypointController:
             self.tank.set_track_speeds(-omega * half_track, omega * half_track)
             return self._status
         self._status = ControllerStatus.DRIVING
-        blocker = self._blocker(s, dist)
+        blocker = self._blocker(x, y, yaw, dist)
         if blocker is not None:
             return self._stop(ControllerStatus.BLOCKED, f"return at {blocker:.3f} m ahead of the bumper")
         v = min(vmax, max(c.speed_gain * dist, c.min_speed_mps)) * max(0.0, math.cos(err))
@@ -248,12 +247,11 @@ class WaypointController:
         self._mark_t, self._mark_dist, self._mark_err = t_s, dist, err
         return not progressed
 
-    def _blocker(self, s: _Pose, dist: float) -> float | None:
+    def _blocker(self, x: float, y: float, yaw: float, dist: float) -> float | None:
         """Distance (m) from the front bumper to the nearest return in the way, or None."""
         if self._scan_xy is None or self._scan_xy.shape[0] == 0:
             return None
         c = self.config
-        tc = self.tank.config
-        gap = gap_ahead(self._scan_xy, s.x, s.y, s.yaw, tc.length_m / 2, tc.width_m / 2 + c.side_margin_m,
-                        c.stop_distance_m, dist + tc.length_m / 2 + c.side_margin_m)
+        gap = gap_ahead(self._scan_xy, x, y, yaw, self._half_length, self._corridor,
+                        c.stop_distance_m, dist + self._half_length + c.side_margin_m)
         return None if gap == math.inf else gap

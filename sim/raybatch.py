@@ -40,7 +40,8 @@ _fraction = itemgetter(2)
 
 
 def ray_fractions(
-    client_id: int, starts: np.ndarray, ends: np.ndarray, *, threads: int = 1
+    client_id: int, starts: np.ndarray, ends: np.ndarray, *, threads: int = 1,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """Cast straight rays and return the fraction of each ray travelled to its first hit.
 
@@ -54,6 +55,8 @@ def ray_fractions(
         ``numThreads`` for pybullet. With one thread the rays go in pieces of
         :data:`RAYS_PER_CALL`; with more, in pieces of :data:`MAX_RAYS_PER_CALL`, so that
         each call has enough rays to share out.
+    out : (n,) float64, optional
+        Where to write the result (a new array by default).
 
     Returns
     -------
@@ -64,7 +67,10 @@ def ray_fractions(
     n = starts.shape[0]
     if ends.shape != starts.shape or starts.ndim != 2 or starts.shape[1] != 3:
         raise ValueError(f"ray starts {starts.shape} and ends {ends.shape} must both be (n, 3)")
-    out = np.empty(n, dtype=float)
+    if out is None:
+        out = np.empty(n, dtype=float)
+    elif out.shape != (n,):
+        raise ValueError(f"ray fractions out has shape {out.shape}, expected ({n},)")
     step = RAYS_PER_CALL if threads == 1 else MAX_RAYS_PER_CALL
     for lo in range(0, n, step):
         hi = min(lo + step, n)

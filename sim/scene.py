@@ -202,7 +202,8 @@ class Scene:
             plan = self._plan = BeamPlan(lidars)
         poses = np.array([lid.sensor_pose(lid.tank.pose_tuple()) for lid in lidars])
         starts, ends, d1, wall = plan.rays(poses, self.world.domain, rng)
-        f = ray_fractions(self._client, starts, ends, threads=self.config.ray_threads)
+        f = ray_fractions(self._client, starts, ends, threads=self.config.ray_threads,
+                          out=plan.fractions_buffer())
         measured = np.split(plan.ranges(f, d1, wall, rng), plan.splits)
         scans = []
         for lidar, pose, ranges in zip(lidars, poses, measured):

@@ -206,6 +206,34 @@ def test_beam_kernels_match_their_plain_python_twins(rng):
     assert 0.05 < np.mean(~np.isfinite(got)) < 0.9
 
 
+def test_jittered_beams_point_along_the_jittered_angle(rng):
+    """Small jitter turns the nominal direction by series for cos and sin, large jitter
+    takes a cosine and a sine: both give the direction of the jittered angle to rounding."""
+    from sim.beam_kernels import JITTER_CLIP, SMALL_JITTER_RAD, ray_segments
+
+    n = 4000
+    yaw = 0.7
+    angles = rng.uniform(-math.pi, math.pi, n)
+    # Jitter sigmas on both sides of the switch, and draws out to past the clip.
+    jitter = rng.choice([math.radians(0.1), math.radians(0.5), SMALL_JITTER_RAD / JITTER_CLIP,
+                         math.radians(3.0)], n)
+    eps = rng.uniform(-1.2 * JITTER_CLIP, 1.2 * JITTER_CLIP, n)
+    start = np.full(n, 0.2)
+    starts, ends, d1, wall = np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n)
+    ray_segments(np.zeros(n, dtype=np.int64), np.array([[0.5, -0.3, yaw]]), angles, np.cos(angles),
+                 np.sin(angles), jitter, eps, start, np.full(n, 6.0), np.full(n, 0.1),
+                 np.array([-8.0, -8.0, 8.0, 8.0]), starts, ends, d1, wall)
+    a = angles + yaw + jitter * np.clip(eps, -JITTER_CLIP, JITTER_CLIP)
+    u = (ends[:, :2] - starts[:, :2]) / (d1 - start)[:, None]
+    small = np.abs(jitter * np.clip(eps, -JITTER_CLIP, JITTER_CLIP)) < SMALL_JITTER_RAD
+    assert 0.3 < small.mean() < 0.95  # both branches are exercised
+    np.testing.assert_allclose(u[:, 0], np.cos(a), atol=1e-12)
+    np.testing.assert_allclose(u[:, 1], np.sin(a), atol=1e-12)
+    # The start points themselves (no division) agree to a few ulps.
+    np.testing.assert_allclose(starts[:, 0], 0.5 + 0.2 * np.cos(a), atol=4e-16 * 8)
+    np.testing.assert_allclose(starts[:, 1], -0.3 + 0.2 * np.sin(a), atol=4e-16 * 8)
+
+
 def test_lidar_mount_must_see_the_obstacles_and_sit_inside_the_chassis(wall_scene):
     _, tank = wall_scene
     with pytest.raises(ValueError, match="above the obstacles"):
