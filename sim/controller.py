@@ -97,16 +97,8 @@ class WaypointController:
 
     def __init__(self, tank: Tank, config: ControllerConfig | None = None) -> None:
         self.tank = tank
-        self.config = c = config or ControllerConfig()
-        tc = tank.config
         self._scene = tank.scene
-        self._period_ticks = max(1, round(1.0 / (c.control_rate_hz * self._scene.dt_s)))
-        # Constants of the control law, worked out once (it runs 60 times a second a tank).
-        self._half_track = tc.track_width_m / 2
-        self._vmax = tc.max_track_speed_mps if c.max_speed_mps is None else min(c.max_speed_mps,
-                                                                                tc.max_track_speed_mps)
-        self._half_length = tc.length_m / 2
-        self._corridor = tc.width_m / 2 + c.side_margin_m
+        self.config = config or ControllerConfig()
         self._countdown = 0
         self._target: tuple[float, float] | None = None
         self._heading: float | None = None
@@ -118,6 +110,24 @@ class WaypointController:
         self._mark_dist: float | None = None
         self._mark_err = 0.0
         self.reason = ""
+
+    @property
+    def config(self) -> ControllerConfig:
+        """The gains and tolerances; a new config takes effect at the next control instant."""
+        return self._config
+
+    @config.setter
+    def config(self, config: ControllerConfig) -> None:
+        c = self._config = config
+        tc = self.tank.config
+        self._period_ticks = max(1, round(1.0 / (c.control_rate_hz * self._scene.dt_s)))
+        # Constants of the control law, worked out once a config (it runs 60 times a
+        # second a tank).
+        self._half_track = tc.track_width_m / 2
+        self._vmax = tc.max_track_speed_mps if c.max_speed_mps is None else min(c.max_speed_mps,
+                                                                                tc.max_track_speed_mps)
+        self._half_length = tc.length_m / 2
+        self._corridor = tc.width_m / 2 + c.side_margin_m
 
     # -- commands -----------------------------------------------------------------------------
     @property

@@ -66,6 +66,31 @@ def test_turns_ninety_degrees_in_place(open_scene):
     assert tilt < math.radians(3.0)  # never tips
 
 
+def test_a_new_controller_config_takes_effect_on_the_next_control_instant(open_scene):
+    """The speed cap of a config set while driving (as a vehicle's go_to sets it) holds
+    from then on: the derived constants of the control law follow the config."""
+    from dataclasses import replace
+
+    scene, tank = open_scene
+    tank.teleport(Pose2(-4.0, -3.0, 0.0))
+    ctl = WaypointController(tank)
+    ctl.set_target((2.0, -3.0))
+    for _ in range(480):  # 2 s at full speed
+        ctl.update(None)
+        scene.step()
+    assert tank.state().v == pytest.approx(0.5, abs=0.02)
+    ctl.config = replace(ctl.config, max_speed_mps=0.2)
+    speeds = []
+    for _ in range(480):
+        ctl.update(None)
+        scene.step()
+        speeds.append(tank.state().v)
+    assert ctl.status is ControllerStatus.DRIVING
+    assert max(speeds[240:]) <= 0.2 + 0.005
+    assert np.mean(speeds[240:]) == pytest.approx(0.2, abs=0.01)
+    assert max(abs(c) for c in tank.command) <= 0.2 + 1e-12
+
+
 def test_track_speed_command_is_clipped_and_drives_at_it(open_scene):
     scene, tank = open_scene
     tank.teleport(Pose2(-4.0, 3.0, 0.0))
