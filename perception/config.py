@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 
+import numpy as np
+
 #: The weight rule: ``tv_weight = TV_WEIGHT_PER_SIGMA * sigma`` with the sensor's range
 #: noise ``sigma = noise_sigma_m + noise_sigma_rel * (mean binned range)``, the mean over
 #: the bins with a return.
@@ -185,24 +187,31 @@ class VisibilityConfig:
         return TV_WEIGHT_PER_SIGMA * (self.noise_sigma_m + self.noise_sigma_rel * typical_range_m)
 
     @cached_property
-    def kernel_params(self) -> tuple:
-        """The config's arguments of ``perception.pipeline.pipeline_kernel`` after the
-        beam-gap limit (``dropout_fill_bins, tv_fixed, tv_per_sigma, sigma0, sigma_rel,
-        threshold, length_scale, order, bias, n_curv, n_skip``; ``tv_fixed = -1`` selects
-        the weight rule), resolved once per config."""
-        return (
-            self.dropout_fill_bins,
-            -1.0 if self.tv_weight is None else float(self.tv_weight),
-            float(TV_WEIGHT_PER_SIGMA),
-            float(self.noise_sigma_m),
-            float(self.noise_sigma_rel),
-            float(self.resolved_edge_threshold()),
-            float(self.edge_length_scale_m),
-            self.eno_order,
-            float(self.eno_bias),
-            self.horizon_curvature_nodes,
-            self.horizon_curvature_skip,
+    def kernel_params(self) -> np.ndarray:
+        """The config's part of the arguments of ``perception.pipeline.pipeline_kernel``,
+        resolved once per config: a read-only ``(12,) float64`` array ``n_bins,
+        dropout_fill_bins, tv_fixed, tv_per_sigma, sigma0, sigma_rel, threshold,
+        length_scale, order, bias, n_curv, n_skip`` (``tv_fixed = -1`` selects the weight
+        rule; the integers are exact in float64)."""
+        out = np.array(
+            [
+                self.n_bins,
+                self.dropout_fill_bins,
+                -1.0 if self.tv_weight is None else float(self.tv_weight),
+                TV_WEIGHT_PER_SIGMA,
+                self.noise_sigma_m,
+                self.noise_sigma_rel,
+                self.resolved_edge_threshold(),
+                self.edge_length_scale_m,
+                self.eno_order,
+                self.eno_bias,
+                self.horizon_curvature_nodes,
+                self.horizon_curvature_skip,
+            ],
+            dtype=np.float64,
         )
+        out.setflags(write=False)
+        return out
 
     @cached_property
     def _beam_gaps(self) -> dict[int, float]:

@@ -67,29 +67,46 @@ def tv_bins_into(rho, state, lam, out):
 
 
 @numba.njit(cache=True)
-def pipeline_kernel(
-    angles, ranges, ox, oy, max_range, n_bins, max_gap, dropout_bins, empty_is_free,
-    tv_fixed, tv_per_sigma, sigma0, sigma_rel, threshold, length_scale, order, bias, n_curv,
-    n_skip,
-):
+def pipeline_kernel(angles, ranges, yaw, ox, oy, max_range, max_gap, empty_is_free, params):
     """Bin, denoise, detect edges, build ENO, curvature at the originators, horizons.
 
-    The TV weight is ``tv_fixed`` when it is ``>= 0``, otherwise the rule
-    ``tv_per_sigma * (sigma0 + sigma_rel * mean range of the bins with a return)``.
+    ``angles (n,)`` are in the sensor frame (rad; the world angle is ``angles + yaw``),
+    ``ranges (n,)`` metres; ``params (12,) float64`` holds the configuration (see
+    ``VisibilityConfig.kernel_params``): ``n_bins, dropout_bins, tv_fixed, tv_per_sigma,
+    sigma0, sigma_rel, threshold, length_scale, order, bias, n_curv, n_skip`` (one array
+    crosses into compiled code for less than two scalars do). The TV weight is
+    ``tv_fixed`` when it is ``>= 0``, otherwise the rule ``tv_per_sigma * (sigma0 +
+    sigma_rel * mean range of the bins with a return)``.
 
-    Returns ``(floats, ints, flags, zc, h_floats, h_ints, lam)``,
-    packed so that few arrays cross back into Python (each costs a boxing):
+    Returns ``(floats, ints, flags, zc, horizons, lam)``, packed so that few arrays cross
+    back into Python (each costs a boxing):
 
     * ``floats (5, m)``: ``rho``, ``node_angle``, ``rho_tv``, ENO ``a0``, ``kappa``;
     * ``ints (4, m) int64``: ``piece``, ENO ``row_lo``, ``row_hi``, ``deg``;
     * ``flags (3, m) int8``: ``state``, ``edges`` and ``has_data`` (DATA or FILLED) as
       0/1 (a row viewed as bool is the boolean array);
     * ``zc (2, m, order + 1)``: ENO ``z`` and ``c``;
-    * ``h_floats (k, 10)``: horizon ``theta``, ``near`` (2), ``far`` (2), ``curvature``,
-      ``near_range``, ``far_range``, ``boundary_theta``, and a spare column;
-      ``h_ints (k, 3) int64``: ``index``, ``side``, ``opens_to_free``;
+    * ``horizons (k, 12)``: ``theta``, ``near`` (2), ``far`` (2), ``curvature``,
+      ``near_range``, ``far_range``, ``boundary_theta``, then ``index``, ``side`` and
+      ``opens_to_free`` (integers, exact in float64);
     * ``lam``: the TV weight used.
     """
+    n_bins = int(params[0])
+    dropout_bins = int(params[1])
+    tv_fixed = params[2]
+    tv_per_sigma = params[3]
+    sigma0 = params[4]
+    sigma_rel = params[5]
+    threshold = params[6]
+    length_scale = params[7]
+    order = int(params[8])
+    bias = params[9]
+    n_curv = int(params[10])
+    n_skip = int(params[11])
+    n = angles.shape[0]
+    world = np.empty(n)
+    for k in range(n):
+        world[k] = angles[k] + yaw
     m = n_bins
     d = 2.0 * np.pi / m
     # The packed outputs; every stage writes straight into its rows.
@@ -104,7 +121,7 @@ def pipeline_kernel(
     kappa = floats[4]
     piece = ints[0]
     state = flags[0]
-    bin_into(angles, ranges, max_range, m, max_gap, dropout_bins, rho, node_angle, state)
+    bin_into(world, ranges, max_range, m, max_gap, dropout_bins, rho, node_angle, state)
     if empty_is_free:
         for b in range(m):
             if state[b] == OUT:
@@ -163,19 +180,18 @@ def pipeline_kernel(
         ox, oy, rho_tv, state, node_angle, edges, piece, kappa_h, max_range, n_curv, n_skip
     )
     k = h_index.shape[0]
-    h_floats = np.zeros((k, 10))
-    h_ints = np.empty((k, 3), np.int64)
+    h_out = np.empty((k, 12))
     for i in range(k):
-        h_floats[i, 0] = h_theta[i]
-        h_floats[i, 1] = h_near[i, 0]
-        h_floats[i, 2] = h_near[i, 1]
-        h_floats[i, 3] = h_far[i, 0]
-        h_floats[i, 4] = h_far[i, 1]
-        h_floats[i, 5] = h_curv[i]
-        h_floats[i, 6] = h_nr[i]
-        h_floats[i, 7] = h_fr[i]
-        h_floats[i, 8] = h_bound[i]
-        h_ints[i, 0] = h_index[i]
-        h_ints[i, 1] = h_side[i]
-        h_ints[i, 2] = 1 if h_free[i] else 0
-    return floats, ints, flags, zc, h_floats, h_ints, lam
+        h_out[i, 0] = h_theta[i]
+        h_out[i, 1] = h_near[i, 0]
+        h_out[i, 2] = h_near[i, 1]
+        h_out[i, 3] = h_far[i, 0]
+        h_out[i, 4] = h_far[i, 1]
+        h_out[i, 5] = h_curv[i]
+        h_out[i, 6] = h_nr[i]
+        h_out[i, 7] = h_fr[i]
+        h_out[i, 8] = h_bound[i]
+        h_out[i, 9] = h_index[i]
+        h_out[i, 10] = h_side[i]
+        h_out[i, 11] = 1.0 if h_free[i] else 0.0
+    return floats, ints, flags, zc, h_out, lam

@@ -75,7 +75,8 @@ class Visibility:
     tv_weight: float
     config: VisibilityConfig
     _eno: tuple = field(repr=False)
-    _horizon_arrays: tuple = field(repr=False)
+    #: ``(k, 12)`` horizon table of ``perception.pipeline.pipeline_kernel``.
+    _horizon_arrays: np.ndarray = field(repr=False)
     #: ``(rho_tv, state, node_angle)`` as private writable views for the kernels (one
     #: compiled signature; the public fields are read-only views of the same memory).
     _kernel_bins: tuple = field(repr=False, default=())
@@ -111,10 +112,11 @@ class Visibility:
     @cached_property
     def horizons(self) -> tuple[Horizon, ...]:
         """The horizons, one per detected edge, ordered by bin."""
-        hf, hi = self._horizon_arrays
+        h = self._horizon_arrays
+        ints = h[:, 9:12].astype(np.int64)
         return horizons_from_arrays(
-            (hi[:, 0], hf[:, 0], hf[:, 1:3], hf[:, 3:5], hi[:, 1], hf[:, 5], hi[:, 2] != 0,
-             hf[:, 6], hf[:, 7], hf[:, 8])
+            (ints[:, 0], h[:, 0], h[:, 1:3], h[:, 3:5], ints[:, 1], h[:, 5], ints[:, 2] != 0,
+             h[:, 6], h[:, 7], h[:, 8])
         )
 
     @property
@@ -239,15 +241,18 @@ def visibility(scan: Scan, config: VisibilityConfig | None = None) -> Visibility
     m_range = scan.max_range_m
     if not math.isfinite(m_range):
         m_range = cfg.unbounded_range_m
-    pose = scan.pose
-    # A Scan holds validated, read-only 1-D float64 arrays: the world angles are a fresh
-    # contiguous array, and the ranges get a writable copy, so that the kernel has one
-    # compiled signature for scans and point clouds alike (a read-only array is a
-    # different type to the compiler). The origin is a read-only view of the pose.
+    ox, oy, yaw = scan.pose.tolist()
+    # A Scan holds validated, read-only, contiguous 1-D float64 arrays: the kernel takes
+    # them as they are (the yaw is added to the angles inside it) and the origin is a
+    # read-only view of the pose. Point clouds hand over read-only arrays too, so that
+    # the kernel has one compiled signature for both.
     return _pipeline(
-        scan.angles + pose[2],
-        scan.ranges.copy(),
-        pose[:2],
+        scan.angles,
+        scan.ranges,
+        yaw,
+        scan.pose[:2],
+        ox,
+        oy,
         float(m_range),
         cfg,
         cfg.resolved_max_beam_gap(scan.angles.shape[0]),
@@ -278,12 +283,18 @@ def visibility_from_points(
     if not (max_range_m > 0):
         raise ValueError(f"max_range_m must be > 0, got {max_range_m!r}")
     d = pts - o
-    angles = np.arctan2(d[:, 1], d[:, 0])
-    ranges = np.hypot(d[:, 0], d[:, 1])
+    angles = np.ascontiguousarray(np.arctan2(d[:, 1], d[:, 0]))
+    ranges = np.ascontiguousarray(np.hypot(d[:, 0], d[:, 1]))
+    origin = o.copy()
+    for arr in (angles, ranges, origin):
+        arr.setflags(write=False)
     return _pipeline(
-        np.ascontiguousarray(angles),
-        np.ascontiguousarray(ranges),
-        o.copy(),
+        angles,
+        ranges,
+        0.0,
+        origin,
+        float(origin[0]),
+        float(origin[1]),
         _effective_max_range(max_range_m, cfg),
         cfg,
         -1.0,
@@ -294,20 +305,25 @@ def visibility_from_points(
 def _pipeline(
     angles: np.ndarray,
     ranges: np.ndarray,
+    yaw: float,
     origin: np.ndarray,
+    ox: float,
+    oy: float,
     max_range: float,
     cfg: VisibilityConfig,
     max_gap: float,
     *,
     fill_empty_as_free: bool,
 ) -> Visibility:
+    """Run the fused kernel on read-only ``angles (n,)`` (sensor frame, rad), ``ranges
+    (n,)`` (m) and wrap its packed outputs in a :class:`Visibility`; ``origin (2,)`` is
+    read-only, ``(ox, oy)`` its values."""
     m = cfg.n_bins
     params = cfg.kernel_params
     if fill_empty_as_free:
-        params = (0,) + params[1:]  # a point cloud has no dropouts to fill
-    floats, ints, flags, zc, hf, hi, lam = pipeline_kernel(
-        angles, ranges, origin[0], origin[1], max_range, m, max_gap, params[0], fill_empty_as_free,
-        *params[1:],
+        params = _points_params(cfg)
+    floats, ints, flags, zc, hz, lam = pipeline_kernel(
+        angles, ranges, yaw, ox, oy, max_range, max_gap, fill_empty_as_free, params
     )
     # Writable views for the kernels first, then the arrays go read-only; views taken
     # after that (the public fields) are read-only too.
@@ -316,7 +332,7 @@ def _pipeline(
     ints.setflags(write=False)
     flags.setflags(write=False)
     zc.setflags(write=False)
-    origin.setflags(write=False)
+    bools = flags.view(np.bool_)
     # Every array comes from the kernel with shape (m,): the checks of __post_init__
     # cannot fail here, so the fields are set directly (the frozen dataclass's own
     # __init__ costs a round trip per field).
@@ -325,18 +341,26 @@ def _pipeline(
         origin=origin,
         theta=bin_centres(m),
         rho=floats[0],
-        has_data=flags[2].view(np.bool_),
+        has_data=bools[2],
         rho_tv=floats[2],
         max_range_m=max_range,
         state=flags[0],
         node_angle=floats[1],
-        edges=flags[1].view(np.bool_),
+        edges=bools[1],
         curvature=floats[4],
         piece=ints[0],
         tv_weight=lam,
         config=cfg,
         _eno=(ints[1], ints[2], floats[3], zc[0], zc[1], ints[3]),
-        _horizon_arrays=(hf, hi),
+        _horizon_arrays=hz,
         _kernel_bins=kernel_bins,
     )
     return vis
+
+
+def _points_params(cfg: VisibilityConfig) -> np.ndarray:
+    """``cfg.kernel_params`` for a point cloud: no dropouts to fill."""
+    params = cfg.kernel_params.copy()
+    params[1] = 0.0
+    params.setflags(write=False)
+    return params

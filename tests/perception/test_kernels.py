@@ -114,10 +114,10 @@ def test_the_pipeline_outputs_are_those_of_the_kernels(noisy):
 
 def test_fused_pipeline_kernel_matches_python(noisy):
     scan, cfg = noisy
-    ang = np.ascontiguousarray(scan.angles + scan.pose[2])
-    args = (ang, np.ascontiguousarray(scan.ranges), 0.0, 0.0, 2.5, cfg.n_bins,
-            cfg.resolved_max_beam_gap(scan.n_beams), 1, False, -1.0, 1.5, 0.01, 0.01,
-            cfg.resolved_edge_threshold(), 1.0, 3, 2.0, 5, 3)
+    params = np.array([cfg.n_bins, 1, -1.0, 1.5, 0.01, 0.01, cfg.resolved_edge_threshold(), 1.0, 3, 2.0, 5, 3])
+    params.setflags(write=False)
+    args = (scan.angles, scan.ranges, float(scan.pose[2]), 0.0, 0.0, 2.5,
+            cfg.resolved_max_beam_gap(scan.n_beams), False, params)
     assert_same(pipeline_kernel(*args), pipeline_kernel.py_func(*args))
 
 
