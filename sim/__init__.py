@@ -33,7 +33,7 @@ from sim.errors import TeleportError
 from sim.lidar import Lidar
 from sim.lidar_config import LidarConfig
 from sim.motion import Motion
-from sim.scene import Scene
+from sim.scene import Scene, check_gui
 from sim.scene_config import SceneConfig
 from sim.tank import Tank, TankState
 from sim.tank_config import TankConfig
@@ -51,4 +51,5 @@ __all__ = [
     "TankState",
     "TeleportError",
     "WaypointController",
+    "check_gui",
 ]

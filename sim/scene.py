@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import logging
 import math
+import os
+import sys
 import weakref
 from collections.abc import Sequence
 
@@ -30,6 +32,17 @@ log = logging.getLogger(__name__)
 TELEPORT_CLEARANCE_M = 1e-3
 
 
+def check_gui() -> None:
+    """Raise ``ValueError`` when the pybullet GUI cannot open here.
+
+    On Linux the GUI is an X11 window: without ``DISPLAY`` pybullet's C code prints
+    "cannot connect to X server" and ends the whole process, so the check comes first.
+    """
+    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        raise ValueError("the pybullet GUI needs an X display and DISPLAY is not set "
+                         "(run headless without --gui, or under xvfb-run)")
+
+
 def _disconnect(client: int) -> None:
     if p.getConnectionInfo(physicsClientId=client)["isConnected"]:
         p.disconnect(physicsClientId=client)
@@ -52,8 +65,12 @@ class Scene:
     def __init__(self, world: World, config: SceneConfig | None = None, *, gui: bool = False) -> None:
         self.world = world
         self.config = config or SceneConfig()
+        if gui:
+            check_gui()
         self._client = p.connect(p.GUI if gui else p.DIRECT)
         if self._client < 0:
+            if gui:
+                raise ValueError("pybullet could not open its GUI (one GUI client per process at most)")
             raise RuntimeError("pybullet could not open a physics client")
         self._closed = False
         # A scene dropped without close() still frees its client when collected.

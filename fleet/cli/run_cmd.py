@@ -155,6 +155,10 @@ def run(args: argparse.Namespace) -> int:
 
     config = config_from_args(args)
     output = output_from_args(args)
+    if config.gui:
+        from sim import check_gui
+
+        check_gui()  # before the run starts: no run folder for a window that cannot open
     result = run_fleet(config, output)
     print(format_summary(result))
     if not result.ok:

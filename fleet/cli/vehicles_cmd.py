@@ -48,6 +48,10 @@ def run(args: argparse.Namespace) -> int:
     _check_positive("speed", args.speed)
     _check_positive("linger", args.linger)
     _check_positive("max-sim-time", args.max_sim_time)
+    if args.gui:
+        from sim import check_gui
+
+        check_gui()
     config = RunConfig(world=args.world, robots=args.robots, seed=args.seed, motion=args.motion,
                        lidar=args.lidar, max_sim_time_s=args.max_sim_time, gui=args.gui,
                        signing_key=args.signing_key)

@@ -52,13 +52,18 @@ BAD = [
     (["run", "--world", "fig8", "--planner", "target"], "has no target"),
     (["vehicles", "--serve", "nonsense:xx"], "cannot open link"),
     (["vehicles", "--serve", "udpout:127.0.0.1:9", "--speed", "0"], "--speed"),
+    (["run", "--world", "fig1", "--gui"], "DISPLAY is not set"),
+    (["vehicles", "--serve", "udpout:127.0.0.1:9", "--gui"], "DISPLAY is not set"),
     (["station", "--connect", "udpin:127.0.0.1:9"], "give --world"),
     (["station", "--connect", "udpin:127.0.0.1:9", "--arena", "1,2"], "--arena"),
 ]
 
 
 @pytest.mark.parametrize(("argv", "words"), BAD, ids=[" ".join(a) for a, _ in BAD])
-def test_bad_input_is_one_stderr_line_and_exit_2(argv, words, tmp_path, capsys):
+def test_bad_input_is_one_stderr_line_and_exit_2(argv, words, tmp_path, capsys, monkeypatch):
+    if "--gui" in argv and not sys.platform.startswith("linux"):
+        pytest.skip("the display check is the Linux (X11) one")
+    monkeypatch.delenv("DISPLAY", raising=False)  # no window opens, whatever the machine
     argv = [a.replace("<bad>", _bad_world(tmp_path)).replace(
         "<missing>", str(tmp_path / "missing.toml")) for a in argv]
     argv = argv + ["--out", str(tmp_path / "logs")] if argv[0] in ("run", "sweep") else argv

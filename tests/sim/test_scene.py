@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import pybullet as p
@@ -177,3 +178,15 @@ def test_a_dropped_scene_frees_its_client():
     del scene
     gc.collect()
     assert p.getConnectionInfo(physicsClientId=cid)["isConnected"] == 0
+
+
+def test_gui_without_a_display_is_refused_before_pybullet_ends_the_process(monkeypatch):
+    """pybullet's GUI exits the process from C when it finds no X server; the scene checks
+    first and raises an error that says what is missing."""
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the display check is the Linux (X11) one")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    with pytest.raises(ValueError, match="DISPLAY is not set"):
+        sim.Scene(make_world(), gui=True)
+    with pytest.raises(ValueError, match="DISPLAY is not set"):
+        sim.check_gui()
