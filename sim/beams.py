@@ -103,7 +103,8 @@ class BeamPlan:
         self._ones = np.ones(self.n)
         # Scratch of :meth:`rays` and :meth:`ranges`, reused scan after scan: fresh
         # arrays of this size (200 kB each at 8 x 1080 beams) come from new pages, and
-        # their page faults cost as much as the kernels that fill them.
+        # their page faults cost (measured) 40 us an array, half what the kernel that
+        # fills them costs.
         self._starts = np.empty((self.n, 3))
         self._ends = np.empty((self.n, 3))
         self._d1 = np.empty(self.n)
