@@ -40,7 +40,10 @@ from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI, _wrap
 MAX_ORDER = 4
 
 
-@numba.njit(cache=True)
+# The two per-piece helpers are inlined into their caller (numba IR inlining): a compiled
+# call passing a dozen arrays costs, per piece, about what a short piece's work does
+# (eno_build_into: -6 % on the scans of bench/perception.py).
+@numba.njit(cache=True, inline="always")
 def _divided_differences(xs, ys, n, p, dd):
     """Fill ``dd[l, i] = f[x_i, ..., x_{i+l}]`` for ``l <= p`` over the first ``n`` nodes."""
     for i in range(n):
@@ -50,7 +53,7 @@ def _divided_differences(xs, ys, n, p, dd):
             dd[level, i] = (dd[level - 1, i + 1] - dd[level - 1, i]) / (xs[i + level] - xs[i])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _eno_intervals(xs, dd, first, count, lo, hi, p, bias, nbin, node_angle, a0, z, c, deg):
     """ENO stencils and Newton coefficients of the intervals ``(j, j+1)`` for ``j`` in
     ``first .. first + count - 1`` of the nodes ``xs`` (divided differences ``dd``),

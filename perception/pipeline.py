@@ -4,7 +4,9 @@
 order of Section 2 of the paper: :func:`~perception.binning.bin_kernel` (eq. 2),
 :func:`tv_bins_kernel` (Section 2.3), :func:`~perception.edges.edge_kernel` (eq. 4),
 :func:`~perception.eno.eno_build_kernel` (Section 2.2), the ENO derivatives and the
-curvature (eq. 28) at every originator, and :func:`~perception.horizons.horizon_kernel`.
+curvature (eq. 28) at every originator (the loops of
+:func:`~perception.eno.node_derivatives_kernel` and
+:func:`~perception.curvature.obstacle_curvature_array` fused), and :func:`~perception.horizons.horizon_kernel`.
 Each of those is tested against its plain-Python twin; this module only composes them,
 through their ``*_into`` forms, which write straight into rows of the packed outputs (no
 copy at the end, few arrays to box).
@@ -15,10 +17,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from perception.binning import DATA, FILLED, NO_RETURN, OUT, bin_into
+from perception.binning import DATA, FILLED, NO_RETURN, OUT, _wrap, bin_into
 from perception.curvature import obstacle_curvature
 from perception.edges import edge_kernel
-from perception.eno import eno_build_into, node_derivatives_kernel
+from perception.eno import _newton_horner, eno_build_into
 from perception.horizons import horizon_kernel
 from perception.tv import open_tv_into, periodic_tv_kernel, tv_workspace
 
@@ -150,28 +152,33 @@ def pipeline_kernel(angles, ranges, yaw, ox, oy, max_range, max_gap, empty_is_fr
     edges = edge_kernel(rho_tv, state, node_angle, d, threshold, length_scale)
     eno_build_into(rho_tv, state, node_angle, edges, order, bias, piece, ints[1], ints[2], a0, zc[0], zc[1],
                    ints[3])
-    d1, d2 = node_derivatives_kernel(rho_tv, state, node_angle, ints[1], ints[2], a0, zc[0], zc[1], ints[3])
-    # Curvature at the originators; pieces with fewer than three originators (or ENO
-    # order 1) carry none for the horizons.
-    n_piece = 0
+    # Curvature (eq. 28) at the originators from the ENO derivatives at each node: the
+    # loops of node_derivatives_kernel and obstacle_curvature_array in one pass, with no
+    # arrays in between. Pieces with fewer than three originators (or ENO order 1)
+    # carry no curvature for the horizons.
+    z = zc[0]
+    c = zc[1]
+    row_hi = ints[2]
+    deg = ints[3]
+    count = np.zeros(m + 1, np.int64)  # originators per piece (ids < m)
     for b in range(m):
-        if piece[b] + 1 > n_piece:
-            n_piece = piece[b] + 1
-    count = np.zeros(n_piece + 1, np.int64)
-    for b in range(m):
+        sb = state[b]
         flags[1, b] = 1 if edges[b] else 0
-        flags[2, b] = 1 if state[b] == DATA or state[b] == FILLED else 0
-        if state[b] == DATA:
-            count[piece[b]] += 1
+        flags[2, b] = 1 if sb == DATA or sb == FILLED else 0
+        if sb != DATA:
+            kappa[b] = np.nan
+            continue
+        count[piece[b]] += 1
+        r = row_hi[b]
+        x = 0.0 if r == b else _wrap(node_angle[b] - a0[r])
+        _, dp, ddp = _newton_horner(x, z[r], c[r], deg[r])
+        rb = rho_tv[b]
+        if np.isfinite(rb) and np.isfinite(dp) and np.isfinite(ddp):
+            kappa[b] = obstacle_curvature(rb, dp, ddp)
+        else:
+            kappa[b] = 0.0  # as obstacle_curvature_array
     kappa_h = np.empty(m)
     for b in range(m):
-        if state[b] == DATA:
-            if np.isfinite(rho_tv[b]) and np.isfinite(d1[b]) and np.isfinite(d2[b]):
-                kappa[b] = obstacle_curvature(rho_tv[b], d1[b], d2[b])
-            else:
-                kappa[b] = 0.0  # as obstacle_curvature_array
-        else:
-            kappa[b] = np.nan
         if order < 2 or piece[b] < 0 or count[piece[b]] < 3:
             kappa_h[b] = np.nan
         else:

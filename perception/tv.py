@@ -313,7 +313,7 @@ def tv_denoise_1d(signal: np.ndarray, *, weight: float, periodic: bool = False) 
     lam = weight if type(weight) is float else float(weight)
     if not (lam >= 0.0 and lam != math.inf):  # also rejects NaN
         raise ValueError(f"weight must be finite and >= 0, got {weight!r}")
-    out = np.empty_like(y)
+    out = np.empty(y.shape[0])  # (np.empty_like is slower: it works out an order)
     # The open chain, the common case, calls its solver directly (one compiled call of
     # three arguments: the call's cost grows with their number).
     bad = checked_tv_kernel(y, lam, out, True) if periodic else open_tv_kernel(y, lam, out)
