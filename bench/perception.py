@@ -30,7 +30,42 @@ and the exact TV solver against scikit-image's Chambolle iteration.
     (``<= 1``: ours is the exact minimiser).
 
 The two sides of each ratio run in alternating blocks of ten calls in one loop, so
-machine load hits both alike.
+machine load hits both alike; the pipeline figures take at least ``PIPELINE_BLOCKS``
+blocks per scan (one block each way, as 200 repeats over 12 scans gave, left each scan's
+median to one stretch of load).
+
+Levers measured (bit-identical outputs throughout; minima of many calls on the
+reference scans, one shared 2-core machine whose speed drifts up to two-fold between
+minutes, so compare within a run):
+
+=========================================================  ============================
+lever                                                      effect
+=========================================================  ============================
+TV sweep: flat scratch (three 1-D knot tables, upper       ``open_tv_into`` 9.5 -> 6.4
+bounds, lower bounds in the output), sentinel knots,       us (1080 samples), 59 -> 33
+unsigned indices, no division-by-zero branch, finiteness   us (4320, oblique wall);
+tested in the sweep; wrapper: 3-argument call, np.empty    ``tv_denoise_1d`` 11.4 -> 7.8
+TV: end knots cached in registers                          13 % slower, dropped
+TV: knot tables interleaved in one strided array           8 % slower, dropped
+TV: branch-free backward clip (min/max)                    40 % slower, dropped
+pipeline call: the scan's read-only arrays as they are     ``visibility`` 74 -> 67 us
+(yaw added in the kernel), config as one (12,) array,      (-9 %)
+horizons as one (k, 12) table (one array fewer to box)
+node derivatives and curvature in one pass (no d1/d2)      about -1.5 us
+per-piece ENO helpers inlined into eno_build_into          ``eno_build_into`` -6 %
+binning: runs of beams in one bin merged from registers    no change, dropped
+ENO stencils through row views                             no change, dropped
+Horner inlined / by row index in the curvature loop        no change / 25 % slower
+=========================================================  ============================
+
+Where the pipeline's time goes (in compiled code, warm, per 1080-beam scan, fast
+minutes): binning 8 us, periodic TV of the 720 bins 7, edges 5, ENO build 22 (divided
+differences 3.5 - about 2100 divisions, not vectorised by the compiler - stencils 9.5,
+piece bookkeeping the rest), curvature at the nodes 5-9, horizons 5, Python around the
+call 7 (the dispatch of nine arguments, boxing five arrays, read-only flags and views).
+Right after a block of ray tests the first pipeline call takes about twice as long as
+a warm one and the next few 10-30 % longer (caches and branch predictors hold the ray
+test's state), which the per-scan medians include, as a simulation loop would.
 Run: ``python bench/perception.py [--repeats 200]``. The last line printed is one JSON
 object.
 """
@@ -60,6 +95,8 @@ import perception  # noqa: E402
 from perception import Scan, VisibilityConfig, rof_energy, tv_denoise_1d, visibility  # noqa: E402
 
 N_BEAMS = 1080
+#: Alternating blocks of ten calls per scan for the pipeline-over-ray-test figures.
+PIPELINE_BLOCKS = 5
 
 
 def _load_sim_loop() -> Any | None:
@@ -242,17 +279,20 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for s in scans:  # compile / load the kernels outside the timing
             pipeline(s, config)
         ray_calls = [scene.ray_call(s.origin) for s in scans]
+        # At least PIPELINE_BLOCKS alternating blocks per scan (one block of ten each way,
+        # as the default repeats gave, leaves each scan's median to a single stretch of
+        # machine load).
+        n_calls = max(10 * PIPELINE_BLOCKS, args.repeats // len(scans))
         per_scan = []
         for s, ray in zip(scans, ray_calls):
             ray()
-            t_pipe, t_ray = alternate(lambda: pipeline(s, config), ray, max(10, args.repeats // len(scans)))
+            t_pipe, t_ray = alternate(lambda: pipeline(s, config), ray, n_calls)
             per_scan.append((t_pipe, t_ray))
         t_pipe = float(np.median([p for p, _ in per_scan]))
         t_ray = float(np.median([r for _, r in per_scan]))
         per_scan_min = []
         for s, ray in zip(scans, ray_calls):
-            per_scan_min.append(alternate(lambda: pipeline(s, config), ray,
-                                          max(10, args.repeats // len(scans)), stat=np.min))
+            per_scan_min.append(alternate(lambda: pipeline(s, config), ray, n_calls, stat=np.min))
         t_pipe_min = float(np.median([p for p, _ in per_scan_min]))
         t_ray_min = float(np.median([r for _, r in per_scan_min]))
         with_objects = []

@@ -28,7 +28,28 @@ Why this solver and not Condat's direct algorithm [2]: both are exact, and on no
 scans they cost the same (about 8 ns a sample), but Condat's restarts make it
 superlinear on slowly varying signals - a wall seen obliquely with little noise, 1080
 samples: 36 microseconds against 9; 4320 samples: 190 against 33 - while this one is
-linear whatever the signal.
+linear whatever the signal. (Those figures are for the earlier form of this sweep; the
+present one, below, takes 6.7 and 33 microseconds there, measured side by side with
+the earlier form at 9.5 and 59.)
+
+Speed (1080 noisy samples, one shared 2-core machine, minima of many calls): the sweep
+takes 6.4 microseconds (was 9.5 in the earlier form, same output bit for bit) and
+:func:`tv_denoise_1d` 7.8 (was 11.4). What gave it: one flat float64 scratch array
+holding three 1-D knot tables (position, slope change, intercept change) and the upper
+bounds, with the lower bounds kept in the output until the backward pass, instead of a
+``(2n + 2, 3)`` knot table and an ``(n, 2)`` bound table (no stride multiply per
+access); sentinel knots at ``-inf`` / ``+inf`` just outside the live ones instead of
+the ``left <= right`` test in every pop; unsigned indices (no negative-index wrap test);
+``error_model="numpy"`` (the slopes are >= 1, so the division-by-zero branch is dead);
+the finiteness test folded into the forward sweep (``v - v != 0`` is true exactly for
+NaN and +-inf) instead of a separate pass; the wrapper calling the open solver with three
+arguments and ``np.empty`` (``np.empty_like`` costs 0.2 microseconds more). Tried and
+dropped: keeping the two end knots of the deque in registers (the first pop from a
+register, not memory; 13 % slower), the three knot tables interleaved in one strided
+array (8 % slower), a branch-free backward clip with ``min``/``max`` (40 % slower: the
+clip becomes a dependency chain that the predicted branch did not have). A constant
+signal, on which every branch is predictable, costs the same as a noisy one: the sweep
+is bound by its arithmetic and stores, not by branch misses.
 
 Optimality certificate (used by the tests): with :math:`w_k = -\sum_{i \le k} (y_i - \hat
 x_i)`, the minimiser is characterised by :math:`\sum_i (y_i - \hat x_i) = 0`,
