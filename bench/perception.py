@@ -56,6 +56,9 @@ per-piece ENO helpers inlined into eno_build_into          ``eno_build_into`` -6
 binning: runs of beams in one bin merged from registers    no change, dropped
 ENO stencils through row views                             no change, dropped
 Horner inlined / by row index in the curvature loop        no change / 25 % slower
+ENO: node-less rows set in the link pass, DATA rows once   no change, dropped
+all kept levers, old and new package in one process        ``visibility`` x 0.91,
+(alternating, minima per scan)                             ``tv_denoise_1d`` x 0.62
 =========================================================  ============================
 
 Where the pipeline's time goes (in compiled code, warm, per 1080-beam scan, fast
