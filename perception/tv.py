@@ -41,8 +41,9 @@ bounds, with the lower bounds kept in the output until the backward pass, instea
 access); sentinel knots at ``-inf`` / ``+inf`` just outside the live ones instead of
 the ``left <= right`` test in every pop; unsigned indices (no negative-index wrap test);
 ``error_model="numpy"`` (the slopes are >= 1, so the division-by-zero branch is dead);
-the finiteness test folded into the forward sweep (``v - v != 0`` is true exactly for
-NaN and +-inf) instead of a separate pass; the wrapper calling the open solver with three
+the finiteness test folded into the forward sweep (a running sum of ``v * 0``, NaN
+exactly when some sample is NaN or +-inf; 2-4 % faster than testing ``v - v != 0`` per
+sample) instead of a separate pass; the wrapper calling the open solver with three
 arguments and ``np.empty`` (``np.empty_like`` costs 0.2 microseconds more). Tried and
 dropped: keeping the two end knots of the deque in registers (the first pop from a
 register, not memory; 13 % slower), the three knot tables interleaved in one strided
@@ -108,8 +109,7 @@ def open_tv_into(y, lam, out, work):
     Written for speed (see the module docstring for what was measured): the indices are
     unsigned (no negative-index wrap test), division by zero cannot occur (the slopes
     are >= 1) so its check is compiled out (``error_model="numpy"``), and the
-    finiteness of each sample is tested as it is read (``v - v`` is 0 only for finite
-    ``v``).
+    finiteness of the samples is checked by one running sum in the sweep.
     """
     n = y.shape[0]
     if n == 0:
@@ -147,10 +147,14 @@ def open_tv_into(y, lam, out, work):
     out[0] = lo
     work[upper] = hi
     nlam = -lam
+    # Finiteness: v * 0 is 0 for finite v and NaN for NaN and +-inf, so one running sum
+    # tells whether a sample was bad (a test per sample costs two branches); the sweep
+    # runs on regardless - every comparison with NaN is false, so each pop loop stops at
+    # a sentinel - and the first bad index is looked up only then.
+    bad = 0.0
     for k in range(1, n - 1):
         yk = y[k]
-        if yk - yk != 0.0:
-            return k
+        bad += yk * 0.0
         # From the left, G'_k(b) = -lam + b - yk until the first knot.
         slope = 1.0
         icpt = nlam - yk
@@ -181,8 +185,12 @@ def open_tv_into(y, lam, out, work):
         work[upper + np.uint64(k)] = hi
     # The last sample: the root of G'_{n-1} = 0, then back along the chain.
     yl = y[n - 1]
-    if yl - yl != 0.0:
-        return n - 1
+    bad += yl * 0.0
+    if bad != 0.0:
+        for i in range(n):
+            yi = y[i]
+            if yi - yi != 0.0:
+                return i
     slope = 1.0
     icpt = nlam - yl
     while slope * work[pos + left] + icpt <= 0.0:
