@@ -59,6 +59,8 @@ Horner inlined / by row index in the curvature loop        no change / 25 % slow
 ENO: node-less rows set in the link pass, DATA rows once   no change, dropped
 all kept levers, old and new package in one process        ``visibility`` x 0.91,
 (alternating, minima per scan)                             ``tv_denoise_1d`` x 0.62
+the same, instructions per call counted by valgrind        ``visibility`` 771k -> 671k,
+(callgrind; independent of machine load)                   ``tv_denoise_1d`` 139k -> 92k
 =========================================================  ============================
 
 Where the pipeline's time goes (in compiled code, warm, per 1080-beam scan, fast
@@ -66,6 +68,11 @@ minutes): binning 8 us, periodic TV of the 720 bins 7, edges 5, ENO build 22 (di
 differences 3.5 - about 2100 divisions, not vectorised by the compiler - stencils 9.5,
 piece bookkeeping the rest), curvature at the nodes 5-9, horizons 5, Python around the
 call 7 (the dispatch of nine arguments, boxing five arrays, read-only flags and views).
+In instructions (valgrind, one scan): ENO build 225k of the kernel's 600k (320 per bin;
+its stencil choices also account for about 1000 of the 4500 branch misses the
+simulator counts), the kernel's own loops - mostly the curvature at the nodes - 110k,
+binning 61k, edges 54k, the TV sweep 53k plus 18k for the periodic cut, horizons 29k;
+Python and the call around the kernel another 70k.
 Right after a block of ray tests the first pipeline call takes about twice as long as
 a warm one and the next few 10-30 % longer (caches and branch predictors hold the ray
 test's state), which the per-scan medians include, as a simulation loop would.

@@ -6,7 +6,8 @@ order of Section 2 of the paper: :func:`~perception.binning.bin_kernel` (eq. 2),
 :func:`~perception.eno.eno_build_kernel` (Section 2.2), the ENO derivatives and the
 curvature (eq. 28) at every originator (the loops of
 :func:`~perception.eno.node_derivatives_kernel` and
-:func:`~perception.curvature.obstacle_curvature_array` fused), and :func:`~perception.horizons.horizon_kernel`.
+:func:`~perception.curvature.obstacle_curvature_array` fused), and
+:func:`~perception.horizons.horizon_kernel`.
 Each of those is tested against its plain-Python twin; this module only composes them,
 through their ``*_into`` forms, which write straight into rows of the packed outputs (no
 copy at the end, few arrays to box).

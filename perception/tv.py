@@ -49,8 +49,8 @@ dropped: keeping the two end knots of the deque in registers (the first pop from
 register, not memory; 13 % slower), the three knot tables interleaved in one strided
 array (8 % slower), a branch-free backward clip with ``min``/``max`` (40 % slower: the
 clip becomes a dependency chain that the predicted branch did not have). A constant
-signal, on which every branch is predictable, costs the same as a noisy one: the sweep
-is bound by its arithmetic and stores, not by branch misses.
+signal, on which every branch is predictable, costs the same as a noisy one on this
+machine: the sweep is bound by its arithmetic and stores more than by branch misses.
 
 Optimality certificate (used by the tests): with :math:`w_k = -\sum_{i \le k} (y_i - \hat
 x_i)`, the minimiser is characterised by :math:`\sum_i (y_i - \hat x_i) = 0`,
