@@ -68,11 +68,11 @@ minutes): binning 8 us, periodic TV of the 720 bins 7, edges 5, ENO build 22 (di
 differences 3.5 - about 2100 divisions, not vectorised by the compiler - stencils 9.5,
 piece bookkeeping the rest), curvature at the nodes 5-9, horizons 5, Python around the
 call 7 (the dispatch of nine arguments, boxing five arrays, read-only flags and views).
-In instructions (valgrind, one scan): ENO build 225k of the kernel's 600k (320 per bin;
-its stencil choices also account for about 1000 of the 4500 branch misses the
-simulator counts), the kernel's own loops - mostly the curvature at the nodes - 110k,
-binning 61k, edges 54k, the TV sweep 53k plus 18k for the periodic cut, horizons 29k;
-Python and the call around the kernel another 70k.
+In instructions (valgrind, one scan, each stage's kernel called alone): ENO build 231k
+of the fused kernel's 601k (320 per bin; its stencil choices also account for about 1000
+of the 4500 branch misses the simulator counts), binning 76k, periodic TV 77k, edges
+55k, horizons 47k, which leaves about 115k for the kernel's own loops (mostly the
+curvature at the nodes); Python and the call around the kernel add 75k.
 Right after a block of ray tests the first pipeline call takes about twice as long as
 a warm one and the next few 10-30 % longer (caches and branch predictors hold the ray
 test's state), which the per-scan medians include, as a simulation loop would.
