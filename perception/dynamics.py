@@ -59,7 +59,7 @@ def _check_vector(name: str, v: np.ndarray) -> np.ndarray:
         raise ValueError(f"{name} must have shape (2,), got {a.shape}")
     bad = np.flatnonzero(~np.isfinite(a))
     if bad.size:
-        raise ValueError(f"{name}[{bad[0]}] is {a[bad[0]]!r}: must be finite")
+        raise ValueError(f"{name}[{bad[0]}] is {float(a[bad[0]])!r}: must be finite")
     return a
 
 
@@ -193,7 +193,7 @@ def compensate_scan(
         raise ValueError(f"beam_dt_s has shape {dt.shape} but the scan has {scan.n_beams} beams")
     bad = np.flatnonzero(~np.isfinite(dt))
     if bad.size:
-        raise ValueError(f"beam_dt_s[{bad[0]}] is {dt[bad[0]]!r}: must be finite")
+        raise ValueError(f"beam_dt_s[{bad[0]}] is {float(dt[bad[0]])!r}: must be finite")
     x, y, yaw = scan.pose
     world = scan.angles + yaw + yaw_rate * dt
     hit = np.isfinite(scan.ranges)

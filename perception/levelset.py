@@ -42,11 +42,11 @@ def _check_axis(name: str, v: np.ndarray) -> np.ndarray:
         raise ValueError(f"{name} must be 1-D with at least 2 nodes, got shape {a.shape}")
     bad = np.flatnonzero(~np.isfinite(a))
     if bad.size:
-        raise ValueError(f"{name}[{bad[0]}] is {a[bad[0]]!r}: grid coordinates must be finite")
+        raise ValueError(f"{name}[{bad[0]}] is {float(a[bad[0]])!r}: grid coordinates must be finite")
     step = np.diff(a)
     bad = np.flatnonzero(step <= 0)
     if bad.size:
-        raise ValueError(f"{name}[{bad[0] + 1}] = {a[bad[0] + 1]!r} does not increase")
+        raise ValueError(f"{name}[{bad[0] + 1}] = {float(a[bad[0] + 1])!r} does not increase")
     h = (a[-1] - a[0]) / (a.shape[0] - 1)
     bad = np.flatnonzero(np.abs(step - h) > 1e-6 * h)
     if bad.size:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 
@@ -29,6 +30,30 @@ def _check_array(name: str, value: np.ndarray, n: int | None = None) -> np.ndarr
     if n is not None and arr.shape[0] != n:
         raise ValueError(f"Scan.{name} has {arr.shape[0]} entries but angles has {n}")
     return arr
+
+
+@numba.njit(cache=True)
+def _first_bad(angles, ranges, pose):
+    """``(code, index)`` of the first value that breaks a scan's rules, ``(0, -1)`` if none:
+    code 1 a non-finite angle, 2 a NaN range, 3 a negative range (only when no range is
+    NaN), 4 a non-finite pose entry. One compiled pass where numpy takes one a test."""
+    for i in range(angles.shape[0]):
+        if not np.isfinite(angles[i]):
+            return 1, i
+    negative = -1
+    for i in range(ranges.shape[0]):
+        r = ranges[i]
+        if not r >= 0.0:  # NaN too
+            if r != r:
+                return 2, i
+            if negative < 0:
+                negative = i
+    if negative >= 0:
+        return 3, negative
+    for i in range(pose.shape[0]):
+        if not np.isfinite(pose[i]):
+            return 4, i
+    return 0, -1
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,19 +81,15 @@ class Scan:
         pose = np.asarray(self.pose, dtype=float)
         if pose.shape != (3,):
             raise ValueError(f"Scan.pose must have shape (3,), got {pose.shape}")
-        # One pass per array on the good path; the first bad index only when there is one.
-        if not np.isfinite(angles).all():
-            bad = np.flatnonzero(~np.isfinite(angles))[0]
-            raise ValueError(f"Scan.angles[{bad}] is {angles[bad]!r}: angles must be finite")
-        if not (ranges >= 0).all():  # false for NaN too
-            nan = np.flatnonzero(np.isnan(ranges))
-            if nan.size:
-                raise ValueError(f"Scan.ranges[{nan[0]}] is NaN: use inf for no return")
-            bad = np.flatnonzero(ranges < 0)[0]
-            raise ValueError(f"Scan.ranges[{bad}] is {ranges[bad]!r}: ranges must be >= 0")
-        bad = np.flatnonzero(~np.isfinite(pose))
-        if bad.size:
-            raise ValueError(f"Scan.pose[{bad[0]}] is {pose[bad[0]]!r}: the pose must be finite")
+        code, bad = _first_bad(angles, ranges, pose)
+        if code == 1:
+            raise ValueError(f"Scan.angles[{bad}] is {float(angles[bad])!r}: angles must be finite")
+        if code == 2:
+            raise ValueError(f"Scan.ranges[{bad}] is NaN: use inf for no return")
+        if code == 3:
+            raise ValueError(f"Scan.ranges[{bad}] is {float(ranges[bad])!r}: ranges must be >= 0")
+        if code == 4:
+            raise ValueError(f"Scan.pose[{bad}] is {float(pose[bad])!r}: the pose must be finite")
         if not (self.max_range_m > 0) or math.isnan(self.max_range_m):
             raise ValueError(f"Scan.max_range_m must be > 0, got {self.max_range_m!r}")
         if not math.isfinite(self.t_s):

@@ -347,7 +347,7 @@ def tv_denoise_1d(signal: np.ndarray, *, weight: float, periodic: bool = False) 
     # three arguments: the call's cost grows with their number).
     bad = checked_tv_kernel(y, lam, out, True) if periodic else open_tv_kernel(y, lam, out)
     if bad >= 0:
-        raise ValueError(f"signal[{bad}] is {y[bad]!r}: the signal must be finite")
+        raise ValueError(f"signal[{bad}] is {float(y[bad])!r}: the signal must be finite")
     return out
 
 

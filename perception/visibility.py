@@ -200,7 +200,7 @@ def _check_angles(theta: np.ndarray) -> np.ndarray:
         raise ValueError(f"theta must be 1-D, got shape {t.shape}")
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
-        raise ValueError(f"theta[{bad[0]}] is {t[bad[0]]!r}: angles must be finite")
+        raise ValueError(f"theta[{bad[0]}] is {float(t[bad[0]])!r}: angles must be finite")
     return t
 
 
@@ -213,7 +213,7 @@ def _check_points(points: np.ndarray) -> np.ndarray:
     bad = np.argwhere(~np.isfinite(pts))
     if bad.size:
         i, j = bad[0]
-        raise ValueError(f"points[{i}, {j}] is {pts[i, j]!r}: points must be finite")
+        raise ValueError(f"points[{i}, {j}] is {float(pts[i, j])!r}: points must be finite")
     return pts
 
 
@@ -279,7 +279,7 @@ def visibility_from_points(
         raise ValueError(f"origin must have shape (2,), got {o.shape}")
     bad = np.flatnonzero(~np.isfinite(o))
     if bad.size:
-        raise ValueError(f"origin[{bad[0]}] is {o[bad[0]]!r}: the origin must be finite")
+        raise ValueError(f"origin[{bad[0]}] is {float(o[bad[0]])!r}: the origin must be finite")
     if not (max_range_m > 0):
         raise ValueError(f"max_range_m must be > 0, got {max_range_m!r}")
     d = pts - o

@@ -180,6 +180,16 @@ def test_bad_input_names_the_array_and_index():
         Scan(angles=np.zeros(3), ranges=np.array([1.0, -1.0, 1.0]), pose=np.zeros(3))
     with pytest.raises(ValueError, match="ranges has 2 entries but angles has 3"):
         Scan(angles=np.zeros(3), ranges=np.ones(2), pose=np.zeros(3))
+    # A NaN is named before an earlier negative range (it is the likelier bug: a NaN is
+    # never a reading), angles before ranges, the pose last; inf is a valid no-return.
+    with pytest.raises(ValueError, match=r"ranges\[2\] is NaN"):
+        Scan(angles=np.zeros(3), ranges=np.array([np.inf, -1.0, np.nan]), pose=np.zeros(3))
+    with pytest.raises(ValueError, match=r"angles\[1\] is inf"):
+        Scan(angles=np.array([0.0, np.inf, np.nan]), ranges=np.array([1.0, np.nan, 1.0]), pose=np.zeros(3))
+    with pytest.raises(ValueError, match=r"pose\[2\] is nan"):
+        Scan(angles=np.zeros(3), ranges=np.array([np.inf, 0.0, 2.0]), pose=np.array([0.0, 1.0, np.nan]))
+    assert Scan(angles=np.zeros(3), ranges=np.array([np.inf, 0.0, 2.0]), pose=np.zeros(3)).hit.tolist() == [
+        False, True, True]
     vis = visibility(make_scan(circle_scene(), (0.0, 0.0), 360, max_range=5.0))
     with pytest.raises(ValueError, match=r"points\[1, 0\]"):
         vis.xi(np.array([[0.0, 0.0], [np.nan, 1.0]]))
