@@ -16,6 +16,8 @@ JITTER_CLIP = 4.0
 #: Below this jitter angle (rad, 2 degrees) a jittered beam direction is the nominal one
 #: turned by series for cos and sin; above it, a cosine and a sine of the angle.
 SMALL_JITTER_RAD = 0.035
+# The series' factors as products (a division each would cost more than the cosine).
+_1_6, _1_12, _1_20, _1_30, _1_42 = 1.0 / 6.0, 1.0 / 12.0, 1.0 / 20.0, 1.0 / 30.0, 1.0 / 42.0
 
 
 @numba.njit(cache=True)
@@ -58,8 +60,8 @@ def ray_segments(lidar_of, poses, angles, cos0, sin0, jitter, eps, start, max_ra
                 # 6e-17 here), in place of a cosine and a sine per beam (the whole
                 # kernel: 0.73 x the time on the benchmark's 8640 jittered beams).
                 j2 = j * j
-                cj = 1.0 - j2 / 2.0 * (1.0 - j2 / 12.0 * (1.0 - j2 / 30.0))
-                sj = j * (1.0 - j2 / 6.0 * (1.0 - j2 / 20.0 * (1.0 - j2 / 42.0)))
+                cj = 1.0 - 0.5 * j2 * (1.0 - _1_12 * j2 * (1.0 - _1_30 * j2))
+                sj = j * (1.0 - _1_6 * j2 * (1.0 - _1_20 * j2 * (1.0 - _1_42 * j2)))
                 c = cos0[i] * cj - sin0[i] * sj
                 s = sin0[i] * cj + cos0[i] * sj
             else:
