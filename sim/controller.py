@@ -45,7 +45,14 @@ class ControllerStatus(str, Enum):
     @property
     def active(self) -> bool:
         """Whether the tank is under way (turning or driving)."""
-        return self is ControllerStatus.TURNING or self is ControllerStatus.DRIVING
+        return self is _TURNING or self is _DRIVING
+
+
+# On Python 3.11 an enum member looked up through its class costs about 0.2 us (the
+# class's attribute lookup misses and falls back to a call); the control loop, which runs
+# for every tank on every tick, names the two it tests through these module names.
+_TURNING = ControllerStatus.TURNING
+_DRIVING = ControllerStatus.DRIVING
 
 
 @dataclass(frozen=True)
@@ -224,18 +231,18 @@ class WaypointController:
             return self._stop(ControllerStatus.STUCK, f"no progress in {c.stuck_window_s:g} s")
         half_track = self._half_track
         vmax = self._vmax
-        turning = self._status is ControllerStatus.TURNING
+        turning = self._status is _TURNING
         if turning and self._heading is None and abs(err) <= c.drive_heading_rad:
             turning = False
         elif not turning and abs(err) >= c.retarget_heading_rad:
             turning = True
         if turning:
-            self._status = ControllerStatus.TURNING
+            self._status = _TURNING
             rate = max(c.turn_gain * abs(err), c.min_turn_rate_radps)
             omega = math.copysign(min(rate, vmax / half_track), err)
             self.tank.set_track_speeds(-omega * half_track, omega * half_track)
             return self._status
-        self._status = ControllerStatus.DRIVING
+        self._status = _DRIVING
         blocker = self._blocker(x, y, yaw, dist)
         if blocker is not None:
             return self._stop(ControllerStatus.BLOCKED, f"return at {blocker:.3f} m ahead of the bumper")
