@@ -62,6 +62,7 @@ class SimBody:
         self.tank = tank
         self.lidar = lidar
         self.motion = Motion(motion)
+        self._physics = self.motion is Motion.PHYSICS  # tested every tick: no enum lookup
         self.controller = controller if controller is not None else WaypointController(tank)
         self._scans: list[Scan] = []
         self.status = ControllerStatus.IDLE
@@ -73,7 +74,7 @@ class SimBody:
         """One physics tick: keep ``scan`` for the vehicle and step the controller."""
         if scan is not None:
             self._scans.append(scan)
-        if self.motion is Motion.PHYSICS:
+        if self._physics:
             self.status = self.controller.update(scan)
         elif scan is not None:
             try:
