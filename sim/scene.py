@@ -65,6 +65,7 @@ class Scene:
     def __init__(self, world: World, config: SceneConfig | None = None, *, gui: bool = False) -> None:
         self.world = world
         self.config = config or SceneConfig()
+        self._dt = self.config.dt_s  # read every tick: once here, not through the property
         if gui:
             check_gui()
         self._client = p.connect(p.GUI if gui else p.DIRECT)
@@ -120,7 +121,7 @@ class Scene:
     # -- clock --------------------------------------------------------------------------------
     @property
     def dt_s(self) -> float:
-        return self.config.dt_s
+        return self._dt
 
     @property
     def tick(self) -> int:
@@ -130,7 +131,7 @@ class Scene:
     @property
     def time_s(self) -> float:
         """Sim time, seconds: ``tick * dt_s`` (no accumulated round-off)."""
-        return self._tick * self.config.dt_s
+        return self._tick * self._dt
 
     def step(self, n: int = 1) -> None:
         """Advance the physics by ``n`` fixed steps."""
