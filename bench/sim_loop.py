@@ -64,10 +64,31 @@ physics: contact breaking threshold 5 mm (after the above)         0.99     no
 physics: split impulse off, island size 1024, cone friction on     1.0      no
 loop: the controller's safety check compiled (per control call     -        yes
   32 us -> 0.2 us) and the near-return filter (26 us -> 2 us)
+loop: the scan's ray, fraction and range arrays reused scan after  -        yes
+  scan (fresh 200 kB arrays cost about 40 us each in page faults)
+loop: jittered beam directions by series instead of cos and sin    0.62     yes
+  (the segment kernel; exact to rounding below 2 degrees)
+loop: scan validation in one compiled pass (per scan 25 -> 15 us)  -        yes
+loop: enum members the control loop tests as module names (3.11    -        yes
+  looks each up for 0.2 us): 8 idle controller updates 6.2 -> 2.4
+  us, one control step 12 -> 7.7 us; derived constants of the
+  control law worked out once a config
 =================================================================  =======  ==========
 
 Before these levers (same command, same machine): ``rtf`` 2.2, ``bare_rtf`` 2.45,
 ``overhead_ratio`` 1.12, ``bare_ray_batch_ms_cpu`` 31.5, ``bare_step_us_cpu`` 364.
+The loop levers together, the code before and after them run in turns (five runs each,
+medians, one slow stretch of the machine): ``rtf`` 3.28 -> 3.38, overhead (ratio of
+totals, logging included on both sides) 1.197 -> 1.166, and the reported
+``overhead_ratio`` 1.151 (range 1.135-1.163) after them.
+
+Where the testbed's own time goes (per scan tick of 8 x 1080 beams, warm, in isolation):
+the random draws of jitter, range noise and dropout 0.3 ms, reading the hit fractions
+out of pybullet's result tuples 0.3 ms (``np.fromiter`` over ``itemgetter(2)``, the
+fastest of the ways tried: a list comprehension 1.5 x, ``zip`` 2.5 x, a structured
+array 20 x), the segment and range kernels 0.2 ms, eight ``perception.Scan`` 0.12 ms; and
+per physics tick the controllers, about 10 us for eight tanks. In the loop, after the
+physics step and the ray tests have had the caches, each costs up to twice that.
 """
 
 from __future__ import annotations
