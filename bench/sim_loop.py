@@ -87,8 +87,9 @@ the random draws of jitter, range noise and dropout 0.3 ms, reading the hit frac
 out of pybullet's result tuples 0.3 ms (``np.fromiter`` over ``itemgetter(2)``, the
 fastest of the ways tried: a list comprehension 1.5 x, ``zip`` 2.5 x, a structured
 array 20 x), the segment and range kernels 0.2 ms, eight ``perception.Scan`` 0.12 ms; and
-per physics tick the controllers, 10-18 us for eight tanks (two of them at a control step). In the loop, after the
-physics step and the ray tests have had the caches, each costs up to twice that.
+per physics tick the controllers, 10-18 us for eight tanks (two of them at a control
+step). In the loop, after the physics step and the ray tests have had the caches, each
+costs up to twice that.
 """
 
 from __future__ import annotations
