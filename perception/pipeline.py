@@ -62,7 +62,8 @@ def tv_bins_into(rho, state, lam, out):
             buf[n] = rho[b]
             n += 1
             b = b + 1 if b + 1 < m else 0
-        open_tv_into(buf[:n], lam, res[:n], work)
+        if open_tv_into(buf[:n], lam, res[:n], work) >= 0:
+            raise ValueError("a bin holding data has a non-finite range")
         b = start
         for q in range(n):
             out[b] = res[q]

@@ -28,9 +28,9 @@ Why this solver and not Condat's direct algorithm [2]: both are exact, and on no
 scans they cost the same (about 8 ns a sample), but Condat's restarts make it
 superlinear on slowly varying signals - a wall seen obliquely with little noise, 1080
 samples: 36 microseconds against 9; 4320 samples: 190 against 33 - while this one is
-linear whatever the signal. (Those figures are for the earlier form of this sweep; the
-present one, below, takes 6.7 and 33 microseconds there, measured side by side with
-the earlier form at 9.5 and 59.)
+linear whatever the signal. (Those figures were measured on the earlier form of this
+sweep; in a later run, side by side, the earlier form took 9.5 and 59 microseconds
+there and the present one 6.7 and 33.)
 
 Speed (1080 noisy samples, one shared 2-core machine, minima of many calls): the sweep
 takes 6.4 microseconds (was 9.5 in the earlier form, same output bit for bit) and
@@ -40,7 +40,9 @@ bounds, with the lower bounds kept in the output until the backward pass, instea
 ``(2n + 2, 3)`` knot table and an ``(n, 2)`` bound table (no stride multiply per
 access); sentinel knots at ``-inf`` / ``+inf`` just outside the live ones instead of
 the ``left <= right`` test in every pop; unsigned indices (no negative-index wrap test);
-``error_model="numpy"`` (the slopes are >= 1, so the division-by-zero branch is dead);
+``error_model="numpy"`` (the slopes are >= 1 while the weight is above
+:data:`TINY_WEIGHT` of each sample, tested as it is read: 3 % of the sweep's time, so the
+division-by-zero branch is dead);
 the finiteness test folded into the forward sweep (a running sum of ``v * 0``, NaN
 exactly when some sample is NaN or +-inf; 2-4 % faster than testing ``v - v != 0`` per
 sample) instead of a separate pass; the wrapper calling the open solver with three
@@ -84,6 +86,27 @@ import numba
 import numpy as np
 
 
+#: A weight at or below this fraction of a sample's magnitude is taken as 0 (the output
+#: is the signal): below about 1e-14 of it, ``y +- lam`` rounds to ``y``, the sweep's
+#: knots tie and its slopes can reach 0, which makes its output wrong or non-finite and
+#: could run its pops past the sentinels. Each sample is tested before the sweep uses it.
+#: The minimiser lies within ``2 lam`` of ``y`` in every sample (``x_k - y_k = w_k -
+#: w_{k-1}`` with ``|w| <= lam``), so the signal itself is off by at most ``2e-12`` of
+#: its largest magnitude.
+TINY_WEIGHT = 1e-12
+
+
+@numba.njit(cache=True)
+def _copy_checked(y, out):
+    """``out[:] = y``; the index of the first non-finite sample, or -1."""
+    for i in range(y.shape[0]):
+        v = y[i]
+        if v - v != 0.0:
+            return i
+        out[i] = v
+    return -1
+
+
 @numba.njit(cache=True)
 def tv_workspace(n):
     """Scratch for :func:`open_tv_into` on chains of up to ``n`` samples: one ``(7n + 12,)``
@@ -108,8 +131,10 @@ def open_tv_into(y, lam, out, work):
 
     Written for speed (see the module docstring for what was measured): the indices are
     unsigned (no negative-index wrap test), division by zero cannot occur (the slopes
-    are >= 1) so its check is compiled out (``error_model="numpy"``), and the
-    finiteness of the samples is checked by one running sum in the sweep.
+    are >= 1 while the weight stays above :data:`TINY_WEIGHT` of each sample, which is
+    tested as the sweep reads it: below, the signal is returned) so its check is
+    compiled out (``error_model="numpy"``), and the finiteness of the samples is checked
+    by one running sum in the sweep.
     """
     n = y.shape[0]
     if n == 0:
@@ -117,13 +142,8 @@ def open_tv_into(y, lam, out, work):
     y0 = y[0]
     if y0 - y0 != 0.0:
         return 0
-    if n == 1 or lam <= 0.0:
-        for i in range(n):
-            yi = y[i]
-            if yi - yi != 0.0:
-                return i
-            out[i] = yi
-        return -1
+    if n == 1 or lam <= 0.0 or lam <= TINY_WEIGHT * abs(y0):
+        return _copy_checked(y, out)
     one = np.uint64(1)
     w = np.uint64(2 * n + 4)
     pos = np.uint64(0)
@@ -155,6 +175,8 @@ def open_tv_into(y, lam, out, work):
     for k in range(1, n - 1):
         yk = y[k]
         bad += yk * 0.0
+        if lam <= TINY_WEIGHT * abs(yk):
+            return _copy_checked(y, out)
         # From the left, G'_k(b) = -lam + b - yk until the first knot.
         slope = 1.0
         icpt = nlam - yk
@@ -186,6 +208,8 @@ def open_tv_into(y, lam, out, work):
     # The last sample: the root of G'_{n-1} = 0, then back along the chain.
     yl = y[n - 1]
     bad += yl * 0.0
+    if lam <= TINY_WEIGHT * abs(yl):
+        return _copy_checked(y, out)
     if bad != 0.0:
         for i in range(n):
             yi = y[i]

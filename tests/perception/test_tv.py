@@ -57,6 +57,39 @@ def test_output_satisfies_the_optimality_certificate(periodic):
     assert worst < CERT_TOL
 
 
+@pytest.mark.parametrize("periodic", [False, True])
+def test_weights_lost_in_the_rounding_of_the_signal_return_the_signal(periodic):
+    """A weight below TINY_WEIGHT of the signal's samples is taken as 0: the output is the
+    signal, which is within 2 lam of the minimiser. (Without that rule the sweep's knots
+    tie, its slopes can reach 0 and its output is wrong or not finite.) Just above the
+    rule's bound the sweep runs and still meets the certificate to rounding."""
+    from perception.tv import TINY_WEIGHT
+
+    rng = np.random.default_rng(11)
+    for trial in range(120):
+        n = int(rng.integers(2, 400))
+        scale = 10.0 ** rng.uniform(-3, 3)
+        y = rng.normal(size=n) * scale if trial % 2 else scale * (1 + 0.01 * rng.normal(size=n))
+        big = float(np.abs(y).max())
+        ulps = 32 * np.spacing(big)  # the rounding of y +- lam and of its sums
+        for ratio in (1e-20, 1e-16, 1e-14, TINY_WEIGHT):
+            x = tv_denoise_1d(y, weight=ratio * big, periodic=periodic)
+            assert np.all(np.isfinite(x))
+            assert np.max(np.abs(x - y)) <= 2 * ratio * big + ulps
+        lam = 10 * TINY_WEIGHT * big
+        x = tv_denoise_1d(y, weight=lam, periodic=periodic)
+        assert np.max(np.abs(x - y)) <= 2 * lam * 1.01  # the sweep's rounding: ~1e-15 of y
+        if not periodic:
+            w = -np.cumsum(y - x)[:-1]
+            assert np.max(np.abs(w)) <= lam * (1 + 0.05)
+    # In the pipeline too: a tiny fixed weight leaves the binned ranges as they are.
+    scan = make_scan([Circle((1.0, 0.5), 0.4), Wall((2.0, -1.0), (2.0, 1.0))], (0.0, 0.0), 720,
+                     max_range=5.0, sigma=0.01, rng=np.random.default_rng(3))
+    vis = visibility(scan, VisibilityConfig(tv_weight=1e-16))
+    data = vis.has_data
+    np.testing.assert_array_equal(vis.rho_tv[data], vis.rho[data])
+
+
 def test_periodic_solver_handles_signals_without_a_surviving_jump():
     # A smooth periodic bump: the wrap guess t = +-lambda fails and the bisection runs.
     t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
