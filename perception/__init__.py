@@ -19,8 +19,17 @@ module                 what it holds
 ``levelset``           the distance-like level set ``phi`` on a grid, joint visibility (eq. 5-7)
 ``boundary``           visible obstacle boundaries as world polylines
 ``dynamics``           visibility and horizon motion under observer motion (eq. 22-30)
+``kernel_cache``       keeps numba's cache of the kernels in step with their sources
 =====================  ================================================================
 """
+
+from pathlib import Path as _Path
+
+from perception.kernel_cache import refresh as _refresh_kernel_cache
+
+# Before any kernel is loaded from numba's cache: a kernel that calls kernels of other
+# modules is not recompiled by numba when only those change (see kernel_cache).
+_refresh_kernel_cache(_Path(__file__).resolve().parent)
 
 from perception.boundary import boundary_points, visible_boundaries
 from perception.config import TV_WEIGHT_PER_SIGMA, VisibilityConfig
