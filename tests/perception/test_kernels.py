@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception import VisibilityConfig, visibility
-from perception.binning import bin_kernel
+from perception import Scan, VisibilityConfig, visibility, wrap_angle
+from perception.binning import DATA, bin_kernel
 from perception.curvature import obstacle_curvature_array
 from perception.edges import edge_kernel
 from perception.eno import eno_build_kernel, eno_eval_kernel, node_derivatives_kernel, outline_kernel
@@ -110,6 +110,31 @@ def test_the_pipeline_outputs_are_those_of_the_kernels(noisy):
     np.testing.assert_array_equal(vis.state, state)
     tv = tv_bins_kernel.py_func(rho, state, cfg.resolved_tv_weight())
     np.testing.assert_allclose(vis.rho_tv, tv, atol=1e-12)
+    # The curvature at the nodes, fused into the pipeline, is eq. 28 of the ENO derivatives.
+    d1, d2 = node_derivatives_kernel.py_func(vis.rho_tv, vis.state, vis.node_angle, *vis._eno)
+    data = vis.state == DATA
+    assert data.sum() > 100
+    ref = obstacle_curvature_array(vis.rho_tv[data], d1[data], d2[data])
+    np.testing.assert_allclose(vis.curvature[data], ref, rtol=1e-10, atol=1e-10)
+    assert np.all(np.isnan(vis.curvature[~data]))
+
+
+def test_the_sensor_yaw_turns_the_scan_into_the_world_frame(noisy):
+    # The kernel adds the yaw to the beam angles itself: a scan taken with yaw 0.9 gives
+    # the visibility of the same beams handed over already turned, with yaw 0.
+    scan, cfg = noisy
+    x, y = scan.pose[:2]
+    yawed = Scan(angles=scan.angles, ranges=scan.ranges, pose=np.array([x, y, 0.9]), max_range_m=2.5)
+    turned = Scan(angles=wrap_angle(scan.angles + 0.9), ranges=scan.ranges, pose=np.array([x, y, 0.0]),
+                  max_range_m=2.5)
+    a, b = visibility(yawed, cfg), visibility(turned, cfg)
+    np.testing.assert_array_equal(a.state, b.state)
+    np.testing.assert_allclose(a.rho_tv, b.rho_tv, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.node_angle, b.node_angle, rtol=0, atol=1e-12)
+    assert len(a.horizons) == len(b.horizons) > 0
+    # And not the same as ignoring the yaw: the visibility really turned.
+    c = visibility(Scan(angles=scan.angles, ranges=scan.ranges, pose=np.array([x, y, 0.0]), max_range_m=2.5), cfg)
+    assert np.mean(c.state != a.state) > 0.05
 
 
 def test_fused_pipeline_kernel_matches_python(noisy):

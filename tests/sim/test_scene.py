@@ -190,3 +190,17 @@ def test_gui_without_a_display_is_refused_before_pybullet_ends_the_process(monke
         sim.Scene(make_world(), gui=True)
     with pytest.raises(ValueError, match="DISPLAY is not set"):
         sim.check_gui()
+
+
+def test_a_scan_keeps_its_ranges_when_the_scene_scans_again(rng):
+    """The scene reuses its ray scratch arrays scan after scan; the scans it returned
+    hold copies, so the next scan (from elsewhere) changes nothing in them."""
+    with sim.Scene(mixed_world()) as scene:
+        tank = scene.add_tank(Pose2(0.0, 0.0, 0.0))
+        lidar = sim.Lidar(tank, LidarConfig.preset("rplidar"))
+        first = scene.scan([lidar], rng)[0]
+        kept = first.ranges.copy()
+        tank.teleport(Pose2(-2.0, -1.0, 1.0))
+        second = scene.scan([lidar], rng)[0]
+        np.testing.assert_array_equal(first.ranges, kept)
+        assert np.mean(first.ranges != second.ranges) > 0.5  # the second scan did differ
