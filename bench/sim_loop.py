@@ -16,10 +16,12 @@ Printed, last line, one JSON object:
                     the per-chunk ratio (a burst of load from another job lands in one
                     chunk and moves a ratio of totals by several per cent)
 ``overhead_ratio_total``  the same as a ratio of the totals
+``overhead_ratio_chunks``  the per-chunk ratios themselves
 ``*_cpu``           the same three from process CPU time, which a machine shared with
                     other jobs inflates less than wall time
 ``log_wall_s``      wall time spent logging the testbed's pybullet calls (copying their
-                    array arguments), taken off the testbed's wall and CPU times
+                    array arguments), taken off the testbed's wall and CPU times (off the
+                    CPU time as wall time too: the copies run on this one thread)
 ``teleport_scan_ms``  one teleport plus one 1080-beam scan (scene work included), mean
 ``replay_identical``  whether the replay reproduced every tank pose bit for bit
 ``bare_ray_batch_ms_cpu``, ``bare_step_us_cpu``  one 8640-ray batch (all the calls it is

@@ -61,13 +61,18 @@ class SimBody:
                  *, motion: Motion = Motion.PHYSICS) -> None:
         self.tank = tank
         self.lidar = lidar
-        self.motion = Motion(motion)
-        self._physics = self.motion is Motion.PHYSICS  # tested every tick: no enum lookup
+        self._motion = Motion(motion)
+        self._physics = self._motion is Motion.PHYSICS  # tested every tick: no enum lookup
         self.controller = controller if controller is not None else WaypointController(tank)
         self._scans: list[Scan] = []
         self.status = ControllerStatus.IDLE
         s = tank.state()
         self._placed = Pose2(float(s.x), float(s.y), float(s.yaw))  # where it was last set
+
+    @property
+    def motion(self) -> Motion:
+        """How the body moves (fixed for its life)."""
+        return self._motion
 
     # -- called by the run loop ------------------------------------------------------------
     def tick(self, scan: Scan | None = None) -> ControllerStatus:

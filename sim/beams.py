@@ -102,9 +102,9 @@ class BeamPlan:
         self._zeros = np.zeros(self.n)
         self._ones = np.ones(self.n)
         # Scratch of :meth:`rays` and :meth:`ranges`, reused scan after scan: fresh
-        # arrays of this size (200 kB each at 8 x 1080 beams) come from new pages, and
-        # their page faults cost (measured) 40 us an array, half what the kernel that
-        # fills them costs.
+        # arrays of this size (at 8 x 1080 beams, 200 kB for the two (N, 3) ones, 70 kB
+        # for the others) come from new pages, and the page faults of the two large ones
+        # cost (measured) 40 us each, half what the kernel that fills them costs.
         self._starts = np.empty((self.n, 3))
         self._ends = np.empty((self.n, 3))
         self._d1 = np.empty(self.n)

@@ -69,8 +69,8 @@ def ray_fractions(
         raise ValueError(f"ray starts {starts.shape} and ends {ends.shape} must both be (n, 3)")
     if out is None:
         out = np.empty(n, dtype=float)
-    elif out.shape != (n,):
-        raise ValueError(f"ray fractions out has shape {out.shape}, expected ({n},)")
+    elif out.shape != (n,) or out.dtype != np.float64:
+        raise ValueError(f"ray fractions out is {out.dtype} {out.shape}, expected float64 ({n},)")
     step = RAYS_PER_CALL if threads == 1 else MAX_RAYS_PER_CALL
     for lo in range(0, n, step):
         hi = min(lo + step, n)

@@ -64,14 +64,15 @@ class Scene:
 
     def __init__(self, world: World, config: SceneConfig | None = None, *, gui: bool = False) -> None:
         self.world = world
-        self.config = config or SceneConfig()
-        self._dt = self.config.dt_s  # read every tick: once here, not through the property
+        self._config = config or SceneConfig()
+        self._dt = self._config.dt_s  # read every tick: once here, not through the property
         if gui:
             check_gui()
         self._client = p.connect(p.GUI if gui else p.DIRECT)
         if self._client < 0:
             if gui:
-                raise ValueError("pybullet could not open its GUI (one GUI client per process at most)")
+                raise ValueError("pybullet could not open its GUI window (it allows one GUI client "
+                                 "per process)")
             raise RuntimeError("pybullet could not open a physics client")
         self._closed = False
         # A scene dropped without close() still frees its client when collected.
@@ -117,6 +118,11 @@ class Scene:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+    @property
+    def config(self) -> SceneConfig:
+        """The settings the scene was built with (fixed: the physics engine holds them)."""
+        return self._config
 
     # -- clock --------------------------------------------------------------------------------
     @property
@@ -211,6 +217,9 @@ class Scene:
 
         Random draws follow :mod:`sim.beams` (jitter, then range noise, then dropout, each
         over all lidars in the order given). Each lidar is marked scanned at :attr:`time_s`.
+
+        The scene casts every scan's rays from one set of scratch arrays (the returned
+        scans hold copies): one thread scans a scene at a time, as one thread steps it.
         """
         if not lidars:
             return []
