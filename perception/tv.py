@@ -41,7 +41,7 @@ bounds, with the lower bounds kept in the output until the backward pass, instea
 access); sentinel knots at ``-inf`` / ``+inf`` just outside the live ones instead of
 the ``left <= right`` test in every pop; unsigned indices (no negative-index wrap test);
 ``error_model="numpy"`` (the slopes are >= 1 while the weight is above
-:data:`TINY_WEIGHT` of each sample, tested as it is read: 3 % of the sweep's time, so the
+:data:`TINY_WEIGHT` of each sample, tested as it is read: 1-2 % of the sweep's time, so the
 division-by-zero branch is dead);
 the finiteness test folded into the forward sweep (a running sum of ``v * 0``, NaN
 exactly when some sample is NaN or +-inf; 2-4 % faster than testing ``v - v != 0`` per
@@ -142,7 +142,9 @@ def open_tv_into(y, lam, out, work):
     y0 = y[0]
     if y0 - y0 != 0.0:
         return 0
-    if n == 1 or lam <= 0.0 or lam <= TINY_WEIGHT * abs(y0):
+    # Samples this large or larger make the weight negligible (TINY_WEIGHT).
+    huge = lam * (1.0 / TINY_WEIGHT)
+    if n == 1 or lam <= 0.0 or abs(y0) >= huge:
         return _copy_checked(y, out)
     one = np.uint64(1)
     w = np.uint64(2 * n + 4)
@@ -175,7 +177,7 @@ def open_tv_into(y, lam, out, work):
     for k in range(1, n - 1):
         yk = y[k]
         bad += yk * 0.0
-        if lam <= TINY_WEIGHT * abs(yk):
+        if abs(yk) >= huge:
             return _copy_checked(y, out)
         # From the left, G'_k(b) = -lam + b - yk until the first knot.
         slope = 1.0
@@ -208,7 +210,7 @@ def open_tv_into(y, lam, out, work):
     # The last sample: the root of G'_{n-1} = 0, then back along the chain.
     yl = y[n - 1]
     bad += yl * 0.0
-    if lam <= TINY_WEIGHT * abs(yl):
+    if abs(yl) >= huge:
         return _copy_checked(y, out)
     if bad != 0.0:
         for i in range(n):
