@@ -192,6 +192,26 @@ def test_gui_without_a_display_is_refused_before_pybullet_ends_the_process(monke
         sim.check_gui()
 
 
+def test_gui_with_a_display_nobody_serves_is_refused_too(monkeypatch):
+    """A DISPLAY left over from a dead X server (or a typo) is caught as well, and a
+    display whose server takes connections passes."""
+    import socket
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the display check is the Linux (X11) one")
+    for display, words in ((":987", "no X server listening"), ("nonsense", "not of the form"),
+                           ("127.0.0.1:987", "no X server that answers on 127.0.0.1:6987")):
+        monkeypatch.setenv("DISPLAY", display)
+        with pytest.raises(ValueError, match=words):
+            sim.check_gui()
+    # A stand-in server on Linux's abstract socket of display :986 (nothing on disk).
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as server:
+        server.bind("\0/tmp/.X11-unix/X986")
+        server.listen(1)
+        monkeypatch.setenv("DISPLAY", ":986.0")
+        sim.check_gui()  # no error: something answers there
+
+
 def test_a_scan_keeps_its_ranges_when_the_scene_scans_again(rng):
     """The scene reuses its ray scratch arrays scan after scan; the scans it returned
     hold copies, so the next scan (from elsewhere) changes nothing in them."""
