@@ -214,6 +214,14 @@ class VisibilityConfig:
         return out
 
     @cached_property
+    def points_kernel_params(self) -> np.ndarray:
+        """:attr:`kernel_params` for a point cloud, which has no dropouts to fill."""
+        out = self.kernel_params.copy()
+        out[1] = 0.0
+        out.setflags(write=False)
+        return out
+
+    @cached_property
     def _beam_gaps(self) -> dict[int, float]:
         return {}
 

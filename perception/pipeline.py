@@ -157,7 +157,9 @@ def pipeline_kernel(angles, ranges, yaw, ox, oy, max_range, max_gap, empty_is_fr
     # Curvature (eq. 28) at the originators from the ENO derivatives at each node: the
     # loops of node_derivatives_kernel and obstacle_curvature_array in one pass, with no
     # arrays in between. Pieces with fewer than three originators (or ENO order 1)
-    # carry no curvature for the horizons.
+    # carry no curvature for the horizons. (The three lines that pick the node's
+    # interval repeat node_derivatives_kernel's: one helper inlined into both made this
+    # kernel 1.5 x slower, measured; a test holds the two to the same numbers.)
     z = zc[0]
     c = zc[1]
     row_hi = ints[2]

@@ -241,7 +241,7 @@ def visibility(scan: Scan, config: VisibilityConfig | None = None) -> Visibility
     m_range = scan.max_range_m
     if not math.isfinite(m_range):
         m_range = cfg.unbounded_range_m
-    ox, oy, yaw = scan.pose.tolist()
+    yaw = float(scan.pose[2])
     # A Scan holds validated, read-only, contiguous 1-D float64 arrays: the kernel takes
     # them as they are (the yaw is added to the angles inside it) and the origin is a
     # read-only view of the pose. Point clouds hand over read-only arrays too, so that
@@ -251,8 +251,6 @@ def visibility(scan: Scan, config: VisibilityConfig | None = None) -> Visibility
         scan.ranges,
         yaw,
         scan.pose[:2],
-        ox,
-        oy,
         float(m_range),
         cfg,
         cfg.resolved_max_beam_gap(scan.angles.shape[0]),
@@ -293,8 +291,6 @@ def visibility_from_points(
         ranges,
         0.0,
         origin,
-        float(origin[0]),
-        float(origin[1]),
         _effective_max_range(max_range_m, cfg),
         cfg,
         -1.0,
@@ -307,8 +303,6 @@ def _pipeline(
     ranges: np.ndarray,
     yaw: float,
     origin: np.ndarray,
-    ox: float,
-    oy: float,
     max_range: float,
     cfg: VisibilityConfig,
     max_gap: float,
@@ -317,11 +311,10 @@ def _pipeline(
 ) -> Visibility:
     """Run the fused kernel on read-only ``angles (n,)`` (sensor frame, rad), ``ranges
     (n,)`` (m) and wrap its packed outputs in a :class:`Visibility`; ``origin (2,)`` is
-    read-only, ``(ox, oy)`` its values."""
+    read-only."""
     m = cfg.n_bins
-    params = cfg.kernel_params
-    if fill_empty_as_free:
-        params = _points_params(cfg)
+    params = cfg.points_kernel_params if fill_empty_as_free else cfg.kernel_params
+    ox, oy = origin.tolist()
     floats, ints, flags, zc, hz, lam = pipeline_kernel(
         angles, ranges, yaw, ox, oy, max_range, max_gap, fill_empty_as_free, params
     )
@@ -357,10 +350,3 @@ def _pipeline(
     )
     return vis
 
-
-def _points_params(cfg: VisibilityConfig) -> np.ndarray:
-    """``cfg.kernel_params`` for a point cloud: no dropouts to fill."""
-    params = cfg.kernel_params.copy()
-    params[1] = 0.0
-    params.setflags(write=False)
-    return params
