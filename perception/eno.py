@@ -40,9 +40,10 @@ from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI, _wrap
 MAX_ORDER = 4
 
 
-# The two per-piece helpers are inlined into their caller (numba IR inlining): a compiled
-# call passing a dozen arrays costs, per piece, about what a short piece's work does
-# (eno_build_into: -6 % on the scans of bench/perception.py).
+# The two helpers are inlined into their caller (numba IR inlining): a compiled call
+# passing a dozen arrays costs, per piece, about what a short piece's work does
+# (eno_build_into: -6 % on the scans of bench/perception.py), and a constant order given
+# at the call site reaches their loops.
 @numba.njit(cache=True, inline="always")
 def _divided_differences(xs, ys, n, p, dd):
     """Fill ``dd[l, i] = f[x_i, ..., x_{i+l}]`` for ``l <= p`` over the first ``n`` nodes."""
@@ -61,45 +62,55 @@ def _eno_intervals(xs, dd, first, count, lo, hi, p, bias, nbin, node_angle, a0, 
     Newton nodes relative to ``xs[j]`` in ``z``, coefficients in ``c``, degree in ``deg``.
 
     One call per piece, with the per-interval work written inline: in compiled code a
-    call per interval passing arrays costs more than the stencil choice itself.
+    call per interval passing arrays costs more than the stencil choice itself. The
+    indices are unsigned (no negative-index wrap test per access) and, where both sides
+    are open, the choice is made by selects rather than a branch that the data would
+    mispredict about half the time (together 20 % off the build, measured).
     """
-    for j in range(first, first + count):
-        r = nbin[j]
+    u1 = np.uint64(1)
+    ulo = np.uint64(lo)
+    uhi = np.uint64(hi)
+    for jj in range(first, first + count):
+        j = np.uint64(jj)
+        r = np.uint64(nbin[j])
         a0[r] = node_angle[r]
         s = j
-        e = j + 1
+        e = j + u1
+        xj = xs[j]
         z[r, 0] = 0.0
-        z[r, 1] = xs[j + 1] - xs[j]
+        z[r, 1] = xs[j + u1] - xj
         c[r, 0] = dd[0, j]
         c[r, 1] = dd[1, j]
         dg = 1
-        for level in range(2, p + 1):
-            can_left = s - 1 >= lo
-            can_right = e + 1 <= hi
-            if not can_left and not can_right:
-                break
-            dl = dd[level, s - 1] if can_left else 0.0
-            dr = dd[level, s] if can_right else 0.0
-            if can_left and can_right:
+        for lev in range(2, p + 1):
+            level = np.uint64(lev)
+            if s >= ulo + u1 and e + u1 <= uhi:
+                # Both sides open: ties go left unless the stencil already leans left.
+                dl = dd[level, s - u1]
+                dr = dd[level, s]
                 n_left = j - s
-                n_right = e - (j + 1)
-                if n_left < n_right:
-                    go_left = abs(dl) <= bias * abs(dr)
-                elif n_right < n_left:
-                    go_left = bias * abs(dl) < abs(dr)
-                else:
-                    go_left = abs(dl) <= abs(dr)
+                n_right = e - (j + u1)
+                al = abs(dl)
+                ar = abs(dr)
+                wl = al * bias if n_right < n_left else al
+                wr = ar * bias if n_left < n_right else ar
+                go_left = (wl < wr) | ((wl == wr) & (n_right >= n_left))
+            elif s >= ulo + u1:
+                go_left = True
+                dl = dd[level, s - u1]
+                dr = 0.0
+            elif e + u1 <= uhi:
+                go_left = False
+                dl = 0.0
+                dr = dd[level, s]
             else:
-                go_left = can_left
-            if go_left:
-                s -= 1
-                z[r, level] = xs[s] - xs[j]
-                c[r, level] = dl
-            else:
-                e += 1
-                z[r, level] = xs[e] - xs[j]
-                c[r, level] = dr
-            dg = level
+                break
+            s = s - u1 if go_left else s
+            e = e if go_left else e + u1
+            k = s if go_left else e
+            z[r, level] = xs[k] - xj
+            c[r, level] = dl if go_left else dr
+            dg = lev
         deg[r] = dg
         for level in range(dg + 1, z.shape[1]):  # unused levels: defined, never read
             z[r, level] = 0.0
@@ -127,14 +138,44 @@ def eno_build_kernel(rho, state, node_angle, edge, order, bias):
     return piece, row_lo, row_hi, a0, z, c, deg
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row_hi, a0, z, c, deg):
     """:func:`eno_build_kernel` writing into its outputs (``piece, row_lo, row_hi, a0, z,
     c, deg``, any prior content), so that a caller can build straight into rows of packed
-    outputs."""
+    outputs.
+
+    Three passes (fewer, longer loops than one set per piece): the links between
+    neighbouring bins, with every output given its default; one walk around the circle
+    that numbers the pieces, lists all their nodes in one table and sets the rows each bin
+    evaluates with; then the divided differences of the whole table at once and the
+    stencils piece by piece. Differences across the end of one piece and the start of the
+    next are computed but never read (stencils stay inside their piece), so they may be
+    anything, which is why division by zero is left unchecked (``error_model="numpy"``).
+    """
     m = rho.shape[0]
     n_col = z.shape[1]
+    p = order
+    # Pass 1: links (has data, the next bin has data, no edge between), defaults, and the
+    # rows of bins without a node zeroed (the rows of nodes are written in full below).
+    link = np.empty(m, np.bool_)
+    s0 = state[0]
+    h0 = s0 == DATA or s0 == FILLED
+    hb = h0
+    n_link = 0
+    n_has = 0
     for b in range(m):
+        if b + 1 < m:
+            sn = state[b + 1]
+            hn = sn == DATA or sn == FILLED
+        else:
+            hn = h0
+        lk = hb and hn and not edge[b]
+        link[b] = lk
+        if lk:
+            n_link += 1
+        if hb:
+            n_has += 1
+        hb = hn
         piece[b] = -1
         row_lo[b] = -1
         row_hi[b] = -1
@@ -144,143 +185,154 @@ def eno_build_into(rho, state, node_angle, edge, order, bias, piece, row_lo, row
             for q in range(n_col):
                 z[b, q] = 0.0
                 c[b, q] = 0.0
-    # The rows of DATA bins (one per node) are written in full below - by
-    # _eno_intervals, or zeroed first where a node owns no interval - so that the
-    # outputs never hold stale memory without writing 2 * 5 * m zeros up front.
-    has = np.empty(m, np.bool_)
-    for b in range(m):
-        has[b] = state[b] == DATA or state[b] == FILLED
-    link = np.empty(m, np.bool_)
-    n_link = 0
-    n_has = 0
-    for b in range(m):
-        nb = b + 1 if b + 1 < m else 0
-        link[b] = has[b] and has[nb] and not edge[b]
-        if link[b]:
-            n_link += 1
-        if has[b]:
-            n_has += 1
     if n_has == 0:
         return
     periodic = n_link == m
-    p = order
-    # Scratch arrays for the nodes of one piece (with periodic ghosts).
+    # A bin that starts a piece (some link is missing unless periodic).
+    start = 0
+    if not periodic:
+        while True:
+            prev = start - 1 if start > 0 else m - 1
+            sb = state[start]
+            if (sb == DATA or sb == FILLED) and not link[prev]:
+                break
+            start += 1
+    # Pass 2: the walk. Nodes of all pieces in one table (xs, ys, their bins nbin); the
+    # angles of a piece are unwrapped from its own first bin (as if each piece were
+    # collected on its own: the same numbers bit for bit). Piece pid has the nodes
+    # g_first[pid] .. + g_count[pid] - 1.
     xs = np.empty(m + 2 * p + 2)
     ys = np.empty(m + 2 * p + 2)
     nbin = np.empty(m + 2 * p + 2, np.int64)
-    bins = np.empty(m, np.int64)
-    # Divided differences: _eno_intervals reads only entries whose nodes lie inside the
-    # current piece's stencil bounds, all written by _divided_differences for that piece.
-    dd = np.empty((p + 1, m + 2 * p + 2))
-    pid = 0
-    for start in range(m):
-        if not has[start]:
-            continue
-        prev = start - 1 if start > 0 else m - 1
-        if periodic:
-            if start != 0:
-                continue
-        elif link[prev]:
-            continue
-        # Collect the piece's bins and nodes.
-        nbins = 0
-        k_nodes = 0
-        b = start
-        wraps = 0.0
-        while True:
-            bins[nbins] = b
-            nbins += 1
+    g_first = np.empty(m, np.int64)
+    g_count = np.empty(m, np.int64)
+    n_nodes = 0
+    pid = -1
+    wraps = 0.0
+    piece_wraps = 0.0
+    walk_first = 0  # walk position of the current piece's first bin
+    node_first = -1  # walk position of its first node
+    i = 0
+    b = start
+    while i < m:
+        sb = state[b]
+        if sb == DATA or sb == FILLED:
+            prev = b - 1 if b > 0 else m - 1
+            if periodic and i == 0 or not periodic and not link[prev]:
+                pid += 1
+                g_first[pid] = n_nodes
+                piece_wraps = wraps
+                walk_first = i
+                node_first = -1
             piece[b] = pid
+            if sb == DATA:
+                xs[n_nodes] = node_angle[b] + (wraps - piece_wraps)
+                ys[n_nodes] = rho[b]
+                nbin[n_nodes] = b
+                row_lo[b] = nbin[n_nodes - 1] if n_nodes > g_first[pid] else b
+                row_hi[b] = b
+                if node_first < 0:
+                    node_first = i
+                n_nodes += 1
+            elif n_nodes > g_first[pid]:
+                row_lo[b] = nbin[n_nodes - 1]
+                row_hi[b] = row_lo[b]
+            if not link[b] or i == m - 1:
+                # The piece ends here: fix the rows the walk could not know yet.
+                g0 = g_first[pid]
+                k = n_nodes - g0
+                g_count[pid] = k
+                if k == 0:
+                    # Filled bins only: each constant at its own value.
+                    bb = start + walk_first
+                    for _ in range(i - walk_first + 1):
+                        if bb >= m:
+                            bb -= m
+                        row_lo[bb] = bb
+                        row_hi[bb] = bb
+                        a0[bb] = -math.pi + (bb + 0.5) * TWO_PI / m
+                        c[bb, 0] = rho[bb]
+                        bb += 1
+                else:
+                    # Filled bins before the first node use its row; after the last
+                    # node, the row of the last interval.
+                    r_first = nbin[g0]
+                    bb = start + walk_first
+                    for _ in range(node_first - walk_first):
+                        if bb >= m:
+                            bb -= m
+                        row_lo[bb] = r_first
+                        row_hi[bb] = r_first
+                        bb += 1
+                    r_last = nbin[n_nodes - 1]
+                    if k == 1:
+                        for q in range(n_col):
+                            z[r_last, q] = 0.0
+                            c[r_last, q] = 0.0
+                        a0[r_last] = node_angle[r_last]
+                        c[r_last, 0] = ys[g0]
+                    elif not periodic:
+                        r_tail = nbin[n_nodes - 2]
+                        row_hi[r_last] = r_tail
+                        for q in range(n_col):  # the last node owns no interval
+                            z[r_last, q] = 0.0
+                            c[r_last, q] = 0.0
+                        bb = b
+                        while bb != r_last:
+                            row_lo[bb] = r_tail
+                            row_hi[bb] = r_tail
+                            bb = bb - 1 if bb > 0 else m - 1
+        i += 1
+        b += 1
+        if b == m:
+            b = 0
+            wraps += TWO_PI
+    # Pass 3: divided differences and stencils.
+    if periodic:
+        k = n_nodes
+        if k < 2:
+            return
+        # Ghost nodes: p on each side, shifted by one turn.
+        for i in range(k - 1, -1, -1):
+            xs[i + p] = xs[i]
+            ys[i + p] = ys[i]
+            nbin[i + p] = nbin[i]
+        for g in range(p):
+            src = (k - p + g) % k + p
+            xs[g] = xs[src] - TWO_PI * (1 + (p - g - 1) // k)
+            ys[g] = ys[src]
+            nbin[g] = nbin[src]
+        for g in range(p + 1):
+            src = g % k + p
+            xs[p + k + g] = xs[src] + TWO_PI * (1 + g // k)
+            ys[p + k + g] = ys[src]
+            nbin[p + k + g] = nbin[src]
+        hi = k + 2 * p
+        dd = np.empty((p + 1, hi + 1))
+        _divided_differences(xs, ys, hi + 1, p, dd)
+        _eno_intervals(xs, dd, p, k, 0, hi, p, bias, nbin, node_angle, a0, z, c, deg)
+        # Bins before the first node use the wrap interval (last node -> first).
+        last = -1
+        for b in range(m):
             if state[b] == DATA:
-                xs[k_nodes] = node_angle[b] + wraps
-                ys[k_nodes] = rho[b]
-                nbin[k_nodes] = b
-                k_nodes += 1
-            if not link[b] or nbins == m:
-                break
-            b += 1
-            if b == m:
-                b = 0
-                wraps += TWO_PI
-        if k_nodes == 0:
-            # A piece of filled bins only: constant at its value.
-            for q in range(nbins):
-                bb = bins[q]
-                row_lo[bb] = bb
-                row_hi[bb] = bb
-                a0[bb] = -math.pi + (bb + 0.5) * TWO_PI / m
-                c[bb, 0] = rho[bb]
-                deg[bb] = 0
-            pid += 1
-            continue
-        if k_nodes == 1:
-            r = nbin[0]
-            for q in range(n_col):
-                z[r, q] = 0.0
-                c[r, q] = 0.0
-            a0[r] = node_angle[r]
-            c[r, 0] = ys[0]
-            deg[r] = 0
-            for q in range(nbins):
-                row_lo[bins[q]] = r
-                row_hi[bins[q]] = r
-            pid += 1
-            continue
-        if periodic:
-            # Ghost nodes: p on each side, shifted by one turn.
-            k = k_nodes
-            for i in range(k - 1, -1, -1):
-                xs[i + p] = xs[i]
-                ys[i + p] = ys[i]
-                nbin[i + p] = nbin[i]
-            for g in range(p):
-                src = (k - p + g) % k + p
-                xs[g] = xs[src] - TWO_PI * (1 + (p - g - 1) // k)
-                ys[g] = ys[src]
-                nbin[g] = nbin[src]
-            for g in range(p + 1):
-                src = g % k + p
-                xs[p + k + g] = xs[src] + TWO_PI * (1 + g // k)
-                ys[p + k + g] = ys[src]
-                nbin[p + k + g] = nbin[src]
-            lo = 0
-            hi = k + 2 * p
-            _divided_differences(xs, ys, hi + 1, p, dd)
-            _eno_intervals(xs, dd, p, k, lo, hi, p, bias, nbin, node_angle, a0, z, c, deg)
-            # Bins before the first node use the wrap interval (last node -> first).
-            last = -1
-            for q in range(nbins):
-                bb = bins[q]
-                if state[bb] == DATA:
-                    last += 1
-                    row_lo[bb] = nbin[p + (last - 1 if last > 0 else k - 1)]
-                    row_hi[bb] = nbin[p + last]
-                else:
-                    rr = nbin[p + last] if last >= 0 else nbin[p + k - 1]
-                    row_lo[bb] = rr
-                    row_hi[bb] = rr
-        else:
-            k = k_nodes
-            lo = 0
-            hi = k - 1
-            _divided_differences(xs, ys, k, p, dd)
-            _eno_intervals(xs, dd, 0, k - 1, lo, hi, p, bias, nbin, node_angle, a0, z, c, deg)
-            r = nbin[k - 1]  # the last node owns no interval
-            for q in range(n_col):
-                z[r, q] = 0.0
-                c[r, q] = 0.0
-            last = -1
-            for q in range(nbins):
-                bb = bins[q]
-                if state[bb] == DATA:
-                    last += 1
-                    row_lo[bb] = nbin[max(last - 1, 0)]
-                    row_hi[bb] = nbin[min(last, k - 2)]
-                else:
-                    rr = nbin[min(max(last, 0), k - 2)]
-                    row_lo[bb] = rr
-                    row_hi[bb] = rr
-        pid += 1
+                last += 1
+                row_lo[b] = nbin[p + (last - 1 if last > 0 else k - 1)]
+                row_hi[b] = nbin[p + last]
+            else:
+                rr = nbin[p + last] if last >= 0 else nbin[p + k - 1]
+                row_lo[b] = rr
+                row_hi[b] = rr
+        return
+    dd = np.empty((p + 1, max(n_nodes, 1)))
+    _divided_differences(xs, ys, n_nodes, p, dd)
+    for q in range(pid + 1):
+        k = g_count[q]
+        if k >= 2:
+            g0 = g_first[q]
+            if p == 3:  # the default order as a constant: its level loop unrolls (-10 %)
+                _eno_intervals(xs, dd, g0, k - 1, g0, g0 + k - 1, 3, bias, nbin, node_angle, a0, z, c, deg)
+            else:
+                _eno_intervals(xs, dd, g0, k - 1, g0, g0 + k - 1, p, bias, nbin, node_angle, a0, z, c, deg)
 
 
 @numba.njit(cache=True)
