@@ -73,28 +73,19 @@ class Horizon:
 
 
 @numba.njit(cache=True)
-def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range, n_curv, n_skip):
-    """Arrays describing every edge; ``(k,)`` each, ``near``/``far`` ``(k, 2)``.
-
-    Returns ``index, theta, near, far, side, curvature, free, near_range, far_range,
-    boundary_theta``; ``far`` rows are NaN where the edge opens onto no return.
-    """
+def horizon_table(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range, n_curv, n_skip):
+    """``(k, 12)`` float64, one row per edge, by bin: ``theta``, ``near`` (2), ``far``
+    (2, NaN where the edge opens onto no return), ``curvature``, ``near_range``,
+    ``far_range``, ``boundary_theta``, then ``index``, ``side`` and ``opens_to_free``
+    (integers, exact in float64). One table rather than ten arrays: the fused pipeline
+    returns it as it is (one allocation, one array to box)."""
     m = rho.shape[0]
     d = TWO_PI / m
     n_e = 0
     for i in range(m):
         if edge[i]:
             n_e += 1
-    index = np.empty(n_e, np.int64)
-    theta = np.empty(n_e)
-    near = np.empty((n_e, 2))
-    far = np.full((n_e, 2), np.nan)
-    side = np.empty(n_e, np.int64)
-    curv = np.zeros(n_e)
-    free = np.zeros(n_e, np.bool_)
-    near_r = np.empty(n_e)
-    far_r = np.empty(n_e)
-    bound = np.empty(n_e)
+    out = np.empty((n_e, 12))
     n_buf = n_curv + n_skip
     buf = np.empty(n_buf)
     k = 0
@@ -138,12 +129,13 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
         else:
             a = -math.pi + (nb + 0.5) * d
         r = rho[first] if first >= 0 else rho[nb]
-        index[k] = nb
-        theta[k] = a
-        near[k, 0] = ox + r * math.cos(a)
-        near[k, 1] = oy + r * math.sin(a)
-        near_r[k] = r
-        side[k] = step
+        out[k, 0] = a
+        out[k, 1] = ox + r * math.cos(a)
+        out[k, 2] = oy + r * math.sin(a)
+        out[k, 6] = r
+        out[k, 9] = nb
+        out[k, 10] = step
+        curv = 0.0
         if n_found >= 1:
             lo = n_skip if n_found > n_skip else 0
             # Median of buf[lo:n_found] by insertion sort in place (a handful of values).
@@ -156,13 +148,15 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
                 buf[q + 1] = key
             cnt = n_found - lo
             mid = lo + cnt // 2
-            curv[k] = buf[mid] if cnt % 2 == 1 else 0.5 * (buf[mid - 1] + buf[mid])
-        bound[k] = -math.pi + (i + 1) * d
-        if bound[k] >= math.pi:
-            bound[k] -= TWO_PI
+            curv = buf[mid] if cnt % 2 == 1 else 0.5 * (buf[mid - 1] + buf[mid])
+        out[k, 5] = curv
+        bound = -math.pi + (i + 1) * d
+        out[k, 8] = bound - TWO_PI if bound >= math.pi else bound
         if not (state[fb] == DATA or state[fb] == FILLED):
-            free[k] = True
-            far_r[k] = max_range
+            out[k, 3] = np.nan
+            out[k, 4] = np.nan
+            out[k, 7] = max_range
+            out[k, 11] = 1.0
         else:
             fpid = piece[fb]
             b = fb
@@ -184,11 +178,32 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
             else:
                 fa = -math.pi + (fb + 0.5) * d
                 fr = rho[fb]
-            far[k, 0] = ox + fr * math.cos(fa)
-            far[k, 1] = oy + fr * math.sin(fa)
-            far_r[k] = fr
+            out[k, 3] = ox + fr * math.cos(fa)
+            out[k, 4] = oy + fr * math.sin(fa)
+            out[k, 7] = fr
+            out[k, 11] = 0.0
         k += 1
-    return index, theta, near, far, side, curv, free, near_r, far_r, bound
+    return out
+
+
+@numba.njit(cache=True)
+def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range, n_curv, n_skip):
+    """:func:`horizon_table` as arrays, ``(k,)`` each, ``near``/``far`` ``(k, 2)``:
+    ``index, theta, near, far, side, curvature, free, near_range, far_range,
+    boundary_theta``."""
+    h = horizon_table(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range, n_curv, n_skip)
+    k = h.shape[0]
+    index = np.empty(k, np.int64)
+    side = np.empty(k, np.int64)
+    free = np.empty(k, np.bool_)
+    for i in range(k):
+        index[i] = int(h[i, 9])
+        side[i] = int(h[i, 10])
+        free[i] = h[i, 11] != 0.0
+    return (index, h[:, 0].copy(), h[:, 1:3].copy(), h[:, 3:5].copy(), side, h[:, 5].copy(), free,
+            h[:, 6].copy(), h[:, 7].copy(), h[:, 8].copy())
+
+
 
 
 _HORIZON_FIELDS = ("theta", "index", "near", "far", "side", "curvature", "opens_to_free", "near_range",

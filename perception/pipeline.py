@@ -7,7 +7,7 @@ order of Section 2 of the paper: :func:`~perception.binning.bin_kernel` (eq. 2),
 curvature (eq. 28) at every originator (the loops of
 :func:`~perception.eno.node_derivatives_kernel` and
 :func:`~perception.curvature.obstacle_curvature_array` fused), and
-:func:`~perception.horizons.horizon_kernel`.
+:func:`~perception.horizons.horizon_table`.
 Each of those is tested against its plain-Python twin; this module only composes them,
 through their ``*_into`` forms, which write straight into rows of the packed outputs (no
 copy at the end, few arrays to box).
@@ -22,7 +22,7 @@ from perception.binning import DATA, FILLED, NO_RETURN, OUT, _wrap, bin_into
 from perception.curvature import obstacle_curvature
 from perception.edges import edge_kernel
 from perception.eno import _newton_horner, eno_build_into
-from perception.horizons import horizon_kernel
+from perception.horizons import horizon_table
 from perception.tv import open_tv_into, periodic_tv_kernel, tv_workspace
 
 
@@ -187,22 +187,5 @@ def pipeline_kernel(angles, ranges, yaw, ox, oy, max_range, max_gap, empty_is_fr
             kappa_h[b] = np.nan
         else:
             kappa_h[b] = kappa[b]
-    h_index, h_theta, h_near, h_far, h_side, h_curv, h_free, h_nr, h_fr, h_bound = horizon_kernel(
-        ox, oy, rho_tv, state, node_angle, edges, piece, kappa_h, max_range, n_curv, n_skip
-    )
-    k = h_index.shape[0]
-    h_out = np.empty((k, 12))
-    for i in range(k):
-        h_out[i, 0] = h_theta[i]
-        h_out[i, 1] = h_near[i, 0]
-        h_out[i, 2] = h_near[i, 1]
-        h_out[i, 3] = h_far[i, 0]
-        h_out[i, 4] = h_far[i, 1]
-        h_out[i, 5] = h_curv[i]
-        h_out[i, 6] = h_nr[i]
-        h_out[i, 7] = h_fr[i]
-        h_out[i, 8] = h_bound[i]
-        h_out[i, 9] = h_index[i]
-        h_out[i, 10] = h_side[i]
-        h_out[i, 11] = 1.0 if h_free[i] else 0.0
+    h_out = horizon_table(ox, oy, rho_tv, state, node_angle, edges, piece, kappa_h, max_range, n_curv, n_skip)
     return floats, ints, flags, zc, h_out, lam
