@@ -57,22 +57,37 @@ binning: runs of beams in one bin merged from registers    no change, dropped
 ENO stencils through row views                             no change, dropped
 Horner inlined / by row index in the curvature loop        no change / 25 % slower
 ENO: node-less rows set in the link pass, DATA rows once   no change, dropped
+ENO build in three passes (one walk lists every piece's    ``eno_build`` 17.8 -> 16.0
+nodes in one table; one divided-difference sweep)          us (kernel alone, boxing
+                                                           included)
+ENO stencils: unsigned indices, selects for the choice     16.0 -> 14.0 us
+ENO: the default order 3 passed as a constant (its         about -1.5 us
+level loop unrolls)
+ENO choice by selects alone (signed indices)               no change
+horizons written straight into the (k, 12) table           about -0.4 us (pipeline)
+binning: the nearer return by selects, not a branch        +0.5 us, dropped
+binning: unsigned bin index                                no change, dropped
+Visibility fields as views made on first access            ``visibility`` -3.7 us,
+                                                           but reading 8 fields then
+                                                           costs 9 us more: dropped
+ENO/horizon levers of this table's last three sessions,    ``visibility`` 52.5 -> 47.4
+old and new package run in turns (bench medians, 2 each)   us, ``pipeline_over_raycast``
+                                                           0.073 -> 0.066
 all kept levers, old and new package in one process        ``visibility`` x 0.91,
 (alternating, minima per scan)                             ``tv_denoise_1d`` x 0.62
 the same, instructions per call counted by valgrind        ``visibility`` 771k -> 671k,
 (callgrind; independent of machine load)                   ``tv_denoise_1d`` 139k -> 92k
 =========================================================  ============================
 
-Where the pipeline's time goes (in compiled code, warm, per 1080-beam scan, fast
-minutes): binning 8 us, periodic TV of the 720 bins 7, edges 5, ENO build 22 (divided
-differences 3.5 - about 2100 divisions, not vectorised by the compiler - stencils 9.5,
-piece bookkeeping the rest), curvature at the nodes 5-9, horizons 5, Python around the
-call 7 (the dispatch of nine arguments, boxing five arrays, read-only flags and views).
-In instructions (valgrind, one scan, each stage's kernel called alone): ENO build 231k
-of the fused kernel's 601k (320 per bin; its stencil choices also account for about 1000
-of the 4500 branch misses the simulator counts), binning 76k, periodic TV 77k, edges
-55k, horizons 47k, which leaves about 115k for the kernel's own loops (mostly the
-curvature at the nodes); Python and the call around the kernel add 75k.
+Where the pipeline's time goes (per 1080-beam scan, warm, minima per scan): the fused
+kernel 39 us of ``visibility``'s 44.5; each stage's kernel called alone (its outputs
+boxed): binning 8.7 us, TV of the 720 bins 5.4 (4.5 in the pipeline: doubling it there
+adds that), edges 4, ENO build 14.5 (stencils about 6, divided differences 2.5, now
+vectorised, the walk and the rows the rest), horizons 7 (4 trigonometric calls each);
+the curvature at the nodes and the kernel's other loops about 4; Python around the call
+5 (the dispatch of nine arguments 0.5, boxing five arrays 1.5, read-only flags and 17
+views). Sampling the kernel (``perf``, symbols from the compiled library) shows no single
+hot spot left: the time is spread over the loops of every stage.
 Right after a block of ray tests the first pipeline call takes about twice as long as
 a warm one and the next few 10-30 % longer (caches and branch predictors hold the ray
 test's state), which the per-scan medians include, as a simulation loop would.
