@@ -70,8 +70,8 @@ binning: unsigned bin index                                no change, dropped
 Visibility fields as views made on first access            ``visibility`` -3.7 us,
                                                            but reading 8 fields then
                                                            costs 9 us more: dropped
-ENO/horizon levers of this table's last three sessions,    ``visibility`` 52.5 -> 47.4
-old and new package run in turns (bench medians, 2 each)   us, ``pipeline_over_raycast``
+the six kept rows above together, old and new package     ``visibility`` 52.5 -> 47.4
+run in turns (this script, two runs each)                  us, ``pipeline_over_raycast``
                                                            0.073 -> 0.066
 all kept levers, old and new package in one process        ``visibility`` x 0.91,
 (alternating, minima per scan)                             ``tv_denoise_1d`` x 0.62
