@@ -70,7 +70,7 @@ binning: unsigned bin index                                no change, dropped
 Visibility fields as views made on first access            ``visibility`` -3.7 us,
                                                            but reading 8 fields then
                                                            costs 9 us more: dropped
-the six kept rows above together, old and new package     ``visibility`` 52.5 -> 47.4
+the four kept rows above together, old and new package    ``visibility`` 52.5 -> 47.4
 run in turns (this script, two runs each)                  us, ``pipeline_over_raycast``
                                                            0.073 -> 0.066
 all kept levers, old and new package in one process        ``visibility`` x 0.91,
