@@ -2,7 +2,7 @@
 
 Both kernels are elementwise over the ``N`` beams of a :class:`sim.beams.BeamPlan`; they
 only fuse what would otherwise be some thirty numpy passes over ``(N,)`` arrays. Random
-numbers are drawn by the caller from the run's generator and passed in.
+numbers are drawn from the run's generator by :func:`draw_scan_noise` and passed in.
 """
 
 from __future__ import annotations
@@ -18,6 +18,39 @@ JITTER_CLIP = 4.0
 SMALL_JITTER_RAD = 0.035
 # The series' factors, multiplied by (divided by instead, the kernel takes 1.19 x as long).
 _1_6, _1_12, _1_20, _1_30, _1_42 = 1.0 / 6.0, 1.0 / 12.0, 1.0 / 20.0, 1.0 / 30.0, 1.0 / 42.0
+
+
+@numba.njit(cache=True)
+def draw_scan_noise(rng, jittered, noisy, dropping, eps_jitter, eps_noise,
+                    uniform):  # pragma: no cover - compiled
+    """Draw one scan's random numbers from ``rng`` into the masked entries of the outputs.
+
+    In this order: a standard normal for each beam with ``jittered``, then one for each
+    beam with ``noisy``, then a uniform in [0, 1) for each beam with ``dropping`` (beam
+    order each time). Entries outside a mask are left as they are.
+
+    Numba's ``Generator`` methods run numpy's own algorithms on the generator's bit
+    stream, so this consumes ``rng`` exactly as ``rng.standard_normal(k)`` twice and
+    ``rng.random(k)`` would, and fills in the same numbers, bit for bit; compiled, the
+    normals take 0.4 x numpy's time (8640 of them: 36 us against 92 us; the call itself
+    costs about 7 us, to unbox the generator, so one call draws a whole scan).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    jittered, noisy, dropping : (N,) bool
+        Which beams draw a jitter normal, a range-noise normal, a dropout uniform.
+    eps_jitter, eps_noise, uniform : (N,) float64, out
+    """
+    for i in range(jittered.shape[0]):
+        if jittered[i]:
+            eps_jitter[i] = rng.standard_normal()
+    for i in range(noisy.shape[0]):
+        if noisy[i]:
+            eps_noise[i] = rng.standard_normal()
+    for i in range(dropping.shape[0]):
+        if dropping[i]:
+            uniform[i] = rng.random()
 
 
 @numba.njit(cache=True)

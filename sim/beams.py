@@ -7,7 +7,8 @@ lidar. The noise model is the one documented in :class:`sim.lidar_config.LidarCo
 
 Random draws of one scan, in this order: one standard normal per beam of every lidar with
 angular jitter, one per beam of every lidar with range noise, one uniform per beam of every
-lidar with dropout (each in lidar order).
+lidar with dropout (each in lidar order). They are all drawn at once, before the ray test
+(:meth:`BeamPlan.draw`, one compiled call), into scratch arrays of the plan.
 
 Angular jitter is a Gaussian truncated at :data:`JITTER_CLIP` standard deviations. Each beam
 starts at a *safe* hull exit precomputed for its nominal angle: the largest distance to the
@@ -24,7 +25,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim.beam_kernels import JITTER_CLIP, measured_ranges, ray_segments
+from sim.beam_kernels import JITTER_CLIP, draw_scan_noise, measured_ranges, ray_segments
 from perception.scan import wrap_angle
 
 if TYPE_CHECKING:
@@ -99,8 +100,12 @@ class BeamPlan:
         self.dropping = self.dropout > 0
         self.quantised = self.quantum > 0
         self.lidar_of = np.repeat(np.arange(len(self.lidars)), self.counts)
-        self._zeros = np.zeros(self.n)
-        self._ones = np.ones(self.n)
+        self._unjittered = np.zeros(self.n, dtype=bool)
+        # The random numbers of one scan (:meth:`draw`); entries a mask leaves out keep
+        # these values for good: no jitter, no noise, no dropout.
+        self._eps_jitter = np.zeros(self.n)
+        self._eps_noise = np.zeros(self.n)
+        self._uniform = np.ones(self.n)
         # Scratch of :meth:`rays` and :meth:`ranges`, reused scan after scan: fresh
         # arrays of this size (at 8 x 1080 beams, 200 kB for the two (N, 3) ones, 70 kB
         # for the others) come from new pages, and the page faults of the two large ones
@@ -111,25 +116,24 @@ class BeamPlan:
         self._wall = np.empty(self.n)
         self._fractions = np.empty(self.n)
         self._ranges = np.empty(self.n)
-        self._flags = {name: (bool(f.any()), bool(f.all())) for name, f in (
-            ("jitter", self.jittered), ("noise", self.noisy), ("dropout", self.dropping),
-            ("quantum", self.quantised))}
 
     def matches(self, lidars: Sequence[Lidar]) -> bool:
         """Whether this plan was built for exactly these lidar objects, in this order."""
         return len(lidars) == len(self.lidars) and all(a is b for a, b in zip(lidars, self.lidars))
 
-    def _draw(self, name: str, mask: np.ndarray, draw, fill: float) -> np.ndarray:
-        any_, all_ = self._flags[name]
-        if all_:
-            return draw(self.n)
-        out = np.full(self.n, fill)
-        out[mask] = draw(int(mask.sum()))
-        return out
+    def draw(self, rng: np.random.Generator, *, jitter: bool = True) -> None:
+        """Draw the random numbers of one scan (see the module docstring for the order).
+
+        They land in this plan's scratch, where :meth:`rays` and :meth:`ranges` read them:
+        draw once before each scan. ``jitter=False`` leaves out the jitter normals (for
+        :meth:`measure`, which casts no rays).
+        """
+        draw_scan_noise(rng, self.jittered if jitter else self._unjittered, self.noisy, self.dropping,
+                        self._eps_jitter, self._eps_noise, self._uniform)
 
     def rays(self, poses: np.ndarray, domain: tuple[float, float, float, float],
-             rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Ray segments for sensors at ``poses``.
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Ray segments for sensors at ``poses``, jittered by the last :meth:`draw`.
 
         Parameters
         ----------
@@ -147,13 +151,9 @@ class BeamPlan:
 
         The four arrays are this plan's scratch: the next call overwrites them.
         """
-        if self._flags["jitter"][0]:
-            eps = self._draw("jitter", self.jittered, rng.standard_normal, 0.0)
-        else:
-            eps = self._zeros
         starts, ends, d1, wall = self._starts, self._ends, self._d1, self._wall
         ray_segments(self.lidar_of, np.ascontiguousarray(poses, dtype=float), self.angles, self.cos0,
-                     self.sin0, self.jitter, eps, self.start, self.max_range, self.height,
+                     self.sin0, self.jitter, self._eps_jitter, self.start, self.max_range, self.height,
                      np.asarray(domain, dtype=float), starts, ends, d1, wall)
         return starts, ends, d1, wall
 
@@ -161,26 +161,25 @@ class BeamPlan:
         """``(N,)`` scratch for the ray hit fractions of one scan (reused by every scan)."""
         return self._fractions
 
-    def ranges(self, fractions: np.ndarray, d1: np.ndarray, wall: np.ndarray,
-               rng: np.random.Generator) -> np.ndarray:
-        """Measured ranges (m, inf = no return) from ray hit fractions (1 = no hit).
+    def ranges(self, fractions: np.ndarray, d1: np.ndarray, wall: np.ndarray) -> np.ndarray:
+        """Measured ranges (m, inf = no return) from ray hit fractions (1 = no hit), with
+        the noise and dropout of the last :meth:`draw`.
 
         The result is this plan's scratch, overwritten by the next call: copy what must
         outlive it (a :class:`perception.Scan` copies its ranges).
         """
-        return self._measured(fractions, self.start, d1, wall, rng, self._ranges)
+        return self._measured(fractions, self.start, d1, wall, self._ranges)
 
     def measure(self, true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Measured ranges (m, inf = no return) from true ranges (m, inf = no hit)."""
         hit = np.isfinite(true)
         at = np.where(hit, true, 0.0)
-        return self._measured(np.where(hit, 0.0, 1.0), at, at, np.full(self.n, np.inf), rng, np.empty(self.n))
+        self.draw(rng, jitter=False)
+        return self._measured(np.where(hit, 0.0, 1.0), at, at, np.full(self.n, np.inf), np.empty(self.n))
 
     def _measured(self, fractions: np.ndarray, d0: np.ndarray, d1: np.ndarray, wall: np.ndarray,
-                  rng: np.random.Generator, out: np.ndarray) -> np.ndarray:
-        eps = self._draw("noise", self.noisy, rng.standard_normal, 0.0) if self._flags["noise"][0] else self._zeros
-        uni = self._draw("dropout", self.dropping, rng.random, 1.0) if self._flags["dropout"][0] else self._ones
+                  out: np.ndarray) -> np.ndarray:
         measured_ranges(np.ascontiguousarray(fractions, dtype=float), d0, d1, wall, self.min_range,
-                        self.max_range, self.sigma_m, self.sigma_rel, eps, self.quantum, uni,
-                        self.dropout, out)
+                        self.max_range, self.sigma_m, self.sigma_rel, self._eps_noise, self.quantum,
+                        self._uniform, self.dropout, out)
         return out

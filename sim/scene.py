@@ -262,10 +262,11 @@ class Scene:
         if plan is None or not plan.matches(lidars):
             plan = self._plan = BeamPlan(lidars)
         poses = np.array([lid.sensor_pose(lid.tank.pose_tuple()) for lid in lidars])
-        starts, ends, d1, wall = plan.rays(poses, self.world.domain, rng)
+        plan.draw(rng)
+        starts, ends, d1, wall = plan.rays(poses, self.world.domain)
         f = ray_fractions(self._client, starts, ends, threads=self.config.ray_threads,
                           out=plan.fractions_buffer())
-        measured = np.split(plan.ranges(f, d1, wall, rng), plan.splits)
+        measured = np.split(plan.ranges(f, d1, wall), plan.splits)
         scans = []
         for lidar, pose, ranges in zip(lidars, poses, measured):
             scans.append(lidar.make_scan(ranges, pose, t))

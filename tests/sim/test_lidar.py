@@ -206,6 +206,27 @@ def test_beam_kernels_match_their_plain_python_twins(rng):
     assert 0.05 < np.mean(~np.isfinite(got)) < 0.9
 
 
+def test_scan_draws_are_numpys_own_draws_in_the_documented_order(rng):
+    """The compiled draws consume the generator exactly as numpy's array draws in the order
+    of :mod:`sim.beams` (jitter normals, noise normals, dropout uniforms), fill in the same
+    numbers bit for bit, and leave the entries outside each mask alone."""
+    from sim.beam_kernels import draw_scan_noise
+
+    n = 3000
+    masks = [rng.random(n) < q for q in (0.3, 0.8, 0.5)]
+    seed = int(rng.integers(2**63))
+    for fn in (draw_scan_noise, draw_scan_noise.py_func):
+        ours, ref = np.random.default_rng(seed), np.random.default_rng(seed)
+        outs = [np.full(n, -7.0) for _ in range(3)]
+        fn(ours, *masks, *outs)
+        expected = [ref.standard_normal(int(masks[0].sum())), ref.standard_normal(int(masks[1].sum())),
+                    ref.random(int(masks[2].sum()))]
+        for mask, out, want in zip(masks, outs, expected):
+            np.testing.assert_array_equal(out[mask], want)
+            assert np.all(out[~mask] == -7.0)
+        assert ours.bit_generator.state == ref.bit_generator.state
+
+
 def test_jittered_beams_point_along_the_jittered_angle(rng):
     """Small jitter turns the nominal direction by series for cos and sin, large jitter
     takes a cosine and a sine: both give the direction of the jittered angle to rounding."""
