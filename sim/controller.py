@@ -42,11 +42,15 @@ class ControllerStatus(str, Enum):
     STUCK = "stuck"
     BLOCKED = "blocked"
 
-    @property
-    def active(self) -> bool:
-        """Whether the tank is under way (turning or driving)."""
-        return self is _TURNING or self is _DRIVING
+    #: Whether the tank is under way (turning or driving). A plain attribute of each
+    #: member, set below: a loop asks it of every controller on every tick, and a
+    #: property costs a call each time.
+    active: bool
 
+
+for _status in ControllerStatus:
+    _status.active = _status.value in ("turning", "driving")
+del _status
 
 # On Python 3.11 an enum member looked up through its class costs about 0.2 us (the
 # class's attribute lookup misses and falls back to a call); the control loop, which runs
@@ -135,6 +139,7 @@ class WaypointController:
                                                                                 tc.max_track_speed_mps)
         self._half_length = tc.length_m / 2
         self._corridor = tc.width_m / 2 + c.side_margin_m
+        self._near_reach = tc.footprint_radius_m + c.stop_distance_m + c.side_margin_m + NEAR_SLACK_M
 
     # -- commands -----------------------------------------------------------------------------
     @property
@@ -207,54 +212,58 @@ class WaypointController:
 
     def _near_points(self, scan: Scan) -> np.ndarray:
         """World-frame ``(k, 2)`` returns close enough to matter before the next scan."""
-        tc = self.tank.config
-        reach = tc.footprint_radius_m + self.config.stop_distance_m + self.config.side_margin_m + NEAR_SLACK_M
         x, y, yaw = scan.pose
-        return near_returns(scan.ranges, scan.angles, float(x), float(y), float(yaw), reach)
+        return near_returns(scan.ranges, scan.angles, float(x), float(y), float(yaw), self._near_reach)
 
     def _act(self, x: float, y: float, yaw: float, t_s: float) -> ControllerStatus:
-        c = self.config
-        if self._heading is not None:
+        c = self._config
+        heading = self._heading
+        if heading is not None:
             dist = 0.0
-            err = wrap(self._heading - yaw)
+            err = wrap(heading - yaw)
             if abs(err) <= c.heading_tolerance_rad:
                 return self._stop(ControllerStatus.ARRIVED)
         else:
             assert self._target is not None
-            dx = self._target[0] - x
-            dy = self._target[1] - y
+            tx, ty = self._target
+            dx = tx - x
+            dy = ty - y
             dist = math.hypot(dx, dy)
             if dist <= c.arrive_tolerance_m:
                 return self._stop(ControllerStatus.ARRIVED)
             err = wrap(math.atan2(dy, dx) - yaw)
-        if self._stuck(t_s, dist, abs(err)):
+        abs_err = abs(err)
+        # The stuck check's window test first, here: inside a window (all but one control
+        # instant in 120) it has nothing to do.
+        if (self._mark_dist is None or t_s - self._mark_t >= c.stuck_window_s) and self._stuck(t_s, dist, abs_err):
             return self._stop(ControllerStatus.STUCK, f"no progress in {c.stuck_window_s:g} s")
         half_track = self._half_track
         vmax = self._vmax
         turning = self._status is _TURNING
-        if turning and self._heading is None and abs(err) <= c.drive_heading_rad:
+        if turning and heading is None and abs_err <= c.drive_heading_rad:
             turning = False
-        elif not turning and abs(err) >= c.retarget_heading_rad:
+        elif not turning and abs_err >= c.retarget_heading_rad:
             turning = True
         if turning:
             self._status = _TURNING
-            rate = max(c.turn_gain * abs(err), c.min_turn_rate_radps)
+            rate = max(c.turn_gain * abs_err, c.min_turn_rate_radps)
             omega = math.copysign(min(rate, vmax / half_track), err)
             self.tank.set_track_speeds(-omega * half_track, omega * half_track)
-            return self._status
+            return _TURNING
         self._status = _DRIVING
-        blocker = self._blocker(x, y, yaw, dist)
-        if blocker is not None:
-            return self._stop(ControllerStatus.BLOCKED, f"return at {blocker:.3f} m ahead of the bumper")
+        if self._scan_xy is not None and self._scan_xy.shape[0]:
+            blocker = self._blocker(x, y, yaw, dist)
+            if blocker is not None:
+                return self._stop(ControllerStatus.BLOCKED, f"return at {blocker:.3f} m ahead of the bumper")
         v = min(vmax, max(c.speed_gain * dist, c.min_speed_mps)) * max(0.0, math.cos(err))
         omega = c.heading_gain * err
         left, right = v - omega * half_track, v + omega * half_track
         scale = max(1.0, abs(left) / vmax, abs(right) / vmax)
         self.tank.set_track_speeds(left / scale, right / scale)
-        return self._status
+        return _DRIVING
 
     def _stuck(self, t_s: float, dist: float, err: float) -> bool:
-        c = self.config
+        c = self._config
         if self._mark_dist is None:
             self._mark_t, self._mark_dist, self._mark_err = t_s, dist, err
             return False
@@ -268,7 +277,7 @@ class WaypointController:
         """Distance (m) from the front bumper to the nearest return in the way, or None."""
         if self._scan_xy is None or self._scan_xy.shape[0] == 0:
             return None
-        c = self.config
+        c = self._config
         gap = gap_ahead(self._scan_xy, x, y, yaw, self._half_length, self._corridor,
                         c.stop_distance_m, dist + self._half_length + c.side_margin_m)
         return None if gap == math.inf else gap

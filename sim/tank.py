@@ -49,6 +49,9 @@ BRAKE_DELAY_S = 0.1
 CONTACT_PROCESSING_THRESHOLD_M = 0.0
 
 
+_TWO_PI = 2.0 * math.pi
+
+
 def wrap(angle: float) -> float:
     """Wrap one angle to [-pi, pi): the scalar twin of :func:`perception.wrap_angle` (no
     numpy call: it runs for every tank on every physics tick)."""
@@ -106,7 +109,10 @@ class Tank:
     def __init__(self, scene: Scene, index: int, pose: Pose2, config: TankConfig) -> None:
         self._scene = scene
         self.index = index
-        self.config = config
+        self._config = config
+        # Read by every track command: once here (the config is fixed, :attr:`config`).
+        self._vmax = config.max_track_speed_mps
+        self._wheel_r = config.wheel_radius_m
         self._client = scene.client_id
         self.body_id = self._build(pose)
         k = config.wheels_per_side
@@ -122,6 +128,11 @@ class Tank:
     def scene(self) -> Scene:
         """The scene this tank lives in."""
         return self._scene
+
+    @property
+    def config(self) -> TankConfig:
+        """The body's dimensions and limits (fixed: the pybullet body is built from them)."""
+        return self._config
 
     # -- construction ---------------------------------------------------------------------
     def _build(self, pose: Pose2) -> int:
@@ -195,24 +206,25 @@ class Tank:
         """
         if not (math.isfinite(left_mps) and math.isfinite(right_mps)):
             raise ValueError(f"tank {self.index}: track speeds must be finite, got {left_mps!r}, {right_mps!r}")
-        vmax = self.config.max_track_speed_mps
-        left = min(max(left_mps, -vmax), vmax)
-        right = min(max(right_mps, -vmax), vmax)
-        if (left, right) == self._command and self._commanded:
+        vmax = self._vmax
+        # The clip as comparisons, not min(max()): the same values, a third of the time
+        # (this runs at every control instant of every tank).
+        left = -vmax if left_mps < -vmax else vmax if left_mps > vmax else left_mps
+        right = -vmax if right_mps < -vmax else vmax if right_mps > vmax else right_mps
+        if self._commanded and left == self._command[0] and right == self._command[1]:
             return
         self._command = (left, right)
         self._commanded = True
-        client = self._client
         if left == 0.0 and right == 0.0:
             self._scene._schedule_brake(self)
         else:
             self._scene._cancel_brake(self)
-        r = self.config.wheel_radius_m
+        r = self._wheel_r
         k = self._left
         p.setJointMotorControlArray(
             self.body_id, self._joints, p.VELOCITY_CONTROL,
             targetVelocities=[left / r] * k + [right / r] * k,
-            forces=self._forces, physicsClientId=client,
+            forces=self._forces, physicsClientId=self._client,
         )
 
     def engage_brake(self) -> None:
@@ -232,8 +244,11 @@ class Tank:
     # -- state ------------------------------------------------------------------------------
     def pose_tuple(self) -> tuple[float, float, float]:
         """``(x, y, yaw)`` of the body centre: one pybullet call, no validation."""
-        pos, orn = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._client)
-        return pos[0], pos[1], yaw_of(orn)
+        pos, (qx, qy, qz, qw) = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._client)
+        # yaw_of and wrap written out (the same operations, so the same bits): read at
+        # every control instant of every tank, where two calls cost a fifth of the read.
+        w = (math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)) + math.pi) % _TWO_PI - math.pi
+        return pos[0], pos[1], (w - _TWO_PI if w >= math.pi else w)
 
     def state(self) -> TankState:
         """The current :class:`TankState`."""

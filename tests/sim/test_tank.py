@@ -204,3 +204,34 @@ def test_robots_collide_with_each_other():
             assert sb.x - sa.x >= a.config.length_m - 5e-3  # never inside each other
             touched |= len(p.getContactPoints(a.body_id, b.body_id, physicsClientId=scene.client_id)) > 0
         assert touched
+
+
+def test_pose_tuple_reads_the_yaw_of_yaw_of_bit_for_bit(open_scene, rng):
+    """The pose read written out for speed gives exactly :func:`sim.tank.yaw_of`'s yaw,
+    over tilted orientations and at the wrap (yaw pi reads -pi)."""
+    from sim.tank import yaw_of
+
+    scene, tank = open_scene
+    quats = rng.standard_normal((300, 4))
+    quats /= np.linalg.norm(quats, axis=1)[:, None]
+    quats = np.vstack((quats, [[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]))
+    try:
+        for q in quats:
+            p.resetBasePositionAndOrientation(tank.body_id, [1.0, 2.0, 0.3], q.tolist(),
+                                              physicsClientId=scene.client_id)
+            pos, orn = p.getBasePositionAndOrientation(tank.body_id, physicsClientId=scene.client_id)
+            assert tank.pose_tuple() == (pos[0], pos[1], yaw_of(orn))
+            assert -math.pi <= tank.pose_tuple()[2] < math.pi
+        assert tank.pose_tuple()[2] == 0.0
+        p.resetBasePositionAndOrientation(tank.body_id, [1.0, 2.0, 0.3], [0.0, 0.0, 1.0, 0.0],
+                                          physicsClientId=scene.client_id)
+        assert tank.pose_tuple()[2] == -math.pi
+    finally:
+        tank.teleport(Pose2(-3.0, 0.0, 0.0))
+
+
+def test_tank_config_is_read_only_and_status_says_when_under_way(open_scene):
+    _, tank = open_scene
+    with pytest.raises(AttributeError):
+        tank.config = TankConfig()
+    assert {s for s in ControllerStatus if s.active} == {ControllerStatus.TURNING, ControllerStatus.DRIVING}
