@@ -67,42 +67,43 @@ def safe_exit(angles: np.ndarray, half_length: float, half_width: float, mount_x
 
 
 class BeamPlan:
-    """Per-beam parameters of a list of lidars (arrays ``(N,)``, SI units)."""
+    """The beams of a list of lidars end to end: geometry per beam (arrays ``(N,)``), the
+    sensors' parameters per lidar (arrays ``(k,)``), SI units."""
 
     def __init__(self, lidars: Sequence[Lidar]) -> None:
         self.lidars = tuple(lidars)
         cfgs = [lid.config for lid in lidars]
         self.counts = np.array([c.n_beams for c in cfgs])
-        self.splits = np.cumsum(self.counts)[:-1]
+        self.offsets = np.concatenate(([0], np.cumsum(self.counts)))
+        self.splits = self.offsets[1:-1]
         self.n = int(self.counts.sum())
+        #: ``(start, stop)`` beam indices of each lidar.
+        self.bounds = tuple(zip(self.offsets[:-1].tolist(), self.offsets[1:].tolist()))
 
-        def rep(values: list[float]) -> np.ndarray:
-            return np.repeat(np.asarray(values, dtype=float), self.counts)
+        def per_lidar(values: list[float]) -> np.ndarray:
+            return np.asarray(values, dtype=float)
 
         self.angles = np.concatenate([lid.angles for lid in lidars])
         self.cos0 = np.cos(self.angles)
         self.sin0 = np.sin(self.angles)
-        self.jitter = rep([c.jitter_rad for c in cfgs])
-        self.sigma_m = rep([c.sigma_m for c in cfgs])
-        self.sigma_rel = rep([c.sigma_rel for c in cfgs])
-        self.quantum = rep([c.quantum_m for c in cfgs])
-        self.min_range = rep([c.min_range_m for c in cfgs])
-        self.max_range = rep([c.max_range_m for c in cfgs])
-        self.dropout = rep([c.dropout for c in cfgs])
-        self.height = rep([c.height_m for c in cfgs])
         self.start = np.concatenate([
             safe_exit(lid.angles, lid.tank.config.length_m / 2, lid.tank.config.width_m / 2,
                       lid.config.mount_x_m, JITTER_CLIP * lid.config.jitter_rad)
             for lid in lidars
         ]) + HULL_MARGIN_M
+        self.jitter = per_lidar([c.jitter_rad for c in cfgs])
+        self.sigma_m = per_lidar([c.sigma_m for c in cfgs])
+        self.sigma_rel = per_lidar([c.sigma_rel for c in cfgs])
+        self.quantum = per_lidar([c.quantum_m for c in cfgs])
+        self.min_range = per_lidar([c.min_range_m for c in cfgs])
+        self.max_range = per_lidar([c.max_range_m for c in cfgs])
+        self.dropout = per_lidar([c.dropout for c in cfgs])
+        self.height = per_lidar([c.height_m for c in cfgs])
         self.jittered = self.jitter > 0
         self.noisy = (self.sigma_m > 0) | (self.sigma_rel > 0)
-        self.dropping = self.dropout > 0
-        self.quantised = self.quantum > 0
-        self.lidar_of = np.repeat(np.arange(len(self.lidars)), self.counts)
-        self._unjittered = np.zeros(self.n, dtype=bool)
-        # The random numbers of one scan (:meth:`draw`); entries a mask leaves out keep
-        # these values for good: no jitter, no noise, no dropout.
+        self._unjittered = np.zeros(len(self.lidars), dtype=bool)
+        # The random numbers of one scan (:meth:`draw`); the beams of a lidar without
+        # jitter, noise or dropout keep these values for good.
         self._eps_jitter = np.zeros(self.n)
         self._eps_noise = np.zeros(self.n)
         self._uniform = np.ones(self.n)
@@ -128,8 +129,8 @@ class BeamPlan:
         draw once before each scan. ``jitter=False`` leaves out the jitter normals (for
         :meth:`measure`, which casts no rays).
         """
-        draw_scan_noise(rng, self.jittered if jitter else self._unjittered, self.noisy, self.dropping,
-                        self._eps_jitter, self._eps_noise, self._uniform)
+        draw_scan_noise(rng, self.offsets, self.jittered if jitter else self._unjittered, self.noisy,
+                        self.dropout, self._eps_jitter, self._eps_noise, self._uniform)
 
     def rays(self, poses: np.ndarray, domain: tuple[float, float, float, float],
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -152,8 +153,8 @@ class BeamPlan:
         The four arrays are this plan's scratch: the next call overwrites them.
         """
         starts, ends, d1, wall = self._starts, self._ends, self._d1, self._wall
-        ray_segments(self.lidar_of, np.ascontiguousarray(poses, dtype=float), self.angles, self.cos0,
-                     self.sin0, self.jitter, self._eps_jitter, self.start, self.max_range, self.height,
+        ray_segments(self.offsets, np.ascontiguousarray(poses, dtype=float), self.jitter, self.max_range,
+                     self.height, self.angles, self.cos0, self.sin0, self._eps_jitter, self.start,
                      np.asarray(domain, dtype=float), starts, ends, d1, wall)
         return starts, ends, d1, wall
 
@@ -179,7 +180,7 @@ class BeamPlan:
 
     def _measured(self, fractions: np.ndarray, d0: np.ndarray, d1: np.ndarray, wall: np.ndarray,
                   out: np.ndarray) -> np.ndarray:
-        measured_ranges(np.ascontiguousarray(fractions, dtype=float), d0, d1, wall, self.min_range,
-                        self.max_range, self.sigma_m, self.sigma_rel, self._eps_noise, self.quantum,
-                        self._uniform, self.dropout, out)
+        measured_ranges(self.offsets, np.ascontiguousarray(fractions, dtype=float), d0, d1, wall,
+                        self.min_range, self.max_range, self.sigma_m, self.sigma_rel, self.quantum,
+                        self.dropout, self._eps_noise, self._uniform, out)
         return out

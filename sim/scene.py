@@ -266,10 +266,10 @@ class Scene:
         starts, ends, d1, wall = plan.rays(poses, self.world.domain)
         f = ray_fractions(self._client, starts, ends, threads=self.config.ray_threads,
                           out=plan.fractions_buffer())
-        measured = np.split(plan.ranges(f, d1, wall), plan.splits)
+        measured = plan.ranges(f, d1, wall)
         scans = []
-        for lidar, pose, ranges in zip(lidars, poses, measured):
-            scans.append(lidar.make_scan(ranges, pose, t))
+        for lidar, pose, (lo, hi) in zip(lidars, poses, plan.bounds):
+            scans.append(lidar.make_scan(measured[lo:hi], pose, t))
             lidar.mark_scanned(t)
         return scans
 

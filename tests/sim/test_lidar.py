@@ -179,14 +179,16 @@ def test_jittered_beams_never_start_inside_the_own_hull(rng):
 def test_beam_kernels_match_their_plain_python_twins(rng):
     from sim.beam_kernels import measured_ranges, ray_segments
 
-    n, k = 500, 3
-    lidar_of = rng.integers(0, k, n)
+    counts = np.array([200, 120, 180])
+    k, n = counts.size, int(counts.sum())
+    offsets = np.concatenate(([0], np.cumsum(counts)))
     poses = np.column_stack((rng.uniform(-3, 3, k), rng.uniform(-3, 3, k), rng.uniform(-3, 3, k)))
     angles = rng.uniform(-math.pi, math.pi, n)
-    jitter = np.where(rng.random(n) < 0.5, 0.01, 0.0)
+    jitter = np.array([0.01, 0.0, 0.01])
     eps = rng.standard_normal(n) * 2
-    args = (lidar_of, poses, angles, np.cos(angles), np.sin(angles), jitter, eps,
-            rng.uniform(0.1, 0.2, n), np.full(n, 6.0), np.full(n, 0.1), np.array([-4.0, -4.0, 4.0, 4.0]))
+    start = rng.uniform(0.1, 0.2, n)
+    args = (offsets, poses, jitter, np.full(k, 6.0), np.full(k, 0.1), angles, np.cos(angles),
+            np.sin(angles), eps, start, np.array([-4.0, -4.0, 4.0, 4.0]))
     outs = [(np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n)) for _ in range(2)]
     ray_segments(*args, *outs[0])
     ray_segments.py_func(*args, *outs[1])
@@ -195,15 +197,20 @@ def test_beam_kernels_match_their_plain_python_twins(rng):
     starts, ends, d1, wall = outs[0]
     assert np.all(wall <= math.hypot(8, 8)) and np.all(d1 <= 6.0 + 1e-9)
     frac = np.where(rng.random(n) < 0.3, 1.0, rng.random(n))
-    margs = (frac, args[7], d1, wall, np.full(n, 0.15), np.full(n, 6.0), np.full(n, 0.01),
-             np.full(n, 0.01), rng.standard_normal(n), np.where(rng.random(n) < 0.5, 0.01, 0.0),
-             rng.random(n), np.full(n, 0.1))
+    margs = (offsets, frac, start, d1, wall, np.full(k, 0.15), np.full(k, 6.0), np.array([0.01, 0.0, 0.01]),
+             np.array([0.01, 0.0, 0.0]), np.array([0.01, 0.0, 0.0]), np.array([0.1, 0.5, 0.0]),
+             rng.standard_normal(n), rng.random(n))
     got, ref = np.empty(n), np.empty(n)
     measured_ranges(*margs, got)
     measured_ranges.py_func(*margs, ref)
     np.testing.assert_array_equal(np.isfinite(got), np.isfinite(ref))
     np.testing.assert_allclose(got[np.isfinite(got)], ref[np.isfinite(ref)], rtol=1e-12)
     assert 0.05 < np.mean(~np.isfinite(got)) < 0.9
+    # Lidar 1 has no noise: its returns are the true ranges, exactly.
+    lo, hi = offsets[1], offsets[2]
+    true = start + frac * (d1 - start)
+    hit = (frac[lo:hi] < 1.0) & np.isfinite(got[lo:hi])
+    np.testing.assert_array_equal(got[lo:hi][hit], true[lo:hi][hit])
 
 
 def test_scan_draws_are_numpys_own_draws_in_the_documented_order(rng):
@@ -212,13 +219,19 @@ def test_scan_draws_are_numpys_own_draws_in_the_documented_order(rng):
     numbers bit for bit, and leave the entries outside each mask alone."""
     from sim.beam_kernels import draw_scan_noise
 
-    n = 3000
-    masks = [rng.random(n) < q for q in (0.3, 0.8, 0.5)]
+    counts = rng.integers(50, 400, 7)
+    offsets = np.concatenate(([0], np.cumsum(counts)))
+    n = int(offsets[-1])
+    jittered, noisy = rng.random(7) < 0.5, rng.random(7) < 0.6
+    dropout = np.where(rng.random(7) < 0.5, 0.05, 0.0)
+    lidar_masks = (jittered, noisy, dropout > 0)
+    masks = [np.repeat(m, counts) for m in lidar_masks]
+    assert all(m.any() and not m.all() for m in masks)
     seed = int(rng.integers(2**63))
     for fn in (draw_scan_noise, draw_scan_noise.py_func):
         ours, ref = np.random.default_rng(seed), np.random.default_rng(seed)
         outs = [np.full(n, -7.0) for _ in range(3)]
-        fn(ours, *masks, *outs)
+        fn(ours, offsets, jittered, noisy, dropout, *outs)
         expected = [ref.standard_normal(int(masks[0].sum())), ref.standard_normal(int(masks[1].sum())),
                     ref.random(int(masks[2].sum()))]
         for mask, out, want in zip(masks, outs, expected):
@@ -241,8 +254,13 @@ def test_jittered_beams_point_along_the_jittered_angle(rng):
     eps = rng.uniform(-1.2 * JITTER_CLIP, 1.2 * JITTER_CLIP, n)
     start = np.full(n, 0.2)
     starts, ends, d1, wall = np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n)
-    ray_segments(np.zeros(n, dtype=np.int64), np.array([[0.5, -0.3, yaw]]), angles, np.cos(angles),
-                 np.sin(angles), jitter, eps, start, np.full(n, 6.0), np.full(n, 0.1),
+    # One lidar per sigma, all at the same pose: the beams sorted by sigma.
+    order = np.argsort(jitter, kind="stable")
+    angles, jitter, eps = angles[order], jitter[order], eps[order]
+    sigmas, counts = np.unique(jitter, return_counts=True)
+    k = sigmas.size
+    ray_segments(np.concatenate(([0], np.cumsum(counts))), np.tile([0.5, -0.3, yaw], (k, 1)), sigmas,
+                 np.full(k, 6.0), np.full(k, 0.1), angles, np.cos(angles), np.sin(angles), eps, start,
                  np.array([-8.0, -8.0, 8.0, 8.0]), starts, ends, d1, wall)
     a = angles + yaw + jitter * np.clip(eps, -JITTER_CLIP, JITTER_CLIP)
     u = (ends[:, :2] - starts[:, :2]) / (d1 - start)[:, None]
