@@ -25,19 +25,26 @@ _1_6, _1_12, _1_20, _1_30, _1_42 = 1.0 / 6.0, 1.0 / 12.0, 1.0 / 20.0, 1.0 / 30.0
 
 @numba.njit(cache=True)
 def draw_scan_noise(rng, offsets, jittered, noisy, dropout, eps_jitter, eps_noise,
-                    uniform):  # pragma: no cover - compiled
+                    dropped):  # pragma: no cover - compiled
     """Draw one scan's random numbers from ``rng`` into the beams of the lidars that use them.
 
     In this order: a standard normal for each beam of each lidar with ``jittered``, then one
-    for each beam of each lidar with ``noisy``, then a uniform in [0, 1) for each beam of
-    each lidar with ``dropout > 0`` (lidar order, beam order). Beams of the other lidars
-    are left as they are.
+    for each beam of each lidar with ``noisy`` (lidar order, beam order), then the dropped
+    beams of each lidar with ``dropout > 0``, lidar by lidar. Beams of the other lidars are
+    left as they are.
+
+    Dropouts are independent per beam with probability ``p``; they are drawn as the gaps
+    between dropped beams, which are then geometric: ``G = floor(E / -log(1 - p))`` beams
+    kept before the next drop, ``E`` a standard exponential, so
+    ``P(G >= g) = (1 - p) ** g``. One draw per dropped beam and one that runs past the
+    lidar's last beam, where a uniform per beam took 8640 (at 1 % dropout, about 100).
+    Gaps restart at each lidar's first beam: the geometric law has no memory, so the beams
+    stay independent Bernoulli(``p``).
 
     Numba's ``Generator`` methods run numpy's own algorithms on the generator's bit
-    stream, so this consumes ``rng`` exactly as ``rng.standard_normal(m)`` twice and
-    ``rng.random(m)`` would, and fills in the same numbers, bit for bit; compiled, the
-    normals take 0.4 x numpy's time (8640 of them: 36 us against 92 us; the call itself
-    costs about 7 us, to unbox the generator, so one call draws a whole scan).
+    stream, so the normals are ``rng.standard_normal(m)``'s, bit for bit; compiled, they
+    take 0.4 x numpy's time (8640 of them: 36 us against 92 us; the call itself costs
+    about 7 us, to unbox the generator, so one call draws a whole scan).
 
     Parameters
     ----------
@@ -48,7 +55,9 @@ def draw_scan_noise(rng, offsets, jittered, noisy, dropout, eps_jitter, eps_nois
         Which lidars draw jitter normals and range-noise normals.
     dropout : (k,) float64
         Dropout probability of each lidar.
-    eps_jitter, eps_noise, uniform : (N,) float64, out
+    eps_jitter, eps_noise : (N,) float64, out
+    dropped : (N,) bool, out
+        Whether each beam of a lidar with dropout returns nothing.
     """
     k = offsets.shape[0] - 1
     for j in range(k):
@@ -60,9 +69,21 @@ def draw_scan_noise(rng, offsets, jittered, noisy, dropout, eps_jitter, eps_nois
             for i in range(offsets[j], offsets[j + 1]):
                 eps_noise[i] = rng.standard_normal()
     for j in range(k):
-        if dropout[j] > 0.0:
-            for i in range(offsets[j], offsets[j + 1]):
-                uniform[i] = rng.random()
+        p = dropout[j]
+        if p <= 0.0:
+            continue
+        lo, hi = offsets[j], offsets[j + 1]
+        dropped[lo:hi] = False
+        rate = -math.log1p(-p)  # inf at p = 1: every gap 0, every beam dropped
+        i = lo
+        while True:
+            # The gap's floor taken after the test: x may be far beyond int64 at tiny p.
+            x = rng.standard_exponential() / rate
+            if x >= hi - i:
+                break
+            i += int(x)
+            dropped[i] = True
+            i += 1
 
 
 @numba.njit(cache=True)
@@ -143,7 +164,7 @@ def ray_segments(offsets, poses, jitter, max_range, height, angles, cos0, sin0, 
 
 @numba.njit(cache=True)
 def measured_ranges(offsets, fraction, d0, d1, wall, min_range, max_range, sigma_m, sigma_rel,
-                    quantum, dropout, eps, uniform, out):  # pragma: no cover - compiled
+                    quantum, dropout, eps, dropped, out):  # pragma: no cover - compiled
     """Fill ``out`` with measured ranges (m; inf = no return) from ray hit fractions.
 
     Parameters
@@ -157,8 +178,8 @@ def measured_ranges(offsets, fraction, d0, d1, wall, min_range, max_range, sigma
         The noise model of each lidar (:class:`sim.lidar_config.LidarConfig`).
     eps : (N,) float64
         Standard normal draws (read only where the lidar has range noise).
-    uniform : (N,) float64
-        Uniform draws in [0, 1) (read only where the lidar has dropout).
+    dropped : (N,) bool
+        Whether the beam dropped out (read only where the lidar has dropout).
     out : (N,) float64, out
     """
     for k in range(offsets.shape[0] - 1):
@@ -173,7 +194,7 @@ def measured_ranges(offsets, fraction, d0, d1, wall, min_range, max_range, sigma
             else:
                 out[i] = math.inf
                 continue
-            if true < lo or true > hi or (p > 0.0 and uniform[i] < p):
+            if true < lo or true > hi or (p > 0.0 and dropped[i]):
                 out[i] = math.inf
                 continue
             r = true

@@ -6,8 +6,10 @@ the whole fleet is a handful of numpy calls over ``(N,)`` arrays rather than doz
 lidar. The noise model is the one documented in :class:`sim.lidar_config.LidarConfig`.
 
 Random draws of one scan, in this order: one standard normal per beam of every lidar with
-angular jitter, one per beam of every lidar with range noise, one uniform per beam of every
-lidar with dropout (each in lidar order). They are all drawn at once, before the ray test
+angular jitter, one per beam of every lidar with range noise (each in lidar order), then,
+lidar by lidar, the gaps between the dropped beams of every lidar with dropout (one
+standard exponential per dropped beam and one past the last beam: see
+:func:`sim.beam_kernels.draw_scan_noise`). They are all drawn at once, before the ray test
 (:meth:`BeamPlan.draw`, one compiled call), into scratch arrays of the plan.
 
 Angular jitter is a Gaussian truncated at :data:`JITTER_CLIP` standard deviations. Each beam
@@ -106,7 +108,7 @@ class BeamPlan:
         # jitter, noise or dropout keep these values for good.
         self._eps_jitter = np.zeros(self.n)
         self._eps_noise = np.zeros(self.n)
-        self._uniform = np.ones(self.n)
+        self._dropped = np.zeros(self.n, dtype=bool)
         # Scratch of :meth:`rays` and :meth:`ranges`, reused scan after scan: fresh
         # arrays of this size (at 8 x 1080 beams, 200 kB for the two (N, 3) ones, 70 kB
         # for the others) come from new pages, and the page faults of the two large ones
@@ -130,7 +132,7 @@ class BeamPlan:
         :meth:`measure`, which casts no rays).
         """
         draw_scan_noise(rng, self.offsets, self.jittered if jitter else self._unjittered, self.noisy,
-                        self.dropout, self._eps_jitter, self._eps_noise, self._uniform)
+                        self.dropout, self._eps_jitter, self._eps_noise, self._dropped)
 
     def rays(self, poses: np.ndarray, domain: tuple[float, float, float, float],
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -182,5 +184,5 @@ class BeamPlan:
                   out: np.ndarray) -> np.ndarray:
         measured_ranges(self.offsets, np.ascontiguousarray(fractions, dtype=float), d0, d1, wall,
                         self.min_range, self.max_range, self.sigma_m, self.sigma_rel, self.quantum,
-                        self.dropout, self._eps_noise, self._uniform, out)
+                        self.dropout, self._eps_noise, self._dropped, out)
         return out

@@ -199,7 +199,7 @@ def test_beam_kernels_match_their_plain_python_twins(rng):
     frac = np.where(rng.random(n) < 0.3, 1.0, rng.random(n))
     margs = (offsets, frac, start, d1, wall, np.full(k, 0.15), np.full(k, 6.0), np.array([0.01, 0.0, 0.01]),
              np.array([0.01, 0.0, 0.0]), np.array([0.01, 0.0, 0.0]), np.array([0.1, 0.5, 0.0]),
-             rng.standard_normal(n), rng.random(n))
+             rng.standard_normal(n), rng.random(n) < 0.3)
     got, ref = np.empty(n), np.empty(n)
     measured_ranges(*margs, got)
     measured_ranges.py_func(*margs, ref)
@@ -213,10 +213,26 @@ def test_beam_kernels_match_their_plain_python_twins(rng):
     np.testing.assert_array_equal(got[lo:hi][hit], true[lo:hi][hit])
 
 
+def _dropped_by_gaps(exponentials, counts, dropout):
+    """Reference for the dropout draws: lidar by lidar, the beams kept before each drop are
+    ``floor(E / -log1p(-p))``, until a gap runs past the lidar's last beam."""
+    out, e = [], iter(exponentials)
+    for m, p in zip(counts, dropout):
+        mask = np.zeros(m, dtype=bool)
+        if p > 0:
+            i = 0
+            while (x := next(e) / -math.log1p(-p)) < m - i:
+                i += int(x)
+                mask[i] = True
+                i += 1
+        out.append(mask)
+    return np.concatenate(out)
+
+
 def test_scan_draws_are_numpys_own_draws_in_the_documented_order(rng):
-    """The compiled draws consume the generator exactly as numpy's array draws in the order
-    of :mod:`sim.beams` (jitter normals, noise normals, dropout uniforms), fill in the same
-    numbers bit for bit, and leave the entries outside each mask alone."""
+    """The compiled draws consume the generator exactly as numpy's draws in the order of
+    :mod:`sim.beams` (jitter normals, noise normals, dropout gaps), fill in the same numbers
+    bit for bit, and leave the beams of lidars without jitter, noise or dropout alone."""
     from sim.beam_kernels import draw_scan_noise
 
     counts = rng.integers(50, 400, 7)
@@ -224,20 +240,53 @@ def test_scan_draws_are_numpys_own_draws_in_the_documented_order(rng):
     n = int(offsets[-1])
     jittered, noisy = rng.random(7) < 0.5, rng.random(7) < 0.6
     dropout = np.where(rng.random(7) < 0.5, 0.05, 0.0)
-    lidar_masks = (jittered, noisy, dropout > 0)
-    masks = [np.repeat(m, counts) for m in lidar_masks]
+    masks = [np.repeat(m, counts) for m in (jittered, noisy, dropout > 0)]
     assert all(m.any() and not m.all() for m in masks)
     seed = int(rng.integers(2**63))
     for fn in (draw_scan_noise, draw_scan_noise.py_func):
         ours, ref = np.random.default_rng(seed), np.random.default_rng(seed)
-        outs = [np.full(n, -7.0) for _ in range(3)]
-        fn(ours, offsets, jittered, noisy, dropout, *outs)
-        expected = [ref.standard_normal(int(masks[0].sum())), ref.standard_normal(int(masks[1].sum())),
-                    ref.random(int(masks[2].sum()))]
-        for mask, out, want in zip(masks, outs, expected):
-            np.testing.assert_array_equal(out[mask], want)
+        eps_j, eps_n = np.full(n, -7.0), np.full(n, -7.0)
+        dropped = np.ones(n, dtype=bool)  # beams of lidars without dropout must stay True
+        fn(ours, offsets, jittered, noisy, dropout, eps_j, eps_n, dropped)
+        for mask, out in zip(masks[:2], (eps_j, eps_n)):
+            np.testing.assert_array_equal(out[mask], ref.standard_normal(int(mask.sum())))
             assert np.all(out[~mask] == -7.0)
+        assert np.all(dropped[~masks[2]])
+        n_draws = int(dropped[masks[2]].sum()) + int((dropout > 0).sum())
+        want = _dropped_by_gaps(ref.standard_exponential(n_draws), counts, dropout)
+        np.testing.assert_array_equal(dropped[masks[2]], want[masks[2]])
         assert ours.bit_generator.state == ref.bit_generator.state
+
+
+@pytest.mark.parametrize("p", [0.01, 0.3, 0.9, 1.0])
+def test_dropout_gaps_give_independent_bernoulli_beams(p, rng):
+    """Dropped beams drawn by geometric gaps: every beam (the first and last of each lidar
+    too) drops with probability p, and neighbours independently (the pair rate is p^2,
+    across a lidar boundary too); all within four standard errors."""
+    from sim.beam_kernels import draw_scan_noise
+
+    counts = np.array([60, 60, 60])
+    offsets = np.concatenate(([0], np.cumsum(counts)))
+    n, scans = int(offsets[-1]), 4000
+    eps = np.zeros(n)
+    hits = np.empty((scans, n), dtype=bool)
+    dropped = np.zeros(n, dtype=bool)
+    flags = np.zeros(3, dtype=bool)
+    for k in range(scans):
+        draw_scan_noise(rng, offsets, flags, flags, np.full(3, p), eps, eps, dropped)
+        hits[k] = dropped
+
+    def within(observed: np.ndarray, q: float, m: int) -> bool:
+        return bool(np.all(np.abs(observed - q) <= 4 * math.sqrt(q * (1 - q) / m) + 1e-12))
+
+    assert within(np.array([hits.mean()]), p, hits.size)
+    edges = np.concatenate((offsets[:-1], offsets[1:] - 1))
+    assert within(hits[:, edges].mean(axis=0), p, scans)
+    pairs = hits[:, :-1] & hits[:, 1:]
+    # Overlapping pairs are correlated: their mean varies up to twice as much as that of
+    # as many independent pairs; a quarter of the count is a safe one.
+    assert within(np.array([pairs.mean()]), p * p, pairs.size // 4)
+    assert within(pairs[:, offsets[1:-1] - 1].mean(axis=0), p * p, scans)
 
 
 def test_jittered_beams_point_along_the_jittered_angle(rng):
