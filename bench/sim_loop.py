@@ -75,6 +75,20 @@ loop: enum members the control loop tests as module names (3.11    -        yes
   looks each up for 0.2 us): 8 idle controller updates 6.2 -> 2.4
   us, one control step 12 -> 7.7 us; derived constants of the
   control law worked out once a config
+loop: a scan's random numbers in one compiled call (numba's        -        yes
+  Generator: numpy's algorithms, the same numbers): warm 203 ->
+  85 us a scan, in the loop draw + kernels 400 -> 330 us
+loop: dropouts as geometric gaps (one exponential a dropped beam   -        yes
+  instead of a uniform a beam; still iid Bernoulli): the draw in
+  the loop 157 -> 123 us a scan
+loop: the sensors' parameters per lidar, not repeated per beam;    -        yes
+  ranges sliced by bounds, not ``np.split``: range kernel 55 -> 47
+  us, Scene.scan's own lines 80 -> 54 us a scan (segment kernel
+  unchanged: its writes dominate)
+loop: the control instant trimmed (pose read with ``yaw_of``       -        yes
+  written out, clip by comparisons, stuck window tested before the
+  call), ``status.active`` a member attribute (50 -> 22 ns): one
+  control instant 7.2 -> 6.2 us, controllers 4.3 -> 3.7 ms a sim s
 =================================================================  =======  ==========
 
 Before these levers (same command, same machine): ``rtf`` 2.2, ``bare_rtf`` 2.45,
@@ -84,14 +98,24 @@ medians, one slow stretch of the machine): ``rtf`` 3.28 -> 3.38, overhead (ratio
 totals, logging included on both sides) 1.197 -> 1.166, and the reported
 ``overhead_ratio`` 1.151 (range 1.135-1.163) after them.
 
-Where the testbed's own time goes (per scan tick of 8 x 1080 beams, warm, in isolation):
-the random draws of jitter, range noise and dropout 0.3 ms, reading the hit fractions
-out of pybullet's result tuples 0.3 ms (``np.fromiter`` over ``itemgetter(2)``, the
-fastest of the ways tried: a list comprehension 1.5 x, ``zip`` 2.5 x, a structured
-array 20 x), the segment and range kernels 0.2 ms, eight ``perception.Scan`` 0.12 ms; and
-per physics tick the controllers, 10-18 us for eight tanks (two of them at a control
-step). In the loop, after the physics step and the ray tests have had the caches, each
-costs up to twice that.
+The four loop levers after those, the code before and after them run in turns on a busy
+machine (medians of four 30-s runs each): ``overhead_ratio`` 1.170 -> 1.153, ``rtf``
+7.8 -> 8.0; of six 10-s runs each, 1.179 -> 1.171 (range of either about 0.03).
+
+Where the testbed's own time goes, in the loop (timed around each piece, so caches as
+the loop leaves them), per simulated second of 8 tanks (10 scans of 8 x 1080 beams, 240
+ticks), against about 105 ms of bare work: reading the hit fractions out of pybullet's
+result tuples 2.3 ms (``np.fromiter`` over ``itemgetter(2)``, the fastest of the ways
+tried: ``array.array`` 1.8 x, a list comprehension 1.3 x, ``zip`` 2.5 x, a structured
+array 20 x), the random draws 1.2 ms (17280 normals at about 4 ns warm: the floor of
+numpy's ziggurat), the segment kernel 1.1 ms, eight ``perception.Scan`` a scan 0.9 ms,
+the range kernel 0.5 ms, Scene.scan's own lines 0.5 ms; the controllers 3.7 ms (480
+control instants at 6.2 us, of which the pose read, ``getBasePositionAndOrientation``,
+about 2 us: 1 ms a sim s that the bare work does not make; eight idle updates 3.2 us a
+tick). And pybullet itself runs slower in the testbed than in the replay: its ray tests
+by about 2 ms a sim s (3 %) and its steps by about 1 ms (3-5 %), the caches the
+testbed's own work takes; about a fifth of the overhead. Freeing the result tuples
+(0.6 ms a scan) is part of the bare work on both sides.
 """
 
 from __future__ import annotations
