@@ -180,9 +180,15 @@ def open_tv_into(y, lam, out, work):
         if abs(yk) >= huge:
             return _copy_checked(y, out)
         # From the left, G'_k(b) = -lam + b - yk until the first knot.
-        slope = 1.0
+        # The first pop by selects (whether it happens follows the noise: as a branch it
+        # is mispredicted about half the time on a new signal), the rarer others by the
+        # loop.
         icpt = nlam - yk
-        while slope * work[pos + left] + icpt <= nlam:
+        first = work[pos + left] + icpt <= nlam
+        slope = 1.0 + work[dsl + left] if first else 1.0
+        icpt = icpt + work[dic + left] if first else icpt
+        left += np.uint64(first)
+        while first and slope * work[pos + left] + icpt <= nlam:
             slope += work[dsl + left]
             icpt += work[dic + left]
             left += one
@@ -193,9 +199,12 @@ def open_tv_into(y, lam, out, work):
         work[dic + left] = icpt + lam
         work[pos + left - one] = -np.inf
         # From the right, G'_k(b) = lam + b - yk after the last knot.
-        slope = 1.0
         icpt = lam - yk
-        while slope * work[pos + right] + icpt >= lam:
+        first = work[pos + right] + icpt >= lam
+        slope = 1.0 - work[dsl + right] if first else 1.0
+        icpt = icpt - work[dic + right] if first else icpt
+        right -= np.uint64(first)
+        while first and slope * work[pos + right] + icpt >= lam:
             slope -= work[dsl + right]
             icpt -= work[dic + right]
             right -= one
@@ -225,14 +234,11 @@ def open_tv_into(y, lam, out, work):
         left += one
     x = -icpt / slope
     out[n - 1] = x
-    for k in range(n - 2, -1, -1):
+    for k in range(n - 2, -1, -1):  # clipped by selects, for the same reason
         b = out[k]
-        if x < b:
-            x = b
-        else:
-            b = work[upper + np.uint64(k)]
-            if x > b:
-                x = b
+        x = b if x < b else x
+        b = work[upper + np.uint64(k)]
+        x = b if x > b else x
         out[k] = x
     return -1
 
