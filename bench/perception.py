@@ -29,14 +29,22 @@ and the exact TV solver against scikit-image's Chambolle iteration.
     ROF energy of our output over that of scikit-image's on the first scan's signal
     (``<= 1``: ours is the exact minimiser).
 
-The two sides of each ratio run in alternating blocks of ten calls in one loop, so
-machine load hits both alike; the pipeline figures take at least ``PIPELINE_BLOCKS``
-blocks per scan (one block each way, as 200 repeats over 12 scans gave, left each scan's
-median to one stretch of load).
+Every call runs on a new input: each round calls one side on every scan in turn, then
+the other side on every scan (``rotate``), so that machine load hits both sides alike
+and no call sees the input of the call before it, as in a run, where every scan is new.
+Repeating one input flatters whatever branches on its data: the CPU's branch predictor
+learns the input's branches over a few calls (on the reference scans the exact TV sweep
+then runs 3.4 x faster, the whole pipeline 1.35 x; the ray test and scikit-image's
+iteration, which branch little on the data, not at all). The ``_repeated`` figures time
+one input at a time in alternating blocks of ten calls each way, as this script did
+before: they are printed for comparison only. The pipeline figures take at least
+``10 * PIPELINE_BLOCKS`` rounds.
 
 Levers measured (bit-identical outputs throughout; minima of many calls on the
 reference scans, one shared 2-core machine whose speed drifts up to two-fold between
-minutes, so compare within a run):
+minutes, so compare within a run). The rows above the line "measured on new inputs"
+were timed on one input repeated, the way this script timed until then; they
+overstate what removing a branch the data decides is worth against keeping it:
 
 =========================================================  ============================
 lever                                                      effect
@@ -72,22 +80,30 @@ Visibility fields as views made on first access            ``visibility`` -3.7 u
                                                            costs 9 us more: dropped
 the four kept rows above together, old and new package    ``visibility`` 52.5 -> 47.4
 run in turns (this script, two runs each)                  us, ``pipeline_over_raycast``
-                                                           0.073 -> 0.066
+                                                           0.073 -> 0.066 (repeated)
+measured on new inputs (scans rotated):                    
+TV: the first pop of each side and the backward clip by    ``tv_denoise_1d`` 18.9 ->
+selects, not branches                                      17.2 us (repeated: 5.7 ->
+                                                           7.2); in the pipeline no
+                                                           change
+TV: the second pop by selects too                          21.6 against 17.4 us, dropped
+binning: the nearer return by selects                      +2 us, dropped
 all kept levers, old and new package in one process        ``visibility`` x 0.91,
 (alternating, minima per scan)                             ``tv_denoise_1d`` x 0.62
 the same, instructions per call counted by valgrind        ``visibility`` 771k -> 671k,
 (callgrind; independent of machine load)                   ``tv_denoise_1d`` 139k -> 92k
 =========================================================  ============================
 
-Where the pipeline's time goes (per 1080-beam scan, warm, minima per scan): the fused
-kernel 39 us of ``visibility``'s 44.5; each stage's kernel called alone (its outputs
-boxed): binning 8.7 us, TV of the 720 bins 5.4 (4.5 in the pipeline: doubling it there
-adds that), edges 4, ENO build 14.5 (stencils about 6, divided differences 2.5, now
-vectorised, the walk and the rows the rest), horizons 7 (4 trigonometric calls each);
-the curvature at the nodes and the kernel's other loops about 4; Python around the call
-5 (the dispatch of nine arguments 0.5, boxing five arrays 1.5, read-only flags and 17
-views). Sampling the kernel (``perf``, symbols from the compiled library) shows no single
-hot spot left: the time is spread over the loops of every stage.
+Where the pipeline's time goes (per 1080-beam scan, warm, medians): the fused kernel 58
+us on new inputs (43 on one repeated) of ``visibility``'s 63 (48); each stage's kernel
+called alone (its outputs boxed), new inputs (repeated): binning 9.8 (9.5), TV of the
+720 bins 11.4 (6.7), edges 5.2 (4.9), ENO build 16.4 (14.8; stencils about 6, divided
+differences 2.5, vectorised, the walk and the rows the rest), horizons 7.3 (7.2; four
+trigonometric calls each); the curvature at the nodes and the kernel's other loops the
+rest; Python around the call 5 (the dispatch of nine arguments 0.5, boxing five arrays
+1.5, read-only flags and 17 views). The TV sweep is bound by the pops its data decide:
+on a new 1080-sample signal it runs at about 16 ns a sample. Sampling the kernel
+(``perf``, symbols from the compiled library) shows no other single hot spot.
 Right after a block of ray tests the first pipeline call takes about twice as long as
 a warm one and the next few 10-30 % longer (caches and branch predictors hold the ray
 test's state), which the per-scan medians include, as a simulation loop would.
@@ -266,22 +282,34 @@ def pipeline_with_objects(scan: Scan, config: VisibilityConfig) -> perception.Vi
     return vis
 
 
-def alternate(a, b, repeats: int, stat=np.median, block: int = 10) -> tuple[float, float]:
-    """Per-call wall times (s; ``stat`` of the calls, median by default) of ``a()`` and
-    ``b()``, run in alternating blocks of ``block`` calls: machine load hits both alike,
-    and each side runs warm (single alternation would run every short call on caches
-    just flushed by the other side)."""
+def rotate(a: list, b: list, rounds: int, stat=np.median) -> tuple[list[float], list[float]]:
+    """Per-input wall times (s; ``stat`` of each input's calls) of ``a[i]()`` and
+    ``b[i]()``. Each round calls every ``a[i]`` once in turn, then every ``b[i]``, so that
+    no call runs on the input of the call before it, as in a run, where every scan is new,
+    and machine load hits both sides alike."""
+    ta: list[list[float]] = [[] for _ in a]
+    tb: list[list[float]] = [[] for _ in b]
+    clock = time.perf_counter
+    for _ in range(rounds):
+        for fs, ts in ((a, ta), (b, tb)):
+            for f, t in zip(fs, ts):
+                t0 = clock()
+                f()
+                t.append(clock() - t0)
+    return [float(stat(t)) for t in ta], [float(stat(t)) for t in tb]
+
+
+def repeat(a, b, calls: int, block: int = 10) -> tuple[float, float]:
+    """Median per-call wall times (s) of ``a()`` and ``b()`` on one input each, in
+    alternating blocks of ``block`` calls: the ``_repeated`` figures, for comparison."""
     ta, tb = [], []
-    for _ in range(max(1, repeats // block)):
-        for _ in range(block):
-            t0 = time.perf_counter()
-            a()
-            ta.append(time.perf_counter() - t0)
-        for _ in range(block):
-            t0 = time.perf_counter()
-            b()
-            tb.append(time.perf_counter() - t0)
-    return float(stat(ta)), float(stat(tb))
+    for _ in range(max(1, calls // block)):
+        for f, t in ((a, ta), (b, tb)):
+            for _ in range(block):
+                t0 = time.perf_counter()
+                f()
+                t.append(time.perf_counter() - t0)
+    return float(np.median(ta)), float(np.median(tb))
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -304,28 +332,18 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for s in scans:  # compile / load the kernels outside the timing
             pipeline(s, config)
         ray_calls = [scene.ray_call(s.origin) for s in scans]
-        # At least PIPELINE_BLOCKS alternating blocks per scan (one block of ten each way,
-        # as the default repeats gave, leaves each scan's median to a single stretch of
-        # machine load).
-        n_calls = max(10 * PIPELINE_BLOCKS, args.repeats // len(scans))
-        per_scan = []
-        for s, ray in zip(scans, ray_calls):
-            ray()
-            t_pipe, t_ray = alternate(lambda: pipeline(s, config), ray, n_calls)
-            per_scan.append((t_pipe, t_ray))
-        t_pipe = float(np.median([p for p, _ in per_scan]))
-        t_ray = float(np.median([r for _, r in per_scan]))
-        per_scan_min = []
-        for s, ray in zip(scans, ray_calls):
-            per_scan_min.append(alternate(lambda: pipeline(s, config), ray, n_calls, stat=np.min))
-        t_pipe_min = float(np.median([p for p, _ in per_scan_min]))
-        t_ray_min = float(np.median([r for _, r in per_scan_min]))
-        with_objects = []
-        for s in scans:
-            t_obj, _ = alternate(lambda: pipeline_with_objects(s, config), lambda: None,
+        pipes = [lambda s=s: pipeline(s, config) for s in scans]
+        rounds = max(10 * PIPELINE_BLOCKS, args.repeats // len(scans))
+        t_pipes, t_rays = rotate(pipes, ray_calls, rounds)
+        t_pipe, t_ray = float(np.median(t_pipes)), float(np.median(t_rays))
+        t_pipes, t_rays = rotate(pipes, ray_calls, rounds, stat=np.min)
+        t_pipe_min, t_ray_min = float(np.median(t_pipes)), float(np.median(t_rays))
+        t_objs, t_plain = rotate([lambda s=s: pipeline_with_objects(s, config) for s in scans], pipes,
                                  max(10, args.repeats // len(scans)))
-            with_objects.append(t_obj)
-        t_obj = float(np.median(with_objects))
+        t_obj = t_pipe + float(np.median(t_objs)) - float(np.median(t_plain))
+        per_scan = [repeat(f, ray, rounds) for f, ray in zip(pipes, ray_calls)]
+        t_pipe_rep = float(np.median([p for p, _ in per_scan]))
+        t_ray_rep = float(np.median([r for _, r in per_scan]))
 
         # TV, on two signals per scan, each given to both solvers with the scan's weight:
         # the scan's own beams (1080 samples, the signal the issue names; no-return beams
@@ -334,7 +352,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         # denoises). Scikit-image's iteration count, and so its time, varies several-fold
         # from scan to scan, so the ratio is the median over every scan of the per-scan
         # ratio of medians (the spread is reported too).
-        tv_repeats = max(args.repeats, 200)
+        tv_rounds = max(args.repeats, 200)
         signals: dict[str, list[tuple[np.ndarray, float]]] = {"beams": [], "binned": []}
         for s in scans:
             vis = visibility(s, config)
@@ -343,32 +361,27 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             signals["binned"].append((np.ascontiguousarray(vis.rho[vis.has_data]), vis.tv_weight))
         tv: dict[str, Any] = {}
         for name, sigs in signals.items():
-            ratios, ratios_min, ours_us, theirs_us = [], [], [], []
-            for y, w in sigs:
-                tv_denoise_1d(y, weight=w)
-                denoise_tv_chambolle(y, weight=w)
-                t_ours, t_theirs = alternate(lambda: tv_denoise_1d(y, weight=w),
-                                             lambda: denoise_tv_chambolle(y, weight=w), tv_repeats)
-                t_ours_min, t_theirs_min = alternate(lambda: tv_denoise_1d(y, weight=w),
-                                                     lambda: denoise_tv_chambolle(y, weight=w),
-                                                     tv_repeats // 2, stat=np.min)
-                ratios.append(t_theirs / t_ours)
-                ratios_min.append(t_theirs_min / t_ours_min)
-                ours_us.append(t_ours * 1e6)
-                theirs_us.append(t_theirs * 1e6)
+            ours = [lambda y=y, w=w: tv_denoise_1d(y, weight=w) for y, w in sigs]
+            theirs = [lambda y=y, w=w: denoise_tv_chambolle(y, weight=w) for y, w in sigs]
+            t_ours, t_theirs = rotate(ours, theirs, tv_rounds)
+            t_ours_min, t_theirs_min = rotate(ours, theirs, tv_rounds // 2, stat=np.min)
+            ratios = [th / o for o, th in zip(t_ours, t_theirs)]
+            rep = [repeat(o, th, tv_rounds) for o, th in zip(ours, theirs)]
             y, w = sigs[0]
-            ours = tv_denoise_1d(y, weight=w)
-            theirs = denoise_tv_chambolle(y, weight=w)
+            x_ours = tv_denoise_1d(y, weight=w)
+            x_theirs = denoise_tv_chambolle(y, weight=w)
             converged = denoise_tv_chambolle(y, weight=w, eps=1e-12, max_num_iter=100000)
             tv[name] = {
                 "speedup": float(np.median(ratios)),
-                "speedup_min": float(np.median(ratios_min)),
+                "speedup_min": float(np.median([th / o for o, th in zip(t_ours_min, t_theirs_min)])),
                 "speedup_range": [float(np.min(ratios)), float(np.max(ratios))],
-                "us": float(np.median(ours_us)),
-                "skimage_us": float(np.median(theirs_us)),
+                "speedup_repeated": float(np.median([th / o for o, th in rep])),
+                "us": float(np.median(t_ours)) * 1e6,
+                "us_repeated": float(np.median([o for o, _ in rep])) * 1e6,
+                "skimage_us": float(np.median(t_theirs)) * 1e6,
                 "samples": int(np.median([y.size for y, _ in sigs])),
-                "energy_ratio": rof_energy(ours, y, w) / rof_energy(theirs, y, w),
-                "max_diff_to_converged": float(np.max(np.abs(ours - converged))),
+                "energy_ratio": rof_energy(x_ours, y, w) / rof_energy(x_theirs, y, w),
+                "max_diff_to_converged": float(np.max(np.abs(x_ours - converged))),
             }
         b, g = tv["beams"], tv["binned"]
         result = {
@@ -376,6 +389,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "pipeline_over_raycast_min": t_pipe_min / t_ray_min,
             "pipeline_us": t_pipe * 1e6,
             "raycast_us": t_ray * 1e6,
+            "pipeline_over_raycast_repeated": t_pipe_rep / t_ray_rep,
+            "pipeline_us_repeated": t_pipe_rep * 1e6,
             "pipeline_with_horizon_objects_over_raycast": t_obj / t_ray,
             "horizon_objects_us": (t_obj - t_pipe) * 1e6,
             "tv_signal": "each scan's 1080 beam ranges (no return at M), the signal the issue names; "
@@ -384,7 +399,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "tv_speedup_vs_skimage": b["speedup"],
             "tv_speedup_vs_skimage_min": b["speedup_min"],
             "tv_speedup_vs_skimage_range": b["speedup_range"],
+            "tv_speedup_vs_skimage_repeated": b["speedup_repeated"],
             "tv_us": b["us"],
+            "tv_us_repeated": b["us_repeated"],
             "skimage_tv_us": b["skimage_us"],
             "tv_samples": b["samples"],
             "tv_energy_ratio": b["energy_ratio"],
@@ -392,6 +409,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "tv_speedup_vs_skimage_binned": g["speedup"],
             "tv_speedup_vs_skimage_binned_min": g["speedup_min"],
             "tv_speedup_vs_skimage_binned_range": g["speedup_range"],
+            "tv_speedup_vs_skimage_binned_repeated": g["speedup_repeated"],
             "tv_us_binned": g["us"],
             "skimage_tv_us_binned": g["skimage_us"],
             "tv_samples_binned": g["samples"],
