@@ -204,8 +204,6 @@ def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range
             h[:, 6].copy(), h[:, 7].copy(), h[:, 8].copy())
 
 
-
-
 _HORIZON_FIELDS = ("theta", "index", "near", "far", "side", "curvature", "opens_to_free", "near_range",
                    "far_range", "boundary_theta")
 

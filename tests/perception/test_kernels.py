@@ -10,7 +10,7 @@ from perception.binning import DATA, bin_kernel
 from perception.curvature import obstacle_curvature_array
 from perception.edges import edge_kernel
 from perception.eno import eno_build_kernel, eno_eval_kernel, node_derivatives_kernel, outline_kernel
-from perception.horizons import horizon_kernel
+from perception.horizons import horizon_kernel, horizon_table
 from perception.pipeline import pipeline_kernel, tv_bins_kernel
 from tests.perception.scenes import Circle, Wall, make_scan
 
@@ -59,6 +59,7 @@ def test_pipeline_kernels_match_python(noisy):
     assert_same(kappa, obstacle_curvature_array.py_func(tv, *d))
     h_args = (0.0, 0.0, tv, state, node_angle, edges, built[0], kappa, 2.5, 5, 3)
     assert_same(horizon_kernel(*h_args), horizon_kernel.py_func(*h_args))
+    assert_same(horizon_table(*h_args), horizon_table.py_func(*h_args))
 
 
 def test_into_kernels_match_python(noisy):
