@@ -38,7 +38,7 @@ then runs 3.4 x faster, the whole pipeline 1.35 x; the ray test and scikit-image
 iteration, which branch little on the data, not at all). The ``_repeated`` figures time
 one input at a time in alternating blocks of ten calls each way, as this script did
 before: they are printed for comparison only. The pipeline figures take at least
-``10 * PIPELINE_BLOCKS`` rounds.
+``PIPELINE_ROUNDS`` rounds.
 
 Levers measured (bit-identical outputs throughout; minima of many calls on the
 reference scans, one shared 2-core machine whose speed drifts up to two-fold between
@@ -136,8 +136,8 @@ import perception  # noqa: E402
 from perception import Scan, VisibilityConfig, rof_energy, tv_denoise_1d, visibility  # noqa: E402
 
 N_BEAMS = 1080
-#: Alternating blocks of ten calls per scan for the pipeline-over-ray-test figures.
-PIPELINE_BLOCKS = 5
+#: Least rounds (calls per scan, each side) for the pipeline-over-ray-test figures.
+PIPELINE_ROUNDS = 50
 
 
 def _load_sim_loop() -> Any | None:
@@ -333,7 +333,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             pipeline(s, config)
         ray_calls = [scene.ray_call(s.origin) for s in scans]
         pipes = [lambda s=s: pipeline(s, config) for s in scans]
-        rounds = max(10 * PIPELINE_BLOCKS, args.repeats // len(scans))
+        rounds = max(PIPELINE_ROUNDS, args.repeats // len(scans))
         t_pipes, t_rays = rotate(pipes, ray_calls, rounds)
         t_pipe, t_ray = float(np.median(t_pipes)), float(np.median(t_rays))
         t_pipes, t_rays = rotate(pipes, ray_calls, rounds, stat=np.min)

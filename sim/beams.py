@@ -77,7 +77,6 @@ class BeamPlan:
         cfgs = [lid.config for lid in lidars]
         self.counts = np.array([c.n_beams for c in cfgs])
         self.offsets = np.concatenate(([0], np.cumsum(self.counts)))
-        self.splits = self.offsets[1:-1]
         self.n = int(self.counts.sum())
         #: ``(start, stop)`` beam indices of each lidar.
         self.bounds = tuple(zip(self.offsets[:-1].tolist(), self.offsets[1:].tolist()))

@@ -263,20 +263,19 @@ class WaypointController:
         return _DRIVING
 
     def _stuck(self, t_s: float, dist: float, err: float) -> bool:
+        """Whether the last stuck window ended without progress (called only when no
+        window is open or the open one has run out: the caller tests that inline)."""
         c = self._config
         if self._mark_dist is None:
             self._mark_t, self._mark_dist, self._mark_err = t_s, dist, err
-            return False
-        if t_s - self._mark_t < c.stuck_window_s:
             return False
         progressed = (self._mark_dist - dist >= c.stuck_progress_m) or (self._mark_err - err >= c.stuck_turn_rad)
         self._mark_t, self._mark_dist, self._mark_err = t_s, dist, err
         return not progressed
 
     def _blocker(self, x: float, y: float, yaw: float, dist: float) -> float | None:
-        """Distance (m) from the front bumper to the nearest return in the way, or None."""
-        if self._scan_xy is None or self._scan_xy.shape[0] == 0:
-            return None
+        """Distance (m) from the front bumper to the nearest return in the way, or None
+        (called only with near returns to test: the caller checks there are some)."""
         c = self._config
         gap = gap_ahead(self._scan_xy, x, y, yaw, self._half_length, self._corridor,
                         c.stop_distance_m, dist + self._half_length + c.side_margin_m)
