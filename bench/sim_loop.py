@@ -28,6 +28,10 @@ Printed, last line, one JSON object:
                     handed over in) and one physics step of the bare work (CPU time), to
                     show where the time goes
 ``ray_calls_per_scan``  pybullet calls one fleet scan is handed over in
+``gc_passes_unlogged``  cyclic-collector passes in one simulated second of the loop without
+                    the log (0: the loop frees what it allocates). The log's kept calls
+                    would trigger passes inside the testbed's timed code, so the timed
+                    chunks run with the collector off (:func:`gc_passes_unlogged`)
 
 Run: ``python bench/sim_loop.py [--sim-s 10] [--threads 1]``.
 
@@ -89,6 +93,9 @@ loop: the control instant trimmed (pose read with ``yaw_of``       -        yes
   written out, clip by comparisons, stuck window tested before the
   call), ``status.active`` a member attribute (50 -> 22 ns): one
   control instant 7.2 -> 6.2 us, controllers 4.3 -> 3.7 ms a sim s
+loop: the hit fractions read out of the result tuples by their     -        yes
+  memory, in compiled code (:mod:`sim.result_tuples`), not by
+  ``np.fromiter`` over ``itemgetter(2)``: about 27 -> 8 ns a ray
 =================================================================  =======  ==========
 
 Before these levers (same command, same machine): ``rtf`` 2.2, ``bare_rtf`` 2.45,
@@ -121,6 +128,7 @@ testbed's own work takes; about a fifth of the overhead. Freeing the result tupl
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import sys
@@ -302,6 +310,39 @@ def teleport_scan_ms(world: World, config: SceneConfig, rng: np.random.Generator
         return (time.perf_counter() - t0) / n * 1e3
 
 
+def drive(world: World, tanks: list[sim.Tank], seed: int) -> tuple[list[sim.Lidar], list[WaypointController],
+                                                               list[np.ndarray], list[int]]:
+    """A lidar and a controller on each tank, its seeded goals, and the first one set."""
+    lidars = [sim.Lidar(t, reference_lidar()) for t in tanks]
+    ctls = [WaypointController(t) for t in tanks]
+    goal_rng = np.random.default_rng(seed)
+    goals = [free_points(world, goal_rng, 12, 0.35) for _ in tanks]
+    for ctl, g in zip(ctls, goals):
+        ctl.set_target(g[0])
+    return lidars, ctls, goals, [0] * len(tanks)
+
+
+def gc_passes_unlogged(world: World, config: SceneConfig, seed: int) -> int:
+    """Cyclic-collector passes in one simulated second of the loop run without the log.
+
+    On a scene of its own (after a first, warm-up second). The loop frees what it
+    allocates, so it triggers none; the log's kept calls do (31 young and 3 middle passes
+    in 10 sim s, about 4 ms, measured), inside the testbed's timed code: so the timed chunks
+    run with the collector off, and this count says it had nothing to do there.
+    """
+    scene, tanks = build(world, config)
+    try:
+        lidars, ctls, goals, cursor = drive(world, tanks, seed)
+        rng = np.random.default_rng(seed + 1)
+        ticks = round(1.0 / scene.dt_s)
+        testbed_chunk(scene, lidars, ctls, goals, cursor, rng, ticks)
+        before = sum(g["collections"] for g in gc.get_stats())
+        testbed_chunk(scene, lidars, ctls, goals, cursor, rng, ticks)
+        return sum(g["collections"] for g in gc.get_stats()) - before
+    finally:
+        scene.close()
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sim-s", type=float, default=10.0, help="simulated seconds to run")
@@ -314,17 +355,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     config = SceneConfig(ray_threads=args.threads)
     # First, and also the warm-up: the scan kernels are compiled (or loaded) on first use.
     tele_ms = teleport_scan_ms(world, config, np.random.default_rng(args.seed + 2))
+    gc_passes = gc_passes_unlogged(world, config, args.seed)
     scene, tanks = build(world, config)
     replica, replica_tanks = build(world, config)  # identical: same calls, same bodies
     log = CallLog(scene)
     install_log(log)
-    lidars = [sim.Lidar(t, reference_lidar()) for t in tanks]
-    ctls = [WaypointController(t) for t in tanks]
-    goal_rng = np.random.default_rng(args.seed)
-    goals = [free_points(world, goal_rng, 12, 0.35) for _ in tanks]
-    cursor = [0] * len(tanks)
-    for ctl, g in zip(ctls, goals):
-        ctl.set_target(g[0])
+    lidars, ctls, goals, cursor = drive(world, tanks, args.seed)
     noise_rng = np.random.default_rng(args.seed + 1)
 
     chunk = max(1, round(args.chunk_s / scene.dt_s))
@@ -337,26 +373,30 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     chunk_ratios_cpu: list[float] = []
     log_s = 0.0
     done = 0
-    while done < total:
-        n = min(chunk, total - done)
-        log.clear()
-        t0, c0 = time.perf_counter(), time.process_time()
-        testbed_chunk(scene, lidars, ctls, goals, cursor, noise_rng, n)
-        dt_testbed = time.perf_counter() - t0 - log.cost_s
-        dc_testbed = time.process_time() - c0 - log.cost_s
-        log_s += log.cost_s
-        per_tick = group_events(log.events, done, done + n, replica.client_id)
-        t0, c0 = time.perf_counter(), time.process_time()
-        bare_chunk(replica.client_id, per_tick)
-        dt_bare = time.perf_counter() - t0
-        dc_bare = time.process_time() - c0
-        wall_testbed += dt_testbed
-        cpu_testbed += dc_testbed
-        wall_bare += dt_bare
-        cpu_bare += dc_bare
-        chunk_ratios.append(dt_testbed / dt_bare)
-        chunk_ratios_cpu.append(dc_testbed / dc_bare)
-        done += n
+    gc.disable()  # the log's kept calls would run the collector in the testbed's time
+    try:
+        while done < total:
+            n = min(chunk, total - done)
+            log.clear()
+            t0, c0 = time.perf_counter(), time.process_time()
+            testbed_chunk(scene, lidars, ctls, goals, cursor, noise_rng, n)
+            dt_testbed = time.perf_counter() - t0 - log.cost_s
+            dc_testbed = time.process_time() - c0 - log.cost_s
+            log_s += log.cost_s
+            per_tick = group_events(log.events, done, done + n, replica.client_id)
+            t0, c0 = time.perf_counter(), time.process_time()
+            bare_chunk(replica.client_id, per_tick)
+            dt_bare = time.perf_counter() - t0
+            dc_bare = time.process_time() - c0
+            wall_testbed += dt_testbed
+            cpu_testbed += dc_testbed
+            wall_bare += dt_bare
+            cpu_bare += dc_bare
+            chunk_ratios.append(dt_testbed / dt_bare)
+            chunk_ratios_cpu.append(dc_testbed / dc_bare)
+            done += n
+    finally:
+        gc.enable()
     arrivals = sum(cursor)
     identical = all(
         pybullet.getBasePositionAndOrientation(a.body_id, physicsClientId=scene.client_id)
@@ -407,6 +447,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "bare_ray_batch_ms_cpu": round(ray_ms, 2),
         "bare_step_us_cpu": round(step_us, 1),
         "ray_calls_per_scan": len(ray_calls),
+        "gc_passes_unlogged": gc_passes,
         "replay_identical": bool(identical),
         "goals_reached_or_replaced": arrivals,
         "final_status": statuses,

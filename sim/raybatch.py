@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from operator import itemgetter
-
 import numpy as np
 import pybullet as p
+
+from sim.result_tuples import read_field
 
 #: pybullet 3.2.7 silently returns a short result at 16384 rays per call and raises above.
 MAX_RAYS_PER_CALL = 16383
@@ -36,7 +36,8 @@ MASK_ALL = 0xFFFF
 #: Mask of the bodies beams skip: they touch every group but are never ray-tested.
 MASK_UNSEEN = MASK_ALL & ~BEAM_PROBE
 
-_fraction = itemgetter(2)
+#: Index of the hit fraction in pybullet's per-ray result tuple.
+_FRACTION = 2
 
 
 def ray_fractions(
@@ -80,7 +81,7 @@ def ray_fractions(
         )
         if len(res) != hi - lo:
             raise RuntimeError(f"pybullet returned {len(res)} ray results for {hi - lo} rays")
-        out[lo:hi] = np.fromiter(map(_fraction, res), dtype=float, count=hi - lo)
+        read_field(res, _FRACTION, out[lo:hi])
         del res  # freed before the next call builds its result, which then reuses the memory
     return out
 

@@ -1,0 +1,69 @@
+"""Reading the hit fractions out of pybullet's result tuples by their memory."""
+
+from __future__ import annotations
+
+from operator import itemgetter
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from sim.result_tuples import LAYOUT_OK, read_field
+
+
+def python_read(outer, field):
+    return np.fromiter(map(itemgetter(field), outer), dtype=float, count=len(outer))
+
+
+def test_this_interpreter_takes_the_compiled_walk():
+    # CI runs CPython: were the layout check to fail here, every test below would pass
+    # through the Python fallback and the walk would go untested.
+    assert LAYOUT_OK
+
+
+def test_pybullet_fractions_bit_for_bit():
+    client = p.connect(p.DIRECT)
+    try:
+        cube = p.createCollisionShape(p.GEOM_BOX, halfExtents=[1.0, 1.0, 1.0], physicsClientId=client)
+        p.createMultiBody(0, cube, physicsClientId=client)
+        rng = np.random.default_rng(5)
+        n = 700
+        starts = np.column_stack([np.full(n, -5.0), rng.uniform(-1.5, 1.5, n), np.zeros(n)])
+        ends = starts + [10.0, 0.0, 0.0]
+        res = p.rayTestBatch(starts, ends, physicsClientId=client)
+        out = np.full(n, np.nan)
+        read_field(res, 2, out)
+        expected = python_read(res, 2)
+        assert out.tobytes() == expected.tobytes()
+        # A real mix: hits on the face x = -1 (fraction 0.4) and misses (exactly 1).
+        inside = np.abs(starts[:, 1]) < 1.0
+        assert 300 < np.count_nonzero(inside) < n - 100
+        np.testing.assert_allclose(out[inside], 0.4, atol=1e-6)
+        assert np.all(out[~inside] == 1.0)
+    finally:
+        p.disconnect(client)
+
+
+def test_items_that_are_not_float_tuples_are_read_through_python():
+    outer = tuple((0, 1, 0.25 * i, (0.0,)) for i in range(12))
+    # An int at item 5, a tuple subclass at 8: from the first of them on, Python reads.
+    odd = list(outer)
+    odd[5] = (0, 1, 7)
+    odd[8] = type("Hit", (tuple,), {})((0, 1, 9.5))
+    out = read_field(tuple(odd), 2, np.empty(12))
+    np.testing.assert_array_equal(out, [0.0, 0.25, 0.5, 0.75, 1.0, 7.0, 1.5, 1.75, 9.5, 2.25, 2.5, 2.75])
+    # A list (not a tuple) of tuples, and a float subclass.
+    assert read_field([(0, 0, 1.5), (0, 0, np.float64(2.5))], 2, np.empty(2)).tolist() == [1.5, 2.5]
+    assert read_field((), 2, np.empty(0)).shape == (0,)
+
+
+def test_a_tuple_too_short_is_python_s_error_and_a_wrong_out_is_refused():
+    outer = ((0, 0, 1.0), (0, 0))
+    with pytest.raises(IndexError):
+        read_field(outer, 2, np.empty(2))
+    with pytest.raises(ValueError, match=r"expected contiguous float64 \(2,\)"):
+        read_field(((0, 0, 1.0), (0, 0, 2.0)), 2, np.empty(3))
+    with pytest.raises(ValueError, match="float32"):
+        read_field(((0, 0, 1.0), (0, 0, 2.0)), 2, np.empty(2, dtype=np.float32))
+    with pytest.raises(ValueError, match="contiguous"):
+        read_field(((0, 0, 1.0), (0, 0, 2.0)), 2, np.empty(4)[::2])
