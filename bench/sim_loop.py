@@ -2,11 +2,18 @@
 
 Eight tanks drive between seeded waypoints under their :class:`sim.WaypointController`
 at 240 Hz, each with a 1080-beam lidar (``rplidar`` noise) at 10 Hz, in the 15-obstacle
-:func:`reference_world`. Every pybullet call that the loop must make - ``stepSimulation``,
-the one ray batch per scan tick (its ``rayTestBatch`` calls) and the
-``setJointMotorControlArray`` commands - is logged with its tick, and replayed on a second,
-identical scene: the bare work. The two alternate in one-second chunks, so machine load hits both alike, and the
-replay ends bit-identical to the testbed (checked), so both did the same physics.
+:func:`reference_world`. Three identical scenes run it. On the first, the twin, every
+pybullet call that the loop must make - ``stepSimulation``, the one ray batch per scan
+tick (its ``rayTestBatch`` calls) and the ``setJointMotorControlArray`` commands - is
+logged with its tick (untimed). The second runs the same loop with nothing logged: the
+testbed, timed. The third replays the twin's calls: the bare work, timed. They take turns
+in one-second chunks, so that machine load hits both timed sides alike, and all three end
+bit-identical (checked), so they did the same physics.
+
+The testbed is timed with no instrument in it. Timed with its calls logged, less the
+logging's own measured time, the same loop ran 1.7 % slower than untouched (median of 20
+chunks side by side): the copies the log keeps take caches, and its wrapper calls cost
+time outside its own timer. (That was this script's method until then.)
 
 Printed, last line, one JSON object:
 
@@ -19,19 +26,17 @@ Printed, last line, one JSON object:
 ``overhead_ratio_chunks``  the per-chunk ratios themselves
 ``*_cpu``           the same three from process CPU time, which a machine shared with
                     other jobs inflates less than wall time
-``log_wall_s``      wall time spent logging the testbed's pybullet calls (copying their
-                    array arguments), taken off the testbed's wall and CPU times (off the
-                    CPU time as wall time too: the copies run on this one thread)
 ``teleport_scan_ms``  one teleport plus one 1080-beam scan (scene work included), mean
-``replay_identical``  whether the replay reproduced every tank pose bit for bit
+``replay_identical``  whether the twin, the testbed and the replay ended with every tank
+                    pose the same, bit for bit
 ``bare_ray_batch_ms_cpu``, ``bare_step_us_cpu``  one 8640-ray batch (all the calls it is
                     handed over in) and one physics step of the bare work (CPU time), to
                     show where the time goes
 ``ray_calls_per_scan``  pybullet calls one fleet scan is handed over in
 ``gc_passes_unlogged``  cyclic-collector passes in one simulated second of the loop without
-                    the log (0: the loop frees what it allocates). The log's kept calls
-                    would trigger passes inside the testbed's timed code, so the timed
-                    chunks run with the collector off (:func:`gc_passes_unlogged`)
+                    the log (0: the loop frees what it allocates). The twin's kept calls
+                    would trigger passes, which could fall in a timed chunk, so the chunks
+                    run with the collector off (:func:`gc_passes_unlogged`)
 
 Run: ``python bench/sim_loop.py [--sim-s 10] [--threads 1]``.
 
@@ -109,20 +114,30 @@ The four loop levers after those, the code before and after them run in turns on
 machine (medians of four 30-s runs each): ``overhead_ratio`` 1.170 -> 1.153, ``rtf``
 7.8 -> 8.0; of six 10-s runs each, 1.179 -> 1.171 (range of either about 0.03).
 
+The tuple reader, the code before and after it run in turns (medians of four 30-s runs
+each): with the testbed timed logged (the old method) and the collector off,
+``overhead_ratio`` 1.163 -> 1.140 (runs 1.149-1.164 -> 1.130-1.153); with the testbed
+timed untouched (this script now), 1.134 -> 1.120 (runs 1.129-1.147 -> 1.113-1.128),
+``rtf`` 7.4 -> 7.6. So of the fall from 1.163 to 1.120, about two thirds is the
+instrument, no longer charged to the testbed, and one third the reader.
+
 Where the testbed's own time goes, in the loop (timed around each piece, so caches as
 the loop leaves them), per simulated second of 8 tanks (10 scans of 8 x 1080 beams, 240
 ticks), against about 105 ms of bare work: reading the hit fractions out of pybullet's
-result tuples 2.3 ms (``np.fromiter`` over ``itemgetter(2)``, the fastest of the ways
-tried: ``array.array`` 1.8 x, a list comprehension 1.3 x, ``zip`` 2.5 x, a structured
-array 20 x), the random draws 1.2 ms (17280 normals at about 4 ns warm: the floor of
-numpy's ziggurat), the segment kernel 1.1 ms, eight ``perception.Scan`` a scan 0.9 ms,
-the range kernel 0.5 ms, Scene.scan's own lines 0.5 ms; the controllers 3.7 ms (480
-control instants at 6.2 us, of which the pose read, ``getBasePositionAndOrientation``,
-about 2 us: 1 ms a sim s that the bare work does not make; eight idle updates 3.2 us a
-tick). And pybullet itself runs slower in the testbed than in the replay: its ray tests
-by about 2 ms a sim s (3 %) and its steps by about 1 ms (3-5 %), the caches the
-testbed's own work takes; about a fifth of the overhead. Freeing the result tuples
-(0.6 ms a scan) is part of the bare work on both sides.
+result tuples 0.8 ms (4.8 us a call of 512 rays; it was 2.3 ms with ``np.fromiter`` over
+``itemgetter(2)``, the fastest pure-Python way tried: ``array.array`` 1.8 x, a list
+comprehension 1.3 x, ``zip`` 2.5 x, a structured array 20 x), the random draws 1.2 ms
+(17280 normals at about 4 ns warm: the floor of numpy's ziggurat), the segment kernel
+1.1 ms, eight ``perception.Scan`` a scan 1.2 ms (15 us each in the loop, 6 us warm), each
+controller's near returns 0.6 ms, the range kernel 0.5 ms, Scene.scan's own lines 0.5 ms;
+the control instants 3 ms (480 at 6.2 us, the motor command's 1.5 us included, plus the
+pose read, ``getBasePositionAndOrientation``, 1.8 us: 1 ms a sim s that the bare work
+does not make); the loop itself, the due-lidar tests and idle controller updates of a
+tick, 3 us warm (0.8 ms a sim s), though all that lies outside the pieces above comes to
+about 3 ms timed in the loop (the timers' own calls included). pybullet itself runs a
+little slower in the testbed than in the replay (sampled by ``perf``, each side on a
+thread of its own: 96.3 against 94.9 ms a sim s), the caches the testbed's own work
+takes. Freeing the result tuples (0.6 ms a scan) is part of the bare work on both sides.
 """
 
 from __future__ import annotations
@@ -216,40 +231,40 @@ class CallLog:
     def __init__(self, scene: Scene) -> None:
         self.scene = scene
         self.events: list[tuple[int, str, tuple, dict]] = []
-        #: Wall time (s) spent logging since the last :meth:`clear`: the bench's instrument,
-        #: taken off the testbed's time.
-        self.cost_s = 0.0
 
     def clear(self) -> None:
         self.events.clear()
-        self.cost_s = 0.0
 
     def wrap(self, name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
         events = self.events
-        clock = time.perf_counter
 
         def logged(*args: Any, **kwargs: Any) -> Any:
             # Array arguments are logged as copies: the scene reuses its ray buffers scan
-            # after scan, so a logged view would replay the last scan's rays. The copies
-            # (and the two clock reads) are timed and taken off the testbed's time; what
-            # they cost the caches after them is not, and stays charged to the testbed.
-            t0 = clock()
+            # after scan, so a logged view would replay the last scan's rays.
             kept = tuple(np.array(a) if isinstance(a, np.ndarray) else a for a in args)
             events.append((self.scene.tick, name, kept, kwargs))
-            self.cost_s += clock() - t0
             return fn(*args, **kwargs)
 
         return logged
 
 
-def install_log(log: CallLog) -> None:
-    """Route the sim package's motor and ray calls through ``log`` (module attributes only)."""
-    for module in (sim.tank, sim.raybatch):
-        proxy = types.ModuleType("pybullet_logged")
-        proxy.__dict__.update(pybullet.__dict__)
-        proxy.setJointMotorControlArray = log.wrap("setJointMotorControlArray", pybullet.setJointMotorControlArray)
-        proxy.rayTestBatch = log.wrap("rayTestBatch", pybullet.rayTestBatch)
-        module.p = proxy  # type: ignore[attr-defined]
+LOGGED_MODULES = (sim.tank, sim.raybatch)
+
+
+def logging_proxy(log: CallLog) -> types.ModuleType:
+    """A stand-in for ``pybullet`` that routes the motor and ray calls through ``log``
+    (given to :data:`LOGGED_MODULES` as their ``p`` by :func:`use`)."""
+    proxy = types.ModuleType("pybullet_logged")
+    proxy.__dict__.update(pybullet.__dict__)
+    proxy.setJointMotorControlArray = log.wrap("setJointMotorControlArray", pybullet.setJointMotorControlArray)
+    proxy.rayTestBatch = log.wrap("rayTestBatch", pybullet.rayTestBatch)
+    return proxy
+
+
+def use(proxy: types.ModuleType | None) -> None:
+    """Give :data:`LOGGED_MODULES` this ``pybullet`` stand-in (``None``: pybullet again)."""
+    for module in LOGGED_MODULES:
+        module.p = pybullet if proxy is None else proxy  # type: ignore[attr-defined]
 
 
 def build(world: World, config: SceneConfig) -> tuple[Scene, list[sim.Tank]]:
@@ -327,8 +342,9 @@ def gc_passes_unlogged(world: World, config: SceneConfig, seed: int) -> int:
 
     On a scene of its own (after a first, warm-up second). The loop frees what it
     allocates, so it triggers none; the log's kept calls do (31 young and 3 middle passes
-    in 10 sim s, about 4 ms, measured), inside the testbed's timed code: so the timed chunks
-    run with the collector off, and this count says it had nothing to do there.
+    in 10 sim s, about 4 ms, measured), wherever the next allocation falls, which may be
+    in a timed chunk: so the chunks run with the collector off, and this count says it
+    has nothing to do in the loop itself.
     """
     scene, tanks = build(world, config)
     try:
@@ -356,11 +372,17 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     # First, and also the warm-up: the scan kernels are compiled (or loaded) on first use.
     tele_ms = teleport_scan_ms(world, config, np.random.default_rng(args.seed + 2))
     gc_passes = gc_passes_unlogged(world, config, args.seed)
+    # Three identical scenes: the twin runs the loop with its pybullet calls logged
+    # (untimed), the scene runs it again untouched (timed: the testbed), the replica
+    # replays the twin's calls (timed: the bare work).
+    twin, twin_tanks = build(world, config)
     scene, tanks = build(world, config)
-    replica, replica_tanks = build(world, config)  # identical: same calls, same bodies
-    log = CallLog(scene)
-    install_log(log)
+    replica, replica_tanks = build(world, config)
+    log = CallLog(twin)
+    proxy = logging_proxy(log)
+    twin_fleet = drive(world, twin_tanks, args.seed)
     lidars, ctls, goals, cursor = drive(world, tanks, args.seed)
+    twin_rng = np.random.default_rng(args.seed + 1)
     noise_rng = np.random.default_rng(args.seed + 1)
 
     chunk = max(1, round(args.chunk_s / scene.dt_s))
@@ -371,18 +393,20 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     cpu_bare = 0.0
     chunk_ratios: list[float] = []
     chunk_ratios_cpu: list[float] = []
-    log_s = 0.0
     done = 0
-    gc.disable()  # the log's kept calls would run the collector in the testbed's time
+    # The twin's kept calls would run the collector, maybe inside a timed chunk.
+    gc.disable()
     try:
         while done < total:
             n = min(chunk, total - done)
             log.clear()
+            use(proxy)
+            testbed_chunk(twin, *twin_fleet, twin_rng, n)
+            use(None)
             t0, c0 = time.perf_counter(), time.process_time()
             testbed_chunk(scene, lidars, ctls, goals, cursor, noise_rng, n)
-            dt_testbed = time.perf_counter() - t0 - log.cost_s
-            dc_testbed = time.process_time() - c0 - log.cost_s
-            log_s += log.cost_s
+            dt_testbed = time.perf_counter() - t0
+            dc_testbed = time.process_time() - c0
             per_tick = group_events(log.events, done, done + n, replica.client_id)
             t0, c0 = time.perf_counter(), time.process_time()
             bare_chunk(replica.client_id, per_tick)
@@ -399,9 +423,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         gc.enable()
     arrivals = sum(cursor)
     identical = all(
-        pybullet.getBasePositionAndOrientation(a.body_id, physicsClientId=scene.client_id)
-        == pybullet.getBasePositionAndOrientation(b.body_id, physicsClientId=replica.client_id)
-        for a, b in zip(tanks, replica_tanks)
+        pybullet.getBasePositionAndOrientation(a.body_id, physicsClientId=twin.client_id)
+        == pybullet.getBasePositionAndOrientation(b.body_id, physicsClientId=scene.client_id)
+        == pybullet.getBasePositionAndOrientation(c.body_id, physicsClientId=replica.client_id)
+        for a, b, c in zip(twin_tanks, tanks, replica_tanks)
     )
     statuses = [c.status.value for c in ctls]
     # Where the bare time goes: the last scan tick's ray batch (all its calls) and plain
@@ -418,8 +443,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for _ in range(240):
         pybullet.stepSimulation(physicsClientId=replica.client_id)
     step_us = (time.process_time() - c0) / 240 * 1e6
-    sim.tank.p = pybullet
-    sim.raybatch.p = pybullet
+    use(None)
+    twin.close()
     scene.close()
     replica.close()
     sim_s = total * scene.dt_s
@@ -442,7 +467,6 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "rtf_cpu": round(sim_s / cpu_testbed, 3),
         "bare_rtf_cpu": round(sim_s / cpu_bare, 3),
         "overhead_ratio_cpu": round(float(np.median(chunk_ratios_cpu)), 4),
-        "log_wall_s": round(log_s, 4),
         "teleport_scan_ms": round(tele_ms, 3),
         "bare_ray_batch_ms_cpu": round(ray_ms, 2),
         "bare_step_us_cpu": round(step_us, 1),
