@@ -67,3 +67,18 @@ def test_a_tuple_too_short_is_python_s_error_and_a_wrong_out_is_refused():
         read_field(((0, 0, 1.0), (0, 0, 2.0)), 2, np.empty(2, dtype=np.float32))
     with pytest.raises(ValueError, match="contiguous"):
         read_field(((0, 0, 1.0), (0, 0, 2.0)), 2, np.empty(4)[::2])
+
+
+def test_without_the_layout_everything_is_read_through_python(monkeypatch):
+    import sim.result_tuples as rt
+
+    outer = tuple((0, 1, 0.1 * i) for i in range(50))
+    fast = read_field(outer, 2, np.empty(50))
+    monkeypatch.setattr(rt, "LAYOUT_OK", False)
+
+    def no_walk(*args):
+        raise AssertionError("the compiled walk ran without the layout")
+
+    monkeypatch.setattr(rt, "_walk", no_walk)
+    slow = rt.read_field(outer, 2, np.empty(50))
+    assert slow.tobytes() == fast.tobytes() == python_read(outer, 2).tobytes()
