@@ -87,16 +87,17 @@ selects, not branches                                      17.2 us (repeated: 5.
                                                            7.2); in the pipeline no
                                                            change
 TV: the second pop by selects too                          21.6 against 17.4 us, dropped
-TV: the first two pops of each side by selects, a branch   x 1.23-1.32 (bit-identical;
-only for a third (25 % of samples pop two or more, 7 %     the selects chain each
-three or more, on the reference scans)                     sample to the last), dropped
-TV: the pop loop entered without testing the first pop     x 1.25-1.28, dropped
-(it cannot pop then: the same comparison)
-TV: the first test of each side from the new knot's        x 0.96-0.99, rounding-level
-numerator and slope, so that it does not wait for the      changes to the output:
-division that places the knot                              dropped
-(each: the old and new ``tv.py`` in one process, rounds
-alternating over new signals)
+TV: the first two pops of each side by selects, a branch   ``tv_denoise_1d`` x 1.23-1.32
+only for a third (25 % of samples pop two or more, 7 %     (bit-identical; the selects
+three or more, on the reference scans)                     chain each sample to the
+                                                           last), dropped
+TV: the pop loop entered without testing the first pop     ``tv_denoise_1d`` x 1.25-1.28,
+(it cannot pop then: the same comparison)                  dropped
+TV: the first test of each side from the new knot's        ``tv_denoise_1d`` x 0.96-0.99,
+numerator and slope, so that it does not wait for the      rounding-level changes to the
+division that places the knot                              output: dropped
+the three TV rows above: the old and new ``tv.py`` in one  new time / old time, medians
+process, rounds alternating over new signals               of the 12 reference scans
 binning: the nearer return by selects                      +2 us, dropped
 all kept levers, old and new package in one process        ``visibility`` x 0.91,
 (alternating, minima per scan)                             ``tv_denoise_1d`` x 0.62

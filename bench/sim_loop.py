@@ -7,13 +7,14 @@ pybullet call that the loop must make - ``stepSimulation``, the one ray batch pe
 tick (its ``rayTestBatch`` calls) and the ``setJointMotorControlArray`` commands - is
 logged with its tick (untimed). The second runs the same loop with nothing logged: the
 testbed, timed. The third replays the twin's calls: the bare work, timed. They take turns
-in one-second chunks, so that machine load hits both timed sides alike, and all three end
-bit-identical (checked), so they did the same physics.
+in one-second chunks (the two timed sides alternating which goes first), so that machine
+load hits both timed sides alike, and all three end bit-identical (checked), so they did
+the same physics.
 
 The testbed is timed with no instrument in it. Timed with its calls logged, less the
 logging's own measured time, the same loop ran 1.7 % slower than untouched (median of 20
 chunks side by side): the copies the log keeps take caches, and its wrapper calls cost
-time outside its own timer. (That was this script's method until then.)
+time outside its own timer. (That was this script's method before the twin.)
 
 Printed, last line, one JSON object:
 
@@ -33,10 +34,11 @@ Printed, last line, one JSON object:
                     handed over in) and one physics step of the bare work (CPU time), to
                     show where the time goes
 ``ray_calls_per_scan``  pybullet calls one fleet scan is handed over in
-``gc_passes_unlogged``  cyclic-collector passes in one simulated second of the loop without
-                    the log (0: the loop frees what it allocates). The twin's kept calls
-                    would trigger passes, which could fall in a timed chunk, so the chunks
-                    run with the collector off (:func:`gc_passes_unlogged`)
+``gc_passes_testbed``, ``gc_passes_bare``  cyclic-collector passes inside the timed
+                    chunks of each side (0: the loop frees what it allocates). The twin's
+                    kept calls count towards the collector's next pass (31 young and 3
+                    middle passes in 10 sim s, about 4 ms, in the loop logged), so a
+                    young-generation pass, untimed, precedes each pair of timed chunks
 
 Run: ``python bench/sim_loop.py [--sim-s 10] [--threads 1]``.
 
@@ -337,26 +339,17 @@ def drive(world: World, tanks: list[sim.Tank], seed: int) -> tuple[list[sim.Lida
     return lidars, ctls, goals, [0] * len(tanks)
 
 
-def gc_passes_unlogged(world: World, config: SceneConfig, seed: int) -> int:
-    """Cyclic-collector passes in one simulated second of the loop run without the log.
+def collections() -> int:
+    """Cyclic-collector passes so far, all generations."""
+    return sum(g["collections"] for g in gc.get_stats())
 
-    On a scene of its own (after a first, warm-up second). The loop frees what it
-    allocates, so it triggers none; the log's kept calls do (31 young and 3 middle passes
-    in 10 sim s, about 4 ms, measured), wherever the next allocation falls, which may be
-    in a timed chunk: so the chunks run with the collector off, and this count says it
-    has nothing to do in the loop itself.
-    """
-    scene, tanks = build(world, config)
-    try:
-        lidars, ctls, goals, cursor = drive(world, tanks, seed)
-        rng = np.random.default_rng(seed + 1)
-        ticks = round(1.0 / scene.dt_s)
-        testbed_chunk(scene, lidars, ctls, goals, cursor, rng, ticks)
-        before = sum(g["collections"] for g in gc.get_stats())
-        testbed_chunk(scene, lidars, ctls, goals, cursor, rng, ticks)
-        return sum(g["collections"] for g in gc.get_stats()) - before
-    finally:
-        scene.close()
+
+def timed(fn: Callable[[], None]) -> tuple[float, float, int]:
+    """Wall time (s), process CPU time (s) and collector passes of ``fn()``."""
+    g0 = collections()
+    t0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - t0, time.process_time() - c0, collections() - g0
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -371,83 +364,83 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     config = SceneConfig(ray_threads=args.threads)
     # First, and also the warm-up: the scan kernels are compiled (or loaded) on first use.
     tele_ms = teleport_scan_ms(world, config, np.random.default_rng(args.seed + 2))
-    gc_passes = gc_passes_unlogged(world, config, args.seed)
     # Three identical scenes: the twin runs the loop with its pybullet calls logged
     # (untimed), the scene runs it again untouched (timed: the testbed), the replica
     # replays the twin's calls (timed: the bare work).
-    twin, twin_tanks = build(world, config)
-    scene, tanks = build(world, config)
-    replica, replica_tanks = build(world, config)
-    log = CallLog(twin)
-    proxy = logging_proxy(log)
-    twin_fleet = drive(world, twin_tanks, args.seed)
-    lidars, ctls, goals, cursor = drive(world, tanks, args.seed)
-    twin_rng = np.random.default_rng(args.seed + 1)
-    noise_rng = np.random.default_rng(args.seed + 1)
-
-    chunk = max(1, round(args.chunk_s / scene.dt_s))
-    total = max(1, round(args.sim_s / scene.dt_s))
-    wall_testbed = 0.0
-    wall_bare = 0.0
-    cpu_testbed = 0.0
-    cpu_bare = 0.0
-    chunk_ratios: list[float] = []
-    chunk_ratios_cpu: list[float] = []
-    done = 0
-    # The twin's kept calls would run the collector, maybe inside a timed chunk.
-    gc.disable()
+    (twin, twin_tanks), (scene, tanks), (replica, replica_tanks) = (build(world, config) for _ in range(3))
     try:
+        log = CallLog(twin)
+        proxy = logging_proxy(log)
+        twin_fleet = drive(world, twin_tanks, args.seed)
+        lidars, ctls, goals, cursor = drive(world, tanks, args.seed)
+        twin_rng = np.random.default_rng(args.seed + 1)
+        noise_rng = np.random.default_rng(args.seed + 1)
+
+        chunk = max(1, round(args.chunk_s / scene.dt_s))
+        total = max(1, round(args.sim_s / scene.dt_s))
+        walls = {"testbed": 0.0, "bare": 0.0}
+        cpus = {"testbed": 0.0, "bare": 0.0}
+        gc_passes = {"testbed": 0, "bare": 0}
+        chunk_ratios: list[float] = []
+        chunk_ratios_cpu: list[float] = []
+        done = 0
         while done < total:
             n = min(chunk, total - done)
             log.clear()
             use(proxy)
-            testbed_chunk(twin, *twin_fleet, twin_rng, n)
-            use(None)
-            t0, c0 = time.perf_counter(), time.process_time()
-            testbed_chunk(scene, lidars, ctls, goals, cursor, noise_rng, n)
-            dt_testbed = time.perf_counter() - t0
-            dc_testbed = time.process_time() - c0
+            try:
+                testbed_chunk(twin, *twin_fleet, twin_rng, n)
+            finally:
+                use(None)
             per_tick = group_events(log.events, done, done + n, replica.client_id)
-            t0, c0 = time.perf_counter(), time.process_time()
-            bare_chunk(replica.client_id, per_tick)
-            dt_bare = time.perf_counter() - t0
-            dc_bare = time.process_time() - c0
-            wall_testbed += dt_testbed
-            cpu_testbed += dc_testbed
-            wall_bare += dt_bare
-            cpu_bare += dc_bare
-            chunk_ratios.append(dt_testbed / dt_bare)
-            chunk_ratios_cpu.append(dc_testbed / dc_bare)
+            # The twin's kept calls count towards the collector's next pass: start the
+            # timed chunks from none, so that any pass in them is their own. A young
+            # pass only: a full one also empties the free lists of tuples and floats,
+            # and the loop's refilling of them then runs two passes a chunk.
+            gc.collect(0)
+            sides = {
+                "testbed": lambda: testbed_chunk(scene, lidars, ctls, goals, cursor, noise_rng, n),
+                "bare": lambda: bare_chunk(replica.client_id, per_tick),
+            }
+            # The two timed sides take turns going first.
+            order = ("testbed", "bare") if len(chunk_ratios) % 2 == 0 else ("bare", "testbed")
+            wall: dict[str, float] = {}
+            cpu: dict[str, float] = {}
+            for side in order:
+                wall[side], cpu[side], passes = timed(sides[side])
+                walls[side] += wall[side]
+                cpus[side] += cpu[side]
+                gc_passes[side] += passes
+            chunk_ratios.append(wall["testbed"] / wall["bare"])
+            chunk_ratios_cpu.append(cpu["testbed"] / cpu["bare"])
             done += n
+        arrivals = sum(cursor)
+        identical = all(
+            pybullet.getBasePositionAndOrientation(a.body_id, physicsClientId=twin.client_id)
+            == pybullet.getBasePositionAndOrientation(b.body_id, physicsClientId=scene.client_id)
+            == pybullet.getBasePositionAndOrientation(c.body_id, physicsClientId=replica.client_id)
+            for a, b, c in zip(twin_tanks, tanks, replica_tanks)
+        )
+        statuses = [c.status.value for c in ctls]
+        # Where the bare time goes: the last scan tick's ray batch (all its calls) and plain
+        # steps, timed on the replica.
+        last = max(tick for tick, name, _, _ in log.events if name == "rayTestBatch")
+        ray_calls = [(a, dict(kw, physicsClientId=replica.client_id))
+                     for tick, name, a, kw in log.events if name == "rayTestBatch" and tick == last]
+        c0 = time.process_time()
+        for _ in range(10):
+            for a, kw in ray_calls:
+                pybullet.rayTestBatch(*a, **kw)
+        ray_ms = (time.process_time() - c0) / 10 * 1e3
+        c0 = time.process_time()
+        for _ in range(240):
+            pybullet.stepSimulation(physicsClientId=replica.client_id)
+        step_us = (time.process_time() - c0) / 240 * 1e6
     finally:
-        gc.enable()
-    arrivals = sum(cursor)
-    identical = all(
-        pybullet.getBasePositionAndOrientation(a.body_id, physicsClientId=twin.client_id)
-        == pybullet.getBasePositionAndOrientation(b.body_id, physicsClientId=scene.client_id)
-        == pybullet.getBasePositionAndOrientation(c.body_id, physicsClientId=replica.client_id)
-        for a, b, c in zip(twin_tanks, tanks, replica_tanks)
-    )
-    statuses = [c.status.value for c in ctls]
-    # Where the bare time goes: the last scan tick's ray batch (all its calls) and plain
-    # steps, timed on the replica.
-    last = max(tick for tick, name, _, _ in log.events if name == "rayTestBatch")
-    ray_calls = [(a, dict(kw, physicsClientId=replica.client_id))
-                 for tick, name, a, kw in log.events if name == "rayTestBatch" and tick == last]
-    c0 = time.process_time()
-    for _ in range(10):
-        for a, kw in ray_calls:
-            pybullet.rayTestBatch(*a, **kw)
-    ray_ms = (time.process_time() - c0) / 10 * 1e3
-    c0 = time.process_time()
-    for _ in range(240):
-        pybullet.stepSimulation(physicsClientId=replica.client_id)
-    step_us = (time.process_time() - c0) / 240 * 1e6
-    use(None)
-    twin.close()
-    scene.close()
-    replica.close()
+        for sc in (twin, scene, replica):
+            sc.close()
     sim_s = total * scene.dt_s
+    wall_testbed, wall_bare = walls["testbed"], walls["bare"]
     result = {
         "bench": "sim_loop",
         "tanks": len(tanks),
@@ -464,14 +457,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "overhead_ratio": round(float(np.median(chunk_ratios)), 4),
         "overhead_ratio_total": round(wall_testbed / wall_bare, 4),
         "overhead_ratio_chunks": [round(r, 3) for r in chunk_ratios],
-        "rtf_cpu": round(sim_s / cpu_testbed, 3),
-        "bare_rtf_cpu": round(sim_s / cpu_bare, 3),
+        "rtf_cpu": round(sim_s / cpus["testbed"], 3),
+        "bare_rtf_cpu": round(sim_s / cpus["bare"], 3),
         "overhead_ratio_cpu": round(float(np.median(chunk_ratios_cpu)), 4),
         "teleport_scan_ms": round(tele_ms, 3),
         "bare_ray_batch_ms_cpu": round(ray_ms, 2),
         "bare_step_us_cpu": round(step_us, 1),
         "ray_calls_per_scan": len(ray_calls),
-        "gc_passes_unlogged": gc_passes,
+        "gc_passes_testbed": gc_passes["testbed"],
+        "gc_passes_bare": gc_passes["bare"],
         "replay_identical": bool(identical),
         "goals_reached_or_replaced": arrivals,
         "final_status": statuses,

@@ -56,7 +56,7 @@ def ray_fractions(
         ``numThreads`` for pybullet. With one thread the rays go in pieces of
         :data:`RAYS_PER_CALL`; with more, in pieces of :data:`MAX_RAYS_PER_CALL`, so that
         each call has enough rays to share out.
-    out : (n,) float64, optional
+    out : (n,) float64, C-contiguous and writable, optional
         Where to write the result (a new array by default).
 
     Returns
@@ -70,8 +70,10 @@ def ray_fractions(
         raise ValueError(f"ray starts {starts.shape} and ends {ends.shape} must both be (n, 3)")
     if out is None:
         out = np.empty(n, dtype=float)
-    elif out.shape != (n,) or out.dtype != np.float64:
-        raise ValueError(f"ray fractions out is {out.dtype} {out.shape}, expected float64 ({n},)")
+    elif (out.shape != (n,) or out.dtype != np.float64 or not out.flags.c_contiguous
+          or not out.flags.writeable):
+        raise ValueError(f"ray fractions out is {out.dtype} {out.shape}, expected writable contiguous "
+                         f"float64 ({n},)")
     step = RAYS_PER_CALL if threads == 1 else MAX_RAYS_PER_CALL
     for lo in range(0, n, step):
         hi = min(lo + step, n)

@@ -14,8 +14,9 @@ Its safety rests on what it checks: the interpreter is CPython with the standard
 (:data:`LAYOUT_OK`, worked out at import from the interpreter's own sizes), the result is a
 tuple, and, in the walk itself, each item's type pointer is ``tuple``'s and its length long
 enough, and the field's type pointer ``float``'s. From the first item that fails, it reads
-through Python instead: the same numbers, slower (or Python's own error). The result must
-stay referenced while it is read: the caller holds it.
+through Python instead: the same numbers, slower (or Python's own error). With numba's JIT
+disabled (``NUMBA_DISABLE_JIT``), where the walk cannot run, everything is read through
+Python.
 """
 
 from __future__ import annotations
@@ -41,12 +42,16 @@ _SIZE = 16
 _TUPLE_TYPE = id(tuple)
 _FLOAT_TYPE = id(float)
 
-#: Whether this interpreter lays out tuples and floats as the reader assumes: CPython
-#: without the debug build's extra head fields, 8-byte pointers, a float a head and a
+#: Whether this interpreter lays out tuples and floats as the reader assumes, and the
+#: walk is compiled: CPython with the plain object head (reference count, type pointer:
+#: 16 bytes; any debug build is left out, though only its trace-refs variant adds head
+#: fields), 8-byte pointers, a tuple's length right after the head, a float a head and a
 #: double.
 LAYOUT_OK = (
     sys.implementation.name == "cpython"
     and not hasattr(sys, "gettotalrefcount")
+    and not numba.config.DISABLE_JIT
+    and object.__basicsize__ == 16
     and tuple.__itemsize__ == 8
     and _ITEMS == 24
     and _FVAL == 16
@@ -75,13 +80,13 @@ def _walk(address, n, field, tuple_type, float_type, out):  # pragma: no cover -
 
     Returns the number of items read: ``n``, or the index of the first one that is not a
     tuple (exactly, as ``tuple_type``, the address of ``tuple``) of more than ``field``
-    items whose item ``field`` is exactly a float.
+    items whose item ``field`` is exactly a float (``float_type``).
     """
     items = address + _ITEMS
     offset = _ITEMS + 8 * field
     for i in range(n):
         inner = _load_word(items + 8 * i)
-        if _load_word(inner + _TYPE) != tuple_type or _load_word(inner + _SIZE) <= field:
+        if inner == 0 or _load_word(inner + _TYPE) != tuple_type or _load_word(inner + _SIZE) <= field:
             return i
         value = _load_word(inner + offset)
         if _load_word(value + _TYPE) != float_type:
@@ -99,7 +104,7 @@ def read_field(outer: tuple, field: int, out: np.ndarray) -> np.ndarray:
         Each inner tuple longer than ``field``, its item ``field`` a float (other items
         are read through Python: any number, or an error).
     field : int, >= 0
-    out : (len(outer),) float64, C-contiguous
+    out : (len(outer),) float64, C-contiguous and writable
         Written in place.
 
     Returns
@@ -107,8 +112,8 @@ def read_field(outer: tuple, field: int, out: np.ndarray) -> np.ndarray:
     out
     """
     n = len(outer)
-    if out.shape != (n,) or out.dtype != np.float64 or not out.flags.c_contiguous:
-        raise ValueError(f"read_field: out is {out.dtype} {out.shape}, expected contiguous float64 ({n},)")
+    if out.shape != (n,) or out.dtype != np.float64 or not out.flags.c_contiguous or not out.flags.writeable:
+        raise ValueError(f"read_field: out is {out.dtype} {out.shape}, expected writable contiguous float64 ({n},)")
     done = 0
     if LAYOUT_OK and type(outer) is tuple and field >= 0:
         done = _walk(id(outer), n, field, _TUPLE_TYPE, _FLOAT_TYPE, out)
