@@ -117,11 +117,10 @@ machine (medians of four 30-s runs each): ``overhead_ratio`` 1.170 -> 1.153, ``r
 7.8 -> 8.0; of six 10-s runs each, 1.179 -> 1.171 (range of either about 0.03).
 
 The tuple reader, the code before and after it run in turns (medians of four 30-s runs
-each): with the testbed timed logged (the old method) and the collector off,
-``overhead_ratio`` 1.163 -> 1.140 (runs 1.149-1.164 -> 1.130-1.153); with the testbed
-timed untouched (this script now), 1.134 -> 1.120 (runs 1.129-1.147 -> 1.113-1.128),
-``rtf`` 7.4 -> 7.6. So of the fall from 1.163 to 1.120, about two thirds is the
-instrument, no longer charged to the testbed, and one third the reader.
+each): timed as this script did before the twin (the testbed logged, less the logging's
+time), ``overhead_ratio`` 1.163 -> 1.140 (runs 1.149-1.164 -> 1.130-1.153); timed as
+now, 1.152 -> 1.127 (runs 1.140-1.158 -> 1.121-1.131), ``rtf`` 7.7 -> 7.8. Of the fall
+from 1.163 to 1.127, about 0.025 is the reader and 0.011 the instrument.
 
 Where the testbed's own time goes, in the loop (timed around each piece, so caches as
 the loop leaves them), per simulated second of 8 tanks (10 scans of 8 x 1080 beams, 240
