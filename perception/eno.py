@@ -84,7 +84,9 @@ def _eno_intervals(xs, dd, first, count, lo, hi, p, bias, nbin, node_angle, a0, 
         dg = 1
         for lev in range(2, p + 1):
             level = np.uint64(lev)
-            if s >= ulo + u1 and e + u1 <= uhi:
+            can_left = s > ulo
+            can_right = e < uhi
+            if can_left and can_right:
                 # Both sides open: ties go left unless the stencil already leans left.
                 dl = dd[level, s - u1]
                 dr = dd[level, s]
@@ -95,11 +97,11 @@ def _eno_intervals(xs, dd, first, count, lo, hi, p, bias, nbin, node_angle, a0, 
                 wl = al * bias if n_right < n_left else al
                 wr = ar * bias if n_left < n_right else ar
                 go_left = (wl < wr) | ((wl == wr) & (n_right >= n_left))
-            elif s >= ulo + u1:
+            elif can_left:
                 go_left = True
                 dl = dd[level, s - u1]
                 dr = 0.0
-            elif e + u1 <= uhi:
+            elif can_right:
                 go_left = False
                 dl = 0.0
                 dr = dd[level, s]

@@ -186,38 +186,23 @@ def horizon_table(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range,
     return out
 
 
-@numba.njit(cache=True)
-def horizon_kernel(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range, n_curv, n_skip):
-    """:func:`horizon_table` as arrays, ``(k,)`` each, ``near``/``far`` ``(k, 2)``:
-    ``index, theta, near, far, side, curvature, free, near_range, far_range,
-    boundary_theta``."""
-    h = horizon_table(ox, oy, rho, state, node_angle, edge, piece, kappa, max_range, n_curv, n_skip)
-    k = h.shape[0]
-    index = np.empty(k, np.int64)
-    side = np.empty(k, np.int64)
-    free = np.empty(k, np.bool_)
-    for i in range(k):
-        index[i] = int(h[i, 9])
-        side[i] = int(h[i, 10])
-        free[i] = h[i, 11] != 0.0
-    return (index, h[:, 0].copy(), h[:, 1:3].copy(), h[:, 3:5].copy(), side, h[:, 5].copy(), free,
-            h[:, 6].copy(), h[:, 7].copy(), h[:, 8].copy())
-
-
 _HORIZON_FIELDS = ("theta", "index", "near", "far", "side", "curvature", "opens_to_free", "near_range",
                    "far_range", "boundary_theta")
 
 
-def horizons_from_arrays(arrays: tuple) -> tuple[Horizon, ...]:
-    """Horizon objects from the output of :func:`horizon_kernel`.
+def horizons_from_table(table: np.ndarray) -> tuple[Horizon, ...]:
+    """Horizon objects from the ``(k, 12)`` table of :func:`horizon_table`.
 
-    ``near``/``far`` are read-only views into the kernel's ``(k, 2)`` arrays. The kernel
+    ``near``/``far`` are read-only views of its rows (columns 1-2 and 3-4). The table
     gives ``side`` in ``{-1, +1}`` and a far point exactly where the edge does not open
     to free space, so the objects are filled through their slots without re-running
     ``Horizon.__post_init__`` (half the cost of a horizon, which a planner pays for every
     scan).
     """
-    index, theta, near, far, side, curv, free, near_r, far_r, bound = arrays
+    ints = table[:, 9:12].astype(np.int64)
+    index, side, free = ints[:, 0], ints[:, 1], ints[:, 2] != 0
+    theta, curv, near_r, far_r, bound = (table[:, c] for c in (0, 5, 6, 7, 8))
+    near, far = table[:, 1:3], table[:, 3:5]
     near.setflags(write=False)
     far.setflags(write=False)
     cols = (theta.tolist(), index.tolist(), side.tolist(), curv.tolist(), free.tolist(),

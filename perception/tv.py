@@ -32,9 +32,9 @@ linear whatever the signal. (Those figures were measured on the earlier form of 
 sweep; in a later run, side by side, the earlier form took 9.5 and 59 microseconds
 there and the present one 6.7 and 33.)
 
-Speed (1080 noisy samples, one shared 2-core machine, minima of many calls): the sweep
-takes 6.4 microseconds (was 9.5 in the earlier form, same output bit for bit) and
-:func:`tv_denoise_1d` 7.8 (was 11.4). What gave it: one flat float64 scratch array
+Speed (1080 noisy samples, one shared 2-core machine): on one signal called again and
+again, the sweep took 6.4 microseconds (9.5 in the earlier form, same output bit for bit)
+and :func:`tv_denoise_1d` 7.8 (was 11.4). What gave it: one flat float64 scratch array
 holding three 1-D knot tables (position, slope change, intercept change) and the upper
 bounds, with the lower bounds kept in the output until the backward pass, instead of a
 ``(2n + 2, 3)`` knot table and an ``(n, 2)`` bound table (no stride multiply per
@@ -49,10 +49,15 @@ sample) instead of a separate pass; the wrapper calling the open solver with thr
 arguments and ``np.empty`` (``np.empty_like`` costs 0.2 microseconds more). Tried and
 dropped: keeping the two end knots of the deque in registers (the first pop from a
 register, not memory; 13 % slower), the three knot tables interleaved in one strided
-array (8 % slower), a branch-free backward clip with ``min``/``max`` (40 % slower: the
-clip becomes a dependency chain that the predicted branch did not have). A constant
-signal, on which every branch is predictable, costs the same as a noisy one on this
-machine: the sweep is bound by its arithmetic and stores more than by branch misses.
+array (8 % slower).
+
+A signal called again and again lets the CPU's branch predictor learn its pops; on a new
+signal each call, as in a run, :func:`tv_denoise_1d` takes about 19 microseconds, the
+pops the noise decides mispredicted. There, the first pop of each side and the backward
+clip by selects (the code below) took it from 18.9 to 17.2 (and, on a repeated signal,
+from 5.7 to 7.2: the selects chain each sample to the last where a predicted branch did
+not). The variants measured on new signals and dropped are listed in
+``bench/perception.py``.
 
 Optimality certificate (used by the tests): with :math:`w_k = -\sum_{i \le k} (y_i - \hat
 x_i)`, the minimiser is characterised by :math:`\sum_i (y_i - \hat x_i) = 0`,

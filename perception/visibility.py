@@ -25,7 +25,7 @@ from perception.binning import DATA, NO_RETURN, OUT, bin_centres
 from perception.config import TV_WEIGHT_PER_SIGMA, VisibilityConfig
 from perception.curvature import obstacle_curvature_array
 from perception.eno import eno_eval_kernel, outline_kernel
-from perception.horizons import Horizon, horizons_from_arrays
+from perception.horizons import Horizon, horizons_from_table
 from perception.pipeline import pipeline_kernel
 from perception.scan import Scan
 
@@ -112,12 +112,7 @@ class Visibility:
     @cached_property
     def horizons(self) -> tuple[Horizon, ...]:
         """The horizons, one per detected edge, ordered by bin."""
-        h = self._horizon_arrays
-        ints = h[:, 9:12].astype(np.int64)
-        return horizons_from_arrays(
-            (ints[:, 0], h[:, 0], h[:, 1:3], h[:, 3:5], ints[:, 1], h[:, 5], ints[:, 2] != 0,
-             h[:, 6], h[:, 7], h[:, 8])
-        )
+        return horizons_from_table(self._horizon_arrays)
 
     @property
     def n_bins(self) -> int:

@@ -75,9 +75,9 @@ class BeamPlan:
     def __init__(self, lidars: Sequence[Lidar]) -> None:
         self.lidars = tuple(lidars)
         cfgs = [lid.config for lid in lidars]
-        self.counts = np.array([c.n_beams for c in cfgs])
-        self.offsets = np.concatenate(([0], np.cumsum(self.counts)))
-        self.n = int(self.counts.sum())
+        #: Beams ``offsets[j]:offsets[j + 1]`` are lidar ``j``'s.
+        self.offsets = np.concatenate(([0], np.cumsum([c.n_beams for c in cfgs])))
+        self.n = int(self.offsets[-1])
         #: ``(start, stop)`` beam indices of each lidar.
         self.bounds = tuple(zip(self.offsets[:-1].tolist(), self.offsets[1:].tolist()))
 

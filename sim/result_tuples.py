@@ -4,10 +4,9 @@
 hitFraction, hitPosition, hitNormal)``. Reading the 8640 fractions of a fleet scan through
 Python (``np.fromiter`` over ``itemgetter(2)``, the fastest of the pure-Python ways) costs
 about 27 ns a ray: some 2 ms of each simulated second of the 8-tank benchmark loop, an
-eighth of the testbed's own time there. On CPython the
-objects' layout is fixed and public (``Include/cpython/tupleobject.h``,
-``floatobject.h``): a tuple's item pointers follow its ``tuple.__basicsize__``-byte head, a
-float's double is its last field. :func:`read_field` walks that memory in compiled code,
+eighth of the testbed's own time there. On CPython the objects' layout is fixed and public
+(``Include/cpython/tupleobject.h``, ``floatobject.h``): a tuple's item pointers follow its
+``tuple.__basicsize__``-byte head, a float's double is its last field. :func:`read_field` walks that memory in compiled code,
 about 8 ns a ray, and gives the same doubles bit for bit.
 
 Its safety rests on what it checks: the interpreter is CPython with the standard object head

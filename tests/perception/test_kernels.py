@@ -10,7 +10,7 @@ from perception.binning import DATA, bin_kernel
 from perception.curvature import obstacle_curvature_array
 from perception.edges import edge_kernel
 from perception.eno import eno_build_kernel, eno_eval_kernel, node_derivatives_kernel, outline_kernel
-from perception.horizons import horizon_kernel, horizon_table
+from perception.horizons import horizon_table
 from perception.pipeline import pipeline_kernel, tv_bins_kernel
 from tests.perception.scenes import Circle, Wall, make_scan
 
@@ -58,7 +58,6 @@ def test_pipeline_kernels_match_python(noisy):
     kappa = obstacle_curvature_array(tv, *d)
     assert_same(kappa, obstacle_curvature_array.py_func(tv, *d))
     h_args = (0.0, 0.0, tv, state, node_angle, edges, built[0], kappa, 2.5, 5, 3)
-    assert_same(horizon_kernel(*h_args), horizon_kernel.py_func(*h_args))
     assert_same(horizon_table(*h_args), horizon_table.py_func(*h_args))
 
 
@@ -210,7 +209,7 @@ def test_eval_bins_kernel_matches_python(noisy):
 
 
 def test_horizon_objects_are_those_the_validating_constructor_builds(noisy):
-    # horizons_from_arrays fills the slots directly; every object must be one that
+    # horizons_from_table fills the slots directly; every object must be one that
     # Horizon(...) (with its checks) accepts and builds identically.
     import dataclasses
 
