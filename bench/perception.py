@@ -99,6 +99,23 @@ division that places the knot                              output: dropped
 the three TV rows above: the old and new ``tv.py`` in one  new time / old time, medians
 process, rounds alternating over new signals               of the 12 reference scans
 binning: the nearer return by selects                      +2 us, dropped
+TV: the end knots' lines kept in registers, the first two  ``tv_denoise_1d`` 18.4 against
+pops of each side tested from them as products (no         18.5 us (repeated: 9.6 against
+division waited for); the compiler turns the tests into    6.7), dropped
+branches
+TV: the same with the two pops by 0/1 factors (no branch   ``open_tv_into`` 17.8-25.0
+but the test for a third pop)                              against 16.5-19.6 us (new),
+                                                           16.5-21.1 against 4.2-8.8
+                                                           (repeated): dropped
+TV: two sweeps in one loop, each on half of the signal     17.0 against 16.5 us for one
+(as a solver meeting in the middle would run them)         sweep over both halves (4.4
+                                                           against 4.2 repeated): the
+                                                           mispredicted pops bound the
+                                                           sweep, not its dependency
+                                                           chain: dropped
+curvature at the nodes: Horner over all order + 1 levels   -0.5 to -3 us (within the
+(the unused ones are zero: bit-identical), curvature by    noise); by selects no gain:
+selects                                                    dropped
 all kept levers, old and new package in one process        ``visibility`` x 0.91,
 (alternating, minima per scan)                             ``tv_denoise_1d`` x 0.62
 the same, instructions per call counted by valgrind        ``visibility`` 771k -> 671k,

@@ -33,6 +33,16 @@ bin boundary only; there the slope in eq. 4 is taken between the measured bins t
 the run, over their true angular distance, so that filling never creates an edge on a
 smooth surface.
 
+On noisy scans (measured by ``bench/edges_noise.py``: the reference scene, ``rplidar``
+noise, against the noise-free scan of the same pose, edges matched within two bins) the
+detector finds 99.9 % of the noise-free edges, and 80 % of its edges have a noise-free
+match: about 14 extra horizons on 34. Most of the unmatched ones lie on steep surfaces
+without an edge (noise-free slope 6.8 m/rad at the median, against the 10.7 of the
+threshold): total variation turns such a ramp into a staircase, and a step plus the noise
+crosses the threshold. Three times the TV weight raises the 80 % to 82 % only, since it
+lengthens the steps as much as it removes noise; a test on a slope smoothed over more
+than two bins would be the lever, at the cost of the paper's rule.
+
 Jumps to and from "no return" are edges too, whatever their height: the surface ends
 there and the far side is free space up to the sensor range. Bins outside the field of
 view never make edges (their emptiness says nothing about the scene): a piece ends there
