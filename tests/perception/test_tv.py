@@ -91,7 +91,8 @@ def test_weights_lost_in_the_rounding_of_the_signal_return_the_signal(periodic):
 
 
 def test_periodic_solver_handles_signals_without_a_surviving_jump():
-    # A smooth periodic bump: the wrap guess t = +-lambda fails and the bisection runs.
+    # A smooth periodic bump; at the largest weight the wrap guess t = +-lambda fails and
+    # the root search runs.
     t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
     y = np.sin(t) + 0.3 * np.cos(3 * t)
     for lam in (0.01, 0.3, 3.0, 300.0):
@@ -100,6 +101,26 @@ def test_periodic_solver_handles_signals_without_a_surviving_jump():
     # A huge weight flattens everything to the mean.
     x = tv_denoise_1d(y, weight=1e6, periodic=True)
     np.testing.assert_allclose(x, y.mean(), atol=1e-9)
+
+
+def test_periodic_root_search_takes_few_sweeps():
+    # Noisy smooth rooms (every bin has data, no jump survives a large weight): the wrap
+    # dual lies inside the band. Halving the band to machine precision takes at least 52
+    # sweeps; the secant on the piecewise-linear wrap gap needs far fewer.
+    rng = np.random.default_rng(7)
+    th = np.linspace(-np.pi, np.pi, 720, endpoint=False)
+    counts = []
+    for _ in range(60):
+        y = 3.0 + 0.5 * np.sin(th * rng.integers(1, 5) + rng.uniform(0, 6)) + rng.normal(0, 0.03, 720)
+        lam = float(rng.uniform(0.1, 1.0))
+        x = np.empty(720)
+        sweeps = periodic_tv_kernel(y, lam, x)
+        assert certificate_violation(x, y, lam, True) < CERT_TOL
+        if sweeps > 2:
+            counts.append(sweeps)
+    assert len(counts) >= 20  # the root search did run
+    assert np.median(counts) <= 12
+    assert max(counts) < 52
 
 
 def test_energy_is_below_perturbations():
