@@ -1,28 +1,36 @@
-"""Benchmark: how well the edges (eq. 4) of noisy scans match those of noise-free ones.
+"""Benchmark: how well the edges (eq. 4) of noisy scans match those of exact ones.
 
-Each pose of the reference scene of ``bench/perception.py`` (the scene of
-``bench/sim_loop.py``, 12 seeded free points) is scanned by the reference lidar
-(``rplidar`` noise, dropouts, quantisation, beam jitter) ``--draws`` times, and once by the
-same lidar with every error switched off. Both go through ``perception.visibility`` with
-the same configuration (the noise-following TV weight of the reference lidar), so that
-the noise is the only difference. An edge of one scan *matches* when the other has an
-edge within ``TOL_BINS`` bins of it.
+Two settings, each a pybullet scene scanned from 12 seeded free points:
 
-``edge_precision``
+* ``reference``: the scene of ``bench/sim_loop.py`` (15 obstacles in a 4 m arena) with its
+  1080-beam lidar, perception at the defaults (720 bins, eq. 4's length unit 1 m) and the
+  lidar's noise figures;
+* ``fig7``: the default world of ``fleet run`` with the ``rplidar`` preset and the
+  perception settings a station uses there (``fleet.run.planners.visibility_config``:
+  one bin per beam, eq. 4's length unit the world's metres per paper unit).
+
+Each point is scanned ``--draws`` times by the lidar with its errors (range noise,
+dropouts, quantisation, beam jitter) and once with every error switched off. The exact
+scan goes through eq. 4 alone (TV weight 0: the paper's detector on exact data), the noisy
+ones through the whole pipeline. An edge of one scan *matches* when the other has an edge
+within ``TOL_BINS`` bins of it.
+
+``edge_precision[_fig7]``
     Matched edges of the noisy scans over all their edges.
-``edge_recall``
-    Edges of the noise-free scans matched by the noisy ones, over all of them.
+``edge_recall[_fig7]``
+    Edges of the exact scans matched by the noisy ones, over all of them.
 ``edge_precision_tv_x3``, ``edge_recall_tv_x3``
-    The same with three times the rule's TV weight (side by side, on the same scans).
-``horizons_per_scan``, ``horizons_per_scan_noise_free``
+    The reference setting with three times the rule's TV weight, on the same scans.
+``horizons_per_scan[_fig7]``, ``horizons_per_scan_exact[_fig7]``
     Mean number of horizons per scan.
 ``false_edge_slope_median_m_per_rad``
-    Median of ``|rho_{i+1} - rho_i| / delta_theta`` of the noise-free scan at the bins
-    of the unmatched noisy edges, against ``eq4_slope_threshold_m_per_rad``, the slope
-    above which eq. 4 marks an edge (``sqrt(1 / threshold - 1)`` at unit length scale);
-    ``false_edges_on_steep_fraction`` is the share of those bins whose noise-free slope
-    exceeds half that threshold. Steep but edge-free surfaces are where total variation
-    turns a ramp into a staircase, whose steps can exceed the threshold.
+    Reference setting: the median of ``|rho_{i+1} - rho_i| / delta_theta`` of the exact
+    scan at the bins of the unmatched noisy edges, against
+    ``eq4_slope_threshold_m_per_rad``, the slope above which eq. 4 marks an edge
+    (``sqrt(1 / threshold - 1)`` times the length unit); ``false_edges_on_steep_fraction``
+    is the share of those bins whose exact slope exceeds half that threshold. Steep
+    surfaces without an edge are where total variation turns a ramp into a staircase,
+    whose steps can exceed the threshold.
 
 Run: ``python bench/edges_noise.py [--draws 3] [--seed 0]``. The last line printed is one
 JSON object.
@@ -63,70 +71,110 @@ def matched(a: np.ndarray, b: np.ndarray, m: int) -> np.ndarray:
     return np.minimum(gap, m - gap).min(axis=1) <= TOL_BINS
 
 
+@dataclasses.dataclass
+class Tally:
+    """Edge counts of one setting (and one TV weight)."""
+
+    noisy: int = 0
+    noisy_matched: int = 0
+    exact: int = 0
+    exact_matched: int = 0
+    horizons: list[int] = dataclasses.field(default_factory=list)
+    horizons_exact: list[int] = dataclasses.field(default_factory=list)
+    false_slopes: list[float] = dataclasses.field(default_factory=list)
+
+    def add(self, vis: Any, ref: Any) -> np.ndarray:
+        """Count ``vis`` against the exact ``ref``; returns the unmatched edge bins."""
+        m = vis.n_bins
+        edges, ref_edges = np.flatnonzero(vis.edges), np.flatnonzero(ref.edges)
+        hit = matched(edges, ref_edges, m)
+        self.noisy += edges.size
+        self.noisy_matched += int(hit.sum())
+        self.exact += ref_edges.size
+        self.exact_matched += int(matched(ref_edges, edges, m).sum())
+        self.horizons.append(len(vis.horizons))
+        return edges[~hit]
+
+
+def measure(scene: Any, tank: Any, lidar: Any, points: np.ndarray, config: Any, draws: int,
+            rng: np.random.Generator, tv_factors: tuple[float, ...] = (1.0,)) -> dict[float, Tally]:
+    """Tallies per TV weight factor over ``points`` (see the module docstring)."""
+    import sim
+    from perception import visibility
+    from worlds import Pose2
+
+    exact_lidar = sim.Lidar(tank, dataclasses.replace(lidar.config, sigma_m=0.0, sigma_rel=0.0, dropout=0.0,
+                                                      quantum_m=0.0, jitter_rad=0.0))
+    exact_config = dataclasses.replace(config, tv_weight=0.0)
+    width = 2.0 * math.pi / config.n_bins
+    tallies = {f: Tally() for f in tv_factors}
+    for x, y in points:
+        tank.teleport(Pose2(float(x), float(y), float(rng.uniform(-math.pi, math.pi))))
+        ref = visibility(scene.scan([exact_lidar], rng)[0], exact_config)
+        for t in tallies.values():
+            t.horizons_exact.append(len(ref.horizons))
+        for _ in range(draws):
+            scan = scene.scan([lidar], rng)[0]
+            vis = visibility(scan, config)
+            for f, t in tallies.items():
+                v = vis if f == 1.0 else visibility(scan, dataclasses.replace(config, tv_weight=f * vis.tv_weight))
+                missed = t.add(v, ref)
+                t.false_slopes.extend(np.abs(ref.rho[(missed + 1) % config.n_bins] - ref.rho[missed]) / width)
+    return tallies
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--draws", type=int, default=3, help="noisy scans per pose")
+    ap.add_argument("--draws", type=int, default=3, help="noisy scans per point")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     bp = _load_bench_perception()  # puts the project root on sys.path
     import sim
-    from perception import VisibilityConfig, visibility
-    from worlds import Pose2
+    from fleet.config import RunConfig
+    from fleet.run.planners import visibility_config
+    from fleet.run.runner import resolve_world
+    from perception import VisibilityConfig
 
     sim_loop = bp._load_sim_loop()
     if sim_loop is None:
         raise SystemExit("bench/edges_noise.py needs bench/sim_loop.py and the sim package")
     rng = np.random.default_rng(args.seed)
-    scene = bp.ReferenceScene(sim_loop, rng)
+    ref_scene = bp.ReferenceScene(sim_loop, rng)
     try:
-        exact = dataclasses.replace(scene.lidar_config, sigma_m=0.0, sigma_rel=0.0, dropout=0.0,
-                                    quantum_m=0.0, jitter_rad=0.0)
-        exact_lidar = sim.Lidar(scene.tank, exact)
-        config = VisibilityConfig(eno_order=3, noise_sigma_m=scene.sigma_m, noise_sigma_rel=scene.sigma_rel)
-        m = config.n_bins
-        width = 2.0 * math.pi / m
+        config = VisibilityConfig(eno_order=3, noise_sigma_m=ref_scene.sigma_m, noise_sigma_rel=ref_scene.sigma_rel)
+        reference = measure(ref_scene.scene, ref_scene.tank, ref_scene.lidar, ref_scene.points, config,
+                            args.draws, rng, (1.0, 3.0))
         slope_threshold = math.sqrt(1.0 / config.resolved_edge_threshold() - 1.0) * config.edge_length_scale_m
-        counts = {key: [0, 0, 0, 0] for key in ("rule", "x3")}  # noisy, noisy matched, exact, exact matched
-        horizons = {"noisy": [], "exact": []}
-        false_slopes: list[float] = []
-        for x, y in scene.points:
-            scene.tank.teleport(Pose2(float(x), float(y), float(rng.uniform(-math.pi, math.pi))))
-            ref = visibility(scene.scene.scan([exact_lidar], rng)[0], config)
-            ref_edges = np.flatnonzero(ref.edges)
-            horizons["exact"].append(len(ref.horizons))
-            for _ in range(args.draws):
-                scan = scene.scene.scan([scene.lidar], rng)[0]
-                vis = visibility(scan, config)
-                horizons["noisy"].append(len(vis.horizons))
-                x3 = visibility(scan, dataclasses.replace(config, tv_weight=3.0 * vis.tv_weight))
-                for key, v in (("rule", vis), ("x3", x3)):
-                    edges = np.flatnonzero(v.edges)
-                    hit = matched(edges, ref_edges, m)
-                    c = counts[key]
-                    c[0] += edges.size
-                    c[1] += int(hit.sum())
-                    c[2] += ref_edges.size
-                    c[3] += int(matched(ref_edges, edges, m).sum())
-                    if key == "rule":
-                        nxt = (edges[~hit] + 1) % m
-                        false_slopes.extend(np.abs(ref.rho[nxt] - ref.rho[edges[~hit]]) / width)
+    finally:
+        ref_scene.close()
+    world = resolve_world("fig7")
+    scene = sim.Scene(world, sim.SceneConfig())
+    try:
+        tank = scene.add_tank(world.starts[0])
+        lidar = sim.Lidar(tank, sim.LidarConfig.preset("rplidar"))
+        fig7_config = visibility_config(RunConfig(world="fig7"), world, lidar.config)
+        fig7 = measure(scene, tank, lidar, sim_loop.free_points(world, rng, 12, 0.4), fig7_config, args.draws,
+                       rng)[1.0]
     finally:
         scene.close()
-    fs = np.asarray(false_slopes)
-    rule, x3 = counts["rule"], counts["x3"]
+    rule, x3 = reference[1.0], reference[3.0]
+    fs = np.asarray(rule.false_slopes)
     return {
-        "edge_precision": rule[1] / rule[0],
-        "edge_recall": rule[3] / rule[2],
-        "edge_precision_tv_x3": x3[1] / x3[0],
-        "edge_recall_tv_x3": x3[3] / x3[2],
-        "horizons_per_scan": float(np.mean(horizons["noisy"])),
-        "horizons_per_scan_noise_free": float(np.mean(horizons["exact"])),
+        "edge_precision": rule.noisy_matched / rule.noisy,
+        "edge_recall": rule.exact_matched / rule.exact,
+        "edge_precision_tv_x3": x3.noisy_matched / x3.noisy,
+        "edge_recall_tv_x3": x3.exact_matched / x3.exact,
+        "horizons_per_scan": float(np.mean(rule.horizons)),
+        "horizons_per_scan_exact": float(np.mean(rule.horizons_exact)),
         "false_edge_slope_median_m_per_rad": float(np.median(fs)) if fs.size else 0.0,
         "eq4_slope_threshold_m_per_rad": slope_threshold,
         "false_edges_on_steep_fraction": float(np.mean(fs > 0.5 * slope_threshold)) if fs.size else 0.0,
-        "n_noisy_scans": len(horizons["noisy"]),
+        "edge_precision_fig7": fig7.noisy_matched / max(fig7.noisy, 1),
+        "edge_recall_fig7": fig7.exact_matched / max(fig7.exact, 1),
+        "horizons_per_scan_fig7": float(np.mean(fig7.horizons)),
+        "horizons_per_scan_exact_fig7": float(np.mean(fig7.horizons_exact)),
+        "n_noisy_scans_per_setting": len(rule.horizons),
         "match_tolerance_bins": TOL_BINS,
-        "scene": scene.name,
     }
 
 

@@ -33,15 +33,19 @@ bin boundary only; there the slope in eq. 4 is taken between the measured bins t
 the run, over their true angular distance, so that filling never creates an edge on a
 smooth surface.
 
-On noisy scans (measured by ``bench/edges_noise.py``: the reference scene, ``rplidar``
-noise, against the noise-free scan of the same pose, edges matched within two bins) the
-detector finds 99.9 % of the noise-free edges, and 80 % of its edges have a noise-free
-match: about 14 extra horizons on 34. Most of the unmatched ones lie on steep surfaces
-without an edge (noise-free slope 6.8 m/rad at the median, against the 10.7 of the
-threshold): total variation turns such a ramp into a staircase, and a step plus the noise
-crosses the threshold. Three times the TV weight raises the 80 % to 82 % only, since it
-lengthens the steps as much as it removes noise; a test on a slope smoothed over more
-than two bins would be the lever, at the cost of the paper's rule.
+On noisy scans (``bench/edges_noise.py``: noisy scans through the whole pipeline against
+this detector on exact scans of the same poses, edges matched within two bins): in the
+fleet's setting (``fig7``, ``rplidar``, the length unit the world's scale) 97 % of the
+edges have an exact match and 99.5 % of the exact edges are found. At the defaults in a
+4 m arena (length unit 1 m) the recall stays at 99.8 % but only 80 % of the edges match:
+13 extra horizons on 35. Most of those lie on steep surfaces without an edge (exact slope
+6.8 m/rad at the median, against the 10.7 of the threshold): total variation turns such
+a ramp into a staircase, and a step plus the noise crosses the threshold. Three times the
+TV weight gives 82 % only (it lengthens the steps as much as it removes noise). A noise
+floor on the jump (no edge below ``c`` times the range noise at the near side) was
+measured and not adopted: ``c = 3`` gives 92 % matched and 95.7 % found, ``c = 4`` 96 % and
+88.5 %, and
+in the fleet's worlds neither changes a single run of 24 seeds on ``fig7`` or ``fig8``.
 
 Jumps to and from "no return" are edges too, whatever their height: the surface ends
 there and the far side is free space up to the sensor range. Bins outside the field of
