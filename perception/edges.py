@@ -43,9 +43,9 @@ edges have an exact match and 99.5 % of the exact edges are found. At the defaul
 a ramp into a staircase, and a step plus the noise crosses the threshold. Three times the
 TV weight gives 82 % only (it lengthens the steps as much as it removes noise). A noise
 floor on the jump (no edge below ``c`` times the range noise at the near side) was
-measured and not adopted: ``c = 3`` gives 92 % matched and 95.7 % found, ``c = 4`` 96 % and
-88.5 %, and
-in the fleet's worlds neither changes a single run of 24 seeds on ``fig7`` or ``fig8``.
+measured and not adopted: ``c = 3`` gives 92 % matched and 95.7 % found, ``c = 4`` 96 %
+and 88.5 %, and in the fleet's worlds neither changes a single run of 24 seeds on
+``fig7`` or ``fig8``.
 
 Jumps to and from "no return" are edges too, whatever their height: the surface ends
 there and the far side is free space up to the sensor range. Bins outside the field of
