@@ -30,7 +30,9 @@ superlinear on slowly varying signals - a wall seen obliquely with little noise,
 samples: 36 microseconds against 9; 4320 samples: 190 against 33 - while this one is
 linear whatever the signal. (Those figures were measured on the earlier form of this
 sweep; in a later run, side by side, the earlier form took 9.5 and 59 microseconds
-there and the present one 6.7 and 33.)
+there and the present one 6.7 and 33. On new signals, the reference scans' 1080 beams,
+the two took the same again, 17.7 microseconds: Condat's branches too follow the noise,
+and with its restarts it steps 2.1 times per sample.)
 
 Speed (1080 noisy samples, one shared 2-core machine): on one signal called again and
 again, the sweep took 6.4 microseconds (9.5 in the earlier form, same output bit for bit)
