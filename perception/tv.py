@@ -102,6 +102,7 @@ import numpy as np
 #: w_{k-1}`` with ``|w| <= lam``), so the signal itself is off by at most ``2e-12`` of
 #: its largest magnitude.
 TINY_WEIGHT = 1e-12
+_EPS = float(np.finfo(np.float64).eps)
 
 
 @numba.njit(cache=True)
@@ -332,10 +333,10 @@ def periodic_tv_kernel(y, lam, out):
         _unrotate(xr, cut, out)
         return sweeps
     # The root lies strictly inside: h(-lam) > 0 > h(lam).
-    a, fa = (-lam, h2) if t > 0.0 else (-lam, h)
-    b, fb = (lam, h) if t > 0.0 else (lam, h2)
+    a, b = -lam, lam
+    fa, fb = (h2, h) if t > 0.0 else (h, h2)
     # h is zero within rounding once it is this small (x is computed to about eps |y|).
-    tol = 8.0 * 2.220446049250313e-16 * scale
+    tol = 8.0 * _EPS * scale
     side = 0
     done = False
     for _ in range(200):
