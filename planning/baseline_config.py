@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from perception import VisibilityConfig
 from planning.config import _positive
+from planning.edge_book import SHADOW_TOL_SIGMAS
 from planning.explored_map import Bounds, check_bounds
 from planning.types import Mode
 
@@ -33,7 +34,7 @@ class BaselineConfig:
         its cells, metres (default ``2 lambda + resolution``).
     samples : int
         Candidate points drawn per random-walk decision before giving up.
-    probe_m, shadow_tol_m, merge_m : as in ``HorizonConfig``
+    probe_m, shadow_tol_m, shadow_tol_sigmas, merge_m : as in ``HorizonConfig``
         Used to tell when no unexplored horizon is left (the random walk's stopping rule).
     visibility : perception.VisibilityConfig or None
     """
@@ -48,6 +49,7 @@ class BaselineConfig:
     samples: int = 512
     probe_m: float | None = None
     shadow_tol_m: float = 0.02
+    shadow_tol_sigmas: float = SHADOW_TOL_SIGMAS
     merge_m: float | None = None
     visibility: VisibilityConfig | None = None
 
@@ -58,17 +60,13 @@ class BaselineConfig:
                 "BaselineConfig.visibility must be a perception.VisibilityConfig or None, "
                 f"got {type(self.visibility).__name__}"
             )
-        if self.visibility is not None and not isinstance(self.visibility, VisibilityConfig):
-            raise ValueError(
-                f"BaselineConfig.visibility must be a perception.VisibilityConfig or None, "
-                f"got {type(self.visibility).__name__}"
-            )
         _positive("BaselineConfig.resolution_m", self.resolution_m, allow_none=False)
         _positive("BaselineConfig.buffer_m", self.buffer_m, allow_none=False)
         _positive("BaselineConfig.frontier_reach_m", self.frontier_reach_m)
         _positive("BaselineConfig.probe_m", self.probe_m)
         _positive("BaselineConfig.merge_m", self.merge_m)
         _positive("BaselineConfig.shadow_tol_m", self.shadow_tol_m, allow_none=False)
+        _positive("BaselineConfig.shadow_tol_sigmas", self.shadow_tol_sigmas, allow_none=False, allow_zero=True)
         if self.step_cap < 1:
             raise ValueError(f"BaselineConfig.step_cap must be >= 1, got {self.step_cap}")
         if self.min_cluster_cells < 1:

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from perception import VisibilityConfig
+from planning.edge_book import SHADOW_TOL_SIGMAS
 from planning.explored_map import Bounds, check_bounds
 from planning.types import EdgePolicy, Mode
 
@@ -87,7 +88,13 @@ class HorizonConfig:
         from the vantage point it was found from, metres (default ``max(2 resolution,
         lambda)``); the horizon counts as seen once there is some (see ``edge_book``).
     shadow_tol_m : float
-        How deep in that shadow (``-Xi``) such a point must lie, metres.
+        How deep in that shadow (``-Xi``) such a point must lie, metres (at least).
+    shadow_tol_sigmas : float
+        With a noisy sensor (the noise figures of ``visibility``), how many standard
+        deviations of its range noise such a point must lie in that shadow, when that is
+        deeper than ``shadow_tol_m`` (:meth:`planning.edge_book.EdgeBook.shadow_tol`;
+        default :data:`planning.edge_book.SHADOW_TOL_SIGMAS`); 0 keeps ``shadow_tol_m``
+        alone. A noise-free sensor is not affected.
     merge_m : float or None
         Horizons whose occluding points lie closer than this are the same horizon, metres
         (default ``max(2 resolution, lambda / 2)``).
@@ -122,6 +129,7 @@ class HorizonConfig:
     skip_grazing_edges: bool = False
     probe_m: float | None = None
     shadow_tol_m: float = 0.02
+    shadow_tol_sigmas: float = SHADOW_TOL_SIGMAS
     merge_m: float | None = None
     separation_m: float | None = None
     max_orthogonal_moves: int = 1
@@ -156,6 +164,7 @@ class HorizonConfig:
         if self.max_orthogonal_moves < 0:
             raise ValueError(f"HorizonConfig.max_orthogonal_moves must be >= 0, got {self.max_orthogonal_moves}")
         _positive("HorizonConfig.shadow_tol_m", self.shadow_tol_m, allow_none=False)
+        _positive("HorizonConfig.shadow_tol_sigmas", self.shadow_tol_sigmas, allow_none=False, allow_zero=True)
         _positive("HorizonConfig.kappa_min", self.kappa_min, allow_none=False)
         if self.order is not None:
             object.__setattr__(self, "order", tuple(int(i) for i in self.order))

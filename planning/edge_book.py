@@ -5,7 +5,8 @@ the occluder's own surface going on behind its occluding point ``near``, and the
 casts on the far surface next to the far point (the *cast horizon*). We call it seen
 (explored) once some vantage point, of any observer, has reconstructed boundary points
 within ``probe_m`` of ``near`` and within ``probe_m`` of ``far`` that lie hidden from ``x``
-(see :func:`hidden_side_seen`), and, on the near side, the stretch between ``near`` and the
+(see :func:`hidden_side_seen`; deeper in its shadow than the sensor's range noise can put
+a point, :meth:`EdgeBook.shadow_tol`), and, on the near side, the stretch between ``near`` and the
 closest such point is no deeper in the joint map's shadow than a bin can resolve
 (:func:`gap_depth`, :meth:`EdgeBook.gap_tol`): seen surface somewhere behind a horizon does
 not make the surface between it and the horizon seen. The far side is asked the same of the
@@ -240,6 +241,45 @@ def gap_depth(emap: ExploredMap, near: np.ndarray, hidden: np.ndarray, n: int = 
     return max(0.0, -float(np.min(emap.xi(near + (q - near) * t))))
 
 
+#: How many standard deviations of the sensor's range noise a boundary point must lie inside
+#: a horizon's shadow to count as hidden surface (:meth:`EdgeBook.shadow_tol`).
+SHADOW_TOL_SIGMAS = 4.0
+#: The noise term of :meth:`EdgeBook.shadow_tol` stops at this fraction of ``probe_m``:
+#: hidden surface is looked for within ``probe_m`` of the horizon, and a tolerance near
+#: that radius leaves it no room.
+#:
+#: Both measured with ``fleet run``'s defaults, seeds 0-11, boundary coverage at the end
+#: (mean / worst) and vantage points in all (mean), ``fig7`` then ``fig8``:
+#:
+#: ====================  ===================================  ===================================
+#: shadow tolerance      ``rplidar`` (2 mm + 1 %, 1080 beams)  ``limited`` (1 cm + 2 %, 60 beams)
+#: ====================  ===================================  ===================================
+#: 2 cm alone            0.955 / 0.754, 12.9; 0.989 / 0.952,   0.999 / 0.983, 12.8; 0.990 / 0.960,
+#:                       11.8 (seeds 0-15)                     14.4
+#: 3 sigma, no cap       0.985 / 0.832, 13.5; 0.994 / 0.984,   0.999 / 0.987, 24.7; 0.999 / 0.988,
+#:                       11.8                                  49.8
+#: 4 sigma, no cap       0.999 / 0.997, 13.9; 0.996 / 0.983,   1.000 / 1.000, 40.3; 1.000 / 1.000,
+#:                       12.7 (seeds 0-15)                     99.5
+#: 4 sigma, cap 1/2      1.000 / 0.997, 13.6; 0.994 / 0.983,   1.000 / 1.000, 20.9; 0.996 / 0.975,
+#:                       12.2                                  25.9
+#: 4 sigma, cap 1/4      1.000 / 0.997, 13.3; 0.994 / 0.984,   1.000 / 1.000, 16.4; 1.000 / 0.998,
+#:                       12.2                                  18.8
+#: 4 sigma, cap 0.15     0.981 / 0.847, 13.0; 0.993 / 0.984,   1.000 / 1.000, 14.8; 1.000 / 1.000,
+#:                       12.2                                  15.6
+#: ====================  ===================================  ===================================
+#:
+#: Four sigma capped at a quarter of the probe (5 cm with the fleet's 0.2 m) is the least
+#: that keeps the worst ``rplidar`` run from missing surface; it costs 3-4 % more vantage
+#: points there and 28-30 % with the coarse ``limited`` sensor, whose worst runs it takes
+#: from 0.983 and 0.960 to 1.000 and 0.998. On seeds 12-23, not used to choose it (2 cm
+#: alone, then the default; ``ideal`` has no noise and is not affected): ``rplidar`` on
+#: ``fig7`` 0.938 / 0.826 then 0.982 / 0.860, ``fig4a`` 0.897 / 0.689 then 1.000 / 1.000,
+#: ``fig5`` 0.677 then 0.793 (``ideal``: 0.733) for 26.5 vantage points instead of 13.9,
+#: ``platform`` 0.846 then 0.865 (``ideal``: 0.878); ``limited`` on ``fig8`` 0.983 / 0.834
+#: then 1.000 / 0.994, ``fig4a`` 0.974 / 0.720 then 0.998 / 0.974.
+SHADOW_TOL_PROBE_FRACTION = 0.25
+
+
 @dataclass
 class EdgeBook:
     """Open and closed horizons of a fleet over one explored map.
@@ -251,7 +291,12 @@ class EdgeBook:
     merge_m : float
         Detections closer than this are one horizon, metres.
     shadow_tol_m : float
-        How far inside the shadow (``-Xi``) a boundary point must lie to count, metres.
+        How far inside the shadow (``-Xi``) a boundary point must lie to count, metres; at
+        least, see :meth:`shadow_tol`.
+    shadow_tol_sigmas : float
+        With a noisy sensor, how many standard deviations of its range noise (at the range
+        of the point tested, from the horizon's vantage point) a boundary point must lie
+        inside the shadow to count (:meth:`shadow_tol`).
     grazing_tol_m : float
         Straightness tolerance of :func:`is_grazing`, metres.
     max_approaches : int
@@ -270,6 +315,7 @@ class EdgeBook:
     merge_m: float
     shadow_tol_m: float
     grazing_tol_m: float = 0.02
+    shadow_tol_sigmas: float = SHADOW_TOL_SIGMAS
     max_approaches: int = 2
     skip_grazing: bool = False
     on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None
@@ -285,15 +331,36 @@ class EdgeBook:
         probe = probe_point(vis, horizon, self.shadow_tol_m)
         if not bool(self.emap.in_bounds(np.array([near, probe])).all()):
             return True, True  # an arena wall seen edge-on hides nothing
-        hidden = hidden_points(vis, horizon, near_pts, self.probe_m, self.shadow_tol_m)
+        hidden = hidden_points(vis, horizon, near_pts, self.probe_m, self.shadow_tol(vis, near))
         near_ok = hidden.shape[0] > 0 and gap_depth(self.emap, near, hidden) <= self.gap_tol(vis)
         if horizon.far is None or not bool(self.emap.in_bounds(np.asarray(horizon.far)[None, :])[0]):
             far_ok = True
         else:
             far = np.asarray(horizon.far, dtype=float)
-            hidden_far = hidden_points(vis, horizon, far_pts, self.probe_m, self.shadow_tol_m, centre=far)
+            hidden_far = hidden_points(vis, horizon, far_pts, self.probe_m, self.shadow_tol(vis, far), centre=far)
             far_ok = hidden_far.shape[0] > 0 and gap_depth(self.emap, far, hidden_far) <= self.gap_tol(vis)
         return near_ok, far_ok
+
+    def shadow_tol(self, vis: Visibility, point: np.ndarray) -> float:
+        """How deep in the shadow of ``vis`` a boundary point near ``point (2,)`` must lie
+        to count as hidden surface, metres: ``shadow_tol_m``, or ``shadow_tol_sigmas``
+        standard deviations of the sensor's range noise at the range of ``point`` from the
+        vantage point of ``vis`` (at most :data:`SHADOW_TOL_PROBE_FRACTION` of
+        ``probe_m``) when that is larger.
+
+        Why the noise: a noisy scan places points up to a few standard deviations behind
+        the surface they lie on, and the denoised ``rho`` of ``vis`` sits on the surface;
+        with a fixed tolerance below the noise, a later scan of the surface right next to a
+        horizon (from the same place, even) shows such points "behind" it, and the horizon
+        counts as explored while its hidden side is not. On ``fig7`` with the ``rplidar``
+        noise (``sigma = 2 mm + 1 %`` of the range), 6 runs of 16 ended with under 95 % of
+        the boundary seen (75 % at worst) with the 2 cm tolerance alone; see
+        :data:`SHADOW_TOL_PROBE_FRACTION` for the figures of the default.
+        """
+        cfg = vis.config
+        sigma = cfg.noise_sigma_m + cfg.noise_sigma_rel * float(np.hypot(*(np.asarray(point) - vis.origin)))
+        noise = min(self.shadow_tol_sigmas * sigma, SHADOW_TOL_PROBE_FRACTION * self.probe_m)
+        return max(self.shadow_tol_m, noise)
 
     def gap_tol(self, vis: Visibility) -> float:
         """How deep a shadow between a horizon and the hidden surface seen nearest it may

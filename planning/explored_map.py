@@ -270,7 +270,7 @@ class ExploredMap:
         return seen
 
     def horizon_seen(self, vis: Visibility, horizon: object, *, radius_m: float | None = None,
-                     tol_m: float = 0.02) -> bool:
+                     tol_m: float = 0.02, tol_sigmas: float | None = None) -> bool:
         """Whether what ``horizon`` (found in ``vis``) hides has been seen from elsewhere.
 
         The test of :mod:`planning.edge_book`: reconstructed boundary points from other
@@ -278,8 +278,10 @@ class ExploredMap:
         (within ``radius_m``, default two cells), with no shadow deeper than a bin between
         the occluding point, and the far point, and the nearest of the points around each
         (:func:`planning.edge_book.gap_depth`), or the horizon is an arena wall seen edge-on.
+        ``tol_m`` and ``tol_sigmas`` (default :data:`planning.edge_book.SHADOW_TOL_SIGMAS`)
+        set how deep in the shadow such a point must lie (:meth:`planning.edge_book.EdgeBook.shadow_tol`).
         """
-        from planning.edge_book import EdgeBook
+        from planning.edge_book import SHADOW_TOL_SIGMAS, EdgeBook
 
         radius = 2.0 * self.resolution_m if radius_m is None else float(radius_m)
         own = next((i for i, v in enumerate(self._visibilities) if v is vis), None)
@@ -287,7 +289,8 @@ class ExploredMap:
         far = horizon.far  # type: ignore[attr-defined]
         near_pts = self.boundary_near(near, radius, exclude=own)
         far_pts = self.boundary_near(np.asarray(far, dtype=float), radius, exclude=own) if far is not None else near_pts[:0]
-        book = EdgeBook(self, radius, radius, tol_m)
+        book = EdgeBook(self, radius, radius, tol_m,
+                        shadow_tol_sigmas=SHADOW_TOL_SIGMAS if tol_sigmas is None else float(tol_sigmas))
         near_ok, far_ok = book._sides_seen(vis, horizon, near_pts, far_pts)  # type: ignore[arg-type]
         return bool(near_ok and far_ok)
 

@@ -94,6 +94,7 @@ class HorizonPlanner(FleetPlanner):
         self.config = config
         self.rng = rng
         self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,
+                             shadow_tol_sigmas=config.shadow_tol_sigmas,
                              max_approaches=config.max_approaches,
                              skip_grazing=config.skip_grazing_edges,
                              on_body=self.bodies.on_body)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception import visibility
+from perception import Scan, VisibilityConfig, visibility
 from planning import ExploredMap
 from tests.planning.conftest import FAST_VIS, Scene
 
@@ -124,3 +124,51 @@ def test_horizon_with_an_unseen_sliver_between_it_and_seen_hidden_surface_stays_
         else:
             assert depth > tol + 0.05 and m.xi(sliver)[0] < -0.15
         assert m.horizon_seen(vx, h, radius_m=0.2) == seen
+
+
+def _noisy_vis(scene: Scene, pose, rng: np.random.Generator):
+    """A 1080-beam scan with the ``rplidar`` range noise (2 mm + 1 % of the range)."""
+    angles = np.linspace(-np.pi, np.pi, 1080, endpoint=False)
+    pose = np.asarray(pose, dtype=float)
+    r = scene.cast(pose[:2], angles + pose[2])
+    r = r + rng.normal(size=r.size) * (0.002 + 0.01 * r)
+    cfg = VisibilityConfig(noise_sigma_m=0.002, noise_sigma_rel=0.01)
+    return visibility(Scan(angles=angles, ranges=r, pose=pose), cfg)
+
+
+def test_noisy_rescans_from_the_same_place_do_not_see_behind_a_horizon(circle_scene):
+    """Range noise puts points behind the surface they lie on. With the fixed 2 cm shadow
+    tolerance alone, scanning the disc again from where its horizons were found calls most
+    of them seen; measured against the noise (4 sigma at the point's range, at most a
+    quarter of the 0.2 m probe: the defaults) almost none is, while a scan from the east
+    still shows the hidden side of the east horizon and not of the west one."""
+    from planning.edge_book import EdgeBook
+
+    tangents = [np.array([0.4714, -0.1667]), np.array([-0.4714, -0.1667])]  # from (0, -1.5)
+    fixed_only = default = east_seen = west_seen = 0
+    seeds = range(12)
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        m = ExploredMap(circle_scene.domain, 0.05)
+        v1 = _noisy_vis(circle_scene, (0.0, -1.5, 0.0), rng)
+        m.add(v1)
+        east, west = (min(v1.horizons, key=lambda h, t=t: np.hypot(*(np.asarray(h.near) - t))) for t in tangents)
+        assert np.hypot(*(np.asarray(east.near) - tangents[0])) < 0.1
+        for _ in range(2):
+            m.add(_noisy_vis(circle_scene, (0.0, -1.5, 0.0), rng))
+        fixed_only += sum(m.horizon_seen(v1, h, radius_m=0.2, tol_sigmas=0.0) for h in (east, west))
+        default += sum(m.horizon_seen(v1, h, radius_m=0.2) for h in (east, west))
+        m.add(_noisy_vis(circle_scene, (1.5, 0.0, 0.0), rng))
+        east_seen += m.horizon_seen(v1, east, radius_m=0.2)
+        west_seen += m.horizon_seen(v1, west, radius_m=0.2)
+    # 24 tests each way (measured: 18 with the fixed tolerance, 1 with the default)
+    assert fixed_only >= 12 and default <= 2
+    assert east_seen >= 10 and west_seen <= 2  # of 12 (measured: 12 and 1)
+    # the tolerance itself: the fixed floor, or 4 sigma of the noise at the point's range,
+    # at most a quarter of the probe radius
+    book = EdgeBook(ExploredMap(circle_scene.domain, 0.05), 1.0, 0.1, 0.02)
+    assert book.shadow_tol(v1, np.array([0.0, 0.0])) == pytest.approx(4.0 * (0.002 + 0.01 * 1.5))
+    assert book.shadow_tol(v1, np.array([0.0, -1.4])) == pytest.approx(0.02)
+    assert EdgeBook(book.emap, 0.2, 0.1, 0.02).shadow_tol(v1, np.array([0.0, 0.0])) == pytest.approx(0.05)
+    exact = _vis(circle_scene, (0.0, -1.5, 0.0))
+    assert book.shadow_tol(exact, np.array([0.0, 0.0])) == pytest.approx(0.02)

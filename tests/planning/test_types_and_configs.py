@@ -37,6 +37,12 @@ def test_horizon_config_defaults_and_errors():
         HorizonConfig(bounds=(0, 0, -4, 4))
     with pytest.raises(ValueError):
         HorizonConfig(bounds=(0, 0, 4, 4), policy="leftmost")
+    assert HorizonConfig(bounds=(0, 0, 4, 4), shadow_tol_sigmas=0.0).shadow_tol_sigmas == 0.0
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="HorizonConfig.shadow_tol_sigmas"):
+            HorizonConfig(bounds=(0, 0, 4, 4), shadow_tol_sigmas=bad)
+        with pytest.raises(ValueError, match="BaselineConfig.shadow_tol_sigmas"):
+            BaselineConfig(bounds=(0, 0, 4, 4), shadow_tol_sigmas=bad)
 
 
 def test_other_configs_validate():
