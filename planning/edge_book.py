@@ -254,12 +254,12 @@ SHADOW_TOL_SIGMAS = 4.0
 #: ====================  ===================================  ===================================
 #: shadow tolerance      ``rplidar`` (2 mm + 1 %, 1080 beams)  ``limited`` (1 cm + 2 %, 60 beams)
 #: ====================  ===================================  ===================================
-#: 2 cm alone            0.955 / 0.754, 12.9; 0.989 / 0.952,   0.999 / 0.983, 12.8; 0.990 / 0.960,
-#:                       11.8 (seeds 0-15)                     14.4
+#: 2 cm alone            0.951 / 0.754, 12.4; 0.990 / 0.952,   0.999 / 0.983, 12.8; 0.990 / 0.960,
+#:                       11.4                                  14.4
 #: 3 sigma, no cap       0.985 / 0.832, 13.5; 0.994 / 0.984,   0.999 / 0.987, 24.7; 0.999 / 0.988,
 #:                       11.8                                  49.8
-#: 4 sigma, no cap       0.999 / 0.997, 13.9; 0.996 / 0.983,   1.000 / 1.000, 40.3; 1.000 / 1.000,
-#:                       12.7 (seeds 0-15)                     99.5
+#: 4 sigma, no cap       1.000 / 0.997, 13.6; 0.994 / 0.983,   1.000 / 1.000, 40.3; 1.000 / 1.000,
+#:                       12.2                                  99.5
 #: 4 sigma, cap 1/2      1.000 / 0.997, 13.6; 0.994 / 0.983,   1.000 / 1.000, 20.9; 0.996 / 0.975,
 #:                       12.2                                  25.9
 #: 4 sigma, cap 1/4      1.000 / 0.997, 13.3; 0.994 / 0.984,   1.000 / 1.000, 16.4; 1.000 / 0.998,
@@ -269,8 +269,8 @@ SHADOW_TOL_SIGMAS = 4.0
 #: ====================  ===================================  ===================================
 #:
 #: Four sigma capped at a quarter of the probe (5 cm with the fleet's 0.2 m) is the least
-#: that keeps the worst ``rplidar`` run from missing surface; it costs 3-4 % more vantage
-#: points there and 28-30 % with the coarse ``limited`` sensor, whose worst runs it takes
+#: that keeps the worst ``rplidar`` run from missing surface; it costs 7 % more vantage
+#: points there and 28-31 % with the coarse ``limited`` sensor, whose worst runs it takes
 #: from 0.983 and 0.960 to 1.000 and 0.998. On seeds 12-23, not used to choose it (2 cm
 #: alone, then the default; ``ideal`` has no noise and is not affected): ``rplidar`` on
 #: ``fig7`` 0.938 / 0.826 then 0.982 / 0.860, ``fig4a`` 0.897 / 0.689 then 1.000 / 1.000,
