@@ -493,6 +493,12 @@ class EdgeBook:
             shown.append(edge)
         return shown
 
+    def sides_seen_now(self, edge: OpenEdge) -> tuple[bool, bool]:
+        """``(near side seen, cast shadow seen)`` of ``edge`` against every boundary point
+        of the map as it is now, those of the observation it was found in left out."""
+        own = next((i for i, v in enumerate(self.emap.visibilities) if v is edge.vis), None)
+        return self._sides_seen_around(edge.vis, edge.horizon, own)
+
     def reopen_if_unseen(self, edge: OpenEdge) -> bool:
         """List a horizon that was gone past again when its hidden sides are still unseen.
 
@@ -509,8 +515,7 @@ class EdgeBook:
         side = int(edge.horizon.side)
         if edge.id in self.open or self._is_closed(near, side) or self._match_open(near, side) is not None:
             return False
-        own = next((i for i, v in enumerate(self.emap.visibilities) if v is edge.vis), None)
-        if self._mark(edge, *self._sides_seen_around(edge.vis, edge.horizon, own)):
+        if self._mark(edge, *self.sides_seen_now(edge)):
             return False
         edge.retry = True
         edge.claimed_by = None

@@ -75,6 +75,19 @@ def test_same_seed_gives_identical_summary_and_other_seed_differs(tmp_path):
     assert a.summary["map_error"]["mean_m"] != c.summary["map_error"]["mean_m"]
 
 
+@pytest.mark.parametrize("seed, before", [(4, 0.754), (18, 0.860)])
+def test_noisy_runs_see_what_they_call_explored(tmp_path, seed, before):
+    """fig7 with the rplidar range noise ended "completed" with ``before`` of the boundary
+    seen: seed 4 because rescans of the surface next to a horizon, placed behind it by the
+    noise, counted as seeing its hidden side (a fixed 2 cm shadow tolerance); seed 18
+    because a horizon whose overshoot had no safe move was closed with its hidden side
+    unseen, where a path past it existed."""
+    result = run(RunConfig(world="fig7", lidar="rplidar", seed=seed),
+                 OutputConfig(out_dir=tmp_path, run_id=f"s{seed}", no_record=True))
+    assert result.ended == "completed"
+    assert result.summary["coverage"]["boundary"] >= 0.95 > before
+
+
 def test_config_toml_reruns_to_the_same_summary(tmp_path):
     first = _run(tmp_path, "first", lidar="rplidar", seed=7, mode="sequential")
     config = load_config(first.config_path)
