@@ -451,6 +451,23 @@ class RobotTrack:
         return self.armed and self.mode == RoverMode.GUIDED
 
 
+def planner_end(planner: Any) -> dict[str, Any]:
+    """``{"reason": ..., "left_open": ...}``: why ``planner`` is done and how many listed
+    horizons it leaves unexplored, each None where the planner does not say."""
+    return {"reason": getattr(planner, "done_reason", None), "left_open": getattr(planner, "left_open", None)}
+
+
+def done_text(planner: Any) -> str:
+    """The text of the DONE event: ``planner done``, with the reason and what is left open
+    when the planner says (e.g. ``planner done (nothing reachable, 3 horizon(s) left
+    open)``)."""
+    end = planner_end(planner)
+    if end["reason"] is None:
+        return "planner done"
+    left = f", {end['left_open']} horizon(s) left open" if end["left_open"] else ""
+    return f"planner done ({end['reason']}{left})"
+
+
 def _mode_name(number: int) -> str:
     try:
         return RoverMode(number).name
@@ -536,7 +553,7 @@ class Station:
         self._plan()
         if not self._done_reported and self.done:
             self._done_reported = True
-            self._event(EventKind.DONE, None, "planner done" if self.planner.done else "every robot is lost")
+            self._event(EventKind.DONE, None, done_text(self.planner) if self.planner.done else "every robot is lost")
 
     # ------------------------------------------------------------------ internals
     def _event(self, kind: EventKind, robot: int | None, text: str, *, decision: Any = None,

@@ -25,8 +25,8 @@ from fleet.run.outputs import write_atomic, write_json
 log = logging.getLogger(__name__)
 
 #: Columns of ``results.csv``, in order.
-COLUMNS = ("seed", "run_id", "ended", "robots", "steps_total", "steps_max", "path_length_m",
-           "boundary_coverage", "free_iou", "map_mean_error_m", "sim_time_s", "wall_time_s")
+COLUMNS = ("seed", "run_id", "ended", "stop_reason", "left_open", "robots", "steps_total", "steps_max",
+           "path_length_m", "boundary_coverage", "free_iou", "map_mean_error_m", "sim_time_s", "wall_time_s")
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -62,10 +62,13 @@ def result_row(summary: dict[str, Any]) -> dict[str, Any]:
     """The table row of one run's summary."""
     cov = (summary.get("coverage") or {}).get("boundary")
     me = summary.get("map_error") or {}
+    end = summary.get("planner_end") or {}
     return {
         "seed": summary["seed"],
         "run_id": summary["run_id"],
         "ended": summary["ended"],
+        "stop_reason": end.get("reason"),
+        "left_open": end.get("left_open"),
         "robots": summary["robots"],
         "steps_total": summary["steps"]["total"],
         "steps_max": max(summary["steps"]["per_robot"], default=0),
@@ -175,6 +178,7 @@ def write_results(sweep_dir: Path, rows: list[dict[str, Any]], seeds: Sequence[i
     write_json(sweep_dir / "results.json", {
         "runs": len(rows), "seeds": list(seeds),
         "completed": sum(e == "completed" for e in ended),
+        "nothing_reachable": sum(r.get("stop_reason") == "nothing reachable" for r in rows),
         "failed": sum(str(e).startswith("failed") for e in ended),
         "rows": rows,
     })

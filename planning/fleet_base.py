@@ -134,17 +134,32 @@ class FleetPlanner:
 
     @property
     def done(self) -> bool:
+        return self.done_reason is not None
+
+    @property
+    def done_reason(self) -> str | None:
+        """Why the planner is done, None while it is not: ``"finished"`` (its own end: for
+        the explorers, nothing left to explore), ``"step cap"`` (every live robot has used
+        its steps), ``"nothing reachable"`` (every live robot was told to hold since the
+        last observation while work is left, see :attr:`left_open`) or ``"no robots"``."""
         live = self.live
         if not live:
-            return True
+            return "no robots"
         if any(self._robots[r].vis is None or self._robots[r].awaiting for r in live):
-            return False
+            return None
         if all(self._steps[r] >= self._step_cap for r in live):
-            return True
+            return "step cap"
         if self._finished():
-            return True
-        # every live robot was told to hold since the last observation: nothing reachable
-        return all(self._robots[r].idle_since == self._observations for r in live)
+            return "finished"
+        if all(self._robots[r].idle_since == self._observations for r in live):
+            return "nothing reachable"
+        return None
+
+    @property
+    def left_open(self) -> int | None:
+        """How many listed horizons are still unexplored (None for a planner that lists
+        none)."""
+        return None
 
     def next_targets(self, ready: Collection[int]) -> dict[int, Decision]:
         live = self.live

@@ -133,6 +133,10 @@ class HorizonPlanner(FleetPlanner):
         return not self.book.open and not busy
 
     @property
+    def left_open(self) -> int:
+        return len(self.book.open)
+
+    @property
     def open_edges(self) -> list[OpenEdge]:
         """The list ``L``: horizons not yet seen nor gone past."""
         return list(self.book.open.values())

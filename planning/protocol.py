@@ -13,6 +13,10 @@ mode itself: in concurrent mode it returns targets only once every live robot is
 has reported its scan from there; in sequential mode it returns the target of the next robot
 in order (robots that have nothing to do get a DONE decision on the way). A robot that
 arrives a little off its target is fine: every plan starts from the pose in the latest scan.
+
+A planner may also offer ``done_reason`` (why it is done, e.g. ``"finished"`` or
+``"nothing reachable"``) and ``left_open`` (how many listed horizons are still unexplored),
+as :class:`planning.fleet_base.FleetPlanner` does; the station reports them when present.
 """
 
 from __future__ import annotations
@@ -44,7 +48,8 @@ class Planner(Protocol):
 
     @property
     def done(self) -> bool:
-        """No unexplored horizon is left (or every robot reached its step cap)."""
+        """Nothing is left to do: no unexplored horizon is left, none that is left can be
+        reached, or every robot has reached its step cap."""
         ...
 
     @property

@@ -40,6 +40,10 @@ class RandomWalkPlanner(BaselinePlanner):
     def _finished(self) -> bool:
         return not self.book.open
 
+    @property
+    def left_open(self) -> int:
+        return len(self.book.open)
+
     def _decide(self, r: int) -> Decision:
         cfg = self.config
         st = self._robots[r]

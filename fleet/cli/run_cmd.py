@@ -130,8 +130,13 @@ def format_summary(result) -> str:
     cov = s.get("coverage", {}).get("boundary")
     cov_text = "n/a" if cov is None else f"{100 * cov:.1f}%"
     iou = s.get("map_error", {}).get("free_iou")
+    end = s.get("planner_end") or {}
+    why = ""
+    if end.get("reason") not in (None, "finished"):
+        left = f", {end['left_open']} horizon(s) left open" if end.get("left_open") else ""
+        why = f" ({end['reason']}{left})"
     lines = [
-        f"run {result.run_id}: {s['ended']}",
+        f"run {result.run_id}: {s['ended']}{why}",
         f"  world {s['world']}, {s['robots']} robot(s), planner {s['planner']}, "
         f"seed {s['seed']}",
         f"  steps {s['steps']['total']} {s['steps']['per_robot']}, "

@@ -63,9 +63,11 @@ def run(args: argparse.Namespace) -> int:
         print(file=sys.stderr)
     ended = result.column("ended")
     steps = [s for s in result.column("steps_total") if isinstance(s, int)]
+    stuck = sum(r == "nothing reachable" for r in result.column("stop_reason"))
     print(f"sweep {result.sweep_dir.name}: {len(ended)} runs, "
-          f"{sum(e == 'completed' for e in ended)} completed, "
-          f"{sum(str(e).startswith('failed') for e in ended)} failed")
+          f"{sum(e == 'completed' for e in ended)} completed"
+          + (f" ({stuck} with horizons left open that no robot could reach)" if stuck else "")
+          + f", {sum(str(e).startswith('failed') for e in ended)} failed")
     if steps:
         print(f"  steps total: min {min(steps)}, mean {sum(steps) / len(steps):.1f}, "
               f"max {max(steps)}")

@@ -73,6 +73,14 @@ class ObservedPlanner:
         return bool(self.inner.done)
 
     @property
+    def done_reason(self) -> str | None:
+        return getattr(self.inner, "done_reason", None)
+
+    @property
+    def left_open(self) -> int | None:
+        return getattr(self.inner, "left_open", None)
+
+    @property
     def explored_map(self) -> Any:
         return self.inner.explored_map
 

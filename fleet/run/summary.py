@@ -13,6 +13,7 @@ import worlds
 from fleet import metrics
 from fleet.config import RunConfig
 from fleet.run.state import RunState
+from fleet.station import planner_end
 
 log = logging.getLogger(__name__)
 
@@ -82,6 +83,8 @@ def build_summary(config: RunConfig, world: worlds.World | None, state: RunState
         "files": files,
     }
     finder = state.planner
+    if finder is not None:
+        summary["planner_end"] = planner_end(finder)
     if world is not None and world.target is not None and hasattr(finder, "target_visible"):
         summary["target"] = {"xy": [float(v) for v in world.target],
                              "seen": bool(finder.target_visible()),

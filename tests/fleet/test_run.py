@@ -88,6 +88,30 @@ def test_noisy_runs_see_what_they_call_explored(tmp_path, seed, before):
     assert result.summary["coverage"]["boundary"] >= 0.95 > before
 
 
+def test_the_summary_says_why_the_planner_stopped(tmp_path, done_run):
+    """A run whose horizons are all explored says so; one that stops with horizons left
+    open that no robot can reach says that and how many (fig4b with the rplidar noise,
+    seed 6: one robot deep in the spiral, no safe path back out), in the summary, the DONE
+    event, the sweep row and the one-line report."""
+    from fleet.cli.run_cmd import format_summary
+    from fleet.sweep import result_row
+
+    assert done_run.summary["planner_end"] == {"reason": "finished", "left_open": 0}
+    assert done_run.summary["events"][-2]["text"] == "done: planner done (finished)"
+    stuck = run(RunConfig(world="fig4b", lidar="rplidar", seed=6),
+                OutputConfig(out_dir=tmp_path, run_id="stuck", no_record=True))
+    assert stuck.ended == "completed"
+    end = stuck.summary["planner_end"]
+    assert end["reason"] == "nothing reachable" and end["left_open"] >= 1
+    texts = [e["text"] for e in stuck.summary["events"]]
+    assert f"done: planner done (nothing reachable, {end['left_open']} horizon(s) left open)" in texts
+    row = result_row(stuck.summary)
+    assert (row["stop_reason"], row["left_open"]) == ("nothing reachable", end["left_open"])
+    first = format_summary(stuck).splitlines()[0]
+    assert first.endswith(f"completed (nothing reachable, {end['left_open']} horizon(s) left open)")
+    assert format_summary(done_run).splitlines()[0].endswith(": completed")
+
+
 def test_config_toml_reruns_to_the_same_summary(tmp_path):
     first = _run(tmp_path, "first", lidar="rplidar", seed=7, mode="sequential")
     config = load_config(first.config_path)

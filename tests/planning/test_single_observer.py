@@ -59,6 +59,7 @@ def test_single_disc_takes_three_to_five_vantage_points(start):
     p = HorizonPlanner(1, _config(scene), np.random.default_rng(0))
     res = drive(p, scene.sensor(), [start])
     assert res.finished
+    assert (p.done_reason, p.left_open) == ("finished", 0)
     assert 3 <= p.steps[0] <= 5, p.steps
     assert p.steps[0] == res.paths[0].shape[0]
     assert coverage(scene, p.explored_map, tol=0.02) == 1.0
@@ -183,6 +184,7 @@ def test_step_cap_stops_the_run():
     res = drive(p, scene.sensor(360), [(-1.7, -1.7, 0.0)])
     assert res.finished and p.steps[0] == 3
     assert p.open_edges  # not explored, stopped by the cap
+    assert (p.done_reason, p.left_open) == ("step cap", len(p.open_edges))
 
 
 def test_noisy_scans_still_finish_safely():
