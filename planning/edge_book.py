@@ -6,8 +6,8 @@ casts on the far surface next to the far point (the *cast horizon*). We call it 
 (explored) once some vantage point, of any observer, has reconstructed boundary points
 within ``probe_m`` of ``near`` and within ``probe_m`` of ``far`` that lie hidden from ``x``
 (see :func:`hidden_side_seen`; deeper in its shadow than the sensor's range noise can put
-a point, :meth:`EdgeBook.shadow_tol`), and, on the near side, the stretch between ``near`` and the
-closest such point is no deeper in the joint map's shadow than a bin can resolve
+a point, :meth:`EdgeBook.shadow_tol`), and, on the near side, the stretch between ``near``
+and the closest such point is no deeper in the joint map's shadow than a bin can resolve
 (:func:`gap_depth`, :meth:`EdgeBook.gap_tol`): seen surface somewhere behind a horizon does
 not make the surface between it and the horizon seen. The far side is asked the same of the
 stretch between the far point and the hidden surface seen nearest it: within ``probe_m`` of
@@ -262,21 +262,23 @@ SHADOW_TOL_SIGMAS = 4.0
 #:                       12.2                                  99.5
 #: 4 sigma, cap 1/2      1.000 / 0.997, 13.6; 0.994 / 0.983,   1.000 / 1.000, 20.9; 0.996 / 0.975,
 #:                       12.2                                  25.9
-#: 4 sigma, cap 1/4      1.000 / 0.997, 13.3; 0.994 / 0.984,   1.000 / 1.000, 16.4; 1.000 / 0.998,
+#: 4 sigma, cap 1/4 *    1.000 / 0.997, 13.3; 0.994 / 0.984,   1.000 / 1.000, 16.4; 1.000 / 0.998,
 #:                       12.2                                  18.8
 #: 4 sigma, cap 0.15     0.981 / 0.847, 13.0; 0.993 / 0.984,   1.000 / 1.000, 14.8; 1.000 / 1.000,
 #:                       12.2                                  15.6
 #: ====================  ===================================  ===================================
 #:
-#: Four sigma capped at a quarter of the probe (5 cm with the fleet's 0.2 m) is the least
-#: that keeps the worst ``rplidar`` run from missing surface; it costs 7 % more vantage
-#: points there and 28-31 % with the coarse ``limited`` sensor, whose worst runs it takes
-#: from 0.983 and 0.960 to 1.000 and 0.998. On seeds 12-23, not used to choose it (2 cm
-#: alone, then the default; ``ideal`` has no noise and is not affected): ``rplidar`` on
-#: ``fig7`` 0.938 / 0.826 then 0.982 / 0.860, ``fig4a`` 0.897 / 0.689 then 1.000 / 1.000,
-#: ``fig5`` 0.677 then 0.793 (``ideal``: 0.733) for 26.5 vantage points instead of 13.9,
-#: ``platform`` 0.846 then 0.865 (``ideal``: 0.878); ``limited`` on ``fig8`` 0.983 / 0.834
-#: then 1.000 / 0.994, ``fig4a`` 0.974 / 0.720 then 0.998 / 0.974.
+#: (``*``: the default.) Four sigma capped at a quarter of the probe (5 cm with the fleet's
+#: 0.2 m) is the least that keeps the worst ``rplidar`` run from missing surface; it costs
+#: 7 % more vantage points there and 28-31 % with the coarse ``limited`` sensor, whose worst
+#: runs it takes from 0.983 and 0.960 to 1.000 and 0.998. These figures predate the routed
+#: pass past a horizon with no room to overshoot (:mod:`planning.horizon_planner`). On seeds
+#: 12-23, not used to choose it (2 cm alone, then the default; ``ideal`` has no noise and is
+#: not affected): ``rplidar`` on ``fig7`` 0.938 / 0.826 then 0.982 / 0.860, ``fig4a``
+#: 0.897 / 0.689 then 1.000 / 1.000, ``fig5`` 0.677 then 0.793 (``ideal``: 0.733) for 26.5
+#: vantage points instead of 13.9, ``platform`` 0.846 then 0.865 (``ideal``: 0.878);
+#: ``limited`` on ``fig8`` 0.983 / 0.834 then 1.000 / 0.994, ``fig4a`` 0.974 / 0.720 then
+#: 0.998 / 0.974.
 SHADOW_TOL_PROBE_FRACTION = 0.25
 
 
