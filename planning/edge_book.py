@@ -271,14 +271,12 @@ SHADOW_TOL_SIGMAS = 4.0
 #: (``*``: the default.) Four sigma capped at a quarter of the probe (5 cm with the fleet's
 #: 0.2 m) is the least that keeps the worst ``rplidar`` run from missing surface; it costs
 #: 7 % more vantage points there and 28-31 % with the coarse ``limited`` sensor, whose worst
-#: runs it takes from 0.983 and 0.960 to 1.000 and 0.998. These figures predate the routed
-#: pass past a horizon with no room to overshoot (:mod:`planning.horizon_planner`). On seeds
-#: 12-23, not used to choose it (2 cm alone, then the default; ``ideal`` has no noise and is
-#: not affected): ``rplidar`` on ``fig7`` 0.938 / 0.826 then 0.982 / 0.860, ``fig4a``
-#: 0.897 / 0.689 then 1.000 / 1.000, ``fig5`` 0.677 then 0.793 (``ideal``: 0.733) for 26.5
-#: vantage points instead of 13.9, ``platform`` 0.846 then 0.865 (``ideal``: 0.878);
-#: ``limited`` on ``fig8`` 0.983 / 0.834 then 1.000 / 0.994, ``fig4a`` 0.974 / 0.720 then
-#: 0.998 / 0.974.
+#: runs it takes from 0.983 and 0.960 to 1.000 and 0.998. On seeds 12-23, not used to
+#: choose it (2 cm alone, then the default; ``ideal`` has no noise and is not affected):
+#: ``rplidar`` on ``fig7`` 0.938 / 0.826 then 0.982 / 0.860, ``fig4a`` 0.897 / 0.689 then
+#: 1.000 / 1.000, ``fig5`` 0.677 then 0.793 (``ideal``: 0.733) for 26.5 vantage points
+#: instead of 13.9, ``platform`` 0.846 then 0.865 (``ideal``: 0.878); ``limited`` on
+#: ``fig8`` 0.983 / 0.834 then 1.000 / 0.994, ``fig4a`` 0.974 / 0.720 then 0.998 / 0.974.
 SHADOW_TOL_PROBE_FRACTION = 0.25
 
 
@@ -495,12 +493,6 @@ class EdgeBook:
             shown.append(edge)
         return shown
 
-    def sides_seen_now(self, edge: OpenEdge) -> tuple[bool, bool]:
-        """``(near side seen, cast shadow seen)`` of ``edge`` against every boundary point
-        of the map as it is now, those of the observation it was found in left out."""
-        own = next((i for i, v in enumerate(self.emap.visibilities) if v is edge.vis), None)
-        return self._sides_seen_around(edge.vis, edge.horizon, own)
-
     def reopen_if_unseen(self, edge: OpenEdge) -> bool:
         """List a horizon that was gone past again when its hidden sides are still unseen.
 
@@ -517,7 +509,8 @@ class EdgeBook:
         side = int(edge.horizon.side)
         if edge.id in self.open or self._is_closed(near, side) or self._match_open(near, side) is not None:
             return False
-        if self._mark(edge, *self.sides_seen_now(edge)):
+        own = next((i for i, v in enumerate(self.emap.visibilities) if v is edge.vis), None)
+        if self._mark(edge, *self._sides_seen_around(edge.vis, edge.horizon, own)):
             return False
         edge.retry = True
         edge.claimed_by = None

@@ -2,9 +2,7 @@
 
 Per robot, a decision is made from its latest visibility ``rho_{x_k}``:
 
-1. In the middle of a step (after a HALF_STEP): the OVERSHOOT ``x_{k+1}`` (step 25). When
-   the buffer leaves no room for it and the horizon still hides unseen surface, the path
-   past the horizon of item 3 instead; with nothing unseen, the horizon is closed.
+1. In the middle of a step (after a HALF_STEP): the OVERSHOOT ``x_{k+1}`` (step 25).
 2. Back at the vantage point of a horizon it backtracked to: the step for that horizon.
 3. Otherwise the open horizons its current view shows (not seen by any vantage point of any
    observer -- Algorithm 2 step 6 -- and not claimed by another robot): pick one by the
@@ -390,14 +388,6 @@ class HorizonPlanner(FleetPlanner):
         r2 = overshoot_length(geom.rho_dir, max(done_r1, 0.0), kappa_e, cfg.kappa_min, cfg.flat_radius)
         length = self._trim(r, pos, geom.unit, r2)
         if length <= 0:
-            # No room along Theta. While the horizon still hides unseen surface, go past it
-            # by a path as _step_for does, rather than closing it with that surface unseen
-            # (with range noise, the buffer cuts such moves more often).
-            if not all(self.book.sides_seen_now(edge)):
-                d = self._routed_pass(r, edge, kappa_e, via="overshoot",
-                                      why=f"no safe overshoot along Theta={geom.direction:.3f}")
-                if d is not None:
-                    return d
             self.book.close(edge)
             log.debug("robot %d: no safe overshoot past horizon %d", r, edge.id)
             return None

@@ -75,17 +75,14 @@ def test_same_seed_gives_identical_summary_and_other_seed_differs(tmp_path):
     assert a.summary["map_error"]["mean_m"] != c.summary["map_error"]["mean_m"]
 
 
-@pytest.mark.parametrize("seed, before", [(4, 0.754), (18, 0.860)])
-def test_noisy_runs_see_what_they_call_explored(tmp_path, seed, before):
-    """fig7 with the rplidar range noise ended "completed" with ``before`` of the boundary
-    seen: seed 4 because rescans of the surface next to a horizon, placed behind it by the
-    noise, counted as seeing its hidden side (a fixed 2 cm shadow tolerance); seed 18
-    because a horizon whose overshoot had no safe move was closed with its hidden side
-    unseen, where a path past it existed."""
-    result = run(RunConfig(world="fig7", lidar="rplidar", seed=seed),
-                 OutputConfig(out_dir=tmp_path, run_id=f"s{seed}", no_record=True))
+def test_noisy_runs_see_what_they_call_explored(tmp_path):
+    """fig7 with the rplidar range noise, seed 4, ended "completed" with 75 % of the
+    boundary seen: rescans of the surface next to a horizon, placed behind it by the noise,
+    counted as seeing its hidden side (a fixed 2 cm shadow tolerance)."""
+    result = run(RunConfig(world="fig7", lidar="rplidar", seed=4),
+                 OutputConfig(out_dir=tmp_path, run_id="s4", no_record=True))
     assert result.ended == "completed"
-    assert result.summary["coverage"]["boundary"] >= 0.95 > before
+    assert result.summary["coverage"]["boundary"] >= 0.95 > 0.754
 
 
 def test_the_summary_says_why_the_planner_stopped(tmp_path, done_run):
