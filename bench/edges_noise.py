@@ -119,7 +119,8 @@ def measure(scene: Any, tank: Any, lidar: Any, points: np.ndarray, config: Any, 
             for f, t in tallies.items():
                 v = vis if f == 1.0 else visibility(scan, dataclasses.replace(config, tv_weight=f * vis.tv_weight))
                 missed = t.add(v, ref)
-                t.false_slopes.extend(np.abs(ref.rho[(missed + 1) % config.n_bins] - ref.rho[missed]) / width)
+                if f == 1.0:  # reported for the rule's weight only
+                    t.false_slopes.extend(np.abs(ref.rho[(missed + 1) % config.n_bins] - ref.rho[missed]) / width)
     return tallies
 
 

@@ -457,15 +457,20 @@ def planner_end(planner: Any) -> dict[str, Any]:
     return {"reason": getattr(planner, "done_reason", None), "left_open": getattr(planner, "left_open", None)}
 
 
+def describe_end(end: dict[str, Any]) -> str:
+    """``end`` of :func:`planner_end` in words, e.g. ``nothing reachable, 3 horizon(s) left
+    open`` ("" when the planner does not say why)."""
+    if end.get("reason") is None:
+        return ""
+    left = f", {end['left_open']} horizon(s) left open" if end.get("left_open") else ""
+    return f"{end['reason']}{left}"
+
+
 def done_text(planner: Any) -> str:
-    """The text of the DONE event: ``planner done``, with the reason and what is left open
-    when the planner says (e.g. ``planner done (nothing reachable, 3 horizon(s) left
-    open)``)."""
-    end = planner_end(planner)
-    if end["reason"] is None:
-        return "planner done"
-    left = f", {end['left_open']} horizon(s) left open" if end["left_open"] else ""
-    return f"planner done ({end['reason']}{left})"
+    """The text of the DONE event: ``planner done``, with :func:`describe_end` in brackets
+    when the planner says why."""
+    why = describe_end(planner_end(planner))
+    return f"planner done ({why})" if why else "planner done"
 
 
 def _mode_name(number: int) -> str:

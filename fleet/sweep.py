@@ -168,6 +168,8 @@ def run_sweep(base: RunConfig, seeds: Sequence[int], *, jobs: int = 1,
 
 
 def write_results(sweep_dir: Path, rows: list[dict[str, Any]], seeds: Sequence[int]) -> None:
+    from planning.fleet_base import NOTHING_REACHABLE
+
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
@@ -178,7 +180,7 @@ def write_results(sweep_dir: Path, rows: list[dict[str, Any]], seeds: Sequence[i
     write_json(sweep_dir / "results.json", {
         "runs": len(rows), "seeds": list(seeds),
         "completed": sum(e == "completed" for e in ended),
-        "nothing_reachable": sum(r.get("stop_reason") == "nothing reachable" for r in rows),
+        "nothing_reachable": sum(r.get("stop_reason") == NOTHING_REACHABLE for r in rows),
         "failed": sum(str(e).startswith("failed") for e in ended),
         "rows": rows,
     })

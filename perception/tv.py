@@ -300,15 +300,12 @@ def periodic_tv_kernel(y, lam, out):
     # Rotate so that the cut lies at the largest cyclic jump.
     best = -1.0
     cut = 0
-    scale = lam
     for i in range(n):
         j = i + 1 if i + 1 < n else 0
         dj = abs(y[j] - y[i])
         if dj > best:
             best = dj
             cut = j
-        if abs(y[i]) > scale:
-            scale = abs(y[i])
     # The rotated signal; only its two ends change with t, so keep those apart.
     yp = np.empty(n)
     for i in range(n - cut):
@@ -336,6 +333,9 @@ def periodic_tv_kernel(y, lam, out):
     a, b = -lam, lam
     fa, fb = (h2, h) if t > 0.0 else (h, h2)
     # h is zero within rounding once it is this small (x is computed to about eps |y|).
+    scale = lam
+    for i in range(n):
+        scale = max(scale, abs(y[i]))
     tol = 8.0 * _EPS * scale
     side = 0
     done = False

@@ -37,6 +37,10 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 
+#: :attr:`FleetPlanner.done_reason` when work is left that no robot can reach.
+NOTHING_REACHABLE = "nothing reachable"
+
+
 @dataclass
 class RobotState:
     """What a planner knows about one robot."""
@@ -152,7 +156,7 @@ class FleetPlanner:
         if self._finished():
             return "finished"
         if all(self._robots[r].idle_since == self._observations for r in live):
-            return "nothing reachable"
+            return NOTHING_REACHABLE
         return None
 
     @property

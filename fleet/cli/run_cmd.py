@@ -126,15 +126,15 @@ def output_from_args(args: argparse.Namespace) -> OutputConfig:
 
 
 def format_summary(result) -> str:
+    from fleet.station import describe_end
+
     s = result.summary
     cov = s.get("coverage", {}).get("boundary")
     cov_text = "n/a" if cov is None else f"{100 * cov:.1f}%"
     iou = s.get("map_error", {}).get("free_iou")
     end = s.get("planner_end") or {}
-    why = ""
-    if end.get("reason") not in (None, "finished"):
-        left = f", {end['left_open']} horizon(s) left open" if end.get("left_open") else ""
-        why = f" ({end['reason']}{left})"
+    why = "" if end.get("reason") == "finished" else describe_end(end)
+    why = f" ({why})" if why else ""
     lines = [
         f"run {result.run_id}: {s['ended']}{why}",
         f"  world {s['world']}, {s['robots']} robot(s), planner {s['planner']}, "

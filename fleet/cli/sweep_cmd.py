@@ -63,7 +63,9 @@ def run(args: argparse.Namespace) -> int:
         print(file=sys.stderr)
     ended = result.column("ended")
     steps = [s for s in result.column("steps_total") if isinstance(s, int)]
-    stuck = sum(r == "nothing reachable" for r in result.column("stop_reason"))
+    from planning.fleet_base import NOTHING_REACHABLE
+
+    stuck = sum(r == NOTHING_REACHABLE for r in result.column("stop_reason"))
     print(f"sweep {result.sweep_dir.name}: {len(ended)} runs, "
           f"{sum(e == 'completed' for e in ended)} completed"
           + (f" ({stuck} with horizons left open that no robot could reach)" if stuck else "")
