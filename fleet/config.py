@@ -222,6 +222,9 @@ class RunConfig:
 
 
 #: URL schemes a rerun viewer listens on (``--connect``).
+#: Where ``fleet sweep`` runs execute: local worker processes or Ray tasks (fleet.sweep).
+SWEEP_BACKENDS = ("local", "ray")
+
 VIEWER_URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 
 

@@ -1,9 +1,13 @@
-"""Many seeded runs fanned out to local worker processes, merged into one table.
+"""Many seeded runs fanned out to worker processes or a Ray cluster, merged into one table.
 
 Each run is an ordinary :func:`fleet.run.run` in its own folder under
 ``<out>/<sweep-id>/runs/``; the sweep folder gets ``results.csv`` and ``results.json`` with
 one row per run, in seed order whatever order the workers finished in. Runs are recorded
-only on request (a recording per run is large).
+only on request (a recording per run is large). The table is written even when the sweep
+stops early (Ctrl-C, a lost cluster): the runs that finished keep their rows and the others
+say ``interrupted``. Where the runs execute is the backend's business: local worker
+processes (:class:`LocalBackend`) or Ray tasks (:class:`fleet.sweep_ray.RayBackend`); the
+folder they leave is the same.
 """
 
 from __future__ import annotations
@@ -18,9 +22,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fleet.config import OutputConfig, RunConfig, config_from_toml, config_to_toml
+from fleet.config import SWEEP_BACKENDS, OutputConfig, RunConfig, config_from_toml, config_to_toml
 from fleet.run.ids import create_run_dir
+from fleet.run.interrupts import interrupts_deferred
 from fleet.run.outputs import write_atomic, write_json
+from fleet.run.runner import one_line
 
 log = logging.getLogger(__name__)
 
@@ -81,18 +87,90 @@ def result_row(summary: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _run_one(config_text: str, runs_dir: str, record: bool) -> dict[str, Any]:
-    """Worker body: rebuild the config from TOML (plain text pickles everywhere), run it."""
+#: ``ended`` of a seed whose run did not finish because the sweep stopped first.
+INTERRUPTED = "interrupted"
+
+
+def failed_row(seed: int, why: str) -> dict[str, Any]:
+    """The row of a run that could not give a summary."""
+    return {"seed": seed, "run_id": f"s{seed}", "ended": f"failed: {why}"}
+
+
+def run_one(config_text: str, runs_dir: str, record: bool) -> dict[str, Any]:
+    """Worker body: rebuild the config from TOML (plain text pickles everywhere), run it
+    into ``<runs_dir>/s<seed>/`` and return its table row."""
     from fleet.run import run
 
     config = config_from_toml(config_text, source="sweep")
-    run_id = f"s{config.seed}"
     try:
-        result = run(config, OutputConfig(out_dir=Path(runs_dir), run_id=run_id,
+        result = run(config, OutputConfig(out_dir=Path(runs_dir), run_id=f"s{config.seed}",
                                           no_record=not record, progress=False))
     except ValueError as exc:
-        return {"seed": config.seed, "run_id": run_id, "ended": f"failed: {exc}"}
+        return failed_row(config.seed, str(exc))
     return result_row(result.summary)
+
+
+#: ``emit(seed, row)``: how a backend hands over each finished run.
+Emit = Callable[[int, dict[str, Any]], None]
+
+
+class LocalBackend:
+    """Runs on ``jobs`` local worker processes (spawned), or in this process when 1."""
+
+    name = "local"
+
+    def __init__(self, jobs: int | None = None) -> None:
+        jobs = 1 if jobs is None else jobs
+        if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
+            raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+        self.jobs = jobs
+
+    def __enter__(self) -> LocalBackend:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def run(self, texts: dict[int, str], runs_dir: Path, record: bool, emit: Emit) -> None:
+        """Run every config text (by seed), calling ``emit`` as each finishes."""
+        if self.jobs == 1 or len(texts) == 1:
+            for s, text in texts.items():
+                emit(s, run_one(text, str(runs_dir), record))
+            return
+        ctx = multiprocessing.get_context("spawn")
+        pool = cf.ProcessPoolExecutor(max_workers=min(self.jobs, len(texts)), mp_context=ctx)
+        futures = {pool.submit(run_one, text, str(runs_dir), record): s for s, text in texts.items()}
+
+        def take(fut: cf.Future) -> None:
+            s = futures.pop(fut)
+            try:
+                row = fut.result()
+            except Exception as exc:  # a crashed worker is one failed row
+                row = failed_row(s, one_line(exc))
+            emit(s, row)
+
+        try:
+            for fut in cf.as_completed(list(futures)):
+                take(fut)
+        finally:  # on an interrupt: runs not yet started never start, finished ones count
+            pool.shutdown(wait=True, cancel_futures=True)
+            for fut in [f for f in futures if f.done() and not f.cancelled()
+                        and not isinstance(f.exception(), KeyboardInterrupt)]:
+                take(fut)
+
+
+def make_backend(name: str, jobs: int | None = None, address: str | None = None) -> Any:
+    """The backend called ``name``; ValueError for an unknown one, for an ``address``
+    without Ray, or for Ray when it is not installed (before any folder is made)."""
+    if name == "local":
+        if address is not None:
+            raise ValueError("an address is for the ray backend (--backend ray --address ...)")
+        return LocalBackend(jobs)
+    if name == "ray":
+        from fleet.sweep_ray import RayBackend
+
+        return RayBackend(jobs, address)
+    raise ValueError(f"backend must be one of {', '.join(SWEEP_BACKENDS)}, got {name!r}")
 
 
 @dataclass(frozen=True)
@@ -114,56 +192,68 @@ class SweepResult:
         return [r.get(name) for r in self.rows]
 
 
-def run_sweep(base: RunConfig, seeds: Sequence[int], *, jobs: int = 1,
+def run_sweep(base: RunConfig, seeds: Sequence[int], *, jobs: int | None = None,
               out_dir: Path = Path("logs"), sweep_id: str | None = None,
               record: bool = False,
-              on_result: Callable[[dict[str, Any]], None] | None = None) -> SweepResult:
-    """Run ``base`` once per seed on ``jobs`` local processes and merge the results.
+              on_result: Callable[[dict[str, Any]], None] | None = None,
+              backend: str = "local", address: str | None = None) -> SweepResult:
+    """Run ``base`` once per seed and merge the results.
 
     Parameters
     ----------
     base : RunConfig
-        Every run uses it with its own ``seed``.
-    jobs : int
-        Worker processes (1 runs in this process, no pool).
+        Every run uses it with its own ``seed``. A world given as a file is pinned to its
+        absolute path (with Ray, every node must see the file at that path).
+    jobs : int, optional
+        Runs at once: local worker processes (default 1, in this process with no pool),
+        or with Ray the tasks in flight (default: the cluster's CPUs; a local Ray
+        instance gets ``jobs`` CPUs).
     on_result : callable, optional
         Called with each row as runs finish (for progress display).
+    backend : {"local", "ray"}
+        Where the runs execute (:data:`fleet.config.SWEEP_BACKENDS`).
+    address : str, optional
+        The Ray cluster to join (``"auto"``, ``"host:6379"``, ``"ray://host:10001"``);
+        None starts a local Ray instance for the sweep.
+
+    Raises
+    ------
+    ValueError
+        For a bad world, seed list, ``jobs`` or backend, before any run starts.
+    KeyboardInterrupt
+        Re-raised after ``results.csv`` / ``results.json`` have been written with the
+        rows of the runs that finished (the others ``interrupted``).
     """
-    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
-        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     seeds = list(seeds)
     if not seeds:
         raise ValueError("a sweep needs at least one seed")
+    executor = make_backend(backend, jobs, address)
     from fleet.run import resolve_world
 
     world = resolve_world(base.world)  # a bad world fails once, here, not in every worker
-    name = sweep_id or f"sweep-{world.name}"
-    sweep_dir = create_run_dir(out_dir, sweep_id, name if sweep_id else name, seeds[0])
-    runs_dir = sweep_dir / "runs"
-    runs_dir.mkdir(exist_ok=True)
-    write_atomic(sweep_dir / "config.toml", config_to_toml(
-        base, comment=f"sweep base config; seeds {seeds[0]}..{seeds[-1]} ({len(seeds)} runs)"))
+    if world.source is not None and Path(base.world).exists():
+        base = base.replace(world=str(Path(base.world).resolve()))
     texts = {s: config_to_toml(base.replace(seed=s)) for s in seeds}
-    rows: dict[int, dict[str, Any]] = {}
-    if jobs == 1:
-        for s in seeds:
-            rows[s] = _run_one(texts[s], str(runs_dir), record)
+    with executor:  # Ray connects (or starts) here: an unreachable cluster makes no folder
+        name = sweep_id or f"sweep-{world.name}"
+        sweep_dir = create_run_dir(out_dir, sweep_id, name, seeds[0])
+        runs_dir = sweep_dir / "runs"
+        runs_dir.mkdir(exist_ok=True)
+        write_atomic(sweep_dir / "config.toml", config_to_toml(
+            base, comment=f"sweep base config; seeds {seeds[0]}..{seeds[-1]} ({len(seeds)} runs)"))
+        rows: dict[int, dict[str, Any]] = {}
+
+        def emit(seed: int, row: dict[str, Any]) -> None:
+            rows[seed] = row
             if on_result:
-                on_result(rows[s])
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = {pool.submit(_run_one, texts[s], str(runs_dir), record): s for s in seeds}
-            for fut in cf.as_completed(futures):
-                s = futures[fut]
-                try:
-                    rows[s] = fut.result()
-                except Exception as exc:  # a crashed worker is one failed row
-                    rows[s] = {"seed": s, "run_id": f"s{s}", "ended": f"failed: {exc}"}
-                if on_result:
-                    on_result(rows[s])
-    ordered = [rows[s] for s in seeds]
-    write_results(sweep_dir, ordered, seeds)
+                on_result(row)
+
+        try:
+            executor.run(texts, runs_dir, record, emit)
+        finally:
+            ordered = [rows.get(s) or {"seed": s, "run_id": f"s{s}", "ended": INTERRUPTED} for s in seeds]
+            with interrupts_deferred():  # a second Ctrl-C waits for the table
+                write_results(sweep_dir, ordered, seeds)
     return SweepResult(sweep_dir, ordered)
 
 
@@ -182,5 +272,6 @@ def write_results(sweep_dir: Path, rows: list[dict[str, Any]], seeds: Sequence[i
         "completed": sum(e == "completed" for e in ended),
         "nothing_reachable": sum(r.get("stop_reason") == NOTHING_REACHABLE for r in rows),
         "failed": sum(str(e).startswith("failed") for e in ended),
+        "interrupted": sum(e == INTERRUPTED for e in ended),
         "rows": rows,
     })

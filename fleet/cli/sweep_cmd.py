@@ -1,4 +1,4 @@
-"""``fleet sweep``: many seeded runs on local worker processes, one merged table."""
+"""``fleet sweep``: many seeded runs on local worker processes or Ray, one merged table."""
 
 from __future__ import annotations
 
@@ -9,24 +9,28 @@ from pathlib import Path
 
 from fleet.cli.errors import UsageError
 from fleet.cli.run_cmd import add_run_flags, config_from_args
-
-BACKENDS = ("local", "ray")
+from fleet.config import SWEEP_BACKENDS
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "sweep", help="many seeded runs fanned out to worker processes",
-        description="Run one configuration once per seed on local worker processes and "
-                    "merge the summaries into <out>/<sweep-id>/results.csv and results.json.")
+        description="Run one configuration once per seed on local worker processes or on "
+                    "Ray and merge the summaries into <out>/<sweep-id>/results.csv and "
+                    "results.json (written even if the sweep is interrupted).")
     p.add_argument("--config", type=Path, default=None, metavar="TOML",
                    help="base config.toml; flags override it")
     p.add_argument("--seeds", default="0:10", metavar="SPEC",
                    help="seeds: 0:100 (half-open range), 1,2,5, or a mix (default 0:10)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
-                   help="worker processes (default: CPU count)")
-    p.add_argument("--backend", choices=BACKENDS, default="local",
-                   help="local worker processes (default); ray is not available yet")
-    p.add_argument("--address", default=None, help=argparse.SUPPRESS)
+                   help="runs at once: worker processes (default: CPU count); with ray, "
+                        "tasks in flight (default: the cluster's CPUs)")
+    p.add_argument("--backend", choices=SWEEP_BACKENDS, default="local",
+                   help="local worker processes (default) or ray: a Ray cluster with "
+                        "--address, else a Ray instance started on this machine")
+    p.add_argument("--address", default=None, metavar="ADDR",
+                   help="Ray cluster to join (auto, host:6379, ray://host:10001); "
+                        "only with --backend ray")
     p.add_argument("--out", type=Path, default=Path("logs"), metavar="DIR",
                    help="parent folder (default logs/)")
     p.add_argument("--sweep-id", default=None, help="name of the sweep folder")
@@ -39,11 +43,10 @@ def run(args: argparse.Namespace) -> int:
     from fleet.config import OutputConfig
     from fleet.sweep import parse_seeds, run_sweep
 
-    if args.backend == "ray":
-        raise UsageError("--backend ray is not available in this version; use --backend local")
-    jobs = args.jobs if args.jobs is not None else max(1, os.cpu_count() or 1)
-    if jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {jobs}")
+    if args.address is not None and args.backend != "ray":
+        raise UsageError("--address names a Ray cluster: use it with --backend ray")
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
     if args.sweep_id is not None:
         OutputConfig(run_id=args.sweep_id)  # same naming rule as a run id
     if args.seed is not None:
@@ -57,8 +60,13 @@ def run(args: argparse.Namespace) -> int:
         if sys.stderr.isatty():
             print(f"\r{len(done)}/{len(seeds)} runs", end="", file=sys.stderr, flush=True)
 
-    result = run_sweep(base, seeds, jobs=min(jobs, len(seeds)), out_dir=args.out,
-                       sweep_id=args.sweep_id, record=args.record, on_result=on_result)
+    if args.backend == "local":
+        jobs = min(args.jobs or max(1, os.cpu_count() or 1), len(seeds))
+    else:
+        jobs = args.jobs
+    result = run_sweep(base, seeds, jobs=jobs, out_dir=args.out, sweep_id=args.sweep_id,
+                       record=args.record, on_result=on_result, backend=args.backend,
+                       address=args.address)
     if done and sys.stderr.isatty():
         print(file=sys.stderr)
     ended = result.column("ended")

@@ -27,12 +27,13 @@ import worlds
 from fleet.config import OutputConfig, RunConfig, config_to_toml
 from fleet.run.fleet_loop import COMMS_RATE_HZ, forward_station_events, link_statistics
 from fleet.run.ids import create_run_dir
+from fleet.run.interrupts import interrupts_deferred
 from fleet.run.observed import ObservedPlanner
 from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
 from fleet.run.planners import make_planner, visibility_config
 from fleet.run.recorder import open_recorder
-from fleet.run.runner import (RunResult, _one_line, build_vehicles, check_planner_fits,
+from fleet.run.runner import (RunResult, build_vehicles, check_planner_fits, one_line,
                               resolve_robots, signing_config)
 from fleet.run.seeds import RunRandom
 from fleet.run.shared_link import Pacer, SharedLink
@@ -233,23 +234,24 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
         interrupted = True
     except Exception as exc:
         log.info("station run %s failed", run_id, exc_info=True)
-        state.ended = f"failed: {_one_line(exc)}"
+        state.ended = f"failed: {one_line(exc)}"
     finally:
-        try:
-            if station is not None:
-                state.link = link_statistics(link, station)
-        finally:
-            tlog.close()
-            link.close()
-        for rec in state.robots:
-            if np.isnan(rec.pose).any():
-                rec.pose = np.zeros(3)
-        summary = build_summary(config.replace(robots=n), world, state, run_id=run_id,
-                                run_dir=str(run_dir), wall_time_s=time.monotonic() - wall0,
-                                started_utc=started.isoformat(timespec="seconds"),
-                                files=files, world_name=bounds_world.name)
-        summary["link"]["url"] = url
-        write_json(run_dir / "summary.json", summary)
+        with interrupts_deferred():  # a Ctrl-C now waits until the summary is written
+            try:
+                if station is not None:
+                    state.link = link_statistics(link, station)
+            finally:
+                tlog.close()
+                link.close()
+            for rec in state.robots:
+                if np.isnan(rec.pose).any():
+                    rec.pose = np.zeros(3)
+            summary = build_summary(config.replace(robots=n), world, state, run_id=run_id,
+                                    run_dir=str(run_dir), wall_time_s=time.monotonic() - wall0,
+                                    started_utc=started.isoformat(timespec="seconds"),
+                                    files=files, world_name=bounds_world.name)
+            summary["link"]["url"] = url
+            write_json(run_dir / "summary.json", summary)
         try:
             recorder.close()
         except Exception:

@@ -26,6 +26,7 @@ from fleet.config import OutputConfig, PlannerKind, RunConfig, config_to_toml
 from fleet.progress import Progress
 from fleet.tlog import TlogWriter
 from fleet.run.ids import create_run_dir
+from fleet.run.interrupts import interrupts_deferred
 from fleet.run.fleet_loop import FleetLoop, link_config, link_statistics
 from fleet.run.observed import ObservedPlanner
 from fleet.run.outputs import write_atomic, write_json
@@ -119,7 +120,8 @@ def _world_ref_for_rerun(config: RunConfig, world: worlds.World) -> RunConfig:
     return config
 
 
-def _one_line(exc: BaseException) -> str:
+def one_line(exc: BaseException) -> str:
+    """``Type: first line of the message``, for a summary or a table row."""
     text = str(exc).strip().splitlines()
     return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
@@ -197,31 +199,32 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         interrupted = True
     except Exception as exc:
         log.info("run %s failed", run_id, exc_info=True)  # the traceback with -v
-        state.ended = f"failed: {_one_line(exc)}"
+        state.ended = f"failed: {one_line(exc)}"
     finally:
-        progress.close()
-        if link is not None:
-            try:
-                state.link = link_statistics(link, station)
-            except Exception:  # statistics must not mask how the run ended
-                log.exception("link statistics failed")
-        if tlog is not None:
-            tlog.close()
-        if scene is not None:
-            state.sim_time_s = float(scene.time_s)
-        state.event(f"run ended: {state.ended}", "INFO" if state.ended in
-                    ("completed", "step_cap", "time_cap") else "ERROR", recorder)
         summary: dict[str, Any] = {"run_id": run_id, "ended": state.ended}
         try:
-            summary = build_summary(
-                config.replace(robots=n), world, state, run_id=run_id, run_dir=str(run_dir),
-                wall_time_s=time.monotonic() - wall0, started_utc=started.isoformat(
-                    timespec="seconds"), files=files)
-        except Exception as exc:  # still say how the run ended
-            log.exception("building the summary failed")
-            summary["summary_error"] = _one_line(exc)
-        try:
-            write_json(run_dir / "summary.json", summary)
+            with interrupts_deferred():  # a Ctrl-C now waits until the summary is written
+                progress.close()
+                if link is not None:
+                    try:
+                        state.link = link_statistics(link, station)
+                    except Exception:  # statistics must not mask how the run ended
+                        log.exception("link statistics failed")
+                if tlog is not None:
+                    tlog.close()
+                if scene is not None:
+                    state.sim_time_s = float(scene.time_s)
+                state.event(f"run ended: {state.ended}", "INFO" if state.ended in
+                            ("completed", "step_cap", "time_cap") else "ERROR", recorder)
+                try:
+                    summary = build_summary(
+                        config.replace(robots=n), world, state, run_id=run_id, run_dir=str(run_dir),
+                        wall_time_s=time.monotonic() - wall0, started_utc=started.isoformat(
+                            timespec="seconds"), files=files)
+                except Exception as exc:  # still say how the run ended
+                    log.exception("building the summary failed")
+                    summary["summary_error"] = one_line(exc)
+                write_json(run_dir / "summary.json", summary)
         finally:
             _close_quietly(recorder, state, summary)
             if scene is not None:

@@ -44,7 +44,7 @@ BAD = [
     (["run", "--robots", "two"], "invalid int value"),
     (["run", "--mode", "parallel"], "invalid choice"),
     (["run", "--config", "<missing>"], "cannot read config"),
-    (["sweep", "--backend", "ray"], "--backend ray is not available"),
+    (["sweep", "--address", "auto"], "use it with --backend ray"),
     (["sweep", "--seeds", "9:3"], "seeds"),
     (["sweep", "--jobs", "0"], "--jobs"),
     (["reproduce", "fig99"], "unknown experiment"),

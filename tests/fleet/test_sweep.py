@@ -57,3 +57,29 @@ def test_sweep_cli(tmp_path, capsys):
     assert out.startswith("sweep cli: 2 runs")
     with (tmp_path / "cli" / "results.csv").open() as fh:
         assert [int(r["seed"]) for r in csv.DictReader(fh)] == [0, 1]
+
+
+def test_an_interrupted_sweep_still_writes_its_table(tmp_path):
+    """Ctrl-C after the first run: that run keeps its row, the others say interrupted."""
+    def stop(row):
+        raise KeyboardInterrupt
+
+    base = RunConfig(world=SMALL, max_steps=2)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(base, [4, 5, 6], jobs=1, out_dir=tmp_path, sweep_id="cut", on_result=stop)
+    with (tmp_path / "cut" / "results.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(int(r["seed"]), r["ended"]) for r in rows] == \
+        [(4, "step_cap"), (5, "interrupted"), (6, "interrupted")]
+    assert int(rows[0]["steps_total"]) >= 1
+    merged = json.loads((tmp_path / "cut" / "results.json").read_text())
+    assert (merged["runs"], merged["completed"], merged["interrupted"]) == (3, 0, 2)
+    assert sorted(p.name for p in (tmp_path / "cut" / "runs").iterdir()) == ["s4"]
+
+
+def test_an_address_without_the_ray_backend_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="ray backend"):
+        run_sweep(RunConfig(world=SMALL), [0], out_dir=tmp_path, address="auto")
+    with pytest.raises(ValueError, match="backend must be one of local, ray"):
+        run_sweep(RunConfig(world=SMALL), [0], out_dir=tmp_path, backend="slurm")
+    assert list(tmp_path.iterdir()) == []
