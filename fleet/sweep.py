@@ -15,8 +15,10 @@ from __future__ import annotations
 import concurrent.futures as cf
 import csv
 import io
+import json
 import logging
 import multiprocessing
+import shutil
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -237,23 +239,89 @@ def run_sweep(base: RunConfig, seeds: Sequence[int], *, jobs: int | None = None,
     with executor:  # Ray connects (or starts) here: an unreachable cluster makes no folder
         name = sweep_id or f"sweep-{world.name}"
         sweep_dir = create_run_dir(out_dir, sweep_id, name, seeds[0])
-        runs_dir = sweep_dir / "runs"
-        runs_dir.mkdir(exist_ok=True)
+        (sweep_dir / "runs").mkdir(exist_ok=True)
         write_atomic(sweep_dir / "config.toml", config_to_toml(
             base, comment=f"sweep base config; seeds {seeds[0]}..{seeds[-1]} ({len(seeds)} runs)"))
-        rows: dict[int, dict[str, Any]] = {}
+        return _execute(executor, texts, sweep_dir, seeds, {}, record, on_result)
 
-        def emit(seed: int, row: dict[str, Any]) -> None:
-            rows[seed] = row
-            if on_result:
-                on_result(row)
 
-        try:
-            executor.run(texts, runs_dir, record, emit)
-        finally:
-            ordered = [rows.get(s) or {"seed": s, "run_id": f"s{s}", "ended": INTERRUPTED} for s in seeds]
-            with interrupts_deferred():  # a second Ctrl-C waits for the table
-                write_results(sweep_dir, ordered, seeds)
+def resume_sweep(sweep_dir: Path, *, jobs: int | None = None, record: bool = False,
+                 on_result: Callable[[dict[str, Any]], None] | None = None,
+                 backend: str = "local", address: str | None = None) -> SweepResult:
+    """Finish a stopped sweep in its own folder: run again, with the sweep's
+    ``config.toml``, the seeds whose rows say ``interrupted`` (their half-written run
+    folders are replaced); rows of runs that ended (completed, capped or failed) stay
+    as they are. The other parameters are those of :func:`run_sweep`.
+
+    Raises
+    ------
+    ValueError
+        When the folder holds no sweep (its ``config.toml`` or ``results.json`` missing
+        or malformed, naming the file), or for a bad ``jobs``, backend or world.
+    """
+    sweep_dir = Path(sweep_dir)
+    base = config_from_toml(_read_text(sweep_dir / "config.toml"), source=str(sweep_dir / "config.toml"))
+    seeds, rows = read_results(sweep_dir)
+    todo = [s for s in seeds if rows[s]["ended"] == INTERRUPTED]
+    executor = make_backend(backend, jobs, address)
+    if not todo:
+        return SweepResult(sweep_dir, [rows[s] for s in seeds])
+    from fleet.run import resolve_world
+
+    resolve_world(base.world)  # a world file moved since: one error, before any run
+    texts = {s: config_to_toml(base.replace(seed=s)) for s in todo}
+    with executor:
+        for s in todo:
+            shutil.rmtree(sweep_dir / "runs" / f"s{s}", ignore_errors=True)
+        return _execute(executor, texts, sweep_dir, seeds, rows, record, on_result)
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file (is {path.parent} a sweep folder?)") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read: {exc}") from None
+
+
+def read_results(sweep_dir: Path) -> tuple[list[int], dict[int, dict[str, Any]]]:
+    """The seeds and the rows (by seed) of ``sweep_dir/results.json``; ValueError naming
+    the file when it is not a sweep's table."""
+    path = Path(sweep_dir) / "results.json"
+    try:
+        data = json.loads(_read_text(path))
+        seeds = [int(s) for s in data["seeds"]]
+        rows = {int(r["seed"]): r for r in data["rows"]}
+        ok = sorted(rows) == sorted(seeds) and all(isinstance(r.get("ended"), str) for r in rows.values())
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, ValueError) and str(exc).startswith(str(path)):
+            raise
+        raise ValueError(f"{path}: not a sweep's results table ({one_line(exc)})") from None
+    if not ok:
+        raise ValueError(f"{path}: not a sweep's results table (its rows do not match its seeds)")
+    return seeds, rows
+
+
+def _execute(executor: Any, texts: dict[int, str], sweep_dir: Path, seeds: list[int],
+             rows: dict[int, dict[str, Any]], record: bool,
+             on_result: Callable[[dict[str, Any]], None] | None) -> SweepResult:
+    """Run ``texts`` on ``executor`` into ``sweep_dir/runs``; write the table of
+    ``seeds`` from ``rows`` (updated in place) whatever happens."""
+
+    def emit(seed: int, row: dict[str, Any]) -> None:
+        rows[seed] = row
+        if on_result:
+            on_result(row)
+
+    try:
+        executor.run(texts, sweep_dir / "runs", record, emit)
+    finally:
+        for s in texts:  # the runs that did not finish
+            rows.setdefault(s, {"seed": s, "run_id": f"s{s}", "ended": INTERRUPTED})
+        ordered = [rows[s] for s in seeds]
+        with interrupts_deferred():  # a second Ctrl-C waits for the table
+            write_results(sweep_dir, ordered, seeds)
     return SweepResult(sweep_dir, ordered)
 
 

@@ -100,6 +100,12 @@ _LINK_FIELDS = {"loss": "loss", "latency": "latency_s", "jitter": "jitter_s",
                 "corrupt": "corrupt", "bandwidth": "bandwidth_bps"}
 
 
+def run_flags_given(args: argparse.Namespace) -> list[str]:
+    """The run flags (``--world``, ``--loss`` ...) given on the command line, as typed."""
+    names = [*_FLAG_FIELDS, *_LINK_FIELDS, "config"]
+    return [f"--{n.replace('_', '-')}" for n in names if getattr(args, n, None) is not None]
+
+
 def config_from_args(args: argparse.Namespace) -> RunConfig:
     """The run config: ``--config`` file (if any), then every flag given on top of it."""
     base = load_config(args.config) if getattr(args, "config", None) else RunConfig()

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from fleet.cli.errors import UsageError
-from fleet.cli.run_cmd import add_run_flags, config_from_args
+from fleet.cli.run_cmd import add_run_flags, config_from_args, run_flags_given
 from fleet.config import SWEEP_BACKENDS
 
 
@@ -20,7 +20,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     "results.json (written even if the sweep is interrupted).")
     p.add_argument("--config", type=Path, default=None, metavar="TOML",
                    help="base config.toml; flags override it")
-    p.add_argument("--seeds", default="0:10", metavar="SPEC",
+    p.add_argument("--seeds", default=None, metavar="SPEC",
                    help="seeds: 0:100 (half-open range), 1,2,5, or a mix (default 0:10)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="runs at once: worker processes (default: CPU count); with ray, "
@@ -31,42 +31,58 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--address", default=None, metavar="ADDR",
                    help="Ray cluster to join (auto, host:6379, ray://host:10001); "
                         "only with --backend ray")
-    p.add_argument("--out", type=Path, default=Path("logs"), metavar="DIR",
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="parent folder (default logs/)")
     p.add_argument("--sweep-id", default=None, help="name of the sweep folder")
     p.add_argument("--record", action="store_true", help="record every run (large)")
+    p.add_argument("--resume", type=Path, default=None, metavar="SWEEP_DIR",
+                   help="finish a stopped sweep: rerun its interrupted seeds with its own "
+                        "config, in its folder (no run flags, --seeds, --out or --sweep-id)")
     add_run_flags(p)
     p.set_defaults(func=run, gui=None)
 
 
 def run(args: argparse.Namespace) -> int:
     from fleet.config import OutputConfig
-    from fleet.sweep import parse_seeds, run_sweep
+    from fleet.sweep import INTERRUPTED, parse_seeds, read_results, resume_sweep, run_sweep
 
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address names a Ray cluster: use it with --backend ray")
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
-    if args.sweep_id is not None:
-        OutputConfig(run_id=args.sweep_id)  # same naming rule as a run id
-    if args.seed is not None:
-        raise UsageError("a sweep runs once per seed of --seeds; --seed is for fleet run")
-    seeds = parse_seeds(args.seeds)
-    base = config_from_args(args)
+    if args.resume is not None:
+        given = run_flags_given(args) + [flag for flag, value in (
+            ("--seeds", args.seeds), ("--out", args.out), ("--sweep-id", args.sweep_id)) if value is not None]
+        if given:
+            raise UsageError(f"--resume continues a sweep with its own settings: drop {', '.join(given)}")
+        _, rows = read_results(args.resume)
+        total = sum(r["ended"] == INTERRUPTED for r in rows.values())
+    else:
+        if args.sweep_id is not None:
+            OutputConfig(run_id=args.sweep_id)  # same naming rule as a run id
+        if args.seed is not None:
+            raise UsageError("a sweep runs once per seed of --seeds; --seed is for fleet run")
+        seeds = parse_seeds(args.seeds or "0:10")
+        base = config_from_args(args)
+        total = len(seeds)
     done = []
 
     def on_result(row) -> None:
         done.append(row)
         if sys.stderr.isatty():
-            print(f"\r{len(done)}/{len(seeds)} runs", end="", file=sys.stderr, flush=True)
+            print(f"\r{len(done)}/{total} runs", end="", file=sys.stderr, flush=True)
 
+    jobs = args.jobs
     if args.backend == "local":
-        jobs = min(args.jobs or max(1, os.cpu_count() or 1), len(seeds))
+        jobs = min(args.jobs or max(1, os.cpu_count() or 1), max(total, 1))
+    common = {"jobs": jobs, "record": args.record, "on_result": on_result, "backend": args.backend,
+              "address": args.address}
+    if args.resume is not None:
+        result = resume_sweep(args.resume, **common)
+        print(f"resumed {len(done)} of {total} interrupted run(s)" if total else
+              "nothing to resume: every run of that sweep has ended")
     else:
-        jobs = args.jobs
-    result = run_sweep(base, seeds, jobs=jobs, out_dir=args.out, sweep_id=args.sweep_id,
-                       record=args.record, on_result=on_result, backend=args.backend,
-                       address=args.address)
+        result = run_sweep(base, seeds, out_dir=args.out or Path("logs"), sweep_id=args.sweep_id, **common)
     if done and sys.stderr.isatty():
         print(file=sys.stderr)
     ended = result.column("ended")

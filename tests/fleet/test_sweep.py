@@ -9,7 +9,7 @@ import pytest
 
 from fleet.cli import main
 from fleet.config import RunConfig
-from fleet.sweep import COLUMNS, parse_seeds, run_sweep
+from fleet.sweep import COLUMNS, parse_seeds, resume_sweep, run_sweep
 
 SMALL = "fig8"  # four circles, three observers: a short run (two steps each)
 
@@ -75,6 +75,40 @@ def test_an_interrupted_sweep_still_writes_its_table(tmp_path):
     merged = json.loads((tmp_path / "cut" / "results.json").read_text())
     assert (merged["runs"], merged["completed"], merged["interrupted"]) == (3, 0, 2)
     assert sorted(p.name for p in (tmp_path / "cut" / "runs").iterdir()) == ["s4"]
+    # --resume: the interrupted seeds run, and the table is the one of a sweep never stopped
+    (tmp_path / "cut" / "runs" / "s5").mkdir()  # a half-made folder of an interrupted run
+    (tmp_path / "cut" / "runs" / "s5" / "summary.json").write_text('{"ended": "interrupted"}')
+    done = []
+    resumed = resume_sweep(tmp_path / "cut", jobs=1, on_result=done.append)
+    whole = run_sweep(base, [4, 5, 6], jobs=1, out_dir=tmp_path, sweep_id="whole")
+    assert [r["seed"] for r in done] == [5, 6]
+    strip = ("wall_time_s",)
+    assert [{k: v for k, v in r.items() if k not in strip} for r in resumed.rows] == \
+        [{k: v for k, v in r.items() if k not in strip} for r in whole.rows]
+    assert resumed.csv_path.read_text().splitlines()[0] == whole.csv_path.read_text().splitlines()[0]
+    merged = json.loads(resumed.json_path.read_text())
+    assert (merged["runs"], merged["interrupted"]) == (3, 0)
+    for s in (4, 5, 6):
+        summary = json.loads((tmp_path / "cut" / "runs" / f"s{s}" / "summary.json").read_text())
+        assert summary["seed"] == s and summary["ended"] == "step_cap"
+    before = resumed.json_path.stat().st_mtime_ns
+    again = resume_sweep(tmp_path / "cut")  # nothing left to run: nothing is rewritten
+    assert again.rows == resumed.rows and resumed.json_path.stat().st_mtime_ns == before
+
+
+def test_resume_refuses_what_is_not_a_stopped_sweep(tmp_path, capsys):
+    with pytest.raises(ValueError, match="config.toml: no such file"):
+        resume_sweep(tmp_path)
+    (tmp_path / "config.toml").write_text('[run]\nworld = "fig8"\n')
+    with pytest.raises(ValueError, match="results.json: no such file"):
+        resume_sweep(tmp_path)
+    for text in ("{", '{"seeds": [1, 2], "rows": [{"seed": 1, "ended": "completed"}]}', '{"rows": []}'):
+        (tmp_path / "results.json").write_text(text)
+        with pytest.raises(ValueError, match="results.json: not a sweep's results table"):
+            resume_sweep(tmp_path)
+    code = main(["sweep", "--resume", str(tmp_path), "--loss", "0.1", "--seeds", "0:3"])
+    err = capsys.readouterr().err
+    assert code == 2 and "drop --loss, --seeds" in err and len(err.strip().splitlines()) == 1
 
 
 def test_an_address_without_the_ray_backend_is_refused(tmp_path):
