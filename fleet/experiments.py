@@ -190,21 +190,15 @@ def fig5(ctx: Context) -> dict[str, Any]:
 
 def _sweep_worlds(ctx: Context, base: RunConfig, seeds: list[int]) -> list[dict]:
     """One run per seed on world ``fig5@<seed>``, fanned out over ``ctx.jobs`` workers."""
-    import concurrent.futures as cf
-    import multiprocessing
-
     from fleet.config import config_to_toml
-    from fleet.sweep import _run_one
+    from fleet.sweep import LocalBackend
 
     runs_dir = ctx.out_dir / f"runs-{base.planner.value}"
     runs_dir.mkdir(parents=True, exist_ok=True)
-    texts = [config_to_toml(base.replace(world=f"fig5@{s}", seed=s)) for s in seeds]
-    if ctx.jobs <= 1:
-        return [_run_one(t, str(runs_dir), False) for t in texts]
-    ctx_mp = multiprocessing.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=ctx.jobs, mp_context=ctx_mp) as pool:
-        return list(pool.map(_run_one, texts, [str(runs_dir)] * len(texts),
-                             [False] * len(texts)))
+    texts = {s: config_to_toml(base.replace(world=f"fig5@{s}", seed=s)) for s in seeds}
+    rows: dict[int, dict] = {}
+    LocalBackend(max(1, ctx.jobs)).run(texts, runs_dir, False, rows.__setitem__)
+    return [rows[s] for s in seeds]
 
 
 def _mean(values: list[Any]) -> float | None:

@@ -1,7 +1,7 @@
 """Many seeded runs fanned out to worker processes or a Ray cluster, merged into one table.
 
 Each run is an ordinary :func:`fleet.run.run` in its own folder under
-``<out>/<sweep-id>/runs/``; the sweep folder gets ``results.csv`` and ``results.json`` with
+``<out>/<sweep-id>/runs/``; the sweep folder gets its table (:mod:`fleet.sweep_table`) with
 one row per run, in seed order whatever order the workers finished in. Runs are recorded
 only on request (a recording per run is large). The table is written even when the sweep
 stops early (Ctrl-C, a lost cluster): the runs that finished keep their rows and the others
@@ -13,8 +13,6 @@ folder they leave is the same.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import csv
-import io
 import json
 import logging
 import multiprocessing
@@ -27,15 +25,11 @@ from typing import Any
 from fleet.config import SWEEP_BACKENDS, OutputConfig, RunConfig, config_from_toml, config_to_toml
 from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
-from fleet.run.outputs import write_atomic, write_json
+from fleet.run.outputs import write_atomic
 from fleet.run.runner import one_line
+from fleet.sweep_table import COLUMNS, INTERRUPTED, result_row, write_results
 
 log = logging.getLogger(__name__)
-
-#: Columns of ``results.csv``, in order.
-COLUMNS = ("seed", "run_id", "ended", "stop_reason", "left_open", "robots", "steps_total", "steps_max",
-           "path_length_m", "boundary_coverage", "free_iou", "map_mean_error_m", "sim_time_s", "wall_time_s")
-
 
 def parse_seeds(text: str) -> list[int]:
     """Seeds from ``"0:10"`` (half-open range), ``"3,5,8"`` or a mix ``"0:3,10"``.
@@ -64,33 +58,6 @@ def parse_seeds(text: str) -> list[int]:
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"seeds repeat in {text!r}")
     return seeds
-
-
-def result_row(summary: dict[str, Any]) -> dict[str, Any]:
-    """The table row of one run's summary."""
-    cov = (summary.get("coverage") or {}).get("boundary")
-    me = summary.get("map_error") or {}
-    end = summary.get("planner_end") or {}
-    return {
-        "seed": summary["seed"],
-        "run_id": summary["run_id"],
-        "ended": summary["ended"],
-        "stop_reason": end.get("reason"),
-        "left_open": end.get("left_open"),
-        "robots": summary["robots"],
-        "steps_total": summary["steps"]["total"],
-        "steps_max": max(summary["steps"]["per_robot"], default=0),
-        "path_length_m": summary["path_length_m"]["total"],
-        "boundary_coverage": cov,
-        "free_iou": me.get("free_iou"),
-        "map_mean_error_m": me.get("mean_m"),
-        "sim_time_s": summary["sim_time_s"],
-        "wall_time_s": summary["wall_time_s"],
-    }
-
-
-#: ``ended`` of a seed whose run did not finish because the sweep stopped first.
-INTERRUPTED = "interrupted"
 
 
 def failed_row(seed: int, why: str) -> dict[str, Any]:
@@ -323,23 +290,3 @@ def _execute(executor: Any, texts: dict[int, str], sweep_dir: Path, seeds: list[
         with interrupts_deferred():  # a second Ctrl-C waits for the table
             write_results(sweep_dir, ordered, seeds)
     return SweepResult(sweep_dir, ordered)
-
-
-def write_results(sweep_dir: Path, rows: list[dict[str, Any]], seeds: Sequence[int]) -> None:
-    from planning.fleet_base import NOTHING_REACHABLE
-
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in COLUMNS})
-    write_atomic(sweep_dir / "results.csv", buf.getvalue())
-    ended = [r["ended"] for r in rows]
-    write_json(sweep_dir / "results.json", {
-        "runs": len(rows), "seeds": list(seeds),
-        "completed": sum(e == "completed" for e in ended),
-        "nothing_reachable": sum(r.get("stop_reason") == NOTHING_REACHABLE for r in rows),
-        "failed": sum(str(e).startswith("failed") for e in ended),
-        "interrupted": sum(e == INTERRUPTED for e in ended),
-        "rows": rows,
-    })

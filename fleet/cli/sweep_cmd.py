@@ -16,8 +16,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "sweep", help="many seeded runs fanned out to worker processes",
         description="Run one configuration once per seed on local worker processes or on "
-                    "Ray and merge the summaries into <out>/<sweep-id>/results.csv and "
-                    "results.json (written even if the sweep is interrupted).")
+                    "Ray and merge the summaries into <out>/<sweep-id>/results.csv, results.json "
+                    "and results.parquet (written even if the sweep is interrupted).")
     p.add_argument("--config", type=Path, default=None, metavar="TOML",
                    help="base config.toml; flags override it")
     p.add_argument("--seeds", default=None, metavar="SPEC",

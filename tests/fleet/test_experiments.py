@@ -37,3 +37,17 @@ def test_true_occupancy_rasterises_obstacles_and_walls():
     assert occ[0].all() and occ[-1].all() and occ[:, 0].all() and occ[:, -1].all()
     rows, cols = np.nonzero(inner)
     assert (rows.min() + 1, cols.min() + 1) == (20, 20)  # the cell whose corner is (0, 0)
+
+
+def test_fig5_worlds_are_swept_one_per_seed(tmp_path):
+    from fleet.config import RunConfig
+    from fleet.experiments import Context, _sweep_worlds
+
+    base = RunConfig(world="fig5@0", robots=1, max_steps=2)
+    rows = _sweep_worlds(Context(out_dir=tmp_path, jobs=2), base, [3, 1])
+    assert [r["seed"] for r in rows] == [3, 1]
+    assert [r["ended"] for r in rows] == ["step_cap", "step_cap"]
+    summaries = [json.loads((tmp_path / "runs-horizon" / f"s{s}" / "summary.json").read_text())
+                 for s in (3, 1)]
+    assert [s["world_ref"] for s in summaries] == ["fig5@3", "fig5@1"]  # each seed its own world
+    assert rows[0]["map_mean_error_m"] != rows[1]["map_mean_error_m"]

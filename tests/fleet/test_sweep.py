@@ -5,11 +5,13 @@ from __future__ import annotations
 import csv
 import json
 
+import pyarrow.parquet as pq
 import pytest
 
 from fleet.cli import main
 from fleet.config import RunConfig
-from fleet.sweep import COLUMNS, parse_seeds, resume_sweep, run_sweep
+from fleet.sweep import parse_seeds, resume_sweep, run_sweep
+from fleet.sweep_table import COLUMNS, SCHEMA, write_results
 
 SMALL = "fig8"  # four circles, three observers: a short run (two steps each)
 
@@ -44,6 +46,9 @@ def test_sweep_on_two_workers_matches_single_runs(tmp_path):
     assert all(int(r["steps_max"]) <= 4 for r in rows)
     merged = json.loads(pooled.json_path.read_text())
     assert merged["runs"] == 2 and merged["failed"] == 0
+    table = pq.read_table(pooled.sweep_dir / "results.parquet")
+    assert table.schema == SCHEMA
+    assert table.to_pylist() == [{k: r.get(k) for k in COLUMNS} for r in pooled.rows]
     for r in pooled.rows:  # every run left its own folder and summary
         s = json.loads((pooled.sweep_dir / "runs" / r["run_id"] / "summary.json").read_text())
         assert s["seed"] == r["seed"] and s["steps"]["total"] == r["steps_total"]
@@ -117,3 +122,14 @@ def test_an_address_without_the_ray_backend_is_refused(tmp_path):
     with pytest.raises(ValueError, match="backend must be one of local, ray"):
         run_sweep(RunConfig(world=SMALL), [0], out_dir=tmp_path, backend="slurm")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_parquet_table_keeps_its_types_when_no_run_finished(tmp_path):
+    rows = [{"seed": 0, "run_id": "s0", "ended": "failed: ValueError: x"},
+            {"seed": 1, "run_id": "s1", "ended": "interrupted"}]
+    write_results(tmp_path, rows, [0, 1])
+    table = pq.read_table(tmp_path / "results.parquet")
+    assert table.schema == SCHEMA  # coverage and friends still float64, not null-typed
+    assert table.column("ended").to_pylist() == ["failed: ValueError: x", "interrupted"]
+    assert table.column("boundary_coverage").null_count == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results.csv", "results.json", "results.parquet"]
