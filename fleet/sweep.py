@@ -27,7 +27,7 @@ from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
 from fleet.run.outputs import write_atomic
 from fleet.run.runner import one_line
-from fleet.sweep_table import COLUMNS, INTERRUPTED, result_row, write_results
+from fleet.sweep_table import INTERRUPTED, result_row, write_results
 
 log = logging.getLogger(__name__)
 
@@ -123,8 +123,9 @@ class LocalBackend:
                 take(fut)
         finally:  # on an interrupt: runs not yet started never start, finished ones count
             pool.shutdown(wait=True, cancel_futures=True)
-            for fut in [f for f in futures if f.done() and not f.cancelled()
-                        and not isinstance(f.exception(), KeyboardInterrupt)]:
+            # Only runs that gave a row: a worker the interrupt broke leaves its seed
+            # 'interrupted', for --resume to run again.
+            for fut in [f for f in futures if f.done() and not f.cancelled() and f.exception() is None]:
                 take(fut)
 
 
@@ -197,11 +198,10 @@ def run_sweep(base: RunConfig, seeds: Sequence[int], *, jobs: int | None = None,
     if not seeds:
         raise ValueError("a sweep needs at least one seed")
     executor = make_backend(backend, jobs, address)
-    from fleet.run import resolve_world
+    from fleet.run.runner import pin_world_file, resolve_world
 
     world = resolve_world(base.world)  # a bad world fails once, here, not in every worker
-    if world.source is not None and Path(base.world).exists():
-        base = base.replace(world=str(Path(base.world).resolve()))
+    base = pin_world_file(base, world)
     texts = {s: config_to_toml(base.replace(seed=s)) for s in seeds}
     with executor:  # Ray connects (or starts) here: an unreachable cluster makes no folder
         name = sweep_id or f"sweep-{world.name}"

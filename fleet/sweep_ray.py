@@ -28,6 +28,7 @@ import logging
 import os
 import socket
 import tempfile
+from collections import deque
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path, PurePosixPath
@@ -192,14 +193,16 @@ class RayBackend:
         task = ray.remote(num_cpus=1)(run_packed)
         window = self.jobs or max(1, int(ray.cluster_resources().get("CPU", 1)))
         fingerprint = code_fingerprint()
-        queue = list(texts.items())
+        queue = deque(texts.items())
         pending: dict[Any, int] = {}
 
-        def take(ref: Any) -> None:
+        def take(ref: Any, unwinding: bool = False) -> None:
             seed = pending.pop(ref)
             try:
                 row, files = ray.get(ref)
             except ray.exceptions.RayError as exc:  # the task raised or its worker died
+                if unwinding:  # most likely the interrupt's doing: left for --resume
+                    return
                 row = failed_row(seed, one_line(getattr(exc, "cause", None) or exc))
             else:
                 if files:
@@ -209,7 +212,7 @@ class RayBackend:
         try:
             while queue or pending:
                 while queue and len(pending) < window:
-                    seed, text = queue.pop(0)
+                    seed, text = queue.popleft()
                     pending[task.remote(text, record, fingerprint)] = seed
                 ready, _ = ray.wait(list(pending), num_returns=1)
                 for ref in ready:
@@ -221,4 +224,4 @@ class RayBackend:
                     ray.cancel(ref, force=True)
                     pending.pop(ref)
                 for ref in ready:
-                    take(ref)
+                    take(ref, unwinding=True)

@@ -113,8 +113,9 @@ def resolve_robots(config: RunConfig, world: worlds.World) -> int:
     return config.robots if config.robots is not None else max(1, len(world.starts))
 
 
-def _world_ref_for_rerun(config: RunConfig, world: worlds.World) -> RunConfig:
-    """Pin a file world to its absolute path, so the config reruns from any folder."""
+def pin_world_file(config: RunConfig, world: worlds.World) -> RunConfig:
+    """Pin a file world to its absolute path, so the config reruns from any folder (and a
+    sweep's workers find it whatever their working folder)."""
     if world.source is not None and Path(config.world).exists():
         return config.replace(world=str(Path(config.world).resolve()))
     return config
@@ -154,7 +155,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     wall0 = time.monotonic()
     run_dir = create_run_dir(output.out_dir, output.run_id, world.name, config.seed)
     run_id = run_dir.name
-    resolved = _world_ref_for_rerun(config.replace(robots=n), world)
+    resolved = pin_world_file(config.replace(robots=n), world)
     write_atomic(run_dir / "config.toml", config_to_toml(
         resolved, comment=f"fleet run {run_id}\nrerun with: fleet run --config <this file>"))
     files = {"config": "config.toml", "summary": "summary.json"}
