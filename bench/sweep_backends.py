@@ -17,7 +17,7 @@ Each Ray run ships its folder back to the driver. All three must give the same r
 times aside): the script checks it and reports ``rows_identical``. The last line is one
 JSON object.
 
-    python bench/sweep_backends.py [--seeds 24] [--jobs 2] [--rounds 3]
+    python bench/sweep_backends.py [--seeds 24] [--jobs N (default: CPUs)] [--rounds 3]
 """
 
 from __future__ import annotations

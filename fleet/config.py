@@ -221,10 +221,10 @@ class RunConfig:
         return dataclasses.replace(self, **changes)
 
 
-#: URL schemes a rerun viewer listens on (``--connect``).
 #: Where ``fleet sweep`` runs execute: local worker processes or Ray tasks (fleet.sweep).
 SWEEP_BACKENDS = ("local", "ray")
 
+#: URL schemes a rerun viewer listens on (``--connect``).
 VIEWER_URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 
 

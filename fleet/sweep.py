@@ -13,10 +13,11 @@ folder they leave is the same.
 from __future__ import annotations
 
 import concurrent.futures as cf
+from concurrent.futures.process import BrokenProcessPool
 import json
-import logging
 import multiprocessing
 import shutil
+from contextlib import suppress
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,9 +28,8 @@ from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
 from fleet.run.outputs import write_atomic
 from fleet.run.runner import one_line
-from fleet.sweep_table import INTERRUPTED, result_row, write_results
+from fleet.sweep_table import INTERRUPTED, LOST, result_row, resumable, write_results
 
-log = logging.getLogger(__name__)
 
 def parse_seeds(text: str) -> list[int]:
     """Seeds from ``"0:10"`` (half-open range), ``"3,5,8"`` or a mix ``"0:3,10"``.
@@ -60,9 +60,10 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def failed_row(seed: int, why: str) -> dict[str, Any]:
-    """The row of a run that could not give a summary."""
-    return {"seed": seed, "run_id": f"s{seed}", "ended": f"failed: {why}"}
+def failed_row(seed: int, why: str, *, lost: bool = False) -> dict[str, Any]:
+    """The row of a run that could not give a summary: its own error, or (``lost``) the
+    machinery's (a dead worker or node; ``--resume`` runs it again)."""
+    return {"seed": seed, "run_id": f"s{seed}", "ended": f"{LOST if lost else 'failed: '}{why}"}
 
 
 def run_one(config_text: str, runs_dir: str, record: bool) -> dict[str, Any]:
@@ -85,8 +86,6 @@ Emit = Callable[[int, dict[str, Any]], None]
 
 class LocalBackend:
     """Runs on ``jobs`` local worker processes (spawned), or in this process when 1."""
-
-    name = "local"
 
     def __init__(self, jobs: int | None = None) -> None:
         jobs = 1 if jobs is None else jobs
@@ -114,7 +113,9 @@ class LocalBackend:
             s = futures.pop(fut)
             try:
                 row = fut.result()
-            except Exception as exc:  # a crashed worker is one failed row
+            except BrokenProcessPool as exc:  # a worker died: this run was lost with it
+                row = failed_row(s, one_line(exc), lost=True)
+            except Exception as exc:
                 row = failed_row(s, one_line(exc))
             emit(s, row)
 
@@ -123,10 +124,12 @@ class LocalBackend:
                 take(fut)
         finally:  # on an interrupt: runs not yet started never start, finished ones count
             pool.shutdown(wait=True, cancel_futures=True)
-            # Only runs that gave a row: a worker the interrupt broke leaves its seed
-            # 'interrupted', for --resume to run again.
+            # Only runs that gave a row (a worker the interrupt broke leaves its seed
+            # 'interrupted'); we are unwinding already, so a progress callback that
+            # raises again does not stop the others being kept.
             for fut in [f for f in futures if f.done() and not f.cancelled() and f.exception() is None]:
-                take(fut)
+                with suppress(Exception, KeyboardInterrupt):
+                    take(fut)
 
 
 def make_backend(name: str, jobs: int | None = None, address: str | None = None) -> Any:
@@ -158,6 +161,10 @@ class SweepResult:
     def json_path(self) -> Path:
         return self.sweep_dir / "results.json"
 
+    @property
+    def parquet_path(self) -> Path:
+        return self.sweep_dir / "results.parquet"
+
     def column(self, name: str) -> list[Any]:
         return [r.get(name) for r in self.rows]
 
@@ -176,8 +183,9 @@ def run_sweep(base: RunConfig, seeds: Sequence[int], *, jobs: int | None = None,
         absolute path (with Ray, every node must see the file at that path).
     jobs : int, optional
         Runs at once: local worker processes (default 1, in this process with no pool),
-        or with Ray the tasks in flight (default: the cluster's CPUs; a local Ray
-        instance gets ``jobs`` CPUs).
+        or with Ray the tasks in flight (default: the cluster's CPUs when the sweep
+        starts - give it on an autoscaling cluster; a local Ray instance gets ``jobs``
+        CPUs).
     on_result : callable, optional
         Called with each row as runs finish (for progress display).
     backend : {"local", "ray"}
@@ -191,7 +199,7 @@ def run_sweep(base: RunConfig, seeds: Sequence[int], *, jobs: int | None = None,
     ValueError
         For a bad world, seed list, ``jobs`` or backend, before any run starts.
     KeyboardInterrupt
-        Re-raised after ``results.csv`` / ``results.json`` have been written with the
+        Re-raised after the table (:mod:`fleet.sweep_table`) has been written with the
         rows of the runs that finished (the others ``interrupted``).
     """
     seeds = list(seeds)
@@ -203,6 +211,11 @@ def run_sweep(base: RunConfig, seeds: Sequence[int], *, jobs: int | None = None,
     world = resolve_world(base.world)  # a bad world fails once, here, not in every worker
     base = pin_world_file(base, world)
     texts = {s: config_to_toml(base.replace(seed=s)) for s in seeds}
+    if sweep_id is not None:
+        existing = Path(out_dir) / sweep_id
+        if any((existing / f).exists() for f in ("config.toml", "results.json")):
+            raise ValueError(f"sweep folder {existing} already holds a sweep: choose another "
+                             f"--sweep-id, or finish that one with --resume {existing}")
     with executor:  # Ray connects (or starts) here: an unreachable cluster makes no folder
         name = sweep_id or f"sweep-{world.name}"
         sweep_dir = create_run_dir(out_dir, sweep_id, name, seeds[0])
@@ -212,13 +225,14 @@ def run_sweep(base: RunConfig, seeds: Sequence[int], *, jobs: int | None = None,
         return _execute(executor, texts, sweep_dir, seeds, {}, record, on_result)
 
 
-def resume_sweep(sweep_dir: Path, *, jobs: int | None = None, record: bool = False,
+def resume_sweep(sweep_dir: Path, *, jobs: int | None = None,
                  on_result: Callable[[dict[str, Any]], None] | None = None,
                  backend: str = "local", address: str | None = None) -> SweepResult:
     """Finish a stopped sweep in its own folder: run again, with the sweep's
-    ``config.toml``, the seeds whose rows say ``interrupted`` (their half-written run
-    folders are replaced); rows of runs that ended (completed, capped or failed) stay
-    as they are. The other parameters are those of :func:`run_sweep`.
+    ``config.toml`` and recording choice, the seeds whose rows say ``interrupted`` or
+    ``lost: ...`` (their half-written run folders are replaced); rows of runs that ended
+    (completed, capped or failed) stay as they are. The other parameters are those of
+    :func:`run_sweep`.
 
     Raises
     ------
@@ -228,8 +242,8 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None, record: bool = Fal
     """
     sweep_dir = Path(sweep_dir)
     base = config_from_toml(_read_text(sweep_dir / "config.toml"), source=str(sweep_dir / "config.toml"))
-    seeds, rows = read_results(sweep_dir)
-    todo = [s for s in seeds if rows[s]["ended"] == INTERRUPTED]
+    seeds, rows, record = read_results(sweep_dir)
+    todo = [s for s in seeds if resumable(rows[s])]
     executor = make_backend(backend, jobs, address)
     if not todo:
         return SweepResult(sweep_dir, [rows[s] for s in seeds])
@@ -239,6 +253,7 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None, record: bool = Fal
     texts = {s: config_to_toml(base.replace(seed=s)) for s in todo}
     with executor:
         for s in todo:
+            del rows[s]
             shutil.rmtree(sweep_dir / "runs" / f"s{s}", ignore_errors=True)
         return _execute(executor, texts, sweep_dir, seeds, rows, record, on_result)
 
@@ -252,14 +267,15 @@ def _read_text(path: Path) -> str:
         raise ValueError(f"{path}: cannot read: {exc}") from None
 
 
-def read_results(sweep_dir: Path) -> tuple[list[int], dict[int, dict[str, Any]]]:
-    """The seeds and the rows (by seed) of ``sweep_dir/results.json``; ValueError naming
-    the file when it is not a sweep's table."""
+def read_results(sweep_dir: Path) -> tuple[list[int], dict[int, dict[str, Any]], bool]:
+    """The seeds, the rows (by seed) and whether runs are recorded, from
+    ``sweep_dir/results.json``; ValueError naming the file when it is not a sweep's table."""
     path = Path(sweep_dir) / "results.json"
     try:
         data = json.loads(_read_text(path))
         seeds = [int(s) for s in data["seeds"]]
         rows = {int(r["seed"]): r for r in data["rows"]}
+        record = bool(data.get("record", False))
         ok = sorted(rows) == sorted(seeds) and all(isinstance(r.get("ended"), str) for r in rows.values())
     except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, ValueError) and str(exc).startswith(str(path)):
@@ -267,7 +283,7 @@ def read_results(sweep_dir: Path) -> tuple[list[int], dict[int, dict[str, Any]]]
         raise ValueError(f"{path}: not a sweep's results table ({one_line(exc)})") from None
     if not ok:
         raise ValueError(f"{path}: not a sweep's results table (its rows do not match its seeds)")
-    return seeds, rows
+    return seeds, rows, record
 
 
 def _execute(executor: Any, texts: dict[int, str], sweep_dir: Path, seeds: list[int],
@@ -288,5 +304,5 @@ def _execute(executor: Any, texts: dict[int, str], sweep_dir: Path, seeds: list[
             rows.setdefault(s, {"seed": s, "run_id": f"s{s}", "ended": INTERRUPTED})
         ordered = [rows[s] for s in seeds]
         with interrupts_deferred():  # a second Ctrl-C waits for the table
-            write_results(sweep_dir, ordered, seeds)
+            write_results(sweep_dir, ordered, seeds, record)
     return SweepResult(sweep_dir, ordered)

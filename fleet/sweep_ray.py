@@ -16,8 +16,12 @@ at the same absolute path on every node (its run fails, saying so, where it is n
 Same seed, same result holds only for the same code: every task compares a fingerprint
 of the package's sources on its node with the driver's, and a node that differs fails
 its run with both versions named rather than give different numbers for that seed.
-At most ``jobs`` tasks are in flight (default: the cluster's CPUs), so a sweep of
-thousands of seeds does not queue thousands of tasks at once.
+At most ``jobs`` tasks are in flight (default: the cluster's CPUs when the sweep starts,
+so give ``jobs`` on an autoscaling cluster, which grows only for work queued beyond it),
+so a sweep of thousands of seeds does not queue thousands of tasks at once. A task whose
+own run raises is a ``failed`` row; one lost to the machinery (its worker or node died,
+its result was lost, after Ray's own retries) is a ``lost: ...`` row, which ``--resume``
+runs again.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ import os
 import socket
 import tempfile
 from collections import deque
+from contextlib import suppress
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path, PurePosixPath
@@ -111,6 +116,8 @@ def unpack_run(runs_dir: Path, run_id: str, files: dict[str, bytes]) -> Path:
 
 #: Seconds to wait for a cluster's port to answer before giving up on the address.
 CONNECT_TIMEOUT_S = 5.0
+#: The port of a ``ray://host`` address that names none.
+RAY_CLIENT_PORT = 10001
 
 
 def check_reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
@@ -120,6 +127,8 @@ def check_reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
     if address == "auto":
         return
     hostport = address.removeprefix("ray://")
+    if hostport != address and ":" not in hostport.rpartition("]")[2]:
+        hostport += f":{RAY_CLIENT_PORT}"  # Ray Client's default port
     host, sep, port_text = hostport.rpartition(":")
     try:
         port = int(port_text)
@@ -145,8 +154,6 @@ def _import_ray() -> Any:
 class RayBackend:
     """Runs as Ray tasks; a context manager that joins (or starts) Ray on entry."""
 
-    name = "ray"
-
     def __init__(self, jobs: int | None = None, address: str | None = None) -> None:
         if jobs is not None and (not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1):
             raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
@@ -164,18 +171,19 @@ class RayBackend:
                 raise ValueError("Ray is already initialised in this process: leave out the "
                                  "address to use that session")
             return self
+        # Ray's notices about an instance it starts for us (token authentication is on,
+        # ...) are not the user's to act on: only its errors reach the terminal then.
         options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
-                                   "logging_level": logging.WARNING}
+                                   "logging_level": logging.WARNING if self.address else logging.ERROR}
         if self.address is not None:
             check_reachable(self.address)
         else:
             os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
             options["num_cpus"] = self.jobs or os.cpu_count() or 1
-            # Ray's notices about an instance it starts (token authentication is on, ...)
-            # are not the user's to act on: only its errors reach the terminal.
-            options["logging_level"] = logging.ERROR
         try:
-            ray.init(address=self.address, **options)
+            # "local": always a new instance of our own, even where RAY_ADDRESS or a
+            # `ray start` on this machine would make a bare ray.init() join that cluster.
+            ray.init(address=self.address or "local", **options)
         except Exception as exc:  # a bad or unreachable address, a cluster of another version
             where = f"at {self.address}" if self.address else "on this machine"
             raise ValueError(f"cannot start or join Ray {where}: {one_line(exc)}") from None
@@ -200,10 +208,12 @@ class RayBackend:
             seed = pending.pop(ref)
             try:
                 row, files = ray.get(ref)
-            except ray.exceptions.RayError as exc:  # the task raised or its worker died
-                if unwinding:  # most likely the interrupt's doing: left for --resume
-                    return
+            except ray.exceptions.RayTaskError as exc:  # the run's own error
                 row = failed_row(seed, one_line(getattr(exc, "cause", None) or exc))
+            except ray.exceptions.RayError as exc:  # a worker or node died, a result lost
+                if unwinding:  # most likely the interrupt's doing: left 'interrupted'
+                    return
+                row = failed_row(seed, one_line(exc), lost=True)
             else:
                 if files:
                     unpack_run(runs_dir, row["run_id"], files)
@@ -219,9 +229,13 @@ class RayBackend:
                     take(ref)
         finally:  # on an interrupt: finished runs count, the others are stopped
             if pending:
-                ready, rest = ray.wait(list(pending), num_returns=len(pending), timeout=0)
+                # fetch_local=False: a result finished on another node counts as ready
+                # before it has been copied here.
+                ready, rest = ray.wait(list(pending), num_returns=len(pending), timeout=0,
+                                       fetch_local=False)
                 for ref in rest:
                     ray.cancel(ref, force=True)
                     pending.pop(ref)
-                for ref in ready:
-                    take(ref, unwinding=True)
+                for ref in ready:  # we are unwinding already: a second error must not
+                    with suppress(Exception, KeyboardInterrupt):  # drop the other rows
+                        take(ref, unwinding=True)

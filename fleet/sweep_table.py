@@ -33,6 +33,15 @@ COLUMNS = tuple(SCHEMA.names)
 
 #: ``ended`` of a seed whose run did not finish because the sweep stopped first.
 INTERRUPTED = "interrupted"
+#: Start of ``ended`` for a run lost to the machinery, not to its own error: its worker
+#: process or node died, or its result was lost. ``--resume`` runs these again too.
+LOST = "lost: "
+
+
+def resumable(row: dict[str, Any]) -> bool:
+    """Whether ``--resume`` runs this row's seed again (interrupted or lost)."""
+    ended = str(row.get("ended", ""))
+    return ended == INTERRUPTED or ended.startswith(LOST)
 
 
 def result_row(summary: dict[str, Any]) -> dict[str, Any]:
@@ -58,9 +67,10 @@ def result_row(summary: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def write_results(sweep_dir: Path, rows: list[dict[str, Any]], seeds: Sequence[int]) -> None:
-    """Write the three files of ``rows`` (in seed order) into ``sweep_dir``; the JSON
-    file also holds the seeds and the counts of each way a run ended."""
+def write_results(sweep_dir: Path, rows: list[dict[str, Any]], seeds: Sequence[int], record: bool) -> None:
+    """Write the three files of ``rows`` (in the order of ``seeds``) into ``sweep_dir``;
+    the JSON file also holds the seeds, whether runs are recorded, and the counts of each
+    way a run ended."""
     from planning.fleet_base import NOTHING_REACHABLE
 
     buf = io.StringIO()
@@ -72,11 +82,12 @@ def write_results(sweep_dir: Path, rows: list[dict[str, Any]], seeds: Sequence[i
     write_parquet(sweep_dir / "results.parquet", rows)
     ended = [r["ended"] for r in rows]
     write_json(sweep_dir / "results.json", {
-        "runs": len(rows), "seeds": list(seeds),
+        "runs": len(rows), "seeds": list(seeds), "record": bool(record),
         "completed": sum(e == "completed" for e in ended),
         "nothing_reachable": sum(r.get("stop_reason") == NOTHING_REACHABLE for r in rows),
         "failed": sum(str(e).startswith("failed") for e in ended),
         "interrupted": sum(e == INTERRUPTED for e in ended),
+        "lost": sum(str(e).startswith(LOST) for e in ended),
         "rows": rows,
     })
 

@@ -24,7 +24,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="seeds: 0:100 (half-open range), 1,2,5, or a mix (default 0:10)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="runs at once: worker processes (default: CPU count); with ray, "
-                        "tasks in flight (default: the cluster's CPUs)")
+                        "tasks in flight (default: the cluster's CPUs at the start; give it "
+                        "on an autoscaling cluster)")
     p.add_argument("--backend", choices=SWEEP_BACKENDS, default="local",
                    help="local worker processes (default) or ray: a Ray cluster with "
                         "--address, else a Ray instance started on this machine")
@@ -36,15 +37,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--sweep-id", default=None, help="name of the sweep folder")
     p.add_argument("--record", action="store_true", help="record every run (large)")
     p.add_argument("--resume", type=Path, default=None, metavar="SWEEP_DIR",
-                   help="finish a stopped sweep: rerun its interrupted seeds with its own "
-                        "config, in its folder (no run flags, --seeds, --out or --sweep-id)")
+                   help="finish a stopped sweep: rerun its interrupted or lost seeds with "
+                        "its own settings, in its folder (no run flags, --seeds, --out, "
+                        "--sweep-id or --record)")
     add_run_flags(p)
     p.set_defaults(func=run, gui=None)
 
 
 def run(args: argparse.Namespace) -> int:
     from fleet.config import OutputConfig
-    from fleet.sweep import INTERRUPTED, parse_seeds, read_results, resume_sweep, run_sweep
+    from fleet.sweep import parse_seeds, read_results, resume_sweep, run_sweep
+    from fleet.sweep_table import LOST, resumable
 
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address names a Ray cluster: use it with --backend ray")
@@ -52,11 +55,12 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
     if args.resume is not None:
         given = run_flags_given(args) + [flag for flag, value in (
-            ("--seeds", args.seeds), ("--out", args.out), ("--sweep-id", args.sweep_id)) if value is not None]
+            ("--seeds", args.seeds), ("--out", args.out), ("--sweep-id", args.sweep_id),
+            ("--record", args.record or None)) if value is not None]
         if given:
             raise UsageError(f"--resume continues a sweep with its own settings: drop {', '.join(given)}")
-        _, rows = read_results(args.resume)
-        total = sum(r["ended"] == INTERRUPTED for r in rows.values())
+        _, rows, _ = read_results(args.resume)
+        total = sum(resumable(r) for r in rows.values())
     else:
         if args.sweep_id is not None:
             OutputConfig(run_id=args.sweep_id)  # same naming rule as a run id
@@ -75,27 +79,31 @@ def run(args: argparse.Namespace) -> int:
     jobs = args.jobs
     if args.backend == "local":
         jobs = min(args.jobs or max(1, os.cpu_count() or 1), max(total, 1))
-    common = {"jobs": jobs, "record": args.record, "on_result": on_result, "backend": args.backend,
-              "address": args.address}
+    common = {"jobs": jobs, "on_result": on_result, "backend": args.backend, "address": args.address}
     if args.resume is not None:
         result = resume_sweep(args.resume, **common)
-        print(f"resumed {len(done)} of {total} interrupted run(s)" if total else
+        print(f"resumed {len(done)} of {total} interrupted or lost run(s)" if total else
               "nothing to resume: every run of that sweep has ended")
     else:
-        result = run_sweep(base, seeds, out_dir=args.out or Path("logs"), sweep_id=args.sweep_id, **common)
+        result = run_sweep(base, seeds, out_dir=args.out or Path("logs"), sweep_id=args.sweep_id,
+                           record=args.record, **common)
     if done and sys.stderr.isatty():
         print(file=sys.stderr)
-    ended = result.column("ended")
+    ended = [str(e) for e in result.column("ended")]
     steps = [s for s in result.column("steps_total") if isinstance(s, int)]
     from planning.fleet_base import NOTHING_REACHABLE
 
     stuck = sum(r == NOTHING_REACHABLE for r in result.column("stop_reason"))
+    failed = sum(e.startswith("failed") for e in ended)
+    lost = sum(e.startswith(LOST) for e in ended)
     print(f"sweep {result.sweep_dir.name}: {len(ended)} runs, "
           f"{sum(e == 'completed' for e in ended)} completed"
           + (f" ({stuck} with horizons left open that no robot could reach)" if stuck else "")
-          + f", {sum(str(e).startswith('failed') for e in ended)} failed")
+          + f", {failed} failed"
+          + (f", {lost} lost (a worker or node died: --resume {result.sweep_dir} runs them again)"
+             if lost else ""))
     if steps:
         print(f"  steps total: min {min(steps)}, mean {sum(steps) / len(steps):.1f}, "
               f"max {max(steps)}")
-    print(f"  results: {result.csv_path} and {result.json_path}")
-    return 0 if not any(str(e).startswith("failed") for e in ended) else 1
+    print(f"  results: {result.csv_path}, {result.json_path} and {result.parquet_path}")
+    return 0 if not (failed or lost) else 1

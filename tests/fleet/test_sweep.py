@@ -46,7 +46,7 @@ def test_sweep_on_two_workers_matches_single_runs(tmp_path):
     assert all(int(r["steps_max"]) <= 4 for r in rows)
     merged = json.loads(pooled.json_path.read_text())
     assert merged["runs"] == 2 and merged["failed"] == 0
-    table = pq.read_table(pooled.sweep_dir / "results.parquet")
+    table = pq.read_table(pooled.parquet_path)
     assert table.schema == SCHEMA
     assert table.to_pylist() == [{k: r.get(k) for k in COLUMNS} for r in pooled.rows]
     for r in pooled.rows:  # every run left its own folder and summary
@@ -64,41 +64,74 @@ def test_sweep_cli(tmp_path, capsys):
         assert [int(r["seed"]) for r in csv.DictReader(fh)] == [0, 1]
 
 
-def test_an_interrupted_sweep_still_writes_its_table(tmp_path):
-    """Ctrl-C after the first run: that run keeps its row, the others say interrupted."""
+def _table(path, drop=("wall_time_s",)):
+    """The CSV table as rows, without the wall-clock column."""
+    with path.open() as fh:
+        return [{k: v for k, v in r.items() if k not in drop} for r in csv.DictReader(fh)]
+
+
+def test_an_interrupted_sweep_still_writes_its_table(tmp_path, capsys):
+    """Ctrl-C after the first run: that run keeps its row, the others say interrupted;
+    --resume then gives the table of a sweep never stopped."""
     def stop(row):
         raise KeyboardInterrupt
 
     base = RunConfig(world=SMALL, max_steps=2)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(base, [4, 5, 6], jobs=1, out_dir=tmp_path, sweep_id="cut", on_result=stop)
-    with (tmp_path / "cut" / "results.csv").open() as fh:
-        rows = list(csv.DictReader(fh))
+    rows = _table(tmp_path / "cut" / "results.csv")
     assert [(int(r["seed"]), r["ended"]) for r in rows] == \
         [(4, "step_cap"), (5, "interrupted"), (6, "interrupted")]
     assert int(rows[0]["steps_total"]) >= 1
     merged = json.loads((tmp_path / "cut" / "results.json").read_text())
     assert (merged["runs"], merged["completed"], merged["interrupted"]) == (3, 0, 2)
     assert sorted(p.name for p in (tmp_path / "cut" / "runs").iterdir()) == ["s4"]
-    # --resume: the interrupted seeds run, and the table is the one of a sweep never stopped
+    # The same --sweep-id again would overwrite it: refused, pointing to --resume.
+    with pytest.raises(ValueError, match="already holds a sweep.*--resume"):
+        run_sweep(base, [4, 5, 6], out_dir=tmp_path, sweep_id="cut")
+    assert json.loads((tmp_path / "cut" / "results.json").read_text()) == merged
     (tmp_path / "cut" / "runs" / "s5").mkdir()  # a half-made folder of an interrupted run
     (tmp_path / "cut" / "runs" / "s5" / "summary.json").write_text('{"ended": "interrupted"}')
-    done = []
-    resumed = resume_sweep(tmp_path / "cut", jobs=1, on_result=done.append)
+    capsys.readouterr()
+    assert main(["sweep", "--resume", str(tmp_path / "cut"), "--jobs", "1"]) == 0
+    assert capsys.readouterr().out.startswith("resumed 2 of 2 interrupted or lost run(s)\nsweep cut: 3 runs")
     whole = run_sweep(base, [4, 5, 6], jobs=1, out_dir=tmp_path, sweep_id="whole")
-    assert [r["seed"] for r in done] == [5, 6]
-    strip = ("wall_time_s",)
-    assert [{k: v for k, v in r.items() if k not in strip} for r in resumed.rows] == \
-        [{k: v for k, v in r.items() if k not in strip} for r in whole.rows]
-    assert resumed.csv_path.read_text().splitlines()[0] == whole.csv_path.read_text().splitlines()[0]
-    merged = json.loads(resumed.json_path.read_text())
+    assert _table(tmp_path / "cut" / "results.csv") == _table(whole.csv_path)
+    merged = json.loads((tmp_path / "cut" / "results.json").read_text())
     assert (merged["runs"], merged["interrupted"]) == (3, 0)
+    assert [{k: v for k, v in r.items() if k != "wall_time_s"} for r in merged["rows"]] == \
+        [{k: v for k, v in r.items() if k != "wall_time_s"} for r in whole.rows]
     for s in (4, 5, 6):
         summary = json.loads((tmp_path / "cut" / "runs" / f"s{s}" / "summary.json").read_text())
         assert summary["seed"] == s and summary["ended"] == "step_cap"
-    before = resumed.json_path.stat().st_mtime_ns
+    before = (tmp_path / "cut" / "results.json").stat().st_mtime_ns
     again = resume_sweep(tmp_path / "cut")  # nothing left to run: nothing is rewritten
-    assert again.rows == resumed.rows and resumed.json_path.stat().st_mtime_ns == before
+    assert [r["ended"] for r in again.rows] == ["step_cap"] * 3
+    assert (tmp_path / "cut" / "results.json").stat().st_mtime_ns == before
+
+
+def test_a_sweep_stopped_on_two_workers_keeps_every_finished_run(tmp_path):
+    """The pool's stop: queued runs never start, runs that finished while it stopped keep
+    their rows, and every row that says finished has its folder and summary."""
+    calls = []
+
+    def stop(row):
+        calls.append(row["seed"])
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(RunConfig(world=SMALL, max_steps=2), list(range(40)), jobs=2, out_dir=tmp_path,
+                  sweep_id="cut", on_result=stop)
+    rows = _table(tmp_path / "cut" / "results.csv")
+    finished = {int(r["seed"]) for r in rows if r["ended"] == "step_cap"}
+    assert calls[0] in finished
+    assert sum(r["ended"] == "interrupted" for r in rows) >= 1  # the queue was not run out
+    assert {r["ended"] for r in rows} <= {"step_cap", "interrupted"}
+    folders = {int(p.name[1:]) for p in (tmp_path / "cut" / "runs").iterdir()}
+    assert finished <= folders
+    for s in folders:  # a run the stop cut short says so in its own summary
+        summary = json.loads((tmp_path / "cut" / "runs" / f"s{s}" / "summary.json").read_text())
+        assert summary["ended"] == ("step_cap" if s in finished else "interrupted")
 
 
 def test_resume_refuses_what_is_not_a_stopped_sweep(tmp_path, capsys):
@@ -111,9 +144,9 @@ def test_resume_refuses_what_is_not_a_stopped_sweep(tmp_path, capsys):
         (tmp_path / "results.json").write_text(text)
         with pytest.raises(ValueError, match="results.json: not a sweep's results table"):
             resume_sweep(tmp_path)
-    code = main(["sweep", "--resume", str(tmp_path), "--loss", "0.1", "--seeds", "0:3"])
+    code = main(["sweep", "--resume", str(tmp_path), "--loss", "0.1", "--seeds", "0:3", "--record"])
     err = capsys.readouterr().err
-    assert code == 2 and "drop --loss, --seeds" in err and len(err.strip().splitlines()) == 1
+    assert code == 2 and "drop --loss, --seeds, --record" in err and len(err.strip().splitlines()) == 1
 
 
 def test_an_address_without_the_ray_backend_is_refused(tmp_path):
@@ -127,7 +160,7 @@ def test_an_address_without_the_ray_backend_is_refused(tmp_path):
 def test_the_parquet_table_keeps_its_types_when_no_run_finished(tmp_path):
     rows = [{"seed": 0, "run_id": "s0", "ended": "failed: ValueError: x"},
             {"seed": 1, "run_id": "s1", "ended": "interrupted"}]
-    write_results(tmp_path, rows, [0, 1])
+    write_results(tmp_path, rows, [0, 1], record=False)
     table = pq.read_table(tmp_path / "results.parquet")
     assert table.schema == SCHEMA  # coverage and friends still float64, not null-typed
     assert table.column("ended").to_pylist() == ["failed: ValueError: x", "interrupted"]

@@ -3,6 +3,7 @@ failed tasks as failed rows, a node with other code refused, bad addresses refus
 
 from __future__ import annotations
 
+import csv
 import json
 import socket
 
@@ -19,13 +20,19 @@ SMALL = "fig8"
 BASE = RunConfig(world=SMALL, lidar="rplidar", max_steps=4)
 
 
+def _table(path):
+    with path.open() as fh:
+        return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in csv.DictReader(fh)]
+
+
 def _folder(path):
     return {p.relative_to(path).as_posix(): p.read_bytes() for p in sorted(path.rglob("*")) if p.is_file()}
 
 
 def test_ray_sweep_gives_the_local_sweeps_rows_and_files(tmp_path):
-    """Runs first in this module: the sweep starts its own Ray instance and stops it."""
-    assert not ray.is_initialized()
+    """The sweep starts its own Ray instance and stops it."""
+    if ray.is_initialized():  # a session left by another module: this test needs none
+        ray.shutdown()
     on_ray = run_sweep(BASE, [2, 1], jobs=2, out_dir=tmp_path, sweep_id="ray", backend="ray")
     assert not ray.is_initialized()
     local = run_sweep(BASE, [2, 1], jobs=1, out_dir=tmp_path, sweep_id="local")
@@ -42,7 +49,7 @@ def test_ray_sweep_gives_the_local_sweeps_rows_and_files(tmp_path):
         sa, sb = json.loads(a["summary.json"]), json.loads(b["summary.json"])
         assert strip_wall_clock(sa) == strip_wall_clock(sb)
         assert sa["run_dir"] == str(on_ray.sweep_dir / "runs" / r["run_id"])
-    assert on_ray.csv_path.read_text().splitlines()[0] == local.csv_path.read_text().splitlines()[0]
+    assert _table(on_ray.csv_path) == _table(local.csv_path)
 
 
 def test_a_node_with_other_code_refuses_the_run(tmp_path):
@@ -157,3 +164,23 @@ def test_an_address_with_ray_already_initialised_is_refused(ray_session):
     with pytest.raises(ValueError, match="already initialised"):
         with RayBackend(address="auto"):
             pass
+
+
+def test_a_stopped_ray_sweep_keeps_every_finished_run(ray_session, tmp_path):
+    calls = []
+
+    def stop(row):
+        calls.append(row["seed"])
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(RunConfig(world=SMALL, max_steps=2), list(range(12)), jobs=2, out_dir=tmp_path,
+                  sweep_id="cut", backend="ray", on_result=stop)
+    assert ray.is_initialized()
+    rows = _table(tmp_path / "cut" / "results.csv")
+    finished = {int(r["seed"]) for r in rows if r["ended"] == "step_cap"}
+    assert calls[0] in finished
+    assert sum(r["ended"] == "interrupted" for r in rows) >= 12 - 2  # 2 in flight at most
+    assert {r["ended"] for r in rows} <= {"step_cap", "interrupted"}
+    folders = {int(p.name[1:]) for p in (tmp_path / "cut" / "runs").iterdir()}
+    assert folders == finished  # a run's files arrive with its row, and only then
