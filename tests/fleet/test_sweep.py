@@ -12,8 +12,8 @@ from fleet.cli import main
 from fleet.config import RunConfig
 from fleet.sweep import parse_seeds, resume_sweep, run_sweep
 from fleet.sweep_table import COLUMNS, SCHEMA, write_results
+from tests.fleet.sweep_support import SMALL, stopped_sweep, table
 
-SMALL = "fig8"  # four circles, three observers: a short run (two steps each)
 
 
 @pytest.mark.parametrize(
@@ -46,9 +46,9 @@ def test_sweep_on_two_workers_matches_single_runs(tmp_path):
     assert all(int(r["steps_max"]) <= 4 for r in rows)
     merged = json.loads(pooled.json_path.read_text())
     assert merged["runs"] == 2 and merged["failed"] == 0
-    table = pq.read_table(pooled.parquet_path)
-    assert table.schema == SCHEMA
-    assert table.to_pylist() == [{k: r.get(k) for k in COLUMNS} for r in pooled.rows]
+    parquet = pq.read_table(pooled.parquet_path)
+    assert parquet.schema == SCHEMA
+    assert parquet.to_pylist() == [{k: r.get(k) for k in COLUMNS} for r in pooled.rows]
     for r in pooled.rows:  # every run left its own folder and summary
         s = json.loads((pooled.sweep_dir / "runs" / r["run_id"] / "summary.json").read_text())
         assert s["seed"] == r["seed"] and s["steps"]["total"] == r["steps_total"]
@@ -64,12 +64,6 @@ def test_sweep_cli(tmp_path, capsys):
         assert [int(r["seed"]) for r in csv.DictReader(fh)] == [0, 1]
 
 
-def _table(path, drop=("wall_time_s",)):
-    """The CSV table as rows, without the wall-clock column."""
-    with path.open() as fh:
-        return [{k: v for k, v in r.items() if k not in drop} for r in csv.DictReader(fh)]
-
-
 def test_an_interrupted_sweep_still_writes_its_table(tmp_path, capsys):
     """Ctrl-C after the first run: that run keeps its row, the others say interrupted;
     --resume then gives the table of a sweep never stopped."""
@@ -79,7 +73,7 @@ def test_an_interrupted_sweep_still_writes_its_table(tmp_path, capsys):
     base = RunConfig(world=SMALL, max_steps=2)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(base, [4, 5, 6], jobs=1, out_dir=tmp_path, sweep_id="cut", on_result=stop)
-    rows = _table(tmp_path / "cut" / "results.csv")
+    rows = table(tmp_path / "cut" / "results.csv")
     assert [(int(r["seed"]), r["ended"]) for r in rows] == \
         [(4, "step_cap"), (5, "interrupted"), (6, "interrupted")]
     assert int(rows[0]["steps_total"]) >= 1
@@ -96,7 +90,7 @@ def test_an_interrupted_sweep_still_writes_its_table(tmp_path, capsys):
     assert main(["sweep", "--resume", str(tmp_path / "cut"), "--jobs", "1"]) == 0
     assert capsys.readouterr().out.startswith("resumed 2 of 2 interrupted or lost run(s)\nsweep cut: 3 runs")
     whole = run_sweep(base, [4, 5, 6], jobs=1, out_dir=tmp_path, sweep_id="whole")
-    assert _table(tmp_path / "cut" / "results.csv") == _table(whole.csv_path)
+    assert table(tmp_path / "cut" / "results.csv") == table(whole.csv_path)
     merged = json.loads((tmp_path / "cut" / "results.json").read_text())
     assert (merged["runs"], merged["interrupted"]) == (3, 0)
     assert [{k: v for k, v in r.items() if k != "wall_time_s"} for r in merged["rows"]] == \
@@ -113,20 +107,9 @@ def test_an_interrupted_sweep_still_writes_its_table(tmp_path, capsys):
 def test_a_sweep_stopped_on_two_workers_keeps_every_finished_run(tmp_path):
     """The pool's stop: queued runs never start, runs that finished while it stopped keep
     their rows, and every row that says finished has its folder and summary."""
-    calls = []
-
-    def stop(row):
-        calls.append(row["seed"])
-        raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        run_sweep(RunConfig(world=SMALL, max_steps=2), list(range(40)), jobs=2, out_dir=tmp_path,
-                  sweep_id="cut", on_result=stop)
-    rows = _table(tmp_path / "cut" / "results.csv")
-    finished = {int(r["seed"]) for r in rows if r["ended"] == "step_cap"}
-    assert calls[0] in finished
+    first, rows, finished = stopped_sweep(tmp_path, 40)
+    assert first in finished
     assert sum(r["ended"] == "interrupted" for r in rows) >= 1  # the queue was not run out
-    assert {r["ended"] for r in rows} <= {"step_cap", "interrupted"}
     folders = {int(p.name[1:]) for p in (tmp_path / "cut" / "runs").iterdir()}
     assert finished <= folders
     for s in folders:  # a run the stop cut short says so in its own summary
@@ -161,8 +144,8 @@ def test_the_parquet_table_keeps_its_types_when_no_run_finished(tmp_path):
     rows = [{"seed": 0, "run_id": "s0", "ended": "failed: ValueError: x"},
             {"seed": 1, "run_id": "s1", "ended": "interrupted"}]
     write_results(tmp_path, rows, [0, 1], record=False)
-    table = pq.read_table(tmp_path / "results.parquet")
-    assert table.schema == SCHEMA  # coverage and friends still float64, not null-typed
-    assert table.column("ended").to_pylist() == ["failed: ValueError: x", "interrupted"]
-    assert table.column("boundary_coverage").null_count == 2
+    parquet = pq.read_table(tmp_path / "results.parquet")
+    assert parquet.schema == SCHEMA  # coverage and friends still float64, not null-typed
+    assert parquet.column("ended").to_pylist() == ["failed: ValueError: x", "interrupted"]
+    assert parquet.column("boundary_coverage").null_count == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results.csv", "results.json", "results.parquet"]

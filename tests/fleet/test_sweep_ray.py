@@ -3,7 +3,6 @@ failed tasks as failed rows, a node with other code refused, bad addresses refus
 
 from __future__ import annotations
 
-import csv
 import json
 import socket
 
@@ -15,14 +14,9 @@ from fleet.config import RunConfig, config_to_toml
 from fleet.run import strip_wall_clock
 from fleet.sweep import run_sweep
 from fleet.sweep_ray import RayBackend, code_fingerprint, run_packed, source_digest, unpack_run
+from tests.fleet.sweep_support import SMALL, stopped_sweep, table
 
-SMALL = "fig8"
 BASE = RunConfig(world=SMALL, lidar="rplidar", max_steps=4)
-
-
-def _table(path):
-    with path.open() as fh:
-        return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in csv.DictReader(fh)]
 
 
 def _folder(path):
@@ -49,7 +43,7 @@ def test_ray_sweep_gives_the_local_sweeps_rows_and_files(tmp_path):
         sa, sb = json.loads(a["summary.json"]), json.loads(b["summary.json"])
         assert strip_wall_clock(sa) == strip_wall_clock(sb)
         assert sa["run_dir"] == str(on_ray.sweep_dir / "runs" / r["run_id"])
-    assert _table(on_ray.csv_path) == _table(local.csv_path)
+    assert table(on_ray.csv_path) == table(local.csv_path)
 
 
 def test_a_node_with_other_code_refuses_the_run(tmp_path):
@@ -167,20 +161,9 @@ def test_an_address_with_ray_already_initialised_is_refused(ray_session):
 
 
 def test_a_stopped_ray_sweep_keeps_every_finished_run(ray_session, tmp_path):
-    calls = []
-
-    def stop(row):
-        calls.append(row["seed"])
-        raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        run_sweep(RunConfig(world=SMALL, max_steps=2), list(range(12)), jobs=2, out_dir=tmp_path,
-                  sweep_id="cut", backend="ray", on_result=stop)
+    first, rows, finished = stopped_sweep(tmp_path, 12, backend="ray")
     assert ray.is_initialized()
-    rows = _table(tmp_path / "cut" / "results.csv")
-    finished = {int(r["seed"]) for r in rows if r["ended"] == "step_cap"}
-    assert calls[0] in finished
+    assert first in finished
     assert sum(r["ended"] == "interrupted" for r in rows) >= 12 - 2  # 2 in flight at most
-    assert {r["ended"] for r in rows} <= {"step_cap", "interrupted"}
     folders = {int(p.name[1:]) for p in (tmp_path / "cut" / "runs").iterdir()}
     assert folders == finished  # a run's files arrive with its row, and only then

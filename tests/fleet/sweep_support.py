@@ -1,0 +1,36 @@
+"""Shared by the sweep tests: a sweep stopped by Ctrl-C at its first finished run."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from fleet.config import RunConfig
+from fleet.sweep import run_sweep
+
+SMALL = "fig8"  # four circles, three observers: a short run (two steps each)
+
+
+def table(path, drop=("wall_time_s",)):
+    """The CSV table as rows, without the wall-clock column."""
+    with path.open() as fh:
+        return [{k: v for k, v in r.items() if k not in drop} for r in csv.DictReader(fh)]
+
+
+def stopped_sweep(tmp_path, n_seeds, **kwargs):
+    """Run ``n_seeds`` two-step runs on two workers, Ctrl-C from the progress callback at
+    the first row; returns the seed of that row, the table and the seeds whose rows say
+    they finished (``step_cap``)."""
+    calls = []
+
+    def stop(row):
+        calls.append(row["seed"])
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(RunConfig(world=SMALL, max_steps=2), list(range(n_seeds)), jobs=2, out_dir=tmp_path,
+                  sweep_id="cut", on_result=stop, **kwargs)
+    rows = table(tmp_path / "cut" / "results.csv")
+    assert {r["ended"] for r in rows} <= {"step_cap", "interrupted"}
+    return calls[0], rows, {int(r["seed"]) for r in rows if r["ended"] == "step_cap"}
