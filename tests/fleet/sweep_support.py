@@ -34,3 +34,16 @@ def stopped_sweep(tmp_path, n_seeds, **kwargs):
     rows = table(tmp_path / "cut" / "results.csv")
     assert {r["ended"] for r in rows} <= {"step_cap", "interrupted"}
     return calls[0], rows, {int(r["seed"]) for r in rows if r["ended"] == "step_cap"}
+
+
+def run_or_die(config_text, runs_dir, record):
+    """A sweep worker whose process dies on seed 1, as a crash in native code would; the
+    other seeds run as usual."""
+    import os
+
+    from fleet.config import config_from_toml
+    from fleet.sweep import run_one
+
+    if config_from_toml(config_text).seed == 1:
+        os._exit(3)
+    return run_one(config_text, runs_dir, record)

@@ -149,3 +149,22 @@ def test_the_parquet_table_keeps_its_types_when_no_run_finished(tmp_path):
     assert parquet.column("ended").to_pylist() == ["failed: ValueError: x", "interrupted"]
     assert parquet.column("boundary_coverage").null_count == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results.csv", "results.json", "results.parquet"]
+
+
+def test_runs_lost_with_a_dead_worker_are_lost_rows_that_resume_runs(tmp_path, monkeypatch):
+    import fleet.sweep
+    from tests.fleet.sweep_support import run_or_die
+
+    base = RunConfig(world=SMALL, max_steps=2)
+    monkeypatch.setattr(fleet.sweep, "run_one", run_or_die)  # pickled by name: the workers run it
+    broken = run_sweep(base, [0, 1, 2, 3], jobs=2, out_dir=tmp_path, sweep_id="broken")
+    ended = {r["seed"]: r["ended"] for r in broken.rows}
+    assert ended[1].startswith("lost: BrokenProcessPool")
+    assert all(e == "step_cap" or e.startswith("lost: BrokenProcessPool") for e in ended.values())
+    merged = json.loads(broken.json_path.read_text())
+    assert merged["lost"] == sum(e.startswith("lost: ") for e in ended.values()) >= 1
+    assert merged["failed"] == 0
+    monkeypatch.undo()
+    resumed = resume_sweep(broken.sweep_dir, jobs=2)
+    whole = run_sweep(base, [0, 1, 2, 3], jobs=1, out_dir=tmp_path, sweep_id="whole")
+    assert table(resumed.csv_path) == table(whole.csv_path)
