@@ -167,3 +167,14 @@ def test_a_stopped_ray_sweep_keeps_every_finished_run(ray_session, tmp_path):
     assert sum(r["ended"] == "interrupted" for r in rows) >= 12 - 2  # 2 in flight at most
     folders = {int(p.name[1:]) for p in (tmp_path / "cut" / "runs").iterdir()}
     assert folders == finished  # a run's files arrive with its row, and only then
+
+
+def test_a_recorded_run_comes_back_with_the_same_recording(ray_session, tmp_path):
+    from fleet.recording.readback import summarize
+
+    base = RunConfig(world=SMALL, max_steps=2)
+    on_ray = run_sweep(base, [3], out_dir=tmp_path, sweep_id="ray", backend="ray", record=True)
+    local = run_sweep(base, [3], out_dir=tmp_path, sweep_id="local", record=True)
+    a, b = (summarize(r.sweep_dir / "runs" / "s3" / "recording.rrd") for r in (on_ray, local))
+    assert sum(a["vantage_steps"].values()) >= 2 and a["rows"] > 0
+    assert a["content_hash"] == b["content_hash"]  # the same content, shipped back whole
