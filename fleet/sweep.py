@@ -3,9 +3,11 @@
 Each run is an ordinary :func:`fleet.run.run` in its own folder under
 ``<out>/<sweep-id>/runs/``; the sweep folder gets its table (:mod:`fleet.sweep_table`) with
 one row per run, in seed order whatever order the workers finished in. Runs are recorded
-only on request (a recording per run is large). The table is written even when the sweep
-stops early (Ctrl-C, a lost cluster): the runs that finished keep their rows and the others
-say ``interrupted``. Where the runs execute is the backend's business: local worker
+only on request (a recording per run is large). The table is written when the sweep
+starts (every seed ``interrupted``) and again when it stops, even early (Ctrl-C, a lost
+cluster): the runs that finished keep their rows and the others say ``interrupted``; after
+a kill that left no time to write it, :func:`resume_sweep` finds the finished runs in their
+folders. Where the runs execute is the backend's business: local worker
 processes (:class:`LocalBackend`) or Ray tasks (:class:`fleet.sweep_ray.RayBackend`); the
 folder they leave is the same.
 """
@@ -231,8 +233,11 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None,
     """Finish a stopped sweep in its own folder: run again, with the sweep's
     ``config.toml`` and recording choice, the seeds whose rows say ``interrupted`` or
     ``lost: ...`` (their half-written run folders are replaced); rows of runs that ended
-    (completed, capped or failed) stay as they are. The other parameters are those of
-    :func:`run_sweep`.
+    (completed, capped or failed) stay as they are. A seed whose row says ``interrupted``
+    but whose run folder holds the summary of a run that ended (the sweep was killed
+    before its table caught up: the table lists every seed as ``interrupted`` from the
+    start) gets its row from that summary and is not run again. The other parameters are
+    those of :func:`run_sweep`.
 
     Raises
     ------
@@ -243,9 +248,19 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None,
     sweep_dir = Path(sweep_dir)
     base = config_from_toml(_read_text(sweep_dir / "config.toml"), source=str(sweep_dir / "config.toml"))
     seeds, rows, record = read_results(sweep_dir)
-    todo = [s for s in seeds if resumable(rows[s])]
     executor = make_backend(backend, jobs, address)
+    recovered = {}
+    for s in seeds:
+        if resumable(rows[s]):
+            row = finished_row(sweep_dir / "runs" / f"s{s}", s)
+            if row is not None:
+                recovered[s] = row
+    todo = [s for s in seeds if resumable(rows[s]) and s not in recovered]
+    rows.update(recovered)
     if not todo:
+        if recovered:
+            with interrupts_deferred():
+                write_results(sweep_dir, [rows[s] for s in seeds], seeds, record)
         return SweepResult(sweep_dir, [rows[s] for s in seeds])
     from fleet.run import resolve_world
 
@@ -256,6 +271,18 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None,
             del rows[s]
             shutil.rmtree(sweep_dir / "runs" / f"s{s}", ignore_errors=True)
         return _execute(executor, texts, sweep_dir, seeds, rows, record, on_result)
+
+
+def finished_row(run_dir: Path, seed: int) -> dict[str, Any] | None:
+    """The table row of the run in ``run_dir`` when its ``summary.json`` is that of seed
+    ``seed`` and says it ended (anything but ``interrupted``); None otherwise."""
+    try:
+        summary = json.loads((Path(run_dir) / "summary.json").read_text(encoding="utf-8"))
+        if summary.get("seed") != seed or summary.get("ended") in (None, INTERRUPTED):
+            return None
+        return result_row(summary)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError, ValueError, AttributeError):
+        return None
 
 
 def _read_text(path: Path) -> str:
@@ -297,11 +324,14 @@ def _execute(executor: Any, texts: dict[int, str], sweep_dir: Path, seeds: list[
         if on_result:
             on_result(row)
 
+    pending = {s: {"seed": s, "run_id": f"s{s}", "ended": INTERRUPTED} for s in texts}
+    with interrupts_deferred():  # every seed listed before any runs: a killed sweep resumes
+        write_results(sweep_dir, [rows.get(s) or pending[s] for s in seeds], seeds, record)
     try:
         executor.run(texts, sweep_dir / "runs", record, emit)
     finally:
         for s in texts:  # the runs that did not finish
-            rows.setdefault(s, {"seed": s, "run_id": f"s{s}", "ended": INTERRUPTED})
+            rows.setdefault(s, pending[s])
         ordered = [rows[s] for s in seeds]
         with interrupts_deferred():  # a second Ctrl-C waits for the table
             write_results(sweep_dir, ordered, seeds, record)

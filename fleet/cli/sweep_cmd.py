@@ -82,7 +82,9 @@ def run(args: argparse.Namespace) -> int:
     common = {"jobs": jobs, "on_result": on_result, "backend": args.backend, "address": args.address}
     if args.resume is not None:
         result = resume_sweep(args.resume, **common)
-        print(f"resumed {len(done)} of {total} interrupted or lost run(s)" if total else
+        taken = total - len(done)
+        print((f"resumed {total} interrupted or lost run(s): {len(done)} run again"
+               + (f", {taken} found finished in their folders" if taken else "")) if total else
               "nothing to resume: every run of that sweep has ended")
     else:
         result = run_sweep(base, seeds, out_dir=args.out or Path("logs"), sweep_id=args.sweep_id,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import shutil
 
 import pyarrow.parquet as pq
 import pytest
@@ -88,7 +89,7 @@ def test_an_interrupted_sweep_still_writes_its_table(tmp_path, capsys):
     (tmp_path / "cut" / "runs" / "s5" / "summary.json").write_text('{"ended": "interrupted"}')
     capsys.readouterr()
     assert main(["sweep", "--resume", str(tmp_path / "cut"), "--jobs", "1"]) == 0
-    assert capsys.readouterr().out.startswith("resumed 2 of 2 interrupted or lost run(s)\nsweep cut: 3 runs")
+    assert capsys.readouterr().out.startswith("resumed 2 interrupted or lost run(s): 2 run again\nsweep cut: 3 runs")
     whole = run_sweep(base, [4, 5, 6], jobs=1, out_dir=tmp_path, sweep_id="whole")
     assert table(tmp_path / "cut" / "results.csv") == table(whole.csv_path)
     merged = json.loads((tmp_path / "cut" / "results.json").read_text())
@@ -168,3 +169,30 @@ def test_runs_lost_with_a_dead_worker_are_lost_rows_that_resume_runs(tmp_path, m
     resumed = resume_sweep(broken.sweep_dir, jobs=2)
     whole = run_sweep(base, [0, 1, 2, 3], jobs=1, out_dir=tmp_path, sweep_id="whole")
     assert table(resumed.csv_path) == table(whole.csv_path)
+
+
+def test_a_killed_sweep_resumes_from_its_run_folders(tmp_path, capsys):
+    """A sweep killed outright (no chance to write its table) leaves the table it wrote at
+    the start, every seed 'interrupted'; --resume takes the runs that had finished from
+    their summaries and runs only the others."""
+    seen = []
+
+    def look(row):  # the table on disk while the sweep runs
+        seen.append(json.loads((tmp_path / "k" / "results.json").read_text())["interrupted"])
+
+    base = RunConfig(world=SMALL, max_steps=2)
+    whole = run_sweep(base, [0, 1, 2], jobs=1, out_dir=tmp_path, sweep_id="k", on_result=look)
+    assert seen == [3, 3, 3]  # listed from the start, rewritten only at the end
+    before = table(whole.csv_path, drop=())
+    data = json.loads(whole.json_path.read_text())  # as if killed before the end:
+    data["rows"] = [{"seed": s, "run_id": f"s{s}", "ended": "interrupted"} for s in (0, 1, 2)]
+    whole.json_path.write_text(json.dumps(data))
+    shutil.rmtree(tmp_path / "k" / "runs" / "s2")  # ... while seed 2 had not started
+    capsys.readouterr()
+    assert main(["sweep", "--resume", str(tmp_path / "k"), "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("resumed 3 interrupted or lost run(s): 1 run again, 2 found finished in their folders")
+    after = table(tmp_path / "k" / "results.csv", drop=())
+    assert after[:2] == before[:2]  # taken from the summaries, wall times and all
+    drop = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in (before[2], after[2])]
+    assert drop[0] == drop[1] and after[2]["ended"] == "step_cap"  # seed 2 run again, same row
