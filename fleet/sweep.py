@@ -82,6 +82,29 @@ def run_one(config_text: str, runs_dir: str, record: bool) -> dict[str, Any]:
     return result_row(result.summary)
 
 
+#: Seconds between a pool worker's checks that the sweep that started it is still alive.
+ORPHAN_CHECK_S = 0.5
+
+
+def _die_with_parent() -> None:
+    """Pool worker initialiser: end this worker within :data:`ORPHAN_CHECK_S` of its sweep
+    process dying. A killed sweep (``kill -9``) otherwise leaves its workers running their
+    queued seeds, then hanging, and they could write into run folders that a
+    ``--resume`` has just cleared."""
+    import os
+    import threading
+    import time
+
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(ORPHAN_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="sweep-orphan-watch", daemon=True).start()
+
+
 #: ``emit(seed, row)``: how a backend hands over each finished run.
 Emit = Callable[[int, dict[str, Any]], None]
 
@@ -108,7 +131,8 @@ class LocalBackend:
                 emit(s, run_one(text, str(runs_dir), record))
             return
         ctx = multiprocessing.get_context("spawn")
-        pool = cf.ProcessPoolExecutor(max_workers=min(self.jobs, len(texts)), mp_context=ctx)
+        pool = cf.ProcessPoolExecutor(max_workers=min(self.jobs, len(texts)), mp_context=ctx,
+                                      initializer=_die_with_parent)
         futures = {pool.submit(run_one, text, str(runs_dir), record): s for s, text in texts.items()}
 
         def take(fut: cf.Future) -> None:
@@ -234,10 +258,12 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None,
     ``config.toml`` and recording choice, the seeds whose rows say ``interrupted`` or
     ``lost: ...`` (their half-written run folders are replaced); rows of runs that ended
     (completed, capped or failed) stay as they are. A seed whose row says ``interrupted``
-    but whose run folder holds the summary of a run that ended (the sweep was killed
-    before its table caught up: the table lists every seed as ``interrupted`` from the
-    start) gets its row from that summary and is not run again. The other parameters are
-    those of :func:`run_sweep`.
+    or ``lost`` but whose run folder holds the summary of a run that ended (the sweep was
+    killed before its table caught up - the table lists every seed as ``interrupted``
+    from the start - or the worker died after the summary was written) gets its row from
+    that summary and is not run again. A run's summary is its folder's last file written
+    (:func:`fleet.run.run`; :func:`fleet.sweep_ray.unpack_run`), so a summary that ended
+    means a whole folder. The other parameters are those of :func:`run_sweep`.
 
     Raises
     ------

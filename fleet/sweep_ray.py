@@ -30,6 +30,7 @@ import hashlib
 import json
 import logging
 import os
+import shutil
 import socket
 import tempfile
 from collections import deque
@@ -96,21 +97,31 @@ def run_packed(config_text: str, record: bool, fingerprint: str) -> tuple[dict[s
 
 def unpack_run(runs_dir: Path, run_id: str, files: dict[str, bytes]) -> Path:
     """Write a task's files to ``runs_dir/run_id/`` and point its summary's ``run_dir``
-    there; returns the folder. Names that would leave the folder are refused."""
+    there; returns the folder. The files go to a hidden folder first, renamed into place
+    when complete, so that a sweep killed half-way never leaves a summary beside missing
+    files. Names that would leave the folder are refused."""
     dest = Path(runs_dir) / run_id
-    dest.mkdir(parents=True, exist_ok=True)
-    for rel, data in files.items():
-        parts = PurePosixPath(rel).parts
-        if not parts or PurePosixPath(rel).is_absolute() or ".." in parts:
-            raise ValueError(f"run {run_id}: a worker sent the file name {rel!r}, outside its folder")
-        path = dest.joinpath(*parts)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(data)
-    summary = dest / "summary.json"
-    if summary.is_file():
-        data = json.loads(summary.read_text(encoding="utf-8"))
-        data["run_dir"] = str(dest)
-        write_json(summary, data)
+    part = Path(runs_dir) / f".{run_id}.partial"
+    shutil.rmtree(part, ignore_errors=True)
+    part.mkdir(parents=True)
+    try:
+        for rel, data in files.items():
+            parts = PurePosixPath(rel).parts
+            if not parts or PurePosixPath(rel).is_absolute() or ".." in parts:
+                raise ValueError(f"run {run_id}: a worker sent the file name {rel!r}, outside its folder")
+            path = part.joinpath(*parts)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(data)
+        summary = part / "summary.json"
+        if summary.is_file():
+            data = json.loads(summary.read_text(encoding="utf-8"))
+            data["run_dir"] = str(dest)
+            write_json(summary, data)
+        shutil.rmtree(dest, ignore_errors=True)  # a folder an interrupted attempt left
+        os.replace(part, dest)
+    except BaseException:
+        shutil.rmtree(part, ignore_errors=True)
+        raise
     return dest
 
 

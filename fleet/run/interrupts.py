@@ -12,7 +12,8 @@ from contextlib import contextmanager
 def interrupts_deferred() -> Iterator[None]:
     """Hold Ctrl-C (SIGINT) until the block ends, so that writing a summary or a results
     table is never cut half-way; a Ctrl-C pressed meanwhile is passed on to the handler
-    that was in place (``KeyboardInterrupt`` by default) as soon as the block exits.
+    that was in place (``KeyboardInterrupt`` by default) as soon as the block exits. A
+    second Ctrl-C inside the block raises at once.
 
     The Python handler is swapped for one that only notes the signal, rather than the
     signal being masked: a process-directed signal goes to any thread that does not mask
@@ -23,7 +24,13 @@ def interrupts_deferred() -> Iterator[None]:
         yield
         return
     caught: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+
+    def hold(signum: int, frame: object) -> None:
+        if caught:  # a second Ctrl-C: the user means it (a flush that hangs, say)
+            raise KeyboardInterrupt
+        caught.append(signum)
+
+    previous = signal.signal(signal.SIGINT, hold)
     try:
         yield
     finally:

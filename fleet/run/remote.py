@@ -251,11 +251,11 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
                                     started_utc=started.isoformat(timespec="seconds"),
                                     files=files, world_name=bounds_world.name)
             summary["link"]["url"] = url
+            try:  # the recording complete before the summary, the folder's last file
+                recorder.close()
+            except Exception:
+                log.exception("closing the recording failed")
             write_json(run_dir / "summary.json", summary)
-        try:
-            recorder.close()
-        except Exception:
-            log.exception("closing the recording failed")
     if interrupted:
         raise KeyboardInterrupt
     rec_file = None if written is None else written

@@ -225,9 +225,13 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
                 except Exception as exc:  # still say how the run ended
                     log.exception("building the summary failed")
                     summary["summary_error"] = one_line(exc)
+                # The summary is the folder's last file: one that says the run ended means
+                # a whole folder (what a sweep's --resume relies on).
+                _close_quietly(recorder, state, summary)
+                recorder = None
                 write_json(run_dir / "summary.json", summary)
         finally:
-            _close_quietly(recorder, state, summary)
+            _close_quietly(recorder, state, summary)  # when the block above did not get to it
             if scene is not None:
                 try:
                     scene.close()

@@ -40,3 +40,17 @@ def test_a_ctrl_c_while_the_summary_is_built_still_leaves_the_summary(tmp_path, 
                                                                      no_record=True, progress=False))
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert summary["ended"] == "step_cap" and summary["steps"]["total"] >= 2
+
+
+def test_a_second_ctrl_c_inside_the_block_raises_at_once():
+    reached = []
+    with pytest.raises(KeyboardInterrupt):
+        with interrupts_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            reached.append("after the first")
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.5)
+            reached.append("after the second")
+    assert reached == ["after the first"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

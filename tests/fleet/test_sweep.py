@@ -196,3 +196,20 @@ def test_a_killed_sweep_resumes_from_its_run_folders(tmp_path, capsys):
     assert after[:2] == before[:2]  # taken from the summaries, wall times and all
     drop = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in (before[2], after[2])]
     assert drop[0] == drop[1] and after[2]["ended"] == "step_cap"  # seed 2 run again, same row
+
+
+def test_a_run_folder_counts_as_finished_only_with_its_own_ended_summary(tmp_path):
+    from fleet.sweep import finished_row
+
+    done = run_sweep(RunConfig(world=SMALL, max_steps=2), [7], out_dir=tmp_path, sweep_id="one")
+    folder = done.sweep_dir / "runs" / "s7"
+    assert finished_row(folder, 7) == done.rows[0]
+    assert finished_row(folder, 8) is None  # another seed's folder
+    text = (folder / "summary.json").read_text()
+    cases = {"interrupted": text.replace('"ended": "step_cap"', '"ended": "interrupted"'),
+             "cut short": text[: len(text) // 2], "no steps": text.replace('"steps"', '"stepz"')}
+    assert cases["interrupted"] != text and cases["no steps"] != text
+    for name, broken in cases.items():
+        (folder / "summary.json").write_text(broken)
+        assert finished_row(folder, 7) is None, name
+    assert finished_row(tmp_path / "nowhere", 7) is None

@@ -78,7 +78,8 @@ def test_unpack_points_the_summary_at_the_drivers_folder(tmp_path):
     assert (dest / "sub" / "x.bin").read_bytes() == b"\x00\x01"
     for bad in ("../escape", "/abs/path", "a/../../b"):
         with pytest.raises(ValueError, match="outside its folder"):
-            unpack_run(tmp_path, "s4", {bad: b""})
+            unpack_run(tmp_path, "s4", {"summary.json": summary, bad: b""})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s3"]  # no half folder, no leftovers
 
 
 def _closed_port() -> int:
