@@ -107,5 +107,9 @@ def run(args: argparse.Namespace) -> int:
     if steps:
         print(f"  steps total: min {min(steps)}, mean {sum(steps) / len(steps):.1f}, "
               f"max {max(steps)}")
+    cov = [c for c in result.column("boundary_coverage") if isinstance(c, (int, float))]
+    if cov:
+        print(f"  boundary coverage: min {100 * min(cov):.1f} %, mean {100 * sum(cov) / len(cov):.1f} %, "
+              f"max {100 * max(cov):.1f} %")
     print(f"  results: {result.csv_path}, {result.json_path} and {result.parquet_path}")
     return 0 if not (failed or lost) else 1

@@ -62,6 +62,9 @@ def test_sweep_cli(tmp_path, capsys):
     assert code == 0
     assert out.startswith("sweep cli: 2 runs")
     with (tmp_path / "cli" / "results.csv").open() as fh:
+        cov = [100 * float(r["boundary_coverage"]) for r in csv.DictReader(fh)]
+    assert f"  boundary coverage: min {min(cov):.1f} %, mean {sum(cov) / 2:.1f} %, max {max(cov):.1f} %\n" in out
+    with (tmp_path / "cli" / "results.csv").open() as fh:
         assert [int(r["seed"]) for r in csv.DictReader(fh)] == [0, 1]
 
 
