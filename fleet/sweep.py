@@ -15,12 +15,15 @@ folder they leave is the same.
 from __future__ import annotations
 
 import concurrent.futures as cf
-from concurrent.futures.process import BrokenProcessPool
 import json
 import multiprocessing
+import os
 import shutil
-from contextlib import suppress
+import threading
+import time
 from collections.abc import Callable, Sequence
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import suppress
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,7 +33,7 @@ from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
 from fleet.run.outputs import write_atomic
 from fleet.run.runner import one_line
-from fleet.sweep_table import INTERRUPTED, LOST, result_row, resumable, write_results
+from fleet.sweep_table import INTERRUPTED, LOST, result_row, resumable, stub_row, write_results
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -65,7 +68,7 @@ def parse_seeds(text: str) -> list[int]:
 def failed_row(seed: int, why: str, *, lost: bool = False) -> dict[str, Any]:
     """The row of a run that could not give a summary: its own error, or (``lost``) the
     machinery's (a dead worker or node; ``--resume`` runs it again)."""
-    return {"seed": seed, "run_id": f"s{seed}", "ended": f"{LOST if lost else 'failed: '}{why}"}
+    return stub_row(seed, f"{LOST if lost else 'failed: '}{why}")
 
 
 def run_one(config_text: str, runs_dir: str, record: bool) -> dict[str, Any]:
@@ -91,10 +94,6 @@ def _die_with_parent() -> None:
     process dying. A killed sweep (``kill -9``) otherwise leaves its workers running their
     queued seeds, then hanging, and they could write into run folders that a
     ``--resume`` has just cleared."""
-    import os
-    import threading
-    import time
-
     parent = os.getppid()
 
     def watch() -> None:
@@ -105,6 +104,13 @@ def _die_with_parent() -> None:
     threading.Thread(target=watch, name="sweep-orphan-watch", daemon=True).start()
 
 
+def check_jobs(jobs: int | None) -> int | None:
+    """``jobs`` itself, or ValueError unless it is None or an integer >= 1."""
+    if jobs is not None and (not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1):
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    return jobs
+
+
 #: ``emit(seed, row)``: how a backend hands over each finished run.
 Emit = Callable[[int, dict[str, Any]], None]
 
@@ -113,10 +119,7 @@ class LocalBackend:
     """Runs on ``jobs`` local worker processes (spawned), or in this process when 1."""
 
     def __init__(self, jobs: int | None = None) -> None:
-        jobs = 1 if jobs is None else jobs
-        if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
-            raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
-        self.jobs = jobs
+        self.jobs = check_jobs(1 if jobs is None else jobs)
 
     def __enter__(self) -> LocalBackend:
         return self
@@ -275,13 +278,10 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None,
     base = config_from_toml(_read_text(sweep_dir / "config.toml"), source=str(sweep_dir / "config.toml"))
     seeds, rows, record = read_results(sweep_dir)
     executor = make_backend(backend, jobs, address)
-    recovered = {}
-    for s in seeds:
-        if resumable(rows[s]):
-            row = finished_row(sweep_dir / "runs" / f"s{s}", s)
-            if row is not None:
-                recovered[s] = row
-    todo = [s for s in seeds if resumable(rows[s]) and s not in recovered]
+    open_seeds = [s for s in seeds if resumable(rows[s])]
+    recovered = {s: row for s in open_seeds
+                 if (row := finished_row(sweep_dir / "runs" / f"s{s}", s)) is not None}
+    todo = [s for s in open_seeds if s not in recovered]
     rows.update(recovered)
     if not todo:
         if recovered:
@@ -350,7 +350,7 @@ def _execute(executor: Any, texts: dict[int, str], sweep_dir: Path, seeds: list[
         if on_result:
             on_result(row)
 
-    pending = {s: {"seed": s, "run_id": f"s{s}", "ended": INTERRUPTED} for s in texts}
+    pending = {s: stub_row(s, INTERRUPTED) for s in texts}
     with interrupts_deferred():  # every seed listed before any runs: a killed sweep resumes
         write_results(sweep_dir, [rows.get(s) or pending[s] for s in seeds], seeds, record)
     try:

@@ -27,6 +27,7 @@ runs again.
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import logging
 import os
@@ -43,7 +44,7 @@ from typing import Any
 from fleet.config import config_from_toml
 from fleet.run.outputs import write_json
 from fleet.run.runner import one_line
-from fleet.sweep import Emit, failed_row, run_one
+from fleet.sweep import Emit, check_jobs, failed_row, run_one
 
 #: The packages whose sources make up the fingerprint.
 PACKAGES = ("fleet", "sim", "perception", "planning", "worlds")
@@ -68,8 +69,6 @@ def source_digest(roots: dict[str, Path]) -> str:
 def code_fingerprint() -> str:
     """``<version>+<12 hex digits>``: the installed version and the
     :func:`source_digest` of the installed :data:`PACKAGES`."""
-    import importlib
-
     roots = {name: Path(importlib.import_module(name).__file__).parent for name in PACKAGES}
     try:
         version = metadata.version("horizon-fleet")
@@ -111,12 +110,10 @@ def unpack_run(runs_dir: Path, run_id: str, files: dict[str, bytes]) -> Path:
                 raise ValueError(f"run {run_id}: a worker sent the file name {rel!r}, outside its folder")
             path = part.joinpath(*parts)
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_bytes(data)
-        summary = part / "summary.json"
-        if summary.is_file():
-            data = json.loads(summary.read_text(encoding="utf-8"))
-            data["run_dir"] = str(dest)
-            write_json(summary, data)
+            if rel == "summary.json":
+                write_json(path, {**json.loads(data), "run_dir": str(dest)})
+            else:
+                path.write_bytes(data)
         shutil.rmtree(dest, ignore_errors=True)  # a folder an interrupted attempt left
         os.replace(part, dest)
     except BaseException:
@@ -166,8 +163,7 @@ class RayBackend:
     """Runs as Ray tasks; a context manager that joins (or starts) Ray on entry."""
 
     def __init__(self, jobs: int | None = None, address: str | None = None) -> None:
-        if jobs is not None and (not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1):
-            raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+        check_jobs(jobs)
         if address is not None and not str(address).strip():
             raise ValueError("the Ray address is empty (use auto, host:6379 or ray://host:10001)")
         self.jobs = jobs

@@ -38,6 +38,11 @@ INTERRUPTED = "interrupted"
 LOST = "lost: "
 
 
+def stub_row(seed: int, ended: str) -> dict[str, Any]:
+    """The row of a run that gave no summary (not run yet, interrupted, failed or lost)."""
+    return {"seed": seed, "run_id": f"s{seed}", "ended": ended}
+
+
 def resumable(row: dict[str, Any]) -> bool:
     """Whether ``--resume`` runs this row's seed again (interrupted or lost)."""
     ended = str(row.get("ended", ""))
