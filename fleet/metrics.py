@@ -11,8 +11,12 @@ Definitions (the choices, and why):
   from a vantage point when it is within sensor range and the exact ray cast
   (:func:`worlds.raycast`) towards it is not stopped more than ``tolerance_m`` short of it.
   Domain walls are not counted: they are the arena, not the unknown scene.
-  The tolerance (2 mm) covers the polygonal approximation of circles (whose rays are
-  analytic) and the round-off of samples lying exactly on the boundary.
+  Samples on a circle obstacle are moved radially onto the exact circle, which is what the
+  exact caster casts against: left on the inscribed polygon, a sample lies up to its
+  sagitta inside the disc, and a ray grazing the disc towards it is stopped short by far
+  more than the tolerance (at 2 degrees from the tangent, 9 mm for a 0.6 m disc drawn with
+  78 sides), so a disc seen from two sides read as 5 % unseen. The tolerance (2 mm)
+  covers the round-off of samples lying exactly on the boundary.
 - **Map error** is the distance from every boundary point of the reconstructed map to the
   nearest true boundary (obstacles or domain walls, since walls stop the sensor too), as
   mean / 95th percentile / max; and the intersection-over-union of the explored free space
@@ -68,7 +72,22 @@ def boundary_samples(world: worlds.World, spacing_m: float = DEFAULT_SPACING_M) 
         return np.zeros((0, 2))
     points = np.vstack(chunks)
     on_wall = shapely.distance(shapely.points(points), domain.exterior) < 1e-9
-    return points[~on_wall]
+    return _onto_circles(world, points[~on_wall])
+
+
+def _onto_circles(world: worlds.World, points: np.ndarray) -> np.ndarray:
+    """``points (k, 2)`` with those on a circle obstacle's polygon moved onto the circle."""
+    out = points.copy()
+    for obstacle in world.obstacles:
+        if obstacle.circle is None:
+            continue
+        cx, cy, r = obstacle.circle
+        d = np.hypot(out[:, 0] - cx, out[:, 1] - cy)
+        # an inscribed polygon's edges lie at most r (1 - cos(pi / sides)) inside the circle
+        on = (d > 0) & (d <= r + 1e-9) & (d >= r - max(0.02 * r, 2e-3))
+        out[on, 0] = cx + (out[on, 0] - cx) * (r / d[on])
+        out[on, 1] = cy + (out[on, 1] - cy) * (r / d[on])
+    return out
 
 
 def seen_mask(

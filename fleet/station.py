@@ -452,18 +452,25 @@ class RobotTrack:
 
 
 def planner_end(planner: Any) -> dict[str, Any]:
-    """``{"reason": ..., "left_open": ...}``: why ``planner`` is done and how many listed
-    horizons it leaves unexplored, each None where the planner does not say."""
-    return {"reason": getattr(planner, "done_reason", None), "left_open": getattr(planner, "left_open", None)}
+    """``{"reason", "left_open", "work"}``: why ``planner`` is done, how many listed horizons
+    it leaves unexplored, and the work its map still holds (``WorkLeft.as_dict`` and its
+    one-line description), each None where the planner does not say."""
+    judge = getattr(planner, "work_left", None)
+    w = judge() if callable(judge) else None
+    left = None if w is None else dict(w.as_dict(), text=w.describe())
+    return {"reason": getattr(planner, "done_reason", None),
+            "left_open": getattr(planner, "left_open", None), "work": left}
 
 
 def describe_end(end: dict[str, Any]) -> str:
-    """``end`` of :func:`planner_end` in words, e.g. ``nothing reachable, 3 horizon(s) left
-    open`` ("" when the planner does not say why)."""
+    """``end`` of :func:`planner_end` in words, e.g. ``unreachable: 1 frontier cluster(s),
+    0.40 m of frontier, 1 unreachable: (1.20, 0.35) 0.40 m`` ("" when the planner does not
+    say why)."""
     if end.get("reason") is None:
         return ""
-    left = f", {end['left_open']} horizon(s) left open" if end.get("left_open") else ""
-    return f"{end['reason']}{left}"
+    work = end.get("work") or {}
+    text = work.get("text") if end["reason"] != "finished" else None
+    return f"{end['reason']}: {text}" if text else str(end["reason"])
 
 
 def done_text(planner: Any) -> str:

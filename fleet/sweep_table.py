@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import io
+from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -76,7 +77,8 @@ def write_results(sweep_dir: Path, rows: list[dict[str, Any]], seeds: Sequence[i
     """Write the three files of ``rows`` (in the order of ``seeds``) into ``sweep_dir``;
     the JSON file also holds the seeds, whether runs are recorded, and the counts of each
     way a run ended."""
-    from planning.fleet_base import NOTHING_REACHABLE
+    from fleet.run.ends import is_ok
+    from planning.work_left import UNREACHABLE
 
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
@@ -88,8 +90,9 @@ def write_results(sweep_dir: Path, rows: list[dict[str, Any]], seeds: Sequence[i
     ended = [r["ended"] for r in rows]
     write_json(sweep_dir / "results.json", {
         "runs": len(rows), "seeds": list(seeds), "record": bool(record),
-        "completed": sum(e == "completed" for e in ended),
-        "nothing_reachable": sum(r.get("stop_reason") == NOTHING_REACHABLE for r in rows),
+        "completed": sum(is_ok(e) for e in ended),
+        "ends": dict(sorted(Counter(str(e) for e in ended).items())),
+        "unreachable": sum(r.get("stop_reason") == UNREACHABLE for r in rows),
         "failed": sum(str(e).startswith("failed") for e in ended),
         "interrupted": sum(e == INTERRUPTED for e in ended),
         "lost": sum(str(e).startswith(LOST) for e in ended),

@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 from perception import VisibilityConfig
 from planning.config import _positive
-from planning.edge_book import SHADOW_TOL_SIGMAS
 from planning.explored_map import Bounds, check_bounds
 from planning.types import Mode
+from planning.work_config import WorkConfig
 
 
 @dataclass(frozen=True)
@@ -27,16 +27,12 @@ class BaselineConfig:
         Most vantage points per robot; 400 for the random walk as in Fig. 5.
     mode : Mode
         Turns for several robots.
-    min_cluster_cells : int
-        Frontier clusters smaller than this are ignored (Yamauchi's size threshold).
-    frontier_reach_m : float or None
-        A frontier cluster is reached at any traversable cell within this distance of one of
-        its cells, metres (default ``2 lambda + resolution``).
     samples : int
         Candidate points drawn per random-walk decision before giving up.
-    probe_m, shadow_tol_m, shadow_tol_sigmas, merge_m : as in ``HorizonConfig``
-        Used to tell when no unexplored horizon is left (the random walk's stopping rule).
     visibility : perception.VisibilityConfig or None
+    work : WorkConfig
+        How the work left is judged (:mod:`planning.work_left`): both baselines stop when
+        none of it is reachable.
     """
 
     bounds: Bounds
@@ -44,14 +40,9 @@ class BaselineConfig:
     buffer_m: float = 0.2
     step_cap: int = 400
     mode: Mode = Mode.CONCURRENT
-    min_cluster_cells: int = 3
-    frontier_reach_m: float | None = None
     samples: int = 512
-    probe_m: float | None = None
-    shadow_tol_m: float = 0.02
-    shadow_tol_sigmas: float = SHADOW_TOL_SIGMAS
-    merge_m: float | None = None
     visibility: VisibilityConfig | None = None
+    work: WorkConfig = WorkConfig()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "bounds", check_bounds(self.bounds, "BaselineConfig.bounds"))
@@ -62,30 +53,11 @@ class BaselineConfig:
             )
         _positive("BaselineConfig.resolution_m", self.resolution_m, allow_none=False)
         _positive("BaselineConfig.buffer_m", self.buffer_m, allow_none=False)
-        _positive("BaselineConfig.frontier_reach_m", self.frontier_reach_m)
-        _positive("BaselineConfig.probe_m", self.probe_m)
-        _positive("BaselineConfig.merge_m", self.merge_m)
-        _positive("BaselineConfig.shadow_tol_m", self.shadow_tol_m, allow_none=False)
-        _positive("BaselineConfig.shadow_tol_sigmas", self.shadow_tol_sigmas, allow_none=False, allow_zero=True)
         if self.step_cap < 1:
             raise ValueError(f"BaselineConfig.step_cap must be >= 1, got {self.step_cap}")
-        if self.min_cluster_cells < 1:
-            raise ValueError(f"BaselineConfig.min_cluster_cells must be >= 1, got {self.min_cluster_cells}")
         if self.samples < 1:
             raise ValueError(f"BaselineConfig.samples must be >= 1, got {self.samples}")
         if not isinstance(self.mode, Mode):
             object.__setattr__(self, "mode", Mode(self.mode))
-
-    @property
-    def reach(self) -> float:
-        if self.frontier_reach_m is not None:
-            return float(self.frontier_reach_m)
-        return 2.0 * self.buffer_m + self.resolution_m
-
-    @property
-    def probe(self) -> float:
-        return float(self.probe_m) if self.probe_m is not None else max(2 * self.resolution_m, self.buffer_m)
-
-    @property
-    def merge(self) -> float:
-        return float(self.merge_m) if self.merge_m is not None else max(2 * self.resolution_m, 0.5 * self.buffer_m)
+        if not isinstance(self.work, WorkConfig):
+            raise ValueError(f"BaselineConfig.work must be a WorkConfig, got {type(self.work).__name__}")

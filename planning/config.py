@@ -8,7 +8,8 @@ from dataclasses import dataclass
 from perception import VisibilityConfig
 from planning.edge_book import SHADOW_TOL_SIGMAS
 from planning.explored_map import Bounds, check_bounds
-from planning.types import EdgePolicy, Mode
+from planning.types import EdgePolicy, Mode, StopRule
+from planning.work_config import WorkConfig
 
 
 
@@ -109,6 +110,11 @@ class HorizonConfig:
         Length of that move, metres (default: half the free range in that direction).
     visibility : perception.VisibilityConfig or None
         Passed to ``perception.visibility``.
+    stop : StopRule
+        ``EXPLORED`` (default): go on with frontier steps once the list of horizons is
+        empty, until nothing reachable is left; ``HORIZONS``: Algorithm 1 as printed.
+    work : WorkConfig
+        How the work left is judged (:mod:`planning.work_left`).
     """
 
     bounds: Bounds
@@ -135,6 +141,8 @@ class HorizonConfig:
     max_orthogonal_moves: int = 1
     orthogonal_step_m: float | None = None
     visibility: VisibilityConfig | None = None
+    stop: StopRule = StopRule.EXPLORED
+    work: WorkConfig = WorkConfig()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "bounds", check_bounds(self.bounds, "HorizonConfig.bounds"))
@@ -155,6 +163,10 @@ class HorizonConfig:
             object.__setattr__(self, "policy", EdgePolicy(self.policy))
         if not isinstance(self.mode, Mode):
             object.__setattr__(self, "mode", Mode(self.mode))
+        if not isinstance(self.stop, StopRule):
+            object.__setattr__(self, "stop", StopRule(self.stop))
+        if not isinstance(self.work, WorkConfig):
+            raise ValueError(f"HorizonConfig.work must be a WorkConfig, got {type(self.work).__name__}")
         if self.step_cap < 1:
             raise ValueError(f"HorizonConfig.step_cap must be >= 1, got {self.step_cap}")
         if self.flat_radius_m is not None and not (self.flat_radius_m > 0):

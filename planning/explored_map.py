@@ -31,7 +31,8 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import cKDTree
+
+from planning.boundary_store import BoundaryStore
 
 if TYPE_CHECKING:
     from perception import Visibility
@@ -80,15 +81,9 @@ class ExploredMap:
         self.diagonal = math.hypot(xmax - xmin, ymax - ymin)  # metres
         self._unseen = -self.diagonal
         self._phi = np.full((self.ny, self.nx), self._unseen)
-        self._hits = np.zeros((self.ny, self.nx), dtype=bool)
         self._centres = self.cell_centres().reshape(-1, 2)
         self._visibilities: list[Visibility] = []
-        self._boundary: list[np.ndarray] = []  # kept boundary points, per visibility
-        self._raw: list[np.ndarray] = []  # every finite hit point, per visibility
-        self._keep: list[np.ndarray] = []  # which of them are boundary, per visibility
-        self._owner: np.ndarray | None = None
-        self._tree: cKDTree | None = None
-        self._clearance_grid: np.ndarray | None = None
+        self._store = BoundaryStore(self.bounds, self.resolution_m)
         self.version = 0
 
     # ------------------------------------------------------------------ grid helpers
@@ -140,53 +135,30 @@ class ExploredMap:
         xi = np.asarray(vis.xi(self._centres), dtype=float).reshape(self.ny, self.nx)
         np.maximum(self._phi, np.where(np.isfinite(xi), xi, self._unseen), out=self._phi)
         pts = np.asarray(vis.originators, dtype=float).reshape(-1, 2)
-        pts = pts[np.all(np.isfinite(pts), axis=1)].copy()
-        self._raw.append(pts)
-        self._keep.append(np.ones(pts.shape[0], dtype=bool))
-        self._boundary.append(pts)
-        self._mark_hits(pts)
+        self._store.add(pts[np.all(np.isfinite(pts), axis=1)])
         self._visibilities.append(vis)
-        self._changed()
+        self.version += 1
         return len(self._visibilities) - 1
+
+    @property
+    def dedup_m(self) -> float:
+        """Side of the fine cells of :meth:`boundary_points` (one point each), metres."""
+        return self._store.dedup_m
 
     def drop_boundary(self, index: int, drop: np.ndarray) -> None:
         """Leave out of the reconstructed boundary the hit points of visibility ``index``
         flagged in ``drop`` (``(k,)`` bool over :meth:`raw_boundary_of`; cumulative: points
         dropped before stay dropped). The visibility function itself is unchanged."""
-        raw = self.raw_boundary_of(index)
-        drop = np.asarray(drop, dtype=bool).reshape(-1)
-        if drop.shape[0] != raw.shape[0]:
-            raise ValueError(f"ExploredMap.drop_boundary: drop has {drop.shape[0]} flags, "
-                             f"visibility {index} has {raw.shape[0]} hit points")
-        self._keep[index] &= ~drop
-        self._boundary[index] = raw[self._keep[index]]
-        self._hits[:] = False
-        for pts in self._boundary:
-            self._mark_hits(pts)
-        self._changed()
+        self._store.drop(index, drop)
+        self.version += 1
 
     def raw_boundary_of(self, index: int) -> np.ndarray:
         """``(k, 2)`` every finite hit point of visibility ``index``, metres."""
-        if not (-len(self._raw) <= index < len(self._raw)):
-            raise ValueError(f"ExploredMap: no visibility with index {index} ({len(self._raw)} added)")
-        return self._raw[index]
+        return self._store.raw(index)
 
     def boundary_of(self, index: int) -> np.ndarray:
         """``(k, 2)`` the hit points of visibility ``index`` kept as boundary, metres."""
-        self.raw_boundary_of(index)
-        return self._boundary[index]
-
-    def _mark_hits(self, pts: np.ndarray) -> None:
-        inside = pts[self.in_bounds(pts)] if pts.size else pts
-        if inside.size:
-            rc = self.cell_of(inside)
-            self._hits[rc[:, 0], rc[:, 1]] = True
-
-    def _changed(self) -> None:
-        self._tree = None
-        self._owner = None
-        self._clearance_grid = None
-        self.version += 1
+        return self._store.kept(index)
 
     # ------------------------------------------------------------------ read out
     @property
@@ -202,17 +174,17 @@ class ExploredMap:
     @property
     def occupied_mask(self) -> np.ndarray:
         """``(ny, nx)`` bool: cells holding a reconstructed boundary point."""
-        return self._hits.copy()
+        return self._store.hit_count > 0
 
     @property
     def free_mask(self) -> np.ndarray:
         """``(ny, nx)`` bool: seen (``phi >= 0``) and not occupied."""
-        return (self._phi >= 0.0) & ~self._hits
+        return (self._phi >= 0.0) & (self._store.hit_count == 0)
 
     @property
     def unknown_mask(self) -> np.ndarray:
         """``(ny, nx)`` bool: neither free nor occupied."""
-        return (self._phi < 0.0) & ~self._hits
+        return (self._phi < 0.0) & (self._store.hit_count == 0)
 
     @property
     def visibilities(self) -> tuple[Visibility, ...]:
@@ -226,14 +198,13 @@ class ExploredMap:
         return np.array([np.asarray(v.origin, dtype=float) for v in self._visibilities])
 
     def boundary_points(self) -> np.ndarray:
-        """``(k, 2)`` every reconstructed boundary point (scan hits), metres."""
-        if not self._boundary:
-            return np.zeros((0, 2))
-        return np.concatenate(self._boundary, axis=0)
+        """``(k, 2)`` the reconstructed boundary (scan hits, one per fine cell:
+        :mod:`planning.boundary_store`), metres."""
+        return self._store.points()
 
     def explored_fraction(self) -> float:
         """Fraction of cells that are free or occupied, in ``[0, 1]``."""
-        return float(np.mean((self._phi >= 0.0) | self._hits))
+        return float(np.mean((self._phi >= 0.0) | (self._store.hit_count > 0)))
 
     def xi(self, points: np.ndarray, *, exclude: int | None = None) -> np.ndarray:
         """``(k,)`` joint visibility ``max_j Xi_j(points)``, metres, exact.
@@ -299,39 +270,27 @@ class ExploredMap:
 
         ``inf`` while no boundary has been seen.
         """
-        pts = np.atleast_2d(np.asarray(points, dtype=float))
-        if not self._boundary or self.boundary_points().shape[0] == 0:
-            return np.full(pts.shape[0], np.inf)
-        if self._tree is None:
-            self._tree = cKDTree(self.boundary_points())
-        dist, _ = self._tree.query(pts)
-        return np.asarray(dist, dtype=float)
+        return self._store.clearance(points)
 
     def boundary_near(self, point: np.ndarray, radius_m: float, *, exclude: int | None = None) -> np.ndarray:
         """``(k, 2)`` reconstructed boundary points within ``radius_m`` of ``point``.
 
-        ``exclude`` leaves out the points of the visibility with that index.
+        ``exclude`` leaves out the points the visibility with that index put there.
         """
-        if not self._boundary or self.boundary_points().shape[0] == 0:
-            return np.zeros((0, 2))
-        if self._tree is None:
-            self._tree = cKDTree(self.boundary_points())
-        if self._owner is None:
-            self._owner = np.concatenate(
-                [np.full(b.shape[0], i) for i, b in enumerate(self._boundary)]
-            )
-        idx = np.asarray(self._tree.query_ball_point(np.asarray(point, dtype=float), radius_m), dtype=int)
-        if exclude is not None and idx.size:
-            idx = idx[self._owner[idx] != exclude]
-        return self._tree.data[idx].reshape(-1, 2)
+        return self._store.near(point, radius_m, exclude)
 
     def clearance_grid(self) -> np.ndarray:
         """``(ny, nx)`` distance of each cell centre to the nearest reconstructed boundary
-        point, metres (exact nearest-neighbour distance; ``inf`` before any boundary)."""
-        if self._clearance_grid is None:
-            self._clearance_grid = self.clearance(self._centres).reshape(self.shape)
-        return self._clearance_grid
+        point, metres (exact up to :data:`planning.boundary_store.GRID_CLEARANCE_CAP_M`,
+        that value beyond; ``inf`` before any boundary). Read-only."""
+        view = self._store.clearance_grid(self._centres).view()
+        view.setflags(write=False)
+        return view
 
     def traversable_mask(self, clearance_m: float) -> np.ndarray:
-        """``(ny, nx)`` bool: free cells at least ``clearance_m`` from every occupied cell."""
+        """``(ny, nx)`` bool: free cells at least ``clearance_m`` from every reconstructed
+        boundary point."""
+        if clearance_m > self._store.grid_cap_m:
+            far = self.clearance(self._centres).reshape(self.shape) >= clearance_m
+            return self.free_mask & far
         return self.free_mask & (self.clearance_grid() >= clearance_m)

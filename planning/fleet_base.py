@@ -14,6 +14,16 @@ current snapshot) and :meth:`FleetPlanner._finished`. This class applies the tur
 Every observation goes into the explored map through :class:`planning.teammates.TeammateBodies`
 (``teammate_radius_m``; None: off), told of every move sent and every robot removed, so
 that returns from teammates' chassis are no boundary of the map.
+
+**How a planner ends** (:attr:`FleetPlanner.done_reason`). What is left to see is judged on
+the planner's own map by :mod:`planning.work_left`, the same way for every planner: the run
+is ``finished`` only when no work is left, ``unreachable`` when work is left that no
+robot's body can get to see (or that robots were sent to see and could not), ``step cap``
+when every robot has used its steps. A planner's own end (:meth:`FleetPlanner._finished`:
+Algorithm 1's list of horizons is empty) is not the end while reachable work is left, for
+a planner that goes on (``goes_on``: it then takes frontier steps, :mod:`planning.cover`);
+one that does not (Algorithm 1 as printed) ends with ``horizon list empty``, which says
+that reachable work was left.
 """
 
 from __future__ import annotations
@@ -27,9 +37,12 @@ import numpy as np
 
 from perception import visibility
 from planning.baseline_config import BaselineConfig
+from planning.cover import plan_cover
 from planning.explored_map import ExploredMap
 from planning.teammates import TeammateBodies
 from planning.types import Decision, DecisionKind, Mode
+from planning.work_config import WorkConfig
+from planning.work_left import FINISHED, UNREACHABLE, WorkLeft, WorkTracker, any_reachable, end_reason, find_work
 
 if TYPE_CHECKING:
     from perception import Scan, Visibility
@@ -37,8 +50,15 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 
-#: :attr:`FleetPlanner.done_reason` when work is left that no robot can reach.
-NOTHING_REACHABLE = "nothing reachable"
+#: :attr:`FleetPlanner.done_reason` values (with ``FINISHED`` and ``UNREACHABLE`` of
+#: :mod:`planning.work_left`).
+STEP_CAP = "step cap"
+NO_ROBOTS = "no robots"
+#: Algorithm 1 as printed stopped (its list of horizons is empty) with reachable work left.
+LIST_EMPTY = "horizon list empty"
+#: Every robot holds while the map has reachable work no move could be planned to.
+STUCK = "no move to reachable work"
+END_REASONS = (FINISHED, UNREACHABLE, STEP_CAP, NO_ROBOTS, LIST_EMPTY, STUCK)
 
 
 @dataclass
@@ -68,6 +88,10 @@ class FleetPlanner:
         step_cap: int,
         visibility_config: object | None,
         teammate_radius_m: float | None = None,
+        lam: float,
+        separation_m: float,
+        work: WorkConfig | None = None,
+        goes_on: bool = True,
     ) -> None:
         if n_robots < 1:
             raise ValueError(f"n_robots must be >= 1, got {n_robots}")
@@ -89,6 +113,12 @@ class FleetPlanner:
         self.bodies = TeammateBodies(self._map, n_robots, teammate_radius_m)
         self._observations = 0
         self.decisions: list[Decision] = []
+        self._lam = float(lam)
+        self._separation = float(separation_m)
+        self._work_cfg = work or WorkConfig()
+        self.goes_on = bool(goes_on)
+        self.tracker = WorkTracker(self._map.shape)
+        self._work_cache: tuple[tuple, WorkLeft] | None = None
 
     # ---------------------------------------------------------------- protocol
     @property
@@ -123,6 +153,7 @@ class FleetPlanner:
         st.position = np.asarray(vis.origin, dtype=float).copy()
         st.heading = heading
         self.bodies.observed(robot, vis)
+        self.tracker.observed(robot)
         self._observations += 1
         self._after_observe(robot, vis)
 
@@ -133,6 +164,7 @@ class FleetPlanner:
             st.alive = False
             st.awaiting = False
             self.bodies.lost(robot)
+            self.tracker.forget(robot)
             self._on_removed(robot)
             log.info("robot %d removed", robot)
 
@@ -142,22 +174,81 @@ class FleetPlanner:
 
     @property
     def done_reason(self) -> str | None:
-        """Why the planner is done, None while it is not: ``"finished"`` (its own end: for
-        the explorers, nothing left to explore), ``"step cap"`` (every live robot has used
-        its steps), ``"nothing reachable"`` (every live robot was told to hold since the
-        last observation while work is left, see :attr:`left_open`) or ``"no robots"``."""
+        """Why the planner is done (one of :data:`END_REASONS`, or a subclass's own task
+        end), None while it is not; see the module docstring."""
         live = self.live
         if not live:
-            return "no robots"
+            return NO_ROBOTS
         if any(self._robots[r].vis is None or self._robots[r].awaiting for r in live):
             return None
         if all(self._steps[r] >= self._step_cap for r in live):
-            return "step cap"
-        if self._finished():
-            return "finished"
-        if all(self._robots[r].idle_since == self._observations for r in live):
-            return NOTHING_REACHABLE
-        return None
+            return STEP_CAP
+        task = self._task_end()
+        if task is not None:
+            return task
+        own_end = self._finished()
+        holding = all(self._robots[r].idle_since == self._observations for r in live)
+        if not (own_end or holding):
+            return None
+        if self._has_reachable_work():
+            if own_end and not self.goes_on:
+                return LIST_EMPTY
+            return STUCK if holding else None
+        return end_reason(self.work_left())
+
+    # ---------------------------------------------------------------- work left
+    def _work_params(self) -> tuple[float, float]:
+        """``(seal_m, range_m)`` of the work analysis, from the sensor of the latest
+        observations (its noise figures and range)."""
+        vis = next((st.vis for st in self._robots if st.vis is not None), None)
+        half = 0.5 * self._map.diagonal
+        if vis is None:
+            return self._work_cfg.seal(self._map.resolution_m, 0.0, 0.0, half), self._map.diagonal
+        cfg = vis.config
+        seal = self._work_cfg.seal(self._map.resolution_m, cfg.noise_sigma_m, cfg.noise_sigma_rel, half)
+        return seal, min(float(vis.max_range_m), self._map.diagonal)
+
+    def _positions(self) -> np.ndarray:
+        return np.array([self._robots[r].position for r in self.live]).reshape(-1, 2)
+
+    def work_left(self) -> WorkLeft:
+        """The work left on the map for the live robots (:func:`planning.work_left.find_work`;
+        :attr:`WorkItem.robots` index the live robots' list, :attr:`live`)."""
+        pos = self._positions()
+        key = (self._map.version, int(self.tracker.tried.sum()), pos.tobytes())
+        if self._work_cache is not None and self._work_cache[0] == key:
+            return self._work_cache[1]
+        seal, range_m = self._work_params()
+        work = find_work(self._map, pos, lam=self._lam, seal_m=seal, range_m=range_m,
+                         min_unknown_cells=self._work_cfg.min_unknown_cells, tried=self.tracker.tried)
+        self._work_cache = (key, work)
+        return work
+
+    def _has_reachable_work(self) -> bool:
+        """Whether some live robot can get to see some work (the quick test first)."""
+        seal, _ = self._work_params()
+        quick = any_reachable(self._map, self._positions(), lam=self._lam, seal_m=seal,
+                              min_unknown_cells=self._work_cfg.min_unknown_cells,
+                              tried=self.tracker.tried)
+        return quick or bool(self.work_left().reachable)
+
+    def _cover(self, r: int, why: str) -> Decision | None:
+        """A frontier step for robot ``r`` (:func:`planning.cover.plan_cover`), or None."""
+        work = self.work_left()
+        live = self.live
+        claimed = np.zeros(self._map.shape, dtype=bool)
+        for other, cells in self.tracker.aimed_cells().items():
+            if other != r and cells.size:
+                claimed[cells[:, 0], cells[:, 1]] = True
+        seal, range_m = self._work_params()
+        step = plan_cover(self._map, work, live.index(r), self._robots[r].position, lam=self._lam,
+                          seal_m=seal, range_m=range_m, others=self._others_points(r),
+                          separation_m=self._separation, claimed=claimed)
+        if step is None:
+            return None
+        self.tracker.aimed(r, step.aimed)
+        return Decision(r, step.target, step.waypoints, DecisionKind.FRONTIER,
+                        f"{why}; {step.reason(work)}", None, self._steps[r])
 
     @property
     def left_open(self) -> int | None:
@@ -239,7 +330,13 @@ class FleetPlanner:
         pass
 
     def _finished(self) -> bool:
+        """The planner's own end (Algorithm 1: its list of horizons is empty)."""
         raise NotImplementedError
+
+    def _task_end(self) -> str | None:
+        """A task's own end that does not depend on the work left (target finding: the
+        target is in view), or None."""
+        return None
 
     def _decide(self, r: int) -> Decision:
         raise NotImplementedError
@@ -255,6 +352,7 @@ class BaselinePlanner(FleetPlanner):
         super().__init__(n_robots, bounds=config.bounds, resolution_m=config.resolution_m,
                          mode=config.mode, order=None, step_cap=config.step_cap,
                          visibility_config=config.visibility,
-                         teammate_radius_m=config.buffer_m)
+                         teammate_radius_m=config.buffer_m, lam=config.buffer_m,
+                         separation_m=2.0 * config.buffer_m, work=config.work)
         self.config = config
         self.rng = rng

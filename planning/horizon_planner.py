@@ -21,8 +21,11 @@ Per robot, a decision is made from its latest visibility ``rho_{x_k}``:
    ``max_orthogonal_moves`` times in a row); otherwise it backtracks (step 14) along a
    collision-free path through known free space to the recorded vantage point of the
    nearest open, unclaimed horizon of the fleet.
-5. Nothing left: DONE. Exploration ends when ``L`` is empty and no step is half done, or at
-   the step cap.
+5. Nothing left in ``L``: with the stop rule ``EXPLORED`` (the default) a frontier step
+   (:mod:`planning.cover`) goes to see what the map still leaves unseen and reachable;
+   otherwise, or when there is nothing reachable, DONE. Algorithm 1 as printed
+   (``StopRule.HORIZONS``) ends when ``L`` is empty and no step is half done; either ends
+   at the step cap (see :mod:`planning.fleet_base` for the end reasons).
 
 Every move is trimmed on the explored map (:mod:`planning.free_space`): it never crosses a
 seen boundary and its end keeps ``lambda``; robots' targets keep ``separation_m``.
@@ -43,7 +46,7 @@ from planning.edge_book import EdgeBook, OpenEdge, bin_width
 from planning.fleet_base import FleetPlanner
 from planning.free_space import free_path, longest_safe_move, point_is_safe
 from planning.horizon_step import StepGeometry, min_delta, overshoot_length, plan_half_step
-from planning.types import Decision, DecisionKind, EdgePolicy
+from planning.types import Decision, DecisionKind, EdgePolicy, StopRule
 
 if TYPE_CHECKING:
     from perception import Visibility
@@ -90,6 +93,10 @@ class HorizonPlanner(FleetPlanner):
             step_cap=config.step_cap,
             visibility_config=config.visibility,
             teammate_radius_m=config.lam,
+            lam=config.lam,
+            separation_m=config.separation,
+            work=config.work,
+            goes_on=config.stop is StopRule.EXPLORED,
         )
         self.config = config
         self.rng = rng
@@ -174,9 +181,13 @@ class HorizonPlanner(FleetPlanner):
         d = self._backtrack(r)
         if d is not None:
             return d
-        if self.book.open:
-            return self._hold(r, f"no reachable unclaimed horizon ({len(self.book.open)} open, claimed or unreachable)")
-        return self._hold(r, "no unexplored horizon left")
+        why = (f"no reachable unclaimed horizon ({len(self.book.open)} open, claimed or unreachable)"
+               if self.book.open else "no unexplored horizon left")
+        if self.goes_on:
+            d = self._cover(r, why)
+            if d is not None:
+                return d
+        return self._hold(r, why)
 
     # edge choice (step 9) ------------------------------------------------------
     def _choose(self, r: int, candidates: list[OpenEdge]) -> OpenEdge:

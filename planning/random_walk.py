@@ -5,44 +5,24 @@ the robot (``Xi >= 0`` of its latest scan, inside the arena), among the points t
 buffer ``lambda`` to every seen boundary and that the robot can reach by a straight safe
 move (rejection sampling over the bounding box of the visible polygon; the reachability
 filter is the only departure from plain uniformity, and removes only points a footprint could
-not go to). The walk stops at the step cap (400 in the paper) or once no unexplored horizon is
-left, judged exactly as for Algorithm 1.
+not go to). The walk stops at the step cap (400 in the paper) or once the map holds no work
+a robot can get to see (:mod:`planning.work_left`), judged exactly as for Algorithm 1.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
-from planning.baseline_config import BaselineConfig
-from planning.edge_book import EdgeBook
 from planning.fleet_base import BaselinePlanner
 from planning.free_space import segment_is_safe
 from planning.types import Decision, DecisionKind
-
-if TYPE_CHECKING:
-    from perception import Visibility
 
 
 class RandomWalkPlanner(BaselinePlanner):
     """Random walk in the visible region; see the module docstring."""
 
-    def __init__(self, n_robots: int, config: BaselineConfig, rng: np.random.Generator) -> None:
-        super().__init__(n_robots, config, rng)
-        self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,
-                             shadow_tol_sigmas=config.shadow_tol_sigmas)
-
-    def _after_observe(self, robot: int, vis: Visibility) -> None:
-        self.book.prune(vis)
-        self.book.ingest(robot, vis)
-
     def _finished(self) -> bool:
-        return not self.book.open
-
-    @property
-    def left_open(self) -> int:
-        return len(self.book.open)
+        return not self._has_reachable_work()
 
     def _decide(self, r: int) -> Decision:
         cfg = self.config
@@ -66,7 +46,6 @@ class RandomWalkPlanner(BaselinePlanner):
                                       cand[:, None, 1] - others[None, :, 1]), axis=1) >= 2 * cfg.buffer_m
             for p in cand[ok]:
                 if segment_is_safe(self._map, st.position, p, cfg.buffer_m):
-                    reason = (f"uniform draw in the visible region ({drawn} drawn), "
-                              f"{len(self.book.open)} horizon(s) still open")
+                    reason = f"uniform draw in the visible region ({drawn} drawn)"
                     return Decision(r, p, p[None, :], DecisionKind.RANDOM, reason, None, self._steps[r])
         return self._hold(r, f"no reachable point in the visible region after {drawn} draws")

@@ -25,6 +25,10 @@ if TYPE_CHECKING:
     from perception import Visibility
 
 
+#: :attr:`TargetFinder.done_reason` once the target is in view (and marched to, if asked).
+TARGET_VISIBLE = "target visible"
+
+
 class TargetFinder(HorizonPlanner):
     """Horizon chasing towards a known target; see the module docstring.
 
@@ -59,10 +63,10 @@ class TargetFinder(HorizonPlanner):
         """Whether some robot's vantage point sees the target."""
         return self.found_by is not None
 
-    def _finished(self) -> bool:
-        if self.found_by is not None:
-            return (not self.march) or self._marched
-        return super()._finished()
+    def _task_end(self) -> str | None:
+        if self.found_by is not None and ((not self.march) or self._marched):
+            return TARGET_VISIBLE
+        return None
 
     def _choose(self, r: int, candidates: list[OpenEdge]) -> OpenEdge:
         return min(candidates, key=lambda e: float(np.hypot(*(e.near - self.target))))

@@ -31,7 +31,8 @@ class DecisionKind(str, Enum):
     BACKTRACK     Algorithm 1 step 14: return to the vantage point an open horizon was seen from
     ORTHOGONAL    Algorithm 2 step 10: move orthogonal to the nearest other observer
     RANDOM        random-walk baseline: a point uniform in the visible region
-    FRONTIER      frontier baseline: the nearest cluster of frontier cells
+    FRONTIER      a frontier step (:mod:`planning.cover`): the frontier baseline's every
+                  step, and horizon chasing's once its list of horizons is empty
     TARGET        target finding: march along the line of sight to the target
     DONE          nothing left to do for this robot: hold where it is
     ============  ============================================================================
@@ -58,6 +59,19 @@ class Mode(str, Enum):
 
     CONCURRENT = "concurrent"
     SEQUENTIAL = "sequential"
+
+
+class StopRule(str, Enum):
+    """When horizon chasing stops.
+
+    EXPLORED: when nothing a robot can get to see is left on the map (:mod:`planning.work_left`);
+    once Algorithm 1's list of horizons is empty, frontier steps (:mod:`planning.cover`)
+    see to the rest. HORIZONS: Algorithm 1 as printed: when the list of horizons is empty
+    (the paper's figures, and a measure of what the list alone misses).
+    """
+
+    EXPLORED = "explored"
+    HORIZONS = "horizons"
 
 
 class EdgePolicy(str, Enum):

@@ -132,15 +132,12 @@ def output_from_args(args: argparse.Namespace) -> OutputConfig:
 
 
 def format_summary(result) -> str:
-    from fleet.station import describe_end
-
     s = result.summary
     cov = s.get("coverage", {}).get("boundary")
     cov_text = "n/a" if cov is None else f"{100 * cov:.1f}%"
     iou = s.get("map_error", {}).get("free_iou")
-    end = s.get("planner_end") or {}
-    why = "" if end.get("reason") == "finished" else describe_end(end)
-    why = f" ({why})" if why else ""
+    work = (s.get("planner_end") or {}).get("work") or {}
+    why = f" ({work['text']})" if s["ended"] != "finished" and work.get("text") else ""
     lines = [
         f"run {result.run_id}: {s['ended']}{why}",
         f"  world {s['world']}, {s['robots']} robot(s), planner {s['planner']}, "

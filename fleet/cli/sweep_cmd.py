@@ -93,14 +93,14 @@ def run(args: argparse.Namespace) -> int:
         print(file=sys.stderr)
     ended = [str(e) for e in result.column("ended")]
     steps = [s for s in result.column("steps_total") if isinstance(s, int)]
-    from planning.fleet_base import NOTHING_REACHABLE
+    from planning.work_left import UNREACHABLE
 
-    stuck = sum(r == NOTHING_REACHABLE for r in result.column("stop_reason"))
+    stuck = sum(r == UNREACHABLE for r in result.column("stop_reason"))
     failed = sum(e.startswith("failed") for e in ended)
     lost = sum(e.startswith(LOST) for e in ended)
     print(f"sweep {result.sweep_dir.name}: {len(ended)} runs, "
-          f"{sum(e == 'completed' for e in ended)} completed"
-          + (f" ({stuck} with horizons left open that no robot could reach)" if stuck else "")
+          f"{sum(e == 'finished' for e in ended)} finished"
+          + (f" ({stuck} leaving work no robot could get to see)" if stuck else "")
           + f", {failed} failed"
           + (f", {lost} lost (a worker or node died: --resume {result.sweep_dir} runs them again)"
              if lost else ""))

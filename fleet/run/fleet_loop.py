@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from fleet.config import LinkFaults, RunConfig
+from fleet.run.ends import from_planner
 from fleet.run.state import RunState
 
 log = logging.getLogger(__name__)
@@ -144,7 +145,7 @@ class FleetLoop:
             if self.station.done:
                 if len(self.station.lost_robots()) >= n:
                     raise RuntimeError("every robot was lost")
-                return "completed"
+                return from_planner(getattr(self.planner, "done_reason", None))
             phases = self._phases()
             settled = bool(phases) and all(p in ("ready", "lost") for p in phases)
             if self.state.max_robot_steps >= cfg.max_steps:

@@ -80,6 +80,12 @@ class ObservedPlanner:
     def left_open(self) -> int | None:
         return getattr(self.inner, "left_open", None)
 
+    def work_left(self) -> Any:
+        """The inner planner's :meth:`~planning.fleet_base.FleetPlanner.work_left` (None
+        for a planner that does not judge its work)."""
+        judge = getattr(self.inner, "work_left", None)
+        return judge() if callable(judge) else None
+
     @property
     def explored_map(self) -> Any:
         return self.inner.explored_map

@@ -38,7 +38,26 @@ def visibility_config(config: RunConfig, world: worlds.World, lidar: Any) -> Any
         noise_sigma_m=float(lidar.sigma_m),
         noise_sigma_rel=float(lidar.sigma_rel),
         edge_length_scale_m=float(world.scale),
+        dropout_fill_bins=dropout_fill_bins(int(lidar.n_beams), float(getattr(lidar, "dropout", 0.0))),
     )
+
+
+#: A scan should hold a run of dropped beams longer than the filled runs less often than this.
+DROPOUT_RUN_RATE = 1e-3
+
+
+def dropout_fill_bins(n_beams: int, dropout: float) -> int:
+    """The longest run of no-return bins between surfaces taken as dropped returns: the
+    least ``k >= 1`` for which a scan of ``n_beams`` beams, each lost with probability
+    ``dropout``, holds a longer run less often than :data:`DROPOUT_RUN_RATE` (about
+    ``n p^(k+1)``). An unfilled run reads as free space to the maximum range, straight
+    through the obstacle the beams were lost on (with the ``rplidar`` preset's 1 %, runs of
+    two came once in ten scans and opened phantom free space inside obstacles); 3 bins of
+    1080 are 1 degree, narrower than any gap a robot could use."""
+    k = 1
+    while dropout > 0 and n_beams * dropout ** (k + 1) >= DROPOUT_RUN_RATE and k < 16:
+        k += 1
+    return k
 
 
 def make_planner(config: RunConfig, world: worlds.World, n_robots: int,

@@ -37,6 +37,7 @@ from fleet.run.runner import (RunResult, build_vehicles, check_planner_fits, one
                               resolve_robots, signing_config)
 from fleet.run.seeds import RunRandom
 from fleet.run.shared_link import Pacer, SharedLink
+from fleet.run.ends import from_planner
 from fleet.run.state import RobotRecord, RunState
 from fleet.run.summary import build_summary
 
@@ -221,7 +222,7 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
             if station.done:
                 if len(station.lost_robots()) >= n:
                     raise RuntimeError("every robot was lost")
-                state.ended = "completed"
+                state.ended = from_planner(getattr(observed, "done_reason", None))
                 break
             if state.max_robot_steps >= config.max_steps:
                 observed.hold = True

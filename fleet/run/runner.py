@@ -25,6 +25,7 @@ import worlds
 from fleet.config import OutputConfig, PlannerKind, RunConfig, config_to_toml
 from fleet.progress import Progress
 from fleet.tlog import TlogWriter
+from fleet.run.ends import is_ok
 from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
 from fleet.run.fleet_loop import FleetLoop, link_config, link_statistics
@@ -49,8 +50,8 @@ class RunResult:
     run_id : str
     run_dir : Path
     ended : str
-        ``"completed"``, ``"step_cap"``, ``"time_cap"``, ``"failed: <reason>"`` or
-        ``"interrupted"``.
+        How the run ended (:mod:`fleet.run.ends`): ``"finished"``, ``"unreachable"``,
+        ``"step_cap"``, ``"time_cap"``, ... , ``"failed: <reason>"`` or ``"interrupted"``.
     summary : dict
         The content of ``summary.json``.
     recording : Path or None
@@ -68,7 +69,7 @@ class RunResult:
 
     @property
     def ok(self) -> bool:
-        return self.ended in ("completed", "step_cap", "time_cap")
+        return is_ok(self.ended)
 
     @property
     def summary_path(self) -> Path:
@@ -215,8 +216,8 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
                     tlog.close()
                 if scene is not None:
                     state.sim_time_s = float(scene.time_s)
-                state.event(f"run ended: {state.ended}", "INFO" if state.ended in
-                            ("completed", "step_cap", "time_cap") else "ERROR", recorder)
+                state.event(f"run ended: {state.ended}", "INFO" if is_ok(state.ended)
+                            else "ERROR", recorder)
                 try:
                     summary = build_summary(
                         config.replace(robots=n), world, state, run_id=run_id, run_dir=str(run_dir),

@@ -85,10 +85,10 @@ def test_fleet_run_prints_a_summary_and_writes_the_folder(tmp_path, capsys):
                  "--no-record", "--seed", "2"])
     out = capsys.readouterr().out
     assert code == 0
-    assert out.splitlines()[0] == "run cli: completed"
+    assert out.splitlines()[0] == "run cli: finished"
     assert "boundary coverage" in out and "fleet view" not in out
     s = json.loads((tmp_path / "cli" / "summary.json").read_text())
-    assert s["seed"] == 2 and s["ended"] == "completed"
+    assert s["seed"] == 2 and s["ended"] == "finished"
 
 
 def test_console_script_bad_flag_in_a_real_subprocess(tmp_path):

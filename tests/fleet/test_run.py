@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import planning
 from fleet.config import OutputConfig, RunConfig, load_config
 from fleet.run import WALL_CLOCK_KEYS, resolve_world, run, strip_wall_clock
 
+DATA = Path(__file__).resolve().parents[1] / "data" / "worlds"
 SMALL = "fig8"  # four circles, three observers: a short run (two steps each)
 
 
@@ -32,7 +34,7 @@ def test_completed_run_writes_its_files(done_run):
     assert (d / "summary.json").is_file() and (d / "config.toml").is_file()
     assert (d / "recording.rrd").stat().st_size > 1000
     on_disk = json.loads((d / "summary.json").read_text())
-    assert on_disk["ended"] == "completed" == done_run.ended
+    assert on_disk["ended"] == "finished" == done_run.ended
     assert on_disk["steps"] == done_run.summary["steps"]
 
 
@@ -81,32 +83,38 @@ def test_noisy_runs_see_what_they_call_explored(tmp_path):
     counted as seeing its hidden side (a fixed 2 cm shadow tolerance)."""
     result = run(RunConfig(world="fig7", lidar="rplidar", seed=4),
                  OutputConfig(out_dir=tmp_path, run_id="s4", no_record=True))
-    assert result.ended == "completed"
+    assert result.ended == "finished"
     assert result.summary["coverage"]["boundary"] >= 0.95 > 0.754
 
 
 def test_the_summary_says_why_the_planner_stopped(tmp_path, done_run):
-    """A run whose horizons are all explored says so; one that stops with horizons left
-    open that no robot can reach says that and how many (fig4b with the rplidar noise,
-    seed 6: one robot deep in the spiral, no safe path back out), in the summary, the DONE
-    event, the sweep row and the one-line report."""
+    """A run that saw everything says finished; one whose only work left lies behind a
+    door too narrow for the tank says unreachable, how much frontier is left and where, in
+    the summary, the DONE event, the sweep row and the one-line report."""
     from fleet.cli.run_cmd import format_summary
     from fleet.sweep import result_row
 
-    assert done_run.summary["planner_end"] == {"reason": "finished", "left_open": 0}
+    end = done_run.summary["planner_end"]
+    assert end["reason"] == "finished" and end["work"]["clusters"] == 0
     assert done_run.summary["events"][-2]["text"] == "done: planner done (finished)"
-    stuck = run(RunConfig(world="fig4b", lidar="rplidar", seed=6),
+    door = str(DATA / "narrow_door.toml")
+    stuck = run(RunConfig(world=door, max_steps=60),
                 OutputConfig(out_dir=tmp_path, run_id="stuck", no_record=True))
-    assert stuck.ended == "completed"
+    assert stuck.ended == "unreachable"
     end = stuck.summary["planner_end"]
-    assert end["reason"] == "nothing reachable" and end["left_open"] >= 1
+    work = end["work"]
+    assert end["reason"] == "unreachable" and work["unreachable_clusters"] >= 1
+    assert work["reachable_clusters"] == 0 and work["unreachable_frontier_m"] > 0.1
+    # what is left lies beyond the wall at x = 2 m
+    assert all(x > 1.9 for x, _ in work["unreachable_at"])
     texts = [e["text"] for e in stuck.summary["events"]]
-    assert f"done: planner done (nothing reachable, {end['left_open']} horizon(s) left open)" in texts
+    assert f"done: planner done (unreachable: {work['text']})" in texts
     row = result_row(stuck.summary)
-    assert (row["stop_reason"], row["left_open"]) == ("nothing reachable", end["left_open"])
+    assert row["stop_reason"] == "unreachable"
     first = format_summary(stuck).splitlines()[0]
-    assert first.endswith(f"completed (nothing reachable, {end['left_open']} horizon(s) left open)")
-    assert format_summary(done_run).splitlines()[0].endswith(": completed")
+    assert first == f"run stuck: unreachable ({work['text']})"
+    assert format_summary(done_run).splitlines()[0].endswith(": finished")
+    assert stuck.summary["coverage"]["boundary"] < 0.9  # the box behind the door is unseen
 
 
 def test_config_toml_reruns_to_the_same_summary(tmp_path):

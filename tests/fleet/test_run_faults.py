@@ -52,7 +52,7 @@ def test_fig7_completes_over_a_bad_radio_in_ten_of_ten_seeds(tmp_path: Path,
     for seed in SEEDS:
         watch.sent.clear()
         s = run(RunConfig(world="fig7", seed=seed, link=faults), _out(tmp_path, f"s{seed}")).summary
-        assert s["ended"] == "completed", (seed, s["ended"])
+        assert s["ended"] == "finished", (seed, s["ended"])
         assert s["coverage"]["boundary"] >= 0.8, seed
         steps.append(s["steps"]["total"])
         channels = s["link"]["channels"].values()
@@ -79,7 +79,7 @@ def test_a_robot_that_dies_mid_run_leaves_the_other_to_finish(tmp_path: Path,
 
     monkeypatch.setattr(Vehicle, "update", dies_at_half_a_second)
     s = run(RunConfig(world="fig7", link=LinkFaults(latency_s=0.05)), _out(tmp_path, "dies")).summary
-    assert s["ended"] == "completed"
+    assert s["ended"] == "finished"
     assert s["link"]["station"]["robots_lost"] == 1
     assert any("lost" in e["text"] for e in s["events"] if e["text"].startswith("robot 1"))
     assert s["steps"]["per_robot"][0] > s["steps"]["per_robot"][1]

@@ -82,7 +82,8 @@ def test_an_interrupted_sweep_still_writes_its_table(tmp_path, capsys):
         [(4, "step_cap"), (5, "interrupted"), (6, "interrupted")]
     assert int(rows[0]["steps_total"]) >= 1
     merged = json.loads((tmp_path / "cut" / "results.json").read_text())
-    assert (merged["runs"], merged["completed"], merged["interrupted"]) == (3, 0, 2)
+    assert (merged["runs"], merged["completed"], merged["interrupted"]) == (3, 1, 2)
+    assert merged["ends"] == {"interrupted": 2, "step_cap": 1}
     assert sorted(p.name for p in (tmp_path / "cut" / "runs").iterdir()) == ["s4"]
     # The same --sweep-id again would overwrite it: refused, pointing to --resume.
     with pytest.raises(ValueError, match="already holds a sweep.*--resume"):

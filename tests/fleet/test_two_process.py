@@ -66,12 +66,12 @@ def test_two_processes_reach_the_same_vantage_points_as_fleet_run(tmp_path, worl
     assert vehicles.returncode == 0, v_err
     assert "station_left" in v_out
     remote = json.loads((tmp_path / "station" / "summary.json").read_text())
-    assert remote["ended"] == "completed"
+    assert remote["ended"] == "finished"
     assert (tmp_path / "station" / "telemetry.tlog").stat().st_size > 1000
 
     local = run(RunConfig(world=world, robots=robots, motion="teleport"),
                 OutputConfig(out_dir=tmp_path, run_id="local", no_record=True)).summary
-    assert local["ended"] == "completed"
+    assert local["ended"] == "finished"
     assert remote["steps"]["per_robot"] == local["steps"]["per_robot"]
     for robot in range(robots):
         a = _distinct(local["vantage_points"][robot])

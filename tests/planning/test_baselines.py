@@ -9,7 +9,6 @@ import pytest
 import worlds
 
 from planning import BaselineConfig, DecisionKind, FrontierPlanner, RandomWalkPlanner, drive
-from planning.frontier import frontier_cells
 from tests.planning.conftest import FAST_VIS, Scene, world_sensor, world_starts
 
 LAM = 0.15
@@ -22,7 +21,8 @@ def test_random_walk_stops_at_its_cap():
     p = RandomWalkPlanner(1, cfg, np.random.default_rng(5))
     res = drive(p, scene.sensor(360), [(-1.6, -1.6, 0.0)])
     assert res.finished
-    assert p.steps[0] == 12 and len(p.book.open) > 0  # stopped by the cap, not explored
+    # stopped by the cap, with reachable unknown space left
+    assert p.steps[0] == 12 and p.done_reason == "step cap" and p.work_left().reachable
     moves = [d for d in res.decisions if d.moves]
     assert all(d.kind is DecisionKind.RANDOM for d in moves)
     assert len(moves) == 11
@@ -50,22 +50,9 @@ def test_frontier_baseline_completes_on_library_worlds(name):
     p = FrontierPlanner(len(w.starts), cfg, np.random.default_rng(0))
     res = drive(p, world_sensor(w, 360), world_starts(w))
     assert res.finished and max(p.steps.values()) < 80
-    labels, n = p.frontier_clusters()
-    assert n == 0
+    assert p.done_reason in ("finished", "unreachable") and not p.work_left().reachable
     m = p.explored_map
     # what is left unknown and touches free space is only what no footprint could see from
     assert m.explored_fraction() > 0.6
     for path in res.paths:
         assert np.all(m.clearance(path[1:]) >= LAM - 1e-9)
-
-
-def test_frontier_cells_definition():
-    free = np.zeros((7, 7), bool)
-    free[:, :3] = True
-    unknown = ~free
-    occupied = np.zeros_like(free)
-    f = frontier_cells(free, unknown, occupied)
-    assert f[:, 2].all() and not f[:, :2].any()
-    occupied[:, 3] = True  # a seen wall between free and unknown: no frontier
-    unknown[:, 3] = False
-    assert not frontier_cells(free, unknown, occupied).any()

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial import cKDTree
 import worlds
 
 from perception import Scan, visibility
@@ -75,8 +76,12 @@ def test_body_returns_leave_the_boundary_in_either_order() -> None:
         # the visibility keeps the body's shadow: the wall behind it is not seen from robot 0
         behind = np.array([[1.99, 0.0]])
         assert emap.xi(behind, exclude=index1)[0] < 0
-    a, b = (np.sort(m[0].boundary_points(), axis=0) for m in maps)
-    assert a.shape == b.shape and np.array_equal(a, b)
+    # the same boundary either way: one representative per fine cell (the first point that
+    # fell in it, so the two orders may pick different points of the same 1 cm cell)
+    a, b = (m[0].boundary_points() for m in maps)
+    assert a.shape == b.shape
+    tol = maps[0][0].dedup_m * np.sqrt(2.0)
+    assert cKDTree(a).query(b)[0].max() <= tol and cKDTree(b).query(a)[0].max() <= tol
 
 
 def test_a_teammate_on_its_way_is_masked_along_its_route_then_only_where_it_rests() -> None:

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from planning import BaselineConfig, Decision, DecisionKind, EdgePolicy, HorizonConfig, Mode
+from planning.work_config import WorkConfig
 from planning.illumination import IlluminationConfig
 
 
@@ -41,8 +42,12 @@ def test_horizon_config_defaults_and_errors():
     for bad in (-1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="HorizonConfig.shadow_tol_sigmas"):
             HorizonConfig(bounds=(0, 0, 4, 4), shadow_tol_sigmas=bad)
-        with pytest.raises(ValueError, match="BaselineConfig.shadow_tol_sigmas"):
-            BaselineConfig(bounds=(0, 0, 4, 4), shadow_tol_sigmas=bad)
+        with pytest.raises(ValueError, match="WorkConfig.seal_m"):
+            WorkConfig(seal_m=bad)
+    with pytest.raises(ValueError, match="WorkConfig.min_unknown_cells"):
+        WorkConfig(min_unknown_cells=0)
+    with pytest.raises(ValueError, match="HorizonConfig.work"):
+        HorizonConfig(bounds=(0, 0, 4, 4), work=4)  # type: ignore[arg-type]
 
 
 def test_other_configs_validate():

@@ -1,0 +1,356 @@
+r"""What is left to see on an explored map, and whether a robot's body can get to see it.
+
+A run may say ``finished`` only when nothing reachable is left to see. This module decides
+that from the planner's own explored map (never from ground truth), the same way for every
+planner.
+
+**Work.** Unseen boundary always lies in unknown space, and unknown space can only come
+into view across its border with known free space. So the work left is the *frontier*: the
+free cells (``phi >= 0``, no boundary point) 4-adjacent to *open* unknown cells. An unknown
+cell is open unless it lies within ``seal_m`` of a reconstructed boundary point: an unknown
+cell that close to seen surface is the inside of an obstacle (or the sliver a binned
+``rho`` cannot resolve at a surface), not space the sensor could look into. The cells in
+the shadow a horizon casts lie along the ray past its occluding point, away from any seen
+surface, and stay open: the frontier along that ray is what the horizon hides. Frontier
+cells are grouped into 8-connected clusters, one :class:`WorkItem` each; a cluster whose
+open unknown neighbours all belong to components of fewer than ``min_unknown_cells`` cells
+is below the map's resolution and is not work.
+
+**Reachable.** A body of buffer ``lambda`` can stand on *traversable* cells: free, at least
+``lambda`` from every reconstructed boundary point, 4-connected to a robot's cell (4-
+connectivity is what Dijkstra's 8 moves without corner cutting reach). A work item is
+reachable when some traversable cell of a robot's component sees one of its frontier
+cells: the cell itself (the robot can stand on the frontier), or a cell on a straight
+line of free cells from it within the sensor's range (found by casting
+:data:`GRID_RAYS` rays over the grid from a few of the item's cells). A view that reaches
+a frontier cell carries on into the unknown cell beside it: that cell comes into view,
+or a surface is found there, which seals it.
+
+**Attempts.** :class:`WorkTracker` remembers, per robot, the frontier cells its last
+frontier move was meant to show; once the robot has observed from there, cells that are
+still frontier have been looked at from where the body can go and are *tried*: they are
+no longer offered as work, and count among the work that cannot be done. Each frontier
+move tries at least one cell that was not tried before, so frontier moves end.
+
+The end reasons (:func:`end_reason`): ``finished`` when no work is left, reachable or not;
+``unreachable`` when work is left but none of it can be reached or all of it was tried
+(:meth:`WorkLeft.describe` says how much and where).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from planning.explored_map import ExploredMap
+
+#: Rays cast over the grid from a frontier cell to find where a body could see it from.
+GRID_RAYS = 256
+#: Frontier cells of one item from which rays are cast (spread along the item).
+RAY_SOURCES = 6
+
+_FOUR = ndimage.generate_binary_structure(2, 1)
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+
+@dataclass(frozen=True, eq=False)
+class WorkItem:
+    """One cluster of frontier cells.
+
+    Attributes
+    ----------
+    cells : (k, 2) int
+        Its frontier cells ``(row, col)``.
+    centre : (2,) float64, metres
+        The mean of their centres.
+    unknown_cells : int
+        Open unknown cells in the components next to it.
+    vantages : (j, 2) int
+        Traversable, reachable cells that see one of its cells (empty when unreachable).
+    robots : tuple of int
+        Robots whose component holds those vantages.
+    tried : bool
+        Every cell of it was looked at already (see the module docstring).
+    """
+
+    cells: np.ndarray
+    centre: np.ndarray
+    unknown_cells: int
+    vantages: np.ndarray
+    robots: tuple[int, ...]
+    tried: bool = False
+
+    @property
+    def reachable(self) -> bool:
+        return not self.tried and self.vantages.shape[0] > 0
+
+
+@dataclass(frozen=True, eq=False)
+class WorkLeft:
+    """Every :class:`WorkItem` of an explored map at one moment.
+
+    Attributes
+    ----------
+    items : tuple of WorkItem
+    resolution_m : float
+        The map's cell size, metres (for areas and lengths).
+    """
+
+    items: tuple[WorkItem, ...]
+    resolution_m: float
+
+    @property
+    def reachable(self) -> tuple[WorkItem, ...]:
+        return tuple(i for i in self.items if i.reachable)
+
+    @property
+    def unreachable(self) -> tuple[WorkItem, ...]:
+        return tuple(i for i in self.items if not i.reachable)
+
+    def frontier_m(self, items: tuple[WorkItem, ...] | None = None) -> float:
+        """Length of frontier of ``items`` (default all), metres (cells times the cell size)."""
+        items = self.items if items is None else items
+        return float(sum(i.cells.shape[0] for i in items) * self.resolution_m)
+
+    def describe(self) -> str:
+        """One line: how much frontier is left, how much of it unreachable, and where."""
+        if not self.items:
+            return "no unknown space next to known free space"
+        out = self.unreachable
+        parts = [f"{len(self.items)} frontier cluster(s), {self.frontier_m():.2f} m of frontier"]
+        if out:
+            where = "; ".join(f"({i.centre[0]:.2f}, {i.centre[1]:.2f}) {self.frontier_m((i,)):.2f} m"
+                              + (" tried" if i.tried else "") for i in out[:6])
+            more = f" and {len(out) - 6} more" if len(out) > 6 else ""
+            parts.append(f"{len(out)} unreachable: {where}{more}")
+        return ", ".join(parts)
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready summary: counts, frontier lengths (m) and unreachable centres (m)."""
+        out = self.unreachable
+        return {
+            "clusters": len(self.items),
+            "frontier_m": round(self.frontier_m(), 6),
+            "reachable_clusters": len(self.items) - len(out),
+            "unreachable_clusters": len(out),
+            "unreachable_frontier_m": round(self.frontier_m(out), 6),
+            "unreachable_at": [[round(float(v), 4) for v in i.centre] for i in out],
+        }
+
+
+def open_unknown(emap: ExploredMap, seal_m: float) -> np.ndarray:
+    """``(ny, nx)`` bool: unknown cells farther than ``seal_m`` from every reconstructed
+    boundary point (see the module docstring)."""
+    unknown = emap.unknown_mask
+    clear = emap.clearance_grid()
+    if seal_m > 0 and np.isfinite(clear).any():
+        unknown &= clear > seal_m
+    return unknown
+
+
+def frontier_mask(emap: ExploredMap, seal_m: float, min_unknown_cells: int = 1,
+                  tried: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(frontier, open)``: the frontier cells (free, 4-adjacent to an open unknown
+    component of at least ``min_unknown_cells`` cells, not ``tried``) and the open unknown
+    cells, both ``(ny, nx)`` bool."""
+    unk = open_unknown(emap, seal_m)
+    if min_unknown_cells > 1 and unk.any():
+        labels, n = ndimage.label(unk, structure=_EIGHT)
+        sizes = np.bincount(labels.reshape(-1), minlength=n + 1)
+        big = sizes >= min_unknown_cells
+        big[0] = False
+        unk = big[labels]
+    front = emap.free_mask & ndimage.binary_dilation(unk, structure=_FOUR)
+    if tried is not None:
+        front &= ~tried
+    return front, unk
+
+
+def reachable_components(emap: ExploredMap, positions: np.ndarray, lam: float) -> tuple[np.ndarray, list[int]]:
+    """``(labels, per robot)``: 4-connected components of the traversable cells, with each
+    robot's own cell counted traversable (a robot closer than ``lam`` to a boundary may
+    still move away), and the component label of each of ``positions (n, 2)`` (0: none)."""
+    trav = emap.traversable_mask(lam)
+    cells = emap.cell_of(np.asarray(positions, dtype=float).reshape(-1, 2))
+    trav[cells[:, 0], cells[:, 1]] = True
+    labels, _ = ndimage.label(trav, structure=_FOUR)
+    return labels, [int(labels[r, c]) for r, c in cells]
+
+
+def grid_view(emap: ExploredMap, clear: np.ndarray, cell: tuple[int, int], range_m: float,
+              n_rays: int = GRID_RAYS) -> np.ndarray:
+    """``(j, 2)`` int cells seen from the centre of ``cell`` along straight lines of
+    ``clear`` cells (``(ny, nx)`` bool: the cells a ray passes), within ``range_m``; the
+    cell itself included.
+
+    Rays are sampled every half cell; a ray stops at its first sample outside ``clear``.
+    """
+    res = emap.resolution_m
+    origin = emap.centre_of(np.asarray(cell)[None, :])[0]
+    n_steps = max(1, int(math.ceil(min(range_m, emap.diagonal) / (0.5 * res))))
+    ang = np.arange(n_rays) * (2.0 * math.pi / n_rays)
+    t = (np.arange(1, n_steps + 1) * 0.5 * res)[None, :]
+    xs = origin[0] + np.cos(ang)[:, None] * t
+    ys = origin[1] + np.sin(ang)[:, None] * t
+    xmin, ymin, xmax, ymax = emap.bounds
+    inside = (xs >= xmin) & (xs < xmax) & (ys >= ymin) & (ys < ymax)
+    col = np.clip(((xs - xmin) / res).astype(np.int64), 0, emap.nx - 1)
+    row = np.clip(((ys - ymin) / res).astype(np.int64), 0, emap.ny - 1)
+    ok = inside & clear[row, col]
+    # a ray sees up to its first blocked sample
+    seen = np.cumprod(ok, axis=1).astype(bool)
+    flat = np.unique(row[seen] * emap.nx + col[seen])
+    out = np.column_stack((flat // emap.nx, flat % emap.nx))
+    return np.vstack((np.asarray(cell, dtype=np.int64)[None, :], out))
+
+
+def any_reachable(emap: ExploredMap, positions: np.ndarray, *, lam: float, seal_m: float,
+                  min_unknown_cells: int = 4, tried: np.ndarray | None = None) -> bool:
+    """Whether some untried frontier cell is itself reachable (a robot can stand on it):
+    the quick test that settles most steps of a run without casting rays (False says
+    nothing; :func:`find_work` then decides)."""
+    front, _ = frontier_mask(emap, seal_m, min_unknown_cells, tried)
+    if not front.any():
+        return False
+    comp, robot_comp = reachable_components(emap, positions, lam)
+    wanted = [c for c in robot_comp if c > 0]
+    return bool(wanted) and bool(np.isin(comp[front], wanted).any())
+
+
+def spread(cells: np.ndarray, k: int) -> np.ndarray:
+    """Up to ``k`` of ``cells (n, 2)`` spread along them (first, last, evenly between)."""
+    if cells.shape[0] <= k:
+        return cells
+    idx = np.unique(np.linspace(0, cells.shape[0] - 1, k).round().astype(int))
+    return cells[idx]
+
+
+def find_work(emap: ExploredMap, positions: np.ndarray, *, lam: float, seal_m: float,
+              range_m: float, min_unknown_cells: int = 4,
+              tried: np.ndarray | None = None, with_vantages: bool = True) -> WorkLeft:
+    """The :class:`WorkLeft` of ``emap`` for robots at ``positions (n, 2)`` metres.
+
+    Parameters
+    ----------
+    lam : float
+        The body's buffer, metres: vantage cells keep it to every seen boundary.
+    seal_m : float
+        Unknown cells this close to seen boundary are sealed, metres.
+    range_m : float
+        How far the sensor sees, metres (``inf``: the arena's diagonal).
+    min_unknown_cells : int
+        Smaller open unknown components are not work.
+    tried : (ny, nx) bool or None
+        Frontier cells already looked at (:class:`WorkTracker`).
+    with_vantages : bool
+        Cast rays for items no robot can stand on (False: only say whether one can; such
+        items then read unreachable without the search).
+    """
+    front_all, unk = frontier_mask(emap, seal_m, min_unknown_cells)
+    front = front_all & ~tried if tried is not None else front_all
+    if not front_all.any():
+        return WorkLeft((), emap.resolution_m)
+    labels, n = ndimage.label(front_all, structure=_EIGHT)
+    comp, robot_comp = reachable_components(emap, positions, lam)
+    unk_labels, _ = ndimage.label(unk, structure=_EIGHT)
+    unk_sizes = np.bincount(unk_labels.reshape(-1))
+    free = emap.free_mask
+    items = []
+    slices = ndimage.find_objects(labels)
+    for k in range(1, n + 1):
+        sl = slices[k - 1]
+        sub = labels[sl] == k
+        cells = np.argwhere(sub) + np.array([sl[0].start, sl[1].start])
+        live = front[cells[:, 0], cells[:, 1]]
+        centre = emap.centre_of(cells).mean(axis=0)
+        touch = _touching_unknown(unk_labels, cells)
+        n_unk = int(unk_sizes[touch].sum()) if touch.size else 0
+        if not live.any():
+            items.append(WorkItem(cells, centre, n_unk, np.zeros((0, 2), int), (), tried=True))
+            continue
+        todo = cells[live]
+        vantages, robots = _vantages(emap, comp, robot_comp, free, todo, range_m, with_vantages)
+        items.append(WorkItem(cells, centre, n_unk, vantages, robots))
+    return WorkLeft(tuple(items), emap.resolution_m)
+
+
+def _touching_unknown(unk_labels: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Labels of the open unknown components 4-adjacent to ``cells (k, 2)``."""
+    ny, nx = unk_labels.shape
+    found = []
+    for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        r = np.clip(cells[:, 0] + di, 0, ny - 1)
+        c = np.clip(cells[:, 1] + dj, 0, nx - 1)
+        found.append(unk_labels[r, c])
+    lab = np.unique(np.concatenate(found))
+    return lab[lab > 0]
+
+
+def _vantages(emap: ExploredMap, comp: np.ndarray, robot_comp: list[int], free: np.ndarray,
+              cells: np.ndarray, range_m: float, cast: bool) -> tuple[np.ndarray, tuple[int, ...]]:
+    """Reachable traversable cells that see one of ``cells``, and the robots reaching them."""
+    wanted = {c for c in robot_comp if c > 0}
+    here = comp[cells[:, 0], cells[:, 1]]
+    on = np.isin(here, list(wanted))
+    if on.any():
+        found = cells[on]
+    elif cast:
+        seen = [grid_view(emap, free, (int(r), int(c)), range_m) for r, c in spread(cells, RAY_SOURCES)]
+        pool = np.unique(np.vstack(seen), axis=0)
+        lab = comp[pool[:, 0], pool[:, 1]]
+        found = pool[np.isin(lab, list(wanted))]
+    else:
+        found = np.zeros((0, 2), dtype=np.int64)
+    if found.shape[0] == 0:
+        return np.zeros((0, 2), dtype=np.int64), ()
+    labs = set(int(v) for v in comp[found[:, 0], found[:, 1]])
+    robots = tuple(r for r, c in enumerate(robot_comp) if c in labs)
+    return found, robots
+
+
+#: :attr:`planning.fleet_base.FleetPlanner.done_reason` when work is left that no robot's
+#: body can get to see.
+UNREACHABLE = "unreachable"
+#: ... and when nothing is left.
+FINISHED = "finished"
+
+
+def end_reason(work: WorkLeft) -> str:
+    """``finished`` when ``work`` holds no item, else ``unreachable`` (call it once no
+    robot has reachable work)."""
+    return FINISHED if not work.items else UNREACHABLE
+
+
+class WorkTracker:
+    """Frontier cells each robot's last frontier move was meant to show, and those tried.
+
+    Parameters
+    ----------
+    shape : (ny, nx)
+        The explored map's grid.
+    """
+
+    def __init__(self, shape: tuple[int, int]) -> None:
+        self.tried = np.zeros(shape, dtype=bool)
+        self._aimed: dict[int, np.ndarray] = {}
+
+    def aimed(self, robot: int, cells: np.ndarray) -> None:
+        """``robot`` was sent where it should see ``cells (k, 2)``."""
+        self._aimed[int(robot)] = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+
+    def observed(self, robot: int) -> None:
+        """``robot`` observed from where it was sent: its aimed cells are tried."""
+        cells = self._aimed.pop(int(robot), None)
+        if cells is not None and cells.size:
+            self.tried[cells[:, 0], cells[:, 1]] = True
+
+    def aimed_cells(self) -> dict[int, np.ndarray]:
+        """The cells each robot is on its way to see, by robot."""
+        return dict(self._aimed)
+
+    def forget(self, robot: int) -> None:
+        """``robot`` is gone before it observed: nothing was tried."""
+        self._aimed.pop(int(robot), None)
