@@ -49,21 +49,19 @@ class HorizonConfig:
     half_step_only_when_approaching : bool
         The paper's modified Algorithm 1 (its default, used for all its results) inserts the
         intermediate point ``x_{k+1/2}`` "only when approaching a cast horizon". The paper
-        does not define the phrase further; we read it as: only while the observer is still
-        approaching the horizon from afar, i.e. when ``x_{k+1/2}`` at least halves the range
-        to the occluding point: ``r1 > max(half_step_min_m, rho(theta_e) / 2)``. Otherwise
-        the move to ``x_{k+1}`` is one APPROACH of length ``r1 + r2``. Why: the paper
-        motivates ``x_{k+1/2}`` by homogeneous coverage (the observer kept at a uniform
-        distance from the boundary gives the same level of detail everywhere); the arc per
-        bin on the occluder grows with the range, so the extra observation is worth a step
-        when it at least doubles the sampling density at the horizon -- for a disc of radius
-        ``1/kappa``, when ``rho(theta_e) > 2 tan(pi/3)/kappa``, twice the tangent length at
-        the vertex of Claim C.2's triangle. Closer than that, the single move goes along the
-        same ray through ``x_{k+1/2}`` to the same ``x_{k+1}``. With ``r1 = 0`` the half step
-        of Algorithm 1 as written is ``x_k`` itself, a wasted observation. ``False``
-        inserts it always (a zero-length HALF_STEP when ``r1 = 0``), as Algorithm 1 is written.
-        With the default ``half_step_min_m = flat_shift_m = lambda``, the small shift of a
-        ``kappa = 0`` horizon is not an approach either: it becomes part of the single move.
+        does not define the phrase further. We read "cast horizon" as the edge book does
+        (:mod:`planning.edge_book`): the shadow a horizon casts on the surface behind it,
+        next to its far point. So ``x_{k+1/2}`` is inserted when the occluder's own hidden
+        surface behind the occluding point has been seen already and only the cast shadow
+        is left (the observer goes for the far surface, and the halfway observation keeps
+        its distance to the boundary even, the paper's reason for it), and ``r1`` exceeds
+        ``half_step_min_m``; otherwise the move to ``x_{k+1}`` is one APPROACH of length
+        ``r1 + r2`` along the same ray. Measured on the Fig. 5 worlds (seeds 0-29, point
+        observer, lambda 0.1 m): 19 vantage points at the median, 22 at most, every run at
+        >= 99.4 % of the boundary; the earlier reading (insert it whenever it at least
+        halves the range to the occluding point) took 21 and 26 for the same coverage.
+        ``False`` inserts it always (a zero-length HALF_STEP when ``r1 = 0``), as Algorithm
+        1 is written.
     half_step_min_m : float or None
         Threshold on ``r1`` for the above (default ``lambda``), metres.
     step_cap : int
@@ -75,8 +73,12 @@ class HorizonConfig:
         this amount, metres (default ``lambda``).
     flat_radius_m : float or None
         Radius of curvature assumed for the overshoot past a horizon whose measured
-        curvature is 0 (a polygon corner), metres (default ``3 lambda``; ``inf`` gives the
-        paper's literal ``r2 = rho(Theta) - r1``).
+        curvature is 0 (a polygon corner), metres. Default (None): none, the paper's literal
+        ``r2 = min(rho(Theta) - r1, 2 tan(pi/3) / 0) = rho(Theta) - r1``: the overshoot runs
+        on to the far side (trimmed by the buffer). Measured with the point observer
+        (lambda 0.1 m): fig7 in 4 + 4 vantage points (the paper's count) against 9 + 9 with
+        a radius of 3 lambda, fig4a 11 against 12, Fig. 5 worlds unchanged (their blobs
+        have no corners).
     max_approaches : int
         How often the same horizon may be gone past (see ``edge_book``).
     skip_grazing_edges : bool
@@ -110,6 +112,12 @@ class HorizonConfig:
         Length of that move, metres (default: half the free range in that direction).
     visibility : perception.VisibilityConfig or None
         Passed to ``perception.visibility``.
+    observe_on_backtrack : bool
+        Algorithm 1 step 14 sets ``x_k`` back to an earlier vantage point. Its visibility
+        function is on record (steps 4-5 are done), so by default the step for the chosen
+        horizon is planned from there at once and the robot goes by way of it to the
+        step's end (one vantage point: the step's). ``True`` sends the robot to the old
+        vantage point to observe there again first (a vantage point that shows nothing new).
     stop : StopRule
         ``EXPLORED`` (default): go on with frontier steps once the list of horizons is
         empty, until nothing reachable is left; ``HORIZONS``: Algorithm 1 as printed.
@@ -141,6 +149,7 @@ class HorizonConfig:
     max_orthogonal_moves: int = 1
     orthogonal_step_m: float | None = None
     visibility: VisibilityConfig | None = None
+    observe_on_backtrack: bool = False
     stop: StopRule = StopRule.EXPLORED
     work: WorkConfig = WorkConfig()
 
@@ -199,7 +208,7 @@ class HorizonConfig:
 
     @property
     def flat_radius(self) -> float:
-        return 3.0 * self.lam if self.flat_radius_m is None else float(self.flat_radius_m)
+        return math.inf if self.flat_radius_m is None else float(self.flat_radius_m)
 
     @property
     def probe(self) -> float:

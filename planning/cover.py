@@ -5,11 +5,11 @@ past) while the map still has reachable work (:mod:`planning.work_left`), the ho
 planner goes on with this step, as the frontier baseline does at every step.
 
 **Choice of the vantage point.** For each reachable item of one robot, the candidate
-vantage cells are the traversable cells of the robot's component that see one of the
-item's frontier cells along a straight line of free cells (rays cast from a few of them,
-:func:`planning.work_left.grid_view`), and the frontier cells the robot can stand on. Cells
-at least ``lambda`` from every unknown cell are preferred when there are any: a vantage on
-the very edge of unknown space may stand within the buffer of a surface not yet seen. A
+vantage cells are the cells of the robot's component it may stand on (traversable and
+``lambda`` from every unknown cell, :func:`planning.work_left.standing_cells`: a vantage on
+the very edge of unknown space may stand within the buffer of a surface not yet seen) that
+see one of the item's frontier cells along a straight line of free cells (rays cast from
+a few of them, :func:`planning.work_left.grid_view`). A
 cell within a cell's width of a vantage point already observed from is skipped (what it
 shows is in the map already), and so is one within ``separation_m`` of another robot's
 target; an item whose cells another robot is already sent to see is left to it.
@@ -30,13 +30,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from planning.explored_map import ExploredMap
 from planning.free_space import free_path, point_is_safe
 from planning.grid_path import distances_from
 from planning.work_left import (RAY_SOURCES, WorkItem, WorkLeft, grid_view, open_unknown,
-                                 reachable_components, spread)
+                                 reachable_components, spread, standing_cells)
 
 #: Vantage cells scored per item (the nearest half by path, the rest spread over the others).
 CANDIDATES = 24
@@ -96,9 +95,12 @@ def _vantage_pool(emap: ExploredMap, free: np.ndarray, comp: np.ndarray, label: 
     cells in the component and the cells rays from a few of them reach."""
     if label <= 0:
         return np.zeros((0, 2), dtype=np.int64)
-    seen = [grid_view(emap, free, (int(r), int(c)), range_m) for r, c in spread(item.cells, RAY_SOURCES)]
-    pool = np.unique(np.vstack(seen + [item.vantages.reshape(-1, 2)]), axis=0)
-    return pool[comp[pool[:, 0], pool[:, 1]] == label]
+    seen = np.zeros(free.shape, dtype=bool)
+    for r, c in spread(item.cells, RAY_SOURCES):
+        grid_view(emap, free, (int(r), int(c)), range_m, out=seen)
+    v = item.vantages.reshape(-1, 2)
+    seen[v[:, 0], v[:, 1]] = True
+    return np.argwhere(seen & (comp == label))
 
 
 def plan_cover(emap: ExploredMap, work: WorkLeft, robot: int, position: np.ndarray, *,
@@ -127,28 +129,27 @@ def plan_cover(emap: ExploredMap, work: WorkLeft, robot: int, position: np.ndarr
     unk = open_unknown(emap, seal_m)
     clear = free | unk
     res = emap.resolution_m
-    away = ndimage.distance_transform_edt(~emap.unknown_mask) * res >= lam
+    away = standing_cells(emap, lam)
     been = emap.vantage_points()
     best: tuple[float, float, float, WorkItem, np.ndarray, np.ndarray] | None = None
     for item in items:
         if claimed is not None and claimed[item.cells[:, 0], item.cells[:, 1]].any():
             continue
         pool = _vantage_pool(emap, free, comp, mine[0], item, range_m)
-        safe = pool[away[pool[:, 0], pool[:, 1]]]
-        targets = {(int(r), int(c)) for r, c in item.cells}
-        for cell in _candidates(safe if safe.shape[0] else pool, dist):
+        pool = pool[away[pool[:, 0], pool[:, 1]]]
+        targets = np.zeros(free.shape, dtype=bool)
+        targets[item.cells[:, 0], item.cells[:, 1]] = True
+        for cell in _candidates(pool, dist):
             p = emap.centre_of(cell[None, :])[0]
             if been.size and float(np.min(np.hypot(*(been - p).T))) < res:
                 continue  # its view is in the map already
             if others.size and float(np.min(np.hypot(*(others - p).T))) < separation_m:
                 continue
             here = (int(cell[0]), int(cell[1]))
-            view = grid_view(emap, free, here, range_m)
-            aimed = np.array([v for v in map(tuple, view) if v in targets], dtype=np.int64).reshape(-1, 2)
+            aimed = np.argwhere(grid_view(emap, free, here, range_m) & targets)
             if aimed.shape[0] == 0:
                 continue
-            wide = grid_view(emap, clear, here, range_m)
-            gain = float(np.count_nonzero(unk[wide[:, 0], wide[:, 1]])) * res * res
+            gain = float(np.count_nonzero(grid_view(emap, clear, here, range_m) & unk)) * res * res
             path_m = float(dist[cell[0], cell[1]])
             key = (PATH_COST * path_m - gain, path_m)
             if best is None or key < (best[0], best[1]):

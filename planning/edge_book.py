@@ -8,8 +8,9 @@ within ``probe_m`` of ``near`` and within ``probe_m`` of ``far`` that lie hidden
 (see :func:`hidden_side_seen`; deeper in its shadow than the sensor's range noise can put
 a point, :meth:`EdgeBook.shadow_tol`), and, on the near side, the stretch between ``near``
 and the closest such point is no deeper in the joint map's shadow than a bin can resolve
-(:func:`gap_depth`, :meth:`EdgeBook.gap_tol`): seen surface somewhere behind a horizon does
-not make the surface between it and the horizon seen. The far side is asked the same of the
+(:func:`gap_depth`, :meth:`EdgeBook.gap_tol`) and the closest such point lies within
+:meth:`EdgeBook.near_gap` of ``near``: seen surface somewhere behind a horizon does not make
+the surface between it and the horizon seen. The far side is asked the same of the
 stretch between the far point and the hidden surface seen nearest it: within ``probe_m`` of
 the far point there may be seen surface that is not the shadow's continuation at all (the
 other face of a wall thinner than ``probe_m``, whose chord to the far point runs through the
@@ -82,6 +83,10 @@ class OpenEdge:
         It was gone past once and the step's observation left a hidden side unseen
         (:meth:`EdgeBook.reopen_if_unseen`); the planner's next attempt goes to a point past
         it by a path rather than repeating the step from the same vantage point.
+    surveyed : bool
+        Closed with a hidden side still unseen, a robot was sent past it once more by a
+        path (:meth:`EdgeBook.hidden_left`); if that did not show it either, it is work
+        no robot could do.
     """
 
     id: int
@@ -94,6 +99,7 @@ class OpenEdge:
     far_seen: bool = False
     by_teammate: bool = False
     retry: bool = False
+    surveyed: bool = False
 
     @property
     def vantage(self) -> np.ndarray:
@@ -221,6 +227,28 @@ def hidden_points(vis: Visibility, horizon: Horizon, points: np.ndarray, radius_
     return close[shadowed | (behind & _angle_between(bearing, a_near, a_far))]
 
 
+def beyond_gap(vis: Visibility, near: np.ndarray, points: np.ndarray) -> float:
+    """Distance from the occluding point ``near (2,)`` to the nearest of ``points (k, 2)``
+    (seen from elsewhere) that lies beyond it along the grazing ray from the vantage point
+    of ``vis``, metres (``inf`` when none does).
+
+    Past a convex horizon the occluder's surface runs on ahead along the grazing ray (it
+    is tangent there), so surface seen beyond the occluding point and close to it is the
+    hidden surface's start; the hidden test of :func:`hidden_points` skips its first
+    centimetres, which lie within the shadow tolerance of the ray.
+    """
+    if points.shape[0] == 0:
+        return math.inf
+    near = np.asarray(near, dtype=float)
+    ray = near - np.asarray(vis.origin, dtype=float)
+    ray = ray / max(float(np.hypot(*ray)), 1e-12)
+    d = points - near
+    ahead = d @ ray > 0.0
+    if not ahead.any():
+        return math.inf
+    return float(np.min(np.hypot(*d[ahead].T)))
+
+
 def gap_depth(emap: ExploredMap, near: np.ndarray, hidden: np.ndarray, n: int = 9) -> float:
     """How deep the joint map's shadow reaches between a horizon and the hidden surface
     seen nearest it, metres: ``-min max_j Xi_j`` over ``n`` points strictly inside the
@@ -302,6 +330,8 @@ class EdgeBook:
     max_approaches : int
         How many times the same horizon (same place, same side) may be gone past before
         further detections of it are ignored.
+    near_gap_m : float or None
+        See :meth:`near_gap`.
     on_body : callable or None
         ``on_body(vis, points (k, 2)) -> (k,) bool``: which points of the observation
         ``vis`` are teammates' body returns (:meth:`planning.teammates.TeammateBodies.on_body`).
@@ -317,12 +347,15 @@ class EdgeBook:
     grazing_tol_m: float = 0.02
     shadow_tol_sigmas: float = SHADOW_TOL_SIGMAS
     max_approaches: int = 2
+    near_gap_m: float | None = None
     skip_grazing: bool = False
     on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None
     open: dict[int, OpenEdge] = field(default_factory=dict)
     closed_near: list[tuple[np.ndarray, int]] = field(default_factory=list)
     closed_count: int = 0
+    closed: dict[int, OpenEdge] = field(default_factory=dict)
     _next_id: int = 0
+    _hidden_cache: tuple[int, list[OpenEdge]] | None = None
 
     def _sides_seen(self, vis: Visibility, horizon: Horizon, near_pts: np.ndarray,
                     far_pts: np.ndarray) -> tuple[bool, bool]:
@@ -332,7 +365,8 @@ class EdgeBook:
         if not bool(self.emap.in_bounds(np.array([near, probe])).all()):
             return True, True  # an arena wall seen edge-on hides nothing
         hidden = hidden_points(vis, horizon, near_pts, self.probe_m, self.shadow_tol(vis, near))
-        near_ok = hidden.shape[0] > 0 and gap_depth(self.emap, near, hidden) <= self.gap_tol(vis)
+        near_ok = (hidden.shape[0] > 0 and gap_depth(self.emap, near, hidden) <= self.gap_tol(vis)
+                   and beyond_gap(vis, near, near_pts) <= self.near_gap(vis, horizon))
         if horizon.far is None or not bool(self.emap.in_bounds(np.asarray(horizon.far)[None, :])[0]):
             far_ok = True
         else:
@@ -361,6 +395,33 @@ class EdgeBook:
         sigma = cfg.noise_sigma_m + cfg.noise_sigma_rel * float(np.hypot(*(np.asarray(point) - vis.origin)))
         noise = min(self.shadow_tol_sigmas * sigma, SHADOW_TOL_PROBE_FRACTION * self.probe_m)
         return max(self.shadow_tol_m, noise)
+
+    def near_gap(self, vis: Visibility, horizon: Horizon) -> float:
+        """How far from the occluding point the nearest surface seen from elsewhere beyond
+        it (:func:`beyond_gap`) may lie for the near side to count as seen, metres:
+        ``near_gap_m`` if given, else ``sqrt(2 rho dtheta / |kappa|)`` (at least the map's
+        cell size, at most ``probe_m``) for a horizon of curvature ``kappa`` at range
+        ``rho`` seen with bins of ``dtheta``.
+
+        Why a length as well as :meth:`gap_tol`'s depth: between the tangent points of two
+        views of a convex occluder the chord runs inside the surface by only its sagitta,
+        so the depth test passes a stretch that neither view saw. On the Fig. 5 worlds
+        (seeds 0-29, point observer) the depth test alone finished runs with up to 2 % of
+        the boundary unseen, in pieces of 2-14 cm next to such tangents. Why that length:
+        a ray passing a disc of radius ``1/kappa`` one bin (``rho dtheta``) off its tangent
+        meets it ``sqrt(2 rho dtheta / kappa)`` along the surface from the tangent point, so
+        no view samples its occluder closer to its own tangent than that; nearer
+        surface is as seen as binned scans can make it (5.9 cm for the Fig. 5 blobs at 1.5 m
+        with 1080 bins, every run then at >= 99.2 % of the boundary).
+        """
+        if self.near_gap_m is not None:
+            return float(self.near_gap_m)
+        res = self.emap.resolution_m
+        kappa = abs(float(horizon.curvature))
+        if not math.isfinite(kappa) or kappa < 1e-6:
+            return res
+        rho = float(np.hypot(*(np.asarray(horizon.near, dtype=float) - vis.origin)))
+        return min(self.probe_m, max(res, math.sqrt(2.0 * rho * bin_width(vis) / kappa)))
 
     def gap_tol(self, vis: Visibility) -> float:
         """How deep a shadow between a horizon and the hidden surface seen nearest it may
@@ -518,10 +579,38 @@ class EdgeBook:
         return True
 
     def close(self, edge: OpenEdge) -> None:
-        """Mark a horizon as gone past: drop it and never list it again."""
+        """Mark a horizon as gone past: drop it from the list (it is listed again only
+        within ``max_approaches``, see the module docstring); it is kept among the closed
+        ones for :meth:`hidden_left`."""
         self.open.pop(edge.id, None)
         self.closed_near.append((edge.near.copy(), int(edge.horizon.side)))
         self.closed_count += 1
+        self.closed[edge.id] = edge
+        self._hidden_cache = None
+
+    def hidden_left(self) -> list[OpenEdge]:
+        """Closed horizons whose hidden sides the map still has not seen (rechecked
+        against the whole map; horizons listed again, or standing where a listed one
+        stands, left out), in the order they were found.
+
+        Going past a horizon by Algorithm 1's step does not always show what it hides (the
+        buffer or another obstacle turns the step away, a dent hides its floor from every
+        point of the step); such surface is the "obstacle boundary not yet seen" that
+        a run may not call finished while a robot could still go and look at it.
+        """
+        if self._hidden_cache is not None and self._hidden_cache[0] == self.emap.version:
+            return list(self._hidden_cache[1])
+        left = []
+        for edge in self.closed.values():
+            if edge.id in self.open or self._match_open(edge.near, int(edge.horizon.side)) is not None:
+                continue
+            if edge.near_seen and edge.far_seen:
+                continue
+            own = next((i for i, v in enumerate(self.emap.visibilities) if v is edge.vis), None)
+            if not self._mark(edge, *self._sides_seen_around(edge.vis, edge.horizon, own)):
+                left.append(edge)
+        self._hidden_cache = (self.emap.version, left)
+        return list(left)
 
     def release(self, robot: int) -> None:
         """Free every claim held by ``robot``."""

@@ -289,8 +289,18 @@ class ExploredMap:
 
     def traversable_mask(self, clearance_m: float) -> np.ndarray:
         """``(ny, nx)`` bool: free cells at least ``clearance_m`` from every reconstructed
-        boundary point."""
+        boundary point and from the edges of :attr:`bounds` (the arena's walls are known
+        before they are seen)."""
         if clearance_m > self._store.grid_cap_m:
             far = self.clearance(self._centres).reshape(self.shape) >= clearance_m
-            return self.free_mask & far
-        return self.free_mask & (self.clearance_grid() >= clearance_m)
+        else:
+            far = self.clearance_grid() >= clearance_m
+        return self.free_mask & far & (self.wall_distance() >= clearance_m)
+
+    def wall_distance(self) -> np.ndarray:
+        """``(ny, nx)`` distance of each cell centre to the nearest edge of :attr:`bounds`,
+        metres."""
+        xmin, ymin, xmax, ymax = self.bounds
+        x = self.x_centres()[None, :]
+        y = self.y_centres()[:, None]
+        return np.minimum(np.minimum(x - xmin, xmax - x), np.minimum(y - ymin, ymax - y))

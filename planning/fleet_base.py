@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Collection
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -119,6 +119,7 @@ class FleetPlanner:
         self.goes_on = bool(goes_on)
         self.tracker = WorkTracker(self._map.shape)
         self._work_cache: tuple[tuple, WorkLeft] | None = None
+        self._reach_cache: dict[bool, tuple[tuple, bool]] = {}
 
     # ---------------------------------------------------------------- protocol
     @property
@@ -215,22 +216,38 @@ class FleetPlanner:
         """The work left on the map for the live robots (:func:`planning.work_left.find_work`;
         :attr:`WorkItem.robots` index the live robots' list, :attr:`live`)."""
         pos = self._positions()
-        key = (self._map.version, int(self.tracker.tried.sum()), pos.tobytes())
+        key = self._work_key()
         if self._work_cache is not None and self._work_cache[0] == key:
             return self._work_cache[1]
         seal, range_m = self._work_params()
         work = find_work(self._map, pos, lam=self._lam, seal_m=seal, range_m=range_m,
                          min_unknown_cells=self._work_cfg.min_unknown_cells, tried=self.tracker.tried)
+        work = replace(work, hidden=self._hidden_left())
         self._work_cache = (key, work)
         return work
 
-    def _has_reachable_work(self) -> bool:
-        """Whether some live robot can get to see some work (the quick test first)."""
-        seal, _ = self._work_params()
-        quick = any_reachable(self._map, self._positions(), lam=self._lam, seal_m=seal,
-                              min_unknown_cells=self._work_cfg.min_unknown_cells,
-                              tried=self.tracker.tried)
-        return quick or bool(self.work_left().reachable)
+    def _work_key(self) -> tuple:
+        return (self._map.version, int(self.tracker.tried.sum()), self._positions().tobytes(),
+                self._surface_version())
+
+    def _has_reachable_work(self, quick: bool = False) -> bool:
+        """Whether some live robot can get to see some work; with ``quick`` a frontier
+        cell in a robot's component is taken for a yes without casting rays
+        (:func:`planning.work_left.any_reachable`: the random walk's stopping test, which
+        may only go on too long). The answer is kept until the map, the tried cells or
+        the robots change: the fleet asks at every station tick."""
+        key = (quick,) + self._work_key()
+        if self._reach_cache.get(quick, (None,))[0] == key:
+            return self._reach_cache[quick][1]
+        answer = self._surface_to_see()
+        if not answer and quick:
+            seal, _ = self._work_params()
+            answer = any_reachable(self._map, self._positions(), lam=self._lam, seal_m=seal,
+                                   min_unknown_cells=self._work_cfg.min_unknown_cells,
+                                   tried=self.tracker.tried)
+        answer = answer or bool(self.work_left().reachable)
+        self._reach_cache[quick] = (key, answer)
+        return answer
 
     def _cover(self, r: int, why: str) -> Decision | None:
         """A frontier step for robot ``r`` (:func:`planning.cover.plan_cover`), or None."""
@@ -332,6 +349,19 @@ class FleetPlanner:
     def _finished(self) -> bool:
         """The planner's own end (Algorithm 1: its list of horizons is empty)."""
         raise NotImplementedError
+
+    def _surface_to_see(self) -> bool:
+        """Whether the planner knows of unseen surface a robot has not yet been sent to
+        see (horizon chasing: closed horizons whose hidden side is unseen)."""
+        return False
+
+    def _hidden_left(self) -> np.ndarray:
+        """``(h, 2)`` occluding points of unseen surface robots were sent to see in vain."""
+        return np.zeros((0, 2))
+
+    def _surface_version(self) -> int:
+        """Changes whenever :meth:`_surface_to_see` or :meth:`_hidden_left` may."""
+        return 0
 
     def _task_end(self) -> str | None:
         """A task's own end that does not depend on the work left (target finding: the

@@ -50,13 +50,23 @@ def point_is_safe(emap: ExploredMap, p: np.ndarray, lam: float) -> bool:
     )
 
 
-def segment_is_safe(emap: ExploredMap, a: np.ndarray, b: np.ndarray, lam: float) -> bool:
-    """See the module docstring; ``b`` must also be a safe end point."""
+def segment_is_safe(emap: ExploredMap, a: np.ndarray, b: np.ndarray, lam: float,
+                    end_clearance_m: float | None = None) -> bool:
+    """See the module docstring; ``b`` must also be a safe end point.
+
+    ``end_clearance_m`` (default ``lam``) is the clearance asked of ``b`` itself, for a goal
+    known to lie closer than ``lam`` to a boundary (a vantage point taken before that
+    boundary was seen); samples within ``lam - end_clearance_m`` of ``b`` may then come as
+    close as ``end_clearance_m`` plus their distance to ``b``.
+    """
     spacing = 0.25 * emap.resolution_m
     s = segment_samples(a, b, spacing)
     c = emap.clearance(s)
+    end = lam if end_clearance_m is None else min(lam, float(end_clearance_m))
     need = _with_sag(min(lam, float(c[0])), spacing)
-    if np.any(c[1:] < need) or c[-1] < lam - _EPS:
+    if end < lam:
+        need = np.minimum(need, end + np.hypot(*(s - s[-1]).T) - _EPS)[1:]
+    if np.any(c[1:] < need) or c[-1] < end - _EPS:
         return False
     if not emap.in_bounds(s).all():
         return False
@@ -93,22 +103,26 @@ def longest_safe_move(
 
 
 def free_path(
-    emap: ExploredMap, start: np.ndarray, goal: np.ndarray, lam: float, connectivity: int = 8
+    emap: ExploredMap, start: np.ndarray, goal: np.ndarray, lam: float, connectivity: int = 8,
+    end_clearance_m: float | None = None,
 ) -> np.ndarray | None:
     """``(k, 2)`` waypoints from ``start`` (excluded) to ``goal`` through known free space.
 
-    Dijkstra over the cells that are free and at least ``lam`` from every occupied cell,
-    then line-of-sight shortcutting with :func:`segment_is_safe`. ``None`` when the goal
-    cannot be reached.
+    Dijkstra over the cells that are free and at least ``sqrt(lam^2 + res^2 / 2)`` from
+    every reconstructed boundary point (so that the straight leg between two neighbouring
+    cell centres, diagonal ones included, keeps ``lam`` all along), then line-of-sight
+    shortcutting with :func:`segment_is_safe`. ``None`` when the goal cannot be reached.
+    ``end_clearance_m``: as in :func:`segment_is_safe`, for the goal.
     """
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
-    if segment_is_safe(emap, start, goal, lam):
+    end = lam if end_clearance_m is None else min(lam, float(end_clearance_m))
+    if segment_is_safe(emap, start, goal, lam, end):
         return goal[None, :].copy()
-    mask = emap.traversable_mask(lam)
+    mask = emap.traversable_mask(math.sqrt(lam * lam + 0.5 * emap.resolution_m ** 2))
     s_cell = tuple(emap.cell_of(start)[0])
     g_cell = tuple(emap.cell_of(goal)[0])
-    mask[g_cell] = mask[g_cell] or point_is_safe(emap, goal, lam)
+    mask[g_cell] = mask[g_cell] or point_is_safe(emap, goal, end)
     dist, pred = distances_from(mask, s_cell, emap.resolution_m, connectivity)
     if not math.isfinite(dist[g_cell]):
         return None
@@ -118,7 +132,7 @@ def free_path(
     pts[-1] = goal
 
     def clear(a: np.ndarray, b: np.ndarray) -> bool:
-        return segment_is_safe(emap, a, b, lam)
+        return segment_is_safe(emap, a, b, lam, end if np.array_equal(b, goal) else None)
 
     pulled = shortcut(pts, clear)
     return pulled[1:]

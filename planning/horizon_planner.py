@@ -20,7 +20,10 @@ Per robot, a decision is made from its latest visibility ``rho_{x_k}``:
    horizon moves orthogonally to its nearest neighbour (Algorithm 2 step 10, at most
    ``max_orthogonal_moves`` times in a row); otherwise it backtracks (step 14) along a
    collision-free path through known free space to the recorded vantage point of the
-   nearest open, unclaimed horizon of the fleet.
+   nearest open, unclaimed horizon of the fleet. Its visibility function is on record, so
+   the step for that horizon is planned from there at once and the robot goes by way of the
+   vantage point to the step's end without observing on the way (``observe_on_backtrack``
+   observes there first, a vantage point more).
 5. Nothing left in ``L``: with the stop rule ``EXPLORED`` (the default) a frontier step
    (:mod:`planning.cover`) goes to see what the map still leaves unseen and reachable;
    otherwise, or when there is nothing reachable, DONE. Algorithm 1 as printed
@@ -108,6 +111,7 @@ class HorizonPlanner(FleetPlanner):
         self._work = [_Work() for _ in range(n_robots)]
         self._passed: list[list[OpenEdge]] = [[] for _ in range(n_robots)]
         self._min_step = max(config.resolution_m, 0.25 * config.lam)
+        self._surface_changes = 0
         self._delta_step = math.radians(3.0)
 
     # ---------------------------------------------------------------- state updates
@@ -184,10 +188,42 @@ class HorizonPlanner(FleetPlanner):
         why = (f"no reachable unclaimed horizon ({len(self.book.open)} open, claimed or unreachable)"
                if self.book.open else "no unexplored horizon left")
         if self.goes_on:
+            d = self._survey(r)
+            if d is not None:
+                return d
             d = self._cover(r, why)
             if d is not None:
                 return d
         return self._hold(r, why)
+
+    # unseen surface behind horizons already gone past ------------------------------
+    def _survey(self, r: int) -> Decision | None:
+        """Once more past a closed horizon whose hidden side the map still has not seen
+        (:meth:`planning.edge_book.EdgeBook.hidden_left`), by a path to the points of
+        :meth:`_routed_pass`; each such horizon is surveyed once (a second look from the
+        same points would show the same), nearest first."""
+        pos = self._robots[r].position
+        pool = [e for e in self.book.hidden_left() if not e.surveyed and e.claimed_by in (None, r)]
+        pool.sort(key=lambda e: float(np.hypot(*(e.near - pos))))
+        for edge in pool:
+            edge.surveyed = True
+            edge.retry = True  # the pass is the last look: not listed again after it
+            self._surface_changes += 1
+            d = self._routed_pass(r, edge, abs(float(edge.horizon.curvature)), via="gone past",
+                                  why="its hidden side is still unseen")
+            if d is not None:
+                return d
+        return None
+
+    def _surface_to_see(self) -> bool:
+        return self.goes_on and any(not e.surveyed for e in self.book.hidden_left())
+
+    def _hidden_left(self) -> np.ndarray:
+        pts = [e.near for e in self.book.hidden_left() if e.surveyed]
+        return np.array(pts).reshape(-1, 2)
+
+    def _surface_version(self) -> int:
+        return self._surface_changes
 
     # edge choice (step 9) ------------------------------------------------------
     def _choose(self, r: int, candidates: list[OpenEdge]) -> OpenEdge:
@@ -220,7 +256,7 @@ class HorizonPlanner(FleetPlanner):
                 length -= step
         return length if length >= self._min_step else 0.0
 
-    def _direction(self, r: int, edge: OpenEdge) -> tuple[StepGeometry, float]:
+    def _direction(self, r: int, edge: OpenEdge, origin: np.ndarray | None = None) -> tuple[StepGeometry, float]:
         """Steps 16-20: the smallest ``delta`` whose whole step keeps the buffer ``lambda``.
 
         The paper asks for ``delta`` "so that there is always a buffer of size lambda between
@@ -234,7 +270,7 @@ class HorizonPlanner(FleetPlanner):
         from the robot's actual position, and the free length along it.
         """
         cfg = self.config
-        pos = self._robots[r].position
+        pos = self._robots[r].position if origin is None else np.asarray(origin, dtype=float)
         rho_e = float(edge.horizon.near_range)
         # the tangent point lies up to one bin past the last sample of the occluder
         margin = rho_e * bin_width(edge.vis) + cfg.shadow_tol_m
@@ -255,16 +291,20 @@ class HorizonPlanner(FleetPlanner):
         assert best is not None
         return best
 
-    def _step_for(self, r: int, edge: OpenEdge, *, via: str) -> Decision | None:
+    def _step_for(self, r: int, edge: OpenEdge, *, via: str, origin: np.ndarray | None = None,
+                  lead: np.ndarray | None = None) -> Decision | None:
+        """Steps 16-25 for ``edge``, planned from ``origin`` (default the robot's position;
+        a vantage point to backtrack to, reached along the waypoints ``lead (k, 2)``, which
+        then come first in the decision)."""
         cfg = self.config
-        pos = self._robots[r].position
-        geom, _ = self._direction(r, edge)
+        pos = self._robots[r].position if origin is None else np.asarray(origin, dtype=float)
+        geom, _ = self._direction(r, edge, origin)
         unit = geom.unit
         kappa_txt = "kappa=0 (flat)" if geom.kappa == 0 else f"kappa={geom.kappa:.3g}/m"
         dtxt = f"delta={geom.delta:.3f}"
-        # x_{k+1/2} when it at least halves the range to the horizon (HorizonConfig)
-        half = (not cfg.half_step_only_when_approaching) or geom.r1 > max(cfg.half_step_min,
-                                                                          0.5 * geom.rho_e)
+        # x_{k+1/2} only when approaching a cast horizon (HorizonConfig)
+        half = (not cfg.half_step_only_when_approaching) or (
+            edge.near_seen and not edge.far_seen and geom.r1 > cfg.half_step_min)
         w = self._work[r]
         if half:
             length = self._trim(r, pos, unit, geom.r1)
@@ -276,16 +316,19 @@ class HorizonPlanner(FleetPlanner):
                 return self._straight_step(
                     r, edge, pos + length * unit, DecisionKind.HALF_STEP,
                     f"half step towards horizon {edge.id} ({via}) at theta_e={geom.theta_e:.3f} rad, "
-                    f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m -> {length:.3f} m, {kappa_txt}")
+                    f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m -> {length:.3f} m, {kappa_txt}",
+                    lead)
         r2 = overshoot_length(geom.rho_dir, geom.r1, geom.kappa, cfg.kappa_min, cfg.flat_radius)
         planned = geom.r1 + r2
         length = self._trim(r, pos, unit, planned)
-        if length < cfg.lam and not self._gets_past(edge, pos + length * unit):
+        if length < cfg.lam and not self._gets_past(edge, pos + length * unit) and lead is None:
             d = self._routed_pass(r, edge, geom.kappa, via=via,
                                   why=f"the move along Theta={geom.direction:.3f} stops short of it after {length:.3f} m")
             if d is not None:
                 return d
-        if length <= 0:
+        if length <= 0 or (lead is not None and length < cfg.lam and not self._gets_past(edge, pos + length * unit)):
+            if lead is not None:
+                return None  # from its vantage point the step goes nowhere: not worth the way there
             self.book.close(edge)
             log.debug("robot %d: horizon %d has no safe move past it; closed", r, edge.id)
             return None
@@ -294,15 +337,18 @@ class HorizonPlanner(FleetPlanner):
         return self._straight_step(
             r, edge, pos + length * unit, DecisionKind.APPROACH,
             f"past horizon {edge.id} ({via}) in one move: theta_e={geom.theta_e:.3f} rad, "
-            f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m + r2={r2:.3f} m -> {length:.3f} m, {kappa_txt}")
+            f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m + r2={r2:.3f} m -> {length:.3f} m, {kappa_txt}",
+            lead)
 
     def _straight_step(self, r: int, edge: OpenEdge, target: np.ndarray, kind: DecisionKind,
-                       reason: str) -> Decision:
-        """A straight move to ``target (2,)`` for ``edge``, counted as an approach."""
+                       reason: str, lead: np.ndarray | None = None) -> Decision:
+        """A straight move to ``target (2,)`` for ``edge`` (after the waypoints ``lead``, if
+        any), counted as an approach."""
         w = self._work[r]
         w.orthogonal_run = 0
         w.approached += 1
-        return Decision(r, target, target[None, :], kind, reason, edge.horizon, self._steps[r])
+        waypoints = target[None, :] if lead is None else np.vstack((lead, target[None, :]))
+        return Decision(r, target, waypoints, kind, reason, edge.horizon, self._steps[r])
 
     @staticmethod
     def _grazing_frame(edge: OpenEdge) -> tuple[np.ndarray, np.ndarray]:
@@ -473,12 +519,19 @@ class HorizonPlanner(FleetPlanner):
                 if d is not None:
                     return d
                 continue
-            lam = min(cfg.lam, float(self._map.clearance(edge.vantage)[0]))
-            waypoints = free_path(self._map, pos, edge.vantage, lam)
+            end = min(cfg.lam, float(self._map.clearance(edge.vantage)[0]))
+            waypoints = free_path(self._map, pos, edge.vantage, cfg.lam, end_clearance_m=end)
             if waypoints is None:
                 continue
             others = self._others_points(r)
             if others.size and np.min(np.hypot(*(others - edge.vantage).T)) < cfg.separation:
+                continue
+            if not cfg.observe_on_backtrack:
+                via = (f"backtracked by way of its vantage point {edge.vantage.round(3).tolist()}, "
+                       f"{len(waypoints)} waypoint(s) there")
+                d = self._step_for(r, edge, via=via, origin=edge.vantage, lead=waypoints)
+                if d is not None:
+                    return d
                 continue
             edge.claimed_by = r
             w = self._work[r]

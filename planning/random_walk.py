@@ -22,7 +22,7 @@ class RandomWalkPlanner(BaselinePlanner):
     """Random walk in the visible region; see the module docstring."""
 
     def _finished(self) -> bool:
-        return not self._has_reachable_work()
+        return not self._has_reachable_work(quick=True)
 
     def _decide(self, r: int) -> Decision:
         cfg = self.config

@@ -16,15 +16,16 @@ cells are grouped into 8-connected clusters, one :class:`WorkItem` each; a clust
 open unknown neighbours all belong to components of fewer than ``min_unknown_cells`` cells
 is below the map's resolution and is not work.
 
-**Reachable.** A body of buffer ``lambda`` can stand on *traversable* cells: free, at least
+**Reachable.** A body of buffer ``lambda`` moves over *traversable* cells: free, at least
 ``lambda`` from every reconstructed boundary point, 4-connected to a robot's cell (4-
-connectivity is what Dijkstra's 8 moves without corner cutting reach). A work item is
-reachable when some traversable cell of a robot's component sees one of its frontier
-cells: the cell itself (the robot can stand on the frontier), or a cell on a straight
-line of free cells from it within the sensor's range (found by casting
-:data:`GRID_RAYS` rays over the grid from a few of the item's cells). A view that reaches
-a frontier cell carries on into the unknown cell beside it: that cell comes into view,
-or a surface is found there, which seals it.
+connectivity is what Dijkstra's 8 moves without corner cutting reach). It *stands* (takes
+a vantage point) only on traversable cells that are also ``lambda`` from every unknown
+cell: what is unknown may hide a surface within the buffer. A work item is reachable
+when some such cell of a robot's component sees one of its frontier cells along a
+straight line of free cells within the sensor's range (found by casting
+:data:`GRID_RAYS` rays over the grid from a few of the item's cells,
+:mod:`planning.grid_rays`). A view that reaches a frontier cell carries on into the unknown
+cell beside it: that cell comes into view, or a surface is found there, which seals it.
 
 **Attempts.** :class:`WorkTracker` remembers, per robot, the frontier cells its last
 frontier move was meant to show; once the robot has observed from there, cells that are
@@ -40,12 +41,13 @@ The end reasons (:func:`end_reason`): ``finished`` when no work is left, reachab
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import ndimage
 
 from planning.explored_map import ExploredMap
+from planning.grid_rays import first_reach, view_mask
 
 #: Rays cast over the grid from a frontier cell to find where a body could see it from.
 GRID_RAYS = 256
@@ -69,7 +71,9 @@ class WorkItem:
     unknown_cells : int
         Open unknown cells in the components next to it.
     vantages : (j, 2) int
-        Traversable, reachable cells that see one of its cells (empty when unreachable).
+        Traversable, reachable cells that see one of its cells (empty when unreachable):
+        its own cells a robot can stand on, or else the first such cell the rays from a
+        few of its cells reach.
     robots : tuple of int
         Robots whose component holds those vantages.
     tried : bool
@@ -97,10 +101,14 @@ class WorkLeft:
     items : tuple of WorkItem
     resolution_m : float
         The map's cell size, metres (for areas and lengths).
+    hidden : (h, 2) float64, metres
+        Occluding points of horizons whose hidden side robots were sent to see and did not
+        (surface the planner's list of horizons knows to be unseen, :meth:`planning.edge_book.EdgeBook.hidden_left`).
     """
 
     items: tuple[WorkItem, ...]
     resolution_m: float
+    hidden: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     @property
     def reachable(self) -> tuple[WorkItem, ...]:
@@ -116,16 +124,23 @@ class WorkLeft:
         return float(sum(i.cells.shape[0] for i in items) * self.resolution_m)
 
     def describe(self) -> str:
-        """One line: how much frontier is left, how much of it unreachable, and where."""
+        """One line: how much frontier is left, how much of it unreachable, and where; and
+        the horizons whose hidden side no move showed."""
+        parts = []
         if not self.items:
-            return "no unknown space next to known free space"
-        out = self.unreachable
-        parts = [f"{len(self.items)} frontier cluster(s), {self.frontier_m():.2f} m of frontier"]
-        if out:
-            where = "; ".join(f"({i.centre[0]:.2f}, {i.centre[1]:.2f}) {self.frontier_m((i,)):.2f} m"
-                              + (" tried" if i.tried else "") for i in out[:6])
-            more = f" and {len(out) - 6} more" if len(out) > 6 else ""
-            parts.append(f"{len(out)} unreachable: {where}{more}")
+            parts.append("no unknown space next to known free space")
+        else:
+            out = self.unreachable
+            parts.append(f"{len(self.items)} frontier cluster(s), {self.frontier_m():.2f} m of frontier")
+            if out:
+                where = "; ".join(f"({i.centre[0]:.2f}, {i.centre[1]:.2f}) {self.frontier_m((i,)):.2f} m"
+                                  + (" tried" if i.tried else "") for i in out[:6])
+                more = f" and {len(out) - 6} more" if len(out) > 6 else ""
+                parts.append(f"{len(out)} unreachable: {where}{more}")
+        if self.hidden.shape[0]:
+            at = "; ".join(f"({x:.2f}, {y:.2f})" for x, y in self.hidden[:6])
+            more = f" and {self.hidden.shape[0] - 6} more" if self.hidden.shape[0] > 6 else ""
+            parts.append(f"{self.hidden.shape[0]} horizon(s) whose hidden side no move showed: {at}{more}")
         return ", ".join(parts)
 
     def as_dict(self) -> dict[str, object]:
@@ -138,6 +153,8 @@ class WorkLeft:
             "unreachable_clusters": len(out),
             "unreachable_frontier_m": round(self.frontier_m(out), 6),
             "unreachable_at": [[round(float(v), 4) for v in i.centre] for i in out],
+            "hidden_horizons": int(self.hidden.shape[0]),
+            "hidden_at": [[round(float(v), 4) for v in p] for p in self.hidden],
         }
 
 
@@ -169,6 +186,14 @@ def frontier_mask(emap: ExploredMap, seal_m: float, min_unknown_cells: int = 1,
     return front, unk
 
 
+def standing_cells(emap: ExploredMap, lam: float) -> np.ndarray:
+    """``(ny, nx)`` bool: cells whose centre lies at least ``lam`` from every point of every
+    unknown cell (where a body of that buffer may take a vantage point, among the
+    traversable ones): centre distances of ``lam`` plus half a cell's diagonal."""
+    res = emap.resolution_m
+    return ndimage.distance_transform_edt(~emap.unknown_mask) * res >= lam + 0.5 * math.sqrt(2.0) * res
+
+
 def reachable_components(emap: ExploredMap, positions: np.ndarray, lam: float) -> tuple[np.ndarray, list[int]]:
     """``(labels, per robot)``: 4-connected components of the traversable cells, with each
     robot's own cell counted traversable (a robot closer than ``lam`` to a boundary may
@@ -181,37 +206,21 @@ def reachable_components(emap: ExploredMap, positions: np.ndarray, lam: float) -
 
 
 def grid_view(emap: ExploredMap, clear: np.ndarray, cell: tuple[int, int], range_m: float,
-              n_rays: int = GRID_RAYS) -> np.ndarray:
-    """``(j, 2)`` int cells seen from the centre of ``cell`` along straight lines of
-    ``clear`` cells (``(ny, nx)`` bool: the cells a ray passes), within ``range_m``; the
-    cell itself included.
-
-    Rays are sampled every half cell; a ray stops at its first sample outside ``clear``.
-    """
-    res = emap.resolution_m
+              n_rays: int = GRID_RAYS, out: np.ndarray | None = None) -> np.ndarray:
+    """``(ny, nx)`` bool: the cells seen from the centre of ``cell`` along straight lines of
+    ``clear`` cells (``(ny, nx)`` bool: the cells a ray passes) within ``range_m``, the cell
+    itself included (:func:`planning.grid_rays.view_mask`; marked into ``out`` when
+    given)."""
     origin = emap.centre_of(np.asarray(cell)[None, :])[0]
-    n_steps = max(1, int(math.ceil(min(range_m, emap.diagonal) / (0.5 * res))))
-    ang = np.arange(n_rays) * (2.0 * math.pi / n_rays)
-    t = (np.arange(1, n_steps + 1) * 0.5 * res)[None, :]
-    xs = origin[0] + np.cos(ang)[:, None] * t
-    ys = origin[1] + np.sin(ang)[:, None] * t
-    xmin, ymin, xmax, ymax = emap.bounds
-    inside = (xs >= xmin) & (xs < xmax) & (ys >= ymin) & (ys < ymax)
-    col = np.clip(((xs - xmin) / res).astype(np.int64), 0, emap.nx - 1)
-    row = np.clip(((ys - ymin) / res).astype(np.int64), 0, emap.ny - 1)
-    ok = inside & clear[row, col]
-    # a ray sees up to its first blocked sample
-    seen = np.cumprod(ok, axis=1).astype(bool)
-    flat = np.unique(row[seen] * emap.nx + col[seen])
-    out = np.column_stack((flat // emap.nx, flat % emap.nx))
-    return np.vstack((np.asarray(cell, dtype=np.int64)[None, :], out))
+    return view_mask(clear, origin, emap.bounds, emap.resolution_m, range_m, n_rays, out)
 
 
 def any_reachable(emap: ExploredMap, positions: np.ndarray, *, lam: float, seal_m: float,
                   min_unknown_cells: int = 4, tried: np.ndarray | None = None) -> bool:
-    """Whether some untried frontier cell is itself reachable (a robot can stand on it):
-    the quick test that settles most steps of a run without casting rays (False says
-    nothing; :func:`find_work` then decides)."""
+    """Whether some untried frontier cell lies in a robot's traversable component: a quick
+    sign of reachable work that casts no rays (it does not look for a cell to stand on:
+    True may be wrong near the end of a run, False says nothing; :func:`find_work`
+    decides)."""
     front, _ = frontier_mask(emap, seal_m, min_unknown_cells, tried)
     if not front.any():
         return False
@@ -255,6 +264,7 @@ def find_work(emap: ExploredMap, positions: np.ndarray, *, lam: float, seal_m: f
         return WorkLeft((), emap.resolution_m)
     labels, n = ndimage.label(front_all, structure=_EIGHT)
     comp, robot_comp = reachable_components(emap, positions, lam)
+    stand = standing_cells(emap, lam)
     unk_labels, _ = ndimage.label(unk, structure=_EIGHT)
     unk_sizes = np.bincount(unk_labels.reshape(-1))
     free = emap.free_mask
@@ -272,7 +282,7 @@ def find_work(emap: ExploredMap, positions: np.ndarray, *, lam: float, seal_m: f
             items.append(WorkItem(cells, centre, n_unk, np.zeros((0, 2), int), (), tried=True))
             continue
         todo = cells[live]
-        vantages, robots = _vantages(emap, comp, robot_comp, free, todo, range_m, with_vantages)
+        vantages, robots = _vantages(emap, comp, robot_comp, free, stand, todo, range_m, with_vantages)
         items.append(WorkItem(cells, centre, n_unk, vantages, robots))
     return WorkLeft(tuple(items), emap.resolution_m)
 
@@ -290,18 +300,20 @@ def _touching_unknown(unk_labels: np.ndarray, cells: np.ndarray) -> np.ndarray:
 
 
 def _vantages(emap: ExploredMap, comp: np.ndarray, robot_comp: list[int], free: np.ndarray,
-              cells: np.ndarray, range_m: float, cast: bool) -> tuple[np.ndarray, tuple[int, ...]]:
-    """Reachable traversable cells that see one of ``cells``, and the robots reaching them."""
-    wanted = {c for c in robot_comp if c > 0}
-    here = comp[cells[:, 0], cells[:, 1]]
-    on = np.isin(here, list(wanted))
-    if on.any():
-        found = cells[on]
-    elif cast:
-        seen = [grid_view(emap, free, (int(r), int(c)), range_m) for r, c in spread(cells, RAY_SOURCES)]
-        pool = np.unique(np.vstack(seen), axis=0)
-        lab = comp[pool[:, 0], pool[:, 1]]
-        found = pool[np.isin(lab, list(wanted))]
+              stand: np.ndarray, cells: np.ndarray, range_m: float,
+              cast: bool) -> tuple[np.ndarray, tuple[int, ...]]:
+    """Reachable cells a robot may stand on that see one of ``cells`` (the first such
+    cell a ray from one of a few of them reaches), and the robots reaching them."""
+    wanted = [c for c in robot_comp if c > 0]
+    if cast and wanted:
+        target = np.isin(comp, wanted) & stand
+        hits = []
+        for r, c in spread(cells, RAY_SOURCES):
+            origin = emap.centre_of(np.array([[r, c]]))[0]
+            hit = first_reach(free, target, origin, emap.bounds, emap.resolution_m, range_m, GRID_RAYS)
+            if hit is not None:
+                hits.append(hit)
+        found = np.array(hits, dtype=np.int64).reshape(-1, 2)
     else:
         found = np.zeros((0, 2), dtype=np.int64)
     if found.shape[0] == 0:
@@ -319,9 +331,9 @@ FINISHED = "finished"
 
 
 def end_reason(work: WorkLeft) -> str:
-    """``finished`` when ``work`` holds no item, else ``unreachable`` (call it once no
-    robot has reachable work)."""
-    return FINISHED if not work.items else UNREACHABLE
+    """``finished`` when ``work`` holds no item and no hidden horizon, else
+    ``unreachable`` (call it once no robot has reachable work)."""
+    return FINISHED if not work.items and not work.hidden.shape[0] else UNREACHABLE
 
 
 class WorkTracker:

@@ -30,7 +30,9 @@ def _config(scene: Scene, **kw) -> HorizonConfig:
 
 
 class SafetyLog:
-    """Checks each decision against the map as it was when the decision was made."""
+    """Checks each decision against the map as it was when the decision was made: every
+    leg keeps ``lambda`` or, when it starts closer (the start, or a vantage point passed on
+    the way, lay closer than that to a boundary seen since), the clearance at its start."""
 
     def __init__(self, planner: HorizonPlanner, scene: Scene) -> None:
         self.planner, self.scene = planner, scene
@@ -44,10 +46,9 @@ class SafetyLog:
         m = self.planner.explored_map
         self.worst_target = min(self.worst_target, float(m.clearance(d.target[None, :])[0]))
         a = pose[:2]
-        start_c = float(m.clearance(a[None, :])[0])
         for b in d.waypoints:
             s = segment_samples(a, b, 0.01)
-            need = min(LAM, start_c)
+            need = min(LAM, float(m.clearance(a[None, :])[0]))
             self.worst_segment = min(self.worst_segment, float(np.min(m.clearance(s)) - need))
             self.crossed += int(self.scene.inside(s).any())
             a = b
@@ -102,7 +103,9 @@ def test_star_obstacle_takes_about_three_plus_m_steps(lobes):
         res = drive(p, scene.sensor(), [start])
         assert res.finished
         counts.append(p.steps[0])
-    assert abs(np.mean(counts) - (3 + lobes)) <= 2.0, counts
+        assert coverage(scene, p.explored_map, tol=COVER_TOL) >= 0.99
+    # the paper's count of 3 + m for 2 m sign changes of the curvature, or fewer
+    assert 3 <= np.mean(counts) <= 3 + lobes + 1, counts
 
 
 @pytest.mark.parametrize("policy", list(EdgePolicy))
@@ -143,24 +146,26 @@ def test_half_step_always_switch_inserts_x_half_before_every_overshoot():
     assert q.steps[0] < p.steps[0]
 
 
-@pytest.mark.parametrize(("distance", "kind"), [(1.08, DecisionKind.APPROACH), (2.04, DecisionKind.HALF_STEP)])
-def test_x_half_only_when_it_halves_the_range_to_the_horizon(distance, kind):
-    # disc of radius 0.4: tangent length at the triangle's vertex tan(pi/3) 0.4 = 0.69 m
+@pytest.mark.parametrize("distance", [1.08, 2.04])
+def test_x_half_only_when_approaching_a_cast_horizon(distance):
+    """A fresh horizon is gone past in one move; one whose occluder's hidden surface has been
+    seen already, with only the shadow it casts on the far surface left (a cast horizon),
+    gets the intermediate point x_{k+1/2} at r1 first."""
     scene = Scene(discs=[(0.0, 0.0, 0.4)])
     start = np.array([-distance, 0.0]) @ np.array([[1.0, 1.0], [-1.0, 1.0]]) / math.sqrt(2.0)
-    p = HorizonPlanner(1, _config(scene), np.random.default_rng(0))
-    p.observe(0, scene.sensor()(0, np.array([*start, 0.0])))
-    d = p.next_targets({0})[0]
-    assert d.edge is not None
-    rho_e = float(d.edge.near_range)
-    r1 = rho_e - math.tan(math.pi / 3) * 0.4
-    # range to the horizon 1.0 m (r1 = 0.31 m < rho_e / 2) or 2.0 m (r1 = 1.31 m > rho_e / 2)
-    assert (r1 > 0.5 * rho_e) is (kind is DecisionKind.HALF_STEP)
-    assert d.kind is kind
-    if kind is DecisionKind.APPROACH:  # one move through x_{k+1/2} on to x_{k+1}
-        assert np.hypot(*(d.target - start)) > r1 + LAM
-    else:
-        assert np.hypot(*(d.target - start)) == pytest.approx(r1, abs=0.1)
+    fresh = HorizonPlanner(1, _config(scene), np.random.default_rng(0))
+    fresh.observe(0, scene.sensor()(0, np.array([*start, 0.0])))
+    d = fresh.next_targets({0})[0]
+    assert d.edge is not None and d.kind is DecisionKind.APPROACH
+    r1 = float(d.edge.near_range) - math.tan(math.pi / 3) * 0.4
+    assert np.hypot(*(d.target - start)) > r1 + LAM  # one move through x_{k+1/2} on to x_{k+1}
+    cast = HorizonPlanner(1, _config(scene), np.random.default_rng(0))
+    cast.observe(0, scene.sensor()(0, np.array([*start, 0.0])))
+    for edge in cast.open_edges:
+        edge.near_seen, edge.far_seen = True, False
+    d = cast.next_targets({0})[0]
+    assert d.kind is DecisionKind.HALF_STEP
+    assert np.hypot(*(d.target - start)) == pytest.approx(r1, abs=0.1)
 
 
 def test_tolerates_arriving_off_target():
