@@ -75,7 +75,8 @@ def narrow_gaps(world: World, clearance_m: float) -> list[Gap]:
 def reachable_space(world: World, clearance_m: float, start: tuple[float, float] | None = None) -> BaseGeometry:
     """Where the centre of a body of buffer ``clearance_m`` can go from ``start`` (default
     the world's first start): the component of the eroded free space that holds it (empty
-    when the start itself has no room)."""
+    when the start itself has no room; all of the eroded free space for a start that is
+    not finite)."""
     x0, y0, x1, y1 = world.domain
     inner = shapely.box(x0 + clearance_m, y0 + clearance_m, x1 - clearance_m, y1 - clearance_m)
     if world.obstacles:
@@ -86,6 +87,8 @@ def reachable_space(world: World, clearance_m: float, start: tuple[float, float]
         if not world.starts:
             return room
         start = (world.starts[0].x, world.starts[0].y)
+    if not all(math.isfinite(v) for v in start):
+        return room
     p = shapely.Point(start)
     for part in getattr(room, "geoms", [room]):
         if part.distance(p) <= 1e-9:
@@ -95,19 +98,18 @@ def reachable_space(world: World, clearance_m: float, start: tuple[float, float]
 
 def fit_report(world: World, clearance_m: float) -> list[str]:
     """Warnings, one line each, for a body of buffer ``clearance_m`` (empty when it fits):
-    every narrow gap, and the share of the free space its footprint cannot sweep from the
-    first start (the reachable space grown by the buffer)."""
+    every narrow gap, and the share of the room the body fits in that it cannot get to from
+    the first start (pockets cut off by narrow gaps)."""
     lines = [f"gap of {g.width_m:.3f} m between {g.a} and {g.b} at ({g.at[0]:.2f}, {g.at[1]:.2f}) "
              f"is narrower than the body needs ({2 * clearance_m:.3f} m)"
              for g in narrow_gaps(world, clearance_m)]
     if world.starts:
-        free = world.free_space()
-        swept = reachable_space(world, clearance_m).buffer(clearance_m, quad_segs=8)
-        left = free.difference(swept)
-        share = float(left.area / free.area) if free.area > 0 else 0.0
-        if share > 0.01:
-            c = left.centroid
-            lines.append(f"{100 * share:.1f} % of the free space is out of the body's reach from "
+        room = reachable_space(world, clearance_m, start=(math.inf, math.inf))  # all of it
+        mine = reachable_space(world, clearance_m)
+        cut = room.difference(mine)
+        share = float(cut.area / room.area) if room.area > 0 else 0.0
+        if share > 0.005:
+            c = cut.centroid
+            lines.append(f"{100 * share:.1f} % of the room the body fits in is cut off from "
                          f"start 0 (centre of it at ({c.x:.2f}, {c.y:.2f}))")
     return lines
-

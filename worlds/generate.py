@@ -20,6 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import shapely
+import shapely.affinity
 from shapely.geometry import Polygon
 
 from worlds import shapes
@@ -204,14 +205,60 @@ FIG5_NOTE = (
     "and to the walls, one random start."
 )
 
+#: Extra width beyond two buffers that every gap of a generated world keeps, metres.
+GAP_MARGIN_M = 0.05
+
+
+def fig5_scale(clearance_m: float | None) -> float:
+    """How much the Fig. 5 layout is enlarged for a body of buffer ``clearance_m``: 1 while
+    its narrowest gap (:data:`FIG5_MIN_GAP_M`) admits the body (two buffers plus
+    :data:`GAP_MARGIN_M`), else the factor that makes it."""
+    if clearance_m is None:
+        return 1.0
+    if not (clearance_m > 0 and math.isfinite(clearance_m)):
+        raise ValueError(f"fig5_world: clearance_m must be > 0, got {clearance_m!r}")
+    return max(1.0, (2.0 * clearance_m + GAP_MARGIN_M) / FIG5_MIN_GAP_M)
+
 
 def fig5_world(seed: int, *, domain: tuple[float, float, float, float] = FIG5_DOMAIN_M,
-               n_starts: int = 1, robot_radius_m: float = 0.2) -> World:
+               n_starts: int = 1, robot_radius_m: float = 0.2,
+               clearance_m: float | None = None) -> World:
     """The Fig. 5 world for ``seed``: twelve disjoint one-dent blobs and a random start
-    (``numpy.random.default_rng(seed)`` drives everything)."""
+    (``numpy.random.default_rng(seed)`` drives everything).
+
+    ``clearance_m``: the buffer of the body the world is for. The layout keeps the paper's
+    proportions (as guessed: gaps of :data:`FIG5_MIN_GAP_M` in a 4 m arena); when that gap
+    does not admit the body (two buffers plus :data:`GAP_MARGIN_M`), the whole world --
+    arena, obstacles, starts, its metres per paper unit -- is enlarged by
+    :func:`fig5_scale`, so that every gap between obstacles and between obstacles and walls
+    admits it (a tank's 0.25 m buffer needs 0.55 m: 1.57 times the paper's proportions, a
+    6.3 m arena). The same seed gives the same layout for every body, up to that scale.
+    """
     rng = np.random.default_rng(seed)
-    return random_world(
+    world = random_world(
         rng, count=FIG5_COUNT, size_range_m=FIG5_SIZE_RANGE_M, nonconvexity=FIG5_NONCONVEXITY,
         min_gap_m=FIG5_MIN_GAP_M, domain=domain, lobes=FIG5_LOBES, n_starts=n_starts,
         start_clearance_m=0.3, robot_radius_m=robot_radius_m, name="fig5", note=FIG5_NOTE,
     )
+    f = fig5_scale(clearance_m)
+    if f == 1.0:
+        return world
+    return scaled_world(world, f, note=f"{FIG5_NOTE} Enlarged {f:.3f} times so that every gap "
+                        f"admits a body of buffer {clearance_m:.3f} m.")
+
+
+def scaled_world(world: World, factor: float, *, note: str | None = None) -> World:
+    """``world`` enlarged ``factor`` times about the origin: arena, obstacles, starts,
+    target and metres per paper unit (the robot's own size is not scaled)."""
+    f = float(factor)
+    scale = lambda g: shapely.affinity.scale(g, f, f, origin=(0.0, 0.0))  # noqa: E731
+    obstacles = tuple(
+        Obstacle(name=o.name, kind=o.kind, geometry=scale(o.geometry),
+                 circle=None if o.circle is None else (o.circle[0] * f, o.circle[1] * f, o.circle[2] * f),
+                 line=o.line)
+        for o in world.obstacles)
+    starts = tuple(Pose2(s.x * f, s.y * f, s.yaw) for s in world.starts)
+    target = None if world.target is None else tuple(float(v) * f for v in world.target)
+    return World(name=world.name, domain=tuple(v * f for v in world.domain), obstacles=obstacles,
+                 starts=starts, scale=world.scale * f, note=world.note if note is None else note,
+                 disjoint=world.disjoint, robot_radius_m=world.robot_radius_m, target=target)
