@@ -197,13 +197,22 @@ class HorizonPlanner(FleetPlanner):
         return self._hold(r, why)
 
     # unseen surface behind horizons already gone past ------------------------------
+    def _unseen_behind(self) -> list[OpenEdge]:
+        """:meth:`planning.edge_book.EdgeBook.hidden_left`, less the horizons on a lost
+        teammate's chassis (its own surface is no part of the environment)."""
+        left = self.book.hidden_left()
+        if not left:
+            return left
+        body = self.bodies.on_lost_body(np.array([e.near for e in left]))
+        return [e for e, b in zip(left, body) if not b]
+
     def _survey(self, r: int) -> Decision | None:
         """Once more past a closed horizon whose hidden side the map still has not seen
-        (:meth:`planning.edge_book.EdgeBook.hidden_left`), by a path to the points of
-        :meth:`_routed_pass`; each such horizon is surveyed once (a second look from the
-        same points would show the same), nearest first."""
+        (:meth:`_unseen_behind`), by a path to the points of :meth:`_routed_pass`; each such
+        horizon is surveyed once (a second look from the same points would show the
+        same), nearest first."""
         pos = self._robots[r].position
-        pool = [e for e in self.book.hidden_left() if not e.surveyed and e.claimed_by in (None, r)]
+        pool = [e for e in self._unseen_behind() if not e.surveyed and e.claimed_by in (None, r)]
         pool.sort(key=lambda e: float(np.hypot(*(e.near - pos))))
         for edge in pool:
             edge.surveyed = True
@@ -216,10 +225,10 @@ class HorizonPlanner(FleetPlanner):
         return None
 
     def _surface_to_see(self) -> bool:
-        return self.goes_on and any(not e.surveyed for e in self.book.hidden_left())
+        return self.goes_on and any(not e.surveyed for e in self._unseen_behind())
 
     def _hidden_left(self) -> np.ndarray:
-        pts = [e.near for e in self.book.hidden_left() if e.surveyed]
+        pts = [e.near for e in self._unseen_behind() if e.surveyed]
         return np.array(pts).reshape(-1, 2)
 
     def _surface_version(self) -> int:

@@ -167,6 +167,19 @@ class TeammateBodies:
             out |= near_route(pts, route, self.radius_m)
         return out
 
+    def on_lost_body(self, points: np.ndarray) -> np.ndarray:
+        """``(k,)`` bool: which ``points (k, 2)`` lie within ``radius_m`` of where a lost robot
+        was last known to be (its chassis is an obstacle from then on, but no surface of
+        the environment to see)."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        out = np.zeros(pts.shape[0], dtype=bool)
+        if self.radius_m is None:
+            return out
+        for mate in self._mates:
+            if not mate.alive and mate.route is not None:
+                out |= near_route(pts, mate.route, self.radius_m)
+        return out
+
     def _mask(self, index: int, routes: list[np.ndarray]) -> None:
         if not routes or self.radius_m is None:
             return
