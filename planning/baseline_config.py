@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from perception import VisibilityConfig
 from planning.config import _positive
+from planning.edge_book import SHADOW_TOL_SIGMAS
 from planning.explored_map import Bounds, check_bounds
 from planning.types import Mode
 from planning.work_config import WorkConfig
@@ -29,6 +30,9 @@ class BaselineConfig:
         Turns for several robots.
     samples : int
         Candidate points drawn per random-walk decision before giving up.
+    probe_m, shadow_tol_m, shadow_tol_sigmas, merge_m : as in ``HorizonConfig``
+        The random walk keeps the list of horizons too (:mod:`planning.edge_book`), to judge
+        when the boundary is explored exactly as Algorithm 1 does.
     visibility : perception.VisibilityConfig or None
     work : WorkConfig
         How the work left is judged (:mod:`planning.work_left`): both baselines stop when
@@ -41,6 +45,10 @@ class BaselineConfig:
     step_cap: int = 400
     mode: Mode = Mode.CONCURRENT
     samples: int = 512
+    probe_m: float | None = None
+    shadow_tol_m: float = 0.02
+    shadow_tol_sigmas: float = SHADOW_TOL_SIGMAS
+    merge_m: float | None = None
     visibility: VisibilityConfig | None = None
     work: WorkConfig = WorkConfig()
 
@@ -53,6 +61,10 @@ class BaselineConfig:
             )
         _positive("BaselineConfig.resolution_m", self.resolution_m, allow_none=False)
         _positive("BaselineConfig.buffer_m", self.buffer_m, allow_none=False)
+        _positive("BaselineConfig.probe_m", self.probe_m)
+        _positive("BaselineConfig.merge_m", self.merge_m)
+        _positive("BaselineConfig.shadow_tol_m", self.shadow_tol_m, allow_none=False)
+        _positive("BaselineConfig.shadow_tol_sigmas", self.shadow_tol_sigmas, allow_none=False, allow_zero=True)
         if self.step_cap < 1:
             raise ValueError(f"BaselineConfig.step_cap must be >= 1, got {self.step_cap}")
         if self.samples < 1:
@@ -61,3 +73,11 @@ class BaselineConfig:
             object.__setattr__(self, "mode", Mode(self.mode))
         if not isinstance(self.work, WorkConfig):
             raise ValueError(f"BaselineConfig.work must be a WorkConfig, got {type(self.work).__name__}")
+
+    @property
+    def probe(self) -> float:
+        return float(self.probe_m) if self.probe_m is not None else max(2 * self.resolution_m, self.buffer_m)
+
+    @property
+    def merge(self) -> float:
+        return float(self.merge_m) if self.merge_m is not None else max(2 * self.resolution_m, 0.5 * self.buffer_m)

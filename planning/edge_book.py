@@ -253,7 +253,10 @@ def gap_depth(emap: ExploredMap, near: np.ndarray, hidden: np.ndarray, n: int = 
     """How deep the joint map's shadow reaches between a horizon and the hidden surface
     seen nearest it, metres: ``-min max_j Xi_j`` over ``n`` points strictly inside the
     chord from ``near (2,)`` to the point of ``hidden (k, 2)`` closest to it (0 when
-    ``hidden`` is empty).
+    ``hidden`` is empty), with each ``Xi_j`` of the binned ``rho`` (eq. 2 and 3,
+    :meth:`ExploredMap.xi_binned`: one compiled pass over every observation, so the test
+    costs the same at step 400 as at step 25; it differs from the ENO interpolant within a
+    bin of a jump only, inside :meth:`EdgeBook.gap_tol`).
 
     On a convex occluder the chord runs just inside the surface it spans (by the sagitta,
     ``g^2 kappa / 8``: under a centimetre for the gaps met here), so when some scan has
@@ -266,7 +269,7 @@ def gap_depth(emap: ExploredMap, near: np.ndarray, hidden: np.ndarray, n: int = 
     d = np.hypot(*(hidden - near).T)
     q = hidden[int(np.argmin(d))]
     t = np.linspace(0.0, 1.0, n + 2)[1:-1, None]
-    return max(0.0, -float(np.min(emap.xi(near + (q - near) * t))))
+    return max(0.0, -float(np.min(emap.xi_binned(near + (q - near) * t))))
 
 
 #: How many standard deviations of the sensor's range noise a boundary point must lie inside

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from planning.boundary_store import BoundaryStore
+from planning.visibility_stack import VisibilityStack
 
 if TYPE_CHECKING:
     from perception import Visibility
@@ -84,6 +85,8 @@ class ExploredMap:
         self._centres = self.cell_centres().reshape(-1, 2)
         self._visibilities: list[Visibility] = []
         self._store = BoundaryStore(self.bounds, self.resolution_m)
+        self._stacks: dict[int, VisibilityStack] = {}  # by bin count
+        self._rows: list[tuple[int, int]] = []  # (bin count, row) of each visibility
         self.version = 0
 
     # ------------------------------------------------------------------ grid helpers
@@ -136,6 +139,10 @@ class ExploredMap:
         np.maximum(self._phi, np.where(np.isfinite(xi), xi, self._unseen), out=self._phi)
         pts = np.asarray(vis.originators, dtype=float).reshape(-1, 2)
         self._store.add(pts[np.all(np.isfinite(pts), axis=1)])
+        rho = np.asarray(vis.rho_tv, dtype=float)
+        stack = self._stacks.setdefault(rho.shape[0], VisibilityStack())
+        self._rows.append((rho.shape[0], stack.n))
+        stack.add(np.asarray(vis.origin, dtype=float), rho)
         self._visibilities.append(vis)
         self.version += 1
         return len(self._visibilities) - 1
@@ -218,6 +225,19 @@ class ExploredMap:
             if index == exclude:
                 continue
             np.maximum(out, np.asarray(vis.xi(pts), dtype=float), out=out)
+        return out
+
+    def xi_binned(self, points: np.ndarray, *, exclude: int | None = None) -> np.ndarray:
+        """``(k,)`` joint visibility at ``points (k, 2)`` with each observation's binned
+        ``rho`` (eq. 3 with eq. 2's piecewise-constant range, :mod:`planning.visibility_stack`),
+        metres: one compiled pass over every observation, for tests that tolerate a bin's
+        arc. ``exclude`` as in :meth:`xi`."""
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        out = np.full(pts.shape[0], -np.inf)
+        skip = self._rows[exclude] if exclude is not None and -len(self._rows) <= exclude < len(self._rows) else None
+        for m, stack in self._stacks.items():
+            row = skip[1] if skip is not None and skip[0] == m else None
+            np.maximum(out, stack.xi(pts, row), out=out)
         return out
 
     def is_seen(self, points: np.ndarray, *, tol_m: float = 0.0, exclude: int | None = None) -> np.ndarray:

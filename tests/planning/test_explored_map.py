@@ -119,8 +119,8 @@ def test_horizon_with_an_unseen_sliver_between_it_and_seen_hidden_surface_stays_
         tol = EdgeBook(m, 0.2, 0.1, 0.02).gap_tol(vx)
         assert tol == pytest.approx(np.radians(1.0) * np.hypot(4.0, 4.0) + 0.02)
         depth = gap_depth(m, h.near, hidden)
-        if seen:
-            assert depth < 0.01 and m.xi(sliver)[0] > -0.01
+        if seen:  # the depth is taken on the binned rho: within a bin's arc (1.7 cm at 1 m) of 0
+            assert depth < 0.02 and m.xi(sliver)[0] > -0.01
         else:
             assert depth > tol + 0.05 and m.xi(sliver)[0] < -0.15
         assert m.horizon_seen(vx, h, radius_m=0.2) == seen
@@ -172,3 +172,36 @@ def test_noisy_rescans_from_the_same_place_do_not_see_behind_a_horizon(circle_sc
     assert EdgeBook(book.emap, 0.2, 0.1, 0.02).shadow_tol(v1, np.array([0.0, 0.0])) == pytest.approx(0.05)
     exact = _vis(circle_scene, (0.0, -1.5, 0.0))
     assert book.shadow_tol(exact, np.array([0.0, 0.0])) == pytest.approx(0.02)
+
+
+def test_binned_joint_xi_agrees_with_the_visibility_functions(circle_scene):
+    """The compiled joint indicator (eq. 3 with eq. 2's bins) equals the max of the
+    binned indicators computed one visibility at a time, and the ENO one away from the
+    shadow lines; the kernel equals its Python twin."""
+    from planning.visibility_stack import joint_xi_kernel
+
+    m = ExploredMap(circle_scene.domain, 0.1)
+    views = [_vis(circle_scene, pose) for pose in [(-1.5, -1.5, 0), (1.5, -1.2, 0), (0.2, 1.6, 0)]]
+    for v in views:
+        m.add(v)
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(-1.9, 1.9, size=(400, 2))
+    width = 2 * np.pi / views[0].n_bins
+
+    def binned(v, p):
+        d = p - v.origin
+        b = np.floor((np.arctan2(d[:, 1], d[:, 0]) + np.pi) / width).astype(int) % v.n_bins
+        return v.rho_tv[b] - np.hypot(*d.T)
+
+    expect = np.max([binned(v, pts) for v in views], axis=0)
+    assert np.allclose(m.xi_binned(pts), expect, atol=1e-12)
+    assert np.allclose(m.xi_binned(pts, exclude=1), np.maximum(binned(views[0], pts), binned(views[2], pts)))
+    # away from jumps (the two agree to well within a bin's arc at 2 m on most points)
+    close = np.abs(m.xi_binned(pts) - m.xi(pts)) < 2 * width * 2.0
+    assert close.mean() > 0.9
+    fast = np.empty(pts.shape[0])
+    slow = np.empty(pts.shape[0])
+    stack = m._stacks[views[0].n_bins]
+    joint_xi_kernel(pts, stack._origins, stack._rho, stack.n, -1, fast)
+    joint_xi_kernel.py_func(pts, stack._origins, stack._rho, stack.n, -1, slow)
+    assert np.array_equal(fast, slow)
