@@ -6,8 +6,11 @@ terrain ...) outlines are tested edge by edge; circles are intersected analytica
 
 The edges of a world are gathered once into arrays (:class:`RayCaster`, cached per world by
 :func:`raycast`). A cast then only pairs each edge with the rays inside the angular interval
-the edge subtends from the origin (found by ``searchsorted`` on the sorted ray angles), so the
-work grows with the number of ray-edge crossings rather than rays x edges.
+the edge subtends from the origin (found by binary search on the sorted ray angles), so the
+work grows with the number of ray-edge crossings and edges rather than rays x edges. The
+loop is compiled (:func:`worlds.ray_kernels.fan_cast`, which also serves the planar scene of
+``sim``); it gives the ranges of the numpy version it replaced, bit for bit, in 0.05 to 0.2
+of its time.
 """
 
 from __future__ import annotations
@@ -18,9 +21,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from worlds.model import World
+from worlds.ray_kernels import fan_cast
 
-_ANGLE_PAD = 1e-9  # rad: rays this close outside an edge's interval are still tested
-_PARAM_EPS = 1e-12  # relative slack on the edge parameter, so corner hits are never lost
 
 
 def _polygon_rings(geom) -> list[np.ndarray]:
@@ -40,8 +42,14 @@ class RayCaster:
     Attributes
     ----------
     p, q : (e, 2) float64, metres
-        Edge start and end points: every polygon ring edge of non-circle obstacles and the
-        four domain walls.
+        Edge start and end points: every polygon ring edge of non-circle obstacles, then
+        the four domain walls.
+    d : (e, 2) float64, metres
+        ``q - p``.
+    chained : (e,) bool
+        Whether edge ``e`` starts where edge ``e - 1`` ends.
+    edge_on : (e,) bool
+        All true (the kernel's edge mask).
     circles : (c, 3) float64, metres
         ``(cx, cy, r)`` of circle obstacles.
     """
@@ -63,11 +71,19 @@ class RayCaster:
         self.p = np.ascontiguousarray(np.concatenate(starts))
         self.q = np.ascontiguousarray(np.concatenate(ends))
         self.d = self.q - self.p
-        self.circles = np.asarray(circles, dtype=float).reshape(-1, 3)
+        self.chained = np.zeros(len(self.p), dtype=bool)
+        self.chained[1:] = np.all(self.p[1:] == self.q[:-1], axis=1)
+        self.edge_on = np.ones(len(self.p), dtype=bool)
+        self.circles = np.ascontiguousarray(np.asarray(circles, dtype=float).reshape(-1, 3))
 
     @property
     def n_edges(self) -> int:
         return len(self.p)
+
+    @property
+    def n_obstacle_edges(self) -> int:
+        """Edges of the obstacles: ``p[:n_obstacle_edges]`` (the domain walls come last)."""
+        return len(self.p) - 4
 
     def cast(self, origin: ArrayLike, angles: ArrayLike, max_range_m: float = math.inf) -> np.ndarray:
         """Ranges from ``origin`` along world-frame ``angles``.
@@ -95,71 +111,17 @@ class RayCaster:
         best = np.full(n, np.inf)
         if n == 0:
             return best
-        dx, dy = np.cos(theta), np.sin(theta)
-        self._cast_edges(o, theta, dx, dy, best)
-        if len(self.circles):
-            self._cast_circles(o, dx, dy, best)
-        best[best > max_range_m] = np.inf
-        return best
-
-    # -- edges ------------------------------------------------------------------------
-    def _cast_edges(self, o, theta, dx, dy, best) -> None:
         wrapped = np.mod(theta + np.pi, 2.0 * np.pi) - np.pi
         order = np.argsort(wrapped, kind="stable")
-        sorted_theta = wrapped[order]
-        pr = self.p - o
-        qr = self.q - o
-        a0 = np.arctan2(pr[:, 1], pr[:, 0])
-        span = np.arctan2(qr[:, 1], qr[:, 0]) - a0
-        span = np.mod(span + np.pi, 2.0 * np.pi) - np.pi  # signed, in [-pi, pi)
-        lo = np.where(span >= 0, a0, a0 + span) - _ANGLE_PAD
-        hi = lo + np.abs(span) + 2.0 * _ANGLE_PAD
-        # an interval may wrap past +pi (or start below -pi): split it in two
-        lo = np.where(lo < -np.pi, lo + 2.0 * np.pi, lo)
-        hi = np.where(hi < lo, hi + 2.0 * np.pi, hi)
-        wraps = hi > np.pi
-        s1 = np.searchsorted(sorted_theta, lo, side="left")
-        e1 = np.searchsorted(sorted_theta, np.minimum(hi, np.pi), side="right")
-        s2 = np.zeros_like(s1)
-        e2 = np.where(wraps, np.searchsorted(sorted_theta, hi - 2.0 * np.pi, side="right"), 0)
-        counts = np.concatenate([e1 - s1, e2 - s2])
-        firsts = np.concatenate([s1, s2])
-        edge_of = np.concatenate([np.arange(len(lo)), np.arange(len(lo))])
-        keep = counts > 0
-        counts, firsts, edge_of = counts[keep], firsts[keep], edge_of[keep]
-        total = int(counts.sum())
-        if total == 0:
-            return
-        offsets = np.cumsum(counts) - counts
-        within = np.arange(total) - np.repeat(offsets, counts)
-        ray = order[np.repeat(firsts, counts) + within]
-        edge = np.repeat(edge_of, counts)
-        ex, ey = self.d[edge, 0], self.d[edge, 1]
-        wx, wy = pr[edge, 0], pr[edge, 1]
-        rx, ry = dx[ray], dy[ray]
-        denom = rx * ey - ry * ex
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (wx * ey - wy * ex) / denom
-            u = (wx * ry - wy * rx) / denom
-        ok = (denom != 0.0) & (t >= 0.0) & (u >= -_PARAM_EPS) & (u <= 1.0 + _PARAM_EPS)
-        np.minimum.at(best, ray[ok], t[ok])
-
-    # -- circles ------------------------------------------------------------------------
-    def _cast_circles(self, o, dx, dy, best) -> None:
-        cx = self.circles[:, 0] - o[0]
-        cy = self.circles[:, 1] - o[1]
-        r = self.circles[:, 2]
-        b = dx[:, None] * cx[None, :] + dy[:, None] * cy[None, :]  # (n, c)
-        c = cx * cx + cy * cy - r * r  # (c,)
-        disc = b * b - c[None, :]
-        hit = disc >= 0.0
-        root = np.sqrt(np.where(hit, disc, 0.0))
-        near = b - root
-        # outside or on (c >= 0): the near root, if ahead; inside (c < 0): the far root
-        t = np.where(c[None, :] >= 0.0, near, b + root)
-        valid = hit & (t >= 0.0)
-        t = np.where(valid, t, np.inf)
-        np.minimum(best, t.min(axis=1), out=best)
+        u = np.empty((n, 2))
+        u[:, 0], u[:, 1] = np.cos(theta), np.sin(theta)
+        starts = np.empty((n, 2))
+        starts[:] = o
+        fan_cast(float(o[0]), float(o[1]), 0.0, wrapped[order], order, 0.0, float(max_range_m),
+                 starts, u, np.full(n, np.inf), self.p, self.q, self.d, self.chained, self.edge_on,
+                 self.circles, best)
+        best[best > max_range_m] = np.inf
+        return best
 
 
 def ray_caster(world: World) -> RayCaster:
