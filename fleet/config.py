@@ -45,6 +45,15 @@ class Motion(str, Enum):
     TELEPORT = "teleport"
 
 
+class SceneKind(str, Enum):
+    """Which simulator holds the world: pybullet (``bullet``: dynamics, any motion) or the
+    exact planar ray caster of ``worlds`` (``planar``: no dynamics, teleport motion only,
+    no pybullet loaded)."""
+
+    BULLET = "bullet"
+    PLANAR = "planar"
+
+
 class PlannerKind(str, Enum):
     """Which exploration strategy chooses the vantage points."""
 
@@ -172,6 +181,8 @@ class RunConfig:
         Cap on simulated time, seconds (> 0).
     gui : bool
         Open the pybullet GUI (results do not depend on it).
+    scene : SceneKind
+        The simulator: ``bullet`` (default) or ``planar`` (teleport motion only, no GUI).
     signing_key : str or None
         Path of a 32-byte MAVLink 2 signing key shared by the station and the vehicles;
         None for an unsigned link. The file must not be readable by group or others.
@@ -190,6 +201,7 @@ class RunConfig:
     max_sim_time_s: float = 900.0
     gui: bool = False
     signing_key: str | None = None
+    scene: SceneKind = SceneKind.BULLET
 
     def __post_init__(self) -> None:
         if not isinstance(self.world, (str, os.PathLike)) or not str(self.world).strip():
@@ -199,7 +211,7 @@ class RunConfig:
             _integer("robots", self.robots, low=1, high=64)
         _integer("seed", self.seed, low=0, high=2**63 - 1)
         for name, enum in (("mode", Mode), ("motion", Motion), ("planner", PlannerKind),
-                           ("policy", Policy), ("lidar", LidarPreset)):
+                           ("policy", Policy), ("lidar", LidarPreset), ("scene", SceneKind)):
             object.__setattr__(self, name, _choice(enum, name, getattr(self, name)))
         if isinstance(self.link, dict):
             object.__setattr__(self, "link", LinkFaults(**self.link))
@@ -212,6 +224,11 @@ class RunConfig:
         )
         if not isinstance(self.gui, bool):
             raise ValueError(f"gui must be true or false, got {self.gui!r}")
+        if self.scene is SceneKind.PLANAR and self.motion is not Motion.TELEPORT:
+            raise ValueError(f"scene planar has no dynamics: it runs motion teleport only, "
+                             f"not {self.motion.value} (use scene bullet)")
+        if self.scene is SceneKind.PLANAR and self.gui:
+            raise ValueError("scene planar has no pybullet window: gui needs scene bullet")
         if self.signing_key is not None:
             if not isinstance(self.signing_key, (str, os.PathLike)) or not str(self.signing_key):
                 raise ValueError(f"signing_key must be a file path, got {self.signing_key!r}")
@@ -288,7 +305,7 @@ class OutputConfig:
 # ---------------------------------------------------------------------------- TOML
 
 _RUN_KEYS = ("world", "robots", "seed", "mode", "motion", "planner", "policy", "lidar",
-             "max_steps", "max_sim_time_s", "gui", "signing_key")
+             "max_steps", "max_sim_time_s", "gui", "signing_key", "scene")
 _LINK_KEYS = ("loss", "latency_s", "jitter_s", "corrupt", "bandwidth_bps")
 
 

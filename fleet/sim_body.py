@@ -1,7 +1,8 @@
 """The simulated robot as its autopilot sees it: a :class:`fleet.vehicle.Body` over sim objects.
 
-``SimBody(tank, lidar, controller, motion=Motion.PHYSICS)`` adapts a ``sim.Tank``, its
-``sim.Lidar`` and ``sim.WaypointController``. The run loop, which owns the scene and its
+``SimBody(tank, lidar, controller, motion=Motion.PHYSICS)`` adapts a body of either scene (a
+pybullet ``sim.Tank``, or a ``sim.PlanarTank`` or ``sim.PointBody`` in teleport motion), its
+``sim.Lidar`` and, in physics motion, its ``sim.WaypointController``. The run loop, which owns the scene and its
 batched scans, calls :meth:`SimBody.tick` once per physics tick *after* ``scene.step()``
 with this robot's new scan (or ``None``); the vehicle then reads it through the
 :class:`~fleet.vehicle.Body` methods.
@@ -17,7 +18,8 @@ TELEPORT       the tank is set at ``xy`` at once, facing the direction of travel
                the footprint there is not free, which the vehicle turns into a refusal
 =============  =========================================================================
 
-A chassis set down by pybullet (at its start or by a teleport) settles: it slides back by
+A chassis set down by pybullet (at its start or by a teleport) settles (a planar scene's
+bodies do not: holding one where it is costs nothing): it slides back by
 about 1.4 mm over its first second, most of it between 0.5 s and 1 s. A teleporting body is
 the paper's observer *placed* at its vantage point, so it is held there: after each of its
 LIDAR scans it is set at the pose it was placed at again (a choice: once a scan, not every
@@ -36,34 +38,45 @@ from dataclasses import replace
 
 import numpy as np
 
+from typing import TYPE_CHECKING, Any
+
 from perception.scan import Scan
-from sim import Lidar, Motion, Tank, TankState, WaypointController
-from sim.controller import ControllerStatus
+from sim.body_state import TankState
+from sim.controller import ControllerStatus, WaypointController
+from sim.motion import Motion
 from worlds.model import Pose2
+
+if TYPE_CHECKING:
+    from sim.lidar import Lidar
 
 log = logging.getLogger(__name__)
 
 
 class SimBody:
-    """A simulated tank with lidar and controller, as a vehicle body.
+    """A simulated body with lidar (and controller, in physics motion), as a vehicle body.
 
     Parameters
     ----------
-    tank : sim.Tank
+    tank : sim.Tank, sim.PlanarTank or sim.PointBody
+        Any body with ``state()`` and ``teleport(pose)``; physics motion needs a
+        ``sim.Tank``.
     lidar : sim.Lidar
         Only kept for reference (the run loop scans and passes scans to :meth:`tick`).
     controller : sim.WaypointController or None
-        Required for ``Motion.PHYSICS``; a default one is made if ``None``.
+        Drives the tank in ``Motion.PHYSICS`` (a default one is made if ``None``); unused,
+        and left ``None``, in ``Motion.TELEPORT``.
     motion : sim.Motion
     """
 
-    def __init__(self, tank: Tank, lidar: Lidar | None = None, controller: WaypointController | None = None,
+    def __init__(self, tank: Any, lidar: Lidar | None = None, controller: WaypointController | None = None,
                  *, motion: Motion = Motion.PHYSICS) -> None:
         self.tank = tank
         self.lidar = lidar
         self._motion = Motion(motion)
         self._physics = self._motion is Motion.PHYSICS  # tested every tick: no enum lookup
-        self.controller = controller if controller is not None else WaypointController(tank)
+        if controller is None and self._physics:
+            controller = WaypointController(tank)
+        self.controller = controller
         self._scans: list[Scan] = []
         self.status = ControllerStatus.IDLE
         s = tank.state()

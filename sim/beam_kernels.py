@@ -88,7 +88,7 @@ def draw_scan_noise(rng, offsets, jittered, noisy, dropout, eps_jitter, eps_nois
 
 @numba.njit(cache=True)
 def ray_segments(offsets, poses, jitter, max_range, height, angles, cos0, sin0, eps, start,
-                 domain, starts, ends, d1, wall):  # pragma: no cover - compiled
+                 domain, starts, ends, d1, wall, dirs):  # pragma: no cover - compiled
     """Fill beam segments in place.
 
     Parameters
@@ -112,6 +112,8 @@ def ray_segments(offsets, poses, jitter, max_range, height, angles, cos0, sin0, 
         Segment end points, metres, world frame.
     d1, wall : (N,) float64, out
         Distance from the sensor to the segment end and to the domain wall, metres.
+    dirs : (N, 2) float64, out
+        Unit direction of each beam, world frame.
     """
     xmin, ymin, xmax, ymax = domain[0], domain[1], domain[2], domain[3]
     for k in range(offsets.shape[0] - 1):
@@ -139,6 +141,8 @@ def ray_segments(offsets, poses, jitter, max_range, height, angles, cos0, sin0, 
                 c, s = cos0[i], sin0[i]
             ux = c * cy - s * sy
             uy = s * cy + c * sy
+            dirs[i, 0] = ux
+            dirs[i, 1] = uy
             tx = math.inf
             if ux > 0.0:
                 tx = (xmax - ox) / ux

@@ -87,11 +87,8 @@ class BeamPlan:
         self.angles = np.concatenate([lid.angles for lid in lidars])
         self.cos0 = np.cos(self.angles)
         self.sin0 = np.sin(self.angles)
-        self.start = np.concatenate([
-            safe_exit(lid.angles, lid.tank.config.length_m / 2, lid.tank.config.width_m / 2,
-                      lid.config.mount_x_m, JITTER_CLIP * lid.config.jitter_rad)
-            for lid in lidars
-        ]) + HULL_MARGIN_M
+        #: Start distance of each beam from its sensor, metres (:attr:`sim.lidar.Lidar.start_m`).
+        self.start = np.concatenate([lid.start_m for lid in lidars])
         self.jitter = per_lidar([c.jitter_rad for c in cfgs])
         self.sigma_m = per_lidar([c.sigma_m for c in cfgs])
         self.sigma_rel = per_lidar([c.sigma_rel for c in cfgs])
@@ -116,6 +113,7 @@ class BeamPlan:
         self._ends = np.empty((self.n, 3))
         self._d1 = np.empty(self.n)
         self._wall = np.empty(self.n)
+        self._dirs = np.empty((self.n, 2))
         self._fractions = np.empty(self.n)
         self._ranges = np.empty(self.n)
 
@@ -156,8 +154,14 @@ class BeamPlan:
         starts, ends, d1, wall = self._starts, self._ends, self._d1, self._wall
         ray_segments(self.offsets, np.ascontiguousarray(poses, dtype=float), self.jitter, self.max_range,
                      self.height, self.angles, self.cos0, self.sin0, self._eps_jitter, self.start,
-                     np.asarray(domain, dtype=float), starts, ends, d1, wall)
+                     np.asarray(domain, dtype=float), starts, ends, d1, wall, self._dirs)
         return starts, ends, d1, wall
+
+    @property
+    def directions(self) -> np.ndarray:
+        """``(N, 2)`` float64: the unit world direction of each beam of the last
+        :meth:`rays` (scratch, overwritten by the next call)."""
+        return self._dirs
 
     def fractions_buffer(self) -> np.ndarray:
         """``(N,)`` scratch for the ray hit fractions of one scan (reused by every scan)."""

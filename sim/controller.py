@@ -19,12 +19,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import Enum
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from perception import Scan
 from sim._checks import non_negative, positive
+from sim.body_state import wrap
 from sim.safety_kernel import gap_ahead, near_returns
-from sim.tank import Tank, wrap
+
+if TYPE_CHECKING:
+    from sim.tank import Tank
 
 
 #: Extra reach (m) of the safety check beyond footprint + stop distance + margin: what the

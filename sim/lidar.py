@@ -1,29 +1,33 @@
-"""A planar ray-cast range sensor mounted on a tank.
+"""A planar ray-cast range sensor mounted on a robot body.
 
-The beams of all sensors due at a tick are cast together by
-:meth:`sim.scene.Scene.scan`; this module holds the per-sensor geometry (beam directions,
-where each beam leaves the own hull) and the noise model of :class:`~sim.lidar_config.LidarConfig`.
+The beams of all sensors due at a tick are cast together by the scene's ``scan``
+(:meth:`sim.scene_base.SceneBase.scan`, in either scene); this module holds the per-sensor
+geometry (beam directions, where each beam leaves the own hull) and the noise model of
+:class:`~sim.lidar_config.LidarConfig`. No pybullet here.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from perception import Scan
-from sim.beams import HULL_MARGIN_M, BeamPlan, hull_exit
+from sim.beam_kernels import JITTER_CLIP
+from sim.beams import HULL_MARGIN_M, BeamPlan, hull_exit, safe_exit
 from sim.lidar_config import LidarConfig
-from sim.tank import Tank
-
 
 
 class Lidar:
-    """A :class:`LidarConfig` sensor on ``tank``, on the body's x axis at ``mount_x_m``.
+    """A :class:`LidarConfig` sensor on a body, on the body's x axis at ``mount_x_m``.
 
     Parameters
     ----------
-    tank : Tank
+    tank : a body of either scene
+        A tank (:class:`sim.tank.Tank`, :class:`sim.bodies.PlanarTank`) or a point body
+        (:class:`sim.bodies.PointBody`), whose ``half_extents`` (None for a point) give
+        the hull the beams start outside of.
     config : LidarConfig, optional
         Defaults to ``LidarConfig()``.
 
@@ -32,17 +36,24 @@ class Lidar:
     The scan plane is horizontal at ``config.height_m`` (a levelled sensor), and each beam
     starts where it leaves the tank's own chassis rectangle: the own body can never block
     it, while every other robot's chassis does. Nothing can be inside the own hull, so no
-    return is lost by starting there.
+    return is lost by starting there. On a point body the sensor is the point itself
+    (``mount_x_m`` must be 0) and every beam starts there.
     """
 
-    def __init__(self, tank: Tank, config: LidarConfig | None = None) -> None:
+    def __init__(self, tank: Any, config: LidarConfig | None = None) -> None:
         self.tank = tank
         self.config = config or LidarConfig()
-        hl = tank.config.length_m / 2
-        if abs(self.config.mount_x_m) >= hl:
+        hull = tank.half_extents
+        if hull is None:
+            if self.config.mount_x_m != 0:
+                raise ValueError(
+                    f"LidarConfig.mount_x_m {self.config.mount_x_m}: the lidar of point body "
+                    f"{tank.index} is the point itself (mount_x_m must be 0)"
+                )
+        elif abs(self.config.mount_x_m) >= hull[0]:
             raise ValueError(
                 f"LidarConfig.mount_x_m {self.config.mount_x_m} puts the sensor outside tank "
-                f"{tank.index}'s chassis (half length {hl} m)"
+                f"{tank.index}'s chassis (half length {hull[0]} m)"
             )
         top = tank.scene.config.obstacle_height_m
         if not self.config.height_m < top:
@@ -53,6 +64,12 @@ class Lidar:
         n = self.config.n_beams
         self.angles = -math.pi + np.arange(n) * (2.0 * math.pi / n)
         self.angles.setflags(write=False)
+        #: ``(n_beams,)`` float64, metres: where each beam starts, from the sensor (see
+        #: :mod:`sim.beams`; 0 on a point body).
+        self.start_m = (np.zeros(n) if hull is None else safe_exit(
+            self.angles, hull[0], hull[1], self.config.mount_x_m,
+            JITTER_CLIP * self.config.jitter_rad) + HULL_MARGIN_M)
+        self.start_m.setflags(write=False)
         self._next_scan = 0
         self._due_s = -1e-9  # when the next scan falls due (checked every physics tick)
         self._own_plan: BeamPlan | None = None
@@ -75,14 +92,18 @@ class Lidar:
         return x + m * math.cos(yaw), y + m * math.sin(yaw), yaw
 
     def hull_exit(self, angles: np.ndarray) -> np.ndarray:
-        """Distance (m) from the sensor to just outside the own chassis along each direction.
+        """Distance (m) from the sensor to just outside the own chassis along each direction
+        (0 on a point body).
 
         Parameters
         ----------
         angles : (n,) float64, sensor-frame radians
         """
-        return hull_exit(np.asarray(angles, dtype=float), self.tank.config.length_m / 2,
-                         self.tank.config.width_m / 2, self.config.mount_x_m) + HULL_MARGIN_M
+        a = np.asarray(angles, dtype=float)
+        hull = self.tank.half_extents
+        if hull is None:
+            return np.zeros(a.shape)
+        return hull_exit(a, hull[0], hull[1], self.config.mount_x_m) + HULL_MARGIN_M
 
     # -- noise --------------------------------------------------------------------------------
     def measure(self, true_ranges: np.ndarray, rng: np.random.Generator) -> np.ndarray:

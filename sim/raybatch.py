@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-import pybullet as p
 
+from sim._quiet_import import import_pybullet
 from sim.result_tuples import read_field
+
+p = import_pybullet()  # pybullet, its import-time banner dropped
 
 #: pybullet 3.2.7 silently returns a short result at 16384 rays per call and raises above.
 MAX_RAYS_PER_CALL = 16383

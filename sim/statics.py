@@ -6,13 +6,15 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
 import shapely
 
 from sim import meshes
+from sim._quiet_import import import_pybullet
 from sim.raybatch import GROUP_GROUND, GROUP_SOLID, GROUP_WALLS, MASK_ALL, MASK_UNSEEN
 from sim.scene_config import SceneConfig
 from worlds import ObstacleKind, World
+
+p = import_pybullet()  # pybullet, its import-time banner dropped
 
 log = logging.getLogger(__name__)
 

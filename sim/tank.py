@@ -1,29 +1,18 @@
 """A tracked differential-drive robot body in a pybullet scene.
 
-State layout (:class:`TankState`, all in the ENU world frame):
-
-=========  =====  ================================================================
-field      unit   meaning
-=========  =====  ================================================================
-``x``      m      body centre, east
-``y``      m      body centre, north
-``yaw``    rad    heading, CCW from +x, wrapped to [-pi, pi)
-``v``      m/s    forward speed (world velocity projected on the heading)
-``omega``  rad/s  yaw rate, CCW positive
-``t_s``    s      sim time of the reading
-=========  =====  ================================================================
+Its state is a :class:`sim.body_state.TankState` (the table of fields and units is there).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pybullet as p
 from shapely.geometry import Polygon
 
+from sim._quiet_import import import_pybullet
+from sim.body_state import TankState, wrap
 from sim.meshes import box_footprint
 from sim.raybatch import GROUP_SOLID, GROUP_WHEELS, MASK_ALL, MASK_UNSEEN
 from sim.tank_config import TankConfig
@@ -31,6 +20,10 @@ from worlds import Pose2
 
 if TYPE_CHECKING:
     from sim.scene import Scene
+
+p = import_pybullet()
+
+__all__ = ["Tank", "TankState", "wrap", "yaw_of", "yaw_quaternion"]
 
 WHEEL_MASS_FRACTION = 0.04
 #: The casters float this far (m) above flat ground when the chassis is level, so the
@@ -52,13 +45,6 @@ CONTACT_PROCESSING_THRESHOLD_M = 0.0
 _TWO_PI = 2.0 * math.pi
 
 
-def wrap(angle: float) -> float:
-    """Wrap one angle to [-pi, pi): the scalar twin of :func:`perception.wrap_angle` (no
-    numpy call: it runs for every tank on every physics tick)."""
-    w = (angle + math.pi) % (2.0 * math.pi) - math.pi
-    return w - 2.0 * math.pi if w >= math.pi else w
-
-
 def yaw_of(quaternion: tuple[float, float, float, float]) -> float:
     """Yaw (rad, CCW from +x) of a pybullet ``(x, y, z, w)`` quaternion."""
     qx, qy, qz, qw = quaternion
@@ -70,33 +56,6 @@ def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
-@dataclass(frozen=True)
-class TankState:
-    """Typed planar state of a tank; see the module docstring for the table."""
-
-    x: float
-    y: float
-    yaw: float
-    v: float
-    omega: float
-    t_s: float
-
-    def __post_init__(self) -> None:
-        for name in ("x", "y", "yaw", "v", "omega", "t_s"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                raise ValueError(f"TankState.{name} must be finite, got {value!r}")
-
-    @property
-    def pose(self) -> Pose2:
-        return Pose2(self.x, self.y, self.yaw)
-
-    @property
-    def xy(self) -> np.ndarray:
-        """``(2,)`` float64 position, metres."""
-        return np.array([self.x, self.y])
-
-
 class Tank:
     """A tank body; create it with :meth:`sim.scene.Scene.add_tank`.
 
@@ -104,7 +63,12 @@ class Tank:
     friction); links ``0 .. k-1`` are the left track's driven wheels and ``k .. 2k-1`` the
     right track's, spheres on revolute joints about body +y (positive wheel speed drives
     forward). Tracks are velocity-controlled with the motor force limit of the config.
+
+    Its chassis box blocks other robots' beams between its ground clearance and its top
+    (:meth:`blocks_at`), and other tanks keep clear of its footprint (``collides``).
     """
+
+    collides = True
 
     def __init__(self, scene: Scene, index: int, pose: Pose2, config: TankConfig) -> None:
         self._scene = scene
@@ -133,6 +97,21 @@ class Tank:
     def config(self) -> TankConfig:
         """The body's dimensions and limits (fixed: the pybullet body is built from them)."""
         return self._config
+
+    @property
+    def half_extents(self) -> tuple[float, float]:
+        """Half length and half width of the chassis footprint, metres."""
+        return self._config.length_m / 2, self._config.width_m / 2
+
+    @property
+    def footprint_radius_m(self) -> float:
+        """Radius of the circle about the body centre that holds the footprint, metres."""
+        return self._config.footprint_radius_m
+
+    def blocks_at(self, height_m: float) -> bool:
+        """Whether the chassis spans the height ``height_m`` (metres) when at rest."""
+        c = self._config
+        return c.ground_clearance_m <= height_m <= c.ground_clearance_m + c.height_m
 
     # -- construction ---------------------------------------------------------------------
     def _build(self, pose: Pose2) -> int:

@@ -17,6 +17,7 @@ from fleet.config import (
     PlannerKind,
     Policy,
     RunConfig,
+    SceneKind,
     load_config,
 )
 
@@ -44,6 +45,9 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
                    help="concurrent (default) or sequential turns")
     g.add_argument("--motion", choices=_enum_values(Motion), default=None,
                    help="teleport (default) or physics")
+    g.add_argument("--scene", choices=_enum_values(SceneKind), default=None,
+                   help="simulator: bullet (default; pybullet) or planar (the exact 2-D ray "
+                        "caster, no dynamics: teleport motion only)")
     g.add_argument("--planner", choices=_enum_values(PlannerKind), default=None,
                    help="horizon (default; the paper's Algorithms 1 and 2), frontier, random")
     g.add_argument("--policy", choices=_enum_values(Policy), default=None,
@@ -95,7 +99,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 _FLAG_FIELDS = {"world": "world", "robots": "robots", "seed": "seed", "mode": "mode",
                 "motion": "motion", "planner": "planner", "policy": "policy",
                 "lidar": "lidar", "max_steps": "max_steps", "max_sim_time": "max_sim_time_s",
-                "gui": "gui", "signing_key": "signing_key"}
+                "gui": "gui", "signing_key": "signing_key", "scene": "scene"}
 _LINK_FIELDS = {"loss": "loss", "latency": "latency_s", "jitter": "jitter_s",
                 "corrupt": "corrupt", "bandwidth": "bandwidth_bps"}
 

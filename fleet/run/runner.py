@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 import worlds
-from fleet.config import OutputConfig, PlannerKind, RunConfig, config_to_toml
+from fleet.config import OutputConfig, PlannerKind, RunConfig, SceneKind, config_to_toml
 from fleet.progress import Progress
 from fleet.tlog import TlogWriter
 from fleet.run.ends import is_ok
@@ -184,7 +184,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     if written is not None:
         files["recording"] = str(written if written.parent != run_dir else written.name)
     try:
-        scene = sim.Scene(world, gui=config.gui)
+        scene = make_scene(config, world)
         tanks = [scene.add_tank(p, tank_cfg) for p in poses]
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
         planner = make_planner(config, world, n, tank_cfg.footprint_radius_m, rnd.planner,
@@ -249,6 +249,17 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     return RunResult(run_id, run_dir, state.ended, summary, rec_file, emap)
 
 
+def make_scene(config: RunConfig, world: worlds.World) -> Any:
+    """The run's simulator: a pybullet ``sim.Scene`` (``scene = bullet``) or a
+    ``sim.PlanarScene`` on the exact 2-D caster, which never loads pybullet (``planar``,
+    teleport motion only: :class:`~fleet.config.RunConfig` refuses it with physics)."""
+    import sim
+
+    if config.scene is SceneKind.PLANAR:
+        return sim.PlanarScene(world)
+    return sim.Scene(world, gui=config.gui)
+
+
 def vehicle_scan_rate_hz(config: RunConfig, lidars: list[Any]) -> float:
     """Scans per second a vehicle sends (its ``LDR_RATE_HZ``).
 
@@ -273,7 +284,9 @@ def build_vehicles(config: RunConfig, world: worlds.World, tanks: list[Any], lid
     from fleet.vehicle import Vehicle, VehicleConfig
 
     motion = sim.Motion(config.motion.value)
-    bodies = [SimBody(t, lidar, sim.WaypointController(t), motion=motion)
+    # A teleporting body has no use for a controller (a point body could not have one).
+    bodies = [SimBody(t, lidar, sim.WaypointController(t) if motion is sim.Motion.PHYSICS else None,
+                      motion=motion)
               for t, lidar in zip(tanks, lidars)]
     vcfg = VehicleConfig(arena=tuple(float(v) for v in world.domain),
                          scan_rate_hz=vehicle_scan_rate_hz(config, lidars), signing=signing)

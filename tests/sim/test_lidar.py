@@ -189,12 +189,13 @@ def test_beam_kernels_match_their_plain_python_twins(rng):
     start = rng.uniform(0.1, 0.2, n)
     args = (offsets, poses, jitter, np.full(k, 6.0), np.full(k, 0.1), angles, np.cos(angles),
             np.sin(angles), eps, start, np.array([-4.0, -4.0, 4.0, 4.0]))
-    outs = [(np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n)) for _ in range(2)]
+    outs = [(np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n), np.empty((n, 2)))
+            for _ in range(2)]
     ray_segments(*args, *outs[0])
     ray_segments.py_func(*args, *outs[1])
     for a, b in zip(*outs):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
-    starts, ends, d1, wall = outs[0]
+    starts, ends, d1, wall, _ = outs[0]
     assert np.all(wall <= math.hypot(8, 8)) and np.all(d1 <= 6.0 + 1e-9)
     frac = np.where(rng.random(n) < 0.3, 1.0, rng.random(n))
     margs = (offsets, frac, start, d1, wall, np.full(k, 0.15), np.full(k, 6.0), np.array([0.01, 0.0, 0.01]),
@@ -302,7 +303,8 @@ def test_jittered_beams_point_along_the_jittered_angle(rng):
                          math.radians(3.0)], n)
     eps = rng.uniform(-1.2 * JITTER_CLIP, 1.2 * JITTER_CLIP, n)
     start = np.full(n, 0.2)
-    starts, ends, d1, wall = np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n)
+    starts, ends, d1, wall, dirs = (np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n),
+                                    np.empty((n, 2)))
     # One lidar per sigma, all at the same pose: the beams sorted by sigma.
     order = np.argsort(jitter, kind="stable")
     angles, jitter, eps = angles[order], jitter[order], eps[order]
@@ -310,8 +312,12 @@ def test_jittered_beams_point_along_the_jittered_angle(rng):
     k = sigmas.size
     ray_segments(np.concatenate(([0], np.cumsum(counts))), np.tile([0.5, -0.3, yaw], (k, 1)), sigmas,
                  np.full(k, 6.0), np.full(k, 0.1), angles, np.cos(angles), np.sin(angles), eps, start,
-                 np.array([-8.0, -8.0, 8.0, 8.0]), starts, ends, d1, wall)
+                 np.array([-8.0, -8.0, 8.0, 8.0]), starts, ends, d1, wall, dirs)
     a = angles + yaw + jitter * np.clip(eps, -JITTER_CLIP, JITTER_CLIP)
+    # the directions written out are those of the jittered angles, and those the segments run along
+    np.testing.assert_allclose(dirs[:, 0], np.cos(a), atol=1e-15)
+    np.testing.assert_allclose(dirs[:, 1], np.sin(a), atol=1e-15)
+    np.testing.assert_allclose(ends[:, :2], starts[:, :2] + (d1 - start)[:, None] * dirs, atol=1e-14)
     u = (ends[:, :2] - starts[:, :2]) / (d1 - start)[:, None]
     small = np.abs(jitter * np.clip(eps, -JITTER_CLIP, JITTER_CLIP)) < SMALL_JITTER_RAD
     assert 0.3 < small.mean() < 0.95  # both branches are exercised
