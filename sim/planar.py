@@ -29,6 +29,7 @@ Usage::
 from __future__ import annotations
 
 import numpy as np
+from shapely.geometry import Point
 
 from sim.beam_kernels import JITTER_CLIP
 from sim.beams import BeamPlan
@@ -132,8 +133,10 @@ class PlanarScene(SceneBase):
         a = np.asarray(angles, dtype=float).reshape(-1)
         z = self.config.obstacle_height_m / 2 if height_m is None else height_m
         out = ray_caster(self.world).cast(o, a, max_range_m)
-        boxes = tuple(Obstacle(f"robot {b.index}", ObstacleKind.BOX, b.footprint())
-                      for b in self._bodies if b.blocks_at(z))
+        inside = Point(o[0], o[1])
+        # a chassis the origin lies in is passed out of unseen, as in a scan
+        boxes = tuple(Obstacle(f"robot {b.index}", ObstacleKind.BOX, fp) for b in self._bodies
+                      if b.blocks_at(z) and not (fp := b.footprint()).contains(inside))
         if boxes:
             mates = World(name="robots", domain=self.world.domain, obstacles=boxes, starts=())
             np.minimum(out, RayCaster(mates).cast(o, a, max_range_m), out=out)

@@ -4,7 +4,10 @@ One call casts the beam segments of every due lidar (the layout of
 :class:`sim.beams.BeamPlan`) with :func:`worlds.ray_kernels.fan_cast`: first against the
 world's obstacle edges and circles, then against the chassis rectangles of the robots that
 block that lidar's scan plane (its own body excepted), and writes the fraction of each
-segment travelled to its first hit, as pybullet's ray test does. The plain-Python twin is
+segment travelled to its first hit, as pybullet's ray test does. A robot's rectangle stops
+only beams that enter it: a beam starting inside another robot's chassis (a point
+observer there: points meet no robot) passes out of it unseen, as pybullet's ray test
+passes out of a convex body it starts in. The plain-Python twin is
 ``planar_fractions.py_func``.
 """
 
@@ -22,8 +25,8 @@ def robot_edges(robots, half, p, q, d, chained):  # pragma: no cover - compiled
     """Fill the four edges of each robot's footprint rectangle.
 
     The corners are those of :func:`sim.meshes.box_footprint`: body ``(+l, +w)``,
-    ``(-l, +w)``, ``(-l, -w)``, ``(+l, -w)`` turned by the yaw, edge ``4 b + i`` from
-    corner ``i`` to corner ``i + 1`` of robot ``b``.
+    ``(-l, +w)``, ``(-l, -w)``, ``(+l, -w)`` turned by the yaw (counter-clockwise), edge
+    ``4 b + i`` from corner ``i`` to corner ``i + 1`` of robot ``b``.
 
     Parameters
     ----------
@@ -109,7 +112,7 @@ def planar_fractions(offsets, poses, angles, reach, far, height, owner, starts, 
             tmax[i] = d1[i] - d0[i]
         key, fan = angles[lo:hi], order[lo:hi]
         fan_cast(ax, ay, yaw, key, fan, reach[j], far[j], starts, dirs, tmax, wp, wq, wd,
-                 wchained, won, circles, best)
+                 wchained, won, False, circles, best)
         seen = False
         for b in range(n_robots):
             on = b != owner[j] and zspan[b, 0] <= height[j] <= zspan[b, 1]
@@ -118,6 +121,6 @@ def planar_fractions(offsets, poses, angles, reach, far, height, owner, starts, 
                 ron[e] = on
         if seen:
             fan_cast(ax, ay, yaw, key, fan, reach[j], far[j], starts, dirs, tmax, rp, rq, rd,
-                     rchained, ron, no_circles, best)
+                     rchained, ron, True, no_circles, best)
         for i in range(lo, hi):
             out[i] = best[i] / tmax[i] if best[i] < tmax[i] else 1.0

@@ -67,7 +67,7 @@ def _position(key, x, right, k0, inv):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def fan_cast(ax, ay, rot, key, order, reach, far, s, u, tmax, p, q, d, chained, edge_on,
-             circles, best):  # pragma: no cover - compiled
+             entering, circles, best):  # pragma: no cover - compiled
     """Lower ``best`` to the nearest hit of each ray of one fan.
 
     Parameters
@@ -99,6 +99,12 @@ def fan_cast(ax, ay, rot, key, order, reach, far, s, u, tmax, p, q, d, chained, 
         ring): the angle of that shared vertex is then computed once.
     edge_on : (e,) bool
         Which edges take part.
+    entering : bool
+        Count only crossings into the solid, taking the edges for counter-clockwise rings
+        (crossings with the edge's outward normal ``(dy, -dx)`` against the ray): a ray
+        then passes out of a convex ring it starts inside, as pybullet's ray test passes
+        out of a convex body. False: every crossing counts (a ray starting inside an
+        obstacle stops where it leaves it).
     circles : (c, 3) float64, metres
         ``(cx, cy, r)``. A ray starting outside (or on) a circle stops at its near
         crossing, one starting inside at its far crossing.
@@ -169,7 +175,7 @@ def fan_cast(ax, ay, rot, key, order, reach, far, s, u, tmax, p, q, d, chained, 
             r = order[k]
             rx, ry = u[r, 0], u[r, 1]
             denom = rx * ey - ry * ex
-            if denom == 0.0:
+            if denom == 0.0 or (entering and denom > 0.0):
                 continue
             wx, wy = p[e, 0] - s[r, 0], p[e, 1] - s[r, 1]
             t = (wx * ey - wy * ex) / denom

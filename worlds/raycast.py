@@ -119,7 +119,7 @@ class RayCaster:
         starts[:] = o
         fan_cast(float(o[0]), float(o[1]), 0.0, wrapped[order], order, 0.0, float(max_range_m),
                  starts, u, np.full(n, np.inf), self.p, self.q, self.d, self.chained, self.edge_on,
-                 self.circles, best)
+                 False, self.circles, best)
         best[best > max_range_m] = np.inf
         return best
 

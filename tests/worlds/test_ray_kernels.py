@@ -103,6 +103,6 @@ def test_jittered_rotated_fan_with_starts_off_the_apex(name):
         for kernel in (fan_cast, fan_cast.py_func):
             best = np.full(n, np.inf)
             kernel(apex[0], apex[1], yaw, key, order, reach, 3.0 + 0.2, s, u, tmax, caster.p,
-                   caster.q, caster.d, caster.chained, on, caster.circles, best)
+                   caster.q, caster.d, caster.chained, on, False, caster.circles, best)
             np.testing.assert_allclose(best, want, rtol=0, atol=1e-12)
         assert np.isfinite(want).mean() > 0.3
