@@ -161,7 +161,6 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
 sys.path.insert(0, str(HERE.parent))
 
 import numpy as np  # noqa: E402
-import pybullet  # noqa: E402
 import shapely  # noqa: E402
 import shapely.affinity  # noqa: E402
 from shapely.geometry import Point, Polygon  # noqa: E402
@@ -169,8 +168,11 @@ from shapely.geometry import Point, Polygon  # noqa: E402
 import sim  # noqa: E402
 import sim.raybatch  # noqa: E402
 import sim.tank  # noqa: E402
+from sim._quiet_import import import_pybullet  # noqa: E402
 from sim import LidarConfig, Scene, SceneConfig, WaypointController  # noqa: E402
 from worlds import Obstacle, ObstacleKind, Pose2, World  # noqa: E402
+
+pybullet = import_pybullet()  # the module the scene uses, its banner dropped
 
 N_TANKS = 8
 N_BEAMS = 1080

@@ -99,6 +99,7 @@ class BeamPlan:
         self.height = per_lidar([c.height_m for c in cfgs])
         self.jittered = self.jitter > 0
         self.noisy = (self.sigma_m > 0) | (self.sigma_rel > 0)
+        self._random = bool(np.any(self.jittered | self.noisy | (self.dropout > 0)))
         self._unjittered = np.zeros(len(self.lidars), dtype=bool)
         # The random numbers of one scan (:meth:`draw`); the beams of a lidar without
         # jitter, noise or dropout keep these values for good.
@@ -128,6 +129,8 @@ class BeamPlan:
         draw once before each scan. ``jitter=False`` leaves out the jitter normals (for
         :meth:`measure`, which casts no rays).
         """
+        if not self._random:  # noise-free sensors draw nothing: skip the compiled call
+            return
         draw_scan_noise(rng, self.offsets, self.jittered if jitter else self._unjittered, self.noisy,
                         self.dropout, self._eps_jitter, self._eps_noise, self._dropped)
 

@@ -9,8 +9,9 @@ The edges of a world are gathered once into arrays (:class:`RayCaster`, cached p
 the edge subtends from the origin (found by binary search on the sorted ray angles), so the
 work grows with the number of ray-edge crossings and edges rather than rays x edges. The
 loop is compiled (:func:`worlds.ray_kernels.fan_cast`, which also serves the planar scene of
-``sim``); it gives the ranges of the numpy version it replaced, bit for bit, in 0.05 to 0.2
-of its time.
+``sim``); it gives the ranges of the numpy version it replaced, bit for bit, in 0.3 to 0.5 of
+its time for 1080 rays in the worlds of a thousand edges (``bench/planar_scene.py``; the
+rest of a call is the rays' sines, cosines and sort, kept in numpy for those same bits).
 """
 
 from __future__ import annotations
