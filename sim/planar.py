@@ -75,12 +75,10 @@ class PlanarScene(SceneBase):
         self._tick += n
 
     def add_tank(self, pose: Pose2, config: TankConfig | None = None) -> PlanarTank:
-        """Place a new tank at ``pose`` (checked free like a teleport) and return it."""
-        config = config or TankConfig()
-        self.check_free(pose, config, ignore=None)
-        tank = PlanarTank(self, len(self._bodies), pose, config)
-        self._bodies.append(tank)
-        return tank
+        return super().add_tank(pose, config)
+
+    def _new_tank(self, index: int, pose: Pose2, config: TankConfig) -> PlanarTank:
+        return PlanarTank(self, index, pose, config)
 
     # -- sensing ------------------------------------------------------------------------------
     def _robots(self) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray]:
@@ -112,26 +110,10 @@ class PlanarScene(SceneBase):
                          fan.order, fan.tmax, fan.best, out)
         return out
 
-    def raycast(self, origin: np.ndarray, angles: np.ndarray, max_range_m: float = 20.0,
-                height_m: float | None = None) -> np.ndarray:
-        """Exact ranges from ``origin`` through this scene's bodies (tanks included).
-
-        Parameters
-        ----------
-        origin : (2,) float64, metres
-        angles : (n,) float64, world-frame radians
-        max_range_m : float
-        height_m : float, optional
-            Height of the horizontal rays (tanks whose chassis span it block them);
-            default half the obstacle height.
-
-        Returns
-        -------
-        (n,) float64, metres; inf where nothing is hit within ``max_range_m``
-        """
-        o = np.asarray(origin, dtype=float).reshape(2)
-        a = np.asarray(angles, dtype=float).reshape(-1)
-        z = self.config.obstacle_height_m / 2 if height_m is None else height_m
+    def _raycast(self, origin: np.ndarray, angles: np.ndarray, max_range_m: float,
+                 height_m: float) -> np.ndarray:
+        """The world's exact cast, and another on the chassis that span the rays' height."""
+        o, a, z = origin, angles, height_m
         out = ray_caster(self.world).cast(o, a, max_range_m)
         inside = Point(o[0], o[1])
         # a chassis the origin lies in is passed out of unseen, as in a scan
@@ -160,9 +142,9 @@ class _FanScratch:
 
     def fit_robots(self, count: int) -> None:
         """Make the robot-edge scratch hold ``count`` rectangles."""
-        if getattr(self, "_robots", -1) == count:
+        if getattr(self, "_count", -1) == count:
             return
-        self._robots = count
+        self._count = count
         n = 4 * count
         self.rp, self.rq, self.rd = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
         self.rchained = np.empty(n, dtype=bool)

@@ -117,12 +117,10 @@ class Scene(SceneBase):
 
     # -- robots -------------------------------------------------------------------------------
     def add_tank(self, pose: Pose2, config: TankConfig | None = None) -> Tank:
-        """Place a new tank at ``pose`` (checked free like a teleport) and return it."""
-        config = config or TankConfig()
-        self.check_free(pose, config, ignore=None)
-        tank = Tank(self, len(self._bodies), pose, config)
-        self._bodies.append(tank)
-        return tank
+        return super().add_tank(pose, config)
+
+    def _new_tank(self, index: int, pose: Pose2, config: TankConfig) -> Tank:
+        return Tank(self, index, pose, config)
 
     # -- sensing ------------------------------------------------------------------------------
     def _fractions(self, plan: BeamPlan, poses: np.ndarray, starts: np.ndarray,
@@ -131,25 +129,11 @@ class Scene(SceneBase):
         return ray_fractions(self._client, starts, ends, threads=self.config.ray_threads,
                              out=plan.fractions_buffer())
 
-    def raycast(self, origin: np.ndarray, angles: np.ndarray, max_range_m: float = 20.0,
-                height_m: float | None = None) -> np.ndarray:
-        """Exact-geometry ranges from ``origin`` through this scene's bodies (robots included).
-
-        Parameters
-        ----------
-        origin : (2,) float64, metres
-        angles : (n,) float64, world-frame radians
-        max_range_m : float
-        height_m : float, optional
-            Height of the horizontal rays; default half the obstacle height.
-
-        Returns
-        -------
-        (n,) float64, metres; inf where nothing is hit within ``max_range_m``
-        """
-        o = np.asarray(origin, dtype=float)
-        a = np.asarray(angles, dtype=float)
-        z = self.config.obstacle_height_m / 2 if height_m is None else height_m
+    def _raycast(self, origin: np.ndarray, angles: np.ndarray, max_range_m: float,
+                 height_m: float) -> np.ndarray:
+        """Rays from the origin to the nearer of the maximum range and the wall, pybullet's
+        ray test (walls computed)."""
+        o, a, z = origin, angles, height_m
         n = a.shape[0]
         u = np.column_stack((np.cos(a), np.sin(a)))
         wall = wall_distance(np.full(n, o[0]), np.full(n, o[1]), u[:, 0], u[:, 1], self.world.domain)

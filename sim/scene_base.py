@@ -94,9 +94,18 @@ class SceneBase(ABC):
         ``i`` has ``index == i``."""
         return tuple(self._bodies)
 
-    @abstractmethod
     def add_tank(self, pose: Pose2, config: TankConfig | None = None) -> Any:
-        """Place a new tank at ``pose`` (checked free like a teleport) and return it."""
+        """Place a new tank (default ``TankConfig()``) at ``pose``, checked free like a
+        teleport, and return it."""
+        config = config or TankConfig()
+        self.check_free(pose, config, ignore=None)
+        tank = self._new_tank(len(self._bodies), pose, config)
+        self._bodies.append(tank)
+        return tank
+
+    @abstractmethod
+    def _new_tank(self, index: int, pose: Pose2, config: TankConfig) -> Any:
+        """This scene's tank body, robot ``index``, at a pose already checked free."""
 
     def add_point(self, pose: Pose2) -> PointBody:
         """Place a point observer (no hull: it blocks no beam and meets no robot) at
@@ -160,3 +169,30 @@ class SceneBase(ABC):
         starts, ends : (N, 3) float64, metres, the beam segments
         d1 : (N,) float64, metres, distance of each segment's end from its sensor
         """
+
+    def raycast(self, origin: np.ndarray, angles: np.ndarray, max_range_m: float = 20.0,
+                height_m: float | None = None) -> np.ndarray:
+        """Exact-geometry ranges from ``origin`` through this scene's bodies (tanks included).
+
+        Parameters
+        ----------
+        origin : (2,) float64, metres
+        angles : (n,) float64, world-frame radians
+        max_range_m : float
+        height_m : float, optional
+            Height of the horizontal rays (tanks whose chassis span it block them);
+            default half the obstacle height.
+
+        Returns
+        -------
+        (n,) float64, metres; inf where nothing is hit within ``max_range_m``
+        """
+        o = np.asarray(origin, dtype=float).reshape(2)
+        a = np.asarray(angles, dtype=float).reshape(-1)
+        z = self.config.obstacle_height_m / 2 if height_m is None else height_m
+        return self._raycast(o, a, float(max_range_m), float(z))
+
+    @abstractmethod
+    def _raycast(self, origin: np.ndarray, angles: np.ndarray, max_range_m: float,
+                 height_m: float) -> np.ndarray:
+        """:meth:`raycast` with checked arguments: origin ``(2,)``, angles ``(n,)``."""
