@@ -8,7 +8,9 @@ the tanks whose chassis span the beam's scan plane, a beam never meeting its own
 Everything else of a scan (beam layout, random draws and their order, hull exits, domain
 walls, noise model) is :class:`~sim.scene_base.SceneBase`'s, shared with the pybullet
 :class:`sim.scene.Scene`, so that a seeded scan of either reads the same to within the
-tessellation of circles (0.1 mm) and round-off.
+pybullet scene's own errors: its tessellation of circles (0.1 mm) and its ray test of a
+chassis box (measured: up to about 1 mm normal to the face, so 1 mm x tan(incidence)
+along a beam). The planar cast is exact to round-off.
 
 There are no dynamics: bodies are where they were put (:class:`sim.bodies.PlanarTank`,
 :class:`sim.bodies.PointBody`) and :meth:`PlanarScene.step` only advances the clock. It is
@@ -62,12 +64,10 @@ class PlanarScene(SceneBase):
         m = caster.n_obstacle_edges  # the domain walls are computed, never cast
         self._world_edges = (caster.p[:m], caster.q[:m], caster.d[:m], caster.chained[:m],
                              caster.edge_on[:m], caster.circles)
-        self._closed = False
         self._fan: _FanScratch | None = None
 
     def close(self) -> None:
-        """Nothing to free; the scene stays readable (idempotent)."""
-        self._closed = True
+        """Nothing to free (the scene holds only Python objects); kept for the interface."""
 
     def step(self, n: int = 1) -> None:
         """Advance the clock by ``n`` steps of :attr:`dt_s` (nothing moves by itself)."""

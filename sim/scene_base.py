@@ -82,6 +82,10 @@ class SceneBase(ABC):
         """Sim time, seconds: ``tick * dt_s`` (no accumulated round-off)."""
         return self._tick * self._dt
 
+    @abstractmethod
+    def step(self, n: int = 1) -> None:
+        """Advance the clock by ``n >= 0`` steps of :attr:`dt_s`."""
+
     @staticmethod
     def _check_steps(n: int) -> None:
         if n < 0:

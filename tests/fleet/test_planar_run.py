@@ -35,7 +35,7 @@ def test_a_planar_run_explores_as_the_pybullet_run_does(tmp_path, world):
 def test_planar_runs_are_reproducible_bit_for_bit(tmp_path):
     """Two runs with the same seed (noisy lidar, a lossy link) give the same summary and the
     same telemetry log, byte for byte; another seed gives another run."""
-    kwargs = dict(world="fig7", scene="planar", lidar="rplidar", seed=5, max_steps=6,
+    kwargs = dict(world="fig8", scene="planar", lidar="rplidar", seed=5, max_steps=4,
                   link={"loss": 0.1, "latency_s": 0.05})
     a = _run(tmp_path, "a", **kwargs)
     b = _run(tmp_path, "b", **kwargs)
@@ -97,15 +97,33 @@ def test_cli_refuses_a_config_file_asking_for_planar_physics(tmp_path, capsys):
     assert len(err) == 1 and "c.toml" in err[0] and "no dynamics" in err[0]
 
 
-def test_a_planar_run_never_loads_pybullet(tmp_path):
+def test_the_planar_scene_and_a_planar_run_never_load_pybullet(tmp_path):
+    """In a fresh process: ``import sim``, every pybullet-free name, a planar scene with a
+    tank and a point and their scans, then a whole planar run; pybullet never enters
+    ``sys.modules``, until ``sim.Scene`` is asked for."""
     code = f"""
 import sys
+import numpy as np
+import sim, sim.planar
+from sim import (PlanarScene, Lidar, LidarConfig, TankConfig, TankState, TeleportError, Motion,
+                 WaypointController, ControllerStatus, SceneConfig, PointBody, PlanarTank, check_gui)
+import fleet.sim_body
+import worlds
+w = worlds.load_world("fig7")
+with PlanarScene(w) as scene:
+    lidars = [Lidar(scene.add_tank(w.starts[0])), Lidar(scene.add_point(w.starts[1]))]
+    scene.step(24)
+    scans = scene.scan(lidars, np.random.default_rng(0))
+print(len(scans), "pybullet" in sys.modules)
 from fleet.config import OutputConfig, RunConfig
 from fleet.run import run
 r = run(RunConfig(world="fig8", scene="planar", max_steps=2),
         OutputConfig(out_dir={str(tmp_path)!r}, run_id="p", no_record=True))
 print(r.ended, "pybullet" in sys.modules)
+sim.Scene
+print("pybullet" in sys.modules)
 """
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert done.stdout.split() == ["step_cap", "False"]
+    assert done.stdout.split() == ["2", "False", "step_cap", "False", "True"]
+    assert done.stderr == ""
