@@ -28,7 +28,7 @@ _PI = math.pi
 _TWO_PI = 2.0 * math.pi
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _position(key, x, right, k0, inv):  # pragma: no cover - compiled
     """``np.searchsorted(key, x, side="right" if right else "left")``, by a guess from the
     mean spacing (``k0 = key[0]``, ``inv`` = 1 / spacing) and a galloping walk from it."""
