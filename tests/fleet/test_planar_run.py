@@ -25,7 +25,7 @@ def test_a_planar_run_explores_as_the_pybullet_run_does(tmp_path, world):
     point within 1 cm (measured: fig8 2e-6 m, platform 1e-6 m apart)."""
     a = _run(tmp_path, "bullet", world=world, scene="bullet").summary
     b = _run(tmp_path, "planar", world=world, scene="planar").summary
-    assert a["ended"] == b["ended"] == "completed"
+    assert a["ended"] == b["ended"] and a["ended"] in ("finished", "unreachable")
     assert a["steps"]["per_robot"] == b["steps"]["per_robot"]
     assert b["coverage"]["boundary"] == pytest.approx(a["coverage"]["boundary"], abs=5e-3)
     for va, vb in zip(a["vantage_points"], b["vantage_points"]):
