@@ -74,6 +74,9 @@ class SimBody:
         self.lidar = lidar
         self._motion = Motion(motion)
         self._physics = self._motion is Motion.PHYSICS  # tested every tick: no enum lookup
+        if self._physics and not hasattr(tank, "set_track_speeds"):
+            raise ValueError(f"physics motion drives a pybullet sim.Tank; robot {tank.index} is a "
+                             f"{type(tank).__name__}, which only teleports")
         if controller is None and self._physics:
             controller = WaypointController(tank)
         self.controller = controller

@@ -41,7 +41,22 @@ generator bit-identical, tick by tick; the planar scene has no state but the bod
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the names as type checkers and editors see them
+    from sim.bodies import PlanarTank, PointBody
+    from sim.body_state import TankState
+    from sim.controller import ControllerConfig, ControllerStatus, WaypointController
+    from sim.errors import TeleportError
+    from sim.gui import check_gui
+    from sim.lidar import Lidar
+    from sim.lidar_config import LidarConfig
+    from sim.motion import Motion
+    from sim.planar import PlanarScene
+    from sim.scene import Scene
+    from sim.scene_config import SceneConfig
+    from sim.tank import Tank
+    from sim.tank_config import TankConfig
 
 #: Where each public name lives (imported on first use: see the module docstring).
 _HOMES = {

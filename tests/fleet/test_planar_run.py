@@ -127,3 +127,35 @@ print("pybullet" in sys.modules)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.split() == ["2", "False", "step_cap", "False", "True"]
     assert done.stderr == ""
+
+
+def test_sim_body_teleports_planar_tanks_and_points():
+    """The vehicle's body adapter on planar bodies: a go_to sets the body at the target,
+    facing the direction of travel; a refused one moves nothing; physics motion is refused
+    for a body that cannot drive."""
+    import math
+
+    import sim
+    import worlds
+    from fleet.sim_body import SimBody
+    from sim.controller import ControllerStatus
+
+    world = worlds.load_world("fig8")
+    with sim.PlanarScene(world) as scene:
+        tank = scene.add_tank(worlds.Pose2(-1.5, -1.6, 0.0))
+        eye = scene.add_point(worlds.Pose2(1.5, -1.6, 0.0))
+        for body_of, start in ((tank, (-1.5, -1.6)), (eye, (1.5, -1.6))):
+            body = SimBody(body_of, sim.Lidar(body_of), motion=sim.Motion.TELEPORT)
+            assert body.controller is None
+            target = np.array([start[0] + 0.3, start[1] + 0.4])
+            body.go_to(target, 0.3)
+            s = body.state()
+            assert (s.x, s.y) == (target[0], target[1]) and body.status is ControllerStatus.ARRIVED
+            assert s.yaw == pytest.approx(math.atan2(0.4, 0.3))
+            with pytest.raises(sim.TeleportError):
+                body.go_to(np.array([-0.9, 0.9]), 0.3)  # the centre of a circle obstacle
+            assert (body.state().x, body.state().y) == (target[0], target[1])
+            body.tick(scene.scan([body.lidar], np.random.default_rng(0))[0])
+            assert body.state().pose == s.pose and len(body.take_scans()) == 1
+        with pytest.raises(ValueError, match="physics motion drives a pybullet sim.Tank; robot 1"):
+            SimBody(eye, motion=sim.Motion.PHYSICS)
