@@ -13,10 +13,12 @@ standard exponential per dropped beam and one past the last beam: see
 (:meth:`BeamPlan.draw`, one compiled call), into scratch arrays of the plan.
 
 Angular jitter is a Gaussian truncated at :data:`JITTER_CLIP` standard deviations. Each beam
-starts at a *safe* hull exit precomputed for its nominal angle: the largest distance to the
-own chassis boundary over every direction the jitter can reach (a corner, when one lies in
-that interval), plus :data:`HULL_MARGIN_M`. So no beam ever starts inside its own robot,
-and no per-scan hull computation is needed.
+starts at a *safe* hull exit precomputed for its nominal angle by its lidar
+(:attr:`sim.lidar.Lidar.start_m`, with :func:`safe_exit`): the largest distance to the own
+chassis boundary over every direction the jitter can reach (a corner, when one lies in that
+interval), plus :data:`HULL_MARGIN_M`; on a point body, at the sensor itself. So no beam
+ever starts inside its own robot, and no per-scan hull computation is needed. The plan is
+the same in both scenes (:mod:`sim.scene_base`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ from perception.scan import wrap_angle
 
 if TYPE_CHECKING:
     from sim.lidar import Lidar
+
+__all__ = ["HULL_MARGIN_M", "JITTER_CLIP", "BeamPlan", "hull_exit", "safe_exit"]
 
 #: Beams start this far outside the own hull, metres, so they never hit their own body.
 HULL_MARGIN_M = 1e-3

@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
 
 #: Rays this close (rad) outside an edge's angular interval are still tested.
 ANGLE_PAD = 1e-9
