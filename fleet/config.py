@@ -45,6 +45,23 @@ class Motion(str, Enum):
     TELEPORT = "teleport"
 
 
+class Body(str, Enum):
+    """What explores: the tank of reference [9] (a footprint that blocks its teammates'
+    beams and keeps a buffer of its footprint radius plus a margin) or the paper's point
+    observer (no footprint, a buffer ``lambda`` of :data:`POINT_BUFFER_UNITS` paper units;
+    teleport motion)."""
+
+    TANK = "tank"
+    POINT = "point"
+
+
+#: The point observer's buffer ``lambda`` in paper units (0.1 m at the library's 2 m per
+#: unit): the paper leaves lambda open ("may depend on the observer's size"); this is a
+#: twentieth of its [-1, 1]^2 domain, so that the gaps of the Fig. 5 worlds (0.175 units)
+#: admit the observer with room to spare.
+POINT_BUFFER_UNITS = 0.05
+
+
 class SceneKind(str, Enum):
     """Which simulator holds the world: pybullet (``bullet``: dynamics, any motion) or the
     exact planar ray caster of ``worlds`` (``planar``: no dynamics, teleport motion only,
@@ -181,8 +198,13 @@ class RunConfig:
         Cap on simulated time, seconds (> 0).
     gui : bool
         Open the pybullet GUI (results do not depend on it).
-    scene : SceneKind
-        The simulator: ``bullet`` (default) or ``planar`` (teleport motion only, no GUI).
+    scene : SceneKind or None
+        The simulator: ``bullet`` (pybullet) or ``planar`` (the exact 2-D caster: teleport
+        motion only, no GUI). None (default): ``planar`` for teleport motion without the
+        GUI (exact scans at a small part of the cost), else ``bullet``
+        (:attr:`resolved_scene`).
+    body : Body
+        ``tank`` (default) or ``point`` (the paper's observer; teleport motion only).
     signing_key : str or None
         Path of a 32-byte MAVLink 2 signing key shared by the station and the vehicles;
         None for an unsigned link. The file must not be readable by group or others.
@@ -201,7 +223,8 @@ class RunConfig:
     max_sim_time_s: float = 900.0
     gui: bool = False
     signing_key: str | None = None
-    scene: SceneKind = SceneKind.BULLET
+    scene: SceneKind | None = None
+    body: Body = Body.TANK
 
     def __post_init__(self) -> None:
         if not isinstance(self.world, (str, os.PathLike)) or not str(self.world).strip():
@@ -211,8 +234,10 @@ class RunConfig:
             _integer("robots", self.robots, low=1, high=64)
         _integer("seed", self.seed, low=0, high=2**63 - 1)
         for name, enum in (("mode", Mode), ("motion", Motion), ("planner", PlannerKind),
-                           ("policy", Policy), ("lidar", LidarPreset), ("scene", SceneKind)):
+                           ("policy", Policy), ("lidar", LidarPreset), ("body", Body)):
             object.__setattr__(self, name, _choice(enum, name, getattr(self, name)))
+        if self.scene is not None:
+            object.__setattr__(self, "scene", _choice(SceneKind, "scene", self.scene))
         if isinstance(self.link, dict):
             object.__setattr__(self, "link", LinkFaults(**self.link))
         if not isinstance(self.link, LinkFaults):
@@ -229,6 +254,9 @@ class RunConfig:
                              f"not {self.motion.value} (use scene bullet)")
         if self.scene is SceneKind.PLANAR and self.gui:
             raise ValueError("scene planar has no pybullet window: gui needs scene bullet")
+        if self.body is Body.POINT and self.motion is not Motion.TELEPORT:
+            raise ValueError(f"body point is the paper's observer, placed at its vantage points: "
+                             f"it runs motion teleport only, not {self.motion.value} (use body tank)")
         if self.signing_key is not None:
             if not isinstance(self.signing_key, (str, os.PathLike)) or not str(self.signing_key):
                 raise ValueError(f"signing_key must be a file path, got {self.signing_key!r}")
@@ -236,6 +264,13 @@ class RunConfig:
 
     def replace(self, **changes: Any) -> RunConfig:
         return dataclasses.replace(self, **changes)
+
+    @property
+    def resolved_scene(self) -> SceneKind:
+        """:attr:`scene`, or the default it stands for when None."""
+        if self.scene is not None:
+            return self.scene
+        return SceneKind.PLANAR if self.motion is Motion.TELEPORT and not self.gui else SceneKind.BULLET
 
 
 #: Where ``fleet sweep`` runs execute: local worker processes or Ray tasks (fleet.sweep).
@@ -305,7 +340,7 @@ class OutputConfig:
 # ---------------------------------------------------------------------------- TOML
 
 _RUN_KEYS = ("world", "robots", "seed", "mode", "motion", "planner", "policy", "lidar",
-             "max_steps", "max_sim_time_s", "gui", "signing_key", "scene")
+             "max_steps", "max_sim_time_s", "gui", "signing_key", "scene", "body")
 _LINK_KEYS = ("loss", "latency_s", "jitter_s", "corrupt", "bandwidth_bps")
 
 

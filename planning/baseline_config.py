@@ -34,6 +34,9 @@ class BaselineConfig:
         The random walk keeps the list of horizons too (:mod:`planning.edge_book`), to judge
         when the boundary is explored exactly as Algorithm 1 does.
     visibility : perception.VisibilityConfig or None
+    teammates_visible : bool
+        Whether robots show in each other's scans (tanks do, and their returns are masked
+        from the map, :mod:`planning.teammates`; the paper's point observers do not).
     work : WorkConfig
         How the work left is judged (:mod:`planning.work_left`): both baselines stop when
         none of it is reachable.
@@ -50,6 +53,7 @@ class BaselineConfig:
     shadow_tol_sigmas: float = SHADOW_TOL_SIGMAS
     merge_m: float | None = None
     visibility: VisibilityConfig | None = None
+    teammates_visible: bool = True
     work: WorkConfig = WorkConfig()
 
     def __post_init__(self) -> None:

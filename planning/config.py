@@ -111,6 +111,9 @@ class HorizonConfig:
     orthogonal_step_m : float or None
         Length of that move, metres (default: half the free range in that direction).
     visibility : perception.VisibilityConfig or None
+    teammates_visible : bool
+        Whether robots show in each other's scans (tanks do, and their returns are masked
+        from the map, :mod:`planning.teammates`; the paper's point observers do not).
         Passed to ``perception.visibility``.
     observe_on_backtrack : bool
         Algorithm 1 step 14 sets ``x_k`` back to an earlier vantage point. Its visibility
@@ -149,6 +152,7 @@ class HorizonConfig:
     max_orthogonal_moves: int = 1
     orthogonal_step_m: float | None = None
     visibility: VisibilityConfig | None = None
+    teammates_visible: bool = True
     observe_on_backtrack: bool = False
     stop: StopRule = StopRule.EXPLORED
     work: WorkConfig = WorkConfig()

@@ -382,7 +382,8 @@ class BaselinePlanner(FleetPlanner):
         super().__init__(n_robots, bounds=config.bounds, resolution_m=config.resolution_m,
                          mode=config.mode, order=None, step_cap=config.step_cap,
                          visibility_config=config.visibility,
-                         teammate_radius_m=config.buffer_m, lam=config.buffer_m,
+                         teammate_radius_m=config.buffer_m if config.teammates_visible else None,
+                         lam=config.buffer_m,
                          separation_m=2.0 * config.buffer_m, work=config.work)
         self.config = config
         self.rng = rng

@@ -95,7 +95,7 @@ class HorizonPlanner(FleetPlanner):
             order=config.order,
             step_cap=config.step_cap,
             visibility_config=config.visibility,
-            teammate_radius_m=config.lam,
+            teammate_radius_m=config.lam if config.teammates_visible else None,
             lam=config.lam,
             separation_m=config.separation,
             work=config.work,

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from fleet.cli.errors import UsageError
 from fleet.config import (
+    Body,
     LidarPreset,
     LinkFaults,
     Mode,
@@ -46,8 +47,12 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--motion", choices=_enum_values(Motion), default=None,
                    help="teleport (default) or physics")
     g.add_argument("--scene", choices=_enum_values(SceneKind), default=None,
-                   help="simulator: bullet (default; pybullet) or planar (the exact 2-D ray "
-                        "caster, no dynamics: teleport motion only)")
+                   help="simulator: bullet (pybullet) or planar (the exact 2-D ray caster, no "
+                        "dynamics: teleport motion only); default planar for teleport motion, "
+                        "bullet otherwise")
+    g.add_argument("--body", choices=_enum_values(Body), default=None,
+                   help="tank (default; the tracked robot of ref. [9]) or point (the paper's "
+                        "observer with a buffer of 0.05 paper units; teleport motion only)")
     g.add_argument("--planner", choices=_enum_values(PlannerKind), default=None,
                    help="horizon (default; the paper's Algorithms 1 and 2), frontier, random")
     g.add_argument("--policy", choices=_enum_values(Policy), default=None,
@@ -99,7 +104,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 _FLAG_FIELDS = {"world": "world", "robots": "robots", "seed": "seed", "mode": "mode",
                 "motion": "motion", "planner": "planner", "policy": "policy",
                 "lidar": "lidar", "max_steps": "max_steps", "max_sim_time": "max_sim_time_s",
-                "gui": "gui", "signing_key": "signing_key", "scene": "scene"}
+                "gui": "gui", "signing_key": "signing_key", "scene": "scene", "body": "body"}
 _LINK_FIELDS = {"loss": "loss", "latency": "latency_s", "jitter": "jitter_s",
                 "corrupt": "corrupt", "bandwidth": "bandwidth_bps"}
 

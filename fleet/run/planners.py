@@ -10,11 +10,6 @@ import worlds
 from fleet.config import PlannerKind, RunConfig
 
 
-#: Clearance beyond the footprint radius kept from seen boundaries by the baselines, metres
-#: (the horizon planner's own default margin).
-BUFFER_MARGIN_M = 0.05
-
-
 def planner_step_cap(config: RunConfig) -> int:
     """The planner's own cap, one above the run's, so that the run (not the planner) says
     ``step_cap`` when it is reached."""
@@ -61,12 +56,12 @@ def dropout_fill_bins(n_beams: int, dropout: float) -> int:
 
 
 def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
-                 footprint_radius_m: float, rng: np.random.Generator,
-                 visibility: Any = None) -> Any:
+                 body: Any, rng: np.random.Generator, visibility: Any = None) -> Any:
     """The planner of ``config.planner`` for ``n_robots`` robots.
 
-    The planner is told the arena bounds and the robot's footprint (what a real fleet would
-    be told); it never gets the obstacles.
+    The planner is told the arena bounds and the body (its buffer ``lambda``, and whether
+    robots show in each other's scans: :class:`fleet.run.bodies.BodyPlan`), what a real
+    fleet would be told; it never gets the obstacles.
 
     Raises
     ------
@@ -81,7 +76,7 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     cap = planner_step_cap(config)
     if config.planner in (PlannerKind.HORIZON, PlannerKind.TARGET):
         cfg = planning.HorizonConfig(bounds=bounds, mode=mode, policy=policy, step_cap=cap,
-                                     footprint_radius_m=footprint_radius_m,
+                                     buffer_m=body.buffer_m, teammates_visible=body.visible,
                                      visibility=visibility)
         if config.planner is PlannerKind.HORIZON:
             return planning.HorizonPlanner(n_robots, cfg, rng)
@@ -91,6 +86,6 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     cls = {PlannerKind.FRONTIER: planning.FrontierPlanner,
            PlannerKind.RANDOM: planning.RandomWalkPlanner}[config.planner]
     cfg = planning.BaselineConfig(bounds=bounds, mode=mode, step_cap=cap,
-                                  buffer_m=footprint_radius_m + BUFFER_MARGIN_M,
+                                  buffer_m=body.buffer_m, teammates_visible=body.visible,
                                   visibility=visibility)
     return cls(n_robots, cfg, rng)

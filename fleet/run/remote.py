@@ -37,6 +37,7 @@ from fleet.run.runner import (RunResult, build_vehicles, check_planner_fits, one
                               resolve_robots, signing_config)
 from fleet.run.seeds import RunRandom
 from fleet.run.shared_link import Pacer, SharedLink
+from fleet.run.bodies import body_plan
 from fleet.run.ends import from_planner
 from fleet.run.state import RobotRecord, RunState
 from fleet.run.summary import build_summary
@@ -190,7 +191,7 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
     station = None
     interrupted = False
     try:
-        planner = make_planner(config, bounds_world, n, tank_cfg.footprint_radius_m,
+        planner = make_planner(config, bounds_world, n, body_plan(config, bounds_world),
                                rnd.planner, visibility_config(
                                    config, bounds_world, sim.LidarConfig.preset(config.lidar.value)))
         state.planner = planner

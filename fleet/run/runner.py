@@ -25,6 +25,7 @@ import worlds
 from fleet.config import OutputConfig, PlannerKind, RunConfig, SceneKind, config_to_toml
 from fleet.progress import Progress
 from fleet.tlog import TlogWriter
+from fleet.run.bodies import add_bodies, body_plan, fit_world, lidar_config
 from fleet.run.ends import is_ok
 from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
@@ -141,6 +142,8 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     """
     output = output or OutputConfig()
     world = resolve_world(config.world)
+    plan = body_plan(config, world)
+    world = fit_world(world, plan)
     n = resolve_robots(config, world)
     check_planner_fits(config, world)
     signing = signing_config(config)
@@ -148,9 +151,9 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
 
     import sim  # the scene is built only once the inputs are known to be good
 
-    lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
-    tank_cfg = sim.TankConfig()
-    poses = start_poses(world, n, tank_cfg.footprint_radius_m, rnd.placement)
+    lidar_cfg = lidar_config(plan, config.lidar.value)
+    footprint = plan.tank if plan.visible else plan.buffer_m  # what the recording draws
+    poses = start_poses(world, n, max(plan.footprint_radius_m, plan.buffer_m), rnd.placement)
 
     started = _dt.datetime.now(_dt.timezone.utc)
     wall0 = time.monotonic()
@@ -185,16 +188,16 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         files["recording"] = str(written if written.parent != run_dir else written.name)
     try:
         scene = make_scene(config, world)
-        tanks = [scene.add_tank(p, tank_cfg) for p in poses]
+        tanks = add_bodies(scene, poses, plan)
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
-        planner = make_planner(config, world, n, tank_cfg.footprint_radius_m, rnd.planner,
+        planner = make_planner(config, world, n, plan, rnd.planner,
                                visibility_config(config, world, lidar_cfg))
         state.planner = planner
         state.event(f"start: {n} robot(s) in {world.name}", recorder=recorder)
         tlog = TlogWriter(run_dir / "telemetry.tlog")
         files["telemetry"] = "telemetry.tlog"
         driver, link, station = _build_fleet(config, world, scene, tanks, lidars, planner,
-                                             state, recorder, rnd, progress, tank_cfg, tlog, signing)
+                                             state, recorder, rnd, progress, footprint, tlog, signing)
         state.ended = driver.run()
     except KeyboardInterrupt:
         state.ended = "interrupted"
@@ -255,7 +258,7 @@ def make_scene(config: RunConfig, world: worlds.World) -> Any:
     teleport motion only: :class:`~fleet.config.RunConfig` refuses it with physics)."""
     import sim
 
-    if config.scene is SceneKind.PLANAR:
+    if config.resolved_scene is SceneKind.PLANAR:
         return sim.PlanarScene(world)
     return sim.Scene(world, gui=config.gui)
 
@@ -313,7 +316,7 @@ def signing_config(config: RunConfig) -> Any:
 
 def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list[Any],
                  lidars: list[Any], planner: Any, state: RunState, recorder: Any,
-                 rnd: RunRandom, progress: Any, tank_cfg: Any, tlog: Any,
+                 rnd: RunRandom, progress: Any, footprint: Any, tlog: Any,
                  signing: Any = None) -> tuple[Any, Any, Any]:
     """Bodies, vehicles, the simulated link and the station around ``planner``."""
     from fleet.link import SimLink
@@ -326,7 +329,7 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
     observed = ObservedPlanner(planner, state, recorder, config.max_steps)
     station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks), signing=signing), tlog=tlog)
     loop = FleetLoop(config, scene, tanks, lidars, bodies, vehicles, link, station, observed,
-                     state, recorder, rnd.lidar, progress=progress, footprint=tank_cfg)
+                     state, recorder, rnd.lidar, progress=progress, footprint=footprint)
     return loop, link, station
 
 

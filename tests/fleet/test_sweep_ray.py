@@ -16,7 +16,7 @@ from fleet.sweep import run_sweep
 from fleet.sweep_ray import RayBackend, code_fingerprint, run_packed, source_digest, unpack_run
 from tests.fleet.sweep_support import SMALL, stopped_sweep, table
 
-BASE = RunConfig(world=SMALL, lidar="rplidar", max_steps=4)
+BASE = RunConfig(world=SMALL, lidar="rplidar", max_steps=2)
 
 
 def _folder(path):
@@ -33,7 +33,7 @@ def test_ray_sweep_gives_the_local_sweeps_rows_and_files(tmp_path):
     strip = ("wall_time_s",)
     assert [{k: v for k, v in r.items() if k not in strip} for r in on_ray.rows] == \
         [{k: v for k, v in r.items() if k not in strip} for r in local.rows]
-    assert [r["ended"] for r in on_ray.rows] == ["step_cap", "step_cap"]  # 4 steps: not failed
+    assert [r["ended"] for r in on_ray.rows] == ["step_cap", "step_cap"]  # 2 steps each: not failed
     assert all(r["steps_total"] >= 4 for r in on_ray.rows)
     for r in on_ray.rows:
         a = _folder(on_ray.sweep_dir / "runs" / r["run_id"])

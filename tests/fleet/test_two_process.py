@@ -69,7 +69,7 @@ def test_two_processes_reach_the_same_vantage_points_as_fleet_run(tmp_path, worl
     assert remote["ended"] == "finished"
     assert (tmp_path / "station" / "telemetry.tlog").stat().st_size > 1000
 
-    local = run(RunConfig(world=world, robots=robots, motion="teleport"),
+    local = run(RunConfig(world=world, robots=robots, motion="teleport", scene="bullet"),
                 OutputConfig(out_dir=tmp_path, run_id="local", no_record=True)).summary
     assert local["ended"] == "finished"
     assert remote["steps"]["per_robot"] == local["steps"]["per_robot"]
