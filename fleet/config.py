@@ -266,7 +266,8 @@ class OutputConfig:
     lidar_decimation : int
         Log every k-th lidar hit (>= 1).
     progress : bool or None
-        Progress line on stderr; None: only when stderr is a terminal.
+        Progress on stderr (a bar on a terminal, plain lines in a pipe); False: none
+        (``--quiet``).
     """
 
     out_dir: Path = Path("logs")

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from fleet.cli.errors import UsageError
+from fleet.cli.feedback import add_quiet_flag, progress_enabled
 from fleet.config import (
     LidarPreset,
     LinkFaults,
@@ -91,8 +92,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="also stream to a running rerun viewer")
     o.add_argument("--lidar-decimation", type=int, default=1, metavar="K",
                    help="record every K-th lidar hit (default 1)")
-    o.add_argument("--progress", action="store_true", default=None,
-                   help="progress line on stderr even when it is not a terminal")
+    add_quiet_flag(o)
     p.set_defaults(func=run)
 
 
@@ -132,7 +132,8 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
 def output_from_args(args: argparse.Namespace) -> OutputConfig:
     return OutputConfig(out_dir=args.out, run_id=args.run_id, record=args.record,
                         no_record=args.no_record, spawn=args.spawn, connect=args.connect,
-                        lidar_decimation=args.lidar_decimation, progress=args.progress)
+                        lidar_decimation=args.lidar_decimation,
+                        progress=progress_enabled(args))
 
 
 def format_summary(result) -> str:

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 from fleet.cli.errors import UsageError
+from fleet.cli.feedback import add_quiet_flag, progress_enabled, station_feedback
 from fleet.cli.run_cmd import format_summary
 from fleet.config import LidarPreset, Mode, OutputConfig, PlannerKind, Policy, RunConfig
 
@@ -52,6 +53,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-record", action="store_true", help="write no recording")
     p.add_argument("--signing-key", default=None, metavar="FILE",
                    help="MAVLink 2 signing key (32 bytes, mode 600), the same as the vehicles'")
+    add_quiet_flag(p)
     p.set_defaults(func=run)
 
 
@@ -71,7 +73,9 @@ def run(args: argparse.Namespace) -> int:
                        max_steps=args.max_steps, max_sim_time_s=args.max_sim_time,
                        signing_key=args.signing_key)
     output = OutputConfig(out_dir=args.out, run_id=args.run_id, no_record=args.no_record)
-    result = run_station(config, args.connect, output, world=world, arena=arena,
-                         speed=args.speed)
+    n = config.robots or (len(world.starts) if world is not None and world.starts else 1)
+    with station_feedback(n, args.connect, progress_enabled(args)):
+        result = run_station(config, args.connect, output, world=world, arena=arena,
+                             speed=args.speed)
     print(format_summary(result))
     return 0 if result.ok else 1

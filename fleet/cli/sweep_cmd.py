@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 from pathlib import Path
 
 from fleet.cli.errors import UsageError
+from fleet.cli.feedback import add_quiet_flag, progress_enabled
 from fleet.cli.run_cmd import add_run_flags, config_from_args, run_flags_given
 from fleet.config import SWEEP_BACKENDS
 
@@ -40,12 +40,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="finish a stopped sweep: rerun its interrupted or lost seeds with "
                         "its own settings, in its folder (no run flags, --seeds, --out, "
                         "--sweep-id or --record)")
+    add_quiet_flag(p)
     add_run_flags(p)
     p.set_defaults(func=run, gui=None)
 
 
 def run(args: argparse.Namespace) -> int:
     from fleet.config import OutputConfig
+    from fleet.progress import runs_progress
     from fleet.sweep import parse_seeds, read_results, resume_sweep, run_sweep
     from fleet.sweep_table import LOST, resumable
 
@@ -70,27 +72,29 @@ def run(args: argparse.Namespace) -> int:
         base = config_from_args(args)
         total = len(seeds)
     done = []
+    bar = runs_progress(f"fleet sweep{' --resume' if args.resume else ''}", total,
+                        enabled=progress_enabled(args))
 
     def on_result(row) -> None:
         done.append(row)
-        if sys.stderr.isatty():
-            print(f"\r{len(done)}/{total} runs", end="", file=sys.stderr, flush=True)
+        ended = str(row.get("ended", ""))
+        bar.done(not (ended.startswith("failed") or ended.startswith(LOST)))
 
     jobs = args.jobs
     if args.backend == "local":
         jobs = min(args.jobs or max(1, os.cpu_count() or 1), max(total, 1))
     common = {"jobs": jobs, "on_result": on_result, "backend": args.backend, "address": args.address}
+    with bar:
+        if args.resume is not None:
+            result = resume_sweep(args.resume, **common)
+        else:
+            result = run_sweep(base, seeds, out_dir=args.out or Path("logs"),
+                               sweep_id=args.sweep_id, record=args.record, **common)
     if args.resume is not None:
-        result = resume_sweep(args.resume, **common)
         taken = total - len(done)
         print((f"resumed {total} interrupted or lost run(s): {len(done)} run again"
                + (f", {taken} found finished in their folders" if taken else "")) if total else
               "nothing to resume: every run of that sweep has ended")
-    else:
-        result = run_sweep(base, seeds, out_dir=args.out or Path("logs"), sweep_id=args.sweep_id,
-                           record=args.record, **common)
-    if done and sys.stderr.isatty():
-        print(file=sys.stderr)
     ended = [str(e) for e in result.column("ended")]
     steps = [s for s in result.column("steps_total") if isinstance(s, int)]
     from planning.work_left import UNREACHABLE

@@ -6,6 +6,7 @@ import argparse
 import math
 
 from fleet.cli.errors import UsageError
+from fleet.cli.feedback import add_quiet_flag, progress_enabled
 from fleet.config import LidarPreset, Motion, RunConfig
 
 
@@ -34,6 +35,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
     p.add_argument("--signing-key", default=None, metavar="FILE",
                    help="MAVLink 2 signing key (32 bytes, mode 600), the same as the station's")
+    add_quiet_flag(p)
     p.set_defaults(func=run)
 
 
@@ -43,7 +45,9 @@ def _check_positive(name: str, value: float | None) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from fleet.progress import announce
     from fleet.run.remote import serve_vehicles
+    from fleet.run.runner import resolve_robots, resolve_world
 
     _check_positive("speed", args.speed)
     _check_positive("linger", args.linger)
@@ -55,6 +59,9 @@ def run(args: argparse.Namespace) -> int:
     config = RunConfig(world=args.world, robots=args.robots, seed=args.seed, motion=args.motion,
                        lidar=args.lidar, max_sim_time_s=args.max_sim_time, gui=args.gui,
                        signing_key=args.signing_key)
+    n = resolve_robots(config, resolve_world(config.world))
+    announce(f"fleet vehicles: serving {n} simulated robot(s) of {args.world} (system ids "
+             f"1..{n}) on {args.serve}; Ctrl-C to stop", enabled=progress_enabled(args))
     report = serve_vehicles(config, args.serve, speed=args.speed, linger_s=args.linger)
     poses = ", ".join(f"({x:.2f}, {y:.2f})" for x, y, _ in report.final_poses)
     print(f"vehicles: {report.ended} after {report.sim_time_s:.1f} s sim; final {poses}")

@@ -23,7 +23,7 @@ import numpy as np
 
 import worlds
 from fleet.config import OutputConfig, PlannerKind, RunConfig, SceneKind, config_to_toml
-from fleet.progress import Progress
+from fleet.progress import RunProgress
 from fleet.tlog import TlogWriter
 from fleet.run.ends import is_ok
 from fleet.run.ids import create_run_dir
@@ -172,7 +172,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     link: Any = None
     station: Any = None
     tlog: Any = None
-    progress = Progress(f"fleet run {run_id}", enabled=output.progress)
+    progress = RunProgress(f"fleet run {run_id}", enabled=output.progress)
     interrupted = False
     try:
         recorder, written = open_recorder(

@@ -1,15 +1,13 @@
-"""Pieces of the run: seeded streams, run ids, progress line, shared link, placement."""
+"""Pieces of the run: seeded streams, run ids, shared link, placement."""
 
 from __future__ import annotations
 
-import io
 import math
 
 import numpy as np
 import pytest
 import shapely
 
-from fleet.progress import Progress
 from fleet.run.ids import create_run_dir
 from fleet.run.outputs import strip_wall_clock, write_json
 from fleet.run.placement import start_poses
@@ -47,20 +45,6 @@ def test_summary_json_is_compact_and_nan_free(tmp_path):
     text = p.read_text()
     assert '"a": [1.0, null]' in text and '"d": [0, 1, 2]' in text
     assert strip_wall_clock({"wall_time_s": 1, "x": 2}) == {"x": 2}
-
-
-def test_progress_draws_only_when_enabled():
-    quiet = io.StringIO()
-    Progress("run", stream=quiet).update(1.0, 1, 10)  # StringIO is not a terminal
-    assert quiet.getvalue() == ""
-    out = io.StringIO()
-    p = Progress("run", enabled=True, stream=out, delay_s=0.0, interval_s=0.0)
-    p.update(1.5, 2, 10)
-    p.update(3.0, 3, 10, extra="x")
-    p.close()
-    lines = out.getvalue().split("\r")
-    assert lines[1].rstrip() == "run  t=1.5 s  steps 2/10"
-    assert lines[2] == "run  t=3.0 s  steps 3/10  x\n"
 
 
 class _Pipe:
