@@ -10,10 +10,15 @@ occupied   100    on or next to an observed obstacle boundary
 unknown    255    never seen (ROS writes -1 as a signed byte)
 =========  =====  ==================================================
 
-Grid orientation (a choice): row ``i`` of ``phi`` holds ``y = ymin + (i + 1/2) * res`` and
-column ``j`` holds ``x = xmin + (j + 1/2) * res``; the image's first row is laid at the
-grid's lower-left corner ``(xmin, ymin)``, as ROS occupancy grids are, so that the
-recording and the planner's arrays index alike.
+Orientation. The planner's arrays (and :class:`MapGrid`) hold the cell of row ``i`` and
+column ``j`` at ``x = xmin + (j + 1/2) * res``, ``y = ymin + (i + 1/2) * res``: row 0 at
+the south edge, as in the ENU world frame. Rerun draws a ``GridMap``'s data as an image,
+with its first row at the top (the far side from its ``translation``, the lower-left
+corner, along +y) and its first column at the left (+x from the corner). The recording
+therefore stores the rows north first (:func:`to_image`), and :func:`decode` turns them
+back, so that a map drawn in the viewer lies on the world it maps, seen from above with x
+east and y north; ``tests/fleet/test_map_orientation.py`` checks it against the true
+obstacles of an asymmetric world, and ``bench/viewer_check.py`` in the viewer itself.
 """
 
 from __future__ import annotations
@@ -51,6 +56,13 @@ class MapGrid:
             raise ValueError(f"MapGrid.codes must be 2-D, got shape {codes.shape}")
         if not (self.resolution_m > 0):
             raise ValueError(f"MapGrid.resolution_m must be > 0, got {self.resolution_m!r}")
+
+    def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(x (nx,), y (ny,))`` world coordinates of the cell centres, metres."""
+        ny, nx = self.codes.shape
+        x = self.origin[0] + (np.arange(nx) + 0.5) * self.resolution_m
+        y = self.origin[1] + (np.arange(ny) + 0.5) * self.resolution_m
+        return x, y
 
     @property
     def free_mask(self) -> np.ndarray:
@@ -103,13 +115,20 @@ def encode(explored_map: object) -> np.ndarray:
     return codes
 
 
+def to_image(codes: np.ndarray) -> np.ndarray:
+    """The ``(ny, nx)`` image a ``GridMap`` carries: rows north first (see the module
+    docstring), C-contiguous."""
+    return np.ascontiguousarray(np.asarray(codes)[::-1])
+
+
 def decode(data: bytes | np.ndarray, width: int, height: int, origin: np.ndarray,
            resolution_m: float) -> MapGrid:
-    """Rebuild a :class:`MapGrid` from a ``GridMap``'s raw bytes and format."""
+    """Rebuild a :class:`MapGrid` (row 0 at ``ymin``) from a ``GridMap``'s raw bytes
+    (rows north first, as :func:`to_image` wrote them) and format."""
     raw = np.frombuffer(bytes(np.asarray(data, dtype=np.uint8).tobytes()), dtype=np.uint8)
     if raw.size != width * height:
         raise ValueError(f"GridMap data has {raw.size} bytes, format says {width}x{height}")
-    return MapGrid(raw.reshape(height, width).copy(), np.asarray(origin, float)[:2],
+    return MapGrid(raw.reshape(height, width)[::-1].copy(), np.asarray(origin, float)[:2],
                    float(resolution_m))
 
 

@@ -454,7 +454,7 @@ class Recorder:
         height, width = codes.shape
         self._at(t, step)
         self._log(ent.MAP_GRID, rr.GridMap(
-            data=codes.tobytes(),
+            data=mapgrid.to_image(codes).tobytes(),
             format=rr.components.ImageFormat(width=width, height=height, color_model="L",
                                              channel_datatype="U8"),
             cell_size=res, translation=[xmin, ymin, 0.0],
