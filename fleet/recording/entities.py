@@ -24,6 +24,7 @@ entity path                            archetype                        timeline
                                        curvature)
 ``perception/<id>/horizons/rays``      LineStrips3D (near -> far)       sim_time, step
 ``perception/<id>/edge``               Arrows3D (chosen edge + kind)    sim_time, step
+``perception/<id>/rho``                Transform3D (y flipped: rho up)  static
 ``perception/<id>/rho/raw``            Points2D (theta, rho)            sim_time, step
 ``perception/<id>/rho/tv``             LineStrips2D (theta, rho_tv)     sim_time, step
 ``perception/<id>/rho/eno``            LineStrips2D (theta, ENO rho)    sim_time, step
@@ -35,6 +36,8 @@ entity path                            archetype                        timeline
 ``link/<id>/latency_ms``               Scalars (one-way latency, ms)    sim_time
 ``events``                             TextLog (decisions, retries,     sim_time (+ step)
                                        failsafes, lost robots)
+``about``                              TextDocument (how to read the    static
+                                       recording)
 =====================================  ===============================  ======================
 
 Besides what the run logs under ``metrics/`` (``steps/<id>``, ``explored_fraction``, the
@@ -43,7 +46,9 @@ from the poses it is given, every ``trail_period_s`` and on close) and
 ``metrics/open_horizons/<id>`` (horizons of the latest vantage step not yet explored).
 
 The ``rho`` plots are 2-D: x is the bin angle ``theta`` (radians, world frame), y the range
-in metres (rerun's 2-D views draw y downwards). Everything else is 3-D in the ENU world
+in metres; rerun's 2-D views draw y downwards, so ``perception/<id>/rho`` carries a
+transform that flips y and the plots read as the paper's, rho up (hover shows the logged
+values). Everything else is 3-D in the ENU world
 frame, metres, with the ground at ``z = 0``.
 """
 
@@ -66,6 +71,12 @@ MAP_GRID = "map/grid"
 METRICS = "metrics"
 LINK = "link"
 EVENTS = "events"
+ABOUT = "about"
+
+#: Metric names by unit, for the layout's plots (any other name is drawn too).
+FRACTION_METRICS = ("explored_fraction", "boundary_coverage", "coverage")
+COUNT_METRICS = ("steps", "steps_total", "open_horizons")
+DISTANCE_METRICS = ("path_length", "planned_length")
 
 #: Timeline names.
 SIM_TIME = "sim_time"
@@ -180,11 +191,12 @@ DOCUMENTED = (
     r"/",
     r"/world/(domain|obstacles|starts|target)",
     rf"/robots/{_ID}/(base|base/body|trail|lidar/raw|lidar/denoised|target|path)",
-    rf"/perception/{_ID}/(polygon|horizons|horizons/rays|edge|rho/(raw|tv|eno|horizons))",
+    rf"/perception/{_ID}/(polygon|horizons|horizons/rays|edge|rho|rho/(raw|tv|eno|horizons))",
     r"/map/grid",
     rf"/metrics/{_NAME}(/{_ID})?",
     rf"/link/{_ID}/(loss|latency_ms)",
     r"/events",
+    r"/about",
 )
 
 

@@ -81,6 +81,17 @@ def explored_flags(vis: Any, explored_map: Any) -> np.ndarray:
     return np.asarray(explored_map.is_seen(horizon_probes(vis)), dtype=bool).reshape(n)
 
 
+def horizon_values(horizons: tuple[Any, ...], flags: np.ndarray) -> rr.AnyValues:
+    """Per-horizon numbers shown on hover and selection: ``curvature_per_m`` (1/m),
+    ``theta_rad``, ``near_range_m`` and ``explored`` (1.0 or 0.0), one per instance."""
+    return rr.AnyValues(
+        curvature_per_m=np.asarray([float(h.curvature) for h in horizons], dtype=np.float64),
+        theta_rad=np.asarray([float(h.theta) for h in horizons], dtype=np.float64),
+        near_range_m=np.asarray([float(h.near_range) for h in horizons], dtype=np.float64),
+        explored=np.asarray(flags, dtype=np.float64),
+    )
+
+
 def log_perception(rec: rr.RecordingStream, robot: int, vis: Any,
                    explored: np.ndarray | None, explored_map: Any) -> tuple[int, np.ndarray]:
     """Log ``vis`` for ``robot``; returns the number of rows logged and the ``(k,)`` bool
@@ -129,7 +140,8 @@ def log_perception(rec: rr.RecordingStream, robot: int, vis: Any,
             rr.LineStrips2D(_strips(fine, eno), colors=[color], radii=0.004))
     rows += 3
 
-    # Horizons: occluding points, coloured explored / unexplored, labelled with curvature.
+    # Horizons: occluding points, coloured explored / unexplored; their numbers come on
+    # hover and selection (no labels: they piled up over the map and the plots).
     horizons = tuple(vis.horizons)
     flags = explored_flags(vis, explored_map) if explored is None else explored
     if flags.shape != (len(horizons),):
@@ -137,12 +149,11 @@ def log_perception(rec: rr.RecordingStream, robot: int, vis: Any,
             f"explored flags have shape {flags.shape}, but vis has {len(horizons)} horizons"
         )
     hcolors = [colors.EXPLORED if f else colors.UNEXPLORED for f in flags]
-    labels = [f"k={float(h.curvature):+.2f}/m{' (explored)' if f else ''}"
-              for h, f in zip(horizons, flags)]
+    numbers = horizon_values(horizons, flags)
     near = np.asarray([np.asarray(h.near, float).reshape(2) for h in horizons]).reshape(-1, 2)
     rec.log(ent.perception_horizons(robot), rr.Points3D(
         np.column_stack((near, np.full(len(near), OVERLAY_Z_M))),
-        colors=hcolors or None, radii=0.03, labels=labels or None))
+        colors=hcolors or None, radii=0.03), numbers)
     rays = []
     for h in horizons:
         start = np.asarray(h.near, float).reshape(2)
@@ -158,6 +169,6 @@ def log_perception(rec: rr.RecordingStream, robot: int, vis: Any,
     h_rho = np.asarray([float(h.near_range) for h in horizons])
     rec.log(ent.perception_rho(robot, "horizons"), rr.Points2D(
         np.column_stack((h_theta, h_rho)).reshape(-1, 2), colors=hcolors or None,
-        radii=0.03, labels=labels or None))
+        radii=0.03), numbers)
     rows += 3
     return rows, flags

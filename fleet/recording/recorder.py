@@ -1,9 +1,12 @@
 """The run recorder: every stage of a run logged to a rerun recording.
 
 A :class:`Recorder` writes one ``.rrd`` file (and optionally streams to a live viewer) on
-two timelines: ``sim_time`` (a duration, the physics clock) and ``step`` (a sequence, the
-vantage step). There is no wall-clock timeline and no start-time property, so that equal
-runs give equal recordings. Entity paths are listed in :mod:`fleet.recording.entities`.
+two timelines: ``sim_time`` (a duration, the physics clock) and ``step`` (a sequence: the
+fleet's vantage steps, counted by the recorder over all robots in the order their
+visibility is logged, from 1; each robot's own step index goes into the text log). There
+is no wall-clock timeline and no start-time property, so that equal runs give equal
+recordings. Entity paths are listed in :mod:`fleet.recording.entities`; the ``about``
+page in the recording explains the timelines, frames and colours to its viewer.
 
 Size control (the defaults keep a 2-robot physics run of ``fig7`` far below 50 MB):
 poses are logged at most ``pose_rate_hz``, LIDAR hits of ordinary scans at most
@@ -32,6 +35,7 @@ import rerun as rr
 from fleet.recording import colors
 from fleet.recording import entities as ent
 from fleet.recording import mapgrid
+from fleet.recording.about import about_markdown
 from fleet.recording.blueprint import default_blueprint
 from fleet.recording.perception_log import log_perception
 from fleet.recording.scene import log_world
@@ -197,10 +201,12 @@ class Recorder:
         self._tracks: dict[int, _RobotTrack] = {}
         self._map: Any = None
         self._closed = False
+        self._vantages = 0
         self.rows_logged = 0
 
         if robot_ids is None:
             robot_ids = range(len(getattr(world, "starts", ())))
+        robot_ids = list(robot_ids)
         blueprint = default_blueprint(list(robot_ids), tuple(getattr(world, "domain", ())) or None)
         if recording_id is None:
             recording_id = self.path.parent.name if self.path is not None else "run"
@@ -225,6 +231,9 @@ class Recorder:
         self._rec.set_sinks(*sinks, default_blueprint=blueprint)
         self._rec.send_recording_name(str(recording_id))
         log_world(self._rec, world)
+        self._rec.log(ent.ABOUT, rr.TextDocument(
+            about_markdown(str(getattr(world, "name", "?")), robot_ids),
+            media_type=rr.MediaType.MARKDOWN), static=True)
         log.debug("recording to %s (spawn=%s, connect=%s)", self.path, spawn, connect)
 
     # ------------------------------------------------------------------ plumbing
@@ -263,6 +272,11 @@ class Recorder:
 
     def _track(self, robot: int) -> _RobotTrack:
         ent.robot_root(robot)  # validates the id
+        if int(robot) not in self._tracks:
+            # rho(theta) plots: rerun's 2-D views draw y down; this flip draws rho up.
+            self._rec.log(ent.perception_rho_root(robot), rr.Transform3D(scale=[1.0, -1.0, 1.0]),
+                          static=True)
+            self.rows_logged += 1
         return self._tracks.setdefault(int(robot), _RobotTrack())
 
     # ------------------------------------------------------------------ robots
@@ -375,8 +389,12 @@ class Recorder:
                        explored: Sequence[bool] | None = None) -> None:
         """Log one vantage step's perception: polygon, rho curves, horizons, denoised hits.
 
+        Each call is one vantage step of the fleet: the ``step`` timeline advances by one.
+
         Parameters
         ----------
+        step : int
+            The robot's own vantage step index (it goes into the text log).
         explored : (k,) bool or None
             Per horizon of ``vis``, whether the planner counts it explored. None: a horizon
             is explored when the last logged map has seen the point just behind its
@@ -385,20 +403,34 @@ class Recorder:
         self._check_open()
         t = _check_time(t_s)
         track = self._track(robot)
-        self._at(None, step)
+        self._vantages += 1
+        fleet_step = self._vantages
+        self._at(None, fleet_step)
         if track.latest is not None:
             _, x, y, yaw = track.latest
             self._log(ent.robot_base(robot),
                       rr.Transform3D(translation=[x, y, 0.0], quaternion=_yaw_quaternion(yaw)))
-        self._log_trail(robot, track, t, step)
-        self._at(t, step)
+        self._log_trail(robot, track, t, fleet_step)
+        self._at(t, fleet_step)
         flags = None if explored is None else np.asarray(explored, dtype=bool)
         rows, flags = log_perception(self._rec, robot, vis, flags, self._map)
         self.rows_logged += rows
         self._log(ent.metric("open_horizons", robot), rr.Scalars(float(np.count_nonzero(~flags))))
+        self._log(ent.EVENTS, rr.TextLog(
+            f"step {fleet_step}: robot {robot}, its step {int(step)}: observed "
+            f"{len(flags)} horizon(s), {int(np.count_nonzero(~flags))} open",
+            level=rr.TextLogLevel.DEBUG))
+
+    @property
+    def fleet_step(self) -> int:
+        """The fleet's vantage steps logged so far (the latest value of ``step``)."""
+        return self._vantages
 
     def log_decision(self, robot: int, step: int, t_s: float, decision: Any) -> None:
-        """Log a planner decision: commanded target, planned path, chosen edge, reason."""
+        """Log a planner decision: commanded target, planned path, chosen edge, reason.
+
+        ``step`` is the robot's own step index; the row goes on the fleet's latest
+        ``step``. Only the chosen edge is labelled (its kind and curvature)."""
         self._check_open()
         t = _check_time(t_s)
         track = self._track(robot)
@@ -408,10 +440,9 @@ class Recorder:
         waypoints = np.asarray(decision.waypoints, dtype=float).reshape(-1, 2)
         start = [] if track.latest is None else [track.latest[1:3]]
         path_xy = np.vstack([np.asarray(start, dtype=float).reshape(-1, 2), waypoints])
-        self._at(t, step)
+        self._at(t, self._vantages)
         self._log(ent.robot_target(robot),
-                  rr.Points3D([[target[0], target[1], PATH_Z_M]], colors=[color], radii=0.04,
-                              labels=[f"{kind} #{step}"]))
+                  rr.Points3D([[target[0], target[1], PATH_Z_M]], colors=[color], radii=0.04))
         self._log(ent.robot_path(robot),
                   rr.LineStrips3D([np.column_stack((path_xy, np.full(len(path_xy), PATH_Z_M)))],
                                   colors=[color], radii=0.01))
@@ -422,7 +453,8 @@ class Recorder:
             self._log(ent.perception_edge(robot),
                       rr.Arrows3D(origins=[[x, y, PATH_Z_M]],
                                   vectors=[[near[0] - x, near[1] - y, 0.0]],
-                                  colors=[color], labels=[f"{kind}"], radii=0.012))
+                                  colors=[color], radii=0.012,
+                                  labels=[f"{kind} k={float(edge.curvature):+.2f}/m"]))
         else:
             self._log(ent.perception_edge(robot), rr.Clear(recursive=False))
         where = f"({target[0]:.2f}, {target[1]:.2f})"
@@ -431,7 +463,8 @@ class Recorder:
             edge_txt = (f" edge theta={float(edge.theta):+.3f} rad"
                         f" kappa={float(edge.curvature):+.3g}/m")
         self._log(ent.EVENTS, rr.TextLog(
-            f"robot {robot} step {step}: {kind} -> {where}{edge_txt}: {decision.reason}",
+            f"step {self._vantages}: robot {robot}, its step {int(step)}: {kind} -> "
+            f"{where}{edge_txt}: {decision.reason}",
             level=rr.TextLogLevel.INFO))
 
     def log_target(self, robot: int, t_s: float, xy: Any) -> None:
@@ -444,10 +477,14 @@ class Recorder:
                   rr.Points3D([[target[0], target[1], PATH_Z_M]],
                               colors=[colors.robot_color(robot)], radii=0.04))
 
-    def log_map(self, step: int, t_s: float, explored_map: Any) -> None:
-        """Log the explored map as a grid (free / occupied / unknown; see ``mapgrid``)."""
+    def log_map(self, step: int | None, t_s: float, explored_map: Any) -> None:
+        """Log the explored map as a grid (free / occupied / unknown; see ``mapgrid``).
+
+        ``step``: the fleet's vantage step the map follows; None: the latest logged.
+        """
         self._check_open()
         t = _check_time(t_s)
+        step = self._vantages if step is None else int(step)
         codes = mapgrid.encode(explored_map)
         xmin, ymin, _, _ = mapgrid.map_bounds(explored_map)
         res = mapgrid.map_resolution(explored_map)

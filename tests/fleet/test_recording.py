@@ -49,8 +49,9 @@ def test_vantage_steps_on_step_timeline_equal_what_was_logged(recorded):
     summary = recording.summary()
     assert summary["vantage_steps"] == {str(r): n for r, n in info["steps"].items()}
     assert summary["vantage_steps"] == {"0": 4, "1": 4}
-    assert summary["timelines"]["step"]["min"] == 0
-    assert summary["timelines"]["step"]["max"] == 3
+    # The step timeline counts the fleet's vantage steps: 2 robots x 4 steps -> 1..8.
+    assert summary["timelines"]["step"]["min"] == 1
+    assert summary["timelines"]["step"]["max"] == 8
     assert summary["timelines"]["sim_time"]["max"] == pytest.approx(info["t_end"], abs=1e-9)
     assert set(summary["timelines"]) == {ent.SIM_TIME, ent.STEP}  # no wall clock, no ticks
 
@@ -118,7 +119,7 @@ def test_run_raising_half_way_leaves_a_readable_file(tmp_path, error, monkeypatc
 
         def interrupted(self, step, t_s, explored_map):
             real(self, step, t_s, explored_map)
-            if step == 1:
+            if self.fleet_step == 4:  # the second round of two robots
                 raise KeyboardInterrupt
 
         monkeypatch.setattr(recorder_mod.Recorder, "log_map", interrupted)
@@ -141,7 +142,7 @@ def test_run_raising_half_way_leaves_a_readable_file(tmp_path, error, monkeypatc
 def test_map_grid_round_trips(recorded):
     _, info, recording = recorded
     maps = recording.maps()
-    assert [s for _, s, _ in maps] == [0, 1, 2, 3]
+    assert [s for _, s, _ in maps] == [2, 4, 6, 8]
     t, step, grid = maps[-1]
     truth = info["map"]
     assert np.array_equal(grid.codes, mapgrid.encode(truth))
@@ -177,10 +178,13 @@ def test_blueprint_and_properties_hold_no_wall_clock(recorded):
 
     path, _, recording = recorded
     assert recording.has_blueprint
-    assert blueprint_views(path) == {
-        "3-D scene": "3D", "Map (top-down)": "3D", "Metrics": "TimeSeries",
-        "Decisions and events": "TextLog", "rho(theta) robot 0": "2D", "rho(theta) robot 1": "2D",
-    }
+    views = blueprint_views(path)
+    assert views["3-D scene"] == "3D" and views["Map (top-down)"] == "3D"
+    assert views["rho(theta) robot 0"] == views["rho(theta) robot 1"] == "2D"
+    assert views["Decisions and events"] == "TextLog"
+    assert sorted(n for n, c in views.items() if c == "TimeSeries") == [
+        "Distance driven and planned (m)", "Exploration and loss (fraction)",
+        "Link latency (ms)", "Steps and open horizons (count)"]
     props = recording.rows("/__properties")
     assert sorted(props.columns) == ["RecordingInfo:name"]
     assert props.first("RecordingInfo:name") == [path.parent.name]
@@ -265,7 +269,7 @@ def test_station_events_become_text_lines_and_decisions(tmp_path):
     events = recording.rows(ent.EVENTS)
     texts = events.first("TextLog:text")
     assert texts[0] == "robot 0: command_retry: SET_MODE try 2"
-    assert texts[1].startswith("robot 1 step 3: backtrack -> (0.50, 0.50)")
+    assert texts[1].startswith("step 0: robot 1, its step 3: backtrack -> (0.50, 0.50)")
     assert texts[2] == "robot 0: lost: no heartbeat for 3.1 s"
     assert events.first("TextLog:level") == ["INFO", "INFO", "WARN"]
     assert events.times[ent.SIM_TIME].tolist() == [2.0, 3.0, 4.5]
@@ -286,10 +290,12 @@ def test_wall_clock_timeline_only_when_asked(tmp_path):
 def test_recorder_derives_path_length_and_open_horizons(recorded):
     _, info, recording = recorded
     # each robot is given 120 poses (0.01, 0.01) m apart: 119 legs from the first one
-    length = recording.rows(ent.metric("path_length", 0)).first("Scalars:scalars")
+    length = [v for v in recording.rows(ent.metric("path_length", 0)).first("Scalars:scalars")
+              if v is not None]  # the static row styles the series
     assert length[-1] == pytest.approx(119 * math.hypot(0.01, 0.01), rel=1e-9)
     assert all(b >= a for a, b in zip(length, length[1:]))
-    open_h = recording.rows(ent.metric("open_horizons", 1)).first("Scalars:scalars")
+    open_h = [v for v in recording.rows(ent.metric("open_horizons", 1)).first("Scalars:scalars")
+              if v is not None]
     n_h = [len(h) for h in recording.rows(ent.perception_horizons(1)).values("Points3D:positions")]
     assert len(open_h) == 4 and all(0 <= o <= n for o, n in zip(open_h, n_h))
 
@@ -316,5 +322,6 @@ def test_default_horizon_flags_are_the_planners_test(tmp_path):
     got = Recording(path).rows(ent.perception_horizons(0)).values("Points3D:colors")[1]
     explored_rgb = tuple(colors.EXPLORED)
     assert [((c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255) == explored_rgb for c in got] == want
-    opened = Recording(path).rows(ent.metric("open_horizons", 0)).first("Scalars:scalars")
+    opened = [v for v in Recording(path).rows(ent.metric("open_horizons", 0)).first(
+        "Scalars:scalars") if v is not None]
     assert opened[1] == len(want) - sum(want)

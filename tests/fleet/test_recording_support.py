@@ -80,11 +80,11 @@ def scripted_run(recorder, *, n_steps: int = 4, ticks_per_step: int = 30, dt_s: 
                                     f"nearest open horizon of robot {r}",
                                     vis.horizons[step % len(vis.horizons)], step)
             recorder.log_decision(r, step, t, decision)
-        recorder.log_map(step, t, explored)
+        recorder.log_map(None, t, explored)  # after the fleet's latest vantage step
         recorder.log_metrics(t, coverage=float(explored.free_mask.mean()),
                              planned_length={0: 0.1 * step, 1: 0.2 * step}, open_horizons=2 - step % 2)
         recorder.log_link(0, t, loss=0.01 * step, latency_s=0.02)
-        recorder.log_event(t, f"step {step} done", step=step)
+        recorder.log_event(t, f"round {step} done", step=2 * (step + 1))
     recorder.log_event(t, "robot 1 lost: no telemetry for 3.0 s", level="WARN")
     return {
         "final_poses": {r: (t, *p) for r, p in poses.items()},
