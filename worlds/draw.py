@@ -13,10 +13,10 @@ from matplotlib.patches import PathPatch, Rectangle
 from matplotlib.path import Path as MplPath
 
 from worlds.model import World
+from worlds.palette import robot_hex
 
 _OBSTACLE_FACE = "#8c8c8c"
 _OBSTACLE_EDGE = "#303030"
-_START_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
 
 def _polygon_path(geom) -> MplPath:
@@ -30,19 +30,23 @@ def _polygon_path(geom) -> MplPath:
 
 
 def draw_world(world: World, ax, *, labels: bool = True) -> None:
-    """Draw domain, obstacles, start poses (arrows, numbered from 1) and target on ``ax``."""
+    """Draw domain, obstacles, start poses and target on ``ax``.
+
+    Start ``k`` is robot ``k``'s (numbered from 0, as runs and recordings number robots),
+    drawn in that robot's colour (:mod:`worlds.palette`)."""
     x0, y0, x1, y1 = world.domain
     ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=2.0, ec="black"))
     for ob in world.obstacles:
         ax.add_patch(PathPatch(_polygon_path(ob.geometry), fc=_OBSTACLE_FACE, ec=_OBSTACLE_EDGE, lw=0.8))
     arrow = 0.06 * max(world.width_m, world.height_m)
     for k, pose in enumerate(world.starts):
-        colour = _START_COLOURS[k % len(_START_COLOURS)]
+        colour = robot_hex(k)
         ax.plot([pose.x], [pose.y], marker="o", ms=7, color=colour)
         ax.annotate("", xy=(pose.x + arrow * math.cos(pose.yaw), pose.y + arrow * math.sin(pose.yaw)),
                     xytext=(pose.x, pose.y), arrowprops=dict(arrowstyle="->", color=colour, lw=1.5))
         if labels:
-            ax.text(pose.x, pose.y - 0.6 * arrow, str(k + 1), color=colour, ha="center", va="top")
+            ax.text(pose.x, pose.y - 0.6 * arrow, f"robot {k}", color=colour, ha="center",
+                    va="top")
     if world.target is not None:
         ax.plot([world.target[0]], [world.target[1]], marker="D", ms=9, color="gold", mec="black")
     pad = 0.03 * max(world.width_m, world.height_m)

@@ -7,8 +7,6 @@ import logging
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from fleet.progress import RunProgress, announce
-
 
 def add_quiet_flag(p: argparse.ArgumentParser) -> None:
     """``-q/--quiet``: no progress on stderr (results and errors are still printed)."""
@@ -22,11 +20,17 @@ def progress_enabled(args: argparse.Namespace) -> bool | None:
     return False if getattr(args, "quiet", False) else None
 
 
+#: Wall seconds after the station starts that it says whom it waits for.
+WAIT_NOTICE_S = 1.0
+
+
 class _StationEvents(logging.Handler):
     """Turns the station's ``discovered`` and ``decision`` events (logged by
     :mod:`fleet.station` as ``"t=%.2f robot %s %s: %s"``) into feedback lines."""
 
     def __init__(self, n_robots: int, enabled: bool | None) -> None:
+        from fleet.progress import RunProgress
+
         super().__init__(logging.INFO)
         self.n_robots = n_robots
         self.enabled = enabled
@@ -35,6 +39,8 @@ class _StationEvents(logging.Handler):
         self.progress = RunProgress("fleet station", enabled=enabled)
 
     def emit(self, record: logging.LogRecord) -> None:
+        from fleet.progress import announce
+
         args = record.args if isinstance(record.args, tuple) else ()
         if len(args) != 4:
             return
@@ -55,13 +61,23 @@ def station_feedback(n_robots: int, url: str, enabled: bool | None) -> Iterator[
     """While a station runs: say whom it waits for, who answered, and count its decisions.
 
     The station's events reach it through the ``fleet.station`` logger; the console log
-    keeps its own level (``-v`` still shows every event).
+    keeps its own level (``-v`` still shows every event). Load the station's modules
+    before entering: the waiting notice comes :data:`WAIT_NOTICE_S` after.
     """
-    announce(f"fleet station: waiting for {n_robots} vehicle(s) (system ids 1..{n_robots}) "
-             f"on {url}; Ctrl-C to stop", enabled=enabled)
+    import threading
+
+    from fleet.progress import announce
+
     if enabled is False:
         yield
         return
+    # Said a moment after the start, so that a link that cannot open gives its one error
+    # line alone (opening it takes milliseconds once the modules are loaded).
+    waiting = threading.Timer(WAIT_NOTICE_S, announce, kwargs={"enabled": enabled}, args=(
+        f"fleet station: waiting for {n_robots} vehicle(s) (system ids 1..{n_robots}) "
+        f"on {url}; Ctrl-C to stop",))
+    waiting.daemon = True
+    waiting.start()
     logger = logging.getLogger("fleet.station")
     root = logging.getLogger()
     console = root.getEffectiveLevel()
@@ -75,6 +91,7 @@ def station_feedback(n_robots: int, url: str, enabled: bool | None) -> Iterator[
     try:
         yield
     finally:
+        waiting.cancel()
         handler.progress.close()
         logger.removeHandler(handler)
         logger.setLevel(old_level)

@@ -9,16 +9,30 @@ from pathlib import Path
 from fleet.cli.errors import UsageError
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    from fleet.experiments import EXPERIMENTS
+class _Help(argparse.Action):
+    """``-h``: list the experiments, loaded only now (``fleet --help`` stays quick)."""
 
-    listing = "\n".join(f"  {e.name:7s} {e.title}" for e in EXPERIMENTS.values())
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show this help message and exit"):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from fleet.experiments import EXPERIMENTS
+
+        listing = "\n".join(f"  {e.name:7s} {e.title}" for e in EXPERIMENTS.values())
+        parser.description += "\n\nexperiments:\n" + listing
+        parser.print_help()
+        parser.exit()
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "reproduce", help="rerun one of the paper's experiments",
+        "reproduce", help="rerun one of the paper's experiments", add_help=False,
         description="Rerun one of the paper's experiments and write report.json and a PNG "
-                    "plot under <out>/reproduce-<fig>-.../\n\nexperiments:\n" + listing,
+                    "plot under <out>/reproduce-<fig>-.../",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("fig", metavar="FIG", help="experiment name: " + ", ".join(EXPERIMENTS))
+    p.add_argument("-h", "--help", action=_Help)
+    p.add_argument("fig", metavar="FIG", help="experiment name (see the list below)")
     p.add_argument("--runs", type=int, default=20, metavar="N",
                    help="seeded worlds for fig5 (default 20; the paper used 1000). Each "
                         "random-walk run may take up to 400 steps, a minute or two")

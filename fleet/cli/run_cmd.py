@@ -172,7 +172,10 @@ def run(args: argparse.Namespace) -> int:
         from sim import check_gui
 
         check_gui()  # before the run starts: no run folder for a window that cannot open
-    result = run_fleet(config, output)
+    from fleet.kernel_feedback import kernel_feedback
+
+    with kernel_feedback(enabled=output.progress):  # the first run after an install compiles
+        result = run_fleet(config, output)
     print(format_summary(result))
     if not result.ok:
         print(f"fleet run: {result.ended}", file=sys.stderr)

@@ -58,6 +58,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import fleet.station  # noqa: F401  (loaded before the feedback's timer starts)
+    import sim  # noqa: F401
     from fleet.run import resolve_world
     from fleet.run.remote import run_station
 

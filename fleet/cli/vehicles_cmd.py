@@ -60,9 +60,19 @@ def run(args: argparse.Namespace) -> int:
                        lidar=args.lidar, max_sim_time_s=args.max_sim_time, gui=args.gui,
                        signing_key=args.signing_key)
     n = resolve_robots(config, resolve_world(config.world))
-    announce(f"fleet vehicles: serving {n} simulated robot(s) of {args.world} (system ids "
-             f"1..{n}) on {args.serve}; Ctrl-C to stop", enabled=progress_enabled(args))
-    report = serve_vehicles(config, args.serve, speed=args.speed, linger_s=args.linger)
+    serving: list[bool] = []
+
+    def started() -> bool:
+        """Asked once a tick, the link open and the robots built: say so, once."""
+        if not serving:
+            serving.append(True)
+            announce(f"fleet vehicles: serving {n} simulated robot(s) of {args.world} "
+                     f"(system ids 1..{n}) on {args.serve}; Ctrl-C to stop",
+                     enabled=progress_enabled(args))
+        return False
+
+    report = serve_vehicles(config, args.serve, speed=args.speed, linger_s=args.linger,
+                            should_stop=started)
     poses = ", ".join(f"({x:.2f}, {y:.2f})" for x, y, _ in report.final_poses)
     print(f"vehicles: {report.ended} after {report.sim_time_s:.1f} s sim; final {poses}")
     return 0

@@ -6,9 +6,6 @@ import argparse
 import math
 import sys
 
-import worlds
-from worlds.draw import render_png
-
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser(
@@ -42,6 +39,8 @@ def _first_line(text: str) -> str:
 
 
 def _list(args: argparse.Namespace) -> int:
+    import worlds
+
     for name in worlds.library_names():
         w = worlds.load_world(name)
         n_ob, n_st = len(w.obstacles), len(w.starts)
@@ -52,6 +51,8 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
+    import worlds
+
     w = worlds.load_world(args.world)
     x0, y0, x1, y1 = w.domain
     print(f"world    {w.name}" + (f"  ({w.source})" if w.source else ""))
@@ -69,7 +70,7 @@ def _show(args: argparse.Namespace) -> int:
         print(f"  {ob.name:14s} {ob.kind.value:8s} area {ob.geometry.area:7.4f} m^2  {shape}")
     print(f"starts {len(w.starts)}:")
     for k, s in enumerate(w.starts):
-        print(f"  {k + 1}: ({s.x:.3f}, {s.y:.3f}) m, yaw {math.degrees(s.yaw):.1f} deg")
+        print(f"  robot {k}: ({s.x:.3f}, {s.y:.3f}) m, yaw {math.degrees(s.yaw):.1f} deg")
     if w.target is not None:
         print(f"target ({w.target[0]:.3f}, {w.target[1]:.3f}) m")
     if w.note:
@@ -77,12 +78,16 @@ def _show(args: argparse.Namespace) -> int:
         for line in w.note.strip().splitlines():
             print(f"  {line}")
     if args.png:
+        from worlds.draw import render_png
+
         render_png(w, args.png, size_px=args.size)
         print(f"wrote {args.png}", file=sys.stderr)
     return 0
 
 
 def _check(args: argparse.Namespace) -> int:
+    import worlds
+
     bad = 0
     for path in args.paths:
         problems = worlds.check_world_file(path)

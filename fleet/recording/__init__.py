@@ -10,11 +10,35 @@
 - :func:`fleet.recording.replay.replay_tlog`: rebuild a run from its ``telemetry.tlog``
   (``fleet replay``); imported on demand, as it needs the MAVLink stack.
 - ``fleet view RUN_DIR|FILE`` opens a recording in the ``rerun`` viewer (:mod:`.viewer`).
+
+The names above are loaded on first use (rerun takes about a second to import), so that
+``fleet --help`` and the verbs that record nothing start at once.
 """
 
 from __future__ import annotations
 
-from fleet.recording.readback import Recording, summarize
-from fleet.recording.recorder import NullRecorder, Recorder, RecorderError
+import importlib
+from typing import Any
+
+_LAZY = {
+    "NullRecorder": "fleet.recording.null",
+    "Recorder": "fleet.recording.recorder",
+    "RecorderError": "fleet.recording.recorder",
+    "Recording": "fleet.recording.readback",
+    "summarize": "fleet.recording.readback",
+}
 
 __all__ = ["NullRecorder", "Recorder", "RecorderError", "Recording", "summarize"]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'fleet.recording' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])

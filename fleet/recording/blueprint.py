@@ -4,8 +4,9 @@ Left: the 3-D scene (world, robots, LIDAR, visibility polygons, horizons, map), 
 obliquely from the south and framed on the arena, above a top-down view of the same
 scene (the map: x east to the right, y north up). Right: one ``rho(theta)`` plot per robot
 (tabs), the metric time series split by unit (a fraction, a count, metres, milliseconds,
-so that no series is flattened by another's scale; legends in the corner their rising
-curves leave empty), and the decision log beside a page that explains the recording.
+so that no series is flattened by another's scale; each legend in the corner its curves
+leave empty: rising ones start low on the left, falling ones end low on the right, and
+the fractions' axis reaches above 1), and the decision log beside a page that explains the recording.
 The time panel opens on the ``step`` timeline.
 
 Every view holds only what it can draw: the 3-D views take every 3-D path but the
@@ -51,9 +52,11 @@ def metric_views(robot_ids: Sequence[int]) -> list[tuple[str, list[str], str,
     return [
         ("Exploration and loss (fraction)",
          [f"+ /{ent.metric(m)}/**" for m in ent.FRACTION_METRICS]
-         + [f"+ /{ent.link_loss(r)}" for r in robot_ids], "RightBottom", (0.0, 1.05)),
-        ("Steps and open horizons (count)",
-         [f"+ /{ent.metric(m)}/**" for m in ent.COUNT_METRICS], "LeftTop", None),
+         + [f"+ /{ent.link_loss(r)}" for r in robot_ids], "LeftTop", (0.0, 1.45)),
+        ("Vantage steps (count)",
+         [f"+ /{ent.metric(m)}/**" for m in ent.STEP_METRICS], "LeftTop", None),
+        ("Open horizons (count)",
+         [f"+ /{ent.metric(m)}/**" for m in ent.HORIZON_METRICS], "RightTop", None),
         ("Distance driven and planned (m)",
          [f"+ /{ent.metric(m)}/**" for m in ent.DISTANCE_METRICS], "LeftTop", None),
         ("Link latency (ms)", [f"+ /{ent.link_latency(r)}" for r in robot_ids],

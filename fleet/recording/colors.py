@@ -4,20 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-#: One hue per robot, cycled (RGB, uint8).
-ROBOT_COLORS = np.array(
-    [
-        [31, 119, 180],
-        [255, 127, 14],
-        [44, 160, 44],
-        [214, 39, 40],
-        [148, 103, 189],
-        [140, 86, 75],
-        [227, 119, 194],
-        [23, 190, 207],
-    ],
-    dtype=np.uint8,
-)
+from worlds import palette
+
+#: One hue per robot, cycled (RGB, uint8): :mod:`worlds.palette`, as in every other output.
+ROBOT_COLORS = np.array([palette.robot_rgb(k) for k in range(len(palette.ROBOT_HEX))],
+                        dtype=np.uint8)
 
 EXPLORED = np.array([120, 120, 120], dtype=np.uint8)
 UNEXPLORED = np.array([255, 64, 160], dtype=np.uint8)

@@ -75,7 +75,9 @@ ABOUT = "about"
 
 #: Metric names by unit, for the layout's plots (any other name is drawn too).
 FRACTION_METRICS = ("explored_fraction", "boundary_coverage", "coverage")
-COUNT_METRICS = ("steps", "steps_total", "open_horizons")
+STEP_METRICS = ("steps", "steps_total")
+HORIZON_METRICS = ("open_horizons",)
+COUNT_METRICS = STEP_METRICS + HORIZON_METRICS
 DISTANCE_METRICS = ("path_length", "planned_length")
 
 #: Timeline names.

@@ -37,6 +37,7 @@ from fleet.recording import entities as ent
 from fleet.recording import mapgrid
 from fleet.recording.about import about_markdown
 from fleet.recording.blueprint import default_blueprint
+from fleet.recording.null import NullRecorder  # noqa: F401  (re-exported: fleet.recording)
 from fleet.recording.perception_log import log_perception
 from fleet.recording.scene import log_world
 from fleet.recording.viewer import INSTALL_HINT, find_viewer
@@ -266,6 +267,11 @@ class Recorder:
         if step is not None:
             self._rec.set_time(ent.STEP, sequence=int(step))
 
+    def _at_metric(self, t_s: float) -> None:
+        """Time of a metric or an event: sim time and the fleet's latest vantage step, so
+        that plots and the log also follow the ``step`` timeline."""
+        self._at(t_s, self._vantages if self._vantages > 0 else None)
+
     def _log(self, path: str, *archetypes: Any, static: bool = False) -> None:
         self._rec.log(path, *archetypes, static=static)
         self.rows_logged += 1
@@ -348,11 +354,12 @@ class Recorder:
         track.trail_logged = len(track.trail)
         if t is not None:
             track.last_trail_t = t
-        self._log_length(robot, track)
+        self._log_length(robot, track, t if t is not None else track.latest[0])
 
-    def _log_length(self, robot: int, track: _RobotTrack) -> None:
-        """``metrics/path_length/<id>`` at the time (and step) already set."""
+    def _log_length(self, robot: int, track: _RobotTrack, t: float) -> None:
+        """``metrics/path_length/<id>`` at sim time ``t`` and the fleet's latest step."""
         if track.length_logged != track.path_length_m:
+            self._at_metric(t)
             self._log(ent.metric("path_length", robot), rr.Scalars(track.path_length_m))
             track.length_logged = track.path_length_m
 
@@ -506,7 +513,7 @@ class Recorder:
         ``name={robot: value}`` to ``metrics/<name>/<robot>``; None and NaN are skipped."""
         self._check_open()
         t = _check_time(t_s)
-        self._at(t)
+        self._at_metric(t)
         for name, value in sorted(scalars.items()):
             if isinstance(value, Mapping):
                 for robot, v in sorted(value.items()):
@@ -527,7 +534,7 @@ class Recorder:
         """Log a robot's link quality: ``loss`` fraction of packets lost, one-way
         ``latency_s`` seconds (logged in milliseconds)."""
         self._check_open()
-        self._at(_check_time(t_s))
+        self._at_metric(_check_time(t_s))
         self._scalar(ent.link_loss(robot), loss)
         if latency_s is not None:
             self._scalar(ent.link_latency(robot), 1000.0 * float(latency_s))
@@ -539,7 +546,10 @@ class Recorder:
         key = str(level).upper()
         if key not in _LEVELS:
             raise ValueError(f"log level must be one of {sorted(_LEVELS)}, got {level!r}")
-        self._at(_check_time(t_s), step)
+        if step is None:
+            self._at_metric(_check_time(t_s))
+        else:
+            self._at(_check_time(t_s), step)
         self._log(ent.EVENTS, rr.TextLog(str(text), level=_LEVELS[key]))
 
     def log_station_event(self, event: Any) -> None:
@@ -567,8 +577,7 @@ class Recorder:
                     self._log_pose(robot, track, *track.pending)
                 if track.latest is not None:
                     self._log_trail(robot, track, track.latest[0])
-                    self._at(track.latest[0])
-                    self._log_length(robot, track)
+                    self._log_length(robot, track, track.latest[0])
         finally:
             self._closed = True
             try:
@@ -577,53 +586,3 @@ class Recorder:
                 log.warning("recording: a live viewer did not take the data: %s", exc)
             self._rec.disconnect()
             log.debug("recording closed: %s (%d rows)", self.path, self.rows_logged)
-
-
-class NullRecorder:
-    """A recorder that records nothing (``--no-record``); same methods as :class:`Recorder`."""
-
-    path = None
-    rows_logged = 0
-    closed = False
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def __enter__(self) -> NullRecorder:
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self.close()
-
-    def log_robot(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_scan(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_visibility(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_decision(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_map(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_target(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_metrics(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_link(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_event(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_station_event(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def close(self) -> None:
-        self.closed = True

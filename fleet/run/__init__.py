@@ -1,8 +1,33 @@
-"""One run of the fleet: ``run(config) -> RunResult``, headless and callable from tests."""
+"""One run of the fleet: ``run(config) -> RunResult``, headless and callable from tests.
+
+The run machinery (pybullet, numba kernels, rerun) loads on first use of :func:`run`,
+:class:`RunResult` or :func:`resolve_world`, so that importing a light part of the package
+(``fleet.run.ids``, ``fleet.run.outputs``) stays quick.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 from fleet.config import LinkFaults, OutputConfig, RunConfig
 from fleet.run.outputs import WALL_CLOCK_KEYS, strip_wall_clock
-from fleet.run.runner import RunResult, resolve_world, run
+
+_LAZY = {"RunResult": "fleet.run.runner", "resolve_world": "fleet.run.runner",
+         "run": "fleet.run.runner"}
 
 __all__ = ["LinkFaults", "OutputConfig", "RunConfig", "RunResult", "WALL_CLOCK_KEYS",
            "resolve_world", "run", "strip_wall_clock"]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'fleet.run' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])

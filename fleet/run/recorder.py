@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import worlds
-from fleet.recording import NullRecorder, Recorder
+from fleet.recording.null import NullRecorder
 
 
 def open_recorder(path: Path | None, world: worlds.World, *, spawn: bool = False,
@@ -16,6 +16,8 @@ def open_recorder(path: Path | None, world: worlds.World, *, spawn: bool = False
     """A recorder writing ``path`` (None: no file) and the path it really writes."""
     if path is None and not spawn and connect is None:
         return NullRecorder(), None
+    from fleet.recording.recorder import Recorder  # rerun loads only when recording
+
     rec = Recorder(path, world=world, spawn=spawn, connect=connect,
                    lidar_decimation=lidar_decimation, robot_ids=list(range(n_robots)))
     return rec, path

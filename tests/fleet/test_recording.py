@@ -184,7 +184,7 @@ def test_blueprint_and_properties_hold_no_wall_clock(recorded):
     assert views["Decisions and events"] == "TextLog"
     assert sorted(n for n, c in views.items() if c == "TimeSeries") == [
         "Distance driven and planned (m)", "Exploration and loss (fraction)",
-        "Link latency (ms)", "Steps and open horizons (count)"]
+        "Link latency (ms)", "Open horizons (count)", "Vantage steps (count)"]
     props = recording.rows("/__properties")
     assert sorted(props.columns) == ["RecordingInfo:name"]
     assert props.first("RecordingInfo:name") == [path.parent.name]

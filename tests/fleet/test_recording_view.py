@@ -129,12 +129,16 @@ def test_metric_plots_split_by_unit(fig7_run):
     path, recording = fig7_run
     views = blueprint_layout(path)["views"]
     plots = {n: v for n, v in views.items() if v.view_class == "TimeSeries"}
-    assert len(plots) == 4
+    assert len(plots) == 5
     where = {p: [n for n, v in plots.items() if v.includes(p)] for p in recording.entity_paths
              if p.startswith("/metrics/")}
     assert all(len(n) == 1 for n in where.values()), where  # every metric in one plot
     assert where["/metrics/path_length/0"] == ["Distance driven and planned (m)"]
-    assert where["/metrics/steps/1"] == ["Steps and open horizons (count)"]
+    assert where["/metrics/steps/1"] == ["Vantage steps (count)"]
+    assert where["/metrics/open_horizons/0"] == ["Open horizons (count)"]
+    # On the step timeline too, where the viewer opens: plots follow the current timeline.
+    for p in ("/metrics/explored_fraction", "/metrics/path_length/0", "/metrics/steps/0"):
+        assert np.isfinite(recording.rows(p).times[ent.STEP]).any(), p
     assert where["/metrics/explored_fraction"] == ["Exploration and loss (fraction)"]
 
 

@@ -1,0 +1,247 @@
+"""A recording as a user sees it: rerun's web viewer in headless Chromium, screenshots, pixels.
+
+Runs ``fig7`` (or takes ``--rrd FILE``), serves the recording with ``rerun --serve-web``,
+opens it in Debian's Chromium driven by Playwright (``pip install -e ".[bench]"`` and
+``apt-get install chromium``; Playwright's own browser download is not used), waits for the
+recording to load (software rendering: minutes), and saves screenshots of the default
+layout at the first and the last step. Then it checks the Map (top-down) view against the
+world: the view is registered on the obstacle outlines (3-D lines, drawn where they are
+whatever the map does) and the map's occupied cells (a grey of their own) must lie on the
+obstacles' boundaries, which they do not when the map is mirrored (the same pixels, read
+upside down, are the reference in the same run).
+
+    python bench/viewer_check.py [--rrd FILE] [--out DIR] [--timeout-s 900]
+
+Prints what it measured and, last, one JSON line with ``screenshots``, ``load_s``,
+``occupied_on_boundary``, ``occupied_on_boundary_mirrored`` and ``ok``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.parse
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+
+# Run as a script, this folder comes first on sys.path, and its perception.py would hide
+# the package of that name: the repository root goes first instead.
+sys.path[0] = str(Path(__file__).resolve().parents[1])
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
+VIEWPORT = {"width": 1600, "height": 1000}
+#: The Map (top-down) view in the default layout, as fractions of the page (x0, y0, x1, y1):
+#: the lower half of the left column (3/5 of the width), between the top bar and the time
+#: panel. Only a search window: the map is found inside it by its outlines.
+MAP_WINDOW = (0.0, 0.50, 0.60, 0.95)
+#: Obstacle outlines are drawn in this colour (fleet.recording.colors.OBSTACLE).
+OUTLINE_RGB = (40, 40, 40)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _record(out: Path) -> tuple[Path, object]:
+    import worlds
+    from fleet.config import OutputConfig, RunConfig
+    from fleet.run import run
+
+    result = run(RunConfig(world="fig7"), OutputConfig(out_dir=out, run_id="viewer-check",
+                                                       progress=False))
+    print(f"recorded {result.recording} ({result.summary['steps']['total']} steps)")
+    return Path(result.recording), worlds.load_world("fig7")
+
+
+def _serve(rrd: Path) -> tuple[subprocess.Popen, str]:
+    from fleet.recording.viewer import find_viewer
+
+    exe = find_viewer()
+    if exe is None:
+        raise SystemExit("no rerun viewer: pip install rerun-sdk")
+    web, grpc = _free_port(), _free_port()
+    proc = subprocess.Popen([str(exe), "--serve-web", str(rrd), "--web-viewer-port", str(web),
+                             "--port", str(grpc)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    for _ in range(120):
+        try:
+            urllib.request.urlopen(f"http://127.0.0.1:{web}/", timeout=2).read(16)
+            break
+        except OSError:
+            time.sleep(0.5)
+    source = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc}/relay", safe="")
+    return proc, f"http://127.0.0.1:{web}/?url={source}&renderer=webgl"
+
+
+def _pixels(path: Path) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(path).convert("RGB")).astype(np.int16)
+
+
+def _loaded(img: np.ndarray) -> bool:
+    """The layout is drawn: the map window holds obstacle outlines."""
+    return _outline_mask(_window(img)).sum() > 200
+
+
+def _window(img: np.ndarray) -> np.ndarray:
+    h, w, _ = img.shape
+    x0, y0, x1, y1 = MAP_WINDOW
+    return img[int(y0 * h):int(y1 * h), int(x0 * w):int(x1 * w)]
+
+
+def _outline_mask(win: np.ndarray) -> np.ndarray:
+    return np.all(np.abs(win - np.array(OUTLINE_RGB)) <= 6, axis=2)
+
+
+def _occupied_mask(win: np.ndarray) -> np.ndarray:
+    """Pixels of the map's occupied cells: a neutral grey, darker than free and unknown
+    cells and the label boxes, lighter than the outlines."""
+    r, g, b = win[..., 0], win[..., 1], win[..., 2]
+    neutral = (np.abs(r - g) <= 4) & (np.abs(g - b) <= 4)
+    return neutral & (r >= 100) & (r <= 165)
+
+
+def map_check(img: np.ndarray, world) -> dict[str, float]:
+    """Register the Map view on the obstacle outlines; score occupied pixels.
+
+    The top-down camera looks straight down with +y up, so world -> pixel is
+    ``u = u0 + s (x - x0)``, ``v = v0 - s (y - y0)``: the outlines' pixel bounding box is
+    mapped onto the obstacles' world bounding box. Returns the fraction of occupied-grey
+    pixels (away from the arena's walls) within 3 pixels' worth of metres of an obstacle
+    boundary, as drawn and mirrored about the arena's centre line.
+    """
+    import shapely
+
+    win = _window(img)
+    outline = _outline_mask(win)
+    vs, us = np.nonzero(outline)
+    union = world.obstacle_union()
+    bx0, by0, bx1, by1 = union.bounds
+    # Both outline copies (z = 0 and the raised one) are drawn; the perspective of the
+    # raised copy widens the box by a few pixels: take robust extremes.
+    u_lo, u_hi = np.percentile(us, [0.5, 99.5])
+    v_lo, v_hi = np.percentile(vs, [0.5, 99.5])
+    s = 0.5 * ((u_hi - u_lo) / (bx1 - bx0) + (v_hi - v_lo) / (by1 - by0))
+    occ = _occupied_mask(win)
+    ov, ou = np.nonzero(occ)
+    x = bx0 + (ou - u_lo) / s
+    y = by1 - (ov - v_lo) / s
+    dx0, dy0, dx1, dy1 = world.domain
+    margin = 4.0 / s
+    away = (x > dx0 + margin) & (x < dx1 - margin) & (y > dy0 + margin) & (y < dy1 - margin)
+    x, y = x[away], y[away]
+    tol = 3.0 / s + 0.05
+    boundary = union.boundary
+    d = shapely.distance(boundary, shapely.points(x, y))
+    d_m = shapely.distance(boundary, shapely.points(x, (dy0 + dy1) - y))
+    return {"occupied_pixels": int(x.size), "px_per_m": float(s),
+            "occupied_on_boundary": float(np.mean(d <= tol)) if x.size else 0.0,
+            "occupied_on_boundary_mirrored": float(np.mean(d_m <= tol)) if x.size else 0.0}
+
+
+#: The collapsed time panel's scrubber, as fractions of the page: its row, and the x of
+#: the first and the last time (read off a screenshot of this layout at 1600 x 1000).
+SCRUB_Y = 0.985
+SCRUB_X = (0.214, 0.931)
+
+
+def _scrub(page, where: float) -> None:
+    """Put the time cursor at ``where`` (0: the first step, 1: the last) by a click on the
+    time panel's scrubber."""
+    x0, x1 = SCRUB_X
+    page.mouse.click(VIEWPORT["width"] * (x0 + where * (x1 - x0)), VIEWPORT["height"] * SCRUB_Y)
+
+
+def _settle(page, path: Path, timeout_s: float, every_s: float = 15.0) -> None:
+    """Screenshot every ``every_s`` until two in a row are the same (the viewer is done
+    streaming and drawing), at most ``timeout_s``."""
+    t0 = time.monotonic()
+    before = None
+    while True:
+        page.screenshot(path=str(path), timeout=timeout_s * 1000)
+        now = _pixels(path)
+        if before is not None and np.mean(np.any(now != before, axis=2)) < 1e-4:
+            return
+        if time.monotonic() - t0 > timeout_s:
+            print(f"warning: {path.name} still changing after {timeout_s:.0f} s")
+            return
+        before = now
+        time.sleep(every_s)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rrd", type=Path, default=None, help="a recording of fig7 (default: run one)")
+    ap.add_argument("--out", type=Path, default=Path("logs/viewer-check"))
+    ap.add_argument("--timeout-s", type=float, default=900.0)
+    args = ap.parse_args()
+    from playwright.sync_api import sync_playwright
+
+    import worlds
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.rrd is None:
+        rrd, world = _record(Path(tempfile.mkdtemp(prefix="viewer-check-")))
+    else:
+        rrd, world = args.rrd, worlds.load_world("fig7")
+    server, url = _serve(rrd)
+    shots: dict[str, str] = {}
+    result: dict[str, object] = {}
+    try:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True,
+                                         args=CHROMIUM_FLAGS)
+            page = browser.new_page(viewport=VIEWPORT)
+            t0 = time.monotonic()
+            page.goto(url, timeout=args.timeout_s * 1000)
+            loading = args.out / "loading.png"
+            while True:
+                time.sleep(10)
+                page.screenshot(path=str(loading), timeout=args.timeout_s * 1000)
+                if _loaded(_pixels(loading)):
+                    break
+                if time.monotonic() - t0 > args.timeout_s:
+                    raise SystemExit(f"the recording did not load in {args.timeout_s:.0f} s: "
+                                     f"see {loading}")
+            _settle(page, loading, args.timeout_s)  # every chunk in, drawn
+            load_s = time.monotonic() - t0
+            print(f"loaded in {load_s:.0f} s")
+            last = args.out / "viewer-last-step.png"
+            _scrub(page, 1.0)
+            _settle(page, last, args.timeout_s / 3)
+            first = args.out / "viewer-first-step.png"
+            _scrub(page, 0.0)
+            _settle(page, first, args.timeout_s / 3)
+            browser.close()
+        shots = {"first": str(first), "last": str(last)}
+        result = map_check(_pixels(last), world)
+        print(f"map view: {result['occupied_pixels']} occupied-grey pixels at "
+              f"{result['px_per_m']:.0f} px/m; on an obstacle boundary "
+              f"{100 * result['occupied_on_boundary']:.1f} % as drawn, "
+              f"{100 * result['occupied_on_boundary_mirrored']:.1f} % mirrored")
+        result["load_s"] = round(load_s, 1)
+    finally:
+        os.killpg(server.pid, signal.SIGTERM)
+        server.wait(timeout=10)
+    ok = bool(result) and result["occupied_on_boundary"] >= 0.8 and \
+        result["occupied_on_boundary"] >= 1.5 * result["occupied_on_boundary_mirrored"]
+    print(json.dumps({"screenshots": shots, **result, "ok": ok}))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
