@@ -88,7 +88,8 @@ def draw_world(ax: Any, world: Any) -> None:
 
 
 def draw_paths(ax: Any, summary: dict[str, Any]) -> None:
-    colors = ["tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange"]
+    from worlds.palette import ROBOT_HEX as colors  # each robot's colour in every output
+
     for i, path in enumerate(summary["vantage_points"]):
         p = np.asarray(path, dtype=float).reshape(-1, 3)
         if not p.size:

@@ -32,7 +32,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     "plot under <out>/reproduce-<fig>-.../",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("-h", "--help", action=_Help)
-    p.add_argument("fig", metavar="FIG", help="experiment name (see the list below)")
+    p.add_argument("fig", metavar="FIG", help="experiment name (listed above)")
     p.add_argument("--runs", type=int, default=20, metavar="N",
                    help="seeded worlds for fig5 (default 20; the paper used 1000). Each "
                         "random-walk run may take up to 400 steps, a minute or two")
