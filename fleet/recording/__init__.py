@@ -17,9 +17,7 @@ The names above are loaded on first use (rerun takes about a second to import), 
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
+from fleet._lazy import lazy_names
 _LAZY = {
     "NullRecorder": "fleet.recording.null",
     "Recorder": "fleet.recording.recorder",
@@ -31,14 +29,4 @@ _LAZY = {
 __all__ = ["NullRecorder", "Recorder", "RecorderError", "Recording", "summarize"]
 
 
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'fleet.recording' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *_LAZY])
+__getattr__, __dir__ = lazy_names("fleet.recording", _LAZY, globals())

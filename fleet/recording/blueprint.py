@@ -52,7 +52,7 @@ def metric_views(robot_ids: Sequence[int]) -> list[tuple[str, list[str], str,
     return [
         ("Exploration and loss (fraction)",
          [f"+ /{ent.metric(m)}/**" for m in ent.FRACTION_METRICS]
-         + [f"+ /{ent.link_loss(r)}" for r in robot_ids], "LeftTop", (0.0, 1.45)),
+         + [f"+ /{ent.link_loss(r)}" for r in robot_ids], "LeftTop", (0.0, 1.6)),
         ("Vantage steps (count)",
          [f"+ /{ent.metric(m)}/**" for m in ent.STEP_METRICS], "LeftTop", None),
         ("Open horizons (count)",
@@ -188,7 +188,7 @@ def default_blueprint(
         right.append(rrb.Tabs(*rho_views))
         shares.append(2)
     right.extend([rrb.Grid(*series, grid_columns=2), rrb.Tabs(log, about)])
-    shares.extend([3, 2])
+    shares.extend([5, 2])
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(scene, top, row_shares=[1, 1]),

@@ -21,35 +21,11 @@ class NullRecorder:
     def __exit__(self, *exc: Any) -> None:
         self.close()
 
-    def log_robot(self, *args: Any, **kwargs: Any) -> None:
-        pass
+    def _nothing(self, *args: Any, **kwargs: Any) -> None:
+        """Takes what a :class:`~fleet.recording.recorder.Recorder` method takes; does nothing."""
 
-    def log_scan(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_visibility(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_decision(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_map(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_target(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_metrics(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_link(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_event(self, *args: Any, **kwargs: Any) -> None:
-        pass
-
-    def log_station_event(self, *args: Any, **kwargs: Any) -> None:
-        pass
+    log_robot = log_scan = log_visibility = log_decision = log_map = _nothing
+    log_target = log_metrics = log_link = log_event = log_station_event = _nothing
 
     def close(self) -> None:
         self.closed = True

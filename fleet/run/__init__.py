@@ -7,9 +7,7 @@ The run machinery (pybullet, numba kernels, rerun) loads on first use of :func:`
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
+from fleet._lazy import lazy_names
 from fleet.config import LinkFaults, OutputConfig, RunConfig
 from fleet.run.outputs import WALL_CLOCK_KEYS, strip_wall_clock
 
@@ -20,14 +18,4 @@ __all__ = ["LinkFaults", "OutputConfig", "RunConfig", "RunResult", "WALL_CLOCK_K
            "resolve_world", "run", "strip_wall_clock"]
 
 
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'fleet.run' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *_LAZY])
+__getattr__, __dir__ = lazy_names("fleet.run", _LAZY, globals())
