@@ -11,7 +11,7 @@ The time panel opens on the ``step`` timeline.
 
 Every view holds only what it can draw: the 3-D views take every 3-D path but the
 ``rho`` plots, which are 2-D (:func:`view_contents` lists each view's filter;
-``tests/fleet/test_blueprint.py`` checks them against what a run logs).
+``tests/fleet/test_recording_view.py`` checks them against what a run logs).
 """
 
 from __future__ import annotations

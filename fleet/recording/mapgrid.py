@@ -17,7 +17,7 @@ with its first row at the top (the far side from its ``translation``, the lower-
 corner, along +y) and its first column at the left (+x from the corner). The recording
 therefore stores the rows north first (:func:`to_image`), and :func:`decode` turns them
 back, so that a map drawn in the viewer lies on the world it maps, seen from above with x
-east and y north; ``tests/fleet/test_map_orientation.py`` checks it against the true
+east and y north; ``tests/fleet/test_recording_view.py`` checks it against the true
 obstacles of an asymmetric world, and ``bench/viewer_check.py`` in the viewer itself.
 """
 

@@ -174,7 +174,7 @@ def test_horizon_colours_follow_explored_flags(tmp_path):
 
 
 def test_blueprint_and_properties_hold_no_wall_clock(recorded):
-    from fleet.recording.readback import blueprint_views
+    from fleet.recording.blueprint_read import blueprint_views
 
     path, _, recording = recorded
     assert recording.has_blueprint

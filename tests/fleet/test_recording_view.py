@@ -18,7 +18,7 @@ import worlds
 from fleet.config import OutputConfig, RunConfig
 from fleet.recording import Recording, mapgrid
 from fleet.recording import entities as ent
-from fleet.recording.readback import blueprint_layout
+from fleet.recording.blueprint_read import blueprint_layout
 from fleet.run import run
 
 #: What each of rerun's view classes draws (archetype names); components that are no
