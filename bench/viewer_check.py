@@ -5,15 +5,16 @@ opens it in Debian's Chromium driven by Playwright (``pip install -e ".[bench]"`
 ``apt-get install chromium``; Playwright's own browser download is not used), waits for the
 recording to load (software rendering: minutes), and saves screenshots of the default
 layout at the first and the last step. Then it checks the Map (top-down) view against the
-world: the view is registered on the obstacle outlines (3-D lines, drawn where they are
-whatever the map does) and the map's occupied cells (a grey of their own) must lie on the
-obstacles' boundaries, which they do not when the map is mirrored (the same pixels, read
-upside down, are the reference in the same run).
+world (:func:`map_check`): inside the obstacles the map must show its cells (unknown
+interiors, occupied boundaries), in open space it must not, and the same pixels read
+upside down (a mirrored map) must score clearly worse.
 
     python bench/viewer_check.py [--rrd FILE] [--out DIR] [--timeout-s 900]
 
 Prints what it measured and, last, one JSON line with ``screenshots``, ``load_s``,
-``occupied_on_boundary``, ``occupied_on_boundary_mirrored`` and ``ok``.
+``obstacle_px_as_map`` (the fraction of pixels inside the obstacles that show map cells,
+unknown or occupied), ``open_px_as_map`` (the same in open space), both also
+``_mirrored``, and ``ok``.
 """
 
 from __future__ import annotations
@@ -42,11 +43,16 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-back
                   "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
 VIEWPORT = {"width": 1600, "height": 1000}
 #: The Map (top-down) view in the default layout, as fractions of the page (x0, y0, x1, y1):
-#: the lower half of the left column (3/5 of the width), between the top bar and the time
-#: panel. Only a search window: the map is found inside it by its outlines.
-MAP_WINDOW = (0.0, 0.50, 0.60, 0.95)
+#: the lower half of the left column (3/5 of the width), below its title bar and above the
+#: time panel. Only a search window: the map is found inside it by its cells.
+MAP_WINDOW = (0.0, 0.55, 0.60, 0.95)
 #: Obstacle outlines are drawn in this colour (fleet.recording.colors.OBSTACLE).
 OUTLINE_RGB = (40, 40, 40)
+#: The map's occupied and unknown cells as the web viewer draws them (rerun's RvizMap
+#: colours at the map's opacity over the light background; free cells are white), read
+#: off a screenshot of this layout.
+OCCUPIED_RGB = (170, 170, 170)
+UNKNOWN_RGB = (187, 196, 195)
 
 
 def _free_port() -> int:
@@ -93,8 +99,9 @@ def _pixels(path: Path) -> np.ndarray:
 
 
 def _loaded(img: np.ndarray) -> bool:
-    """The layout is drawn: the map window holds obstacle outlines."""
-    return _outline_mask(_window(img)).sum() > 200
+    """The layout is drawn: the map window holds obstacle outlines and map cells."""
+    win = _window(img)
+    return _colour_mask(win, OUTLINE_RGB, 6).sum() > 200 and _colour_mask(win, OCCUPIED_RGB).sum() > 200
 
 
 def _window(img: np.ndarray) -> np.ndarray:
@@ -103,54 +110,48 @@ def _window(img: np.ndarray) -> np.ndarray:
     return img[int(y0 * h):int(y1 * h), int(x0 * w):int(x1 * w)]
 
 
-def _outline_mask(win: np.ndarray) -> np.ndarray:
-    return np.all(np.abs(win - np.array(OUTLINE_RGB)) <= 6, axis=2)
-
-
-def _occupied_mask(win: np.ndarray) -> np.ndarray:
-    """Pixels of the map's occupied cells: a neutral grey, darker than free and unknown
-    cells and the label boxes, lighter than the outlines."""
-    r, g, b = win[..., 0], win[..., 1], win[..., 2]
-    neutral = (np.abs(r - g) <= 4) & (np.abs(g - b) <= 4)
-    return neutral & (r >= 100) & (r <= 165)
+def _colour_mask(win: np.ndarray, rgb: tuple[int, int, int], tol: int = 4) -> np.ndarray:
+    return np.all(np.abs(win - np.array(rgb)) <= tol, axis=2)
 
 
 def map_check(img: np.ndarray, world) -> dict[str, float]:
-    """Register the Map view on the obstacle outlines; score occupied pixels.
+    """Register the Map view on the map's own cells and score its pixels on the world.
 
     The top-down camera looks straight down with +y up, so world -> pixel is
-    ``u = u0 + s (x - x0)``, ``v = v0 - s (y - y0)``: the outlines' pixel bounding box is
-    mapped onto the obstacles' world bounding box. Returns the fraction of occupied-grey
-    pixels (away from the arena's walls) within 3 pixels' worth of metres of an obstacle
-    boundary, as drawn and mirrored about the arena's centre line.
+    ``u = u0 + s (x - xmin)``, ``v = v0 - s (y - ymax)``. The map's occupied cells line
+    the arena's walls, so their pixels' bounding box is the domain (the same whichever
+    way up the map is drawn): that gives ``u0``, ``v0`` and ``s``. Then inside the
+    obstacles (3 pixels in from their outlines) the map must show its unknown or occupied
+    colours (never-seen interiors, seen boundaries), and in open space (6 pixels away from
+    them, inside the walls) it must not. The same pixels read with y mirrored about the
+    arena's centre line are the reference: a map drawn upside down scores as that.
     """
     import shapely
 
     win = _window(img)
-    outline = _outline_mask(win)
-    vs, us = np.nonzero(outline)
-    union = world.obstacle_union()
-    bx0, by0, bx1, by1 = union.bounds
-    # Both outline copies (z = 0 and the raised one) are drawn; the perspective of the
-    # raised copy widens the box by a few pixels: take robust extremes.
-    u_lo, u_hi = np.percentile(us, [0.5, 99.5])
-    v_lo, v_hi = np.percentile(vs, [0.5, 99.5])
-    s = 0.5 * ((u_hi - u_lo) / (bx1 - bx0) + (v_hi - v_lo) / (by1 - by0))
-    occ = _occupied_mask(win)
-    ov, ou = np.nonzero(occ)
-    x = bx0 + (ou - u_lo) / s
-    y = by1 - (ov - v_lo) / s
+    occ = _colour_mask(win, OCCUPIED_RGB)
+    cells = occ | _colour_mask(win, UNKNOWN_RGB, 5)
+    vs, us = np.nonzero(occ)
+    u_lo, u_hi = np.percentile(us, [0.2, 99.8])
+    v_lo, v_hi = np.percentile(vs, [0.2, 99.8])
     dx0, dy0, dx1, dy1 = world.domain
-    margin = 4.0 / s
-    away = (x > dx0 + margin) & (x < dx1 - margin) & (y > dy0 + margin) & (y < dy1 - margin)
-    x, y = x[away], y[away]
-    tol = 3.0 / s + 0.05
-    boundary = union.boundary
-    d = shapely.distance(boundary, shapely.points(x, y))
-    d_m = shapely.distance(boundary, shapely.points(x, (dy0 + dy1) - y))
-    return {"occupied_pixels": int(x.size), "px_per_m": float(s),
-            "occupied_on_boundary": float(np.mean(d <= tol)) if x.size else 0.0,
-            "occupied_on_boundary_mirrored": float(np.mean(d_m <= tol)) if x.size else 0.0}
+    sx, sy = (u_hi - u_lo) / (dx1 - dx0), (v_hi - v_lo) / (dy1 - dy0)
+    s = 0.5 * (sx + sy)
+    vv, uu = np.mgrid[0:win.shape[0], 0:win.shape[1]]
+    x = dx0 + (uu - u_lo) / s
+    y = dy1 - (vv - v_lo) / s
+    union = world.obstacle_union()
+    inner = shapely.buffer(union, -3.0 / s)
+    outer = shapely.buffer(union, 6.0 / s)
+    walls = (x > dx0 + 0.2) & (x < dx1 - 0.2) & (y > dy0 + 0.2) & (y < dy1 - 0.2)
+    out: dict[str, float] = {"px_per_m": round(float(s), 1),
+                             "aspect": round(float(sx / sy), 3)}
+    for key, yy in (("", y), ("_mirrored", (dy0 + dy1) - y)):
+        inside = shapely.contains_xy(inner, x, yy)
+        open_space = ~shapely.contains_xy(outer, x, yy) & walls
+        out["obstacle_px_as_map" + key] = round(float(np.mean(cells[inside])), 3)
+        out["open_px_as_map" + key] = round(float(np.mean(cells[open_space])), 3)
+    return out
 
 
 #: The collapsed time panel's scrubber, as fractions of the page: its row, and the x of
@@ -229,16 +230,19 @@ def main() -> int:
             browser.close()
         shots = {"first": str(first), "last": str(last)}
         result = map_check(_pixels(last), world)
-        print(f"map view: {result['occupied_pixels']} occupied-grey pixels at "
-              f"{result['px_per_m']:.0f} px/m; on an obstacle boundary "
-              f"{100 * result['occupied_on_boundary']:.1f} % as drawn, "
-              f"{100 * result['occupied_on_boundary_mirrored']:.1f} % mirrored")
+        print(f"map view at {result['px_per_m']:.0f} px/m (aspect {result['aspect']:.3f}): "
+              f"pixels inside the obstacles drawn as map cells "
+              f"{100 * result['obstacle_px_as_map']:.1f} % (mirrored "
+              f"{100 * result['obstacle_px_as_map_mirrored']:.1f} %), in open space "
+              f"{100 * result['open_px_as_map']:.1f} % (mirrored "
+              f"{100 * result['open_px_as_map_mirrored']:.1f} %)")
         result["load_s"] = round(load_s, 1)
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
-    ok = bool(result) and result["occupied_on_boundary"] >= 0.8 and \
-        result["occupied_on_boundary"] >= 1.5 * result["occupied_on_boundary_mirrored"]
+    ok = bool(result) and abs(result["aspect"] - 1.0) < 0.03 \
+        and result["obstacle_px_as_map"] >= 0.5 and result["open_px_as_map"] <= 0.05 \
+        and result["obstacle_px_as_map"] >= 2.0 * result["obstacle_px_as_map_mirrored"]
     print(json.dumps({"screenshots": shots, **result, "ok": ok}))
     return 0 if ok else 1
 
