@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -61,13 +62,13 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _record(out: Path) -> tuple[Path, object]:
+def _record(out: Path, max_steps: int = 100) -> tuple[Path, object]:
     import worlds
     from fleet.config import OutputConfig, RunConfig
     from fleet.run import run
 
-    result = run(RunConfig(world="fig7"), OutputConfig(out_dir=out, run_id="viewer-check",
-                                                       progress=False))
+    result = run(RunConfig(world="fig7", max_steps=max_steps),
+                 OutputConfig(out_dir=out, run_id="viewer-check", progress=False))
     print(f"recorded {result.recording} ({result.summary['steps']['total']} steps)")
     return Path(result.recording), worlds.load_world("fig7")
 
@@ -154,17 +155,39 @@ def map_check(img: np.ndarray, world) -> dict[str, float]:
     return out
 
 
-#: The collapsed time panel's scrubber, as fractions of the page: its row, and the x of
-#: the first and the last time (read off a screenshot of this layout at 1600 x 1000).
-SCRUB_Y = 0.985
-SCRUB_X = (0.214, 0.931)
+#: The collapsed time panel, as fractions of the page: its row, the x of the scrubber's
+#: first time, and of its "back to the start" button (read off a screenshot of this
+#: layout at 1600 x 1000).
+SCRUB_Y = 0.986
+SCRUB_X0 = 0.213
+RESTART_X = 0.0745
 
 
-def _scrub(page, where: float) -> None:
-    """Put the time cursor at ``where`` (0: the first step, 1: the last) by a click on the
-    time panel's scrubber."""
-    x0, x1 = SCRUB_X
-    page.mouse.click(VIEWPORT["width"] * (x0 + where * (x1 - x0)), VIEWPORT["height"] * SCRUB_Y)
+def _to_start(page) -> None:
+    """Try to put the time cursor on the first step: a slow drag to the scrubber's start,
+    then the panel's restart button, then the keyboard."""
+    w, h = VIEWPORT["width"], VIEWPORT["height"]
+    page.mouse.move(w * 0.5, h * SCRUB_Y, steps=5)
+    page.mouse.down()
+    page.mouse.move(w * SCRUB_X0, h * SCRUB_Y, steps=20)
+    time.sleep(2)
+    page.mouse.up()
+    time.sleep(5)
+    page.mouse.click(w * RESTART_X, h * SCRUB_Y)
+    time.sleep(5)
+    page.keyboard.press("Home")
+
+
+def _wait_loaded(page, path: Path, timeout_s: float) -> None:
+    """Screenshot every 10 s until the map view shows the world and the map."""
+    t0 = time.monotonic()
+    while True:
+        time.sleep(10)
+        page.screenshot(path=str(path), timeout=timeout_s * 1000)
+        if _loaded(_pixels(path)):
+            return
+        if time.monotonic() - t0 > timeout_s:
+            raise SystemExit(f"the recording did not load in {timeout_s:.0f} s: see {path}")
 
 
 def _settle(page, path: Path, timeout_s: float, every_s: float = 15.0) -> None:
@@ -210,23 +233,32 @@ def main() -> int:
             t0 = time.monotonic()
             page.goto(url, timeout=args.timeout_s * 1000)
             loading = args.out / "loading.png"
-            while True:
-                time.sleep(10)
-                page.screenshot(path=str(loading), timeout=args.timeout_s * 1000)
-                if _loaded(_pixels(loading)):
-                    break
-                if time.monotonic() - t0 > args.timeout_s:
-                    raise SystemExit(f"the recording did not load in {args.timeout_s:.0f} s: "
-                                     f"see {loading}")
+            _wait_loaded(page, loading, args.timeout_s)
             _settle(page, loading, args.timeout_s)  # every chunk in, drawn
             load_s = time.monotonic() - t0
             print(f"loaded in {load_s:.0f} s")
             last = args.out / "viewer-last-step.png"
-            _scrub(page, 1.0)
-            _settle(page, last, args.timeout_s / 3)
+            shutil.copyfile(loading, last)  # the viewer follows the recording to its end
             first = args.out / "viewer-first-step.png"
-            _scrub(page, 0.0)
+            _to_start(page)
+            time.sleep(20)
             _settle(page, first, args.timeout_s / 3)
+            moved = float(np.mean(np.any(_pixels(first) != _pixels(last), axis=2)))
+            if moved < 0.005:
+                # Headless, the viewer has been seen to take no synthetic input: show the
+                # first round instead as its own recording, the same world and seed.
+                print("the viewer's time cursor did not move; the first-step picture is a "
+                      "recording of the run's first round (--max-steps 1)")
+                one, _ = _record(Path(tempfile.mkdtemp(prefix="viewer-first-")), max_steps=1)
+                server2, url2 = _serve(one)
+                try:
+                    page2 = browser.new_page(viewport=VIEWPORT)
+                    page2.goto(url2, timeout=args.timeout_s * 1000)
+                    _wait_loaded(page2, first, args.timeout_s)
+                    _settle(page2, first, args.timeout_s)
+                finally:
+                    os.killpg(server2.pid, signal.SIGTERM)
+                    server2.wait(timeout=10)
             browser.close()
         shots = {"first": str(first), "last": str(last)}
         result = map_check(_pixels(last), world)
