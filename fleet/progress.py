@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import re
 import sys
+import threading
 import time
 from enum import Enum
 from typing import Any, TextIO
@@ -201,41 +202,89 @@ class RunProgress:
 
 
 class CountProgress:
-    """A known number of jobs: ``"sweep: 12/40 runs (30 %) [00:35<01:21, finished 11, failed 1]"``."""
+    """A known number of jobs: ``"sweep: 12/40 runs (30 %) [00:35<01:21, finished 11, failed 1]"``.
+
+    Nothing is shown during the first ``delay_s`` wall seconds (a sweep that cannot start,
+    a cluster that does not answer, gives its error line alone); from then on a thread
+    redraws it every interval, so that the elapsed time runs while the first runs work.
+    """
 
     def __init__(self, desc: str, total: int, *, unit: str = "run", enabled: bool | None = None,
-                 stream: TextIO | None = None, line_interval_s: float = LINE_INTERVAL_S) -> None:
+                 stream: TextIO | None = None, line_interval_s: float = LINE_INTERVAL_S,
+                 delay_s: float = 5.0) -> None:
         self.finished = 0
         self.failed = 0
-        self._bar = make_bar(desc, total=int(total), unit=unit, enabled=enabled, stream=stream,
-                             line_interval_s=line_interval_s)
-        self._bar.set_postfix_str(self._counts(), refresh=False)
+        self._desc, self._total, self._unit = desc, int(total), unit
+        self._out = sys.stderr if stream is None else stream
+        self._enabled = enabled
+        self.display = display_for(enabled, self._out)
+        self._line_interval_s = line_interval_s
+        self._start = time.monotonic()
+        self._bar: tqdm | None = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        if self.display is not Display.OFF:
+            self._thread = threading.Thread(target=self._tick, args=(delay_s,), daemon=True,
+                                            name="count-progress")
+            self._thread.start()
 
     def _counts(self) -> str:
         return f"finished {self.finished}, failed {self.failed}"
 
+    def _tick(self, delay_s: float) -> None:
+        if self._stop.wait(delay_s):
+            return
+        interval = BAR_INTERVAL_S if self.display is Display.BAR else self._line_interval_s
+        while True:
+            with self._lock:
+                self._draw()
+            if self._stop.wait(interval):
+                return
+
+    def _draw(self) -> None:
+        if self._bar is None:
+            self._bar = make_bar(self._desc, total=self._total, unit=self._unit,
+                                 enabled=self._enabled, stream=self._out,
+                                 line_interval_s=self._line_interval_s, delay=1e-9,
+                                 initial=self.finished + self.failed)
+            self._bar.start_t -= time.monotonic() - self._start  # elapsed since the start
+        self._bar.n = self.finished + self.failed
+        self._bar.set_postfix_str(self._counts(), refresh=False)
+        self._bar.refresh()
+
     def done(self, ok: bool = True) -> None:
         """One job ended: finished (``ok``) or failed."""
-        if ok:
-            self.finished += 1
-        else:
-            self.failed += 1
-        self._bar.set_postfix_str(self._counts(), refresh=False)
-        self._bar.update(1)
+        with self._lock:
+            if ok:
+                self.finished += 1
+            else:
+                self.failed += 1
+            if self._bar is not None:
+                self._draw()
 
-    def close(self) -> None:
-        self._bar.refresh()
-        self._bar.close()
+    def close(self, draw: bool = True) -> None:
+        """Stop; draw the last state if anything was drawn (and ``draw``)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        with self._lock:
+            if self._bar is not None:
+                if draw:
+                    self._draw()
+                self._bar.close()
+                self._bar = None
 
     def __enter__(self) -> CountProgress:
         return self
 
-    def __exit__(self, *exc: Any) -> None:
-        self.close()
+    def __exit__(self, exc_type: Any, *exc: Any) -> None:
+        self.close(draw=exc_type is None)
 
 
 def runs_progress(desc: str, total: int, *, enabled: bool | None = None,
-                  stream: TextIO | None = None) -> CountProgress:
+                  stream: TextIO | None = None, delay_s: float = 5.0) -> CountProgress:
     """Progress of ``total`` runs (``fleet sweep``, ``fleet reproduce``); call
     ``.done(ok)`` as each run ends and ``.close()`` at the end (or use it in ``with``)."""
-    return CountProgress(desc, total, unit="run", enabled=enabled, stream=stream)
+    return CountProgress(desc, total, unit="run", enabled=enabled, stream=stream,
+                         delay_s=delay_s)

@@ -65,19 +65,31 @@ def test_a_short_run_in_a_pipe_prints_nothing_and_quiet_prints_nothing():
 
 def test_runs_progress_counts_finished_and_failed_with_eta():
     out = io.StringIO()
-    with runs_progress("sweep s", 4, stream=out) as bar:
+    with runs_progress("sweep s", 4, stream=out, delay_s=0.0) as bar:
+        time.sleep(0.2)  # drawn before the first run ends: the elapsed time runs
         for ok in (True, False, True, True):
             bar.done(ok)
     assert (bar.finished, bar.failed) == (3, 1)
     lines = out.getvalue().splitlines()
-    assert lines[0].startswith("sweep s: 0/4 runs (0 %) [00:00<?")
+    assert lines[0].startswith("sweep s: 0/4 runs (0 %) [00:00<?, finished 0, failed 0]")
     assert lines[-1].startswith("sweep s: 4/4 runs (100 %) [")
     assert lines[-1].endswith(", finished 3, failed 1]")
     assert "\r" not in out.getvalue()
     tty = _Tty()
-    with runs_progress("sweep s", 2, stream=tty) as bar:
+    with runs_progress("sweep s", 2, stream=tty, delay_s=0.0) as bar:
+        time.sleep(0.2)
         bar.done()
     assert "\r" in tty.getvalue() and "1/2" in tty.getvalue()  # a bar, redrawn in place
+
+
+def test_runs_progress_is_silent_before_its_delay_and_after_an_error():
+    out = io.StringIO()
+    try:
+        with runs_progress("sweep s", 3, stream=out, delay_s=30.0):
+            raise ValueError("cannot reach the cluster")
+    except ValueError:
+        pass
+    assert out.getvalue() == ""  # the error line stands alone
 
 
 def test_a_sweep_in_a_pipe_reports_progress_lines_and_none_with_quiet(tmp_path):
@@ -90,9 +102,11 @@ def test_a_sweep_in_a_pipe_reports_progress_lines_and_none_with_quiet(tmp_path):
     assert loud.returncode == 0, loud.stderr
     lines = loud.stderr.splitlines()
     assert "\r" not in loud.stderr
-    assert lines[0].startswith("fleet sweep: 0/2 runs (0 %)")
-    assert lines[-1].startswith("fleet sweep: 2/2 runs (100 %)")
-    assert lines[-1].endswith("finished 2, failed 0]")
+    # Lines come from the 5th second on (then at most one per 10 s, and the last state).
+    if lines:
+        assert all(line.startswith("fleet sweep: ") and " runs (" in line for line in lines)
+        assert lines[-1].startswith("fleet sweep: 2/2 runs (100 %)")
+        assert lines[-1].endswith("finished 2, failed 0]")
     quiet = subprocess.run(argv + ["--sweep-id", "quiet", "--quiet"], capture_output=True,
                            text=True, timeout=240)
     assert quiet.returncode == 0 and quiet.stderr == "", quiet.stderr
