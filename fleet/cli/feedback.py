@@ -25,7 +25,7 @@ WAIT_NOTICE_S = 1.0
 
 
 class _StationEvents(logging.Handler):
-    """Turns the station's ``discovered`` and ``decision`` events (logged by
+    """Turns the station's ``discovered`` and ``observed`` events (logged by
     :mod:`fleet.station` as ``"t=%.2f robot %s %s: %s"``) into feedback lines."""
 
     def __init__(self, n_robots: int, enabled: bool | None) -> None:
@@ -35,7 +35,7 @@ class _StationEvents(logging.Handler):
         self.n_robots = n_robots
         self.enabled = enabled
         self.answered: list[int] = []
-        self.decisions = 0
+        self.steps = 0
         self.progress = RunProgress("fleet station", enabled=enabled)
 
     def emit(self, record: logging.LogRecord) -> None:
@@ -51,14 +51,14 @@ class _StationEvents(logging.Handler):
             announce(f"fleet station: robot {robot} answered ({text}); "
                      + (f"waiting for {left} more" if left > 0 else "all answered"),
                      enabled=self.enabled)
-        elif kind == "decision":
-            self.decisions += 1
-            self.progress.update(float(t_s), self.decisions)
+        elif kind == "observed":  # a vantage step: a scan handed to the planner
+            self.steps += 1
+            self.progress.update(float(t_s), self.steps)
 
 
 @contextmanager
 def station_feedback(n_robots: int, url: str, enabled: bool | None) -> Iterator[None]:
-    """While a station runs: say whom it waits for, who answered, and count its decisions.
+    """While a station runs: say whom it waits for, who answered, and count vantage steps.
 
     The station's events reach it through the ``fleet.station`` logger; the console log
     keeps its own level (``-v`` still shows every event). Load the station's modules

@@ -37,15 +37,17 @@ def test_line_stream_turns_redraws_into_lines_and_drops_repeats():
 def test_run_progress_in_a_pipe_is_paced_lines_with_steps_and_sim_time():
     out = io.StringIO()
     p = RunProgress("run x", stream=out, delay_s=0.0, line_interval_s=0.05)
+    t0 = time.monotonic()
     for i in range(40):
         p.update(0.5 * i, i // 4, max_steps=100)
         time.sleep(0.005)
+    elapsed = time.monotonic() - t0
     p.close()
     text = out.getvalue()
     lines = text.splitlines()
     assert "\r" not in text and text.endswith("\n")
-    # 40 updates over ~0.2 s, one line per 0.05 s at most, and the last state once more.
-    assert 2 <= len(lines) <= 8, lines
+    # One line per 0.05 s at most (the first at once), and the last state once more.
+    assert 2 <= len(lines) <= elapsed / 0.05 + 2, (elapsed, lines)
     assert lines[-1].startswith("run x: 9 steps [") and lines[-1].endswith(", sim 19.5 s]")
     assert "/100" not in text  # the step cap is no total to count to
 
@@ -111,3 +113,22 @@ def test_a_sweep_in_a_pipe_reports_progress_lines_and_none_with_quiet(tmp_path):
                            text=True, timeout=240)
     assert quiet.returncode == 0 and quiet.stderr == "", quiet.stderr
     assert "sweep quiet: 2 runs" in quiet.stdout
+
+
+def test_station_feedback_says_who_answered_from_the_station_events(capsys):
+    import logging
+
+    from fleet.cli.feedback import station_feedback
+
+    station_log = logging.getLogger("fleet.station")
+    with station_feedback(2, "udpin:0.0.0.0:14550", None):
+        station_log.info("t=%.2f robot %s %s: %s", 0.5, 0, "discovered", "system 1 type 10")
+        station_log.info("t=%.2f robot %s %s: %s", 0.6, 0, "discovered", "system 1 type 10")
+        station_log.info("t=%.2f robot %s %s: %s", 0.9, 1, "discovered", "system 2 type 10")
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == ["fleet station: robot 0 answered (system 1 type 10); waiting for 1 more",
+                     "fleet station: robot 1 answered (system 2 type 10); all answered"]
+    assert station_log.level == logging.NOTSET and not station_log.handlers  # left as found
+    with station_feedback(2, "udpin:0.0.0.0:14550", False):
+        station_log.info("t=%.2f robot %s %s: %s", 0.5, 0, "discovered", "system 1 type 10")
+    assert capsys.readouterr().err == ""
