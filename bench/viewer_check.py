@@ -155,25 +155,21 @@ def map_check(img: np.ndarray, world) -> dict[str, float]:
     return out
 
 
-#: The collapsed time panel, as fractions of the page: its row, the x of the scrubber's
-#: first time, and of its "back to the start" button (read off a screenshot of this
-#: layout at 1600 x 1000).
+#: The collapsed time panel, as fractions of the page: its row and the x of the
+#: scrubber's first time (read off a screenshot of this layout at 1600 x 1000).
 SCRUB_Y = 0.986
 SCRUB_X0 = 0.213
-RESTART_X = 0.0745
 
 
 def _to_start(page) -> None:
     """Try to put the time cursor on the first step: a slow drag to the scrubber's start,
-    then the panel's restart button, then the keyboard."""
+    then the keyboard."""
     w, h = VIEWPORT["width"], VIEWPORT["height"]
     page.mouse.move(w * 0.5, h * SCRUB_Y, steps=5)
     page.mouse.down()
     page.mouse.move(w * SCRUB_X0, h * SCRUB_Y, steps=20)
     time.sleep(2)
     page.mouse.up()
-    time.sleep(5)
-    page.mouse.click(w * RESTART_X, h * SCRUB_Y)
     time.sleep(5)
     page.keyboard.press("Home")
 
@@ -243,7 +239,9 @@ def main() -> int:
             _to_start(page)
             time.sleep(20)
             _settle(page, first, args.timeout_s / 3)
-            moved = float(np.mean(np.any(_pixels(first) != _pixels(last), axis=2)))
+            scene = slice(0, int(0.6 * VIEWPORT["width"]))  # the 3-D and map views
+            moved = float(np.mean(np.any(_pixels(first)[:, scene] != _pixels(last)[:, scene],
+                                         axis=2)))
             if moved < 0.005:
                 # Headless, the viewer has been seen to take no synthetic input: show the
                 # first round instead as its own recording, the same world and seed.
