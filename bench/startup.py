@@ -12,7 +12,9 @@ Times, each as the median of ``--repeats`` fresh processes, in rotating order:
 
 Prints a table and, last, one JSON line with the medians in seconds and their ratios to
 ``python -c pass`` (``help_s``, ``bad_flag_s``, ``first_step_s``,
-``first_step_recorded_s``, ``pass_s``, ``*_ratio``).
+``first_step_recorded_s``, ``pass_s``, ``*_ratio``, and the CPU seconds of the first-step
+runs, ``first_step_cpu_s`` and ``first_step_recorded_cpu_s``, which a loaded machine
+stretches much less than their wall times).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -56,12 +59,25 @@ def _wall(argv: list[str]) -> float:
     return time.perf_counter() - t0
 
 
+#: CPU seconds (user + system) of the child processes, per case: on a loaded machine the
+#: wall times stretch, the CPU a process needs much less.
+CPU: dict[str, list[float]] = {}
+
+
+def _cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def _first_step(out: Path, record: bool) -> float:
     argv = [sys.executable, "-c", _FIRST_STEP, "run", "--out", str(out), "-q"]
     if not record:
         argv.append("--no-record")
     env = dict(os.environ, STARTUP_T0=repr(time.time()))
+    cpu0 = _cpu()
     done = subprocess.run(argv, capture_output=True, text=True, env=env, check=False)
+    CPU.setdefault("first_step_recorded_cpu_s" if record else "first_step_cpu_s",
+                   []).append(_cpu() - cpu0)
     for line in done.stdout.splitlines():
         if line.startswith("FIRST_STEP "):
             return float(line.split()[1])
@@ -96,6 +112,9 @@ def main() -> int:
         if k != "pass_s":
             result[k[:-2] + "_ratio"] = round(ratio, 1)
         print(f"{k:24s} {v:9.3f} {ratio:17.1f}   " + " ".join(f"{t:.2f}" for t in times[k]))
+    for k, v in CPU.items():
+        result[k] = round(statistics.median(v[1:] or v), 3)  # the first may compile
+        print(f"{k:24s} {result[k]:9.3f} {'(CPU)':>17s}   " + " ".join(f"{t:.2f}" for t in v))
     print(json.dumps(result))
     return 0
 
