@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from fleet.cli.errors import UsageError
+from fleet.cli.feedback import add_quiet_flag, progress_enabled
 from fleet.config import (
     Body,
     LidarPreset,
@@ -96,8 +97,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="also stream to a running rerun viewer")
     o.add_argument("--lidar-decimation", type=int, default=1, metavar="K",
                    help="record every K-th lidar hit (default 1)")
-    o.add_argument("--progress", action="store_true", default=None,
-                   help="progress line on stderr even when it is not a terminal")
+    add_quiet_flag(o)
     p.set_defaults(func=run)
 
 
@@ -137,7 +137,8 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
 def output_from_args(args: argparse.Namespace) -> OutputConfig:
     return OutputConfig(out_dir=args.out, run_id=args.run_id, record=args.record,
                         no_record=args.no_record, spawn=args.spawn, connect=args.connect,
-                        lidar_decimation=args.lidar_decimation, progress=args.progress)
+                        lidar_decimation=args.lidar_decimation,
+                        progress=progress_enabled(args))
 
 
 def format_summary(result) -> str:
@@ -176,7 +177,10 @@ def run(args: argparse.Namespace) -> int:
         from sim import check_gui
 
         check_gui()  # before the run starts: no run folder for a window that cannot open
-    result = run_fleet(config, output)
+    from fleet.kernel_feedback import kernel_feedback
+
+    with kernel_feedback(enabled=output.progress):  # the first run after an install compiles
+        result = run_fleet(config, output)
     print(format_summary(result))
     if not result.ok:
         print(f"fleet run: {result.ended}", file=sys.stderr)
