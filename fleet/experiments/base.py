@@ -1,0 +1,204 @@
+"""What every experiment shares: its context, how its runs fan out, how a run ended.
+
+Runs fan out through the sweep backends (:mod:`fleet.sweep`, :mod:`fleet.sweep_ray`):
+an experiment hands :meth:`Context.fan_out` a batch of configurations with distinct seeds,
+the backend runs them (local worker processes or Ray tasks) into
+``<folder>/runs/<batch>/s<seed>/`` and the summaries are read back from there. Where the
+seed cannot change a run (ideal sensor, perfect link, the horizon planner, teleport
+motion: nothing random is drawn), cases of one batch get consecutive seeds so that they
+fan out together; where it can, the seed is part of the design and is reported.
+
+How a run ended (:func:`end_class`) is read from the run's own summary fields, never
+guessed: ``ended`` and the planner's ``planner_end`` reason (the table's ``stop_reason``).
+A run *explored* its world only when it ended ``finished``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from fleet.config import RunConfig, config_to_toml
+
+log = logging.getLogger(__name__)
+
+#: The end classes reports split runs by, in display order.
+END_CLASSES = ("finished", "unreachable", "step cap", "time cap", "failed", "other")
+
+
+def end_class(row: dict[str, Any]) -> str:
+    """How a run ended, as one of :data:`END_CLASSES`, from its table row (or summary).
+
+    ``ended`` says it when the run itself names ``finished`` or ``unreachable``; a run
+    that says ``completed`` ended because its planner was done, and the planner's reason
+    (``stop_reason``, or ``planner_end.reason`` in a summary) says which: ``finished`` or
+    ``nothing reachable`` (counted as ``unreachable``).
+    """
+    ended = str(row.get("ended") or "")
+    reason = row.get("stop_reason")
+    if reason is None and isinstance(row.get("planner_end"), dict):
+        reason = row["planner_end"].get("reason")
+    if ended in ("finished", "unreachable"):
+        return ended
+    if ended == "completed":
+        if reason == "finished":
+            return "finished"
+        if reason in ("nothing reachable", "unreachable"):
+            return "unreachable"
+        return "other"
+    if ended in ("step_cap", "step cap") or reason == "step cap":
+        return "step cap"
+    if ended in ("time_cap", "time cap"):
+        return "time cap"
+    if ended.startswith("failed") or ended.startswith("lost"):
+        return "failed"
+    return "other"
+
+
+def explored(row: dict[str, Any]) -> bool:
+    """Whether the run counts as having explored its world: it ended ``finished``."""
+    return end_class(row) == "finished"
+
+
+@dataclass
+class Outcome:
+    """One run of a batch: its config, its table row and its summary (None when the run
+    left none, e.g. it failed before starting)."""
+
+    config: RunConfig
+    row: dict[str, Any]
+    summary: dict[str, Any] | None
+
+    @property
+    def end(self) -> str:
+        return end_class(self.summary if self.summary is not None else self.row)
+
+    @property
+    def coverage(self) -> float | None:
+        return self.row.get("boundary_coverage")
+
+
+@dataclass
+class Context:
+    """What an experiment may use.
+
+    Attributes
+    ----------
+    out_dir : Path
+        The experiment's own folder; figures and ``report.json`` go here.
+    runs : int
+        ``--runs``: the scale of the statistical experiments (the paper: 1000).
+    seed : int
+        First seed.
+    backend : object
+        An entered sweep backend (``run(texts, runs_dir, record, emit)``).
+    record : bool
+        Record every run (large; off by default).
+    options : dict
+        Experiment-specific options from the command line (e.g. ``walk_cap``).
+    on_run : callable or None
+        Called with each finished run's row (progress display).
+    """
+
+    out_dir: Path
+    runs: int = 20
+    seed: int = 0
+    backend: Any = None
+    record: bool = False
+    options: dict[str, Any] = field(default_factory=dict)
+    on_run: Callable[[dict[str, Any]], None] | None = None
+    runs_done: int = 0
+
+    def fan_out(self, batch: str, configs: Sequence[RunConfig]) -> list[Outcome]:
+        """Run ``configs`` (distinct seeds) through the backend into ``runs/<batch>/``;
+        outcomes in the order given."""
+        from fleet.run.runner import pin_world_file, resolve_world
+
+        seeds = [c.seed for c in configs]
+        if len(set(seeds)) != len(seeds):
+            raise ValueError(f"batch {batch!r}: seeds must be distinct, got {seeds}")
+        runs_dir = self.out_dir / "runs" / batch
+        runs_dir.mkdir(parents=True, exist_ok=True)
+        worlds_seen: dict[str, Any] = {}
+        texts = {}
+        for c in configs:
+            if c.world not in worlds_seen:
+                worlds_seen[c.world] = resolve_world(c.world)
+            texts[c.seed] = config_to_toml(pin_world_file(c, worlds_seen[c.world]))
+        rows: dict[int, dict[str, Any]] = {}
+
+        def emit(seed: int, row: dict[str, Any]) -> None:
+            rows[seed] = row
+            self.runs_done += 1
+            if self.on_run is not None:
+                self.on_run(row)
+
+        t0 = time.monotonic()
+        self.backend.run(texts, runs_dir, self.record, emit)
+        log.info("batch %s: %d runs in %.1f s", batch, len(configs), time.monotonic() - t0)
+        out = []
+        for c in configs:
+            row = rows.get(c.seed) or {"seed": c.seed, "run_id": f"s{c.seed}", "ended": "interrupted"}
+            out.append(Outcome(c, row, read_summary(runs_dir / str(row.get("run_id", f"s{c.seed}")))))
+        return out
+
+    def fan_out_one(self, batch: str, config: RunConfig) -> Outcome:
+        return self.fan_out(batch, [config])[0]
+
+
+def read_summary(run_dir: Path) -> dict[str, Any] | None:
+    try:
+        return json.loads((Path(run_dir) / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+@dataclass(frozen=True)
+class Cost:
+    """An experiment's wall time on one worker of a 2-core machine, measured: ``fixed_s``
+    plus ``per_run_s`` for each of ``runs(N)`` runs at ``--runs N`` (the runs spread over
+    ``--jobs``)."""
+
+    fixed_s: float
+    per_run_s: float = 0.0
+    runs: Callable[[int], int] = lambda n: 0
+
+    def seconds(self, n: int, jobs: int = 1) -> float:
+        return self.fixed_s + self.per_run_s * self.runs(n) / max(1, jobs)
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One entry of ``fleet reproduce``.
+
+    Attributes
+    ----------
+    name, title : str
+    func : callable
+        ``(Context) -> dict``: the report (``claims``, ``figures``, ``details``).
+    cost : Cost
+        For the time estimate of ``--help``.
+    explores : bool
+        Its numbers come from exploration runs, so they move when the planner changes.
+    """
+
+    name: str
+    title: str
+    func: Callable[[Context], dict[str, Any]]
+    cost: Cost
+    explores: bool = False
+
+
+def scaled(divisor: int, least: int, most: int | None = None) -> Callable[[int], int]:
+    """``N -> clamp(ceil(N / divisor), least, most)``: runs of an experiment at ``--runs N``."""
+
+    def count(n: int) -> int:
+        k = max(least, -(-n // divisor))
+        return min(k, most) if most is not None else k
+
+    return count
