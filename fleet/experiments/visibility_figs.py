@@ -169,7 +169,8 @@ def _draw_fig1(ctx: Context, world: worlds.World, vis: Any, kappa_true: np.ndarr
     return plots.save(fig, ctx.out_dir / "fig1.png")
 
 
-def _visibility_panel(ax: Any, world: worlds.World, vis: Any, *, horizons: bool = True) -> None:
+def _visibility_panel(ax: Any, world: worlds.World, vis: Any, *,
+                      boundary: str = "visible boundary (every 2nd bin)") -> None:
     """Paper style: dark invisible, light visible, yellow true outline, magenta visible
     boundary points, cyan horizons, red star at the vantage point."""
     k, _ = plots.unit_of(world)
@@ -180,11 +181,10 @@ def _visibility_panel(ax: Any, world: worlds.World, vis: Any, *, horizons: bool 
     plots.draw_obstacles(ax, world, face=None, edge="gold", lw=1.4, label="actual boundary")
     pts = vis.originators[vis.has_data & np.isfinite(vis.originators[:, 0])]
     ax.plot(pts[::2, 0] / k, pts[::2, 1] / k, "o", mfc="none", mec="magenta", ms=2.5, mew=0.6,
-            label="visible boundary (every 2nd bin)", zorder=4)
-    if horizons:
-        hz = np.array([h.near for h in vis.horizons]).reshape(-1, 2)
-        ax.plot(hz[:, 0] / k, hz[:, 1] / k, "o", mfc="none", mec="cyan", ms=7, mew=1.4,
-                label=f"horizon points ({len(hz)})", zorder=5)
+            label=boundary, zorder=4)
+    hz = np.array([h.near for h in vis.horizons]).reshape(-1, 2)
+    ax.plot(hz[:, 0] / k, hz[:, 1] / k, "o", mfc="none", mec="cyan", ms=7, mew=1.4,
+            label=f"horizon points ({len(hz)})", zorder=5)
     ax.plot(vis.origin[0] / k, vis.origin[1] / k, "*", color="red", ms=14, mec="k", mew=0.5,
             label="vantage point", zorder=6)
     plots.marker_legend(ax, loc="lower right")
