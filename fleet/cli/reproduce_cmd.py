@@ -1,62 +1,116 @@
-"""``fleet reproduce FIG``: one of the paper's experiments, with a JSON report and a plot."""
+"""``fleet reproduce NAME|all``: the paper's experiments, each with report.json, a markdown
+table and PNG figures; ``all --summary`` writes docs/RESULTS.md."""
 
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 from pathlib import Path
 
 from fleet.cli.errors import UsageError
 
+#: --runs that the estimates of --help are given at (the default, and the paper's).
+ESTIMATE_AT = (20, 1000)
 
-class _Help(argparse.Action):
-    """``-h``: list the experiments, loaded only now (``fleet --help`` stays quick)."""
 
-    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
-                 help="show this help message and exit"):
-        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+def duration(seconds: float) -> str:
+    """``~40 s``, ``~3 min``, ``~2.5 h``."""
+    if seconds < 90:
+        return f"~{max(1, round(seconds))} s"
+    if seconds < 5400:
+        return f"~{round(seconds / 60)} min"
+    return f"~{seconds / 3600:.1f} h"
 
-    def __call__(self, parser, namespace, values, option_string=None):
-        from fleet.experiments import EXPERIMENTS
 
-        listing = "\n".join(f"  {e.name:7s} {e.title}" for e in EXPERIMENTS.values())
-        parser.description += "\n\nexperiments:\n" + listing
-        parser.print_help()
-        parser.exit()
+def estimate(exp) -> str:
+    """The time estimate of one experiment for --help (one worker)."""
+    a, b = (exp.cost.seconds(n) for n in ESTIMATE_AT)
+    if abs(a - b) < 1:
+        return duration(a)
+    return f"{duration(a)} at --runs {ESTIMATE_AT[0]}, {duration(b)} at {ESTIMATE_AT[1]}"
+
+
+def listing() -> str:
+    from fleet.experiments import EXPERIMENTS
+
+    lines = []
+    for e in EXPERIMENTS.values():
+        mark = "*" if e.explores else " "
+        lines.append(f"  {e.name:9s}{mark} {e.title}\n              {estimate(e)}")
+    total = [sum(e.cost.seconds(n) for e in EXPERIMENTS.values()) for n in ESTIMATE_AT]
+    lines.append(f"  all         every experiment above, in this order\n              "
+                 f"{duration(total[0])} at --runs {ESTIMATE_AT[0]}, {duration(total[1])} at "
+                 f"{ESTIMATE_AT[1]}")
+    return "\n".join(lines)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "reproduce", help="rerun one of the paper's experiments", add_help=False,
-        description="Rerun one of the paper's experiments and write report.json and a PNG "
-                    "plot under <out>/reproduce-<fig>-.../",
+        "reproduce", help="rerun the paper's experiments (report, table, figures)",
+        description=(
+            "Rerun one of the paper's experiments, or all of them, and write report.json, "
+            "report.md (the table printed here) and PNG figures under "
+            "<out>/reproduce-<name>-.../. Times are measured wall times on one worker of a "
+            "2-core machine; runs spread over --jobs. * marks experiments whose numbers come "
+            "from exploration runs.\n\nexperiments:\n" + listing()),
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("-h", "--help", action=_Help)
-    p.add_argument("fig", metavar="FIG", help="experiment name (listed above)")
+    p.add_argument("name", metavar="NAME", help="an experiment below, or all")
     p.add_argument("--runs", type=int, default=20, metavar="N",
-                   help="seeded worlds for fig5 (default 20; the paper used 1000). Each "
-                        "random-walk run may take up to 400 steps, a minute or two")
-    p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes")
+                   help="scale of the statistical experiments (default 20; the paper used 1000 "
+                        "for fig5, which runs N worlds with each planner)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N", help="runs at once (default 1)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="where runs execute: local worker processes or Ray (as fleet sweep)")
+    p.add_argument("--address", default=None, metavar="ADDR",
+                   help="Ray cluster to join (auto, host:6379, ray://host:10001); with --backend ray")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--out", type=Path, default=Path("logs"), metavar="DIR")
-    p.add_argument("--record", action="store_true", help="record every run")
+    p.add_argument("--record", action="store_true", help="record every run (large)")
+    p.add_argument("--walk-cap", type=int, default=400, metavar="N",
+                   help="step cap of fig5's random walk (default 400, the paper's)")
+    p.add_argument("--summary", action="store_true",
+                   help="with all: write RESULTS.md and its figures into --docs")
+    p.add_argument("--docs", type=Path, default=Path("docs"), metavar="DIR",
+                   help="where --summary writes RESULTS.md and figures/ (default docs)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from fleet.experiments import EXPERIMENTS, reproduce
+    from fleet.experiments.tables import claims_table, report_claims
 
-    if args.fig not in EXPERIMENTS:
-        raise UsageError(f"unknown experiment {args.fig!r}; known: {', '.join(EXPERIMENTS)}")
-    if args.runs < 1:
-        raise UsageError(f"--runs must be >= 1, got {args.runs}")
-    if args.jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
-    if args.seed < 0:
-        raise UsageError(f"--seed must be >= 0, got {args.seed}")
-    folder, report = reproduce(args.fig, args.out, runs=args.runs, jobs=args.jobs,
-                               seed=args.seed, record=args.record)
-    print(json.dumps({k: v for k, v in report.items() if not isinstance(v, (dict, list))}
-                     | {"folder": str(folder)}, default=str))
-    print(f"report: {folder / 'report.json'}  plot: {folder / report['figure']}")
+    names = list(EXPERIMENTS) if args.name == "all" else [args.name]
+    if args.name != "all" and args.name not in EXPERIMENTS:
+        raise UsageError(f"unknown experiment {args.name!r}; known: {', '.join(EXPERIMENTS)} or all")
+    for flag, value, low in (("--runs", args.runs, 1), ("--jobs", args.jobs, 1), ("--seed", args.seed, 0),
+                             ("--walk-cap", args.walk_cap, 1)):
+        if value < low:
+            raise UsageError(f"{flag} must be >= {low}, got {value}")
+    if args.summary and args.name != "all":
+        raise UsageError("--summary writes RESULTS.md from every experiment: use it with all")
+    if args.address is not None and args.backend != "ray":
+        raise UsageError("--address is for the ray backend: use it with --backend ray")
+    command = "fleet reproduce " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["reproduce"] else \
+        f"fleet reproduce {args.name} --runs {args.runs}"
+
+    def done(name: str, report: dict) -> None:
+        if len(names) > 1:
+            verdicts = [c.verdict.value for c in report_claims(report)]
+            err = f", error: {report['error']}" if report.get("error") else ""
+            print(f"{name}: {verdicts.count('match')} match, {verdicts.count('close')} close, "
+                  f"{verdicts.count('differs')} differ ({report['wall_time_s']:.0f} s){err}",
+                  file=sys.stderr, flush=True)
+
+    folder, reports = reproduce(
+        names, args.out, runs=args.runs, jobs=args.jobs, seed=args.seed, record=args.record,
+        backend=args.backend, address=args.address, options={"walk_cap": args.walk_cap},
+        docs_dir=args.docs if args.summary else None, command=command, on_experiment=done)
+    if len(names) == 1:
+        print((folder / "report.md").read_text(encoding="utf-8"), end="")
+        print(f"\nreport: {folder / 'report.json'}")
+    else:
+        print(claims_table(c for r in reports for c in report_claims(r)), end="")
+        print(f"\nreports: {folder}/<experiment>/report.json")
+        if args.summary:
+            print(f"summary: {args.docs / 'RESULTS.md'}")
     return 0
