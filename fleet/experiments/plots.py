@@ -32,9 +32,15 @@ def figure(nrows: int = 1, ncols: int = 1, *, size: tuple[float, float] = (4.6, 
     return fig, [ax for row in axes for ax in row]
 
 
-def save(fig: Figure, path: Path) -> str:
-    """Write ``fig`` as PNG to ``path``; returns the file name."""
-    fig.tight_layout()
+def save(fig: Figure, path: Path, *, legend_from: Any = None, ncol: int = 4) -> str:
+    """Write ``fig`` as PNG to ``path``; returns the file name. With ``legend_from`` (an
+    axes), its labelled artists make one legend below all panels, covering none of them."""
+    if legend_from is not None:
+        handles, labels = legend_from.get_legend_handles_labels()
+        fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, frameon=False)
+        fig.tight_layout(rect=(0, 0.09, 1, 1))
+    else:
+        fig.tight_layout()
     fig.savefig(path, format="png", dpi=100)
     return Path(path).name
 

@@ -1,0 +1,171 @@
+"""Fig. 5: steps to explore twelve random non-convex obstacles, Algorithm 1 against the
+random walk (Section 3.3.2).
+
+``--runs N`` seeded worlds ``fig5@<seed>`` (:func:`worlds.fig5_world`: obstacles and start
+drawn together from the seed, as in the paper's 1000 runs with random starts and random
+non-overlapping obstacles), each explored once by Algorithm 1 (nearest edge) and once by
+the random walk (the next position drawn from the visible region), the walk capped at 400
+steps as in the paper (``--walk-cap``), Algorithm 1 at 100. Both batches fan out through the
+sweep backend.
+
+Every run is classified by how it ended (:func:`fleet.experiments.base.end_class`); only
+runs that ended ``finished`` count as having explored their world, and the step statistics
+the paper gives (most often 19 or 20, at most 26, at least 11) are taken over those. The
+histograms stack the runs by how they ended, so that runs that stopped early are seen, not
+hidden; a second figure gives the distribution of the boundary coverage (ground truth).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Any
+
+import numpy as np
+
+from fleet.config import PlannerKind, RunConfig
+from fleet.experiments import plots
+from fleet.experiments.base import END_CLASSES, Context, Outcome
+from fleet.experiments.claims import Claim, Rule, Test, bound_rule, share_rule
+
+#: Step cap of Algorithm 1 (the paper's maximum is 26).
+HORIZON_CAP = 100
+END_COLOURS = {"finished": "tab:blue", "unreachable": "tab:orange", "step cap": "tab:red",
+               "time cap": "tab:purple", "failed": "black", "other": "tab:gray"}
+
+
+def runs_of(ctx: Context, planner: PlannerKind, cap: int) -> list[Outcome]:
+    seeds = range(ctx.seed, ctx.seed + ctx.runs)
+    return ctx.fan_out(planner.value, [RunConfig(world=f"fig5@{s}", robots=1, planner=planner,
+                                                 max_steps=cap, seed=s) for s in seeds])
+
+
+def summarise(outcomes: list[Outcome]) -> dict[str, Any]:
+    ends = Counter(o.end for o in outcomes)
+    fin = [o for o in outcomes if o.end == "finished"]
+    steps = [int(o.row["steps_total"]) for o in fin if o.row.get("steps_total") is not None]
+    cov = [float(o.coverage) for o in outcomes if o.coverage is not None]
+    fin_cov = [float(o.coverage) for o in fin if o.coverage is not None]
+    return {
+        "runs": len(outcomes), "ends": {e: ends.get(e, 0) for e in END_CLASSES if ends.get(e)},
+        "finished": len(fin), "steps_finished": steps,
+        "steps_min": min(steps, default=None), "steps_max": max(steps, default=None),
+        "steps_median": float(np.median(steps)) if steps else None,
+        "steps_mode": Counter(steps).most_common(1)[0][0] if steps else None,
+        "coverage_mean": float(np.mean(cov)) if cov else None,
+        "coverage_min": min(cov, default=None),
+        "coverage_quartiles": np.percentile(cov, [25, 50, 75]).tolist() if cov else None,
+        "finished_below_0.99": sum(c < 0.99 for c in fin_cov),
+    }
+
+
+def fig5(ctx: Context) -> dict[str, Any]:
+    walk_cap = int(ctx.options.get("walk_cap", 400))
+    horizon = runs_of(ctx, PlannerKind.HORIZON, HORIZON_CAP)
+    walk = runs_of(ctx, PlannerKind.RANDOM, walk_cap)
+    h, r = summarise(horizon), summarise(walk)
+    n = len(horizon)
+    ends = ", ".join(f"{v} {k}" for k, v in h["ends"].items())
+    not_fin = n - h["finished"]
+    cov_words = (f"mean coverage {h['coverage_mean']:.3f}, lowest {h['coverage_min']:.3f}"
+                 if h["coverage_mean"] is not None else "no coverage")
+    why_steps = (f"over {h['finished']} finished runs of {n} ({ends})" if h["finished"]
+                 else f"no run ended finished ({ends})")
+    claims = [
+        Claim("fig5.finished", "Fig. 5: Algorithm 1 runs that explored their world (ended finished)",
+              "every run explores the environment", 1.0, share_rule(0.1), h["finished"] / n if n else None,
+              f"{h['finished']} of {n} ({ends})", n, why=f"{not_fin} of {n} did not end finished; {cov_words}"),
+        Claim("fig5.honest", "Fig. 5: finished Algorithm 1 runs that saw ≥ 99 % of the boundary",
+              "qualitative: 'explored' means the whole boundary seen", 1.0, share_rule(0.1),
+              (1 - h["finished_below_0.99"] / h["finished"]) if h["finished"] else None,
+              f"{h['finished'] - h['finished_below_0.99']} of {h['finished']}", h["finished"],
+              why=f"{h['finished_below_0.99']} finished runs saw less than 99 %"),
+        Claim("fig5.typical", "Fig. 5 (b, d): typical steps of Algorithm 1 (median of finished runs)",
+              "most often 19 or 20", 19.5, Rule(Test.ABOUT, 1.0, 3.0, "steps"), h["steps_median"],
+              "—" if h["steps_median"] is None else f"median {h['steps_median']:g}, mode {h['steps_mode']}",
+              h["finished"], why=why_steps),
+        Claim("fig5.max", "Fig. 5 (d): most steps Algorithm 1 needed", "at most 26", 26,
+              bound_rule("steps", 4), h["steps_max"], "—" if h["steps_max"] is None else str(h["steps_max"]),
+              h["finished"], why=why_steps),
+        Claim("fig5.min", "Fig. 5 (d): fewest steps Algorithm 1 needed", "at least 11 (the minimum for "
+              "this type of environment)", 11, Rule(Test.ABOUT, 1.0, 3.0, "steps"), h["steps_min"],
+              "—" if h["steps_min"] is None else str(h["steps_min"]), h["finished"], why=why_steps),
+        Claim("fig5.walk", f"Fig. 5 (c): random walks not done after {walk_cap} steps",
+              "about a quarter of the runs (cap 400)", 0.25, Rule(Test.ABOUT, 0.05, 0.15),
+              1 - r["finished"] / len(walk) if walk else None,
+              f"{len(walk) - r['finished']} of {len(walk)} ({', '.join(f'{v} {k}' for k, v in r['ends'].items())})",
+              len(walk), why=f"mean coverage of the walks {r['coverage_mean']:.3f}"
+              + (f"; cap {walk_cap}, not the paper's 400" if walk_cap != 400 else "")
+              if r["coverage_mean"] is not None else "no walk ran"),
+    ]
+    files = [_draw_histograms(ctx, horizon, walk, walk_cap), _draw_coverage(ctx, horizon, walk)]
+    return {"claims": [c.as_dict() for c in claims], "figures": files,
+            "details": {"walk_cap": walk_cap, "horizon_cap": HORIZON_CAP, "horizon": h, "random": r,
+                        "seeds": [ctx.seed, ctx.seed + ctx.runs - 1]}}
+
+
+def _stacked(ax: Any, outcomes: list[Outcome], bins: np.ndarray) -> None:
+    data, colours, labels = [], [], []
+    for e in END_CLASSES:
+        vals = [int(o.row["steps_total"]) for o in outcomes if o.end == e and o.row.get("steps_total") is not None]
+        if vals:
+            data.append(vals)
+            colours.append(END_COLOURS[e])
+            labels.append(f"{e} ({len(vals)})")
+    from matplotlib.ticker import MaxNLocator
+
+    if data:
+        ax.hist(data, bins=bins, stacked=True, color=colours, label=labels, edgecolor="white", linewidth=0.3)
+        plots.marker_legend(ax, loc="upper right", title="ended", title_fontsize=7)
+    else:
+        ax.text(0.5, 0.5, "no run in this panel", ha="center", va="center", transform=ax.transAxes)
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("number of steps (vantage points, start included)")
+    ax.set_ylabel("runs")
+
+
+def _draw_histograms(ctx: Context, horizon: list[Outcome], walk: list[Outcome], walk_cap: int) -> str:
+    from fleet.run import resolve_world
+
+    fig, axes = plots.figure(2, 2, size=(5.2, 4.4))
+    ax = axes[0]
+    world = resolve_world(f"fig5@{ctx.seed}")
+    plots.draw_obstacles(ax, world)
+    if horizon[0].summary:
+        plots.draw_paths(ax, world, horizon[0].summary["vantage_points"])
+        plots.marker_legend(ax, loc="upper right")
+    ax.set_title(f"(a) sample environment fig5@{ctx.seed}, Algorithm 1 ({horizon[0].end})", fontsize=9)
+    steps_h = [int(o.row["steps_total"]) for o in horizon if o.row.get("steps_total") is not None]
+    top = max(steps_h, default=1) + 2
+    _stacked(axes[1], horizon, np.arange(0, top + 1) - 0.5)
+    axes[1].set_title(f"(b) Algorithm 1, nearest edge: {len(horizon)} runs", fontsize=9)
+    _stacked(axes[2], walk, np.linspace(0, walk_cap + 1, 41))
+    axes[2].set_title(f"(c) random walk, cap {walk_cap} steps: {len(walk)} runs", fontsize=9)
+    fin = [int(o.row["steps_total"]) for o in horizon if o.end == "finished" and o.row.get("steps_total") is not None]
+    lo, hi = (min(fin), max(fin)) if fin else (0, top)
+    _stacked(axes[3], [o for o in horizon if o.end == "finished"], np.arange(lo - 1, hi + 2) - 0.5)
+    axes[3].set_title(f"(d) close-up of (b), finished runs only ({len(fin)})", fontsize=9)
+    return plots.save(fig, ctx.out_dir / "fig5.png")
+
+
+def _draw_coverage(ctx: Context, horizon: list[Outcome], walk: list[Outcome]) -> str:
+    fig, axes = plots.figure(1, 2, size=(5.0, 3.8))
+    for ax, outs, name in ((axes[0], horizon, "Algorithm 1"), (axes[1], walk, "random walk")):
+        data, colours, labels = [], [], []
+        for e in END_CLASSES:
+            vals = [float(o.coverage) for o in outs if o.end == e and o.coverage is not None]
+            if vals:
+                data.append(vals)
+                colours.append(END_COLOURS[e])
+                labels.append(f"{e} ({len(vals)})")
+        if data:
+            ax.hist(data, bins=np.linspace(0, 1, 41), stacked=True, color=colours, label=labels,
+                    edgecolor="white", linewidth=0.3)
+        ax.axvline(0.99, color="k", ls=":", lw=0.8, label="99 %")
+        from matplotlib.ticker import MaxNLocator
+
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_xlabel("boundary coverage (share of the true obstacle boundary seen)")
+        ax.set_ylabel("runs")
+        ax.set_title(f"{name}: coverage of {len(outs)} runs, by how they ended", fontsize=9)
+        plots.marker_legend(ax, loc="upper left")
+    return plots.save(fig, ctx.out_dir / "fig5_coverage.png")
