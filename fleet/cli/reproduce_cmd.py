@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 from pathlib import Path
 
 from fleet.cli.errors import UsageError
@@ -47,12 +48,13 @@ def listing() -> str:
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "reproduce", help="rerun the paper's experiments (report, table, figures)",
-        description=(
+        description=textwrap.fill(
             "Rerun one of the paper's experiments, or all of them, and write report.json, "
             "report.md (the table printed here) and PNG figures under "
-            "<out>/reproduce-<name>-.../. Times are measured wall times on one worker of a "
-            "2-core machine; runs spread over --jobs. * marks experiments whose numbers come "
-            "from exploration runs.\n\nexperiments:\n" + listing()),
+            "<out>/reproduce-<name>-.../; 'all --summary' also writes docs/RESULTS.md. Times "
+            "are wall times measured on one worker of a shared 2-core machine; the runs "
+            "spread over --jobs. * marks experiments whose numbers come from exploration runs "
+            "(they move when the planner changes).", 88) + "\n\nexperiments:\n" + listing(),
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("name", metavar="NAME", help="an experiment below, or all")
     p.add_argument("--runs", type=int, default=20, metavar="N",

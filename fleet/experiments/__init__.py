@@ -30,25 +30,65 @@ platform   ref. [9]: two tanks, physics, a lossy 30 Hz radio, limited and rplida
 
 from __future__ import annotations
 
+from fleet.experiments import exploration as _x
+from fleet.experiments import postprocess as _pp
 from fleet.experiments.base import Context, Cost, Experiment, Outcome, end_class, explored, scaled
-from fleet.experiments.claims import Claim, Rule, Test, Verdict
+from fleet.experiments.claims import Claim, Rule, Check, Verdict
+from fleet.experiments.compare import WORLDS as _COMPARE_WORLDS
+from fleet.experiments.compare import compare
+from fleet.experiments.convex import appendix_c
 from fleet.experiments.eno_order import appendix_a
 from fleet.experiments.noise_fig import fig3
+from fleet.experiments.platform_runs import SEEDS as _PLATFORM_SEEDS
+from fleet.experiments.platform_runs import platform
 from fleet.experiments.runner import reproduce
 from fleet.experiments.scenes import true_occupancy
+from fleet.experiments.statistics import fig5
+from fleet.experiments.target import fig9
 from fleet.experiments.visibility_figs import fig1, fig2
 
+# Costs: wall seconds measured on one worker of the 2-core machine, under the load of the
+# other work sharing it (see each experiment's report.json, wall_time_s, for the real time).
 _ALL = [
     Experiment("fig1", "visibility of a point cloud: rho, its ENO derivatives and curvature", fig1, Cost(4.0)),
     Experiment("fig2", "the level-set visibility phi and its shadow boundary", fig2, Cost(4.0)),
     Experiment("fig3", "visibility from noisy data (sigma = 0.05 units), TV denoising", fig3,
-               Cost(3.0, 0.05, scaled(1, 1, 200))),
+               Cost(3.0, 0.1, scaled(1, 1, 10**9))),
+    Experiment("fig4a", "Algorithm 1, four non-convex obstacles (7 steps), reconstruction 4d", _x.fig4a,
+               Cost(15.0), explores=True),
+    Experiment("fig4b", "Algorithm 1, two spirals (backtracking), reconstruction 4e", _x.fig4b,
+               Cost(20.0), explores=True),
+    Experiment("fig4c", "Algorithm 1, terrain contour, reconstruction 4f", _x.fig4c, Cost(30.0), explores=True),
+    Experiment("fig5", "steps to explore 12 random obstacles: Algorithm 1 against the random walk", fig5,
+               Cost(20.0, 180.0, scaled(1, 1, 10**9)), explores=True),
+    Experiment("fig6", "Algorithm 2, two observers, one obstacle (3 steps each)", _x.fig6, Cost(10.0), explores=True),
+    Experiment("fig7", "Algorithm 2, two observers, three non-convex obstacles (4 steps)", _x.fig7,
+               Cost(20.0), explores=True),
+    Experiment("fig8", "Algorithm 2, three observers, four circles (3 steps)", _x.fig8, Cost(15.0), explores=True),
+    Experiment("fig9", "target finding, both configurations, against the optimal path", fig9,
+               Cost(40.0), explores=True),
+    Experiment("fig10", "Problem 4.1 post-processing, two circles (about 1 %)", _pp.fig10, Cost(20.0),
+               explores=True),
+    Experiment("fig11", "Problem 4.1 post-processing, terrain with holes (about 23 %)", _pp.fig11,
+               Cost(150.0), explores=True),
+    Experiment("fig12", "Problem 4.1 with importance weights, terrain (about 30 %)", _pp.fig12,
+               Cost(150.0), explores=True),
+    Experiment("fig13", "Problem 4.2 post-processing, two circles, 26 points (about 7 %)", _pp.fig13,
+               Cost(60.0), explores=True),
+    Experiment("fig14", "Problem 4.2 post-processing, terrain, 71 points (about 15 %)", _pp.fig14,
+               Cost(300.0), explores=True),
     Experiment("appA", "Appendix A: ENO error against the fan size, fitted order per degree",
                appendix_a, Cost(6.0)),
+    Experiment("appC", "Appendix C: steps around one convex obstacle against its bound", appendix_c,
+               Cost(45.0), explores=True),
+    Experiment("compare", "beyond the paper: horizon, frontier and random walk in six settings",
+               compare, Cost(60.0, 40.0, lambda n: 18 * _COMPARE_WORLDS(n)), explores=True),
+    Experiment("platform", "ref. [9]: two tanks, physics, lossy 30 Hz radio, two sensors, modes, policies",
+               platform, Cost(20.0, 30.0, lambda n: 8 * _PLATFORM_SEEDS(n)), explores=True),
 ]
 
 #: Every experiment by name, in the order ``all`` runs them.
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in _ALL}
 
-__all__ = ["Claim", "Context", "Cost", "EXPERIMENTS", "Experiment", "Outcome", "Rule", "Test",
+__all__ = ["Claim", "Context", "Cost", "EXPERIMENTS", "Experiment", "Outcome", "Rule", "Check",
            "Verdict", "end_class", "explored", "reproduce", "scaled", "true_occupancy"]

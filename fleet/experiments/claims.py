@@ -28,7 +28,7 @@ from enum import Enum
 from typing import Any
 
 
-class Test(str, Enum):
+class Check(str, Enum):
     """How our number is compared with the reference."""
 
     ABOUT = "about"
@@ -60,13 +60,13 @@ VERDICT_RULE = (
 class Rule:
     """A test with its match and close tolerances (``0 <= match <= close``), in ``unit``."""
 
-    test: Test
+    test: Check
     match: float
     close: float
     unit: str = ""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "test", Test(self.test))
+        object.__setattr__(self, "test", Check(self.test))
         if not (math.isfinite(self.match) and math.isfinite(self.close)
                 and 0 <= self.match <= self.close):
             raise ValueError(f"Rule tolerances must satisfy 0 <= match <= close, got "
@@ -76,9 +76,9 @@ class Rule:
         if ours is None or not math.isfinite(float(ours)):
             return Verdict.DIFFERS
         v, p = float(ours), float(reference)
-        if self.test is Test.ABOUT:
+        if self.test is Check.ABOUT:
             miss = abs(v - p)
-        elif self.test is Test.AT_MOST:
+        elif self.test is Check.AT_MOST:
             miss = v - p
         else:
             miss = p - v
@@ -92,9 +92,9 @@ class Rule:
         """The criterion in words, e.g. ``≤ 26 + 0 (close + 4) steps``."""
         p, a, b = fmt(reference), fmt(self.match), fmt(self.close)
         unit = f" {self.unit}" if self.unit else ""
-        if self.test is Test.ABOUT:
+        if self.test is Check.ABOUT:
             return f"≈ {p} ± {a} (close ± {b}){unit}"
-        if self.test is Test.AT_MOST:
+        if self.test is Check.AT_MOST:
             return f"≤ {p} + {a} (close + {b}){unit}"
         return f"≥ {p} − {a} (close − {b}){unit}"
 
@@ -178,27 +178,27 @@ class Claim:
 
 def steps_rule(paper_steps: int) -> Rule:
     """Step counts: the paper's count exactly; close within 15 % (at least one step)."""
-    return Rule(Test.ABOUT, 0, max(1, round(0.15 * paper_steps)), "steps")
+    return Rule(Check.ABOUT, 0, max(1, round(0.15 * paper_steps)), "steps")
 
 
 def bound_rule(unit: str, close: float) -> Rule:
     """A bound the paper states (``at most``): no slack to match."""
-    return Rule(Test.AT_MOST, 0, close, unit)
+    return Rule(Check.AT_MOST, 0, close, unit)
 
 
 def ratio_rule() -> Rule:
     """Ratios of lengths: within 5 % of the paper's ratio (close 15 %), as fractions."""
-    return Rule(Test.ABOUT, 0.05, 0.15, "")
+    return Rule(Check.ABOUT, 0.05, 0.15, "")
 
 
 def gain_rule(paper_gain_pct: float) -> Rule:
     """Exposure gains in percent: within a quarter of the paper's gain or 1 point, whichever
     is larger (close: half, or 2 points)."""
     g = abs(paper_gain_pct)
-    return Rule(Test.ABOUT, max(1.0, 0.25 * g), max(2.0, 0.5 * g), "%")
+    return Rule(Check.ABOUT, max(1.0, 0.25 * g), max(2.0, 0.5 * g), "%")
 
 
 def share_rule(close: float = 0.1) -> Rule:
     """Shares of runs or samples that must reach a criterion: all of them (within 1 %) to
     match."""
-    return Rule(Test.AT_LEAST, 0.01, close, "")
+    return Rule(Check.AT_LEAST, 0.01, close, "")

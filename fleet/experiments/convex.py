@@ -36,7 +36,7 @@ from fleet import metrics
 from fleet.config import RunConfig
 from fleet.experiments import plots
 from fleet.experiments.base import Context, Outcome
-from fleet.experiments.claims import Claim, Rule, Test
+from fleet.experiments.claims import Claim, Rule, Check
 
 RADII = (0.1, 0.2, 0.3, 0.45)
 LOBES = (1, 2, 3)
@@ -134,13 +134,13 @@ def appendix_c(ctx: Context) -> dict[str, Any]:
     beat = [r for r in seen_discs if r["steps"] < r["paper_bound"]]
     claims = [
         Claim("appC.three", "Claim C.2: steps to see all round one disc (fewest over the cases)",
-              "at least 3", 3, Rule(Test.AT_LEAST, 0, 1, "steps"), least,
+              "at least 3", 3, Rule(Check.AT_LEAST, 0, 1, "steps"), least,
               f"{least} (over {len(seen_discs)} of {len(discs)} cases that saw 99 %)", len(discs),
               why=f"{len(discs) - len(seen_discs)} of {len(discs)} disc runs never saw 99 % of the disc"
               if len(seen_discs) < len(discs) else f"fewest {least} steps"),
         Claim("appC.bound", "Appendix C: disc cases that took at least the paper's "
               "⌈π / arccos((r + λ)/(r + η))⌉ steps (λ, η measured)", "a lower bound: every case",
-              1.0, Rule(Test.AT_LEAST, 0.01, 0.25), share,
+              1.0, Rule(Check.AT_LEAST, 0.01, 0.25), share,
               f"{sum(above)} of {len(discs)}", len(discs),
               why=(f"{len(beat)} cases saw all round in fewer steps than that bound (it counts the "
                    f"steps of a closed tour; the bound for seeing alone, ⌈π / arccos(r/(r + η))⌉, "
@@ -149,7 +149,7 @@ def appendix_c(ctx: Context) -> dict[str, Any]:
               f"{len(discs) - len(seen_discs)} cases never saw 99 % of the disc"),
         Claim("appC.stars", "Section 3.3.2: steps for a star-shaped obstacle with 2m curvature "
               "sign changes, minus 3 + m (mean over m = 1-3 and three starts)", "3 + m steps",
-              0, Rule(Test.ABOUT, 0.5, 1.5, "steps"), float(np.mean(excess)) if excess else None,
+              0, Rule(Check.ABOUT, 0.5, 1.5, "steps"), float(np.mean(excess)) if excess else None,
               f"{np.mean(excess):+.2f} (per case: {', '.join(f'{e:+d}' for e in excess)})" if excess else "—",
               len(stars), why=f"{len(stars) - len(excess)} of {len(stars)} never saw 99 %"
               if len(excess) < len(stars) else f"per case {excess}"),

@@ -28,7 +28,7 @@ import numpy as np
 
 from fleet.experiments import plots
 from fleet.experiments.base import Context
-from fleet.experiments.claims import Claim, Rule, Test
+from fleet.experiments.claims import Claim, Rule, Check
 
 #: Fan sizes (bins per turn) and the ENO degrees measured.
 BINS = (90, 128, 180, 256, 360, 512, 720, 1024, 1440)
@@ -105,7 +105,7 @@ def appendix_a(ctx: Context) -> dict[str, Any]:
         claims.append(Claim(
             f"appA.order{p}", f"Appendix A: fitted order of the degree-{p} ENO interpolant's "
             f"error against δθ (eq. 14)", f"error O(δθ^{p + 1}), i.e. order {p + 1}", p + 1,
-            Rule(Test.AT_LEAST, 0.3, 0.7, ""), got,
+            Rule(Check.AT_LEAST, 0.3, 0.7, ""), got,
             "—" if got is None else f"{got:.2f} (ρ′: {table[p]['order_rho_theta']:.2f}"
             + (f", κ: {table[p]['order_curvature']:.2f}" if table[p]["order_curvature"] else "") + ")",
             len(BINS), why="" if got is None else f"measured slope {got:.2f} over {len(BINS)} fans"))

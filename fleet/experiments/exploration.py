@@ -26,7 +26,7 @@ import worlds
 from fleet.config import RunConfig
 from fleet.experiments import plots
 from fleet.experiments.base import Context, Outcome, explored
-from fleet.experiments.claims import Claim, Rule, Test, share_rule, steps_rule
+from fleet.experiments.claims import Claim, Rule, Check, share_rule, steps_rule
 from fleet.experiments.scenes import rebuilt_map
 
 #: Figure -> (robots, paper's steps per observer or None, the paper's words on the steps).
@@ -80,7 +80,7 @@ def reconstruction_claim(name: str, o: Outcome, world: worlds.World) -> Claim:
     return Claim(f"{name}.reconstruction", f"Fig. {fig}: mean distance of the reconstructed "
                  f"boundary to the true one (paper units)",
                  "qualitative: the zero level set lies on the objects' boundaries", round(cell, 4),
-                 Rule(Test.AT_MOST, 0.0, round(cell, 4), "units"), ours,
+                 Rule(Check.AT_MOST, 0.0, round(cell, 4), "units"), ours,
                  "—" if ours is None else f"{ours:.4f} units ({1000 * err:.1f} mm)", 1,
                  why="" if ours is None else f"{ours / cell:.2f} map cells")
 

@@ -28,7 +28,7 @@ import numpy as np
 import worlds
 from fleet.experiments import plots
 from fleet.experiments.base import Context
-from fleet.experiments.claims import Claim, Rule, Test
+from fleet.experiments.claims import Claim, Rule, Check
 from fleet.experiments.truth import match_angles, point_cloud
 from fleet.experiments.visibility_figs import CLOUD_SPACING, _visibility_panel
 
@@ -90,19 +90,19 @@ def fig3(ctx: Context) -> dict[str, Any]:
         Claim("fig3.tv", "Fig. 3: TV denoising of ρ under σ = 0.05 noise (RMS range error "
               "after / before, away from the jumps)",
               "qualitative: the denoised boundary (black) follows the actual one", 0.5,
-              Rule(Test.AT_MOST, 0.0, 0.25), ratio,
+              Rule(Check.AT_MOST, 0.0, 0.25), ratio,
               f"{ratio:.3f} mean over {draws} draws (range {min(ratios):.3f}-{max(ratios):.3f})",
               draws, why=f"the denoised error is {ratio:.2f} of the noise, mostly the bias of "
               f"eq. 2's minimum per bin, which TV keeps: mean error {np.mean(bias_raw) / sigma:+.2f} σ "
               f"before, {np.mean(bias_tv) / sigma:+.2f} σ after"),
         Claim("fig3.recall", "Fig. 3: noise-free horizons found under σ = 0.05 noise (recall, "
               "within 2 bins)", "qualitative: cyan circles at the horizon points", 0.95,
-              Rule(Test.AT_LEAST, 0.0, 0.1), recall,
+              Rule(Check.AT_LEAST, 0.0, 0.1), recall,
               f"{hits} of {draws * len(truth)} found", draws,
               why=f"{draws * len(truth) - hits} of {draws * len(truth)} horizons missed"),
         Claim("fig3.precision", "Fig. 3: horizons reported under σ = 0.05 noise that are real "
               "(precision, within 2 bins)", "qualitative: cyan circles at the horizon points", 0.9,
-              Rule(Test.AT_LEAST, 0.0, 0.2), precision,
+              Rule(Check.AT_LEAST, 0.0, 0.2), precision,
               f"{tps} of {found_n} reported", draws,
               why=f"{found_n / draws:.1f} horizons reported per scan against {len(truth)} true ones"),
     ]

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from fleet.experiments.claims import VERDICT_RULE
-from fleet.experiments.tables import claims_table, report_claims
+from fleet.experiments.tables import claims_table, extra_tables, report_claims
 
 TITLE = "# Reproducing Landa & Tsai: results"
 
@@ -61,7 +61,9 @@ def render_results(reports: Sequence[dict[str, Any]], *, made_from: str, date: s
                   f"{r.get('wall_time_s', 0):.0f} s on {r.get('jobs', 1)} worker(s)"
                   + (" — its numbers come from exploration runs and move with the planner."
                      if r.get("explores") else "."), ""]
-        lines.append(claims_table(report_claims(r)))
+        if r.get("error"):
+            lines += [f"**The experiment failed**: {r['error']}", ""]
+        lines.append(claims_table(report_claims(r)) + extra_tables(r))
         for f in r.get("figures", []):
             lines.append(f"![{name}: {f}]({figure_dir}/{name}/{f})")
         lines.append("")

@@ -25,7 +25,7 @@ import numpy as np
 from fleet.config import PlannerKind, RunConfig
 from fleet.experiments import plots
 from fleet.experiments.base import END_CLASSES, Context, Outcome
-from fleet.experiments.claims import Claim, Rule, Test, bound_rule, share_rule
+from fleet.experiments.claims import Claim, Rule, Check, bound_rule, share_rule
 
 #: Step cap of Algorithm 1 (the paper's maximum is 26).
 HORIZON_CAP = 100
@@ -80,17 +80,17 @@ def fig5(ctx: Context) -> dict[str, Any]:
               f"{h['finished'] - h['finished_below_0.99']} of {h['finished']}", h["finished"],
               why=f"{h['finished_below_0.99']} finished runs saw less than 99 %"),
         Claim("fig5.typical", "Fig. 5 (b, d): typical steps of Algorithm 1 (median of finished runs)",
-              "most often 19 or 20", 19.5, Rule(Test.ABOUT, 1.0, 3.0, "steps"), h["steps_median"],
+              "most often 19 or 20", 19.5, Rule(Check.ABOUT, 1.0, 3.0, "steps"), h["steps_median"],
               "—" if h["steps_median"] is None else f"median {h['steps_median']:g}, mode {h['steps_mode']}",
               h["finished"], why=why_steps),
         Claim("fig5.max", "Fig. 5 (d): most steps Algorithm 1 needed", "at most 26", 26,
               bound_rule("steps", 4), h["steps_max"], "—" if h["steps_max"] is None else str(h["steps_max"]),
               h["finished"], why=why_steps),
         Claim("fig5.min", "Fig. 5 (d): fewest steps Algorithm 1 needed", "at least 11 (the minimum for "
-              "this type of environment)", 11, Rule(Test.ABOUT, 1.0, 3.0, "steps"), h["steps_min"],
+              "this type of environment)", 11, Rule(Check.ABOUT, 1.0, 3.0, "steps"), h["steps_min"],
               "—" if h["steps_min"] is None else str(h["steps_min"]), h["finished"], why=why_steps),
         Claim("fig5.walk", f"Fig. 5 (c): random walks not done after {walk_cap} steps",
-              "about a quarter of the runs (cap 400)", 0.25, Rule(Test.ABOUT, 0.05, 0.15),
+              "about a quarter of the runs (cap 400)", 0.25, Rule(Check.ABOUT, 0.05, 0.15),
               1 - r["finished"] / len(walk) if walk else None,
               f"{len(walk) - r['finished']} of {len(walk)} ({', '.join(f'{v} {k}' for k, v in r['ends'].items())})",
               len(walk), why=f"mean coverage of the walks {r['coverage_mean']:.3f}"

@@ -49,4 +49,9 @@ def report_markdown(report: dict[str, Any]) -> str:
     if report.get("error"):
         meta += f"**The experiment failed**: {report['error']}\n\n"
     figs = "".join(f"![{f}]({f})\n" for f in report.get("figures", []))
-    return head + meta + claims_table(report_claims(report)) + ("\n" + figs if figs else "")
+    return head + meta + claims_table(report_claims(report)) + extra_tables(report) + ("\n" + figs if figs else "")
+
+
+def extra_tables(report: dict[str, Any]) -> str:
+    """The report's own tables (``tables``: title and markdown), each under a heading."""
+    return "".join(f"\n**{t['title']}**\n\n{t['markdown']}" for t in report.get("tables", []))

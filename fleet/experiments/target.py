@@ -22,7 +22,7 @@ import worlds
 from fleet.config import PlannerKind, RunConfig
 from fleet.experiments import plots
 from fleet.experiments.base import Context, Outcome
-from fleet.experiments.claims import Claim, Rule, Test
+from fleet.experiments.claims import Claim, Rule, Check
 from fleet.experiments.scenes import exact_scan, grid_axes, true_occupancy
 
 WORLDS_DIR = Path(__file__).resolve().parent / "worlds"
@@ -47,7 +47,7 @@ def optimal(world: worlds.World, start: np.ndarray, clearance_m: float) -> Any:
 
 def length_rule(paper: float) -> Rule:
     """Lengths: within 5 % of the paper's (close 15 %), paper units."""
-    return Rule(Test.ABOUT, round(0.05 * paper, 4), round(0.15 * paper, 4), "units")
+    return Rule(Check.ABOUT, round(0.05 * paper, 4), round(0.15 * paper, 4), "units")
 
 
 def fig9(ctx: Context) -> dict[str, Any]:
@@ -88,7 +88,7 @@ def fig9(ctx: Context) -> dict[str, Any]:
             Claim(f"fig9{label}.ratio", f"Fig. 9 {tag}: target-finding path over the optimal path",
                   f"{paper_path} / {paper_opt} = {paper_path / paper_opt:.3f}",
                   round(paper_path / paper_opt, 4),
-                  Rule(Test.ABOUT, round(0.05 * paper_path / paper_opt, 4),
+                  Rule(Check.ABOUT, round(0.05 * paper_path / paper_opt, 4),
                        round(0.15 * paper_path / paper_opt, 4)),
                   ratio, "—" if ratio is None else f"{ratio:.3f}", 1, why=why_path),
         ]

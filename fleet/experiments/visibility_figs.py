@@ -30,7 +30,7 @@ import numpy as np
 import worlds
 from fleet.experiments import plots
 from fleet.experiments.base import Context
-from fleet.experiments.claims import Claim, Rule, Test, share_rule
+from fleet.experiments.claims import Claim, Rule, Check, share_rule
 from fleet.experiments.scenes import grid_axes, true_visible
 from fleet.experiments.truth import match_angles, point_cloud, stars_of, true_curvature, true_jumps
 
@@ -101,7 +101,7 @@ def fig1(ctx: Context) -> dict[str, Any]:
         Claim("fig1.curvature", "Fig. 1: ENO curvature on the visible obstacle boundary, away "
               "from the horizons (median |κ − κ_true|·r, r the obstacle's size)",
               "qualitative: high-order derivatives and curvature away from the discontinuities",
-              0.05, Rule(Test.AT_MOST, 0.0, 0.1), med,
+              0.05, Rule(Check.AT_MOST, 0.0, 0.1), med,
               f"{med:.4f} median, {np.percentile(err, 90):.4f} at the 90th percentile over "
               f"{err.size} bins" if err.size else "no bin away from the edges", 1,
               why=f"90th percentile {np.percentile(err, 90):.3f}" if err.size else "no samples"),

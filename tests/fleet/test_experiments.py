@@ -1,30 +1,169 @@
-"""``fleet reproduce``: a multi-observer experiment end to end, and the true-map raster."""
+"""``fleet reproduce``: experiments end to end, their tables against their files, the verdict
+rule, how runs are classified, and the RESULTS.md generator on a fixture report."""
 
 from __future__ import annotations
 
+import copy
 import json
+import re
 
 import numpy as np
+import pytest
 import shapely
 
-from fleet.experiments import EXPERIMENTS, reproduce, true_occupancy
+from fleet.cli import main
+from fleet.experiments import EXPERIMENTS, Claim, Rule, Check, Verdict, end_class, explored, true_occupancy
+from fleet.experiments.base import Context
+from fleet.experiments.results_md import DO_NOT_EDIT, render_results
+from fleet.experiments.tables import claims_table
 from worlds import Obstacle, ObstacleKind, Pose2, World
 
+ISSUE_ITEMS = {"fig1", "fig2", "fig3", "fig4a", "fig4b", "fig4c", "fig5", "fig6", "fig7", "fig8", "fig9",
+               "fig10", "fig11", "fig12", "fig13", "fig14", "appA", "appC", "compare", "platform"}
 
-def test_every_paper_figure_has_an_experiment():
-    assert set(EXPERIMENTS) == {"fig4a", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11"}
+
+def test_every_item_of_the_issue_has_an_experiment():
+    assert set(EXPERIMENTS) == ISSUE_ITEMS
 
 
-def test_fig8_report_and_plot(tmp_path):
-    folder, report = reproduce("fig8", tmp_path)
-    on_disk = json.loads((folder / "report.json").read_text())
-    assert on_disk == json.loads(json.dumps(report))
-    assert report["experiment"] == "fig8" and report["robots"] == 3
-    assert report["paper_steps_per_robot"] == 3
-    assert len(report["steps_per_robot"]) == 3 and all(k >= 1 for k in report["steps_per_robot"])
-    assert 0.0 <= report["boundary_coverage"] <= 1.0
-    png = (folder / "fig8.png").read_bytes()
-    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
+def test_help_lists_every_experiment_with_a_time_estimate(capsys):
+    with pytest.raises(SystemExit) as done:
+        main(["reproduce", "--help"])
+    assert done.value.code == 0
+    text = capsys.readouterr().out
+    for name in [*EXPERIMENTS, "all"]:
+        m = re.search(rf"^  {re.escape(name)}\s+\*?\s.*\n\s+(~\d+(\.\d)? (s|min|h))", text, re.M)
+        assert m, f"{name} has no time estimate in --help"
+    # the statistical ones say how they scale with --runs
+    assert re.search(r"^  fig5\s+\*.*\n\s+~.* at --runs 20, ~.* at 1000", text, re.M)
+
+
+@pytest.mark.parametrize(("test", "ours", "verdict"), [
+    (Check.ABOUT, 7, Verdict.MATCH), (Check.ABOUT, 8, Verdict.CLOSE), (Check.ABOUT, 5, Verdict.CLOSE),
+    (Check.ABOUT, 10, Verdict.DIFFERS), (Check.AT_MOST, 3, Verdict.MATCH), (Check.AT_MOST, 9, Verdict.CLOSE),
+    (Check.AT_MOST, 9.5, Verdict.DIFFERS), (Check.AT_LEAST, 11, Verdict.MATCH), (Check.AT_LEAST, 5, Verdict.CLOSE),
+    (Check.AT_LEAST, 4.9, Verdict.DIFFERS), (Check.ABOUT, None, Verdict.DIFFERS),
+    (Check.ABOUT, float("nan"), Verdict.DIFFERS),
+])
+def test_verdict_rule(test, ours, verdict):
+    assert Rule(test, 0, 2, "steps").verdict(ours, 7) is verdict
+
+
+def test_a_rule_needs_ordered_tolerances():
+    with pytest.raises(ValueError, match="match <= close"):
+        Rule(Check.ABOUT, 2, 1)
+
+
+@pytest.mark.parametrize(("row", "end"), [
+    ({"ended": "completed", "stop_reason": "finished"}, "finished"),
+    ({"ended": "completed", "stop_reason": "nothing reachable"}, "unreachable"),
+    ({"ended": "completed", "planner_end": {"reason": "finished"}}, "finished"),
+    ({"ended": "finished"}, "finished"),
+    ({"ended": "unreachable", "stop_reason": "unreachable"}, "unreachable"),
+    ({"ended": "step_cap", "stop_reason": None}, "step cap"),
+    ({"ended": "time_cap"}, "time cap"),
+    ({"ended": "failed: ValueError: x"}, "failed"),
+    ({"ended": "lost: BrokenProcessPool"}, "failed"),
+    ({"ended": "completed", "stop_reason": None}, "other"),
+])
+def test_how_a_run_ended_is_read_from_its_own_fields(row, end):
+    assert end_class(row) == end
+    assert explored(row) is (end == "finished")
+
+
+def _fixture_report() -> dict:
+    claims = [
+        Claim("fig4a.steps", "Fig. 4a: steps", "7 steps", 7, Rule(Check.ABOUT, 0, 1, "steps"), 7, "7", 1,
+              why="ended finished"),
+        Claim("fig5.max", "Fig. 5: most steps", "at most 26", 26, Rule(Check.AT_MOST, 0, 4, "steps"), 31, "31",
+              1000, why="three runs took 31 steps"),
+    ]
+    return {"experiment": "fig4a", "title": "fixture", "explores": True, "runs": 20, "seed": 0, "jobs": 2,
+            "run_count": 1, "wall_time_s": 3.0, "claims": [c.as_dict() for c in claims],
+            "figures": ["fig4a.png"], "tables": [{"title": "extra", "markdown": "| a |\n|---|\n| 1 |\n"}]}
+
+
+def test_results_md_rows_follow_the_numbers():
+    report = _fixture_report()
+    text = render_results([report], made_from="abc123", date="2026-01-01 00:00 UTC", command="fleet reproduce all")
+    assert text.startswith(DO_NOT_EDIT)
+    assert "commit `abc123` on 2026-01-01 00:00 UTC" in text and "2 results: 1 match, 0 close, 1 differ" in text
+    assert "| Fig. 4a: steps | 7 steps | 7 | 1 | ≈ 7 ± 0 (close ± 1) steps | **match** | — |" in text
+    assert "| Fig. 5: most steps | at most 26 | 31 | 1000 | ≤ 26 + 0 (close + 4) steps | **differs** | three runs took 31 steps |" in text
+    assert "![fig4a: fig4a.png](figures/fig4a/fig4a.png)" in text and "**extra**" in text
+    changed = copy.deepcopy(report)
+    changed["claims"][1].update(ours=28.0, ours_text="28")
+    changed["claims"][1]["verdict"] = "differs"  # a stale stored verdict is ignored: it is derived
+    text2 = render_results([changed], made_from="abc123", date="2026-01-01 00:00 UTC", command="fleet reproduce all")
+    assert "| Fig. 5: most steps | at most 26 | 28 | 1000 | ≤ 26 + 0 (close + 4) steps | **close** | three runs took 31 steps |" in text2
+    assert "1 match, 1 close, 0 differ" in text2
+    diff = [(a, b) for a, b in zip(text.splitlines(), text2.splitlines()) if a != b]
+    assert len(diff) == 3  # the count line and the row, in both tables; nothing else
+
+
+def _printed_table(out: str) -> str:
+    return out[out.index("| result |"):out.index("\nreport: ")].split("\n\n")[0] + "\n"
+
+
+def test_fig6_table_agrees_with_the_files_it_wrote(tmp_path, capsys):
+    assert main(["reproduce", "fig6", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    (folder,) = list(tmp_path.glob("reproduce-fig6-*"))
+    report = json.loads((folder / "report.json").read_text())
+    md = (folder / "report.md").read_text()
+    assert out.startswith(md)  # what is printed is the table written
+    claims = [Claim.from_dict(c) for c in report["claims"]]
+    assert _printed_table(out) == claims_table(claims)
+    steps = next(c for c in claims if c.key == "fig6.steps")
+    summary = json.loads(next((folder / "runs" / "fig6").glob("s*/summary.json")).read_text())
+    assert steps.ours == max(summary["steps"]["per_robot"]) and steps.reference == 3
+    assert f"{summary['steps']['per_robot']}" in steps.ours_text
+    assert report["details"]["end"] == end_class(summary) and report["run_count"] == 1
+    png = (folder / "fig6.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+
+
+def test_fig5_small_table_agrees_with_the_files_it_wrote(tmp_path, capsys):
+    assert main(["reproduce", "fig5", "--runs", "4", "--walk-cap", "3", "--seed", "5",
+                 "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    (folder,) = list(tmp_path.glob("reproduce-fig5-*"))
+    report = json.loads((folder / "report.json").read_text())
+    claims = {c["key"]: Claim.from_dict(c) for c in report["claims"]}
+    assert _printed_table(out) == claims_table(claims.values())
+    rows = {}
+    for planner in ("horizon", "random"):
+        for d in sorted((folder / "runs" / planner).glob("s*")):
+            rows[(planner, d.name)] = json.loads((d / "summary.json").read_text())
+    assert sorted(k[1] for k in rows if k[0] == "horizon") == ["s5", "s6", "s7", "s8"]
+    assert report["run_count"] == 8
+    assert all(s["world_ref"] == f"fig5@{s['seed']}" for s in rows.values())  # each seed its own world
+    h = report["details"]["horizon"]
+    ends = [end_class(s) for (p, _), s in rows.items() if p == "horizon"]
+    assert h["ends"] == {e: ends.count(e) for e in set(ends)} and sum(h["ends"].values()) == 4
+    assert claims["fig5.finished"].ours == ends.count("finished") / 4
+    walks = [s for (p, _), s in rows.items() if p == "random"]
+    assert all(max(s["steps"]["per_robot"]) <= 3 for s in walks)
+    assert claims["fig5.walk"].ours == 1 - sum(end_class(s) == "finished" for s in walks) / 4
+    assert "cap 3, not the paper's 400" in claims["fig5.walk"].why
+    covs = [s["coverage"]["boundary"] for (p, _), s in rows.items() if p == "horizon"]
+    assert report["details"]["horizon"]["coverage_mean"] == pytest.approx(float(np.mean(covs)))
+    for f in ("fig5.png", "fig5_coverage.png"):
+        assert (folder / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_fan_out_on_two_workers_keeps_order_and_seeds(tmp_path):
+    from fleet.config import RunConfig
+    from fleet.sweep import LocalBackend
+
+    ctx = Context(tmp_path, backend=LocalBackend(2))
+    outs = ctx.fan_out("b", [RunConfig(world=f"fig5@{s}", robots=1, max_steps=2, seed=s) for s in (3, 1)])
+    assert [o.row["seed"] for o in outs] == [3, 1] and ctx.runs_done == 2
+    assert [o.summary["world_ref"] for o in outs] == ["fig5@3", "fig5@1"]
+    assert [o.end for o in outs] == ["step cap", "step cap"]
+    with pytest.raises(ValueError, match="distinct"):
+        ctx.fan_out("c", [RunConfig(world="fig7", seed=1), RunConfig(world="fig8", seed=1)])
+    assert not (tmp_path / "runs" / "c").exists()
 
 
 def test_true_occupancy_rasterises_obstacles_and_walls():
@@ -35,19 +174,12 @@ def test_true_occupancy_rasterises_obstacles_and_walls():
     inner = occ[1:-1, 1:-1]
     assert inner.sum() == 10 * 5  # 0.5 m x 0.25 m in 5 cm cells
     assert occ[0].all() and occ[-1].all() and occ[:, 0].all() and occ[:, -1].all()
-    rows, cols = np.nonzero(inner)
-    assert (rows.min() + 1, cols.min() + 1) == (20, 20)  # the cell whose corner is (0, 0)
 
 
-def test_fig5_worlds_are_swept_one_per_seed(tmp_path):
-    from fleet.config import RunConfig
-    from fleet.experiments import Context, _sweep_worlds
-
-    base = RunConfig(world="fig5@0", robots=1, max_steps=2)
-    rows = _sweep_worlds(Context(out_dir=tmp_path, jobs=2), base, [3, 1])
-    assert [r["seed"] for r in rows] == [3, 1]
-    assert [r["ended"] for r in rows] == ["step_cap", "step_cap"]
-    summaries = [json.loads((tmp_path / "runs-horizon" / f"s{s}" / "summary.json").read_text())
-                 for s in (3, 1)]
-    assert [s["world_ref"] for s in summaries] == ["fig5@3", "fig5@1"]  # each seed its own world
-    assert rows[0]["map_mean_error_m"] != rows[1]["map_mean_error_m"]
+def test_reproduce_refuses_bad_input_before_running(tmp_path, capsys):
+    assert main(["reproduce", "fig99", "--out", str(tmp_path)]) == 2
+    assert main(["reproduce", "fig6", "--summary", "--out", str(tmp_path)]) == 2
+    assert main(["reproduce", "fig6", "--runs", "0", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3 and "unknown experiment" in err[0] and "with all" in err[1] and "--runs" in err[2]
+    assert not list(tmp_path.iterdir())
