@@ -48,14 +48,14 @@ def main() -> None:
         s = w.starts[0]
         path = drive(p, sense, [(s.x, s.y, s.yaw)]).paths[0]
         m = p.explored_map
-        cfg = IlluminationConfig(C=C, lam=0.1, mu=1.0, dt=0.005, n_iter=args.iters, length_scale_m=w.scale,
+        cfg = IlluminationConfig(C=C, lam=0.1, mu=1.0, n_iter=args.iters, length_scale_m=w.scale,
                                  min_clearance_m=0.1)
         t0 = time.perf_counter()
         res = optimise_path(path, ~m.free_mask, m.bounds, m.resolution_m, cfg, free_mask=m.free_mask)
         dt = time.perf_counter() - t0
         gain = float(res.exposure_ratio[-1] - 1.0)
         out[name] = {"vantage_points": int(path.shape[0]), "gain": gain, "peak_gain": float(res.exposure_ratio.max() - 1),
-                     "smooth_gain": float(res.smooth_exposure_ratio[-1] - 1.0), "paper_gain": paper_gain,
+                     "paper_gain": paper_gain,
                      "gain_over_paper": gain / paper_gain, "seconds": dt, "rejected_updates": res.rejected}
         marks = res.exposure_ratio[:: max(1, args.iters // 10)]
         print(f"{name}: {path.shape[0]} vantage points, exposure ratio " + " ".join(f"{v:.3f}" for v in marks)

@@ -234,19 +234,27 @@ def resample(path: np.ndarray, spacing: float) -> np.ndarray:
 
 def resample_to(path: np.ndarray, n_points: int, clear: np.ndarray) -> np.ndarray:
     """``path (N, 2)`` with points inserted on its ``clear (N - 1,)`` segments until it has
-    ``n_points`` (at least ``N``): the new points go to the segments in proportion to their
-    length (largest remainders first), evenly along each."""
+    ``n_points`` (at least ``N``), spaced as evenly as the kept points allow: the gaps go to
+    the clear segments in proportion to their length (largest remainders first, at least one
+    each), and each segment is split evenly."""
     lengths = np.where(clear, np.hypot(*np.diff(path, axis=0).T), 0.0)
-    extra = max(0, n_points - path.shape[0])
-    if extra == 0 or lengths.sum() <= 0:
+    n_clear = int(np.count_nonzero(clear))
+    gaps = max(n_clear, n_points - 1 - (len(clear) - n_clear))
+    if n_clear == 0 or lengths.sum() <= 0:
         return path.copy()
-    share = extra * lengths / lengths.sum()
-    counts = np.floor(share).astype(int)
-    for i in np.argsort(-(share - counts))[: extra - counts.sum()]:
-        counts[i] += 1
+    share = gaps * lengths / lengths.sum()
+    counts = np.where(clear, np.maximum(1, np.floor(share)), 1).astype(int)
+    for i in np.argsort(-(share - np.floor(share))):
+        if counts[clear].sum() >= gaps:
+            break
+        if clear[i]:
+            counts[i] += 1
+    while counts[clear].sum() > gaps:  # the minimum of one gap each overshot: take back
+        i = int(np.argmax(np.where(clear & (counts > 1), counts - share, -np.inf)))
+        counts[i] -= 1
     out = [path[0]]
     for a, b, n in zip(path[:-1], path[1:], counts):
-        out.extend(a + (b - a) * j / (n + 1) for j in range(1, n + 2))
+        out.extend(a + (b - a) * j / n for j in range(1, n + 1))
     return np.array(out)
 
 
@@ -297,7 +305,7 @@ class _Flow:
             return np.zeros(2)
         step = 0.5 * self.res
         a, b = rho[jumps], nxt[jumps]
-        near, far = np.minimum(a, b), np.maximum(a, b)
+        near, far = np.maximum(np.minimum(a, b), self.res), np.maximum(a, b)
         ang = theta[jumps] + math.pi / cfg.n_rays
         u = np.column_stack((np.cos(ang), np.sin(ang)))
         e_theta = np.column_stack((-u[:, 1], u[:, 0]))
