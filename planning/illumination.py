@@ -42,9 +42,9 @@ How the terms are computed (choices, and why):
   :math:`|z_{k+1}-z_k| < \rho_{z_k}(\theta_k)`", but prints it without a threshold: taken
   literally, :math:`\mu\sum(|z_{k+1}-z_k| - \rho)` acts on every segment, and since the
   two parts cancel along the segment, what is left pulls each point towards the previous one
-  at speed ``mu`` (1 in all of Figs. 10-14), whatever the illumination asks: measured on two
-  circles, Problem 4.2's path then shrinks and loses 13 % of its exposure where the paper
-  gains 7 %. So by default (:attr:`MuTerm.PENALTY`) it is the exact penalty of the
+  at speed ``mu`` (1 in all of Figs. 10-14), whatever the illumination asks: measured on the
+  two circles of ``fig10`` (Problem 4.2, 26 points, ``C = 100``, ``lambda = 0.001``), the path
+  shrinks and its exposure ends 10 % lower at ``t = 3`` where the paper gains 7 %. So by default (:attr:`MuTerm.PENALTY`) it is the exact penalty of the
   constraint, :math:`\mu\sum\max(0, |z_{k+1}-z_k| - \rho_{z_k}(\theta_k))` over the
   clear segments, which acts only on a segment that reaches past the first obstacle along
   it (the hard constraints below keep that rare). :attr:`MuTerm.LITERAL` is the descent of

@@ -45,6 +45,21 @@ def explore_one(ctx: Context, name: str) -> Outcome:
     return ctx.fan_out_one(name, RunConfig(world=name, robots=robots, seed=ctx.seed))
 
 
+def path_shape(world: worlds.World, summary: dict[str, Any]) -> str:
+    """What the steps were, measured on the vantage points: returns to an earlier vantage
+    point (within 5 cm: Algorithm 1's backtracks) and steps shorter than 0.1 units."""
+    back = short = 0
+    for path in summary.get("vantage_points") or []:
+        p = np.asarray(path, dtype=float).reshape(-1, 3)[:, :2]
+        for j in range(1, len(p)):
+            earlier = p[: j - 1]  # not the point it came from
+            if len(earlier) and np.min(np.hypot(*(earlier - p[j]).T)) < 0.05:
+                back += 1
+            if np.hypot(*(p[j] - p[j - 1])) < 0.1 * world.scale:
+                short += 1
+    return f"{back} returns to an earlier vantage point, {short} steps shorter than 0.1 units"
+
+
 def exploration_claims(name: str, o: Outcome, world: worlds.World) -> list[Claim]:
     robots, paper_steps, words = PAPER[name]
     s = o.summary or {}
@@ -60,7 +75,8 @@ def exploration_claims(name: str, o: Outcome, world: worlds.World) -> list[Claim
             f"{name}.steps", f"{fig}: steps per observer to explore ({robots} observer{'s' * (robots > 1)})",
             words, paper_steps, steps_rule(paper_steps), steps,
             f"{per} ({end_words})" if per else "no run", 1,
-            why=f"{end_words}, boundary coverage {cov:.3f}" if cov is not None else end_words))
+            why=f"{end_words}, boundary coverage {cov:.3f}; {path_shape(world, s)}" if cov is not None
+            else end_words))
     if name != "fig4c":
         ok = explored(o.row if o.summary is None else o.summary)
         claims.append(Claim(
@@ -124,7 +140,7 @@ def _phi_panel(ax: Any, world: worlds.World, emap: Any) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel(f"x ({unit})")
     ax.set_ylabel(f"y ({unit})")
-    ax.figure.colorbar(im, ax=ax, shrink=0.75, label=f"φ, signed distance ({unit}); > 0 explored")
+    ax.figure.colorbar(im, ax=ax, shrink=0.75, label="φ, signed distance; > 0 explored")
 
 
 def _explored_background(ax: Any, world: worlds.World, emap: Any) -> None:
@@ -184,27 +200,3 @@ def _draw_stages(ctx: Context, name: str, world: worlds.World, o: Outcome) -> st
     axes[0].plot([], [], "s", color="#f4f1de", mec="0.5", label="explored so far")
     axes[0].plot([], [], "s", color="#3d405b", label="not seen yet")
     return plots.save(fig, ctx.out_dir / f"{name}.png", legend_from=axes[0], ncol=6)
-
-
-def fig4a(ctx: Context) -> dict[str, Any]:
-    return fig4(ctx, "fig4a")
-
-
-def fig4b(ctx: Context) -> dict[str, Any]:
-    return fig4(ctx, "fig4b")
-
-
-def fig4c(ctx: Context) -> dict[str, Any]:
-    return fig4(ctx, "fig4c")
-
-
-def fig6(ctx: Context) -> dict[str, Any]:
-    return multi(ctx, "fig6")
-
-
-def fig7(ctx: Context) -> dict[str, Any]:
-    return multi(ctx, "fig7")
-
-
-def fig8(ctx: Context) -> dict[str, Any]:
-    return multi(ctx, "fig8")

@@ -77,7 +77,9 @@ def weights(emap: Any, scale: float) -> np.ndarray:
     return w
 
 
-def postprocess(ctx: Context, setup: Setup) -> dict[str, Any]:
+def postprocess(ctx: Context, figure: str) -> dict[str, Any]:
+    """The post-processing experiment of ``figure`` (a key of :data:`SETUPS`)."""
+    setup = SETUPS[figure]
     import planning
 
     from fleet.experiments.target import footprint_radius_m
@@ -132,7 +134,7 @@ def postprocess(ctx: Context, setup: Setup) -> dict[str, Any]:
 
 def _draw(ctx: Context, setup: Setup, world: worlds.World, out: Any, emap: Any) -> str:
     k, unit = plots.unit_of(world)
-    fig, (ax, ax2) = plots.figure(1, 2, size=(5.0, 4.6))
+    fig, (ax, ax2) = plots.figure(1, 2, size=(5.0, 5.0))
     seen = np.asarray(emap.free_mask)
     c = emap.cell_centres()
     ax.contourf(c[0, :, 0] / k, c[:, 0, 1] / k, seen.astype(float), levels=[0.5, 1.5], colors=["#f1f1f1"])
@@ -149,7 +151,6 @@ def _draw(ctx: Context, setup: Setup, world: worlds.World, out: Any, emap: Any) 
     if setup.weighted:
         wc = np.array(WEIGHT_CENTRES)
         ax.plot(wc[:, 0], wc[:, 1], "D", color="magenta", ms=9, mec="k", label="weight centres")
-    plots.marker_legend(ax, loc="lower left")
     ax.set_title(f"({'a'}) Fig. {setup.figure[3:]}: {len(out.path)} points, C = {setup.C:g}, "
                  f"λ = {setup.lam:g}, μ = 1", fontsize=9)
     ax2.plot(out.times, out.exposure_ratio, "-", color="tab:red")
@@ -159,24 +160,4 @@ def _draw(ctx: Context, setup: Setup, world: worlds.World, out: Any, emap: Any) 
     end = "steady state" if out.steady else "stopped at t_max, not steady"
     ax2.set_title(f"(b) total exposure: {100 * (out.exposure_ratio[-1] - 1):+.1f} % ({end})", fontsize=9)
     ax2.grid(True, lw=0.3)
-    return plots.save(fig, ctx.out_dir / f"{setup.figure}.png")
-
-
-def fig10(ctx: Context) -> dict[str, Any]:
-    return postprocess(ctx, SETUPS["fig10"])
-
-
-def fig11(ctx: Context) -> dict[str, Any]:
-    return postprocess(ctx, SETUPS["fig11"])
-
-
-def fig12(ctx: Context) -> dict[str, Any]:
-    return postprocess(ctx, SETUPS["fig12"])
-
-
-def fig13(ctx: Context) -> dict[str, Any]:
-    return postprocess(ctx, SETUPS["fig13"])
-
-
-def fig14(ctx: Context) -> dict[str, Any]:
-    return postprocess(ctx, SETUPS["fig14"])
+    return plots.save(fig, ctx.out_dir / f"{setup.figure}.png", legend_from=ax, ncol=3)
