@@ -10,8 +10,10 @@ from pathlib import Path
 
 from fleet.cli.errors import UsageError
 
-#: --runs that the estimates of --help are given at (the default, and the paper's).
+#: --runs that the estimates of --help are given at (the default, and the paper's), and
+#: the --jobs (one per core of the machine they were measured on).
 ESTIMATE_AT = (20, 1000)
+JOBS = 2
 
 
 def duration(seconds: float) -> str:
@@ -25,7 +27,7 @@ def duration(seconds: float) -> str:
 
 def estimate(exp) -> str:
     """The time estimate of one experiment for --help (one worker)."""
-    a, b = (exp.cost.seconds(n) for n in ESTIMATE_AT)
+    a, b = (exp.cost.seconds(n, JOBS) for n in ESTIMATE_AT)
     if abs(a - b) < 1:
         return duration(a)
     return f"{duration(a)} at --runs {ESTIMATE_AT[0]}, {duration(b)} at {ESTIMATE_AT[1]}"
@@ -38,7 +40,7 @@ def listing() -> str:
     for e in EXPERIMENTS.values():
         mark = "*" if e.explores else " "
         lines.append(f"  {e.name:9s}{mark} {e.title}\n              {estimate(e)}")
-    total = [sum(e.cost.seconds(n) for e in EXPERIMENTS.values()) for n in ESTIMATE_AT]
+    total = [sum(e.cost.seconds(n, JOBS) for e in EXPERIMENTS.values()) for n in ESTIMATE_AT]
     lines.append(f"  all         every experiment above, in this order\n              "
                  f"{duration(total[0])} at --runs {ESTIMATE_AT[0]}, {duration(total[1])} at "
                  f"{ESTIMATE_AT[1]}")
@@ -52,9 +54,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
             "Rerun one of the paper's experiments, or all of them, and write report.json, "
             "report.md (the table printed here) and PNG figures under "
             "<out>/reproduce-<name>-.../; 'all --summary' also writes docs/RESULTS.md. Times "
-            "are wall times measured on one worker of a shared 2-core machine; the runs "
-            "spread over --jobs. * marks experiments whose numbers come from exploration runs "
-            "(they move when the planner changes).", 88) + "\n\nexperiments:\n" + listing(),
+            f"are wall times with --jobs {JOBS}, measured on a 2-core machine that other work "
+            "loaded about fourfold (expect less on an idle one); the runs spread over --jobs. "
+            "* marks experiments whose numbers come from exploration runs (they move when "
+            "the planner changes).", 88) + "\n\nexperiments:\n" + listing(),
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("name", metavar="NAME", help="an experiment below, or all")
     p.add_argument("--runs", type=int, default=20, metavar="N",

@@ -160,16 +160,17 @@ def read_summary(run_dir: Path) -> dict[str, Any] | None:
 
 @dataclass(frozen=True)
 class Cost:
-    """An experiment's wall time on one worker of a 2-core machine, measured: ``fixed_s``
-    plus ``per_run_s`` for each of ``runs(N)`` runs at ``--runs N`` (the runs spread over
-    ``--jobs``)."""
+    """An experiment's measured wall time: ``fixed_s`` plus ``per_run_s`` for each of
+    ``runs(N)`` runs (or cases) at ``--runs N``, spread over ``--jobs`` when they are fleet
+    runs (``parallel``), in this process otherwise."""
 
     fixed_s: float
     per_run_s: float = 0.0
     runs: Callable[[int], int] = lambda n: 0
+    parallel: bool = True
 
     def seconds(self, n: int, jobs: int = 1) -> float:
-        return self.fixed_s + self.per_run_s * self.runs(n) / max(1, jobs)
+        return self.fixed_s + self.per_run_s * self.runs(n) / (max(1, jobs) if self.parallel else 1)
 
 
 @dataclass(frozen=True)

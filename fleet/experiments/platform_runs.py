@@ -80,7 +80,7 @@ def platform(ctx: Context) -> dict[str, Any]:
 
 
 def _draw(ctx: Context, world: Any, examples: dict[str, Outcome]) -> str:
-    fig, axes = plots.figure(2, 4, size=(4.0, 3.0))
+    fig, axes = plots.figure(2, 4, size=(4.0, 3.5))
     for ax, (name, o) in zip(axes, examples.items()):
         plots.draw_obstacles(ax, world)
         if o.summary:
