@@ -28,30 +28,36 @@ from fleet.config import RunConfig, config_to_toml
 log = logging.getLogger(__name__)
 
 #: The end classes reports split runs by, in display order.
-END_CLASSES = ("finished", "unreachable", "step cap", "time cap", "failed", "other")
+END_CLASSES = ("finished", "unreachable", "work left", "step cap", "time cap", "failed", "other")
+
+#: Ends of a planner that stopped with reachable work left: Algorithm 1 as printed
+#: (its horizon list empty) and a fleet that found no move to the work.
+_WORK_LEFT = ("horizon_list_empty", "horizon list empty", "no_move_to_reachable_work",
+              "no move to reachable work")
 
 
 def end_class(row: dict[str, Any]) -> str:
     """How a run ended, as one of :data:`END_CLASSES`, from its table row (or summary).
 
-    ``ended`` says it when the run itself names ``finished`` or ``unreachable``; a run
-    that says ``completed`` ended because its planner was done, and the planner's reason
-    (``stop_reason``, or ``planner_end.reason`` in a summary) says which: ``finished`` or
-    ``nothing reachable`` (counted as ``unreachable``).
+    ``ended`` says it (:mod:`fleet.run.ends`): ``finished`` (nothing reachable left to
+    see), ``unreachable`` (work left that no robot's body can get to see), a planner that
+    stopped with reachable work left (``work left``), ``step_cap``, ``time_cap``,
+    ``failed: ...`` or ``lost: ...``; anything else (``target_visible``, ``no_robots``,
+    ``interrupted``) is ``other``. A run of an older version says ``completed`` and leaves
+    the reason to its planner (``stop_reason``, or ``planner_end.reason`` in a summary):
+    ``finished``, or ``nothing reachable`` (counted as ``unreachable``).
     """
     ended = str(row.get("ended") or "")
     reason = row.get("stop_reason")
     if reason is None and isinstance(row.get("planner_end"), dict):
         reason = row["planner_end"].get("reason")
+    if ended == "completed":
+        ended = {"finished": "finished", "nothing reachable": "unreachable"}.get(str(reason), "")
     if ended in ("finished", "unreachable"):
         return ended
-    if ended == "completed":
-        if reason == "finished":
-            return "finished"
-        if reason in ("nothing reachable", "unreachable"):
-            return "unreachable"
-        return "other"
-    if ended in ("step_cap", "step cap") or reason == "step cap":
+    if ended in _WORK_LEFT:
+        return "work left"
+    if ended in ("step_cap", "step cap"):
         return "step cap"
     if ended in ("time_cap", "time cap"):
         return "time cap"
@@ -149,6 +155,18 @@ class Context:
 
     def fan_out_one(self, batch: str, config: RunConfig) -> Outcome:
         return self.fan_out(batch, [config])[0]
+
+
+def paper_run(**fields: Any) -> RunConfig:
+    """A run in the paper's own setting: teleport motion, the ideal sensor, a perfect link
+    (the defaults), and the paper's point observer with its buffer wherever the run
+    configuration offers a choice of body (``body = "point"``; the tank of ref. [9]
+    otherwise). ``fields`` are those of :class:`fleet.config.RunConfig`."""
+    import dataclasses
+
+    if "body" in {f.name for f in dataclasses.fields(RunConfig)}:
+        fields.setdefault("body", "point")
+    return RunConfig(**fields)
 
 
 def read_summary(run_dir: Path) -> dict[str, Any] | None:

@@ -33,9 +33,8 @@ import shapely
 
 import worlds
 from fleet import metrics
-from fleet.config import RunConfig
 from fleet.experiments import plots
-from fleet.experiments.base import Context, Outcome
+from fleet.experiments.base import Context, Outcome, paper_run
 from fleet.experiments.claims import Claim, Rule, Check
 
 RADII = (0.1, 0.2, 0.3, 0.45)
@@ -117,7 +116,7 @@ def appendix_c(ctx: Context) -> dict[str, Any]:
         path = folder / f"case{i:02d}.toml"
         path.write_text(world_text(f"{i:02d}", c["obstacle"], c["start"]), encoding="utf-8")
         c["world"] = str(path)
-        configs.append(RunConfig(world=str(path), robots=1, seed=ctx.seed + i))
+        configs.append(paper_run(world=str(path), robots=1, seed=ctx.seed + i))
     outcomes = ctx.fan_out("cases", configs)
     rows = []
     for c, o in zip(specs, outcomes):

@@ -23,9 +23,8 @@ from typing import Any
 import numpy as np
 
 import worlds
-from fleet.config import RunConfig
 from fleet.experiments import plots
-from fleet.experiments.base import Context, Outcome, explored
+from fleet.experiments.base import Context, Outcome, explored, paper_run
 from fleet.experiments.claims import Claim, Rule, Check, share_rule, steps_rule
 from fleet.experiments.scenes import rebuilt_map
 
@@ -42,7 +41,7 @@ PAPER = {
 
 def explore_one(ctx: Context, name: str) -> Outcome:
     robots = PAPER[name][0]
-    return ctx.fan_out_one(name, RunConfig(world=name, robots=robots, seed=ctx.seed))
+    return ctx.fan_out_one(name, paper_run(world=name, robots=robots, seed=ctx.seed))
 
 
 def path_shape(world: worlds.World, summary: dict[str, Any]) -> str:
@@ -67,8 +66,7 @@ def exploration_claims(name: str, o: Outcome, world: worlds.World) -> list[Claim
     steps = max(per) if per else None
     cov = o.coverage
     fig = f"Fig. {name[3:]}"
-    end_words = f"ended {o.end}" + (f" ({s['planner_end'].get('left_open')} horizons left open)"
-                                    if (s.get("planner_end") or {}).get("left_open") else "")
+    end_words = end_text(o)
     claims = []
     if paper_steps is not None:
         claims.append(Claim(
@@ -109,6 +107,16 @@ def fig4(ctx: Context, name: str) -> dict[str, Any]:
     claims = exploration_claims(name, o, world) + [reconstruction_claim(name, o, world)]
     files = [_draw_fig4(ctx, name, world, o)] if o.summary else []
     return {"claims": [c.as_dict() for c in claims], "figures": files, "details": details(o)}
+
+
+def end_text(o: Outcome) -> str:
+    """``ended finished`` or ``ended unreachable (<what is left>)``, in the run's own words."""
+    from fleet.station import describe_end
+
+    end = (o.summary or {}).get("planner_end") or {}
+    why = describe_end(end) if end else ""
+    more = why.partition(": ")[2]
+    return f"ended {o.end}" + (f" ({more})" if more else "")
 
 
 def details(o: Outcome) -> dict[str, Any]:

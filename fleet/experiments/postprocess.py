@@ -35,9 +35,8 @@ from typing import Any
 import numpy as np
 
 import worlds
-from fleet.config import RunConfig
 from fleet.experiments import plots
-from fleet.experiments.base import Context
+from fleet.experiments.base import Context, paper_run
 from fleet.experiments.claims import Claim, gain_rule
 from fleet.experiments.scenes import rebuilt_map
 
@@ -86,7 +85,7 @@ def postprocess(ctx: Context, figure: str) -> dict[str, Any]:
     from fleet.run import resolve_world
 
     world = resolve_world(setup.world)
-    o = ctx.fan_out_one("explore", RunConfig(world=setup.world, robots=1, seed=ctx.seed))
+    o = ctx.fan_out_one("explore", paper_run(world=setup.world, robots=1, seed=ctx.seed))
     if o.summary is None:
         raise ValueError(f"the exploration run of {setup.world} left no summary ({o.row.get('ended')})")
     emap = rebuilt_map(world, o.summary, resolution_m=MAP_RES_M)

@@ -22,20 +22,20 @@ from typing import Any
 
 import numpy as np
 
-from fleet.config import PlannerKind, RunConfig
+from fleet.config import PlannerKind
 from fleet.experiments import plots
-from fleet.experiments.base import END_CLASSES, Context, Outcome
+from fleet.experiments.base import END_CLASSES, Context, Outcome, paper_run
 from fleet.experiments.claims import Claim, Rule, Check, bound_rule, share_rule
 
 #: Step cap of Algorithm 1 (the paper's maximum is 26).
 HORIZON_CAP = 100
-END_COLOURS = {"finished": "tab:blue", "unreachable": "tab:orange", "step cap": "tab:red",
+END_COLOURS = {"finished": "tab:blue", "unreachable": "tab:orange", "work left": "gold", "step cap": "tab:red",
                "time cap": "tab:purple", "failed": "black", "other": "tab:gray"}
 
 
 def runs_of(ctx: Context, planner: PlannerKind, cap: int) -> list[Outcome]:
     seeds = range(ctx.seed, ctx.seed + ctx.runs)
-    return ctx.fan_out(planner.value, [RunConfig(world=f"fig5@{s}", robots=1, planner=planner,
+    return ctx.fan_out(planner.value, [paper_run(world=f"fig5@{s}", robots=1, planner=planner,
                                                  max_steps=cap, seed=s) for s in seeds])
 
 

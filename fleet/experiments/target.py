@@ -5,8 +5,9 @@ observer-target configuration among the same disks (``fleet/experiments/worlds/f
 Each is one fleet run with the target finder (Section 3.3.4: approach the edge nearest the
 target until the target is visible), and the shortest path from the same start to a point
 that sees the target on the *true* map (a 1 cm grid), for the body that made the run:
-clearance equal to the robot's footprint radius (the run's robot cannot pass closer to an
-obstacle than that; the optimum of [4] for a point, clearance 0, is reported beside it).
+clearance equal to the robot's footprint radius for the tank (it cannot pass closer to an
+obstacle than that), none for the paper's point observer; the optimum for a point,
+clearance 0, is reported beside it in any case.
 Lengths are in the paper's units (metres divided by the world's ``scale``); the run's length
 is that of the path its robot drove.
 """
@@ -19,9 +20,9 @@ from typing import Any
 import numpy as np
 
 import worlds
-from fleet.config import PlannerKind, RunConfig
+from fleet.config import PlannerKind
 from fleet.experiments import plots
-from fleet.experiments.base import Context, Outcome
+from fleet.experiments.base import Context, Outcome, paper_run
 from fleet.experiments.claims import Claim, Rule, Check
 from fleet.experiments.scenes import exact_scan, grid_axes, true_occupancy
 
@@ -35,6 +36,12 @@ def footprint_radius_m() -> float:
     import sim
 
     return float(sim.TankConfig().footprint_radius_m)
+
+
+def body_clearance_m(summary: dict[str, Any]) -> float:
+    """How near obstacles the run's body may pass: nothing for the paper's point observer
+    (the optimum of [4] is a point's), the footprint radius for the tank."""
+    return 0.0 if summary.get("body") == "point" else footprint_radius_m()
 
 
 def optimal(world: worlds.World, start: np.ndarray, clearance_m: float) -> Any:
@@ -53,17 +60,17 @@ def length_rule(paper: float) -> Rule:
 def fig9(ctx: Context) -> dict[str, Any]:
     from fleet.run import resolve_world
 
-    configs = [RunConfig(world=w, robots=1, planner=PlannerKind.TARGET, seed=ctx.seed + i)
+    configs = [paper_run(world=w, robots=1, planner=PlannerKind.TARGET, seed=ctx.seed + i)
                for i, (_, w, _, _) in enumerate(CONFIGS)]
     outcomes = ctx.fan_out("target", configs)
     claims, details, panels = [], {}, []
-    clearance = footprint_radius_m()
     for (label, ref, paper_path, paper_opt), o in zip(CONFIGS, outcomes):
         world = resolve_world(ref)
         s = o.summary or {}
         seen = (s.get("target") or {}).get("seen")
         vp = np.asarray((s.get("vantage_points") or [[]])[0], dtype=float).reshape(-1, 3)
         start = vp[0, :2] if len(vp) else np.array([world.starts[0].x, world.starts[0].y])
+        clearance = body_clearance_m(s)
         best = optimal(world, start, clearance)
         point = optimal(world, start, 0.0)
         k = world.scale

@@ -60,11 +60,16 @@ def test_a_rule_needs_ordered_tolerances():
     ({"ended": "completed", "planner_end": {"reason": "finished"}}, "finished"),
     ({"ended": "finished"}, "finished"),
     ({"ended": "unreachable", "stop_reason": "unreachable"}, "unreachable"),
-    ({"ended": "step_cap", "stop_reason": None}, "step cap"),
+    ({"ended": "step_cap", "stop_reason": "step cap"}, "step cap"),
+    ({"ended": "horizon_list_empty", "stop_reason": "horizon list empty"}, "work left"),
+    ({"ended": "no_move_to_reachable_work"}, "work left"),
+    ({"ended": "target_visible"}, "other"),
+    ({"ended": "interrupted"}, "other"),
     ({"ended": "time_cap"}, "time cap"),
     ({"ended": "failed: ValueError: x"}, "failed"),
     ({"ended": "lost: BrokenProcessPool"}, "failed"),
     ({"ended": "completed", "stop_reason": None}, "other"),
+    ({"ended": "completed", "stop_reason": "step cap"}, "other"),
 ])
 def test_how_a_run_ended_is_read_from_its_own_fields(row, end):
     assert end_class(row) == end
