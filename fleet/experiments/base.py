@@ -198,19 +198,30 @@ class Experiment:
     Attributes
     ----------
     name, title : str
-    func : callable
-        ``(Context) -> dict``: the report (``claims``, ``figures``, ``details``).
+    target : str
+        ``"module:function"`` of the experiment, a ``(Context, **kwargs) -> dict`` giving
+        the report (``claims``, ``figures``, ``details``, optional ``tables``); imported when
+        the experiment runs, so that listing experiments costs no heavy import.
     cost : Cost
         For the time estimate of ``--help``.
     explores : bool
         Its numbers come from exploration runs, so they move when the planner changes.
+    kwargs : dict
+        Passed to the function.
     """
 
     name: str
     title: str
-    func: Callable[[Context], dict[str, Any]]
+    target: str
     cost: Cost
     explores: bool = False
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def func(self, ctx: Context) -> dict[str, Any]:
+        import importlib
+
+        module, _, attr = self.target.partition(":")
+        return getattr(importlib.import_module(module), attr)(ctx, **self.kwargs)
 
 
 def scaled(divisor: int, least: int, most: int | None = None) -> Callable[[int], int]:

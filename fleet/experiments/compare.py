@@ -24,14 +24,14 @@ import numpy as np
 
 from fleet.config import LinkFaults, Mode, Motion, PlannerKind, RunConfig
 from fleet.experiments import plots
-from fleet.experiments.base import END_CLASSES, Context, Outcome, scaled
+from fleet.experiments.base import END_CLASSES, Context, Outcome
+from fleet.experiments.registry import COMPARE_WORLDS
 from fleet.experiments.claims import Claim, Rule, Check, share_rule
 from fleet.experiments.curves import coverage_curve
 from fleet.experiments.tables import cell
 
 STEP_CAP = 50
 PLANNERS = (PlannerKind.HORIZON, PlannerKind.FRONTIER, PlannerKind.RANDOM)
-WORLDS = scaled(50, 2, 20)
 PLANNER_COLOURS = {"horizon": "tab:blue", "frontier": "tab:green", "random": "tab:gray"}
 
 
@@ -84,7 +84,7 @@ def row_of(setting: Setting, planner: PlannerKind, outs: list[Outcome]) -> dict[
 def compare(ctx: Context) -> dict[str, Any]:
     from fleet.run import resolve_world
 
-    n = WORLDS(ctx.runs)
+    n = COMPARE_WORLDS(ctx.runs)
     seeds = list(range(ctx.seed, ctx.seed + n))
     rows, curves = [], {}
     for si, setting in enumerate(SETTINGS):

@@ -26,13 +26,13 @@ import numpy as np
 
 from fleet.config import LinkFaults, Mode, Motion, Policy, RunConfig
 from fleet.experiments import plots
-from fleet.experiments.base import Context, Outcome, scaled
+from fleet.experiments.base import Context, Outcome
+from fleet.experiments.registry import PLATFORM_SEEDS
 from fleet.experiments.claims import Claim, Rule, Check, share_rule
 from fleet.experiments.compare import table
 from fleet.experiments.curves import coverage_curve
 
 RADIO = LinkFaults(loss=0.05, latency_s=1 / 30, jitter_s=1 / 30, corrupt=0.005, bandwidth_bps=57600)
-SEEDS = scaled(200, 1, 5)
 SENSORS = ("limited", "rplidar")
 MODES = (Mode.CONCURRENT, Mode.SEQUENTIAL)
 POLICIES = (Policy.RIGHTMOST, Policy.NEAREST)
@@ -43,7 +43,7 @@ def platform(ctx: Context) -> dict[str, Any]:
     from fleet.run import resolve_world
 
     world = resolve_world("platform")
-    seeds = list(range(ctx.seed, ctx.seed + SEEDS(ctx.runs)))
+    seeds = list(range(ctx.seed, ctx.seed + PLATFORM_SEEDS(ctx.runs)))
     rows, all_outs, examples = [], [], {}
     for sensor, mode, policy in itertools.product(SENSORS, MODES, POLICIES):
         name = f"{sensor}, {mode.value}, {policy.value}"

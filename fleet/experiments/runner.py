@@ -20,8 +20,6 @@ from typing import Any
 
 from fleet.experiments.base import Context, Experiment
 from fleet.experiments.tables import report_markdown
-from fleet.run.ids import create_run_dir
-from fleet.run.outputs import write_atomic, write_json
 
 log = logging.getLogger(__name__)
 
@@ -59,6 +57,8 @@ def run_experiment(exp: Experiment, ctx: Context, *, jobs: int, backend: str,
     """Run ``exp`` in ``ctx`` and write its ``report.json`` and ``report.md``; an
     experiment that raises (other than by an interrupt) gives a report saying so, with
     no claims, so that ``all`` goes on."""
+    from fleet.run.outputs import write_atomic, write_json
+
     t0 = time.monotonic()
     before = ctx.runs_done
     report: dict[str, Any] = {"experiment": exp.name, "title": exp.title, "explores": exp.explores,
@@ -99,7 +99,9 @@ def reproduce(names: Sequence[str], out_dir: Path = Path("logs"), *, runs: int =
     ValueError
         For an unknown experiment or bad numbers, before anything runs.
     """
-    from fleet.experiments import EXPERIMENTS
+    from fleet.experiments.registry import EXPERIMENTS
+    from fleet.run.ids import create_run_dir
+    from fleet.run.outputs import write_json
     from fleet.sweep import make_backend
 
     unknown = [n for n in names if n not in EXPERIMENTS]

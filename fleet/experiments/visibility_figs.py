@@ -26,6 +26,8 @@ import math
 from typing import Any
 
 import numpy as np
+import shapely
+from scipy import ndimage
 
 import worlds
 from fleet.experiments import plots
@@ -199,15 +201,10 @@ def fig2(ctx: Context) -> dict[str, Any]:
     phi = perception.visibility_phi(vis, xs, ys)
     X, Y = np.meshgrid(xs, ys)
     nodes = np.column_stack((X.ravel(), Y.ravel()))
-    inside = np.zeros(nodes.shape[0], bool)
-    import shapely
-
     inside = shapely.contains_xy(world.obstacle_union(), nodes[:, 0], nodes[:, 1])
     truth = true_visible(world, vis.origin, nodes) & ~inside
     agree = float(np.mean((phi.ravel() >= 0) == truth))
     # how far the disagreeing nodes lie from the true shadow boundary, in cells
-    from scipy import ndimage
-
     t2 = truth.reshape(phi.shape)
     dist_cells = np.minimum(ndimage.distance_transform_edt(t2), ndimage.distance_transform_edt(~t2))
     wrong = (phi >= 0) != t2
