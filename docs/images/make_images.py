@@ -35,9 +35,9 @@ def world_drawing() -> Path:
 def reproduced_figure(work: Path) -> Path:
     from fleet.experiments import reproduce
 
-    folder, report = reproduce("fig7", work, runs=1, jobs=1, seed=0, record=False)
+    folder, (report,) = reproduce(["fig7"], work, runs=1, jobs=1, seed=0, record=False)
     out = HERE / "reproduce-fig7.png"
-    shutil.copyfile(folder / report["figure"], out)
+    shutil.copyfile(folder / report["figures"][0], out)
     return out
 
 

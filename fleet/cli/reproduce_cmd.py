@@ -47,9 +47,25 @@ def listing() -> str:
     return "\n".join(lines)
 
 
+class _Help(argparse.Action):
+    """``-h``: list the experiments with their estimates, loaded only now (so that every
+    other start of ``fleet`` stays quick)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show this help message and exit"):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.description += "\n\nexperiments:\n" + listing()
+        parser.print_help()
+        parser.exit()
+
+
 def add_parser(sub: argparse._SubParsersAction) -> None:
+    from fleet.cli.feedback import add_quiet_flag
+
     p = sub.add_parser(
-        "reproduce", help="rerun the paper's experiments (report, table, figures)",
+        "reproduce", help="rerun the paper's experiments (report, table, figures)", add_help=False,
         description=textwrap.fill(
             "Rerun one of the paper's experiments, or all of them, and write report.json, "
             "report.md (the table printed here) and PNG figures under "
@@ -57,9 +73,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
             f"are wall times with --jobs {JOBS}, measured on a 2-core machine that other work "
             "loaded about fourfold (expect less on an idle one); the runs spread over --jobs. "
             "* marks experiments whose numbers come from exploration runs (they move when "
-            "the planner changes).", 88) + "\n\nexperiments:\n" + listing(),
+            "the planner changes).", 88),
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("name", metavar="NAME", help="an experiment below, or all")
+    p.add_argument("-h", "--help", action=_Help)
+    p.add_argument("name", metavar="NAME", help="an experiment (listed above), or all")
     p.add_argument("--runs", type=int, default=20, metavar="N",
                    help="scale of the statistical experiments (default 20; the paper used 1000 "
                         "for fig5, which runs N worlds with each planner)")
@@ -77,12 +94,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="with all: write RESULTS.md and its figures into --docs")
     p.add_argument("--docs", type=Path, default=Path("docs"), metavar="DIR",
                    help="where --summary writes RESULTS.md and figures/ (default docs)")
+    add_quiet_flag(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from fleet.cli.feedback import progress_enabled
     from fleet.experiments import EXPERIMENTS, reproduce
     from fleet.experiments.tables import claims_table, report_claims
+    from fleet.progress import announce, runs_progress
 
     names = list(EXPERIMENTS) if args.name == "all" else [args.name]
     if args.name != "all" and args.name not in EXPERIMENTS:
@@ -98,18 +118,27 @@ def run(args: argparse.Namespace) -> int:
     command = "fleet reproduce " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["reproduce"] else \
         f"fleet reproduce {args.name} --runs {args.runs}"
 
+    total = sum(EXPERIMENTS[n].count(args.runs) for n in names)
+    bar = runs_progress(f"fleet reproduce {args.name}", total, enabled=progress_enabled(args))
+
+    def on_run(row: dict) -> None:
+        ended = str(row.get("ended", ""))
+        bar.done(not (ended.startswith("failed") or ended.startswith("lost")))
+
     def done(name: str, report: dict) -> None:
         if len(names) > 1:
             verdicts = [c.verdict.value for c in report_claims(report)]
             err = f", error: {report['error']}" if report.get("error") else ""
-            print(f"{name}: {verdicts.count('match')} match, {verdicts.count('close')} close, "
-                  f"{verdicts.count('differs')} differ ({report['wall_time_s']:.0f} s){err}",
-                  file=sys.stderr, flush=True)
+            announce(f"{name}: {verdicts.count('match')} match, {verdicts.count('close')} close, "
+                     f"{verdicts.count('differs')} differ ({report['wall_time_s']:.0f} s){err}",
+                     enabled=progress_enabled(args))
 
-    folder, reports = reproduce(
-        names, args.out, runs=args.runs, jobs=args.jobs, seed=args.seed, record=args.record,
-        backend=args.backend, address=args.address, options={"walk_cap": args.walk_cap},
-        docs_dir=args.docs if args.summary else None, command=command, on_experiment=done)
+    with bar:
+        folder, reports = reproduce(
+            names, args.out, runs=args.runs, jobs=args.jobs, seed=args.seed, record=args.record,
+            backend=args.backend, address=args.address, options={"walk_cap": args.walk_cap},
+            docs_dir=args.docs if args.summary else None, command=command, on_run=on_run,
+            on_experiment=done)
     if len(names) == 1:
         print((folder / "report.md").read_text(encoding="utf-8"), end="")
         print(f"\nreport: {folder / 'report.json'}")

@@ -208,6 +208,8 @@ class Experiment:
         Its numbers come from exploration runs, so they move when the planner changes.
     kwargs : dict
         Passed to the function.
+    count : callable
+        ``N -> `` how many fleet runs it makes at ``--runs N`` (for the progress bar).
     """
 
     name: str
@@ -216,6 +218,7 @@ class Experiment:
     cost: Cost
     explores: bool = False
     kwargs: dict[str, Any] = field(default_factory=dict)
+    count: Callable[[int], int] = lambda n: 0
 
     def func(self, ctx: Context) -> dict[str, Any]:
         import importlib

@@ -199,8 +199,8 @@ def _draw_stages(ctx: Context, name: str, world: worlds.World, o: Outcome) -> st
         plots.draw_obstacles(ax, world)
         for i, path in enumerate(vps):
             p = np.asarray(path, dtype=float).reshape(-1, 3)[:j, :2] / k
-            ax.plot(p[:, 0], p[:, 1], "-o", color=plots.ROBOT_COLOURS[(i + 1) % 6], ms=3, lw=1.0,
-                    label=f"observer {i + 1}")
+            ax.plot(p[:, 0], p[:, 1], "-o", color=plots.ROBOT_COLOURS[i % len(plots.ROBOT_COLOURS)], ms=3,
+                    lw=1.0, label=f"observer {i}")
             ax.plot(p[-1, 0], p[-1, 1], "*", color="red", ms=13, mec="k", mew=0.5, zorder=6)
         ax.set_title(f"after step {j} of {rounds}", fontsize=9)
         ax.tick_params(labelsize=7)

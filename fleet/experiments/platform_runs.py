@@ -88,8 +88,8 @@ def _draw(ctx: Context, world: Any, examples: dict[str, Outcome]) -> str:
         cov = "—" if o.coverage is None else f"{o.coverage:.2f}"
         ax.set_title(f"{name}\n{o.end}, coverage {cov}", fontsize=8)
         ax.tick_params(labelsize=7)
-    axes[0].plot([], [], "-o", color=plots.ROBOT_COLOURS[0], ms=3, label="tank 1")
-    axes[0].plot([], [], "-o", color=plots.ROBOT_COLOURS[1], ms=3, label="tank 2")
+    axes[0].plot([], [], "-o", color=plots.ROBOT_COLOURS[0], ms=3, label="tank 0")
+    axes[0].plot([], [], "-o", color=plots.ROBOT_COLOURS[1], ms=3, label="tank 1")
     axes[0].plot([], [], "o", mfc="none", mec="k", ms=8, label="start")
     axes[0].plot([], [], "*", color="0.5", mec="k", ms=10, label="last vantage point")
     return plots.save(fig, ctx.out_dir / "platform.png", legend_from=axes[0], ncol=4)

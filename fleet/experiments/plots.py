@@ -20,8 +20,7 @@ from matplotlib.path import Path as MplPath
 
 import worlds
 
-#: Robot colours, by robot index.
-ROBOT_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+from worlds.palette import ROBOT_HEX as ROBOT_COLOURS  # each robot's colour in every output
 
 
 def figure(nrows: int = 1, ncols: int = 1, *, size: tuple[float, float] = (4.6, 4.4)) -> tuple[Figure, list]:
@@ -93,7 +92,8 @@ def draw_obstacles(ax: Any, world: worlds.World, *, face: str | None = "0.55", e
 def draw_paths(ax: Any, world: worlds.World, vantage_points: list, *, upto: int | None = None,
                labels: bool = True, colour: str | None = None, lw: float = 1.3) -> None:
     """Each robot's vantage points as a path: circle at the start, dots at the vantage
-    points, star at the last one drawn (the first ``upto`` of each robot, all by default)."""
+    points, star at the last one drawn (the first ``upto`` of each robot, all by default).
+    Robots are numbered from 0 and drawn in their colours, as everywhere in the project."""
     k, _ = unit_of(world)
     for i, path in enumerate(vantage_points):
         p = np.asarray(path, dtype=float).reshape(-1, 3)[: upto if upto is not None else None, :2] / k
@@ -101,7 +101,7 @@ def draw_paths(ax: Any, world: worlds.World, vantage_points: list, *, upto: int 
             continue
         c = colour or ROBOT_COLOURS[i % len(ROBOT_COLOURS)]
         ax.plot(p[:, 0], p[:, 1], "-o", color=c, ms=4, lw=lw, zorder=5,
-                label=f"robot {i + 1} ({len(p)} vantage points)" if labels else None)
+                label=f"robot {i} ({len(p)} vantage points)" if labels else None)
         ax.plot(p[0, 0], p[0, 1], "o", color=c, ms=10, mfc="none", mew=2, zorder=6)
         ax.plot(p[-1, 0], p[-1, 1], "*", color=c, ms=14, mec="black", mew=0.6, zorder=6)
 

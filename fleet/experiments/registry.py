@@ -12,17 +12,25 @@ random walk's 400 steps taking most of it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 from fleet.experiments.base import Cost, Experiment, scaled
 
 #: Worlds per setting of ``compare`` and seeds per configuration of ``platform`` at ``--runs N``.
 COMPARE_WORLDS = scaled(50, 2, 20)
 PLATFORM_SEEDS = scaled(200, 1, 5)
+#: Cases of ``appC``: four discs and three blobs, each from three starts.
+APPC_CASES = 21
 
 _P = "fleet.experiments."
 
 
-def _exp(key: str, title: str, target: str, cost: Cost, explores: bool = True, **kwargs) -> Experiment:
-    return Experiment(key, title, _P + target, cost, explores, kwargs)
+def _exp(key: str, title: str, target: str, cost: Cost, explores: bool = True,
+         count: Callable[[int], int] | None = None, **kwargs: Any) -> Experiment:
+    """An experiment; ``count`` its fleet runs at ``--runs N`` (default: one if it explores)."""
+    runs = count if count is not None else (lambda n, k=int(explores): k)
+    return Experiment(key, title, _P + target, cost, explores, kwargs, runs)
 
 
 _ALL = [
@@ -37,14 +45,14 @@ _ALL = [
          Cost(8.0), name="fig4b"),
     _exp("fig4c", "Algorithm 1, terrain contour, reconstruction 4f", "exploration:fig4", Cost(8.0), name="fig4c"),
     _exp("fig5", "steps to explore 12 random obstacles: Algorithm 1 against the random walk",
-         "statistics:fig5", Cost(20.0, 360.0, scaled(1, 1))),
+         "statistics:fig5", Cost(20.0, 360.0, scaled(1, 1)), count=lambda n: 2 * n),
     _exp("fig6", "Algorithm 2, two observers, one obstacle (3 steps each)", "exploration:multi", Cost(6.0),
          name="fig6"),
     _exp("fig7", "Algorithm 2, two observers, three non-convex obstacles (4 steps)", "exploration:multi",
          Cost(10.0), name="fig7"),
     _exp("fig8", "Algorithm 2, three observers, four circles (3 steps)", "exploration:multi", Cost(10.0),
          name="fig8"),
-    _exp("fig9", "target finding, both configurations, against the optimal path", "target:fig9", Cost(40.0)),
+    _exp("fig9", "target finding, both configurations, against the optimal path", "target:fig9", Cost(40.0), count=lambda n: 2),
     _exp("fig10", "Problem 4.1 post-processing, two circles (about 1 %)", "postprocess:postprocess",
          Cost(10.0), figure="fig10"),
     _exp("fig11", "Problem 4.1 post-processing, terrain with holes (about 23 %)", "postprocess:postprocess",
@@ -58,11 +66,12 @@ _ALL = [
     _exp("appA", "Appendix A: ENO error against the fan size, fitted order per degree", "eno_order:appendix_a",
          Cost(7.0), False),
     _exp("appC", "Appendix C: steps around one convex obstacle against its bound", "convex:appendix_c",
-         Cost(40.0)),
+         Cost(40.0), count=lambda n: APPC_CASES),
     _exp("compare", "beyond the paper: horizon, frontier and random walk in six settings", "compare:compare",
-         Cost(60.0, 110.0, lambda n: 18 * COMPARE_WORLDS(n))),
+         Cost(60.0, 110.0, lambda n: 18 * COMPARE_WORLDS(n)), count=lambda n: 18 * COMPARE_WORLDS(n)),
     _exp("platform", "ref. [9]: two tanks, physics, lossy 30 Hz radio, two sensors, modes, policies",
-         "platform_runs:platform", Cost(5.0, 16.0, lambda n: 8 * PLATFORM_SEEDS(n))),
+         "platform_runs:platform", Cost(5.0, 16.0, lambda n: 8 * PLATFORM_SEEDS(n)),
+         count=lambda n: 8 * PLATFORM_SEEDS(n)),
 ]
 
 #: Every experiment by name, in the order ``all`` runs them.

@@ -104,6 +104,7 @@ def reproduce(names: Sequence[str], out_dir: Path = Path("logs"), *, runs: int =
     from fleet.run.outputs import write_json
     from fleet.sweep import make_backend
 
+    names = [names] if isinstance(names, str) else list(names)
     unknown = [n for n in names if n not in EXPERIMENTS]
     if unknown or not names:
         raise ValueError(f"unknown experiment {unknown[0] if unknown else ''!r}; known: "

@@ -38,10 +38,11 @@ def footprint_radius_m() -> float:
     return float(sim.TankConfig().footprint_radius_m)
 
 
-def body_clearance_m(summary: dict[str, Any]) -> float:
+def body_clearance_m(config: Any) -> float:
     """How near obstacles the run's body may pass: nothing for the paper's point observer
     (the optimum of [4] is a point's), the footprint radius for the tank."""
-    return 0.0 if summary.get("body") == "point" else footprint_radius_m()
+    body = getattr(config, "body", None)
+    return 0.0 if getattr(body, "value", body) == "point" else footprint_radius_m()
 
 
 def optimal(world: worlds.World, start: np.ndarray, clearance_m: float) -> Any:
@@ -70,7 +71,7 @@ def fig9(ctx: Context) -> dict[str, Any]:
         seen = (s.get("target") or {}).get("seen")
         vp = np.asarray((s.get("vantage_points") or [[]])[0], dtype=float).reshape(-1, 3)
         start = vp[0, :2] if len(vp) else np.array([world.starts[0].x, world.starts[0].y])
-        clearance = body_clearance_m(s)
+        clearance = body_clearance_m(o.config)
         best = optimal(world, start, clearance)
         point = optimal(world, start, 0.0)
         k = world.scale

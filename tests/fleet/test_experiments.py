@@ -23,7 +23,11 @@ ISSUE_ITEMS = {"fig1", "fig2", "fig3", "fig4a", "fig4b", "fig4c", "fig5", "fig6"
 
 
 def test_every_item_of_the_issue_has_an_experiment():
+    from fleet.experiments.convex import cases
+    from fleet.experiments.registry import APPC_CASES
+
     assert set(EXPERIMENTS) == ISSUE_ITEMS
+    assert len(cases()) == APPC_CASES  # the progress bar's count
 
 
 def test_help_lists_every_experiment_with_a_time_estimate(capsys):
