@@ -169,6 +169,17 @@ def paper_run(**fields: Any) -> RunConfig:
     return RunConfig(**fields)
 
 
+def world_of(config: RunConfig) -> Any:
+    """The world a run of ``config`` explored, as its runner built it: the named world,
+    a generated Fig. 5 world enlarged for the run's body where its gaps do not admit it
+    (:func:`fleet.run.bodies.fit_world`). Ground truth and figures must use this one."""
+    from fleet.run import resolve_world
+    from fleet.run.bodies import body_plan, fit_world
+
+    world = resolve_world(config.world)
+    return fit_world(world, body_plan(config, world))
+
+
 def read_summary(run_dir: Path) -> dict[str, Any] | None:
     try:
         return json.loads((Path(run_dir) / "summary.json").read_text(encoding="utf-8"))

@@ -24,7 +24,7 @@ import numpy as np
 
 from fleet.config import LinkFaults, Mode, Motion, PlannerKind, RunConfig
 from fleet.experiments import plots
-from fleet.experiments.base import END_CLASSES, Context, Outcome
+from fleet.experiments.base import END_CLASSES, Context, Outcome, world_of
 from fleet.experiments.registry import COMPARE_WORLDS
 from fleet.experiments.claims import Claim, Rule, Check, share_rule
 from fleet.experiments.curves import coverage_curve
@@ -82,8 +82,6 @@ def row_of(setting: Setting, planner: PlannerKind, outs: list[Outcome]) -> dict[
 
 
 def compare(ctx: Context) -> dict[str, Any]:
-    from fleet.run import resolve_world
-
     n = COMPARE_WORLDS(ctx.runs)
     seeds = list(range(ctx.seed, ctx.seed + n))
     rows, curves = [], {}
@@ -94,7 +92,7 @@ def compare(ctx: Context) -> dict[str, Any]:
             outs = ctx.fan_out(f"{si}-{planner.value}", configs)
             rows.append(row_of(setting, planner, outs))
             curves[(setting.name, planner.value)] = [
-                coverage_curve(resolve_world(o.config.world), o.summary) for o in outs if o.summary]
+                coverage_curve(world_of(o.config), o.summary) for o in outs if o.summary]
     horizon = [r for r in rows if r["planner"] == "horizon"]
     cov = [r["coverage_mean"] for r in horizon if r["coverage_mean"] is not None]
     fin = sum(r["finished"] for r in horizon)

@@ -13,7 +13,8 @@ Setup (choices): one obstacle at the centre of the ``[-1, 1]^2`` domain (2 m per
 discs of radius 0.1, 0.2, 0.3 and 0.45 units, and blobs ``r(t) = 0.35 (1 + a cos(m t))``
 with ``m`` = 1, 2, 3 and ``a = 1.5 / (1 + m^2)`` (the dents are concave exactly when
 ``a > 1 / (1 + m^2)``), each explored by Algorithm 1 from three starts, in ordinary fleet
-runs (teleport, ideal sensor). The steps counted are the vantage points, the start
+runs in the paper's setting (:func:`fleet.experiments.base.paper_run`: the point observer,
+teleport, ideal sensor). The steps counted are the vantage points, the start
 included, up to the first from which 99 % of the obstacle's boundary has been seen
 (ground truth, :func:`fleet.metrics.seen_mask`); ``lambda`` and ``eta`` are the least and
 the largest distance of the run's vantage points from the obstacle, as measured. Beside

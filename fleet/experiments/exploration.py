@@ -1,6 +1,7 @@
 """Figs. 4 and 6-8: exploration with one observer (Algorithm 1) and several (Algorithm 2).
 
-Each is one ordinary fleet run in its library world (teleport, ideal sensor, the world's
+Each is one ordinary fleet run in its library world in the paper's setting
+(:func:`fleet.experiments.base.paper_run`: the point observer, teleport, ideal sensor, the world's
 starts; concurrent mode for several observers, as the paper's figures). What is measured:
 
 - steps: vantage points of the busiest robot, the start included (the summary's own count);

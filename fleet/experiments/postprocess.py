@@ -1,6 +1,7 @@
 """Figs. 10-14: post-processing of an exploration path for a more uniform exposure (Section 4).
 
-Each figure explores its world with Algorithm 1 in an ordinary fleet run (teleport, ideal
+Each figure explores its world with Algorithm 1 in an ordinary fleet run in the paper's
+setting (:func:`fleet.experiments.base.paper_run`: the point observer, teleport, ideal
 sensor), rebuilds the level-set map of what the run saw from its vantage points
 (:func:`fleet.experiments.scenes.rebuilt_map`, 5 cm cells, the planner's own resolution),
 and runs the flow of :func:`planning.optimise_path` on it from the run's vantage points to
@@ -18,7 +19,7 @@ figure  problem    world         C      lambda  mu   other
 ======  =========  ============  =====  ======  ===  =====================================
 
 Choices the paper leaves open, written down: the known map is everything the run saw
-(unseen cells block both sight and motion); every point keeps the robot's footprint radius
+(unseen cells block both sight and motion); every point keeps the run's buffer lambda
 from the map's obstacles (less where the run's own vantage point was nearer); Fig. 12's
 weights are ``w = 1 + 10 sum_j exp(-|x - c_j|^2 / (2 * 0.15^2))`` (paper units; the paper
 gives the centres only), and its exposure ratio, like the paper's panel (b), is unweighted;
@@ -36,7 +37,7 @@ import numpy as np
 
 import worlds
 from fleet.experiments import plots
-from fleet.experiments.base import Context, paper_run
+from fleet.experiments.base import Context, paper_run, world_of
 from fleet.experiments.claims import Claim, gain_rule
 from fleet.experiments.scenes import rebuilt_map
 
@@ -81,11 +82,10 @@ def postprocess(ctx: Context, figure: str) -> dict[str, Any]:
     setup = SETUPS[figure]
     import planning
 
-    from fleet.experiments.target import footprint_radius_m
-    from fleet.run import resolve_world
+    from fleet.run.bodies import body_plan
 
-    world = resolve_world(setup.world)
     o = ctx.fan_out_one("explore", paper_run(world=setup.world, robots=1, seed=ctx.seed))
+    world = world_of(o.config)
     if o.summary is None:
         raise ValueError(f"the exploration run of {setup.world} left no summary ({o.row.get('ended')})")
     emap = rebuilt_map(world, o.summary, resolution_m=MAP_RES_M)
@@ -97,7 +97,7 @@ def postprocess(ctx: Context, figure: str) -> dict[str, Any]:
     clear = ndimage.distance_transform_edt(free) * MAP_RES_M
     cells = emap.cell_of(path)
     own = float(min(clear[i, j] for i, j in cells)) if len(cells) else 0.0
-    keep = min(footprint_radius_m(), 0.9 * own)
+    keep = min(body_plan(o.config, world).buffer_m, 0.9 * own)
     cfg = planning.IlluminationConfig(C=setup.C, lam=setup.lam, mu=1.0, length_scale_m=world.scale,
                                       n_points=setup.n_points, min_clearance_m=keep)
     w = weights(emap, world.scale) if setup.weighted else None

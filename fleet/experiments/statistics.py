@@ -24,7 +24,7 @@ import numpy as np
 
 from fleet.config import PlannerKind
 from fleet.experiments import plots
-from fleet.experiments.base import END_CLASSES, Context, Outcome, paper_run
+from fleet.experiments.base import END_CLASSES, Context, Outcome, paper_run, world_of
 from fleet.experiments.claims import Claim, Rule, Check, bound_rule, share_rule
 
 #: Step cap of Algorithm 1 (the paper's maximum is 26).
@@ -124,11 +124,9 @@ def _stacked(ax: Any, outcomes: list[Outcome], bins: np.ndarray) -> None:
 
 
 def _draw_histograms(ctx: Context, horizon: list[Outcome], walk: list[Outcome], walk_cap: int) -> str:
-    from fleet.run import resolve_world
-
     fig, axes = plots.figure(2, 2, size=(5.2, 4.4))
     ax = axes[0]
-    world = resolve_world(f"fig5@{ctx.seed}")
+    world = world_of(horizon[0].config)
     plots.draw_obstacles(ax, world)
     if horizon[0].summary:
         plots.draw_paths(ax, world, horizon[0].summary["vantage_points"])

@@ -22,7 +22,7 @@ import numpy as np
 import worlds
 from fleet.config import PlannerKind
 from fleet.experiments import plots
-from fleet.experiments.base import Context, Outcome, paper_run
+from fleet.experiments.base import Context, Outcome, paper_run, world_of
 from fleet.experiments.claims import Claim, Rule, Check
 from fleet.experiments.scenes import exact_scan, grid_axes, true_occupancy
 
@@ -32,17 +32,12 @@ CONFIGS = (("a", "fig9", 2.6215, 2.2033), ("c", str(WORLDS_DIR / "fig9c.toml"), 
 GRID_M = 0.01
 
 
-def footprint_radius_m() -> float:
-    import sim
+def body_clearance_m(config: Any, world: worlds.World) -> float:
+    """How near obstacles the run's body may pass: its footprint radius, nothing for the
+    paper's point observer (the optimum of [4] is a point's)."""
+    from fleet.run.bodies import body_plan
 
-    return float(sim.TankConfig().footprint_radius_m)
-
-
-def body_clearance_m(config: Any) -> float:
-    """How near obstacles the run's body may pass: nothing for the paper's point observer
-    (the optimum of [4] is a point's), the footprint radius for the tank."""
-    body = getattr(config, "body", None)
-    return 0.0 if getattr(body, "value", body) == "point" else footprint_radius_m()
+    return float(body_plan(config, world).footprint_radius_m)
 
 
 def optimal(world: worlds.World, start: np.ndarray, clearance_m: float) -> Any:
@@ -59,19 +54,17 @@ def length_rule(paper: float) -> Rule:
 
 
 def fig9(ctx: Context) -> dict[str, Any]:
-    from fleet.run import resolve_world
-
     configs = [paper_run(world=w, robots=1, planner=PlannerKind.TARGET, seed=ctx.seed + i)
                for i, (_, w, _, _) in enumerate(CONFIGS)]
     outcomes = ctx.fan_out("target", configs)
     claims, details, panels = [], {}, []
-    for (label, ref, paper_path, paper_opt), o in zip(CONFIGS, outcomes):
-        world = resolve_world(ref)
+    for (label, _, paper_path, paper_opt), o in zip(CONFIGS, outcomes):
+        world = world_of(o.config)
         s = o.summary or {}
         seen = (s.get("target") or {}).get("seen")
         vp = np.asarray((s.get("vantage_points") or [[]])[0], dtype=float).reshape(-1, 3)
         start = vp[0, :2] if len(vp) else np.array([world.starts[0].x, world.starts[0].y])
-        clearance = body_clearance_m(o.config)
+        clearance = body_clearance_m(o.config, world)
         best = optimal(world, start, clearance)
         point = optimal(world, start, 0.0)
         k = world.scale
