@@ -41,11 +41,14 @@ def render_results(reports: Sequence[dict[str, Any]], *, made_from: str, date: s
         The command that made them.
     """
     claims = [(r, c) for r in reports for c in report_claims(r)]
+    failed = [r["experiment"] for r in reports if r.get("error")]
     counts = Counter(c.verdict.value for _, c in claims)
     lines = [DO_NOT_EDIT, "", TITLE, "",
              f"Made from commit `{made_from}` on {date} by `{command}`. "
              f"{len(claims)} results: {counts.get('match', 0)} match, {counts.get('close', 0)} "
-             f"close, {counts.get('differs', 0)} differ.", "",
+             f"close, {counts.get('differs', 0)} differ."
+             + (f" {len(failed)} experiment(s) failed to run and gave no result: "
+                f"{', '.join(failed)}." if failed else ""), "",
              "The paper is Landa & Tsai, *Visibility of point clouds and exploratory path "
              "planning in unknown environments*; ref. [9] is its tank-platform paper. Lengths "
              "are in the paper's units (its worlds span [-1, 1]², ours are scaled, 2 m per "

@@ -108,6 +108,10 @@ def test_results_md_rows_follow_the_numbers():
     assert "1 match, 1 close, 0 differ" in text2
     diff = [(a, b) for a, b in zip(text.splitlines(), text2.splitlines()) if a != b]
     assert len(diff) == 3  # the count line and the row, in both tables; nothing else
+    broken = dict(report, experiment="fig9", claims=[], figures=[], error="ValueError: no world")
+    text3 = render_results([report, broken], made_from="abc123", date="2026-01-01 00:00 UTC", command="x")
+    assert "1 experiment(s) failed to run and gave no result: fig9." in text3
+    assert "**The experiment failed**: ValueError: no world" in text3
 
 
 def _printed_table(out: str) -> str:
