@@ -207,16 +207,18 @@ class BoundaryStore:
         dist, _ = tree.query(pts)
         return np.asarray(dist, dtype=float)
 
-    def near(self, point: np.ndarray, radius_m: float, exclude: int | None = None) -> np.ndarray:
-        """``(j, 2)`` representatives within ``radius_m`` of ``point``; ``exclude`` leaves
-        out those that observation put there."""
+    def near(self, point: np.ndarray, radius_m: float, exclude: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``((j, 2), (j,))``: the representatives within ``radius_m`` of ``point`` and the
+        observation that put each there; ``exclude`` leaves out that observation's."""
         tree = self.tree()
         if tree is None:
-            return np.zeros((0, 2))
+            return np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
         idx = np.asarray(tree.query_ball_point(np.asarray(point, dtype=float), radius_m), dtype=np.int64)
+        owners = self.owners()[idx]
         if exclude is not None and idx.size:
-            idx = idx[self.owners()[idx] != exclude]
-        return tree.data[idx].reshape(-1, 2)
+            keep = owners != exclude
+            idx, owners = idx[keep], owners[keep]
+        return tree.data[idx].reshape(-1, 2), owners
 
     def clearance_grid(self, centres: np.ndarray) -> np.ndarray:
         """``(ny, nx)`` distance of each cell centre (``centres (ny*nx, 2)``) to the nearest

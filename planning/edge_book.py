@@ -2,27 +2,29 @@
 
 When is a horizon "seen"? A horizon found from vantage ``x`` hides two pieces of surface:
 the occluder's own surface going on behind its occluding point ``near``, and the shadow it
-casts on the far surface next to the far point (the *cast horizon*). We call it seen
-(explored) once some vantage point, of any observer, has reconstructed boundary points
-within ``probe_m`` of ``near`` and within ``probe_m`` of ``far`` that lie hidden from ``x``
-(see :func:`hidden_side_seen`; deeper in its shadow than the sensor's range noise can put
-a point, :meth:`EdgeBook.shadow_tol`), and, on the near side, the stretch between ``near``
-and the closest such point is no deeper in the joint map's shadow than a bin can resolve
-(:func:`gap_depth`, :meth:`EdgeBook.gap_tol`) and the closest such point lies within
-:meth:`EdgeBook.near_gap` of ``near``: seen surface somewhere behind a horizon does not make
-the surface between it and the horizon seen. The far side is asked the same of the
-stretch between the far point and the hidden surface seen nearest it: within ``probe_m`` of
-the far point there may be seen surface that is not the shadow's continuation at all (the
-other face of a wall thinner than ``probe_m``, whose chord to the far point runs through the
-wall, deep in every scan's shadow). The near side counts as seen when a probe on the grazing ray
-just behind ``near`` (:func:`probe_point`) lies outside the arena (a wall of the arena seen
-edge-on hides nothing; then the whole horizon counts as seen), the far side when there is no
-far point or it lies outside. That is the paper's "remove those edges
-from L that are currently visible" and, for several observers, "exclude those theta_{j,k}
-for which Xi >= 0", asked of the hidden surface next to the horizon rather than of a single
-point: a free-space probe behind a horizon can be visible from far away while the surface
-right behind the horizon is not (a probe on the tangent ray of a disc is seen from the front
-of the disc), or lie inside the occluder and never be seen at all.
+casts on the far surface next to the far point (the *cast horizon*). The near side counts
+as seen once surface seen from another vantage point starts just beyond ``near``: within
+:meth:`EdgeBook.near_gap` of it (the closest a binned scan samples an occluder to its own
+tangent) lies a boundary point from elsewhere that is hidden from ``x``
+(:func:`hidden_points`: deeper in its shadow than the range noise can put a point,
+:meth:`EdgeBook.shadow_tol`) or ahead of ``near`` along the grazing ray
+(:func:`ahead_points`: the start of a smooth occluder's hidden surface, too shallow for
+the first test). The far side counts as seen once some
+vantage point has reconstructed boundary points within ``probe_m`` of ``far`` that lie
+hidden from ``x`` and the stretch between the far point
+and the hidden surface seen nearest it is no deeper in the joint map's shadow than a bin can
+resolve (:func:`gap_depth`, :meth:`EdgeBook.gap_tol`): within ``probe_m`` of the far point
+there may be seen surface that is not the shadow's continuation at all (the other face of a
+wall thinner than ``probe_m``, whose chord to the far point runs through the wall, deep in
+every scan's shadow). The near side counts as seen when a probe on the grazing ray just
+behind ``near`` (:func:`probe_point`) lies outside the arena (a wall of the arena seen
+edge-on hides nothing; then the whole horizon counts as seen), the far side when there is
+no far point or it lies outside. That is the paper's "remove those edges from L that are
+currently visible" and, for several observers, "exclude those theta_{j,k} for which
+Xi >= 0", asked of the hidden surface next to the horizon rather than of a single point: a
+free-space probe behind a horizon can be visible from far away while the surface right
+behind the horizon is not (a probe on the tangent ray of a disc is seen from the front of
+the disc), or lie inside the occluder and never be seen at all.
 
 Two detections are the same horizon when their occluding points lie within ``merge_m`` and
 they occlude on the same side; the newer detection replaces the older one (its vantage
@@ -227,26 +229,52 @@ def hidden_points(vis: Visibility, horizon: Horizon, points: np.ndarray, radius_
     return close[shadowed | (behind & _angle_between(bearing, a_near, a_far))]
 
 
-def beyond_gap(vis: Visibility, near: np.ndarray, points: np.ndarray) -> float:
-    """Distance from the occluding point ``near (2,)`` to the nearest of ``points (k, 2)``
-    (seen from elsewhere) that lies beyond it along the grazing ray from the vantage point
-    of ``vis``, metres (``inf`` when none does).
+def seen_from_outside(vis: Visibility, horizon: Horizon, points: np.ndarray,
+                      seers: np.ndarray) -> np.ndarray:
+    """``(k,)`` bool: which of ``points (k, 2)``, near the horizon's occluding point, were
+    seen (from ``seers (k, 2)``) from outside the surface the hidden side would continue.
 
-    Past a convex horizon the occluder's surface runs on ahead along the grazing ray (it
-    is tangent there), so surface seen beyond the occluding point and close to it is the
-    hidden surface's start; the hidden test of :func:`hidden_points` skips its first
-    centimetres, which lie within the shadow tolerance of the ray.
+    The hidden surface behind a horizon starts tangent to the grazing ray with its outward
+    normal ``n`` across the ray on the free side (away from the occluder), and turns by
+    ``kappa s`` at ``s`` along it (the horizon's curvature). A boundary point at ``q``
+    belongs to it only if its vantage point lies on the outward side there,
+    ``(seer - q) . n(s) > 0`` with ``n(s) = cos(kappa s) n + sin(kappa s) u`` (``u`` along
+    the ray, ``s = |q - near|``, turning at most a right angle). Surface seen from inside
+    is something else near the occluding point: the other face of a wall too thin to tell
+    apart from it (a spiral's arm seen from inside the spiral).
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    seers = np.asarray(seers, dtype=float).reshape(-1, 2)
+    near = np.asarray(horizon.near, dtype=float)
+    ray = near - np.asarray(vis.origin, dtype=float)
+    u = ray / max(float(np.hypot(*ray)), 1e-12)
+    # the occluding piece lies counter-clockwise of the jump when side > 0: free is clockwise
+    n = np.array([u[1], -u[0]]) if int(horizon.side) > 0 else np.array([-u[1], u[0]])
+    kappa = abs(float(horizon.curvature)) if math.isfinite(float(horizon.curvature)) else 0.0
+    turn = np.minimum(kappa * np.hypot(*(points - near).T), 0.5 * math.pi)
+    normals = np.cos(turn)[:, None] * n + np.sin(turn)[:, None] * u
+    return np.einsum("ij,ij->i", seers - points, normals) > 0.0
+
+
+def ahead_points(vis: Visibility, near: np.ndarray, points: np.ndarray, margin_m: float = 0.0) -> np.ndarray:
+    """``(j, 2)`` those of ``points (k, 2)`` (seen from elsewhere) that lie more than
+    ``margin_m`` beyond the occluding point ``near (2,)`` along the grazing ray from the
+    vantage point of ``vis``, metres.
+
+    Past a smooth occluder's horizon its surface runs on tangent to the grazing ray, so
+    the hidden surface right behind the occluding point lies ahead along the ray but
+    hardly inside the shadow (by ``s^2 kappa / 2`` at ``s`` from it): :func:`hidden_points`,
+    which asks for a depth above the noise, misses its first centimetres. The surface on
+    the observer's side of the occluding point lies behind it along the ray. The margin
+    (the shadow tolerance: range noise is largely along the ray near a tangent) keeps
+    noisy returns of the visible side next to the occluding point out.
     """
     if points.shape[0] == 0:
-        return math.inf
+        return points.reshape(0, 2)
     near = np.asarray(near, dtype=float)
     ray = near - np.asarray(vis.origin, dtype=float)
     ray = ray / max(float(np.hypot(*ray)), 1e-12)
-    d = points - near
-    ahead = d @ ray > 0.0
-    if not ahead.any():
-        return math.inf
-    return float(np.min(np.hypot(*d[ahead].T)))
+    return points[(points - near) @ ray > margin_m]
 
 
 def gap_depth(emap: ExploredMap, near: np.ndarray, hidden: np.ndarray, n: int = 9) -> float:
@@ -361,15 +389,18 @@ class EdgeBook:
     _hidden_cache: tuple[int, list[OpenEdge]] | None = None
 
     def _sides_seen(self, vis: Visibility, horizon: Horizon, near_pts: np.ndarray,
-                    far_pts: np.ndarray) -> tuple[bool, bool]:
-        """``(near side seen, cast shadow seen)`` given candidate points around each."""
+                    far_pts: np.ndarray, near_seers: np.ndarray) -> tuple[bool, bool]:
+        """``(near side seen, cast shadow seen)`` given candidate points around each, and
+        the vantage point each of ``near_pts`` was seen from (``near_seers (k, 2)``)."""
         near = np.asarray(horizon.near, dtype=float)
         probe = probe_point(vis, horizon, self.shadow_tol_m)
         if not bool(self.emap.in_bounds(np.array([near, probe])).all()):
             return True, True  # an arena wall seen edge-on hides nothing
-        hidden = hidden_points(vis, horizon, near_pts, self.probe_m, self.shadow_tol(vis, near))
-        near_ok = (hidden.shape[0] > 0 and gap_depth(self.emap, near, hidden) <= self.gap_tol(vis)
-                   and beyond_gap(vis, near, near_pts) <= self.near_gap(vis, horizon))
+        tol = self.shadow_tol(vis, near)
+        outside = near_pts[seen_from_outside(vis, horizon, near_pts, near_seers)]
+        start = np.vstack((hidden_points(vis, horizon, outside, self.probe_m, tol),
+                           ahead_points(vis, near, outside, tol)))
+        near_ok = start.shape[0] > 0 and float(np.min(np.hypot(*(start - near).T))) <= self.near_gap(vis, horizon)
         if horizon.far is None or not bool(self.emap.in_bounds(np.asarray(horizon.far)[None, :])[0]):
             far_ok = True
         else:
@@ -400,8 +431,9 @@ class EdgeBook:
         return max(self.shadow_tol_m, noise)
 
     def near_gap(self, vis: Visibility, horizon: Horizon) -> float:
-        """How far from the occluding point the nearest surface seen from elsewhere beyond
-        it (:func:`beyond_gap`) may lie for the near side to count as seen, metres:
+        """How far from the occluding point the nearest surface seen from elsewhere behind
+        it (hidden from the horizon's vantage point, or ahead along its grazing ray: the
+        module docstring) may lie for the near side to count as seen, metres:
         ``near_gap_m`` if given, else ``sqrt(2 rho dtheta / |kappa|)`` (at least the map's
         cell size, at most ``probe_m``) for a horizon of curvature ``kappa`` at range
         ``rho`` seen with bins of ``dtheta``.
@@ -477,10 +509,11 @@ class EdgeBook:
     def _sides_seen_around(self, vis: Visibility, horizon: Horizon, own: int | None) -> tuple[bool, bool]:
         """:meth:`_sides_seen` against the map's boundary within ``probe_m`` of the horizon's
         near and far points, the points of observation ``own`` left out."""
-        around_near = self.emap.boundary_near(np.asarray(horizon.near, dtype=float), self.probe_m, exclude=own)
+        around_near, seers = self.emap.boundary_near_seen_from(np.asarray(horizon.near, dtype=float),
+                                                               self.probe_m, exclude=own)
         around_far = (self.emap.boundary_near(np.asarray(horizon.far), self.probe_m, exclude=own)
                       if horizon.far is not None else np.zeros((0, 2)))
-        return self._sides_seen(vis, horizon, around_near, around_far)
+        return self._sides_seen(vis, horizon, around_near, around_far, seers)
 
     def prune(self, vis: Visibility, points: np.ndarray | None = None) -> list[OpenEdge]:
         """Drop the listed horizons whose hidden sides are now seen; returns them.
@@ -499,7 +532,8 @@ class EdgeBook:
         for e in self.open.values():
             if e.vis is vis:
                 continue
-            if self._mark(e, *self._sides_seen(e.vis, e.horizon, pts, pts)):
+            seers = np.broadcast_to(np.asarray(vis.origin, dtype=float), pts.shape)
+            if self._mark(e, *self._sides_seen(e.vis, e.horizon, pts, pts, seers)):
                 gone.append(e)
         return self._drop(gone)
 

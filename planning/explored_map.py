@@ -278,11 +278,11 @@ class ExploredMap:
         own = next((i for i, v in enumerate(self._visibilities) if v is vis), None)
         near = np.asarray(horizon.near, dtype=float)  # type: ignore[attr-defined]
         far = horizon.far  # type: ignore[attr-defined]
-        near_pts = self.boundary_near(near, radius, exclude=own)
+        near_pts, seers = self.boundary_near_seen_from(near, radius, exclude=own)
         far_pts = self.boundary_near(np.asarray(far, dtype=float), radius, exclude=own) if far is not None else near_pts[:0]
         book = EdgeBook(self, radius, radius, tol_m,
                         shadow_tol_sigmas=SHADOW_TOL_SIGMAS if tol_sigmas is None else float(tol_sigmas))
-        near_ok, far_ok = book._sides_seen(vis, horizon, near_pts, far_pts)  # type: ignore[arg-type]
+        near_ok, far_ok = book._sides_seen(vis, horizon, near_pts, far_pts, seers)  # type: ignore[arg-type]
         return bool(near_ok and far_ok)
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
@@ -297,7 +297,16 @@ class ExploredMap:
 
         ``exclude`` leaves out the points the visibility with that index put there.
         """
-        return self._store.near(point, radius_m, exclude)
+        return self._store.near(point, radius_m, exclude)[0]
+
+    def boundary_near_seen_from(self, point: np.ndarray, radius_m: float, *,
+                                exclude: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``((k, 2), (k, 2))``: :meth:`boundary_near` and, for each point, the vantage
+        point of the observation that put it there, metres."""
+        pts, owners = self._store.near(point, radius_m, exclude)
+        origins = self.vantage_points()
+        seers = origins[owners] if owners.size else np.zeros((0, 2))
+        return pts, seers
 
     def clearance_grid(self) -> np.ndarray:
         """``(ny, nx)`` distance of each cell centre to the nearest reconstructed boundary

@@ -58,7 +58,8 @@ def test_far_face_of_a_thick_wall_does_not_see_the_cast_shadow(extra, far_seen):
     book = EdgeBook(m, 0.5, 0.2, 0.02)
     tol = book.gap_tol(va)
     assert tol == pytest.approx(np.radians(1.0) * np.hypot(4.0, 4.0) + 0.02)
-    _, f_ok = book._sides_seen(va, h, m.boundary_near(h.near, 0.5, exclude=own), pts)
+    near_pts, seers = m.boundary_near_seen_from(h.near, 0.5, exclude=own)
+    _, f_ok = book._sides_seen(va, h, near_pts, pts, seers)
     assert f_ok == far_seen
     if BEHIND in extra:
         # the old test alone (hidden surface within the probe radius) called it seen

@@ -137,11 +137,12 @@ def _noisy_vis(scene: Scene, pose, rng: np.random.Generator):
 
 
 def test_noisy_rescans_from_the_same_place_do_not_see_behind_a_horizon(circle_scene):
-    """Range noise puts points behind the surface they lie on. With the fixed 2 cm shadow
-    tolerance alone, scanning the disc again from where its horizons were found calls most
-    of them seen; measured against the noise (4 sigma at the point's range, at most a
-    quarter of the 0.2 m probe: the defaults) almost none is, while a scan from the east
-    still shows the hidden side of the east horizon and not of the west one."""
+    """Range noise puts points behind the surface they lie on. Scanning the disc again from
+    where its horizons were found sees neither hidden side: such points are seen from the
+    horizon's own grazing line, not from outside the hidden surface, and are no evidence
+    (with hidden points alone and the fixed 2 cm shadow tolerance, 18 of these 24 tests
+    said seen); a scan from the east still shows the hidden side of the east horizon and
+    not of the west one."""
     from planning.edge_book import EdgeBook
 
     tangents = [np.array([0.4714, -0.1667]), np.array([-0.4714, -0.1667])]  # from (0, -1.5)
@@ -161,8 +162,8 @@ def test_noisy_rescans_from_the_same_place_do_not_see_behind_a_horizon(circle_sc
         m.add(_noisy_vis(circle_scene, (1.5, 0.0, 0.0), rng))
         east_seen += m.horizon_seen(v1, east, radius_m=0.2)
         west_seen += m.horizon_seen(v1, west, radius_m=0.2)
-    # 24 tests each way (measured: 18 with the fixed tolerance, 1 with the default)
-    assert fixed_only >= 12 and default <= 2
+    # 24 tests each way (measured: 1 with the fixed tolerance alone, 0 with the default)
+    assert fixed_only <= 2 and default <= 1
     assert east_seen >= 10 and west_seen <= 2  # of 12 (measured: 12 and 1)
     # the tolerance itself: the fixed floor, or 4 sigma of the noise at the point's range,
     # at most a quarter of the probe radius
