@@ -14,8 +14,10 @@ PHYSICS        the controller turns the tank towards ``xy`` and drives there und
                pybullet dynamics, at most ``speed_mps``
 TELEPORT       the tank is set at ``xy`` at once, facing the direction of travel from
                where it was last placed (its start or its last teleport; kept when the
-               move is shorter than 1 mm); ``sim.TeleportError`` (a ``ValueError``) if
-               the footprint there is not free, which the vehicle turns into a refusal
+               move is shorter than 1 mm), and its LIDAR scans at the next tick (the
+               observer placed at its vantage point observes; between placements it scans
+               at its rate); ``sim.TeleportError`` (a ``ValueError``) if the footprint
+               there is not free, which the vehicle turns into a refusal
 =============  =========================================================================
 
 A chassis set down by pybullet (at its start or by a teleport) settles (a planar scene's
@@ -119,6 +121,8 @@ class SimBody:
             self.tank.teleport(pose)
             self._placed = pose
             self.status = ControllerStatus.ARRIVED
+            if self.lidar is not None:
+                self.lidar.request_scan()  # placed at its vantage point, it observes
             return
         cfg = self.controller.config
         if cfg.max_speed_mps != speed_mps:

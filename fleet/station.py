@@ -487,6 +487,10 @@ def _mode_name(number: int) -> str:
         return str(number)
 
 
+#: The resolution of a pose's time (``time_boot_ms``), seconds.
+POSE_TIME_QUANTUM_S = 1e-3
+
+
 class Station:
     """The ground station (see the module docstring).
 
@@ -731,7 +735,8 @@ class Station:
         # The first complete scan taken at rest, where the robot came to rest, no earlier
         # (on the vehicle's clock) than the pose that showed the arrival: which scan that is
         # depends on the vehicle's messages alone, not on how they were batched in transit.
-        if track.phase != Phase.AWAIT_SCAN or track.fresh or scan.t_s < track.arrived_s:
+        # (pose times come in whole milliseconds, scan times in microseconds)
+        if track.phase != Phase.AWAIT_SCAN or track.fresh or scan.t_s < track.arrived_s - POSE_TIME_QUANTUM_S:
             return
         pose = self.decoder.pose_at(track.sysid, scan.t_s)
         if pose is None or not self._at_rest(pose):

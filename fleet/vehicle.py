@@ -296,6 +296,7 @@ class Vehicle:
         self._pose_every = Every(self.params["SR0_POSITION"])
         self._scan_every = Every(self.params["LDR_RATE_HZ"])
         self._latest_scan: Scan | None = None
+        self._report_arrival_after: float | None = None  # a target's acceptance time
         self._last_sent_scan: Scan | None = None
         self._latest_scan_body: tuple[float, float, float] | None = None
         self._last_sent_body: tuple[float, float, float] | None = None
@@ -397,6 +398,15 @@ class Vehicle:
             self._send(self._sys_status())
         if self._home_every.due(t):
             self._send(self._home_position())
+        arrived = (self._report_arrival_after is not None and self._latest_scan is not None
+                   and self._latest_scan.t_s > self._report_arrival_after
+                   and str(getattr(getattr(self.body, "status", None), "value", "")) == "arrived")
+        if arrived:
+            # the first scan taken at a reached target goes out at once (with the pose it
+            # was taken at), not at the next scan period: the station waits for it
+            self._send_scan(self._latest_scan, self._latest_scan_body)
+            self._latest_scan = None
+            self._report_arrival_after = None
         if self._pose_every.due(t):
             self._send_pose()
         if self._latest_scan is not None and self._scan_every.due(t):
@@ -586,6 +596,7 @@ class Vehicle:
             self._target_stamps[msg.get_srcSystem()] = stamp
         self.stats.targets_accepted += 1
         self._send_target_echo()
+        self._report_arrival_after = self._t_s
         return None
 
     def _send_target_echo(self) -> None:

@@ -83,6 +83,7 @@ class BoundaryStore:
         self._coarse: list[np.ndarray] = []  # coarse flat cell, -1 when out of bounds
         self._tree: cKDTree | None = None
         self._live: np.ndarray | None = None  # rows of _reps alive, for the tree
+        self._owners: np.ndarray | None = None
         self._grid: np.ndarray | None = None  # (ny, nx) clearance of cell centres
         self._grid_rows = 0  # representatives already folded into _grid
         self._grid_stale = False  # a representative died: recompute from scratch
@@ -160,6 +161,7 @@ class BoundaryStore:
     def _changed(self) -> None:
         self._tree = None
         self._live = None
+        self._owners = None
 
     # ------------------------------------------------------------------ read out
     def __len__(self) -> int:
@@ -185,8 +187,12 @@ class BoundaryStore:
         return self._reps[self._live_rows()]
 
     def owners(self) -> np.ndarray:
-        """``(n,)`` the observation that put each of :meth:`points` there."""
-        return self._rep_owner[self._live_rows()]
+        """``(n,)`` the observation that put each of :meth:`points` there (read-only; kept
+        until the representatives change)."""
+        if self._owners is None:
+            self._owners = self._rep_owner[self._live_rows()]
+            self._owners.setflags(write=False)
+        return self._owners
 
     def tree(self) -> cKDTree | None:
         """k-d tree over :meth:`points` (None while there are none)."""

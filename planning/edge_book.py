@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from planning.explored_map import ExploredMap
 from perception import wrap_angle
@@ -363,6 +364,12 @@ class EdgeBook:
         further detections of it are ignored.
     near_gap_m : float or None
         See :meth:`near_gap`.
+    refresh_matches : bool
+        A new detection of a listed horizon replaces the listed one (its vantage point is
+        the more recent, which is where horizon chasing backtracks to). ``False`` keeps the
+        listed one and skips the new detection's test (a planner that never goes back to
+        a horizon, the random walk, needs only to know whether it is seen, which
+        :meth:`prune` keeps up to date).
     on_body : callable or None
         ``on_body(vis, points (k, 2)) -> (k,) bool``: which points of the observation
         ``vis`` are teammates' body returns (:meth:`planning.teammates.TeammateBodies.on_body`).
@@ -379,6 +386,7 @@ class EdgeBook:
     shadow_tol_sigmas: float = SHADOW_TOL_SIGMAS
     max_approaches: int = 2
     near_gap_m: float | None = None
+    refresh_matches: bool = True
     skip_grazing: bool = False
     on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None
     open: dict[int, OpenEdge] = field(default_factory=dict)
@@ -528,12 +536,23 @@ class EdgeBook:
             pts = pts[np.all(np.isfinite(pts), axis=1)]
         else:
             pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        gone = []
+        gone: list[OpenEdge] = []
+        if pts.shape[0] == 0:
+            return gone
+        tree = cKDTree(pts)
+        origin = np.asarray(vis.origin, dtype=float)
         for e in self.open.values():
             if e.vis is vis:
                 continue
-            seers = np.broadcast_to(np.asarray(vis.origin, dtype=float), pts.shape)
-            if self._mark(e, *self._sides_seen(e.vis, e.horizon, pts, pts, seers)):
+            # only the new points around the horizon can show its sides
+            near_pts = pts[tree.query_ball_point(e.near, self.probe_m)]
+            far = e.horizon.far
+            far_pts = pts[tree.query_ball_point(np.asarray(far, dtype=float), self.probe_m)] \
+                if far is not None else pts[:0]
+            if near_pts.shape[0] == 0 and far_pts.shape[0] == 0:
+                continue
+            seers = np.broadcast_to(origin, near_pts.shape)
+            if self._mark(e, *self._sides_seen(e.vis, e.horizon, near_pts, far_pts, seers)):
                 gone.append(e)
         return self._drop(gone)
 
@@ -570,6 +589,8 @@ class EdgeBook:
             side = int(h.side)
             if self._is_closed(near, side) or (self.skip_grazing and is_grazing(vis, h, tol_m=self.grazing_tol_m)):
                 continue
+            if not self.refresh_matches and self._match_open(near, side) is not None:
+                continue  # listed already; :meth:`prune` keeps its sides up to date
             n_ok, f_ok = self._sides_seen_around(vis, h, own)
             by_teammate, far_body = self._body_sides(vis, h)
             n_ok |= by_teammate

@@ -87,6 +87,7 @@ class ExploredMap:
         self._store = BoundaryStore(self.bounds, self.resolution_m)
         self._stacks: dict[int, VisibilityStack] = {}  # by bin count
         self._rows: list[tuple[int, int]] = []  # (bin count, row) of each visibility
+        self._origins: np.ndarray | None = None
         self.version = 0
 
     # ------------------------------------------------------------------ grid helpers
@@ -199,10 +200,11 @@ class ExploredMap:
         return tuple(self._visibilities)
 
     def vantage_points(self) -> np.ndarray:
-        """``(m, 2)`` the origins of every added visibility, metres."""
-        if not self._visibilities:
-            return np.zeros((0, 2))
-        return np.array([np.asarray(v.origin, dtype=float) for v in self._visibilities])
+        """``(m, 2)`` the origins of every added visibility, metres (read-only)."""
+        if self._origins is None or self._origins.shape[0] != len(self._visibilities):
+            self._origins = np.array([np.asarray(v.origin, dtype=float) for v in self._visibilities]).reshape(-1, 2)
+            self._origins.setflags(write=False)
+        return self._origins
 
     def boundary_points(self) -> np.ndarray:
         """``(k, 2)`` the reconstructed boundary (scan hits, one per fine cell:

@@ -79,6 +79,16 @@ class Lidar:
         """Whether a scan is due at sim time ``t_s``: scans fall at ``k / rate_hz``."""
         return t_s >= self._due_s
 
+    def request_scan(self) -> None:
+        """Make a scan due at once (the next tick's batch takes it), whatever the rate: a
+        teleported body observes where it has been placed."""
+        self._due_s = -math.inf
+
+    @property
+    def due_s(self) -> float:
+        """Sim time from which the next scan is due, seconds."""
+        return self._due_s
+
     def mark_scanned(self, t_s: float) -> None:
         """Record that a scan was taken at ``t_s``; the next falls on the next period."""
         self._next_scan = math.floor(t_s * self.config.rate_hz + 1e-6) + 1

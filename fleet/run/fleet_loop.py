@@ -105,6 +105,27 @@ class FleetLoop:
             loss = (down.lost + down.dropped) / down.sent
             self.recorder.log_link(int(sysid) - 1, t, loss=loss, latency_s=down.mean_latency_s)
 
+    def _next_event(self, tick: int, cap_tick: int) -> int:
+        """The next tick at which something happens in teleport motion: a comms tick or a
+        LIDAR scan falling due (bodies move only when their vehicle is told to, at a comms
+        tick, and a tick between holds nothing else to do), at most ``cap_tick``.
+
+        Stepping straight to it gives the run of a loop that visits every tick, at the
+        cost of the ticks that do something: the physics (pybullet's settling of a placed
+        chassis) still runs every tick inside ``scene.step``; only the poses the run
+        records in between are not read.
+        """
+        every = self.comms_every
+        nxt = tick + every - tick % every
+        dt = self.scene.dt_s
+        for lidar in self.lidars:
+            due = lidar.due_s
+            k = tick + 1 if not math.isfinite(due) else max(tick + 1, math.ceil(due / dt - 1e-9))
+            if due <= (k - 1) * dt:  # ceil's round-off: due at the tick before
+                k = max(tick + 1, k - 1)
+            nxt = min(nxt, k)
+        return max(tick + 1, min(nxt, cap_tick))
+
     def _phases(self) -> list[str]:
         return [t.phase.value for t in self.station.robots.values()]
 
@@ -114,14 +135,17 @@ class FleetLoop:
         scene = self.scene
         n = len(self.tanks)
         tick = 0
+        teleport = cfg.motion.value == "teleport"
+        cap_tick = math.ceil(cfg.max_sim_time_s / scene.dt_s - 1e-9)
         while True:
             if scene.time_s >= cfg.max_sim_time_s:
                 return "time_cap"
-            scene.step(1)
-            tick += 1
+            step = self._next_event(tick, cap_tick) - tick if teleport else 1
+            scene.step(step)
+            tick += step
             t = scene.time_s
             self.state.sim_time_s = t
-            self.state.ticks += 1
+            self.state.ticks += step
             due = [i for i in range(n) if self.lidars[i].due(t)]
             scans: dict[int, Any] = {}
             if due:

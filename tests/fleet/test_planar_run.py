@@ -52,7 +52,11 @@ def test_the_scene_round_trips_through_config_toml(tmp_path):
     text = config_to_toml(config)
     assert 'scene = "planar"' in text.splitlines()
     assert config_from_toml(text) == config
-    assert RunConfig().scene is SceneKind.BULLET  # the default
+    # unset, the scene follows the motion: the exact planar caster for teleport, pybullet
+    # for physics and whenever a GUI is asked for
+    assert RunConfig().scene is None and RunConfig().resolved_scene is SceneKind.PLANAR
+    assert RunConfig(motion=Motion.PHYSICS).resolved_scene is SceneKind.BULLET
+    assert RunConfig(gui=True).resolved_scene is SceneKind.BULLET
     first = run(config, OutputConfig(out_dir=tmp_path, run_id="first", no_record=True))
     again = run(load_config(first.config_path), OutputConfig(out_dir=tmp_path, run_id="again",
                                                              no_record=True))
