@@ -61,7 +61,12 @@ def test_problem_42_resamples_and_stays_free():
                              length_scale_m=w.scale, min_clearance_m=0.1)
     out = optimise_path(path[:4], ~m.free_mask, m.bounds, m.resolution_m, cfg, free_mask=m.free_mask)
     gaps = np.hypot(*np.diff(out.initial, axis=0).T)
-    assert out.initial.shape[0] > 4 and np.all(gaps <= 0.15 * w.scale + 1e-9)
+    # points go in on the clear segments only; a jump (a segment the explored map does not
+    # clear, a backtrack between vantage points) keeps its length
+    jumps = ~out.clear_segments
+    assert out.initial.shape[0] > 4 and np.all(gaps[~jumps] <= 0.15 * w.scale + 1e-9)
+    given = np.hypot(*np.diff(path[:4], axis=0).T)
+    assert np.all(np.isin(np.round(gaps[jumps], 9), np.round(given, 9)))
     for q in path[:4]:  # gamma is a subset of gamma~
         assert np.min(np.hypot(*(out.initial - q).T)) < 1e-12
     assert out.path.shape == out.initial.shape
