@@ -71,7 +71,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
             "report.md (the table printed here) and PNG figures under "
             "<out>/reproduce-<name>-.../; 'all --summary' also writes docs/RESULTS.md. Times "
             f"are wall times with --jobs {JOBS}, measured on a 2-core machine that other work "
-            "loaded about fourfold (expect less on an idle one); the runs spread over --jobs. "
+            "loaded heavily (load average 5 to 12; expect a fraction on an idle one); the runs spread over --jobs. "
             "* marks experiments whose numbers come from exploration runs (they move when "
             "the planner changes).", 88),
         formatter_class=argparse.RawDescriptionHelpFormatter)

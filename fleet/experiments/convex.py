@@ -173,6 +173,8 @@ def _draw(ctx: Context, specs: list, rows: list, outcomes: list[Outcome]) -> str
                       for r in discs], fontsize=6)
     ax.set_ylabel("steps (vantage points, start included)")
     ax.set_title("(a) one disc: steps against the bounds", fontsize=9)
+    tops = [v for r in discs for v in (r["steps"], r["paper_bound"], r["sight_bound"]) if v is not None]
+    ax.set_ylim(0, 1.6 * max(tops, default=3) + 1)  # room above the data for the legend
     plots.marker_legend(ax, loc="upper left")
     stars = [r for r in rows if r["kind"] == "star" and r["steps"] is not None]
     ax = axes[1]
@@ -182,6 +184,7 @@ def _draw(ctx: Context, specs: list, rows: list, outcomes: list[Outcome]) -> str
     ax.set_xticks(xs, [f"m={r['m']}" for r in stars], fontsize=7)
     ax.set_ylabel("steps")
     ax.set_title("(b) star-shaped blob with 2m sign changes", fontsize=9)
+    ax.set_ylim(0, 1.4 * max([3 + r["m"] for r in stars] + [r["steps"] for r in stars], default=4) + 0.5)
     plots.marker_legend(ax, loc="upper left")
     # an example path: the largest disc from the first start, and a blob m = 2
     ax = axes[2]

@@ -13,8 +13,8 @@ starts; concurrent mode for several observers, as the paper's figures). What is 
   to the true boundary (the summary's ``map_error``).
 
 Fig. 4c is the paper's own example of an incomplete exploration (narrow inlets a constant
-buffer cannot enter), so no coverage is claimed for it; its run must still say how it
-ended.
+buffer cannot enter), so no coverage is claimed for it; its run still says how it ended and
+what it saw (in the reconstruction row, as Figs. 4a and 4b do).
 """
 
 from __future__ import annotations
@@ -96,7 +96,9 @@ def reconstruction_claim(name: str, o: Outcome, world: worlds.World) -> Claim:
                  f"boundary to the true one (paper units)",
                  "qualitative: the zero level set lies on the objects' boundaries", round(cell, 4),
                  Rule(Check.AT_MOST, 0.0, round(cell, 4), "units"), ours,
-                 "—" if ours is None else f"{ours:.4f} units ({1000 * err:.1f} mm)", 1,
+                 ("—" if ours is None else f"{ours:.4f} units ({1000 * err:.1f} mm)")
+                 + f"; the run {end_text(o)}" + (f", boundary coverage {o.coverage:.3f}"
+                                                 if o.coverage is not None else ""), 1,
                  why="" if ours is None else f"{ours / cell:.2f} map cells")
 
 

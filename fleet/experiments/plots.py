@@ -107,9 +107,11 @@ def draw_paths(ax: Any, world: worlds.World, vantage_points: list, *, upto: int 
 
 
 def shade_visible(ax: Any, world: worlds.World, xs: np.ndarray, ys: np.ndarray, visible: np.ndarray,
-                  *, light: str = "#f4f1de", dark: str = "#3d405b") -> None:
+                  *, light: str = "#f4f1de", dark: str = "#3d405b",
+                  labels: tuple[str, str] | None = None) -> None:
     """Light where ``visible (ny, nx)`` holds on the grid nodes ``xs``, ``ys`` (metres),
-    dark elsewhere, as the paper's visibility maps."""
+    dark elsewhere, as the paper's visibility maps; ``labels`` (light, dark) put both
+    shades in the legend."""
     from matplotlib.colors import ListedColormap
 
     k, _ = unit_of(world)
@@ -118,6 +120,9 @@ def shade_visible(ax: Any, world: worlds.World, xs: np.ndarray, ys: np.ndarray, 
     ax.imshow(visible.astype(float), origin="lower", cmap=ListedColormap([dark, light]), vmin=0, vmax=1,
               extent=((xs[0] - hx) / k, (xs[-1] + hx) / k, (ys[0] - hy) / k, (ys[-1] + hy) / k),
               interpolation="nearest", zorder=0)
+    if labels is not None:
+        for colour, label in zip((light, dark), labels):
+            ax.plot([], [], "s", color=colour, mec="0.5", mew=0.4, label=label)
 
 
 def marker_legend(ax: Any, **kw: Any) -> None:

@@ -131,6 +131,17 @@ def postprocess(ctx: Context, figure: str) -> dict[str, Any]:
                         "exposure_ratio": ratio[:: max(1, len(ratio) // 100)].round(5).tolist()}}
 
 
+def _segments(ax: Any, path: np.ndarray, keep: np.ndarray, style: str, colour: str, lw: float,
+              label: str | None) -> None:
+    """Draw the segments ``path[i] -> path[i + 1]`` with ``keep[i]``; ``path`` (N, 2)."""
+    xs: list[float] = []
+    ys: list[float] = []
+    for i in np.flatnonzero(keep):
+        xs += [path[i, 0], path[i + 1, 0], np.nan]
+        ys += [path[i, 1], path[i + 1, 1], np.nan]
+    ax.plot(xs, ys, style, color=colour, lw=lw, label=label)
+
+
 def _draw(ctx: Context, setup: Setup, world: worlds.World, out: Any, emap: Any) -> str:
     k, unit = plots.unit_of(world)
     fig, (ax, ax2) = plots.figure(1, 2, size=(5.0, 5.0))
@@ -140,9 +151,14 @@ def _draw(ctx: Context, setup: Setup, world: worlds.World, out: Any, emap: Any) 
     plots.draw_obstacles(ax, world, face=None, edge="tab:blue", lw=1.2, label="obstacles")
     ax.plot([], [], "s", color="#dddddd", label="explored (the known map)")
     ini, opt = out.initial / k, out.path / k
-    ax.plot(ini[:, 0], ini[:, 1], "--", color="tab:green", lw=1.4, label="initial path (Algorithm 1)")
-    ax.plot(opt[:, 0], opt[:, 1], "-", color="tab:red", lw=1.6, label="optimised path")
+    jumps = ~np.asarray(out.clear_segments, bool)
+    _segments(ax, ini, ~jumps, "--", "tab:green", 1.4, "initial path (Algorithm 1)")
+    _segments(ax, opt, ~jumps, "-", "tab:red", 1.6, "optimised path")
     ax.plot(opt[:, 0], opt[:, 1], "o", color="tab:red", ms=3)
+    if jumps.any():
+        _segments(ax, ini, jumps, ":", "0.35", 0.9, f"jump between vantage points ({int(jumps.sum())}: "
+                  "not clear on the known map, a backtrack)")
+        _segments(ax, opt, jumps, ":", "0.35", 0.9, None)
     if setup.n_points is not None:
         orig = out.initial[out.originals] / k
         ax.plot(orig[:, 0], orig[:, 1], "^", color="magenta", ms=8, mec="k", mew=0.4,

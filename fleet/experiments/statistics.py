@@ -119,6 +119,7 @@ def _stacked(ax: Any, outcomes: list[Outcome], bins: np.ndarray) -> None:
     else:
         ax.text(0.5, 0.5, "no run in this panel", ha="center", va="center", transform=ax.transAxes)
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # steps are whole numbers
     ax.set_xlabel("number of steps (vantage points, start included)")
     ax.set_ylabel("runs")
 

@@ -165,8 +165,8 @@ def _draw_fig1(ctx: Context, world: worlds.World, vis: Any, kappa_true: np.ndarr
                   label="κ of the true obstacle")
     axes[-1].plot([], [], "--", color="0.4", lw=0.6, label="edges (horizons)")
     axes[-1].set_xlabel("θ (rad)")
-    for a in axes:
-        a.legend(fontsize=7, loc="upper left", framealpha=0.8)
+    for a in axes:  # beside the panel: inside it would cover the small disc's rows
+        a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     axes[0].set_title("(b) ρ, its ENO derivatives and κ on the visible boundary", fontsize=9)
     return plots.save(fig, ctx.out_dir / "fig1.png")
 
@@ -179,7 +179,7 @@ def _visibility_panel(ax: Any, world: worlds.World, vis: Any, *,
     xs, ys = grid_axes(world, 241)
     X, Y = np.meshgrid(xs, ys)
     seen = vis.xi(np.column_stack((X.ravel(), Y.ravel()))).reshape(X.shape) >= 0
-    plots.shade_visible(ax, world, xs, ys, seen)
+    plots.shade_visible(ax, world, xs, ys, seen, labels=("visible", "hidden"))
     plots.draw_obstacles(ax, world, face=None, edge="gold", lw=1.4, label="actual boundary")
     pts = vis.originators[vis.has_data & np.isfinite(vis.originators[:, 0])]
     ax.plot(pts[::2, 0] / k, pts[::2, 1] / k, "o", mfc="none", mec="magenta", ms=2.5, mew=0.6,
