@@ -665,10 +665,32 @@ class EdgeBook:
             if edge.near_seen and edge.far_seen:
                 continue
             own = next((i for i, v in enumerate(self.emap.visibilities) if v is edge.vis), None)
-            if not self._mark(edge, *self._sides_seen_around(edge.vis, edge.horizon, own)):
+            if not self._mark(edge, *self._sides_seen_around(edge.vis, edge.horizon, own)) \
+                    and self._room_to_hide(edge):
                 left.append(edge)
         self._hidden_cache = (self.emap.version, left)
         return list(left)
+
+    def _room_to_hide(self, edge: OpenEdge) -> bool:
+        """Whether the map leaves room for surface unseen at each unseen side of ``edge``:
+        unknown space touching free space within ``probe_m`` of it
+        (:meth:`planning.explored_map.ExploredMap.open_unknown_near`).
+
+        Why: with range noise the point tests of :meth:`_sides_seen` can fail on surface
+        that is seen. A face seen at grazing incidence by a noisy scan breaks into false
+        horizons in its middle; later scans show the face on, but the noise scatters its
+        points around the grazing ray, and the near-side test finds none clearly behind
+        or ahead. When every cell around such a side is known, seen free or holding a
+        boundary point with only the obstacle's inside unknown behind it, there is no
+        surface left there to see. On ``fig7`` with the ``rplidar`` noise, seed 4, three
+        such horizons in the middle of flat faces ended a run that had seen all of the
+        boundary as ``unreachable``.
+        """
+        h = edge.horizon
+        if not edge.near_seen and self.emap.open_unknown_near(np.asarray(h.near, dtype=float), self.probe_m):
+            return True
+        return not edge.far_seen and h.far is not None \
+            and self.emap.open_unknown_near(np.asarray(h.far, dtype=float), self.probe_m)
 
     def release(self, robot: int) -> None:
         """Free every claim held by ``robot``."""

@@ -287,6 +287,29 @@ class ExploredMap:
         near_ok, far_ok = book._sides_seen(vis, horizon, near_pts, far_pts, seers)  # type: ignore[arg-type]
         return bool(near_ok and far_ok)
 
+    def open_unknown_near(self, point: np.ndarray, radius_m: float) -> bool:
+        """Whether some unknown cell within ``radius_m`` of ``point (2,)`` (metres) shares
+        an edge with a free cell: the only place where surface no scan has shown can
+        still lie. Unknown cells walled off from free space by occupied ones (an
+        obstacle's inside behind its seen boundary) do not count."""
+        (row, col), = self.cell_of(np.asarray(point, dtype=float)[None, :])
+        k = int(np.ceil(radius_m / self.resolution_m)) + 1
+        r0, r1 = max(row - k, 0), min(row + k + 1, self.ny)
+        c0, c1 = max(col - k, 0), min(col + k + 1, self.nx)
+        phi = self._phi[r0:r1, c0:c1]
+        hits = self._store.hit_count[r0:r1, c0:c1] > 0
+        unknown = (phi < 0.0) & ~hits
+        free = (phi >= 0.0) & ~hits
+        touch = np.zeros_like(unknown)
+        touch[1:, :] |= free[:-1, :]
+        touch[:-1, :] |= free[1:, :]
+        touch[:, 1:] |= free[:, :-1]
+        touch[:, :-1] |= free[:, 1:]
+        ys = self.bounds[1] + (np.arange(r0, r1) + 0.5) * self.resolution_m
+        xs = self.bounds[0] + (np.arange(c0, c1) + 0.5) * self.resolution_m
+        near = np.hypot(xs[None, :] - point[0], ys[:, None] - point[1]) <= radius_m
+        return bool(np.any(unknown & touch & near))
+
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """``(k,)`` distance from each point to the nearest reconstructed boundary point, m.
 

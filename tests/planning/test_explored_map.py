@@ -206,3 +206,21 @@ def test_binned_joint_xi_agrees_with_the_visibility_functions(circle_scene):
     joint_xi_kernel(pts, stack._origins, stack._rho, stack.n, -1, fast)
     joint_xi_kernel.py_func(pts, stack._origins, stack._rho, stack.n, -1, slow)
     assert np.array_equal(fast, slow)
+
+
+def test_open_unknown_is_only_where_surface_can_still_hide(circle_scene):
+    """Seen from below, the disc's front walls its inside off from free space, while its
+    flanks' shadows are unknown space open to free space; seen from four sides, no
+    unknown cell touches free space anywhere round the disc."""
+    r = circle_scene.discs[0][2]
+    m = ExploredMap(circle_scene.domain, 0.05)
+    m.add(_vis(circle_scene, (0.0, -1.5, 0.0)))
+    front = np.array([0.0, -r])
+    flank = np.array([r, 0.1])  # just past the tangent point, in the cast shadow
+    assert not m.open_unknown_near(front, 0.1)
+    assert m.open_unknown_near(flank, 0.1)
+    for pose in [(1.5, 0.0, 0.0), (0.0, 1.5, 0.0), (-1.5, 0.0, 0.0)]:
+        m.add(_vis(circle_scene, pose))
+    angles = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+    round_disc = r * np.column_stack((np.cos(angles), np.sin(angles)))
+    assert not any(m.open_unknown_near(p, 0.1) for p in round_disc)
