@@ -1,104 +1,91 @@
-"""Algorithm 1 against the random walk and frontier exploration on Fig. 5 worlds.
+"""Horizon chasing (Algorithm 1) against frontier exploration and the random walk.
 
-Runs every planner on the same seeded Fig. 5 worlds (teleport motion, ideal ray-cast scans),
-side by side in one process, and prints per-planner medians of the vantage-point count,
-path length, boundary coverage (share of boundary samples with ``Xi >= -tol``, ``tol`` one
-bin of arc at the arena diagonal) and planning time per decision, then their ratios to
-Algorithm 1. The last line is one JSON object.
+Every planner runs through ``fleet run``'s own machinery (teleport motion, ideal LIDAR,
+no recording) on the same worlds and seeds: generated Fig. 5 worlds ``fig5@0 ..
+fig5@<n-1>`` and the library worlds named by ``--worlds``, with the body of ``--body``
+(the paper's point observer by default); run ``i`` has seed ``i``. Coverage is the run summary's boundary coverage
+(from the ground truth). Per planner it prints the median and largest step count, the
+median path length, the median and smallest coverage, how the runs ended, and the share
+of runs that ended ``finished`` below 0.99 coverage -- a run that says it saw everything
+when it did not; that share must be 0 for horizon chasing. Then the ratios of the
+frontier and random-walk medians to horizon chasing's. The last line is one JSON object.
 
-    python bench/planning_compare.py [--seeds 10] [--walk-seeds 3]
+    python bench/planning_compare.py [--seeds 10] [--worlds fig4a fig7 fig8] [--jobs 2]
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
 import json
-import math
 import sys
-import time
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import worlds  # noqa: E402
-from perception import Scan, VisibilityConfig  # noqa: E402
-from planning import (  # noqa: E402
-    BaselineConfig,
-    FrontierPlanner,
-    HorizonConfig,
-    HorizonPlanner,
-    RandomWalkPlanner,
-    drive,
-)
-from planning.grid_path import polyline_length  # noqa: E402
+from fleet.config import RunConfig, config_to_toml  # noqa: E402
+from fleet.sweep import LocalBackend  # noqa: E402
 
-VIS = VisibilityConfig(n_bins=360)
-LAM = 0.15
+PLANNERS = ("horizon", "frontier", "random")
 
 
-def boundary_samples(world, spacing=0.03):
-    pts = []
-    for o in world.obstacles:
-        for poly in getattr(o.geometry, "geoms", [o.geometry]):
-            ring = poly.exterior
-            d = np.linspace(0, ring.length, max(8, int(ring.length / spacing)), endpoint=False)
-            pts.append(np.array([ring.interpolate(x).coords[0] for x in d]))
-    return np.concatenate(pts)
+def run_all(planner: str, refs: list[str], body: str, cap: int, jobs: int, out: Path) -> list[dict]:
+    texts = {i: config_to_toml(RunConfig(world=ref, planner=planner, body=body, seed=i, max_steps=cap))
+             for i, ref in enumerate(refs)}
+    rows: dict[int, dict] = {}
+    runs_dir = out / planner
+    runs_dir.mkdir()
+    with LocalBackend(jobs) as backend:
+        backend.run(texts, runs_dir, False, lambda i, row: rows.__setitem__(i, row))
+    return [dict(rows[i], world=refs[i]) for i in sorted(rows)]
 
 
-def run_one(kind: str, world, seed: int) -> dict:
-    caster = worlds.ray_caster(world)
-    angles = np.linspace(-math.pi, math.pi, 720, endpoint=False)
-
-    def sense(robot, pose):
-        return Scan(angles=angles, ranges=caster.cast(pose[:2], angles + pose[2]), pose=pose)
-
-    rng = np.random.default_rng(seed)
-    if kind == "horizon":
-        p = HorizonPlanner(1, HorizonConfig(bounds=world.domain, resolution_m=0.1, buffer_m=LAM,
-                                            visibility=VIS, step_cap=400), rng)
-    else:
-        cfg = BaselineConfig(bounds=world.domain, resolution_m=0.1, buffer_m=LAM, step_cap=400, visibility=VIS)
-        p = (FrontierPlanner if kind == "frontier" else RandomWalkPlanner)(1, cfg, rng)
-    s = world.starts[0]
-    t0 = time.perf_counter()
-    res = drive(p, sense, [(s.x, s.y, s.yaw)])
-    dt = time.perf_counter() - t0
-    diag = math.hypot(world.width_m, world.height_m)
-    cov = float(np.mean(p.explored_map.xi(boundary_samples(world)) >= -math.radians(1.0) * diag))
-    n = p.steps[0]
-    return {"steps": n, "length_m": polyline_length(res.paths[0]), "coverage": cov,
-            "s_per_step": dt / max(n, 1), "finished": res.finished}
+def summarise(rows: list[dict]) -> dict:
+    ok = [r for r in rows if r.get("steps_total") is not None]
+    cov = np.array([r["boundary_coverage"] for r in ok])
+    ends = collections.Counter(r["ended"] for r in rows)
+    false_finish = [r["world"] for r in ok if r["ended"] == "finished" and r["boundary_coverage"] < 0.99]
+    return {
+        "runs": len(rows),
+        "median_steps": float(np.median([r["steps_total"] for r in ok])),
+        "max_steps": int(max(r["steps_total"] for r in ok)),
+        "median_path_m": float(np.median([r["path_length_m"] for r in ok])),
+        "median_coverage": float(np.median(cov)),
+        "min_coverage": float(cov.min()),
+        "share_finished_below_0.99": len(false_finish) / len(rows),
+        "finished_below_0.99": false_finish,
+        "ended": dict(ends),
+    }
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--seeds", type=int, default=10)
-    ap.add_argument("--walk-seeds", type=int, default=3)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=10, help="generated Fig. 5 worlds (default 10)")
+    ap.add_argument("--worlds", nargs="*", default=["fig4a", "fig6", "fig7", "fig8"],
+                    help="library worlds run as well")
+    ap.add_argument("--body", choices=("point", "tank"), default="point")
+    ap.add_argument("--cap", type=int, default=400, help="step cap (the paper's 400)")
+    ap.add_argument("--jobs", type=int, default=1)
     args = ap.parse_args()
-    rows: dict[str, list[dict]] = {"horizon": [], "frontier": [], "random": []}
-    for seed in range(args.seeds):
-        world = worlds.fig5_world(seed)
-        for kind in rows:
-            if kind == "random" and seed >= args.walk_seeds:
-                continue
-            rows[kind].append(run_one(kind, world, seed))
+    refs = [f"fig5@{s}" for s in range(args.seeds)] + list(args.worlds)
     summary = {}
-    for kind, rs in rows.items():
-        summary[kind] = {k: float(np.median([r[k] for r in rs])) for k in ("steps", "length_m", "coverage", "s_per_step")}
-        summary[kind]["runs"] = len(rs)
-        summary[kind]["max_steps"] = int(max(r["steps"] for r in rs))
-        print(f"{kind:9s} runs={len(rs):3d} median steps={summary[kind]['steps']:6.1f} "
-              f"max={summary[kind]['max_steps']:4d} length={summary[kind]['length_m']:7.2f} m "
-              f"coverage={summary[kind]['coverage']:.3f} time/step={summary[kind]['s_per_step'] * 1e3:7.1f} ms")
+    with tempfile.TemporaryDirectory() as tmp:
+        for planner in PLANNERS:
+            summary[planner] = s = summarise(run_all(planner, refs, args.body, args.cap, args.jobs, Path(tmp)))
+            print(f"{planner:9s} runs={s['runs']:3d} steps median {s['median_steps']:5.1f} max {s['max_steps']:4d}  "
+                  f"path median {s['median_path_m']:7.2f} m  coverage median {s['median_coverage']:.3f} "
+                  f"min {s['min_coverage']:.3f}  finished below 0.99: {s['share_finished_below_0.99']:.2f}  "
+                  f"ended {s['ended']}")
     base = summary["horizon"]
-    ratios = {f"{k}_over_horizon": {m: summary[k][m] / base[m] for m in ("steps", "length_m", "s_per_step")}
+    ratios = {f"{k}_over_horizon": {m: summary[k][m] / base[m] for m in ("median_steps", "median_path_m")}
               for k in ("frontier", "random")}
     for k, r in ratios.items():
         print(k, " ".join(f"{m}={v:.2f}" for m, v in r.items()))
-    print(json.dumps({"bench": "planning_compare", "seeds": args.seeds, "summary": summary, "ratios": ratios}))
+    print(json.dumps({"bench": "planning_compare", "body": args.body, "worlds": refs,
+                      "summary": summary, "ratios": ratios}))
 
 
 if __name__ == "__main__":

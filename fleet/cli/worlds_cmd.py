@@ -31,6 +31,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                                description="Validate world files: each problem is printed as "
                                "file:line: key: problem; exit code 2 if there is any.")
     p_check.add_argument("paths", nargs="+", metavar="PATH", help="world files or library names")
+    p_check.add_argument("--body", choices=("tank", "point"), default="tank",
+                         help="also warn where this body does not fit: gaps narrower than it "
+                         "needs, room it cannot get to from the first start (default tank)")
     p_check.set_defaults(func=_check)
 
 
@@ -95,6 +98,23 @@ def _check(args: argparse.Namespace) -> int:
             bad += 1
             for line in problems:
                 print(line)
-        else:
-            print(f"{path}: ok", file=sys.stderr)
+            continue
+        warnings = _fit_warnings(path, args.body)
+        for line in warnings:
+            print(f"{path}: warning: {line}")
+        print(f"{path}: ok" + (f" ({len(warnings)} warning(s) for the {args.body})" if warnings else ""),
+              file=sys.stderr)
     return 2 if bad else 0
+
+
+def _fit_warnings(path: str, body: str) -> list[str]:
+    """:func:`worlds.gaps.fit_report` for ``body`` in the world as a run would build it
+    (a generated Fig. 5 world enlarged for the body)."""
+    from fleet.config import RunConfig
+    from fleet.run.bodies import body_plan, fit_world
+    from fleet.run.runner import resolve_world
+    from worlds.gaps import fit_report
+
+    world = resolve_world(path)
+    plan = body_plan(RunConfig(world=path, body=body), world)
+    return fit_report(fit_world(world, plan), plan.buffer_m)
