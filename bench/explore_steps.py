@@ -97,11 +97,11 @@ def timed_run(config: RunConfig, out: Path, run_id: str) -> dict:
     with StepClock() as clock:
         result = runner.run(config, OutputConfig(out_dir=out, run_id=run_id, no_record=True,
                                                  progress=False))
-    dt = clock.step_times()
+    dt = clock.step_times()  # dt[i]: the step to vantage point i + 1 (0 is the start)
     at = {}
     for k in MARKS:
-        if dt.shape[0] >= k:
-            window = dt[max(k - 6, 0):min(k + 5, dt.shape[0])]
+        if dt.shape[0] >= k - 1:
+            window = dt[max(k - 7, 0):min(k + 4, dt.shape[0])]
             at[k] = float(np.median(window))
     s = result.summary
     return {"ended": s["ended"], "steps": s["steps"]["total"], "coverage": s["coverage"]["boundary"],
