@@ -101,7 +101,7 @@ def timed_run(config: RunConfig, out: Path, run_id: str) -> dict:
     at = {}
     for k in MARKS:
         if dt.shape[0] >= k - 1:
-            window = dt[max(k - 7, 0):min(k + 4, dt.shape[0])]
+            window = dt[max(k - 6, 0):min(k + 5, dt.shape[0])]  # steps k - 5 .. k + 5
             at[k] = float(np.median(window))
     s = result.summary
     return {"ended": s["ended"], "steps": s["steps"]["total"], "coverage": s["coverage"]["boundary"],
