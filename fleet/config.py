@@ -55,6 +55,15 @@ class Body(str, Enum):
     POINT = "point"
 
 
+class Stop(str, Enum):
+    """When horizon chasing ends (``planning.StopRule``): ``explored`` when nothing a robot
+    can get to see is left on the planner's map (the default), ``horizons`` when its list of
+    horizons is empty (Algorithm 1 as printed, for reproducing the paper's figures)."""
+
+    EXPLORED = "explored"
+    HORIZONS = "horizons"
+
+
 #: The point observer's buffer ``lambda`` in paper units (0.1 m at the library's 2 m per
 #: unit): the paper leaves lambda open ("may depend on the observer's size"); this is a
 #: twentieth of its [-1, 1]^2 domain, so that the gaps of the Fig. 5 worlds (0.175 units)
@@ -205,6 +214,8 @@ class RunConfig:
         (:attr:`resolved_scene`).
     body : Body
         ``tank`` (default) or ``point`` (the paper's observer; teleport motion only).
+    stop : Stop
+        When the horizon planner ends (``explored`` by default, or ``horizons``).
     signing_key : str or None
         Path of a 32-byte MAVLink 2 signing key shared by the station and the vehicles;
         None for an unsigned link. The file must not be readable by group or others.
@@ -225,6 +236,7 @@ class RunConfig:
     signing_key: str | None = None
     scene: SceneKind | None = None
     body: Body = Body.TANK
+    stop: Stop = Stop.EXPLORED
 
     def __post_init__(self) -> None:
         if not isinstance(self.world, (str, os.PathLike)) or not str(self.world).strip():
@@ -234,7 +246,8 @@ class RunConfig:
             _integer("robots", self.robots, low=1, high=64)
         _integer("seed", self.seed, low=0, high=2**63 - 1)
         for name, enum in (("mode", Mode), ("motion", Motion), ("planner", PlannerKind),
-                           ("policy", Policy), ("lidar", LidarPreset), ("body", Body)):
+                           ("policy", Policy), ("lidar", LidarPreset), ("body", Body),
+                           ("stop", Stop)):
             object.__setattr__(self, name, _choice(enum, name, getattr(self, name)))
         if self.scene is not None:
             object.__setattr__(self, "scene", _choice(SceneKind, "scene", self.scene))
@@ -341,7 +354,7 @@ class OutputConfig:
 # ---------------------------------------------------------------------------- TOML
 
 _RUN_KEYS = ("world", "robots", "seed", "mode", "motion", "planner", "policy", "lidar",
-             "max_steps", "max_sim_time_s", "gui", "signing_key", "scene", "body")
+             "max_steps", "max_sim_time_s", "gui", "signing_key", "scene", "body", "stop")
 _LINK_KEYS = ("loss", "latency_s", "jitter_s", "corrupt", "bandwidth_bps")
 
 

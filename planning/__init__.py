@@ -15,12 +15,13 @@ from planning.protocol import Planner
 from planning.random_walk import RandomWalkPlanner
 from planning.target_finder import TargetFinder
 from planning.teammates import TeammateBodies
-from planning.types import Decision, DecisionKind, EdgePolicy, Mode
+from planning.types import Decision, DecisionKind, EdgePolicy, Mode, StopRule
 
 __all__ = [
     "BaselineConfig",
     "FrontierPlanner",
     "RandomWalkPlanner",
+    "StopRule",
     "Decision",
     "DecisionKind",
     "DriveResult",

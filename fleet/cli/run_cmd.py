@@ -20,6 +20,7 @@ from fleet.config import (
     Policy,
     RunConfig,
     SceneKind,
+    Stop,
     load_config,
 )
 
@@ -58,6 +59,10 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
                    help="horizon (default; the paper's Algorithms 1 and 2), frontier, random")
     g.add_argument("--policy", choices=_enum_values(Policy), default=None,
                    help="which horizon to approach (default nearest)")
+    g.add_argument("--stop", choices=_enum_values(Stop), default=None,
+                   help="when horizon chasing ends: explored (default; nothing reachable "
+                        "left to see on its map) or horizons (Algorithm 1 as printed: its "
+                        "list of horizons is empty)")
     g.add_argument("--lidar", choices=_enum_values(LidarPreset), default=None,
                    help="sensor model (default ideal)")
     g.add_argument("--max-steps", type=int, default=None, metavar="N",
@@ -104,7 +109,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 _FLAG_FIELDS = {"world": "world", "robots": "robots", "seed": "seed", "mode": "mode",
                 "motion": "motion", "planner": "planner", "policy": "policy",
                 "lidar": "lidar", "max_steps": "max_steps", "max_sim_time": "max_sim_time_s",
-                "gui": "gui", "signing_key": "signing_key", "scene": "scene", "body": "body"}
+                "gui": "gui", "signing_key": "signing_key", "scene": "scene", "body": "body", "stop": "stop"}
 _LINK_FIELDS = {"loss": "loss", "latency": "latency_s", "jitter": "jitter_s",
                 "corrupt": "corrupt", "bandwidth": "bandwidth_bps"}
 

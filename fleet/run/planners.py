@@ -77,7 +77,7 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     if config.planner in (PlannerKind.HORIZON, PlannerKind.TARGET):
         cfg = planning.HorizonConfig(bounds=bounds, mode=mode, policy=policy, step_cap=cap,
                                      buffer_m=body.buffer_m, teammates_visible=body.visible,
-                                     visibility=visibility)
+                                     visibility=visibility, stop=planning.StopRule(config.stop.value))
         if config.planner is PlannerKind.HORIZON:
             return planning.HorizonPlanner(n_robots, cfg, rng)
         if world.target is None:

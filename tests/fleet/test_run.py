@@ -186,3 +186,21 @@ def test_unknown_world_is_a_value_error_and_writes_nothing(tmp_path):
     with pytest.raises(ValueError, match="nosuch"):
         run(RunConfig(world="nosuch"), OutputConfig(out_dir=tmp_path / "o"))
     assert not (tmp_path / "o").exists()
+
+
+def test_algorithm_1_as_printed_stops_with_its_list_and_says_work_was_left(tmp_path):
+    """``stop = horizons`` ends when the list of horizons is empty, and the end names the
+    reachable work it leaves; the default goes on to it. In the office test world the
+    tank's list empties with frontier left in the rooms; going on, the run ends only on
+    the pocket behind the north-east desk, whose 0.3 m gap no tank passes."""
+    office = str(DATA / "office.toml")
+    printed = run(RunConfig(world=office, stop="horizons"),
+                  OutputConfig(out_dir=tmp_path, run_id="printed", no_record=True))
+    assert printed.ended == "horizon_list_empty"
+    assert printed.summary["planner_end"]["work"]["reachable_clusters"] >= 1
+    assert 'stop = "horizons"' in printed.config_path.read_text()
+    goes_on = run(RunConfig(world=office), OutputConfig(out_dir=tmp_path, run_id="on", no_record=True))
+    work = goes_on.summary["planner_end"]["work"]
+    assert goes_on.ended == "unreachable" and work["reachable_clusters"] == 0
+    assert all(x > 3.9 and y > 3.3 for x, y in work["unreachable_at"])
+    assert goes_on.summary["steps"]["total"] > printed.summary["steps"]["total"]
