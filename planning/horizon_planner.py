@@ -228,8 +228,11 @@ class HorizonPlanner(FleetPlanner):
         return self.goes_on and any(not e.surveyed for e in self._unseen_behind())
 
     def _hidden_left(self) -> np.ndarray:
-        pts = [e.near for e in self._unseen_behind() if e.surveyed]
-        return np.array(pts).reshape(-1, 2)
+        """``(k, 2)`` occluding points of the surveyed horizons still hiding surface, one
+        per centimetre cell (detections of one corner from several places count once)."""
+        pts = np.array([e.near for e in self._unseen_behind() if e.surveyed]).reshape(-1, 2)
+        _, first = np.unique(np.round(pts / 0.01).astype(np.int64), axis=0, return_index=True)
+        return pts[np.sort(first)]
 
     def _surface_version(self) -> int:
         return self._surface_changes
