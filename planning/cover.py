@@ -41,6 +41,8 @@ from planning.work_left import (RAY_SOURCES, WorkItem, WorkLeft, grid_view, open
 CANDIDATES = 24
 #: Square metres of unknown space a metre of path is worth (see the module docstring).
 PATH_COST = 0.05
+#: Candidate vantage points, best first, given the exact path test before a step gives up.
+PLAN_TRIES = 8
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,7 +133,7 @@ def plan_cover(emap: ExploredMap, work: WorkLeft, robot: int, position: np.ndarr
     res = emap.resolution_m
     away = standing_cells(emap, lam)
     been = emap.vantage_points()
-    best: tuple[float, float, float, WorkItem, np.ndarray, np.ndarray] | None = None
+    ranked: list[tuple[float, float, float, WorkItem, np.ndarray, np.ndarray]] = []
     for item in items:
         if claimed is not None and claimed[item.cells[:, 0], item.cells[:, 1]].any():
             continue
@@ -151,17 +153,18 @@ def plan_cover(emap: ExploredMap, work: WorkLeft, robot: int, position: np.ndarr
                 continue
             gain = float(np.count_nonzero(grid_view(emap, clear, here, range_m) & unk)) * res * res
             path_m = float(dist[cell[0], cell[1]])
-            key = (PATH_COST * path_m - gain, path_m)
-            if best is None or key < (best[0], best[1]):
-                best = (key[0], key[1], gain, item, p, aimed)
-    if best is None:
-        return None
-    _, path_m, gain, item, target, aimed = best
-    if not point_is_safe(emap, target, min(lam, float(emap.clearance(target)[0]))):
-        return None
-    waypoints = free_path(emap, position, target, lam)
-    if waypoints is None:
-        return None
-    length = float(np.sum(np.hypot(*np.diff(np.vstack((position, waypoints)), axis=0).T)))
-    return CoverStep(target.copy(), waypoints, aimed, item, length if math.isfinite(length) else path_m,
-                     gain)
+            ranked.append((PATH_COST * path_m - gain, path_m, gain, item, p, aimed))
+    # the best first; the grid's distances are those of cell centres, so the exact path
+    # test can refuse a candidate (too close to a boundary point, or no safe polyline):
+    # the next is tried rather than no step at all
+    ranked.sort(key=lambda c: (c[0], c[1]))
+    for _, path_m, gain, item, target, aimed in ranked[:PLAN_TRIES]:
+        if not point_is_safe(emap, target, min(lam, float(emap.clearance(target)[0]))):
+            continue
+        waypoints = free_path(emap, position, target, lam)
+        if waypoints is None:
+            continue
+        length = float(np.sum(np.hypot(*np.diff(np.vstack((position, waypoints)), axis=0).T)))
+        return CoverStep(target.copy(), waypoints, aimed, item,
+                         length if math.isfinite(length) else path_m, gain)
+    return None

@@ -102,15 +102,24 @@ def longest_safe_move(
     return float(r[good_end[-1]])
 
 
+def path_clearance(lam: float, resolution_m: float) -> float:
+    """The clearance of the cells grid paths run through, metres: ``sqrt(lam^2 + res^2 /
+    2)``, so that the straight leg between two neighbouring cell centres (diagonal ones
+    included) keeps ``lam`` all along."""
+    return math.sqrt(lam * lam + 0.5 * resolution_m ** 2)
+
+
 def free_path(
     emap: ExploredMap, start: np.ndarray, goal: np.ndarray, lam: float, connectivity: int = 8,
     end_clearance_m: float | None = None,
 ) -> np.ndarray | None:
     """``(k, 2)`` waypoints from ``start`` (excluded) to ``goal`` through known free space.
 
-    Dijkstra over the cells that are free and at least ``sqrt(lam^2 + res^2 / 2)`` from
-    every reconstructed boundary point (so that the straight leg between two neighbouring
-    cell centres, diagonal ones included, keeps ``lam`` all along), then line-of-sight
+    Dijkstra over the cells that are free and at least :func:`path_clearance` from every
+    reconstructed boundary point; where those leave no way (a passage between ``2 lam``
+    and ``2 path_clearance`` wide, which the robot may have come in by), over the cells
+    ``lam`` from them, keeping the path only when every leg passes :func:`segment_is_safe`
+    (the reachability of :mod:`planning.work_left` is judged on those cells); then line-of-sight
     shortcutting with :func:`segment_is_safe`. ``None`` when the goal cannot be reached.
     ``end_clearance_m``: as in :func:`segment_is_safe`, for the goal.
     """
@@ -119,20 +128,22 @@ def free_path(
     end = lam if end_clearance_m is None else min(lam, float(end_clearance_m))
     if segment_is_safe(emap, start, goal, lam, end):
         return goal[None, :].copy()
-    mask = emap.traversable_mask(math.sqrt(lam * lam + 0.5 * emap.resolution_m ** 2))
-    s_cell = tuple(emap.cell_of(start)[0])
-    g_cell = tuple(emap.cell_of(goal)[0])
-    mask[g_cell] = mask[g_cell] or point_is_safe(emap, goal, end)
-    dist, pred = distances_from(mask, s_cell, emap.resolution_m, connectivity)
-    if not math.isfinite(dist[g_cell]):
-        return None
-    cells = walk_back(pred, g_cell)
-    pts = emap.centre_of(cells)
-    pts[0] = start
-    pts[-1] = goal
 
     def clear(a: np.ndarray, b: np.ndarray) -> bool:
         return segment_is_safe(emap, a, b, lam, end if np.array_equal(b, goal) else None)
 
-    pulled = shortcut(pts, clear)
-    return pulled[1:]
+    s_cell = tuple(emap.cell_of(start)[0])
+    g_cell = tuple(emap.cell_of(goal)[0])
+    for tight in (False, True):
+        mask = emap.traversable_mask(lam if tight else path_clearance(lam, emap.resolution_m))
+        mask[g_cell] = mask[g_cell] or point_is_safe(emap, goal, end)
+        dist, pred = distances_from(mask, s_cell, emap.resolution_m, connectivity)
+        if not math.isfinite(dist[g_cell]):
+            continue
+        pts = emap.centre_of(walk_back(pred, g_cell))
+        pts[0] = start
+        pts[-1] = goal
+        pulled = shortcut(pts, clear)
+        if not tight or all(clear(a, b) for a, b in zip(pulled[:-1], pulled[1:])):
+            return pulled[1:]
+    return None
