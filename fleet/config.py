@@ -159,6 +159,10 @@ class LinkFaults:
                 and self.corrupt == 0 and self.bandwidth_bps is None)
 
 
+#: Most robots of a run: vehicles are MAVLink systems 1..254 (the station is 255).
+MAX_ROBOTS = 254
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """Every input of one run; equal configs give equal results.
@@ -168,7 +172,9 @@ class RunConfig:
     world : str
         A library world name (``"fig7"``) or the path of a world file.
     robots : int or None
-        Number of robots (1..64); None means one per start pose in the world.
+        Number of robots (1..254: MAVLink system ids 1..254, the station being 255); None
+        means one per start pose in the world. A world holds only so many
+        (:func:`fleet.run.placement.capacity`): a run asking for more is refused.
     seed : int
         Root seed (>= 0) of the run's random generator.
     mode, motion, planner, policy, lidar
@@ -208,7 +214,7 @@ class RunConfig:
             raise ValueError(f"world must be a library name or a file path, got {self.world!r}")
         object.__setattr__(self, "world", str(self.world))
         if self.robots is not None:
-            _integer("robots", self.robots, low=1, high=64)
+            _integer("robots", self.robots, low=1, high=MAX_ROBOTS)
         _integer("seed", self.seed, low=0, high=2**63 - 1)
         for name, enum in (("mode", Mode), ("motion", Motion), ("planner", PlannerKind),
                            ("policy", Policy), ("lidar", LidarPreset), ("scene", SceneKind)):

@@ -150,7 +150,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
 
     lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
     tank_cfg = sim.TankConfig()
-    poses = start_poses(world, n, tank_cfg.footprint_radius_m, rnd.placement)
+    poses = start_poses(world, n, tank_cfg.footprint_radius_m, rnd.placement, body=tank_cfg)
 
     started = _dt.datetime.now(_dt.timezone.utc)
     wall0 = time.monotonic()

@@ -97,5 +97,5 @@ def test_console_script_bad_flag_in_a_real_subprocess(tmp_path):
     proc = subprocess.run([exe, "run", "--robots", "0", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == ["fleet run: error: robots must be in [1, 64], got 0"]
+    assert proc.stderr.strip().splitlines() == ["fleet run: error: robots must be in [1, 254], got 0"]
     assert proc.stdout == ""

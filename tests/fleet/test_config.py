@@ -38,7 +38,7 @@ def test_strings_become_enums():
     ("kwargs", "words"),
     [
         ({"robots": 0}, "robots"),
-        ({"robots": 65}, "robots"),
+        ({"robots": 255}, "robots"),
         ({"robots": 2.5}, "robots must be an integer"),
         ({"seed": -1}, "seed"),
         ({"mode": "parallel"}, "mode must be one of concurrent, sequential"),

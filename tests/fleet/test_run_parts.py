@@ -88,12 +88,13 @@ def test_shared_link_gives_every_end_a_copy():
 def test_extra_robots_are_placed_clear_of_obstacles_and_each_other():
     box = Obstacle("b", ObstacleKind.BOX, shapely.box(-0.5, -0.5, 0.5, 0.5))
     world = World("w", (-2.0, -2.0, 2.0, 2.0), (box,), (Pose2(-1.5, -1.5),))
-    poses = start_poses(world, 6, 0.2, np.random.default_rng(3))
+    poses = start_poses(world, 6, 0.2, np.random.default_rng(3), body=None)
     assert poses[0] == Pose2(-1.5, -1.5)
     free = world.free_space().buffer(-0.2)
     assert all(shapely.contains_xy(free, p.x, p.y) for p in poses)
     d = [math.hypot(a.x - b.x, a.y - b.y) for i, a in enumerate(poses) for b in poses[i + 1:]]
-    assert min(d) >= 0.5
-    assert start_poses(world, 6, 0.2, np.random.default_rng(3)) == poses
-    with pytest.raises(ValueError, match="could not place"):
-        start_poses(world, 60, 0.2, np.random.default_rng(3))
+    assert min(d) >= 0.4
+    assert start_poses(world, 6, 0.2, np.random.default_rng(3), body=None) == poses
+    assert start_poses(world, 6, 0.2, np.random.default_rng(4), body=None) != poses
+    with pytest.raises(ValueError, match="holds at most"):
+        start_poses(world, 200, 0.2, np.random.default_rng(3), body=None)
