@@ -39,16 +39,18 @@ class Mode(str, Enum):
 
 
 class Motion(str, Enum):
-    """How a body reaches its commanded vantage point."""
+    """How a body reaches its commanded vantage point (``kinematic``: along its path at the
+    tank's limits, no dynamics; large fleets)."""
 
     PHYSICS = "physics"
     TELEPORT = "teleport"
+    KINEMATIC = "kinematic"
 
 
 class SceneKind(str, Enum):
     """Which simulator holds the world: pybullet (``bullet``: dynamics, any motion) or the
-    exact planar ray caster of ``worlds`` (``planar``: no dynamics, teleport motion only,
-    no pybullet loaded)."""
+    exact planar ray caster of ``worlds`` (``planar``: no dynamics, teleport or kinematic
+    motion, no pybullet loaded)."""
 
     BULLET = "bullet"
     PLANAR = "planar"
@@ -188,7 +190,8 @@ class RunConfig:
     gui : bool
         Open the pybullet GUI (results do not depend on it).
     scene : SceneKind
-        The simulator: ``bullet`` (default) or ``planar`` (teleport motion only, no GUI).
+        The simulator: ``bullet`` (default) or ``planar`` (teleport or kinematic motion, no
+        GUI).
     signing_key : str or None
         Path of a 32-byte MAVLink 2 signing key shared by the station and the vehicles;
         None for an unsigned link. The file must not be readable by group or others.
@@ -230,9 +233,9 @@ class RunConfig:
         )
         if not isinstance(self.gui, bool):
             raise ValueError(f"gui must be true or false, got {self.gui!r}")
-        if self.scene is SceneKind.PLANAR and self.motion is not Motion.TELEPORT:
-            raise ValueError(f"scene planar has no dynamics: it runs motion teleport only, "
-                             f"not {self.motion.value} (use scene bullet)")
+        if self.scene is SceneKind.PLANAR and self.motion is Motion.PHYSICS:
+            raise ValueError("scene planar has no dynamics: it runs motion teleport or kinematic, "
+                             "not physics (use scene bullet)")
         if self.scene is SceneKind.PLANAR and self.gui:
             raise ValueError("scene planar has no pybullet window: gui needs scene bullet")
         if self.signing_key is not None:

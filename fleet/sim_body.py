@@ -1,8 +1,9 @@
 """The simulated robot as its autopilot sees it: a :class:`fleet.vehicle.Body` over sim objects.
 
 ``SimBody(tank, lidar, controller, motion=Motion.PHYSICS)`` adapts a body of either scene (a
-pybullet ``sim.Tank``, or a ``sim.PlanarTank`` or ``sim.PointBody`` in teleport motion), its
-``sim.Lidar`` and, in physics motion, its ``sim.WaypointController``. The run loop, which owns the scene and its
+pybullet ``sim.Tank``, or a ``sim.PlanarTank`` or ``sim.PointBody`` in teleport or kinematic
+motion), its ``sim.Lidar`` and, in physics motion, its ``sim.WaypointController`` (in
+kinematic motion, its handle in the fleet's ``sim.KinematicFleet``, ``drive=``). The run loop, which owns the scene and its
 batched scans, calls :meth:`SimBody.tick` once per physics tick *after* ``scene.step()``
 with this robot's new scan (or ``None``); the vehicle then reads it through the
 :class:`~fleet.vehicle.Body` methods.
@@ -16,6 +17,10 @@ TELEPORT       the tank is set at ``xy`` at once, facing the direction of travel
                where it was last placed (its start or its last teleport; kept when the
                move is shorter than 1 mm); ``sim.TeleportError`` (a ``ValueError``) if
                the footprint there is not free, which the vehicle turns into a refusal
+KINEMATIC      the body turns towards ``xy`` and drives there at the tank's limits,
+               without dynamics, stopping short of what is in the way
+               (:class:`sim.kinematic.KinematicFleet`, which the run loop advances once
+               a tick for the whole fleet; :meth:`SimBody.tick` only keeps the scan)
 =============  =========================================================================
 
 A chassis set down by pybullet (at its start or by a teleport) settles (a planar scene's
@@ -64,16 +69,23 @@ class SimBody:
         Only kept for reference (the run loop scans and passes scans to :meth:`tick`).
     controller : sim.WaypointController or None
         Drives the tank in ``Motion.PHYSICS`` (a default one is made if ``None``); unused,
-        and left ``None``, in ``Motion.TELEPORT``.
+        and left ``None``, in the other motions.
     motion : sim.Motion
+    drive : sim.kinematic.KinematicDrive or None
+        This body's handle in the fleet's :class:`sim.kinematic.KinematicFleet`; needed in
+        ``Motion.KINEMATIC``, and only there.
     """
 
     def __init__(self, tank: Any, lidar: Lidar | None = None, controller: WaypointController | None = None,
-                 *, motion: Motion = Motion.PHYSICS) -> None:
+                 *, motion: Motion = Motion.PHYSICS, drive: Any = None) -> None:
         self.tank = tank
         self.lidar = lidar
         self._motion = Motion(motion)
         self._physics = self._motion is Motion.PHYSICS  # tested every tick: no enum lookup
+        if (self._motion is Motion.KINEMATIC) != (drive is not None):
+            raise ValueError(f"robot {tank.index}: a kinematic drive goes with kinematic motion, and "
+                             f"kinematic motion needs one (motion {self._motion.value})")
+        self._drive = drive
         if self._physics and not hasattr(tank, "set_track_speeds"):
             raise ValueError(f"physics motion drives a pybullet sim.Tank; robot {tank.index} is a "
                              f"{type(tank).__name__}, which only teleports")
@@ -81,7 +93,7 @@ class SimBody:
             controller = WaypointController(tank)
         self.controller = controller
         self._scans: list[Scan] = []
-        self.status = ControllerStatus.IDLE
+        self._status = ControllerStatus.IDLE
         s = tank.state()
         self._placed = Pose2(float(s.x), float(s.y), float(s.yaw))  # where it was last set
 
@@ -90,13 +102,24 @@ class SimBody:
         """How the body moves (fixed for its life)."""
         return self._motion
 
+    @property
+    def status(self) -> ControllerStatus:
+        """What the body is doing, or why it stopped (the kinematic drive's own, live)."""
+        return self._status if self._drive is None else self._drive.status
+
+    @status.setter
+    def status(self, value: ControllerStatus) -> None:
+        self._status = value
+
     # -- called by the run loop ------------------------------------------------------------
     def tick(self, scan: Scan | None = None) -> ControllerStatus:
         """One physics tick: keep ``scan`` for the vehicle and step the controller."""
         if scan is not None:
             self._scans.append(scan)
         if self._physics:
-            self.status = self.controller.update(scan)
+            self._status = self.controller.update(scan)
+        elif self._drive is not None:
+            pass  # the fleet's KinematicFleet moves it, once a tick for every body
         elif scan is not None:
             try:
                 self.tank.teleport(self._placed)  # held where it was placed (see the module doc)
@@ -106,7 +129,7 @@ class SimBody:
 
     # -- the Body interface ----------------------------------------------------------------
     def state(self) -> TankState:
-        return self.tank.state()
+        return self.tank.state() if self._drive is None else self._drive.state()
 
     def go_to(self, target_xy: np.ndarray, speed_mps: float) -> None:
         xy = np.asarray(target_xy, dtype=float)
@@ -120,6 +143,9 @@ class SimBody:
             self._placed = pose
             self.status = ControllerStatus.ARRIVED
             return
+        if self._drive is not None:
+            self._drive.go_to(xy, float(speed_mps))
+            return
         cfg = self.controller.config
         if cfg.max_speed_mps != speed_mps:
             self.controller.config = replace(cfg, max_speed_mps=float(speed_mps))
@@ -129,6 +155,8 @@ class SimBody:
     def hold(self) -> None:
         if self.motion is Motion.PHYSICS:
             self.controller.hold()
+        elif self._drive is not None:
+            self._drive.hold()
         self.status = ControllerStatus.IDLE
 
     def take_scans(self) -> list[Scan]:

@@ -29,7 +29,10 @@ name                               what it is
 ``WaypointController``             turn in place, drive with heading correction, safety
                                    stop, stuck detector; ``ControllerStatus``,
                                    ``ControllerConfig``
-``Motion``                         ``PHYSICS`` or ``TELEPORT``
+``Motion``                         ``PHYSICS``, ``TELEPORT`` or ``KINEMATIC``
+``KinematicFleet``                 kinematic motion of a scene's bodies: turn and drive
+                                   at the tank's limits, no dynamics, collisions checked
+                                   geometrically; one compiled call a tick
 ``check_gui()``                    whether the pybullet GUI can open here
 =================================  ======================================================
 
@@ -49,6 +52,7 @@ if TYPE_CHECKING:  # the names as type checkers and editors see them
     from sim.controller import ControllerConfig, ControllerStatus, WaypointController
     from sim.errors import TeleportError
     from sim.gui import check_gui
+    from sim.kinematic import KinematicFleet
     from sim.lidar import Lidar
     from sim.lidar_config import LidarConfig
     from sim.motion import Motion
@@ -76,6 +80,7 @@ _HOMES = {
     "TankConfig": "sim.tank_config",
     "TankState": "sim.body_state",
     "check_gui": "sim.gui",
+    "KinematicFleet": "sim.kinematic",
 }
 
 __all__ = sorted(_HOMES)

@@ -91,6 +91,11 @@ class PlacedBody(ABC):
         self._scene.check_free(pose, self.config, ignore=self.index)
         self._pose = new
 
+    def place(self, x: float, y: float, yaw: float) -> None:
+        """Set the body at ``(x, y, yaw)`` unchecked: for a mover that has checked the way
+        itself (:class:`sim.kinematic.KinematicFleet`); ``yaw`` in [-pi, pi)."""
+        self._pose = (x, y, yaw)
+
     @abstractmethod
     def footprint(self, pose: Pose2 | None = None) -> BaseGeometry:
         """The body's outline (metres, world frame) at ``pose`` or where it is."""

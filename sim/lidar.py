@@ -79,6 +79,11 @@ class Lidar:
         """Whether a scan is due at sim time ``t_s``: scans fall at ``k / rate_hz``."""
         return t_s >= self._due_s
 
+    @property
+    def due_s(self) -> float:
+        """Sim time (s) from which the next scan is due (:meth:`due` is ``t_s >= due_s``)."""
+        return self._due_s
+
     def mark_scanned(self, t_s: float) -> None:
         """Record that a scan was taken at ``t_s``; the next falls on the next period."""
         self._next_scan = math.floor(t_s * self.config.rate_hz + 1e-6) + 1

@@ -10,9 +10,12 @@ class Motion(str, Enum):
 
     ``PHYSICS``: the tank drives under pybullet dynamics with its
     :class:`~sim.controller.WaypointController`. ``TELEPORT``: the body is set at the
-    commanded pose (after a free-space check) as in the paper's simulations; the sensing
-    is the same in both modes.
+    commanded pose (after a free-space check) as in the paper's simulations.
+    ``KINEMATIC``: the body turns and drives to the commanded point at the tank's limits
+    without dynamics, stopping short of what is in the way
+    (:class:`~sim.kinematic.KinematicFleet`). The sensing is the same in all three.
     """
 
     PHYSICS = "physics"
     TELEPORT = "teleport"
+    KINEMATIC = "kinematic"

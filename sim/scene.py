@@ -47,10 +47,16 @@ class Scene(SceneBase):
     config : SceneConfig, optional
     gui : bool
         Open the pybullet GUI instead of a headless DIRECT client.
+    dynamics : bool
+        Step pybullet's dynamics with the clock (default). ``False``: :meth:`step` only
+        advances the clock, for bodies moved by :class:`sim.kinematic.KinematicFleet`
+        (which sets them where they are before each scan).
     """
 
-    def __init__(self, world: World, config: SceneConfig | None = None, *, gui: bool = False) -> None:
+    def __init__(self, world: World, config: SceneConfig | None = None, *, gui: bool = False,
+                 dynamics: bool = True) -> None:
         super().__init__(world, config)
+        self.dynamics = bool(dynamics)
         if gui:
             check_gui()
         self._client = p.connect(p.GUI if gui else p.DIRECT)
@@ -93,8 +99,11 @@ class Scene(SceneBase):
 
     # -- clock --------------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
-        """Advance the physics by ``n`` fixed steps."""
+        """Advance the physics by ``n`` fixed steps (only the clock without dynamics)."""
         self._check_steps(n)
+        if not self.dynamics:
+            self._tick += n
+            return
         for _ in range(n):
             p.stepSimulation(physicsClientId=self._client)
             self._tick += 1

@@ -249,6 +249,12 @@ class Tank:
         zz = 1.0 - 2.0 * (qx * qx + qy * qy)  # z component of the body z axis
         return pos[2], math.acos(max(-1.0, min(1.0, zz)))
 
+    def place(self, x: float, y: float, yaw: float) -> None:
+        """Set the body at ``(x, y, yaw)``, at rest, unchecked: for a mover that has checked
+        the way itself (:class:`sim.kinematic.KinematicFleet`, in a scene without dynamics)."""
+        p.resetBasePositionAndOrientation(self.body_id, [x, y, self._config.body_z_m], yaw_quaternion(yaw),
+                                          physicsClientId=self._client)
+
     # -- teleport ---------------------------------------------------------------------------
     def teleport(self, pose: Pose2) -> None:
         """Set the body at ``pose`` (at rest, tracks stopped) after checking it is free.

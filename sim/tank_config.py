@@ -89,6 +89,12 @@ class TankConfig:
         return math.hypot(self.length_m / 2, self.width_m / 2)
 
     @property
+    def max_turn_rate_radps(self) -> float:
+        """Largest yaw rate turning in place, rad/s: both tracks at top speed, opposite ways
+        (``2 max_track_speed_mps / track_width_m``)."""
+        return 2.0 * self.max_track_speed_mps / self.track_width_m
+
+    @property
     def caster_radius_m(self) -> float:
         """Caster sphere radius: the casters hang from the chassis bottom to the ground."""
         return min(self.ground_clearance_m + 0.25 * self.height_m, self.length_m / 4) / 2

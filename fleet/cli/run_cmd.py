@@ -44,10 +44,11 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--mode", choices=_enum_values(Mode), default=None,
                    help="concurrent (default) or sequential turns")
     g.add_argument("--motion", choices=_enum_values(Motion), default=None,
-                   help="teleport (default) or physics")
+                   help="teleport (default), physics (pybullet dynamics) or kinematic (the "
+                        "planned path at the tank's limits, no dynamics: large fleets)")
     g.add_argument("--scene", choices=_enum_values(SceneKind), default=None,
                    help="simulator: bullet (default; pybullet) or planar (the exact 2-D ray "
-                        "caster, no dynamics: teleport motion only)")
+                        "caster, no dynamics: teleport or kinematic motion)")
     g.add_argument("--planner", choices=_enum_values(PlannerKind), default=None,
                    help="horizon (default; the paper's Algorithms 1 and 2), frontier, random")
     g.add_argument("--policy", choices=_enum_values(Policy), default=None,

@@ -82,6 +82,18 @@ class FleetLoop:
         self._events_seen = 0
         self._next_link_log = LINK_LOG_PERIOD_S
 
+    def _tick_bodies(self, t: float) -> None:
+        """The bodies' part of a tick at sim time ``t``: due scans, every body's tick, the
+        robots' records (a motion with its own way, kinematic, overrides this)."""
+        n = len(self.tanks)
+        due = [i for i in range(n) if self.lidars[i].due(t)]
+        scans: dict[int, Any] = {}
+        if due:
+            scans = dict(zip(due, self.scene.scan([self.lidars[i] for i in due], self.rng)))
+        for i, body in enumerate(self.bodies):
+            body.tick(scans.get(i))
+        self._track_bodies(t)
+
     def _track_bodies(self, t: float) -> None:
         log_now = t + 1e-12 >= self._next_pose_log
         if log_now:
@@ -122,13 +134,7 @@ class FleetLoop:
             t = scene.time_s
             self.state.sim_time_s = t
             self.state.ticks += 1
-            due = [i for i in range(n) if self.lidars[i].due(t)]
-            scans: dict[int, Any] = {}
-            if due:
-                scans = dict(zip(due, scene.scan([self.lidars[i] for i in due], self.rng)))
-            for i, body in enumerate(self.bodies):
-                body.tick(scans.get(i))
-            self._track_bodies(t)
+            self._tick_bodies(t)
             if tick % self.comms_every:
                 continue
             for v in self.vehicles:

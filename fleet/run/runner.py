@@ -22,13 +22,14 @@ from typing import Any
 import numpy as np
 
 import worlds
-from fleet.config import OutputConfig, PlannerKind, RunConfig, SceneKind, config_to_toml
+from fleet.config import Motion, OutputConfig, PlannerKind, RunConfig, SceneKind, config_to_toml
 from fleet.progress import Progress
 from fleet.tlog import TlogWriter
 from fleet.run.ends import is_ok
 from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
 from fleet.run.fleet_loop import FleetLoop, link_config, link_statistics
+from fleet.run.kinematic_loop import KinematicFleetLoop
 from fleet.run.observed import ObservedPlanner
 from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
@@ -252,12 +253,13 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
 def make_scene(config: RunConfig, world: worlds.World) -> Any:
     """The run's simulator: a pybullet ``sim.Scene`` (``scene = bullet``) or a
     ``sim.PlanarScene`` on the exact 2-D caster, which never loads pybullet (``planar``,
-    teleport motion only: :class:`~fleet.config.RunConfig` refuses it with physics)."""
+    teleport or kinematic motion: :class:`~fleet.config.RunConfig` refuses it with
+    physics). Kinematic motion has no use for pybullet's dynamics: they are off."""
     import sim
 
     if config.scene is SceneKind.PLANAR:
         return sim.PlanarScene(world)
-    return sim.Scene(world, gui=config.gui)
+    return sim.Scene(world, gui=config.gui, dynamics=config.motion is not Motion.KINEMATIC)
 
 
 def vehicle_scan_rate_hz(config: RunConfig, lidars: list[Any]) -> float:
@@ -276,18 +278,21 @@ def vehicle_scan_rate_hz(config: RunConfig, lidars: list[Any]) -> float:
 
 
 def build_vehicles(config: RunConfig, world: worlds.World, tanks: list[Any], lidars: list[Any],
-                   ends: list[Any], signing: Any) -> tuple[list[Any], list[Any]]:
+                   ends: list[Any], signing: Any, fleet: Any = None) -> tuple[list[Any], list[Any]]:
     """The on-board side of every tank: a body adapter and a vehicle on its link end
-    (system ids 1..N); the same for ``fleet run`` and ``fleet vehicles``."""
+    (system ids 1..N); the same for ``fleet run`` and ``fleet vehicles``. Kinematic motion
+    needs the ``sim.KinematicFleet`` of ``tanks`` that the caller's loop advances."""
     import sim
     from fleet.sim_body import SimBody
     from fleet.vehicle import Vehicle, VehicleConfig
 
     motion = sim.Motion(config.motion.value)
+    if (motion is sim.Motion.KINEMATIC) != (fleet is not None):
+        raise ValueError(f"motion {motion.value}: kinematic motion runs in fleet run's own loop only")
     # A teleporting body has no use for a controller (a point body could not have one).
     bodies = [SimBody(t, lidar, sim.WaypointController(t) if motion is sim.Motion.PHYSICS else None,
-                      motion=motion)
-              for t, lidar in zip(tanks, lidars)]
+                      motion=motion, drive=None if fleet is None else fleet.drive(i))
+              for i, (t, lidar) in enumerate(zip(tanks, lidars))]
     vcfg = VehicleConfig(arena=tuple(float(v) for v in world.domain),
                          scan_rate_hz=vehicle_scan_rate_hz(config, lidars), signing=signing)
     vehicles = [Vehicle(i + 1, body, end, vcfg)
@@ -316,17 +321,21 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
                  rnd: RunRandom, progress: Any, tank_cfg: Any, tlog: Any,
                  signing: Any = None) -> tuple[Any, Any, Any]:
     """Bodies, vehicles, the simulated link and the station around ``planner``."""
+    import sim
     from fleet.link import SimLink
     from fleet.station import Station, StationConfig
 
     link = SimLink(link_config(config.link), rnd.link)
+    fleet = sim.KinematicFleet(scene, tanks) if config.motion is Motion.KINEMATIC else None
     bodies, vehicles = build_vehicles(config, world, tanks, lidars,
                                       [link.vehicle_end(i + 1) for i in range(len(tanks))],
-                                      signing)
+                                      signing, fleet)
     observed = ObservedPlanner(planner, state, recorder, config.max_steps)
     station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks), signing=signing), tlog=tlog)
-    loop = FleetLoop(config, scene, tanks, lidars, bodies, vehicles, link, station, observed,
-                     state, recorder, rnd.lidar, progress=progress, footprint=tank_cfg)
+    parts = (config, scene, tanks, lidars, bodies, vehicles, link, station, observed, state,
+             recorder, rnd.lidar)
+    loop = (FleetLoop(*parts, progress=progress, footprint=tank_cfg) if fleet is None else
+            KinematicFleetLoop(*parts, progress=progress, footprint=tank_cfg, fleet=fleet))
     return loop, link, station
 
 
