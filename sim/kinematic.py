@@ -107,7 +107,7 @@ class KinematicFleet:
         #: ``(N,)`` metres driven by each body so far.
         self.odometer = np.zeros(n)
         self.moved = np.zeros(n, dtype=bool)
-        self._scratch = (np.empty((4, 2)), np.empty((4, 2)))
+        self._scratch = (np.empty((4, 2)), np.empty((4, 2)), np.empty(n, dtype=np.int64), np.empty(n))
         self._busy = 0
         cache = scene.world._cache
         self._clear = cache.get("kinematic_clearance")
@@ -171,7 +171,7 @@ class KinematicFleet:
         """Move every body in motion by ``ticks`` ticks of the scene's ``dt_s``; return how
         many are still in motion (no work at all when none is)."""
         dt = self.scene.dt_s
-        a, b = self._scratch
+        a, b, order, xs = self._scratch
         for _ in range(ticks):
             if not self._busy:
                 break
@@ -180,7 +180,7 @@ class KinematicFleet:
                                  self.goal_yaw, self.turn_stop, self.leg, self.allowed,
                                  self.travelled, self.target, self.speed, self.omega_max,
                                  self.lane, self.v_now, self.w_now, self.odometer, self.moved,
-                                 self.blocker, a, b)
+                                 self.blocker, a, b, order, xs)
         return self._busy
 
     def sync(self) -> None:

@@ -1,7 +1,9 @@
 """How far a kinematic body may drive or turn among the static obstacles (no pybullet here).
 
 Worked out once a leg, when the body is sent to a new target, from the world's true
-geometry (obstacle polygons, the domain walls as exact lines):
+geometry (obstacle polygons, exact circles, the domain walls as exact lines), by the
+compiled loops of :mod:`sim.kinematic_geometry` (a few microseconds a leg; the shapely
+version of the lane's gap, :meth:`StaticClearance.drive_gap_shapely`, is their reference):
 
 - :meth:`StaticClearance.drive_gap`: the distance from the front bumper to the nearest
   static obstacle or wall in the *lane* ahead (the band ``|lateral| <= lane`` from the
@@ -22,30 +24,14 @@ import math
 
 import numpy as np
 import shapely
-from shapely.geometry import Point, Polygon
+from shapely.geometry import Polygon
 
 from sim.free_space import TELEPORT_CLEARANCE_M
+from sim.kinematic_geometry import disc_clear, lane_gap_static, wall_ray
 from worlds import World
 
 #: Heading step (rad) of the sampled turn near an obstacle.
 TURN_STEP_RAD = math.radians(0.25)
-
-
-def _wall_ray(px: float, py: float, ux: float, uy: float, domain: tuple[float, float, float, float]) -> float:
-    """Distance from a point to the domain boundary along a unit direction (0 if outside)."""
-    x0, y0, x1, y1 = domain
-    if not (x0 <= px <= x1 and y0 <= py <= y1):
-        return 0.0
-    t = math.inf
-    if ux > 0:
-        t = min(t, (x1 - px) / ux)
-    elif ux < 0:
-        t = min(t, (x0 - px) / ux)
-    if uy > 0:
-        t = min(t, (y1 - py) / uy)
-    elif uy < 0:
-        t = min(t, (y0 - py) / uy)
-    return max(t, 0.0)
 
 
 class StaticClearance:
@@ -63,6 +49,27 @@ class StaticClearance:
         x0, y0, x1, y1 = world.domain
         c = TELEPORT_CLEARANCE_M
         self._inner = shapely.box(x0 + c, y0 + c, x1 - c, y1 - c)
+        # the compiled loops' arrays: ring edges tagged with their obstacle, exact circles
+        p, q, owner, circles = [], [], [], []
+        k = -1  # the obstacle (polygon) the edges belong to
+        for ob in world.obstacles:
+            if ob.circle is not None:
+                circles.append(ob.circle)
+                continue
+            k += 1
+            for poly in getattr(ob.geometry, "geoms", [ob.geometry]):
+                for ring in (poly.exterior, *poly.interiors):
+                    xy = np.asarray(ring.coords, dtype=float)
+                    p.append(xy[:-1])
+                    q.append(xy[1:])
+                    owner.extend([k] * (len(xy) - 1))
+        self._p = np.ascontiguousarray(np.concatenate(p) if p else np.empty((0, 2)))
+        self._q = np.ascontiguousarray(np.concatenate(q) if q else np.empty((0, 2)))
+        self._owner = np.asarray(owner, dtype=np.int64)
+        self._n_owners = max(1, k + 1)
+        self._circles = np.asarray(circles, dtype=float).reshape(-1, 3)
+        self._domain = np.asarray(world.domain, dtype=float)
+        self._parity = np.zeros((self._n_owners, 2), dtype=bool)
 
     def drive_gap(self, x: float, y: float, yaw: float, half_length_m: float, lane_m: float,
                   reach_m: float) -> float:
@@ -85,12 +92,20 @@ class StaticClearance:
             The least ``forward - half_length_m`` over the obstacles and walls in the lane
             (0 when one reaches the bumper), ``inf`` when the lane is clear.
         """
+        return float(lane_gap_static(float(x), float(y), float(yaw), float(half_length_m),
+                                     float(lane_m), float(reach_m), self._p, self._q, self._owner,
+                                     self._n_owners, self._circles, self._domain, self._parity))
+
+    def drive_gap_shapely(self, x: float, y: float, yaw: float, half_length_m: float,
+                          lane_m: float, reach_m: float) -> float:
+        """:meth:`drive_gap` by shapely on the obstacles' polygons (circles as polygons):
+        the reference the compiled loop is tested against."""
         c, s = math.cos(yaw), math.sin(yaw)
         hl = half_length_m
         best = math.inf
         for lat in (-lane_m, lane_m):
             px, py = x + c * hl - s * lat, y + s * hl + c * lat
-            best = min(best, _wall_ray(px, py, c, s, self.world.domain))
+            best = min(best, wall_ray(px, py, c, s, *self.world.domain))
         far = min(reach_m, best)
         if not self._geoms or far <= 0.0:
             return best if best <= reach_m else math.inf
@@ -115,10 +130,9 @@ class StaticClearance:
         radius = math.hypot(half_length_m, half_width_m)
         if total == 0.0 or radius == 0.0:
             return total
-        disc = Point(x, y).buffer(radius, quad_segs=16)  # holds the footprint at any heading
-        ring_clear = self._inner.contains(disc) and not len(
-            self._tree.query(disc, predicate="dwithin", distance=2 * TELEPORT_CLEARANCE_M))
-        if ring_clear:
+        # the disc that holds the footprint at any heading
+        if disc_clear(float(x), float(y), radius, 2 * TELEPORT_CLEARANCE_M, self._p, self._q,
+                      self._circles, self._domain):
             return total
         steps = np.arange(1, math.ceil(total / TURN_STEP_RAD) + 1) * TURN_STEP_RAD
         steps[-1] = total

@@ -13,7 +13,11 @@ at its turn-rate limit, then drives straight at its speed, and stops:
   heading).
 
 Bodies are moved in index order, each checked against the others' latest poses (those
-moved this tick included), so two robots can never step into each other in one tick.
+moved this tick included), so two robots can never step into each other in one tick. Which
+others a body is checked against is found by a sweep along x: the bodies are sorted by x
+once a call, and each looks only at those whose x lies within its reach (widened by twice
+the largest step any body can take in the call, as they move while the call goes on), so
+a tick's work grows with the fleet's size, not with its square.
 
 Status codes (:data:`STATUS_NAMES`) follow :class:`sim.controller.ControllerStatus`. The
 plain-Python twins are ``advance.py_func`` and the helpers' ``.py_func``.
@@ -157,7 +161,7 @@ def lane_gap(x, y, yaw, hl, lane, reach, c):  # pragma: no cover - compiled
 @numba.njit(cache=True)
 def advance(dt, stop_m, clearance_m, pose, half, radius, collides, phase, status, goal_yaw,
             turn_stop, leg, allowed, travelled, target, speed, omega_max, lane, v_now, w_now,
-            odometer, moved, blocker, scratch_a, scratch_b):  # pragma: no cover - compiled
+            odometer, moved, blocker, scratch_a, scratch_b, order, xs):  # pragma: no cover - compiled
     """Move every body in motion by one tick of ``dt`` seconds; return how many still move.
 
     Parameters
@@ -198,9 +202,29 @@ def advance(dt, stop_m, clearance_m, pose, half, radius, collides, phase, status
     blocker : (N,) int64, out
         Robot that stopped a body (``-1``: static obstacles or walls).
     scratch_a, scratch_b : (4, 2) float64
+    order, xs : (N,) int64, float64
+        Scratch of the sweep.
     """
     n = pose.shape[0]
     busy = 0
+    # the sweep: bodies that robots keep clear of, sorted by x at the start of the call
+    rmax, slack, m = 0.0, 0.0, 0
+    for i in range(n):
+        if collides[i]:
+            order[m] = i
+            m += 1
+            rmax = max(rmax, radius[i])
+            if phase[i] != IDLE:
+                slack = max(slack, speed[i] * dt, radius[i] * min(omega_max[i] * dt, _PI))
+    xs_sorted = xs[:m]
+    for k in range(m):
+        xs_sorted[k] = pose[order[k], 0]
+    rank = np.argsort(xs_sorted)
+    keyed = order[:m][rank].copy()
+    for k in range(m):
+        order[k] = keyed[k]
+        xs_sorted[k] = pose[keyed[k], 0]
+    slack *= 2.0
     for i in range(n):
         ph = phase[i]
         if ph == IDLE:
@@ -219,8 +243,10 @@ def advance(dt, stop_m, clearance_m, pose, half, radius, collides, phase, status
             hit = -1
             if collides[i]:
                 corners(x, y, new, half[i, 0], half[i, 1], scratch_a)
-                for j in range(n):
-                    if j == i or not collides[j]:
+                w = radius[i] + rmax + clearance_m + slack
+                for k in range(np.searchsorted(xs_sorted, x - w), np.searchsorted(xs_sorted, x + w, side="right")):
+                    j = order[k]
+                    if j == i:
                         continue
                     dx, dy = pose[j, 0] - x, pose[j, 1] - y
                     if math.sqrt(dx * dx + dy * dy) > radius[i] + radius[j] + clearance_m:
@@ -263,8 +289,10 @@ def advance(dt, stop_m, clearance_m, pose, half, radius, collides, phase, status
             # Only what lies within stop + step of the bumper can shorten this step, and, as
             # for the controller, nothing beyond the target (plus the side margin) counts.
             reach = min(stop_m + go, left + lane[i] - half[i, 1])
-            for j in range(n):
-                if j == i or not collides[j]:
+            w = math.sqrt((half[i, 0] + reach) ** 2 + lane[i] ** 2) + rmax + slack
+            for k in range(np.searchsorted(xs_sorted, x - w), np.searchsorted(xs_sorted, x + w, side="right")):
+                j = order[k]
+                if j == i:
                     continue
                 dx, dy = pose[j, 0] - x, pose[j, 1] - y
                 far = math.sqrt((half[i, 0] + reach) ** 2 + lane[i] ** 2) + radius[j]

@@ -32,6 +32,42 @@ from fleet.run.fleet_loop import POSE_LOG_PERIOD_S, FleetLoop
 log = logging.getLogger(__name__)
 
 
+class KinematicTicks:
+    """The bodies' and sensors' part of one tick of a kinematic fleet (shared by the run
+    loop and ``bench/fleet_scale.py``).
+
+    Parameters
+    ----------
+    fleet : sim.kinematic.KinematicFleet
+    scene : the scene of its bodies
+    lidars : list of sim.Lidar
+        Robot ``i``'s is ``lidars[i]``.
+    rng : numpy.random.Generator
+        The scans' noise.
+    """
+
+    def __init__(self, fleet: Any, scene: Any, lidars: list[Any], rng: np.random.Generator) -> None:
+        self.fleet = fleet
+        self.scene = scene
+        self.lidars = lidars
+        self.rng = rng
+        self._next_due = min((lid.due_s for lid in lidars), default=math.inf)
+
+    def tick(self, t: float) -> list[tuple[int, Any]]:
+        """Move the fleet by one tick; return ``(robot, scan)`` for each lidar due at ``t``."""
+        fleet = self.fleet
+        if fleet.busy:
+            fleet.advance(1)
+        if t < self._next_due:
+            return []
+        lidars = self.lidars
+        due = [i for i, lid in enumerate(lidars) if lid.due(t)]
+        fleet.sync()
+        scans = self.scene.scan([lidars[i] for i in due], self.rng)
+        self._next_due = min(lid.due_s for lid in lidars)
+        return list(zip(due, scans))
+
+
 class KinematicFleetLoop(FleetLoop):
     """:class:`FleetLoop` over a :class:`sim.kinematic.KinematicFleet` (see the module doc).
 
@@ -46,7 +82,7 @@ class KinematicFleetLoop(FleetLoop):
     def __init__(self, *args: Any, fleet: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.fleet = fleet
-        self._next_due = min((lid.due_s for lid in self.lidars), default=math.inf)
+        self._ticks = KinematicTicks(fleet, self.scene, self.lidars, self.rng)
         self._logged = np.full((len(fleet), 3), np.nan)  # the poses last recorded
 
     def run(self) -> str:
@@ -59,16 +95,8 @@ class KinematicFleetLoop(FleetLoop):
                 log.exception("recording the final poses failed")
 
     def _tick_bodies(self, t: float) -> None:
-        fleet = self.fleet
-        if fleet.busy:
-            fleet.advance(1)
-        if t >= self._next_due:
-            lidars = self.lidars
-            due = [i for i, lid in enumerate(lidars) if lid.due(t)]
-            fleet.sync()
-            for i, scan in zip(due, self.scene.scan([lidars[i] for i in due], self.rng)):
-                self.bodies[i].tick(scan)
-            self._next_due = min(lid.due_s for lid in lidars)
+        for i, scan in self._ticks.tick(t):
+            self.bodies[i].tick(scan)
         if t + 1e-12 >= self._next_pose_log:
             self._next_pose_log = t + POSE_LOG_PERIOD_S
             self._record(t)

@@ -207,7 +207,8 @@ def test_compiled_step_matches_its_python_twin(rng):
                           fleet.collides, s["phase"], s["status"], s["goal_yaw"], s["turn_stop"], fleet.leg,
                           fleet.allowed, s["travelled"], fleet.target, fleet.speed, fleet.omega_max,
                           fleet.lane, s["v_now"], s["w_now"], s["odometer"], s["moved"], s["blocker"],
-                          np.empty((4, 2)), np.empty((4, 2)))
+                          np.empty((4, 2)), np.empty((4, 2)), np.empty(len(poses), dtype=np.int64),
+                          np.empty(len(poses)))
         mine = {name: getattr(fleet, name) for name in arrays}
         for _ in range(600):
             assert advance(*args(mine)) == advance.py_func(*args(twin))
@@ -220,3 +221,37 @@ def _corners(pose):
     out = np.empty((4, 2))
     corners(pose[0], pose[1], pose[2], TANK.length_m / 2, TANK.width_m / 2, out)
     return out
+
+
+@pytest.mark.parametrize("name", ["mixed", "fig11", "fig4b", "fig5"])
+def test_compiled_lane_gap_matches_shapely_and_its_twin(name, rng):
+    """On random poses and headings: the compiled gap (exact circles) against shapely's on
+    the polygons (circles within 0.5 mm), and the kernel against its Python twin."""
+    import worlds
+    from tests.sim.helpers import mixed_world
+    from sim.kinematic_geometry import lane_gap_static
+
+    world = mixed_world() if name == "mixed" else worlds.load_world(name)
+    clear = StaticClearance(world)
+    x0, y0, x1, y1 = world.domain
+    lane = TANK.width_m / 2 + 0.03
+    hits = 0
+    for trial in range(300):
+        x, y, yaw = rng.uniform(x0, x1), rng.uniform(y0, y1), rng.uniform(-math.pi, math.pi)
+        if not world.domain_polygon().contains(Point(x, y).buffer(0.2)) or \
+                world.obstacle_union().distance(Point(x, y)) < 0.2:
+            continue
+        reach = float(rng.uniform(0.2, 3.0))
+        got = clear.drive_gap(x, y, yaw, 0.15, lane, reach)
+        ref = clear.drive_gap_shapely(x, y, yaw, 0.15, lane, reach)
+        if trial < 25:  # the Python twin is slow on a thousand edges
+            twin = lane_gap_static.py_func(x, y, yaw, 0.15, lane, reach, clear._p, clear._q,
+                                           clear._owner, clear._n_owners, clear._circles,
+                                           clear._domain, np.zeros_like(clear._parity))
+            assert got == twin
+        if math.isinf(ref) or math.isinf(got):
+            assert math.isinf(ref) == math.isinf(got) or min(got, ref) > reach - 1e-3
+            continue
+        hits += 1
+        assert got == pytest.approx(ref, abs=1e-3)
+    assert hits > 15
