@@ -16,7 +16,8 @@ that a tick costs a few Python calls whatever the fleet's size:
   log's rate (10 Hz of sim time) for the bodies that moved since, and for all of them when
   the run ends.
 
-The physics and teleport motions keep :class:`FleetLoop`'s own per-body tick.
+While no body moves, the loop steps straight to the next comms tick or scan, as in teleport
+motion (:meth:`FleetLoop._next_event`). The physics and teleport motions keep :class:`FleetLoop`'s own per-body tick.
 """
 
 from __future__ import annotations
@@ -93,6 +94,9 @@ class KinematicFleetLoop(FleetLoop):
                 self._record(self.scene.time_s, every=True)
             except Exception:  # the records' last update must not mask how the run ended
                 log.exception("recording the final poses failed")
+
+    def _idle(self) -> bool:
+        return not self.fleet.busy  # at rest, the ticks to the next comms tick or scan are void
 
     def _tick_bodies(self, t: float) -> None:
         for i, scan in self._ticks.tick(t):

@@ -23,8 +23,9 @@ import numpy as np
 
 import worlds
 from fleet.config import Motion, OutputConfig, PlannerKind, RunConfig, SceneKind, config_to_toml
-from fleet.progress import Progress
+from fleet.progress import RunProgress
 from fleet.tlog import TlogWriter
+from fleet.run.bodies import add_bodies, body_plan, fit_world, lidar_config
 from fleet.run.ends import is_ok
 from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
@@ -142,6 +143,8 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     """
     output = output or OutputConfig()
     world = resolve_world(config.world)
+    plan = body_plan(config, world)
+    world = fit_world(world, plan)
     n = resolve_robots(config, world)
     check_planner_fits(config, world)
     signing = signing_config(config)
@@ -149,9 +152,11 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
 
     import sim  # the scene is built only once the inputs are known to be good
 
-    lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
-    tank_cfg = sim.TankConfig()
-    poses = start_poses(world, n, tank_cfg.footprint_radius_m, rnd.placement, body=tank_cfg)
+    lidar_cfg = lidar_config(plan, config.lidar.value)
+    footprint = plan.tank if plan.visible else plan.buffer_m  # what the recording draws
+    # a tank's start keeps its footprint clear (the scene's test), a point its buffer
+    poses = start_poses(world, n, plan.footprint_radius_m if plan.visible else plan.buffer_m,
+                        rnd.placement, body=plan.tank if plan.visible else None)
 
     started = _dt.datetime.now(_dt.timezone.utc)
     wall0 = time.monotonic()
@@ -173,7 +178,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     link: Any = None
     station: Any = None
     tlog: Any = None
-    progress = Progress(f"fleet run {run_id}", enabled=output.progress)
+    progress = RunProgress(f"fleet run {run_id}", enabled=output.progress)
     interrupted = False
     try:
         recorder, written = open_recorder(
@@ -186,16 +191,16 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         files["recording"] = str(written if written.parent != run_dir else written.name)
     try:
         scene = make_scene(config, world)
-        tanks = [scene.add_tank(p, tank_cfg) for p in poses]
+        tanks = add_bodies(scene, poses, plan)
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
-        planner = make_planner(config, world, n, tank_cfg.footprint_radius_m, rnd.planner,
+        planner = make_planner(config, world, n, plan, rnd.planner,
                                visibility_config(config, world, lidar_cfg))
         state.planner = planner
         state.event(f"start: {n} robot(s) in {world.name}", recorder=recorder)
         tlog = TlogWriter(run_dir / "telemetry.tlog")
         files["telemetry"] = "telemetry.tlog"
         driver, link, station = _build_fleet(config, world, scene, tanks, lidars, planner,
-                                             state, recorder, rnd, progress, tank_cfg, tlog, signing)
+                                             state, recorder, rnd, progress, footprint, tlog, signing)
         state.ended = driver.run()
     except KeyboardInterrupt:
         state.ended = "interrupted"
@@ -257,7 +262,7 @@ def make_scene(config: RunConfig, world: worlds.World) -> Any:
     physics). Kinematic motion has no use for pybullet's dynamics: they are off."""
     import sim
 
-    if config.scene is SceneKind.PLANAR:
+    if config.resolved_scene is SceneKind.PLANAR:
         return sim.PlanarScene(world)
     return sim.Scene(world, gui=config.gui, dynamics=config.motion is not Motion.KINEMATIC)
 
@@ -318,7 +323,7 @@ def signing_config(config: RunConfig) -> Any:
 
 def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list[Any],
                  lidars: list[Any], planner: Any, state: RunState, recorder: Any,
-                 rnd: RunRandom, progress: Any, tank_cfg: Any, tlog: Any,
+                 rnd: RunRandom, progress: Any, footprint: Any, tlog: Any,
                  signing: Any = None) -> tuple[Any, Any, Any]:
     """Bodies, vehicles, the simulated link and the station around ``planner``."""
     import sim
@@ -334,8 +339,8 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
     station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks), signing=signing), tlog=tlog)
     parts = (config, scene, tanks, lidars, bodies, vehicles, link, station, observed, state,
              recorder, rnd.lidar)
-    loop = (FleetLoop(*parts, progress=progress, footprint=tank_cfg) if fleet is None else
-            KinematicFleetLoop(*parts, progress=progress, footprint=tank_cfg, fleet=fleet))
+    loop = (FleetLoop(*parts, progress=progress, footprint=footprint) if fleet is None else
+            KinematicFleetLoop(*parts, progress=progress, footprint=footprint, fleet=fleet))
     return loop, link, station
 
 

@@ -14,7 +14,7 @@ import sim
 from fleet.config import Motion, OutputConfig, RunConfig, config_from_toml, config_to_toml
 from fleet.run import run, strip_wall_clock
 from fleet.run.observed import ObservedPlanner
-from fleet.run.planners import BUFFER_MARGIN_M
+from fleet.run.bodies import TANK_MARGIN_M
 from sim.kinematic import KinematicFleet
 
 TANK = sim.TankConfig()
@@ -60,7 +60,7 @@ def test_a_kinematic_run_keeps_to_its_planned_paths_within_the_buffer(tmp_path, 
     s = result.summary
     assert s["ended"] in ("finished", "unreachable") and min(s["steps"]["per_robot"]) >= 2
     poses = np.array(watched["poses"])  # (ticks, robots, 3)
-    buffer = TANK.footprint_radius_m + BUFFER_MARGIN_M
+    buffer = TANK.footprint_radius_m + TANK_MARGIN_M
     dt = 1.0 / 240.0
     for robot, paths in watched["paths"].items():
         planned = shapely.MultiLineString([LineString(p) for p in paths if len(p) > 1])
