@@ -93,3 +93,29 @@ def test_kinematic_motion_round_trips_through_config_toml():
     assert config_from_toml(config_to_toml(config)) == config
     with pytest.raises(ValueError, match="not physics"):
         RunConfig(scene="planar", motion="physics")
+
+
+def test_a_kinematic_fleet_at_rest_skips_its_idle_ticks_and_the_run_is_the_same(tmp_path, monkeypatch):
+    """While no body moves the loop steps straight to the next comms tick or scan; stepping
+    through every tick instead gives the same run (summary and telemetry, bit for bit)."""
+    from fleet.run.kinematic_loop import KinematicFleetLoop
+
+    kwargs = dict(world="fig7", scene="planar", motion="kinematic", seed=2, max_steps=3)
+    calls = {"steps": 0}
+    step = sim.PlanarScene.step
+
+    def counted(self, n=1):
+        calls["steps"] += 1
+        return step(self, n)
+
+    monkeypatch.setattr(sim.PlanarScene, "step", counted)
+    skipping = _run(tmp_path, "skip", **kwargs)
+    skipped_calls, calls["steps"] = calls["steps"], 0
+    monkeypatch.setattr(KinematicFleetLoop, "_idle", lambda self: False)
+    every = _run(tmp_path, "every", **kwargs)
+    assert skipping.ok and strip_wall_clock(skipping.summary) == strip_wall_clock(every.summary)
+    assert ((skipping.run_dir / "telemetry.tlog").read_bytes()
+            == (every.run_dir / "telemetry.tlog").read_bytes())
+    # the ticks at rest (a robot's wait for its next target) were skipped, not stepped; a
+    # kinematic fleet is at rest a small part of the time (here 3484 -> 3410 calls)
+    assert skipped_calls < calls["steps"]
