@@ -66,8 +66,11 @@ Printed: the table, then, last line, one JSON object:
                                  seconds per CPU second, one thread (the lower of the two
                                  arenas)
 ``per_robot_ms_over_peer``       ours, kinematic, no LIDAR, 100 tanks, tiled / PyBulletFleet's
-                                 batch demo at 100 robots, CPU ms per robot per sim s, this run
+                                 batch demo at 100 robots, CPU ms per robot per sim s: the
+                                 ratio of the medians of ``--pairs`` runs of each, side by
+                                 side in turns, the same simulated seconds (``--peer-s``)
 ``per_robot_ms_over_peer_wall``  the same from wall time
+``per_robot_ms_over_peer_pairs`` each pair's own ratio
 ``peer``                         the peer's rows (or its published figures, ``measured: false``)
 ``rows``                         every row of ours (N, motion, lidar, arena, ms, rtf, ...)
 
@@ -257,6 +260,25 @@ def run_peer(python: str, n: int, duration_s: float) -> dict[str, Any]:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def side_by_side(ref: World, python: str, args: argparse.Namespace) -> list[tuple[dict, dict]]:
+    """``args.pairs`` alternating runs of ours (kinematic, no LIDAR, 100 tanks, tiled) and
+    of the peer's demo at 100 robots, the same simulated seconds, each pair in turns which
+    goes first, so that the machine's load falls on both alike; ``(ours, peer)`` rows."""
+    out = []
+    world = arena(ref, "tiled", 100)
+    for k in range(args.pairs):
+        if k % 2:
+            q = run_peer(python, 100, args.peer_s)
+            o = our_loop(world, 100, "kinematic", False, args.peer_s, args.seed)
+        else:
+            o = our_loop(world, 100, "kinematic", False, args.peer_s, args.seed)
+            q = run_peer(python, 100, args.peer_s)
+        print(f"pair {k}: ours {o['ms_per_tank_sim_s']:.3f}, peer {q['ms_per_robot_sim_s_cpu']:.3f} "
+              f"CPU ms a robot a sim s", file=sys.stderr, flush=True)
+        out.append((o, q))
+    return out
+
+
 def table(rows: list[dict[str, Any]], scans: dict, peer: list[dict[str, Any]], measured: bool) -> str:
     head = "| | " + " | ".join(f"N = {n}" for n in SIZES) + " |"
     lines = [head, "|---" * (len(SIZES) + 1) + "|"]
@@ -305,11 +327,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--scan-trials", type=int, default=11)
     ap.add_argument("--peer-s", type=float, default=20.0, help="simulated seconds a peer row")
     ap.add_argument("--peer-python", default=None, help="interpreter with pybullet-fleet installed")
+    ap.add_argument("--pairs", type=int, default=5,
+                    help="side-by-side repeats of ours and the peer at 100 robots for the ratio")
     ap.add_argument("--quick", action="store_true", help="shorter rows (a smoke test)")
     ap.add_argument("--seed", type=int, default=3)
     args = ap.parse_args(argv)
     if args.quick:
         args.physics_s, args.kinematic_s, args.scan_trials, args.peer_s = 0.25, 2.0, 3, 5.0
+        args.pairs = 1
 
     ref = reference_world()
     # warm-up: compile or load every kernel before anything is timed
@@ -352,13 +377,18 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         print(f"PyBulletFleet not run ({why}): its figures from the issue are shown, labelled",
               file=sys.stderr)
 
+    pairs = side_by_side(ref, python, args) if measured else []
     print(table(rows, scans, peer, measured))
 
     def pick(n: int, motion: str, lidar: bool, kind: str) -> dict[str, Any]:
         return next(r for r in rows if (r["n"], r["motion"], r["lidar"], r["kind"]) == (n, motion, lidar, kind))
 
-    ours100 = pick(100, "kinematic", False, "tiled")
-    peer100 = next((p for p in peer if p["robots"] == 100), None)
+    def median_ratio(key_ours: str, key_peer: str) -> float | None:
+        if not pairs:
+            return None
+        return round(float(np.median([o[key_ours] for o, _ in pairs])
+                           / np.median([q[key_peer] for _, q in pairs])), 3)
+
     result = {
         "bench": "fleet_scale",
         "scan_cost_64_over_8": round(scans[("tiled", "planar", 64)] / scans[("tiled", "planar", 8)], 3),
@@ -372,10 +402,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                                              for kind in ("reference", "tiled")), 3),
         "kinematic_100_lidar_rtf_by_arena": {kind: round(pick(100, "kinematic", True, kind)["rtf"], 3)
                                              for kind in ("reference", "tiled")},
-        "per_robot_ms_over_peer": (round(ours100["ms_per_tank_sim_s"] / peer100["ms_per_robot_sim_s_cpu"], 3)
-                                   if measured and peer100 else None),
-        "per_robot_ms_over_peer_wall": (round(ours100["ms_per_tank_sim_s_wall"] / peer100["ms_per_robot_sim_s"], 3)
-                                        if measured and peer100 else None),
+        "per_robot_ms_over_peer": median_ratio("ms_per_tank_sim_s", "ms_per_robot_sim_s_cpu"),
+        "per_robot_ms_over_peer_wall": median_ratio("ms_per_tank_sim_s_wall", "ms_per_robot_sim_s"),
+        "per_robot_ms_over_peer_pairs": [round(o["ms_per_tank_sim_s"] / q["ms_per_robot_sim_s_cpu"], 3)
+                                         for o, q in pairs],
         "peer_measured": measured,
         "peer_not_run_because": why or None,
         "peer": peer,
