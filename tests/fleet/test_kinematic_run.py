@@ -119,3 +119,13 @@ def test_a_kinematic_fleet_at_rest_skips_its_idle_ticks_and_the_run_is_the_same(
     # the ticks at rest (a robot's wait for its next target) were skipped, not stepped; a
     # kinematic fleet is at rest a small part of the time (here 3484 -> 3410 calls)
     assert skipped_calls < calls["steps"]
+
+
+@pytest.mark.parametrize("motion", ["teleport", "kinematic"])
+def test_64_tanks_explore_fig7_to_the_end(tmp_path, motion):
+    """A fleet of 64 (placed on the lattice) runs through the station and the link to the
+    end: every robot reports a vantage step and the boundary is all seen."""
+    s = _run(tmp_path, motion, world="fig7", robots=64, motion=motion).summary
+    assert s["ended"] == "finished", s["ended"]
+    assert len(s["steps"]["per_robot"]) == 64 and min(s["steps"]["per_robot"]) >= 1
+    assert s["coverage"]["boundary"] >= 0.99
