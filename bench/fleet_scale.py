@@ -55,8 +55,9 @@ obstacles; in the same arena, more tanks lie along each ray. Casting in stretche
 3, 6 m, then the rest, only the rays not yet hit) was tried: 1.6 x slower at 8 tanks and
 1.4 x at 64 (more calls, more result tuples), and not exact at the joins. The planar
 scene's cast (:mod:`sim.planar_kernels`) walks each edge's angular interval only, and its
-cost per tank-scan stays flat (0.98 x from 8 to 64, tiled): it is the backend that meets
-the 1.3 x target.
+cost per tank-scan stays flat (1.03 to 1.14 x from 8 to 64 tiled, 1.18 to 1.22 x in the
+same arena, in three runs of this script; pybullet 1.73 to 1.86 x and 2.5 to 2.7 x): it
+is the backend that meets the 1.3 x target, and the default scene of kinematic motion.
 
 Printed: the table, then, last line, one JSON object:
 
