@@ -50,7 +50,7 @@ class StaticClearance:
         c = TELEPORT_CLEARANCE_M
         self._inner = shapely.box(x0 + c, y0 + c, x1 - c, y1 - c)
         # the compiled loops' arrays: ring edges tagged with their obstacle, exact circles
-        p, q, owner, circles = [], [], [], []
+        starts, ends, owner, circles = [], [], [], []
         k = -1  # the obstacle (polygon) the edges belong to
         for ob in world.obstacles:
             if ob.circle is not None:
@@ -60,11 +60,11 @@ class StaticClearance:
             for poly in getattr(ob.geometry, "geoms", [ob.geometry]):
                 for ring in (poly.exterior, *poly.interiors):
                     xy = np.asarray(ring.coords, dtype=float)
-                    p.append(xy[:-1])
-                    q.append(xy[1:])
+                    starts.append(xy[:-1])
+                    ends.append(xy[1:])
                     owner.extend([k] * (len(xy) - 1))
-        self._p = np.ascontiguousarray(np.concatenate(p) if p else np.empty((0, 2)))
-        self._q = np.ascontiguousarray(np.concatenate(q) if q else np.empty((0, 2)))
+        self._p = np.ascontiguousarray(np.concatenate(starts) if starts else np.empty((0, 2)))
+        self._q = np.ascontiguousarray(np.concatenate(ends) if ends else np.empty((0, 2)))
         self._owner = np.asarray(owner, dtype=np.int64)
         self._n_owners = max(1, k + 1)
         self._circles = np.asarray(circles, dtype=float).reshape(-1, 3)
