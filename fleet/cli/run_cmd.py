@@ -28,7 +28,7 @@ DESCRIPTION = """\
 Explore a world with a simulated fleet and write logs/<run-id>/ (summary.json, config.toml,
 recording.rrd). Same seed and flags give the same summary (apart from wall-clock fields).
 Motion defaults to teleport (the paper's setting, and fast); --motion physics drives the
-tanks under pybullet dynamics.
+tanks under pybullet dynamics, --motion kinematic along their paths without dynamics.
 """
 
 
