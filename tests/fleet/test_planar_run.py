@@ -122,7 +122,7 @@ print(len(scans), "pybullet" in sys.modules)
 from fleet.config import OutputConfig, RunConfig
 from fleet.run import run
 r = run(RunConfig(world="fig8", scene="planar", max_steps=2),
-        OutputConfig(out_dir={str(tmp_path)!r}, run_id="p", no_record=True))
+        OutputConfig(out_dir={str(tmp_path)!r}, run_id="p", no_record=True, progress=False))
 print(r.ended, "pybullet" in sys.modules)
 sim.Scene
 print("pybullet" in sys.modules)
