@@ -39,10 +39,12 @@ class Mode(str, Enum):
 
 
 class Motion(str, Enum):
-    """How a body reaches its commanded vantage point."""
+    """How a body reaches its commanded vantage point (``kinematic``: along its path at the
+    tank's limits, no dynamics; large fleets)."""
 
     PHYSICS = "physics"
     TELEPORT = "teleport"
+    KINEMATIC = "kinematic"
 
 
 class Body(str, Enum):
@@ -73,8 +75,8 @@ POINT_BUFFER_UNITS = 0.05
 
 class SceneKind(str, Enum):
     """Which simulator holds the world: pybullet (``bullet``: dynamics, any motion) or the
-    exact planar ray caster of ``worlds`` (``planar``: no dynamics, teleport motion only,
-    no pybullet loaded)."""
+    exact planar ray caster of ``worlds`` (``planar``: no dynamics, teleport or kinematic
+    motion, no pybullet loaded)."""
 
     BULLET = "bullet"
     PLANAR = "planar"
@@ -185,6 +187,10 @@ class LinkFaults:
                 and self.corrupt == 0 and self.bandwidth_bps is None)
 
 
+#: Most robots of a run: vehicles are MAVLink systems 1..254 (the station is 255).
+MAX_ROBOTS = 254
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """Every input of one run; equal configs give equal results.
@@ -194,7 +200,9 @@ class RunConfig:
     world : str
         A library world name (``"fig7"``) or the path of a world file.
     robots : int or None
-        Number of robots (1..64); None means one per start pose in the world.
+        Number of robots (1..254: MAVLink system ids 1..254, the station being 255); None
+        means one per start pose in the world. A world holds only so many
+        (:func:`fleet.run.placement.capacity`): a run asking for more is refused.
     seed : int
         Root seed (>= 0) of the run's random generator.
     mode, motion, planner, policy, lidar
@@ -209,8 +217,8 @@ class RunConfig:
         Open the pybullet GUI (results do not depend on it).
     scene : SceneKind or None
         The simulator: ``bullet`` (pybullet) or ``planar`` (the exact 2-D caster: teleport
-        motion only, no GUI). None (default): ``planar`` for teleport motion without the
-        GUI (exact scans at a small part of the cost), else ``bullet``
+        or kinematic motion, no GUI). None (default): ``planar`` for teleport or kinematic
+        motion without the GUI (exact scans at a small part of the cost), else ``bullet``
         (:attr:`resolved_scene`).
     body : Body
         ``tank`` (default) or ``point`` (the paper's observer; teleport motion only).
@@ -243,7 +251,7 @@ class RunConfig:
             raise ValueError(f"world must be a library name or a file path, got {self.world!r}")
         object.__setattr__(self, "world", str(self.world))
         if self.robots is not None:
-            _integer("robots", self.robots, low=1, high=64)
+            _integer("robots", self.robots, low=1, high=MAX_ROBOTS)
         _integer("seed", self.seed, low=0, high=2**63 - 1)
         for name, enum in (("mode", Mode), ("motion", Motion), ("planner", PlannerKind),
                            ("policy", Policy), ("lidar", LidarPreset), ("body", Body),
@@ -262,9 +270,9 @@ class RunConfig:
         )
         if not isinstance(self.gui, bool):
             raise ValueError(f"gui must be true or false, got {self.gui!r}")
-        if self.scene is SceneKind.PLANAR and self.motion is not Motion.TELEPORT:
-            raise ValueError(f"scene planar has no dynamics: it runs motion teleport only, "
-                             f"not {self.motion.value} (use scene bullet)")
+        if self.scene is SceneKind.PLANAR and self.motion is Motion.PHYSICS:
+            raise ValueError("scene planar has no dynamics: it runs motion teleport or kinematic, "
+                             "not physics (use scene bullet)")
         if self.scene is SceneKind.PLANAR and self.gui:
             raise ValueError("scene planar has no pybullet window: gui needs scene bullet")
         if self.body is Body.POINT and self.motion is not Motion.TELEPORT:
@@ -283,7 +291,9 @@ class RunConfig:
         """:attr:`scene`, or the default it stands for when None."""
         if self.scene is not None:
             return self.scene
-        return SceneKind.PLANAR if self.motion is Motion.TELEPORT and not self.gui else SceneKind.BULLET
+        if self.motion is not Motion.PHYSICS and not self.gui:
+            return SceneKind.PLANAR
+        return SceneKind.BULLET
 
 
 #: Where ``fleet sweep`` runs execute: local worker processes or Ray tasks (fleet.sweep).
