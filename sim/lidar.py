@@ -86,7 +86,7 @@ class Lidar:
 
     @property
     def due_s(self) -> float:
-        """Sim time from which the next scan is due, seconds."""
+        """Sim time (s) from which the next scan is due (:meth:`due` is ``t_s >= due_s``)."""
         return self._due_s
 
     def mark_scanned(self, t_s: float) -> None:

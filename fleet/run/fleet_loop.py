@@ -82,6 +82,18 @@ class FleetLoop:
         self._events_seen = 0
         self._next_link_log = LINK_LOG_PERIOD_S
 
+    def _tick_bodies(self, t: float) -> None:
+        """The bodies' part of a tick at sim time ``t``: due scans, every body's tick, the
+        robots' records (a motion with its own way, kinematic, overrides this)."""
+        n = len(self.tanks)
+        due = [i for i in range(n) if self.lidars[i].due(t)]
+        scans: dict[int, Any] = {}
+        if due:
+            scans = dict(zip(due, self.scene.scan([self.lidars[i] for i in due], self.rng)))
+        for i, body in enumerate(self.bodies):
+            body.tick(scans.get(i))
+        self._track_bodies(t)
+
     def _track_bodies(self, t: float) -> None:
         log_now = t + 1e-12 >= self._next_pose_log
         if log_now:
@@ -106,9 +118,10 @@ class FleetLoop:
             self.recorder.log_link(int(sysid) - 1, t, loss=loss, latency_s=down.mean_latency_s)
 
     def _next_event(self, tick: int, cap_tick: int) -> int:
-        """The next tick at which something happens in teleport motion: a comms tick or a
-        LIDAR scan falling due (bodies move only when their vehicle is told to, at a comms
-        tick, and a tick between holds nothing else to do), at most ``cap_tick``.
+        """The next tick at which something happens while no body moves (teleport motion,
+        or a kinematic fleet at rest): a comms tick or a LIDAR scan falling due (bodies
+        move only when their vehicle is told to, at a comms tick, and a tick between holds
+        nothing else to do), at most ``cap_tick``.
 
         Stepping straight to it gives the run of a loop that visits every tick, at the
         cost of the ticks that do something: the physics (pybullet's settling of a placed
@@ -126,6 +139,12 @@ class FleetLoop:
             nxt = min(nxt, k)
         return max(tick + 1, min(nxt, cap_tick))
 
+    def _idle(self) -> bool:
+        """Whether the ticks before :meth:`_next_event` have nothing to do: always in
+        teleport motion; physics steps every tick (a kinematic fleet overrides: idle while
+        no body moves)."""
+        return self.config.motion.value == "teleport"
+
     def _phases(self) -> list[str]:
         return [t.phase.value for t in self.station.robots.values()]
 
@@ -135,24 +154,17 @@ class FleetLoop:
         scene = self.scene
         n = len(self.tanks)
         tick = 0
-        teleport = cfg.motion.value == "teleport"
         cap_tick = math.ceil(cfg.max_sim_time_s / scene.dt_s - 1e-9)
         while True:
             if scene.time_s >= cfg.max_sim_time_s:
                 return "time_cap"
-            step = self._next_event(tick, cap_tick) - tick if teleport else 1
+            step = self._next_event(tick, cap_tick) - tick if self._idle() else 1
             scene.step(step)
             tick += step
             t = scene.time_s
             self.state.sim_time_s = t
             self.state.ticks += step
-            due = [i for i in range(n) if self.lidars[i].due(t)]
-            scans: dict[int, Any] = {}
-            if due:
-                scans = dict(zip(due, scene.scan([self.lidars[i] for i in due], self.rng)))
-            for i, body in enumerate(self.bodies):
-                body.tick(scans.get(i))
-            self._track_bodies(t)
+            self._tick_bodies(t)
             if tick % self.comms_every:
                 continue
             for v in self.vehicles:
