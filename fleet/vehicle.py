@@ -402,8 +402,9 @@ class Vehicle:
                    and self._latest_scan.t_s > self._report_arrival_after
                    and str(getattr(getattr(self.body, "status", None), "value", "")) == "arrived")
         if arrived:
-            # the first scan taken at a reached target goes out at once (with the pose it
-            # was taken at), not at the next scan period: the station waits for it
+            # the first scan taken at a reached target goes out at once, after the pose
+            # that shows the arrival, not at the next scan period: the station waits for it
+            self._send_pose()
             self._send_scan(self._latest_scan, self._latest_scan_body)
             self._latest_scan = None
             self._report_arrival_after = None
