@@ -370,6 +370,13 @@ class EdgeBook:
         listed one and skips the new detection's test (a planner that never goes back to
         a horizon, the random walk, needs only to know whether it is seen, which
         :meth:`prune` keeps up to date).
+    drop_without_room : bool
+        List no horizon, and drop a listed one, once the map leaves no room for surface
+        unseen at its unseen sides (:meth:`_room_to_hide`). The room test is a cell's
+        resolution: a sliver of surface thinner than a cell can slip it (on one of fifty
+        layouts of discs, Appendix C's setting, horizon chasing saw 99.3 % instead of all
+        of the boundary with it), so only the random walk, which never goes for a listed
+        horizon and only asks whether one hides surface, uses it.
     on_body : callable or None
         ``on_body(vis, points (k, 2)) -> (k,) bool``: which points of the observation
         ``vis`` are teammates' body returns (:meth:`planning.teammates.TeammateBodies.on_body`).
@@ -387,6 +394,7 @@ class EdgeBook:
     max_approaches: int = 2
     near_gap_m: float | None = None
     refresh_matches: bool = True
+    drop_without_room: bool = False
     skip_grazing: bool = False
     on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None
     open: dict[int, OpenEdge] = field(default_factory=dict)
@@ -554,6 +562,8 @@ class EdgeBook:
             seers = np.broadcast_to(origin, near_pts.shape)
             if self._mark(e, *self._sides_seen(e.vis, e.horizon, near_pts, far_pts, seers)):
                 gone.append(e)
+        if self.drop_without_room:  # the new scan may have closed the last unknown space near one
+            gone += [e for e in self.open.values() if e not in gone and not self._room_to_hide(e)]
         return self._drop(gone)
 
     def _is_closed(self, near: np.ndarray, side: int) -> bool:
@@ -595,7 +605,7 @@ class EdgeBook:
             by_teammate, far_body = self._body_sides(vis, h)
             n_ok |= by_teammate
             f_ok |= far_body
-            if n_ok and f_ok:
+            if (n_ok and f_ok) or (self.drop_without_room and not self._room_to_hide_sides(h, n_ok, f_ok)):
                 continue
             match = self._match_open(near, side)
             if match is not None:
@@ -684,12 +694,18 @@ class EdgeBook:
         boundary point with only the obstacle's inside unknown behind it, there is no
         surface left there to see. On ``fig7`` with the ``rplidar`` noise, seed 4, three
         such horizons in the middle of flat faces ended a run that had seen all of the
-        boundary as ``unreachable``.
+        boundary as ``unreachable``. With ``drop_without_room`` the same rule keeps such
+        horizons off the list (:meth:`ingest`, :meth:`prune`): a random walk on a Fig. 5
+        world had seen every boundary sample and still walked to its 400-step cap for two
+        corner horizons.
         """
-        h = edge.horizon
-        if not edge.near_seen and self.emap.open_unknown_near(np.asarray(h.near, dtype=float), self.probe_m):
+        return self._room_to_hide_sides(edge.horizon, edge.near_seen, edge.far_seen)
+
+    def _room_to_hide_sides(self, h: Horizon, near_seen: bool, far_seen: bool) -> bool:
+        """:meth:`_room_to_hide` for horizon ``h`` with the sides seen so far."""
+        if not near_seen and self.emap.open_unknown_near(np.asarray(h.near, dtype=float), self.probe_m):
             return True
-        return not edge.far_seen and h.far is not None \
+        return not far_seen and h.far is not None \
             and self.emap.open_unknown_near(np.asarray(h.far, dtype=float), self.probe_m)
 
     def release(self, robot: int) -> None:

@@ -33,7 +33,8 @@ class RandomWalkPlanner(BaselinePlanner):
     def __init__(self, n_robots: int, config: BaselineConfig, rng: np.random.Generator) -> None:
         super().__init__(n_robots, config, rng)
         self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,
-                             shadow_tol_sigmas=config.shadow_tol_sigmas, refresh_matches=False)
+                             shadow_tol_sigmas=config.shadow_tol_sigmas, refresh_matches=False,
+                             drop_without_room=True)
 
     def _after_observe(self, robot: int, vis: Visibility) -> None:
         self.book.prune(vis)
