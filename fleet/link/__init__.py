@@ -29,7 +29,10 @@ class Link(Protocol):
     """One end of a byte link.
 
     ``send`` hands one datagram (normally one MAVLink frame) to the link; ``recv`` returns
-    every byte that has arrived since the last call (``b""`` if none) and never blocks.
+    every byte that has arrived since the last call (``b""`` if none) and never blocks. A
+    link that keeps datagrams apart (UDP, :class:`SimLink`) also has ``datagrams = True``
+    and ``recv_datagrams() -> list[bytes]``, which :class:`MavEndpoint` then reads, so that
+    each datagram is cut into frames on its own.
     """
 
     def send(self, data: bytes) -> None: ...

@@ -5,15 +5,21 @@ encoder and the parser apart (two pymavlink ``MAVLink`` objects) so that outgoin
 never makes pymavlink check incoming signatures on its own; incoming signatures are
 checked by :class:`fleet.signing.SignatureCheck`, which counts why it refuses a packet.
 
+Frames are cut by :class:`fleet.link.framing.FrameCutter`: per datagram when the link
+delivers datagrams (``link.datagrams`` true, read with ``link.recv_datagrams()``: UDP and
+the simulated link), else as a byte stream that resynchronises on the next start byte
+after a bad frame (serial, TCP).
+
 What :meth:`MavEndpoint.poll` never returns: frames that failed their CRC or framing
-(``BAD_DATA``, counted in ``bad_frames``), messages of unknown id (``unknown``), and, with
-signing on, unsigned, wrongly signed or replayed packets.
+(counted in ``bad_frames``), messages of unknown id (``unknown``), and, with signing on,
+unsigned, wrongly signed or replayed packets.
 """
 
 from __future__ import annotations
 
 import logging
 
+from fleet.link.framing import FrameCutter
 from fleet.mavlink_profile import mavlink, new_mav
 from fleet.signing import SignatureCheck, SigningConfig, advance_clock, enable_outgoing
 from fleet.tlog import TlogWriter
@@ -52,16 +58,13 @@ class MavEndpoint:
         self.signing = signing
         self.tlog = tlog
         self._enc = new_mav(sysid, compid)
-        self._dec = new_mav(sysid, compid)
+        self._cutter = FrameCutter(sysid, compid)
         self.check = SignatureCheck(signing) if signing is not None else None
         if signing is not None:
             enable_outgoing(self._enc, signing)
         self.packets_sent = 0
         self.bytes_sent = 0
         self.packets_received = 0
-        self.bad_frames = 0
-        self.unknown = 0
-        self.parser_errors = 0
 
     def pack(self, msg: mavlink.MAVLink_message, t_s: float) -> bytes:
         """Encode ``msg`` as one frame from us (signed if signing is on)."""
@@ -87,38 +90,39 @@ class MavEndpoint:
 
     def poll(self, t_s: float) -> list[mavlink.MAVLink_message]:
         """Every valid, accepted message that has arrived since the last call."""
-        data = self.link.recv()  # type: ignore[attr-defined]
-        if not data:
-            return []
-        try:
-            msgs = self._dec.parse_buffer(bytes(data)) or []
-        except Exception as exc:  # noqa: BLE001 - a parser fault must not stop the robot
-            # pymavlink's robust parser turns bad frames into BAD_DATA; anything else that
-            # escapes is a parser fault on hostile input: drop the buffer and resynchronise.
-            log.debug("sysid %d: MAVLink parser error %r; buffer dropped", self.sysid, exc)
-            self.parser_errors += 1
-            self._dec = new_mav(self.sysid, self.compid)
-            return []
+        if getattr(self.link, "datagrams", False):
+            msgs = [m for d in self.link.recv_datagrams() for m in self._cutter.datagram(d)]  # type: ignore[attr-defined]
+        else:
+            data = self.link.recv()  # type: ignore[attr-defined]
+            msgs = self._cutter.stream(data) if data else []
         out = []
         for m in msgs:
-            kind = m.get_type()
-            if kind == "BAD_DATA":
-                self.bad_frames += 1
-                continue
-            if kind.startswith("UNKNOWN"):
-                self.unknown += 1
-                continue
             frame = bytes(m.get_msgbuf())
             if self.tlog is not None:
                 self.tlog.write(t_s, frame)
             if self.check is not None:
                 reason = self.check.verify(frame, m.get_srcSystem(), m.get_srcComponent(), t_s)
                 if reason is not None:
-                    log.debug("sysid %d: dropped %s from %d: %s", self.sysid, kind, m.get_srcSystem(), reason)
+                    log.debug("sysid %d: dropped %s from %d: %s", self.sysid, m.get_type(),
+                              m.get_srcSystem(), reason)
                     continue
             self.packets_received += 1
             out.append(m)
         return out
+
+    @property
+    def bad_frames(self) -> int:
+        """Candidate frames refused (bad start, length or CRC) and runs of garbage bytes."""
+        return self._cutter.bad_frames
+
+    @property
+    def unknown(self) -> int:
+        """Frames of a message id the dialect does not know."""
+        return self._cutter.unknown
+
+    @property
+    def parser_errors(self) -> int:
+        return self._cutter.parser_errors
 
     def counts(self) -> dict[str, int]:
         """Counters of this endpoint (signing refusals included when signing is on)."""

@@ -4,7 +4,9 @@
 ``udpout:host:port`` sends to a fixed address; ``tcp:host:port`` connects;
 ``tcpin:0.0.0.0:5760`` accepts one client; a device path (``/dev/ttyUSB0``) opens a
 serial port at ``baud``. pymavlink's own parser is not used: bytes are handed to the
-vehicle or station, which parse (and verify signatures) themselves.
+vehicle or station, which parse (and verify signatures) themselves. UDP links keep their
+datagrams apart (:attr:`UrlLink.datagrams`, :meth:`UrlLink.recv_datagrams`), so that each
+is cut into frames on its own.
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ class UrlLink:
             raise ValueError(f"UrlLink: cannot open {url!r}: {exc} (serial links need pyserial)") from exc
         except OSError as exc:
             raise ValueError(f"UrlLink: cannot open {url!r}: {exc}") from exc
+        self.datagrams = isinstance(self._conn, mavutil.mavudp)
         self.bytes_sent = 0
         self.bytes_received = 0
 
@@ -50,15 +53,19 @@ class UrlLink:
         self.bytes_sent += len(data)
 
     def recv(self) -> bytes:
+        """Every byte that has arrived (datagrams joined), without blocking."""
+        return b"".join(self.recv_datagrams())
+
+    def recv_datagrams(self) -> list[bytes]:
+        """What has arrived, one chunk per read: one datagram each on a UDP link."""
         chunks: list[bytes] = []
         for _ in range(_MAX_READS):
-            data = self._conn.recv(4096)
+            data = self._conn.recv(65535)
             if not data:
                 break
             chunks.append(data.encode("latin-1") if isinstance(data, str) else bytes(data))
-        out = b"".join(chunks)
-        self.bytes_received += len(out)
-        return out
+        self.bytes_received += sum(map(len, chunks))
+        return chunks
 
     def close(self) -> None:
         self._conn.close()

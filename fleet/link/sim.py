@@ -265,7 +265,14 @@ class _Channel:
 
 
 class SimLinkEnd:
-    """One end of a :class:`SimLink` (``send`` / ``recv``), made by the link."""
+    """One end of a :class:`SimLink` (``send`` / ``recv``), made by the link.
+
+    The link carries datagrams (:attr:`datagrams`): :meth:`recv_datagrams` hands them over
+    one by one, as a UDP socket does, so that a datagram corrupted on the way is never
+    read as the start of the next.
+    """
+
+    datagrams = True
 
     def __init__(self, link: SimLink, sysid: int | None) -> None:
         self._link = link
@@ -275,6 +282,10 @@ class SimLinkEnd:
         self._link._send(self.sysid, bytes(data))
 
     def recv(self) -> bytes:
+        return b"".join(self.recv_datagrams())
+
+    def recv_datagrams(self) -> list[bytes]:
+        """Every datagram that has arrived since the last call, in arrival order."""
         return self._link._recv(self.sysid)
 
 
@@ -343,13 +354,13 @@ class SimLink:
         else:
             self._down[sysid].send(self.now_s, data)
 
-    def _recv(self, sysid: int | None) -> bytes:
+    def _recv(self, sysid: int | None) -> list[bytes]:
         if sysid is None:
-            out = b"".join(d for *_, d in self._pending_station)
+            out = [d for *_, d in self._pending_station]
             self._pending_station.clear()
             return out
         pending = self._pending_vehicle[sysid]
-        out = b"".join(pending)
+        out = list(pending)
         pending.clear()
         return out
 

@@ -12,17 +12,22 @@ from typing import Any
 
 
 class SharedEnd:
-    """One vehicle's end of a :class:`SharedLink`."""
+    """One vehicle's end of a :class:`SharedLink` (datagrams kept apart when the real link
+    keeps them)."""
 
     def __init__(self, hub: SharedLink) -> None:
         self._hub = hub
         self._buf: list[bytes] = []
+        self.datagrams = bool(getattr(hub.link, "datagrams", False))
 
     def send(self, data: bytes) -> None:
         self._hub.link.send(data)
 
     def recv(self) -> bytes:
-        out, self._buf = b"".join(self._buf), []
+        return b"".join(self.recv_datagrams())
+
+    def recv_datagrams(self) -> list[bytes]:
+        out, self._buf = self._buf, []
         return out
 
 
@@ -46,11 +51,12 @@ class SharedLink:
 
     def pump(self) -> int:
         """Read what arrived on the link and queue it for every end; return its size."""
-        data = self.link.recv()
-        if data:
-            for e in self._ends:
-                e._buf.append(data)
-        return len(data)
+        read = getattr(self.link, "recv_datagrams", None)
+        chunks = read() if read is not None else [self.link.recv()]
+        chunks = [c for c in chunks if c]
+        for e in self._ends:
+            e._buf.extend(chunks)
+        return sum(map(len, chunks))
 
 
 class Pacer:

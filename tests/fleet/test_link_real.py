@@ -64,3 +64,45 @@ def test_bad_connection_string_is_a_clear_error():
         UrlLink("")
     with pytest.raises(ValueError, match="cannot open"):
         UrlLink("/nonexistent/serial/device")
+
+
+def test_a_vehicle_behind_udp_answers_right_after_a_datagram_that_claims_255_bytes():
+    """The attack of issue 20 over a real socket: a 20-byte datagram whose length byte says
+    255, then valid requests; each is answered within 0.2 s of the vehicle's time (it was
+    deaf for about 250 bytes, 7 requests, when one parser spanned datagrams)."""
+    from fleet.vehicle import Vehicle
+    from tests.fleet.conftest_mav import FakeBody, command_long
+
+    port = _free_port(socket.SOCK_DGRAM)
+    enc = new_mav(255, 190)
+    with UrlLink(f"udpin:127.0.0.1:{port}") as link, \
+            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as gcs:
+        vehicle = Vehicle(1, FakeBody(), link)
+        gcs.settimeout(0.0)
+        liar = bytes([0xFD, 255, 0, 0, 0, 255, 190, 0, 0, 0]) + bytes(10)
+        t = 0.0
+        waits = []
+        for i in range(7):
+            gcs.sendto(liar, ("127.0.0.1", port))
+            ask = command_long(1, mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION)
+            gcs.sendto(bytes(ask.pack(enc)), ("127.0.0.1", port))
+            asked_at = t
+            answered = None
+            deadline = time.monotonic() + 3.0
+            while answered is None and time.monotonic() < deadline:
+                time.sleep(0.005)
+                t = round(t + 0.02, 9)
+                vehicle.update(t)
+                parser = new_mav(255, 190)
+                while True:
+                    try:
+                        data = gcs.recv(65535)
+                    except BlockingIOError:
+                        break
+                    for m in parser.parse_buffer(data) or []:
+                        if m.get_type() == "COMMAND_ACK" and m.command == mavlink.MAV_CMD_REQUEST_MESSAGE:
+                            answered = t
+            assert answered is not None, f"request {i} never answered"
+            waits.append(answered - asked_at)
+        assert max(waits) <= 0.2 + 1e-9, waits
+        assert vehicle.mav.bad_frames >= 7
