@@ -4,10 +4,25 @@ A key file holds the 32 raw key bytes (or, equivalently, 64 hexadecimal characte
 one line). :func:`load_key` refuses a file that its group or others may read or write
 (``mode & 0o077``), like ``ssh`` does with private keys.
 
-Signing timestamps count 10 microsecond units since 2015-01-01 00:00 UTC (MAVLink 2
-signing spec). Here they are taken from *sim time*: ``(base_s + t_s) * 1e5``, where
-``base_s`` is :attr:`SigningConfig.timestamp_base_s` (0 in simulation, so two runs with the
-same seed are bit-identical; a real link can pass seconds since 2015 from a real clock).
+Timestamps follow the MAVLink 2 signing specification: 10 microsecond units since
+2015-01-01 00:00 UTC, read from the clock (:attr:`SigningConfig.clock`, the system clock by
+default), strictly increasing on each link (one more than the last whenever packets come
+faster than the clock ticks) and never below the newest timestamp accepted from the other
+side. So a process that restarts goes on from the clock, above every timestamp it sent
+before: a packet recorded in an earlier session can never pass for a new one. (They were
+taken from sim time, and began at 0 in every process: packets captured in one session
+armed a robot when replayed after its restart.) The timestamps are the only wall-clock
+input of a signed run; they decide nothing but which packets are accepted.
+
+A receiver keeps the newest timestamp accepted on each stream (link id, system,
+component) and refuses a packet whose timestamp is not newer. A stream it has not heard
+yet is where a replay could slip in: the specification accepts a new stream's first packet
+if its timestamp is at most a minute behind the receiver's own. Here a new stream's packet
+must also be no older than the receiver's own start (:attr:`SignatureCheck.start_ticks`):
+anything signed before this process started was signed for an earlier session, so it
+cannot be a packet meant for this one. The cost is that a sender whose clock runs behind
+the receiver's by ``d`` seconds is heard only ``d`` seconds after the receiver starts
+(NTP keeps ``d`` to milliseconds).
 
 :class:`SignatureCheck` verifies incoming packets itself rather than through pymavlink's
 ``check_signature`` so that it can tell *why* a packet is refused:
@@ -16,8 +31,9 @@ same seed are bit-identical; a real link can pass seconds since 2015 from a real
 ``unsigned``       no signature block (incompat flag 0x01 clear)
 ``bad_signature``  the 48-bit SHA-256 signature does not match the key
 ``replayed``       a correct signature whose timestamp is not newer than the
-                   last one accepted on its stream (link id, system, component),
-                   or more than a minute older than our clock for a new stream
+                   last one accepted on its stream (link id, system, component);
+                   for a new stream, older than our start or more than a minute
+                   behind our clock
 =================  =========================================================
 
 The signature is checked before the timestamp, so a forged packet never advances a
@@ -29,6 +45,8 @@ from __future__ import annotations
 import hashlib
 import os
 import stat
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,7 +56,11 @@ KEY_BYTES = 32
 SIGNATURE_BLOCK = 13
 """Bytes appended to a signed packet: link id (1), timestamp (6), signature (6)."""
 TICKS_PER_S = 100_000
+"""Signing timestamp units per second (10 us each)."""
+EPOCH_2015_UNIX_S = 1_420_070_400
+"""2015-01-01 00:00 UTC in seconds since 1970-01-01 UTC: where signing timestamps start."""
 NEW_STREAM_WINDOW_TICKS = 60 * TICKS_PER_S
+"""How far behind our clock a new stream's first timestamp may be (the spec's minute)."""
 
 
 def load_key(path: str | os.PathLike) -> bytes:
@@ -98,29 +120,30 @@ class SigningConfig:
         The 32-byte shared secret.
     link_id : int
         Link id written into outgoing signatures (0..255).
-    timestamp_base_s : float
-        Seconds since 2015-01-01 UTC that sim time 0 stands for (see module docstring).
+    clock : callable
+        Seconds since 1970-01-01 UTC, as :func:`time.time` (the default) gives them; tests
+        pass their own.
     """
 
     key: bytes
     link_id: int = 0
-    timestamp_base_s: float = 0.0
+    clock: Callable[[], float] = field(default=time.time, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.key, (bytes, bytearray)) or len(self.key) != KEY_BYTES:
             raise ValueError(f"SigningConfig.key must be {KEY_BYTES} bytes")
         if not 0 <= self.link_id <= 255:
             raise ValueError(f"SigningConfig.link_id must be in 0..255, got {self.link_id}")
-        if not self.timestamp_base_s >= 0:
-            raise ValueError(f"SigningConfig.timestamp_base_s must be >= 0, got {self.timestamp_base_s}")
+        if not callable(self.clock):
+            raise ValueError("SigningConfig.clock must be callable (seconds since 1970 UTC)")
 
     @classmethod
     def from_file(cls, path: str | os.PathLike, **kwargs: object) -> SigningConfig:
         return cls(load_key(path), **kwargs)  # type: ignore[arg-type]
 
-    def ticks(self, t_s: float) -> int:
-        """The signing timestamp for sim time ``t_s`` (10 us units since 2015)."""
-        return int((self.timestamp_base_s + max(t_s, 0.0)) * TICKS_PER_S)
+    def now_ticks(self) -> int:
+        """The signing timestamp of this moment by :attr:`clock` (10 us units since 2015)."""
+        return max(0, int((self.clock() - EPOCH_2015_UNIX_S) * TICKS_PER_S))
 
 
 def enable_outgoing(mav: mavlink.MAVLink, config: SigningConfig) -> None:
@@ -128,30 +151,39 @@ def enable_outgoing(mav: mavlink.MAVLink, config: SigningConfig) -> None:
     mav.signing.secret_key = bytes(config.key)
     mav.signing.link_id = config.link_id
     mav.signing.sign_outgoing = True
-    mav.signing.timestamp = config.ticks(0.0)
+    mav.signing.timestamp = config.now_ticks()
 
 
-def advance_clock(mav: mavlink.MAVLink, config: SigningConfig, t_s: float) -> None:
-    """Move the outgoing signing timestamp up to sim time (it only ever increases)."""
-    mav.signing.timestamp = max(mav.signing.timestamp, config.ticks(t_s))
+def advance_clock(mav: mavlink.MAVLink, config: SigningConfig, at_least: int = 0) -> None:
+    """Move the outgoing signing timestamp up to the clock, and to ``at_least`` (the newest
+    timestamp accepted from the other side); it only ever increases (pymavlink adds one
+    per packet signed)."""
+    mav.signing.timestamp = max(mav.signing.timestamp, config.now_ticks(), at_least)
 
 
 @dataclass
 class SignatureCheck:
-    """Verifies incoming signed packets and counts what it refuses (see module docstring)."""
+    """Verifies incoming signed packets and counts what it refuses (see module docstring).
+
+    :attr:`start_ticks` is the clock when the check was made (the process's start, for a
+    vehicle or a station); :attr:`newest` the newest timestamp accepted on any stream.
+    """
 
     config: SigningConfig
     accepted: int = 0
     unsigned: int = 0
     bad_signature: int = 0
     replayed: int = 0
+    start_ticks: int = -1
+    newest: int = 0
     _streams: dict[tuple[int, int, int], int] = field(default_factory=dict, repr=False)
 
-    def verify(self, packet: bytes, sysid: int, compid: int, now_s: float) -> str | None:
-        """Return ``None`` to accept ``packet`` (one whole MAVLink 2 frame), else the reason.
+    def __post_init__(self) -> None:
+        if self.start_ticks < 0:
+            self.start_ticks = self.config.now_ticks()
 
-        ``now_s`` is our sim time, used to bound how old a new stream may start.
-        """
+    def verify(self, packet: bytes, sysid: int, compid: int) -> str | None:
+        """Return ``None`` to accept ``packet`` (one whole MAVLink 2 frame), else the reason."""
         if len(packet) < 12 or packet[0] != mavlink.PROTOCOL_MARKER_V2 or not (packet[2] & 0x01):
             self.unsigned += 1
             return "unsigned"
@@ -169,10 +201,13 @@ class SignatureCheck:
         if last is not None and stamp <= last:
             self.replayed += 1
             return "replayed"
-        if last is None and stamp + NEW_STREAM_WINDOW_TICKS < self.config.ticks(now_s):
-            self.replayed += 1
-            return "replayed"
+        if last is None:
+            now = max(self.config.now_ticks(), self.newest)
+            if stamp < self.start_ticks or stamp + NEW_STREAM_WINDOW_TICKS < now:
+                self.replayed += 1
+                return "replayed"
         self._streams[key] = stamp
+        self.newest = max(self.newest, stamp)
         self.accepted += 1
         return None
 

@@ -69,7 +69,7 @@ class MavEndpoint:
     def pack(self, msg: mavlink.MAVLink_message, t_s: float) -> bytes:
         """Encode ``msg`` as one frame from us (signed if signing is on)."""
         if self.signing is not None:
-            advance_clock(self._enc, self.signing, t_s)
+            advance_clock(self._enc, self.signing, self.check.newest if self.check else 0)
         buf = msg.pack(self._enc)
         self._enc.seq = (self._enc.seq + 1) % 256
         return bytes(buf)
@@ -101,7 +101,7 @@ class MavEndpoint:
             if self.tlog is not None:
                 self.tlog.write(t_s, frame)
             if self.check is not None:
-                reason = self.check.verify(frame, m.get_srcSystem(), m.get_srcComponent(), t_s)
+                reason = self.check.verify(frame, m.get_srcSystem(), m.get_srcComponent())
                 if reason is not None:
                     log.debug("sysid %d: dropped %s from %d: %s", self.sysid, m.get_type(),
                               m.get_srcSystem(), reason)

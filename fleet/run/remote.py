@@ -63,6 +63,9 @@ class VehiclesReport:
     sim_time_s: float
     final_poses: list[tuple[float, float, float]]
     heard_station: bool
+    signing: dict[str, int] | None = None
+    """Signature checks summed over the vehicles (accepted, unsigned, bad_signature,
+    replayed), or None on an unsigned link."""
 
 
 def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
@@ -132,7 +135,9 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
                 ended = "stopped"
                 break
         final = [tuple(float(v) for v in (s.x, s.y, s.yaw)) for s in (tk.state() for tk in tanks)]
-        return VehiclesReport(ended, float(scene.time_s), final, heard)
+        checks = [v.mav.check.counts() for v in vehicles if v.mav.check is not None]
+        signed = {k: sum(c[k] for c in checks) for k in checks[0]} if checks else None
+        return VehiclesReport(ended, float(scene.time_s), final, heard, signed)
     finally:
         scene.close()
         link.close()

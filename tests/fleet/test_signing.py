@@ -42,11 +42,11 @@ def test_key_file_permissions_and_format(tmp_path):
 
 
 class SignedBench:
-    def __init__(self) -> None:
+    def __init__(self, signing: SigningConfig | None = None) -> None:
         self.link = SimLink(LinkConfig.ideal(), np.random.default_rng(0))
         self.body = FakeBody()
         self.vehicle = Vehicle(1, self.body, self.link.vehicle_end(1),
-                               VehicleConfig(signing=SigningConfig(KEY)))
+                               VehicleConfig(signing=signing or SigningConfig(KEY)))
         self.end = self.link.station_end()
         self.t = 0.0
 
@@ -151,7 +151,7 @@ def test_signatures_interoperate_with_pymavlinks_own_signing():
     sender = new_mav(255, 190)
     sender.signing.secret_key = KEY
     sender.signing.sign_outgoing = True
-    sender.signing.timestamp = 10_000_000
+    sender.signing.timestamp = SigningConfig(KEY).now_ticks()  # the spec's clock
     end.send(bytes(command_long(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1).pack(sender)))
     b.step(0.1)
     assert b.vehicle.armed
@@ -175,3 +175,85 @@ def test_station_drops_replayed_telemetry():
     after = rig.station.mav.check.counts()
     assert after["replayed"] == 10
     assert after["unsigned"] == after["bad_signature"] == 0
+
+
+class FakeClock:
+    """Seconds since 1970 that a test moves by hand."""
+
+    def __init__(self, t: float = 1.7e9) -> None:
+        self.t = t
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def _stamp(frame: bytes) -> int:
+    return int.from_bytes(frame[-12:-6], "little")
+
+
+def test_timestamps_count_10_us_from_2015_strictly_increasing_and_above_a_restart():
+    from fleet.link.endpoint import MavEndpoint
+
+    clock = FakeClock(1_420_070_400 + 3600.0)  # one hour into 2015
+    cfg = SigningConfig(KEY, clock=clock)
+    link = SimLink(LinkConfig.ideal(), np.random.default_rng(0))
+    ep = MavEndpoint(link.station_end(), 255, 190, signing=cfg)
+    stamps = [_stamp(ep.pack(heartbeat(), 0.0)) for _ in range(5)]
+    assert stamps[0] == 3600 * 100_000
+    assert stamps == list(range(stamps[0], stamps[0] + 5))  # the clock stood still: +1 each
+    clock.t += 0.5
+    assert _stamp(ep.pack(heartbeat(), 0.0)) == 3600.5 * 100_000
+    # a restarted process (a new endpoint, sim time from 0 again) goes on from the clock
+    clock.t += 0.1
+    again = MavEndpoint(link.station_end(), 255, 190, signing=cfg)
+    assert _stamp(again.pack(heartbeat(), 0.0)) > max(stamps) + 50_000
+
+
+def test_a_new_stream_is_refused_when_signed_before_the_receiver_started_or_a_minute_behind():
+    from fleet.link.endpoint import MavEndpoint
+    from fleet.signing import SignatureCheck
+
+    clock = FakeClock()
+    cfg = SigningConfig(KEY, clock=clock)
+    link = SimLink(LinkConfig.ideal(), np.random.default_rng(0))
+    gcs = MavEndpoint(link.station_end(), 255, 190, signing=cfg)
+    old = gcs.pack(heartbeat(), 0.0)
+    clock.t += 2.0
+    check = SignatureCheck(cfg)  # a receiver started after ``old`` was signed
+    assert check.verify(old, 255, 190) == "replayed"
+    fresh = gcs.pack(heartbeat(), 0.0)
+    assert check.verify(fresh, 255, 190) is None
+    assert check.verify(fresh, 255, 190) == "replayed"  # the same packet twice
+    # a stream whose clock is more than a minute behind the receiver's own
+    late = MavEndpoint(link.station_end(), 250, 190, signing=SigningConfig(KEY, clock=FakeClock(clock.t - 61)))
+    early_check = SignatureCheck(cfg, start_ticks=0)
+    assert early_check.verify(late.pack(heartbeat(), 0.0), 250, 190) == "replayed"
+    assert check.counts() == {"accepted": 1, "unsigned": 0, "bad_signature": 0, "replayed": 2}
+
+
+def test_a_vehicle_restarted_with_the_same_key_refuses_what_was_captured_before():
+    """The replay of issue 20 in one process: signed GUIDED, ARM and target packets
+    captured in a session, replayed to the vehicle restarted: refused and counted; the
+    real station is not locked out."""
+    clock = FakeClock()
+    cfg = SigningConfig(KEY, clock=clock)
+    b = SignedBench(cfg)
+    good = Gcs(b.end, signing=cfg)
+    captured = [good.send(heartbeat(), b.t),
+                good.send(command_long(1, mavlink.MAV_CMD_DO_SET_MODE, 1, RoverMode.GUIDED), b.t),
+                good.send(command_long(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1), b.t)]
+    b.step(0.2, good)
+    assert b.vehicle.armed and b.vehicle.mode == RoverMode.GUIDED
+    clock.t += 30.0  # the vehicle restarts half a minute later
+    b = SignedBench(cfg)
+    for frame in captured:
+        b.end.send(frame)
+    b.step(0.5)
+    assert not b.vehicle.armed and b.vehicle.mode == RoverMode.HOLD
+    assert b.vehicle.last_gcs_heartbeat_s is None
+    assert b.vehicle.counts()["signing_replayed"] == 3
+    # the station itself, signing from the clock, is heard at once
+    good = Gcs(b.end, signing=cfg)
+    good.send(command_long(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1), b.t)
+    b.step(0.2, good)
+    assert b.vehicle.armed
