@@ -168,6 +168,16 @@ class FleetPlanner:
             self._on_removed(robot)
             log.info("robot %d removed", robot)
 
+    def restore_robot(self, robot: int) -> None:
+        """``robot``, removed, is back (its station hears it again): it takes part again
+        from its next observation, which counts as a vantage point of its own."""
+        self._check_robot(robot)
+        st = self._robots[robot]
+        if not st.alive:
+            st.alive, st.awaiting, st.target, st.idle_since = True, True, None, -1
+            self.bodies.restored(robot)
+            log.info("robot %d restored", robot)
+
     @property
     def done(self) -> bool:
         return self.done_reason is not None

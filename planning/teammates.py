@@ -123,6 +123,11 @@ class TeammateBodies:
         mate.alive = False
         mate.pending = []
 
+    def restored(self, robot: int) -> None:
+        """``robot`` is back: where its body is, its next observation says."""
+        mate = self._check(robot)
+        mate.alive, mate.route, mate.pending = True, None, []
+
     def observed(self, robot: int, vis: Visibility) -> int:
         """Add ``robot``'s observation to the map, dropping body returns; its map index."""
         mate = self._check(robot)

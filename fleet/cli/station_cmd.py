@@ -47,6 +47,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-sim-time", type=float, default=900.0, metavar="S")
     p.add_argument("--speed", type=float, default=1.0, metavar="X",
                    help="sim seconds per wall second (default 1; the same as the vehicles)")
+    p.add_argument("--lost-timeout", type=float, default=5.0, metavar="S",
+                   help="heartbeat silence after which a robot is lost (default 5 s)")
+    p.add_argument("--no-robots-timeout", type=float, default=60.0, metavar="S",
+                   help="with every robot lost, wait this long for one to come back before "
+                        "ending 'no_robots' (default 60 s; lost robots that come back rejoin)")
     p.add_argument("--out", type=Path, default=Path("logs"), metavar="DIR")
     p.add_argument("--run-id", default=None)
     p.add_argument("--no-record", action="store_true", help="write no recording")
@@ -59,8 +64,10 @@ def run(args: argparse.Namespace) -> int:
     from fleet.run import resolve_world
     from fleet.run.remote import run_station
 
-    if not (math.isfinite(args.speed) and args.speed > 0):
-        raise UsageError(f"--speed must be a finite number > 0, got {args.speed}")
+    for flag, value in (("--speed", args.speed), ("--lost-timeout", args.lost_timeout),
+                        ("--no-robots-timeout", args.no_robots_timeout)):
+        if not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{flag} must be a finite number > 0, got {value}")
     arena = _arena(args.arena) if args.arena is not None else None
     world = resolve_world(args.world) if args.world is not None else None
     if world is None and arena is None:
@@ -72,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
                        signing_key=args.signing_key)
     output = OutputConfig(out_dir=args.out, run_id=args.run_id, no_record=args.no_record)
     result = run_station(config, args.connect, output, world=world, arena=arena,
-                         speed=args.speed)
+                         speed=args.speed, lost_timeout_s=args.lost_timeout,
+                         no_robots_timeout_s=args.no_robots_timeout)
     print(format_summary(result))
     return 0 if result.ok else 1

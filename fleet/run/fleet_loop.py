@@ -144,10 +144,10 @@ class FleetLoop:
                 self.progress.update(t, self.state.max_robot_steps, cfg.max_steps)
             if self.station.done:
                 if len(self.station.lost_robots()) >= n:
-                    raise RuntimeError("every robot was lost")
+                    return "no_robots"
                 return from_planner(getattr(self.planner, "done_reason", None))
             phases = self._phases()
-            settled = bool(phases) and all(p in ("ready", "lost") for p in phases)
+            settled = "ready" in phases and all(p in ("ready", "lost") for p in phases)
             if self.state.max_robot_steps >= cfg.max_steps:
                 self.planner.hold = True
                 if settled:
@@ -164,7 +164,7 @@ class FleetLoop:
 
 #: Station events worth a line in the summary and the recording's event log.
 FORWARDED_EVENTS = ("lost", "failsafe", "command_failed", "command_rejected", "target_refused",
-                    "stalled", "vehicle_text", "discovered", "done")
+                    "stalled", "vehicle_text", "discovered", "rejoined", "done")
 
 
 def forward_station_events(station: Any, seen: int, state: RunState, recorder: Any) -> int:

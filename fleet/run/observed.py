@@ -68,6 +68,16 @@ class ObservedPlanner:
                          self.recorder)
         self.inner.remove_robot(robot)
 
+    def restore_robot(self, robot: int) -> bool:
+        """Give ``robot`` back to the planner; False when the planner cannot take it back."""
+        restore = getattr(self.inner, "restore_robot", None)
+        if restore is None:
+            return False
+        self.state.event(f"robot {robot} back; it plans again from its next scan", "INFO",
+                         self.recorder)
+        restore(robot)
+        return True
+
     @property
     def done(self) -> bool:
         return bool(self.inner.done)

@@ -68,6 +68,33 @@ class VehiclesReport:
     replayed), or None on an unsigned link."""
 
 
+def warm_vehicle_kernels(scene: Any, tanks: list[Any], lidar_cfg: Any) -> None:
+    """Compile (or load from numba's cache) the kernels the vehicles' loop runs, before any
+    vehicle says a word: compiled at first use inside the loop, they kept it from running
+    for seconds on a loaded machine, and a station that had heard the vehicles declared them
+    lost. One scan with spare lidars and a throwaway generator (the run's own lidars, draws
+    and schedule are untouched) and one call of each safety check."""
+    import sim
+    from sim.safety_kernel import gap_ahead, near_returns
+
+    scan = scene.scan([sim.Lidar(t, lidar_cfg) for t in tanks[:1]], np.random.default_rng(0))[0]
+    near = near_returns(scan.ranges, scan.angles, 0.0, 0.0, 0.0, 1.0)
+    gap_ahead(near, 0.0, 0.0, 0.0, 0.15, 0.15, 0.3, 1.0)
+
+
+def warm_station_kernels(vis_cfg: Any, lidar_cfg: Any) -> None:
+    """Compile (or load from numba's cache) perception's kernels before the station sends
+    its first heartbeat: compiled at the first observation, they stopped the station for
+    seconds, long enough for the vehicles' failsafe to stop them. One synthetic scan of the
+    sensor's beam count (a wall with a step, so that edges and horizons are found too)."""
+    import perception
+
+    n = int(lidar_cfg.n_beams)
+    angles = -math.pi + np.arange(n) * (2.0 * math.pi / n)
+    ranges = np.where(np.cos(angles) > 0.5, 1.5, 2.0)
+    perception.visibility(perception.Scan(angles, ranges, np.zeros(3)), vis_cfg)
+
+
 def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
                    linger_s: float | None = None,
                    should_stop: Callable[[], bool] | None = None) -> VehiclesReport:
@@ -106,6 +133,7 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
         bodies, vehicles = build_vehicles(config, world, tanks, lidars,
                                           [hub.end() for _ in tanks], signing)
+        warm_vehicle_kernels(scene, tanks, lidar_cfg)  # before the first heartbeat
         every = max(1, round(1.0 / (COMMS_RATE_HZ * scene.dt_s)))
         pacer = Pacer(speed)
         tick = 0
@@ -146,7 +174,8 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
 def run_station(config: RunConfig, url: str, output: OutputConfig | None = None, *,
                 world: worlds.World | None = None,
                 arena: tuple[float, float, float, float] | None = None,
-                speed: float = 1.0) -> RunResult:
+                speed: float = 1.0, lost_timeout_s: float = 5.0,
+                no_robots_timeout_s: float = 60.0) -> RunResult:
     """Run the station and planner of ``config`` against the vehicles behind ``url``.
 
     Parameters
@@ -155,6 +184,11 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
         Ground truth for the metrics and the arena bounds; None needs ``arena``.
     arena : (xmin, ymin, xmax, ymax) or None
         The arena the planner maps when no world is given, metres.
+    lost_timeout_s : float
+        Heartbeat silence after which a robot is lost (it rejoins when heard again).
+    no_robots_timeout_s : float
+        With every robot lost, how long to wait for one to come back before the run ends
+        ``no_robots`` (sim seconds).
     """
     from fleet.station import Phase, Station, StationConfig
     from fleet.tlog import TlogWriter
@@ -195,12 +229,16 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
     station = None
     interrupted = False
     try:
+        lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
+        vis_cfg = visibility_config(config, bounds_world, lidar_cfg)
         planner = make_planner(config, bounds_world, n, tank_cfg.footprint_radius_m,
-                               rnd.planner, visibility_config(
-                                   config, bounds_world, sim.LidarConfig.preset(config.lidar.value)))
+                               rnd.planner, vis_cfg)
+        warm_station_kernels(vis_cfg, lidar_cfg)  # before the station's first heartbeat
         state.planner = planner
         observed = ObservedPlanner(planner, state, recorder, config.max_steps)
-        station = Station(observed, link, StationConfig(n_robots=n, signing=signing), tlog=tlog)
+        station = Station(observed, link, StationConfig(
+            n_robots=n, signing=signing, lost_timeout_s=lost_timeout_s,
+            no_robots_timeout_s=no_robots_timeout_s), tlog=tlog)
         pacer = Pacer(speed)
         period = 1.0 / COMMS_RATE_HZ
         k = 0
@@ -225,9 +263,8 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
                 else:
                     rec.move_to(pose.x, pose.y, pose.yaw)
             if station.done:
-                if len(station.lost_robots()) >= n:
-                    raise RuntimeError("every robot was lost")
-                state.ended = from_planner(getattr(observed, "done_reason", None))
+                state.ended = ("no_robots" if len(station.lost_robots()) >= n
+                               else from_planner(getattr(observed, "done_reason", None)))
                 break
             if state.max_robot_steps >= config.max_steps:
                 observed.hold = True

@@ -62,13 +62,23 @@ class SharedLink:
 class Pacer:
     """Keep simulated time in step with the wall clock (times ``speed``).
 
-    The wall clock only decides *when* a step runs, never what it computes.
+    The wall clock only decides *when* a step runs, never what it computes. A loop that
+    falls more than ``max_lag_s`` of wall time behind (its process stopped, or starved on a
+    loaded machine) does not rush through the missed sim time: the lag is dropped, as if
+    the simulated world had stood still meanwhile. Rushed, a vehicle would run seconds of
+    sim time in a moment, before its station's heartbeats could arrive, and its failsafe
+    and ``--linger`` would fire on time that never passed for the station (and the
+    station's lost timer likewise). :attr:`lag_dropped_s` adds up what was dropped.
     """
 
-    def __init__(self, speed: float = 1.0) -> None:
+    def __init__(self, speed: float = 1.0, *, max_lag_s: float = 0.25) -> None:
         if not speed > 0:
             raise ValueError(f"speed must be > 0, got {speed!r}")
+        if not max_lag_s > 0:
+            raise ValueError(f"max_lag_s must be > 0, got {max_lag_s!r}")
         self.speed = float(speed)
+        self.max_lag_s = float(max_lag_s)
+        self.lag_dropped_s = 0.0
         self._t0 = time.monotonic()
 
     def wait_until(self, sim_t_s: float) -> None:
@@ -76,3 +86,6 @@ class Pacer:
         ahead = sim_t_s / self.speed - (time.monotonic() - self._t0)
         if ahead > 0:
             time.sleep(ahead)
+        elif -ahead > self.max_lag_s:
+            self._t0 -= ahead  # the world stood still while we could not run
+            self.lag_dropped_s -= ahead

@@ -23,7 +23,11 @@ class StationConfig:
     command_timeout_s, command_tries : float, int
         Resend a command after this long without answer, up to this many sends in all.
     lost_timeout_s : float
-        Heartbeat silence after which a robot is lost.
+        Heartbeat silence after which a robot is lost. A lost robot whose heartbeat comes
+        back rejoins (see :mod:`fleet.station`).
+    no_robots_timeout_s : float
+        How long every robot may be lost at once before the station gives up (``done``,
+        the planner's reason ``no robots``): robots that come back within it rejoin.
     arrival_tolerance_m, waypoint_tolerance_m : float
         Distance to the final target / an intermediate waypoint that counts as reached.
     rest_speed_mps, rest_omega_radps : float
@@ -68,6 +72,7 @@ class StationConfig:
     command_tries: int = 5
     lost_timeout_s: float = 5.0
     discovery_timeout_s: float = 5.0
+    no_robots_timeout_s: float = 60.0
     arrival_tolerance_m: float = 0.15
     waypoint_tolerance_m: float = 0.3
     rest_speed_mps: float = 0.03
@@ -88,7 +93,7 @@ class StationConfig:
             raise ValueError(f"StationConfig.command_tries must be >= 1, got {self.command_tries}")
         for name in ("heartbeat_rate_hz", "command_timeout_s", "lost_timeout_s", "arrival_tolerance_m",
                      "waypoint_tolerance_m", "rest_speed_mps", "rest_omega_radps", "stall_timeout_s",
-                     "scan_request_s"):
+                     "scan_request_s", "no_robots_timeout_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"StationConfig.{name} must be finite and > 0, got {value!r}")

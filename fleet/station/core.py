@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import logging
+import math
 from typing import Any
 
 import numpy as np
@@ -52,17 +53,20 @@ class Station(ReceiveMixin, MotionMixin, CommandsMixin):
         self._planning = False
         self._asked: frozenset[int] | None = None
         self._done_reported = False
+        self._all_lost_since: float | None = None
         self._counts = dict.fromkeys(
             ("commands_sent", "command_retries", "command_failures", "command_rejections",
              "targets_sent", "targets_accepted", "targets_refused", "observations",
-             "decisions", "arrivals", "stalls", "scan_requests", "observations_retaken"), 0)
+             "decisions", "arrivals", "stalls", "scan_requests", "observations_retaken",
+             "rejoins"), 0)
 
     # ------------------------------------------------------------------ public
     @property
     def done(self) -> bool:
-        """The planner is done, or every robot is lost."""
-        if self._planning and self.robots and all(r.phase == Phase.LOST for r in self.robots.values()):
-            return True
+        """The planner is done, or every robot has been lost for ``no_robots_timeout_s``
+        (while some robot may still come back, the station waits for it)."""
+        if self._all_lost_since is not None:
+            return self._t_s - self._all_lost_since >= self.config.no_robots_timeout_s
         return bool(self._planning and self.planner.done)
 
     @property
@@ -97,10 +101,17 @@ class Station(ReceiveMixin, MotionMixin, CommandsMixin):
         self._check_discovery()
         for track in list(self.robots.values()):
             self._manage(track)
+        everyone_lost = self._planning and bool(self.robots) and all(
+            r.phase == Phase.LOST for r in self.robots.values())
+        if not everyone_lost:
+            self._all_lost_since = None
+        elif self._all_lost_since is None:
+            self._all_lost_since = t
         self._plan()
         if not self._done_reported and self.done:
             self._done_reported = True
-            self._event(EventKind.DONE, None, done_text(self.planner) if self.planner.done else "every robot is lost")
+            self._event(EventKind.DONE, None, done_text(self.planner) if self._all_lost_since is None
+                        else f"no robots: every robot lost for {self.config.no_robots_timeout_s:g} s")
 
     def _check_discovery(self) -> None:
         if self._planning:
@@ -118,7 +129,8 @@ class Station(ReceiveMixin, MotionMixin, CommandsMixin):
             if n is not None:
                 for sysid in range(1, n + 1):
                     if sysid not in self.robots:
-                        track = RobotTrack(sysid=sysid, robot=sysid - 1, phase=Phase.LOST)
+                        track = RobotTrack(sysid=sysid, robot=sysid - 1, phase=Phase.LOST,
+                                           last_heartbeat_s=-math.inf)
                         self.robots[sysid] = track
                         self.planner.remove_robot(track.robot)
                         self._event(EventKind.LOST, track.robot, "never heard", level="WARN")

@@ -105,7 +105,10 @@ class ReceiveMixin(StationBase):
             self._send(mavlink.MAVLink_request_data_stream_message(
                 sysid, VEHICLE_COMPID, mavlink.MAV_DATA_STREAM_ALL, 10, 1))
         if track.phase == Phase.LOST:
-            return
+            back = self._rejoin(track)
+            if back is None:
+                return
+            track = back
         track.last_heartbeat_s = self._t_s
         armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
         if msg.custom_mode != track.mode:
@@ -121,6 +124,30 @@ class ReceiveMixin(StationBase):
             self._event(EventKind.ARMED, track.robot, "armed" if armed else "disarmed")
             if not armed and track.phase == Phase.MOVING:
                 track.target_sent = False
+
+    def _rejoin(self, track: RobotTrack) -> RobotTrack | None:
+        """A lost robot is heard again: a fresh track that waits for its scan where it
+        stands (the vehicle may have restarted, its clock with it), the planner told it is
+        back; None when the planner cannot take robots back (it stays lost)."""
+        if track.unrestorable:
+            return None
+        restore = getattr(self.planner, "restore_robot", None)
+        if restore is None or restore(track.robot) is False:
+            track.unrestorable = True
+            self._event(EventKind.VEHICLE_TEXT, track.robot,
+                        "heard again, but the planner cannot take a lost robot back", level="WARN")
+            return None
+        self.decoder.forget(track.sysid)
+        back = RobotTrack(sysid=track.sysid, robot=track.robot, last_heartbeat_s=self._t_s,
+                          await_since_s=self._t_s, observations=track.observations)
+        self.robots[track.sysid] = back
+        self._asked = None
+        self._counts["rejoins"] += 1
+        silent = self._t_s - track.last_heartbeat_s
+        self._event(EventKind.REJOINED, track.robot, "heard again" + (
+            f" after {silent:.1f} s" if math.isfinite(silent) else " (never heard before)")
+            + "; it observes where it stands, then takes work")
+        return back
 
     def _scan(self, track: RobotTrack, scan: Scan) -> None:
         track.scan = scan

@@ -185,6 +185,12 @@ class TelemetryDecoder:
         self.complete_scans += 1
         return [ScanSample(sysid, scan)]
 
+    def forget(self, sysid: int) -> None:
+        """Drop what is known of ``sysid`` (a vehicle that went silent may come back
+        restarted, its clock from 0): poses and scans start afresh."""
+        for table in (self._positions, self._attitudes, self._latest, self._open, self._last_scan_us):
+            table.pop(sysid, None)
+
     def open_scans(self, sysid: int) -> int:
         """How many scans of ``sysid`` are partly received."""
         return len(self._open.get(sysid, {}))

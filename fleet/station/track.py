@@ -32,6 +32,7 @@ class EventKind(str, Enum):
     DECISION = "decision"
     FAILSAFE = "failsafe"
     LOST = "lost"
+    REJOINED = "rejoined"
     VEHICLE_TEXT = "vehicle_text"
     DONE = "done"
 
@@ -94,6 +95,7 @@ class RobotTrack:
     moved_s: float = -math.inf  # vehicle clock: when it took the current target
     rest_xy: np.ndarray | None = None
     fresh: bool = False  # a teammate came to rest since: wait for a pose received after that
+    unrestorable: bool = False  # lost, and the planner cannot take it back
 
     @property
     def goal(self) -> np.ndarray | None:

@@ -94,6 +94,7 @@ class ScriptedPlanner:
         self.script = {r: [np.asarray(p, dtype=float) for p in pts] for r, pts in script.items()}
         self.observed: list[tuple[int, Scan]] = []
         self.removed: list[int] = []
+        self.restored: list[int] = []
         self.asked: list[frozenset[int]] = []
         self.concurrent = concurrent
         self._steps = {r: 0 for r in script}
@@ -119,6 +120,10 @@ class ScriptedPlanner:
 
     def remove_robot(self, robot: int) -> None:
         self.removed.append(robot)
+
+    def restore_robot(self, robot: int) -> None:
+        self.restored.append(robot)
+        self.removed.remove(robot)
 
     @property
     def done(self) -> bool:
