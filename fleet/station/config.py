@@ -59,9 +59,10 @@ class StationConfig:
         (``MAV_CMD_REQUEST_MESSAGE`` for ``OBSTACLE_DISTANCE``) to send its newest scan
         again, so that messages lost on the way are filled in.
 
-    With the defaults (1 Hz heartbeat, the vehicles' 1.5 s failsafe), one lost station
-    heartbeat puts a vehicle in HOLD; the station puts it back in GUIDED and resends its
-    target, but on a lossy link a faster ``heartbeat_rate_hz`` saves those stops.
+    With the defaults (1 Hz heartbeat, the vehicles' 5 s failsafe) a vehicle goes to HOLD
+    after five station heartbeats lost in a row; the station puts it back in GUIDED and
+    resends its target. Against vehicles set to a short ``FS_GCS_TIMEOUT`` (Rover's older
+    1.5 s) one lost heartbeat does it, and a faster ``heartbeat_rate_hz`` saves those stops.
     signing : SigningConfig or None
     """
 

@@ -52,10 +52,14 @@ as ``STATUSTEXT`` "Stopped short: stuck" / "... blocked".
 
 Failsafe
 --------
-Once a ground station heartbeat (from ``SYSID_MYGCS``) has been heard, ``FS_TIMEOUT``
+Once a ground station heartbeat (from ``SYSID_MYGCS``) has been heard, ``FS_GCS_TIMEOUT``
 seconds without one switch the vehicle to HOLD and stop the body (unless
 ``FS_GCS_ENABLE`` is 0). It stays in HOLD until commanded to GUIDED again. All times are
-sim time.
+sim time. The names and the 5 s default are those of current ArduPilot vehicles (Copter,
+Sub: ``FS_GCS_TIMEOUT``, "GCS failsafe timeout", 5 s); Rover up to 4.6 times its GCS
+failsafe with ``FS_TIMEOUT``, 1.5 s, which one late heartbeat of a ground station sending
+at 1 Hz (MAVProxy) on a loaded machine trips. Set ``FS_GCS_TIMEOUT`` to 1.5 for the
+earlier behaviour, unchanged.
 
 Parameters (``PARAM_REQUEST_LIST`` / ``PARAM_REQUEST_READ`` / ``PARAM_SET``, REAL32)
 -------------------------------------------------------------------------------------
@@ -64,8 +68,8 @@ name            default    range         meaning
 ==============  =========  ============  ================================================
 WP_SPEED        0.5        0.01..5       cruise speed handed to the body, m/s
 WP_RADIUS       0.1        0.01..10      arrival radius the station is told about, m
-FS_TIMEOUT      1.5        0.1..60       ground station heartbeat timeout, s
-FS_GCS_ENABLE   1          0..1          1: the failsafe is on
+FS_GCS_TIMEOUT  5          0.1..120      ground station heartbeat timeout, s
+FS_GCS_ENABLE   1          0..1          1: the failsafe is on (HOLD), 0: off
 LDR_RATE_HZ     2          0.1..50       scans sent per second
 SR0_POSITION    10         0.1..50       LOCAL_POSITION_NED / ATTITUDE rate, Hz
 SYSID_MYGCS     255        1..255        system id whose heartbeat feeds the failsafe

@@ -20,7 +20,7 @@ class Param:
 PARAMS: tuple[Param, ...] = (
     Param("WP_SPEED", 0.01, 5.0),
     Param("WP_RADIUS", 0.01, 10.0),
-    Param("FS_TIMEOUT", 0.1, 60.0),
+    Param("FS_GCS_TIMEOUT", 0.1, 120.0),
     Param("FS_GCS_ENABLE", 0.0, 1.0),
     Param("LDR_RATE_HZ", 0.1, 50.0),
     Param("SR0_POSITION", 0.1, 50.0),
@@ -39,7 +39,7 @@ class VehicleConfig:
         ENU rectangle, metres; targets outside it are refused.
     speed_mps, arrival_radius_m, failsafe_timeout_s, failsafe_enabled,
     scan_rate_hz, position_rate_hz, gcs_sysid
-        Initial values of WP_SPEED, WP_RADIUS, FS_TIMEOUT, FS_GCS_ENABLE, LDR_RATE_HZ,
+        Initial values of WP_SPEED, WP_RADIUS, FS_GCS_TIMEOUT, FS_GCS_ENABLE, LDR_RATE_HZ,
         SR0_POSITION and SYSID_MYGCS (see the module docstring).
     origin_lat_deg, origin_lon_deg, origin_alt_m : float
         Geodetic position of the local origin, reported in HOME_POSITION.
@@ -52,7 +52,7 @@ class VehicleConfig:
     arena: tuple[float, float, float, float] = (-1e3, -1e3, 1e3, 1e3)
     speed_mps: float = 0.5
     arrival_radius_m: float = 0.1
-    failsafe_timeout_s: float = 1.5
+    failsafe_timeout_s: float = 5.0
     failsafe_enabled: bool = True
     scan_rate_hz: float = 2.0
     position_rate_hz: float = 10.0
@@ -68,7 +68,7 @@ class VehicleConfig:
         if not all(math.isfinite(v) for v in (xmin, ymin, xmax, ymax)) or xmin >= xmax or ymin >= ymax:
             raise ValueError(f"VehicleConfig.arena must be finite (xmin, ymin, xmax, ymax) with min < max, got {self.arena}")
         for name, p in (("speed_mps", "WP_SPEED"), ("arrival_radius_m", "WP_RADIUS"),
-                        ("failsafe_timeout_s", "FS_TIMEOUT"), ("scan_rate_hz", "LDR_RATE_HZ"),
+                        ("failsafe_timeout_s", "FS_GCS_TIMEOUT"), ("scan_rate_hz", "LDR_RATE_HZ"),
                         ("position_rate_hz", "SR0_POSITION"), ("gcs_sysid", "SYSID_MYGCS")):
             spec = next(q for q in PARAMS if q.name == p)
             value = getattr(self, name)
@@ -81,7 +81,7 @@ class VehicleConfig:
         return {
             "WP_SPEED": self.speed_mps,
             "WP_RADIUS": self.arrival_radius_m,
-            "FS_TIMEOUT": self.failsafe_timeout_s,
+            "FS_GCS_TIMEOUT": self.failsafe_timeout_s,
             "FS_GCS_ENABLE": 1.0 if self.failsafe_enabled else 0.0,
             "LDR_RATE_HZ": self.scan_rate_hz,
             "SR0_POSITION": self.position_rate_hz,

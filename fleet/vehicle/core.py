@@ -116,7 +116,7 @@ class Vehicle(CommandsMixin, TargetsMixin, TelemetryMixin, ParametersMixin):
         if self.last_gcs_heartbeat_s is None or not self.params["FS_GCS_ENABLE"]:
             return
         silent_s = self._t_s - self.last_gcs_heartbeat_s
-        if silent_s > self.params["FS_TIMEOUT"] and self.mode != RoverMode.HOLD:
+        if silent_s > self.params["FS_GCS_TIMEOUT"] and self.mode != RoverMode.HOLD:
             self.mode = RoverMode.HOLD
             self.failsafe = True
             self.stats.failsafes += 1

@@ -11,6 +11,9 @@ from fleet.station import EventKind, Phase, StationConfig
 from fleet.vehicle import VehicleConfig
 from tests.fleet.conftest_mav import FakeBody, Rig, ScriptedPlanner, decode_all
 
+#: Vehicles with the 1.5 s GCS failsafe (FS_GCS_TIMEOUT) that a single lost heartbeat trips.
+SHORT_FAILSAFE = VehicleConfig(arena=(-10, -10, 10, 10), failsafe_timeout_s=1.5)
+
 
 def _kinds(station, kind):
     return [e for e in station.events if e.kind == kind]
@@ -128,7 +131,7 @@ def test_a_station_started_long_before_its_vehicles_waits_for_all_of_them():
 
 def test_vehicle_failsafe_then_station_resumes_the_move():
     planner = ScriptedPlanner({0: [(3.0, 0.0)]})
-    rig = Rig([FakeBody()], planner)
+    rig = Rig([FakeBody()], planner, vehicle_config=SHORT_FAILSAFE)
     assert rig.run_until(lambda: rig.bodies[0].x > 0.5, 10.0)
     rig.station_alive = False
     assert rig.run_until(lambda: rig.vehicles[0].mode == RoverMode.HOLD, 3.0)
@@ -213,7 +216,8 @@ def test_a_bad_link_slows_the_fleet_down_but_it_gets_everywhere():
     link = LinkConfig.symmetric(latency_s=0.2, jitter_s=0.05, loss=0.2, corrupt=0.01)
     script = {0: [(1.0, 0.0), (1.0, 1.0), (0.0, 1.0)], 1: [(-1.0, 2.0), (-1.0, 3.0)]}
     planner = ScriptedPlanner({k: list(v) for k, v in script.items()})
-    rig = Rig([FakeBody(0, 0, n_beams=360), FakeBody(0, 2, n_beams=360)], planner, link_config=link, seed=8)
+    rig = Rig([FakeBody(0, 0, n_beams=360), FakeBody(0, 2, n_beams=360)], planner, link_config=link, seed=8,
+              vehicle_config=SHORT_FAILSAFE)
     assert rig.run_until(lambda: planner.done and all(
         rig.station.robots[s].phase == Phase.READY for s in (1, 2)), 120.0)
     assert [(b.x, b.y) for b in rig.bodies] == [pytest.approx((0.0, 1.0)), pytest.approx((-1.0, 3.0))]

@@ -44,7 +44,8 @@ class VehicleServer(threading.Thread):
     def run(self) -> None:
         try:
             with UrlLink(f"udpout:127.0.0.1:{self.port}", source_system=1) as link:
-                self.vehicle = Vehicle(1, self.body, link, VehicleConfig(arena=(-10, -10, 10, 10)))
+                self.vehicle = Vehicle(1, self.body, link, VehicleConfig(
+                    arena=(-10, -10, 10, 10), failsafe_timeout_s=1.5))
                 t = 0.0
                 start = time.monotonic()
                 while not self.stop.is_set() and time.monotonic() - start < WALL_LIMIT_S:

@@ -221,7 +221,7 @@ def test_parameters_round_trip():
     assert [v.param_index for v in values] == list(range(8))
     assert all(v.param_count == 8 for v in values)
     table = {v.param_id: v.param_value for v in values}
-    assert table["FS_TIMEOUT"] == pytest.approx(1.5)
+    assert table["FS_GCS_TIMEOUT"] == pytest.approx(5.0)  # ArduPilot's default
     assert table["SYSID_THISMAV"] == 1.0
     b.send(mavlink.MAVLink_param_set_message(1, 1, b"WP_SPEED", 1.25, mavlink.MAV_PARAM_TYPE_REAL32))
     assert b.gcs.of_type("PARAM_VALUE")[-1].param_value == pytest.approx(1.25)
@@ -229,7 +229,7 @@ def test_parameters_round_trip():
     assert (b.gcs.of_type("PARAM_VALUE")[-1].param_id, b.gcs.of_type("PARAM_VALUE")[-1].param_value) == (
         "WP_SPEED", pytest.approx(1.25))
     b.send(mavlink.MAVLink_param_request_read_message(1, 1, b"", 2))
-    assert b.gcs.of_type("PARAM_VALUE")[-1].param_id == "FS_TIMEOUT"
+    assert b.gcs.of_type("PARAM_VALUE")[-1].param_id == "FS_GCS_TIMEOUT"
     # out of range and read-only: unchanged, answered with the current value
     b.send(mavlink.MAVLink_param_set_message(1, 1, b"WP_SPEED", 50.0, mavlink.MAV_PARAM_TYPE_REAL32))
     assert b.gcs.of_type("PARAM_VALUE")[-1].param_value == pytest.approx(1.25)
@@ -249,19 +249,28 @@ def test_parameters_round_trip():
     assert len(b.gcs.of_type("OBSTACLE_DISTANCE")) - before == pytest.approx(20, abs=1)
 
 
-def test_failsafe_holds_within_timeout_and_resumes_when_commanded_again():
+@pytest.mark.parametrize("timeout_s", [5.0, 1.5])
+def test_failsafe_holds_within_timeout_and_resumes_when_commanded_again(timeout_s):
+    """At ArduPilot's default FS_GCS_TIMEOUT (5 s), and with the parameter set to 1.5 s over
+    MAVLink (the vehicle's earlier default): the same behaviour at either timeout."""
     b = Bench()
     b.step(1.0)
+    if timeout_s != 5.0:
+        b.send(mavlink.MAVLink_param_set_message(1, 1, b"FS_GCS_TIMEOUT", timeout_s,
+                                                 mavlink.MAV_PARAM_TYPE_REAL32))
+        assert b.gcs.of_type("PARAM_VALUE")[-1].param_value == pytest.approx(timeout_s)
+        b.send(mavlink.MAVLink_param_request_read_message(1, 1, b"FS_GCS_TIMEOUT", -1))
+        assert b.gcs.of_type("PARAM_VALUE")[-1].param_value == pytest.approx(timeout_s)
     b.guided_and_armed()
     b.send(position_target(1, 2.0, 1.0))
     last_hb = b.vehicle.last_gcs_heartbeat_s
     # station falls silent
     t0 = b.t
-    while b.vehicle.mode == RoverMode.GUIDED and b.t < t0 + 5:
+    while b.vehicle.mode == RoverMode.GUIDED and b.t < t0 + 8:
         b.step(DT_S, heartbeats=False)
     silent = b.t - last_hb
     assert b.vehicle.mode == RoverMode.HOLD and b.vehicle.failsafe
-    assert 1.5 < silent <= 1.5 + 0.2
+    assert timeout_s < silent <= timeout_s + 0.2
     assert b.body.target is None and b.body.holds >= 1
     # the heartbeat it sends now says HOLD and critical
     b.step(1.0, heartbeats=False)
@@ -282,11 +291,21 @@ def test_no_failsafe_before_a_gcs_is_heard_or_when_disabled():
     b = Bench(config=VehicleConfig(arena=(-5, -5, 5, 5), failsafe_enabled=False))
     b.step(0.5)
     b.guided_and_armed()
-    b.step(5.0, heartbeats=False)
+    b.step(7.0, heartbeats=False)
     assert b.vehicle.mode == RoverMode.GUIDED and b.vehicle.stats.failsafes == 0
+    # FS_GCS_ENABLE over MAVLink: 0 turns it off, 1 on again
+    b = Bench()
+    b.step(0.5)
+    b.send(mavlink.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 0.0, mavlink.MAV_PARAM_TYPE_REAL32))
+    b.guided_and_armed()
+    b.step(7.0, heartbeats=False)
+    assert b.vehicle.mode == RoverMode.GUIDED and b.vehicle.stats.failsafes == 0
+    b.send(mavlink.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 1.0, mavlink.MAV_PARAM_TYPE_REAL32))
+    b.step(0.1, heartbeats=False)
+    assert b.vehicle.mode == RoverMode.HOLD and b.vehicle.stats.failsafes == 1
     b2 = Bench()
     b2.vehicle.mode = RoverMode.GUIDED
-    b2.step(5.0, heartbeats=False)
+    b2.step(7.0, heartbeats=False)
     assert b2.vehicle.mode == RoverMode.GUIDED
 
 

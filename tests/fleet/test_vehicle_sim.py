@@ -33,7 +33,8 @@ class SimRig:
         self.lidar = sim.Lidar(self.tank, sim.LidarConfig.preset("ideal"))
         self.body = SimBody(self.tank, self.lidar, sim.WaypointController(self.tank), motion=motion)
         self.link = SimLink(LinkConfig.symmetric(latency_s=0.02), np.random.default_rng(0))
-        self.vehicle = Vehicle(1, self.body, self.link.vehicle_end(1), VehicleConfig(arena=self.world.domain))
+        self.vehicle = Vehicle(1, self.body, self.link.vehicle_end(1),
+                               VehicleConfig(arena=self.world.domain, failsafe_timeout_s=1.5))
         self.rng = np.random.default_rng(1)
         self.tick = 0
         if station_planner is not None:
