@@ -74,6 +74,24 @@ YAW_RATE_IGNORE = 1 << 11
 FORCE_ARM_MAGIC = 21196
 """``param2`` of ``MAV_CMD_COMPONENT_ARM_DISARM`` that forces arming/disarming."""
 
+SENSORS_PRESENT = (
+    mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | mavlink.MAV_SYS_STATUS_AHRS | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_PROXIMITY
+)
+"""``SYS_STATUS`` sensors a simulated rover has (present and enabled): the inertial sensors
+behind its heading and yaw rate, its attitude estimate, motors, position control and the
+LIDAR (proximity)."""
+SENSORS_HEALTHY = SENSORS_PRESENT | (
+    mavlink.MAV_SYS_STATUS_GEOFENCE | mavlink.MAV_SYS_STATUS_TERRAIN | mavlink.MAV_SYS_STATUS_LOGGING
+    | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+)
+"""``SYS_STATUS`` health bits: the sensors present, and the subsystems a rover does not have
+but that have not failed. MAVLink has no "not applicable": like ArduPilot, which reports an
+absent fence as healthy, the bit says "no failure", because ground stations test health
+bits alone (MAVProxy's fence module announced a fence breach when the geofence bit was
+clear, and its warning module checks the compass, airspeed, terrain and logging bits)."""
+
 
 class RoverMode(IntEnum):
     """ArduPilot Rover's custom mode numbers (``HEARTBEAT.custom_mode``)."""

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import logging
+from collections import deque
 
 import numpy as np
 
@@ -14,7 +15,7 @@ from fleet.vehicle.body import Body
 from fleet.vehicle.commands import CommandsMixin
 from fleet.vehicle.config import VehicleConfig
 from fleet.vehicle.parameters import ParametersMixin
-from fleet.vehicle.state import VehicleStats
+from fleet.vehicle.state import STATUSTEXT_HISTORY, VehicleStats
 from fleet.vehicle.targets import TargetsMixin
 from fleet.vehicle.telemetry import TelemetryMixin
 from perception.scan import Scan
@@ -60,7 +61,8 @@ class Vehicle(CommandsMixin, TargetsMixin, TelemetryMixin, ParametersMixin):
         self.target_xy: np.ndarray | None = None
         self.last_gcs_heartbeat_s: float | None = None
         self.stats = VehicleStats()
-        self.statustexts: list[tuple[float, int, str]] = []
+        self.statustexts: deque[tuple[float, int, str]] = deque(maxlen=STATUSTEXT_HISTORY)
+        self.statustext_count = 0
         self._t_s = 0.0
         self._home: np.ndarray | None = None
         self._hb = Every(1.0)
@@ -137,5 +139,6 @@ class Vehicle(CommandsMixin, TargetsMixin, TelemetryMixin, ParametersMixin):
             "failsafes": s.failsafes,
             "scans_sent": s.scans_sent,
             "scans_failed": s.scans_failed,
+            "statustexts": self.statustext_count,
             **self.mav.counts(),
         }

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -14,6 +15,11 @@ from fleet.vehicle.config import VehicleConfig
 from perception.scan import Scan
 
 log = logging.getLogger(__name__)
+
+STATUSTEXT_HISTORY = 100
+"""Status texts a vehicle keeps (``Vehicle.statustexts``, newest last): memory stays bounded
+whatever a sender provokes (10,000 refused targets kept 0.6 MB); every text is still sent,
+and ``statustext_count`` counts them all."""
 
 
 @dataclass
@@ -47,7 +53,8 @@ class VehicleBase:
     target_xy: np.ndarray | None
     last_gcs_heartbeat_s: float | None
     stats: VehicleStats
-    statustexts: list[tuple[float, int, str]]
+    statustexts: deque[tuple[float, int, str]]
+    statustext_count: int
     _t_s: float
     _home: np.ndarray | None
     _pose_every: Every
@@ -63,6 +70,7 @@ class VehicleBase:
 
     def _say(self, severity: int, text: str) -> None:
         self.statustexts.append((self._t_s, severity, text))
+        self.statustext_count += 1
         log.info("vehicle %d: %s", self.sysid, text)
         self._send(mavlink.MAVLink_statustext_message(severity, text[:50].encode("ascii", "replace")))
 

@@ -8,7 +8,16 @@ import math
 import numpy as np
 
 from fleet.frames import enu_to_ned, yaw_enu_to_ned
-from fleet.mavlink_profile import Every, RoverMode, mavlink, scan_to_messages, time_boot_ms, time_usec
+from fleet.mavlink_profile import (
+    SENSORS_HEALTHY,
+    SENSORS_PRESENT,
+    Every,
+    RoverMode,
+    mavlink,
+    scan_to_messages,
+    time_boot_ms,
+    time_usec,
+)
 from fleet.vehicle.state import VehicleBase
 from perception.scan import Scan
 
@@ -38,12 +47,11 @@ class TelemetryMixin(VehicleBase):
         )
 
     def _sys_status(self) -> mavlink.MAVLink_message:
-        sensors = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-                   | mavlink.MAV_SYS_STATUS_SENSOR_PROXIMITY)
         rejected = self.mav.bad_frames + (sum(self.mav.check.counts().values()) - self.mav.check.accepted
                                           if self.mav.check is not None else 0)
         return mavlink.MAVLink_sys_status_message(
-            sensors, sensors, sensors, 0, 12600, -1, -1, 0, min(rejected, 65535), 0, 0, 0, 0,
+            SENSORS_PRESENT, SENSORS_PRESENT, SENSORS_HEALTHY, 0, 12600, -1, -1, 0,
+            min(rejected, 65535), 0, 0, 0, 0,
         )
 
     def _pose_messages(self, x: float, y: float, yaw: float, v: float, omega: float, t_s: float) -> list:

@@ -35,7 +35,7 @@ class Console:
 
     def __init__(self, port: int, cwd: Path) -> None:
         cmd = [sys.executable, MAVPROXY, f"--master=udpin:127.0.0.1:{port}", "--no-state",
-               "--default-modules=link,mode,arm,cmdlong,param"]
+               "--default-modules=link,mode,arm,cmdlong,param,fence"]
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.STDOUT, cwd=cwd,
                                      env={**os.environ, "MAVLINK20": "1"})
@@ -99,6 +99,9 @@ def test_mavproxy_sets_guided_arms_and_sends_a_body_frame_position(tmp_path):
         assert v.params["WP_SPEED"] == 2.0
         assert v.stats.failsafes == 0  # MAVProxy's 1 Hz heartbeat keeps the link alive
         assert len(server.body.moves) == 1
+        # its fence module reads SYS_STATUS: no fence here, and none breached
+        console._read()
+        assert b"fence breach" not in console.out, console.out.decode()[-500:]
     finally:
         server.stop.set()
         server.join(timeout=5.0)

@@ -50,6 +50,27 @@ class Bench:
         self.send(command_long(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1))
 
 
+def test_sys_status_sensor_bits_read_healthy_by_third_party_ground_stations():
+    """What MAVProxy's fence, warning and console modules test: a fence breach is a
+    geofence health bit that went clear, a warning any of their subsystems unhealthy."""
+    b = Bench()
+    b.step(1.5)
+    s = b.gcs.of_type("SYS_STATUS")[-1]
+    present, enabled, health = (s.onboard_control_sensors_present, s.onboard_control_sensors_enabled,
+                                s.onboard_control_sensors_health)
+    assert present == enabled and present & health == present
+    lidar = mavlink.MAV_SYS_STATUS_SENSOR_PROXIMITY
+    assert present & lidar and present & mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    checked = {  # MAVProxy's warning module (mavproxy_warning.check_status), its names
+        "AS": mavlink.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE, "MAG": mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG,
+        "INS": mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL | mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO,
+        "AHRS": mavlink.MAV_SYS_STATUS_AHRS, "TERR": mavlink.MAV_SYS_STATUS_TERRAIN,
+        "LOG": mavlink.MAV_SYS_STATUS_LOGGING, "FEN": mavlink.MAV_SYS_STATUS_GEOFENCE,
+    }
+    assert [name for name, bits in checked.items() if health & bits != bits] == []
+    assert not present & mavlink.MAV_SYS_STATUS_GEOFENCE  # no fence, and not a failed one
+
+
 def test_telemetry_rates_and_heartbeat_content():
     b = Bench()
     b.step(10.0)
@@ -316,3 +337,19 @@ def test_vehicle_config_validation():
         VehicleConfig(failsafe_timeout_s=0.0)
     with pytest.raises(ValueError, match="sysid"):
         Vehicle(0, FakeBody(), None)
+
+
+def test_status_texts_kept_are_bounded_while_all_are_sent():
+    from fleet.vehicle.state import STATUSTEXT_HISTORY
+
+    b = Bench()
+    b.step(0.1)
+    for i in range(3 * STATUSTEXT_HISTORY):
+        b.gcs.send(position_target(1, 0.01 * i, 0.0), b.t)  # disarmed: each one refused
+    b.step(0.1)
+    v = b.vehicle
+    assert v.stats.targets_refused == 3 * STATUSTEXT_HISTORY
+    assert len(v.statustexts) == STATUSTEXT_HISTORY and v.statustext_count == 3 * STATUSTEXT_HISTORY
+    assert v.statustexts[-1][2] == "Target refused: disarmed"
+    assert len([t for t in b.texts() if t.startswith("Target refused")]) == 3 * STATUSTEXT_HISTORY
+    assert v.counts()["statustexts"] == 3 * STATUSTEXT_HISTORY
