@@ -175,6 +175,9 @@ class RunConfig:
     signing_key : str or None
         Path of a 32-byte MAVLink 2 signing key shared by the station and the vehicles;
         None for an unsigned link. The file must not be readable by group or others.
+    origin : (lat_deg, lon_deg, alt_m) or None
+        Where the world's (0, 0) is on the Earth, for the vehicles' HOME_POSITION; None:
+        the world file's ``origin``, else :data:`worlds.DEFAULT_ORIGIN`. Changes no result.
     """
 
     world: str = "fig7"
@@ -190,6 +193,7 @@ class RunConfig:
     max_sim_time_s: float = 900.0
     gui: bool = False
     signing_key: str | None = None
+    origin: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.world, (str, os.PathLike)) or not str(self.world).strip():
@@ -216,6 +220,13 @@ class RunConfig:
             if not isinstance(self.signing_key, (str, os.PathLike)) or not str(self.signing_key):
                 raise ValueError(f"signing_key must be a file path, got {self.signing_key!r}")
             object.__setattr__(self, "signing_key", str(self.signing_key))
+        if self.origin is not None:
+            from worlds.model import origin_problem
+
+            problem = origin_problem(self.origin)
+            if problem:
+                raise ValueError(f"origin {problem}")
+            object.__setattr__(self, "origin", tuple(float(v) for v in self.origin))
 
     def replace(self, **changes: Any) -> RunConfig:
         return dataclasses.replace(self, **changes)
@@ -288,7 +299,7 @@ class OutputConfig:
 # ---------------------------------------------------------------------------- TOML
 
 _RUN_KEYS = ("world", "robots", "seed", "mode", "motion", "planner", "policy", "lidar",
-             "max_steps", "max_sim_time_s", "gui", "signing_key")
+             "max_steps", "max_sim_time_s", "gui", "signing_key", "origin")
 _LINK_KEYS = ("loss", "latency_s", "jitter_s", "corrupt", "bandwidth_bps")
 
 
@@ -306,6 +317,8 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, str):
         escaped = value.replace("\\", "\\\\").replace('"', '\\"')
         return f'"{escaped}"'
+    if isinstance(value, tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot write {value!r} to TOML")
 
 

@@ -4,10 +4,11 @@ Format: for each packet, an 8-byte big-endian unsigned timestamp in microseconds
 by the raw packet bytes, nothing else (no header, no separators). pymavlink reads it with
 ``mavutil.mavlink_connection("x.tlog")`` and ``mavlogdump.py``.
 
-Timestamps are sim time plus ``epoch_s`` (default 0, so that equal runs give equal files;
-tools then show dates in 1970). Only whole frames are written: the station logs each packet
-it sent and each well-formed packet it received (signature-refused ones included, so a log
-shows an attack), not the bytes of frames that failed their CRC.
+Timestamps are sim time plus ``epoch_s``: a run passes its start time (seconds since 1970
+UTC), so that tools show the day and hour it ran; the packets themselves are those of any
+equal run. Only whole frames are written: the station logs each packet it sent and each
+well-formed packet it received (signature-refused ones included, so a log shows an
+attack), not the bytes of frames that failed their CRC.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ class TlogWriter:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._f: BinaryIO | None = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         self.epoch_s = float(epoch_s)
+        self._epoch_us = int(round(self.epoch_s * 1e6))
         self.packets = 0
         self.bytes = 0
         self._last_us = 0
@@ -46,7 +48,9 @@ class TlogWriter:
         """Write one packet stamped with sim time ``t_s`` (stamps never go backwards)."""
         if self._f is None:
             raise ValueError(f"TlogWriter: {self.path} is closed")
-        us = max(self._last_us, int(round((self.epoch_s + t_s) * 1e6)))
+        # the epoch in whole microseconds plus sim time rounded alone: stamps of equal runs
+        # differ by a constant, and differences of stamps are those of sim time
+        us = max(self._last_us, self._epoch_us + int(round(t_s * 1e6)))
         self._last_us = us
         self._f.write(_STAMP.pack(us))
         self._f.write(bytes(packet))

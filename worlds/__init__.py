@@ -14,11 +14,12 @@ exact 2-D ray caster over true geometry.
 from worlds.errors import WorldError
 from worlds.generate import fig5_world, random_world
 from worlds.loader import check_world_file, library_names, load_world, parse_world
-from worlds.model import Obstacle, ObstacleKind, Pose2, World
+from worlds.model import DEFAULT_ORIGIN, Obstacle, ObstacleKind, Pose2, World
 from worlds.raster import occupancy_grid
 from worlds.raycast import RayCaster, ray_caster, raycast
 
 __all__ = [
+    "DEFAULT_ORIGIN",
     "Obstacle",
     "ObstacleKind",
     "Pose2",

@@ -13,6 +13,9 @@ top-level key          meaning
 ``disjoint = false``   if true, obstacles must not touch or overlap
 ``robot_radius_m``     footprint radius, metres (default 0.2), that starts must keep clear
 ``target = [x, y]``    optional target, units
+``origin``             optional ``[lat_deg, lon_deg]`` or ``[lat_deg, lon_deg, alt_m]``: where
+                       the world's (0, 0) is on the Earth (WGS 84), for the vehicles'
+                       HOME_POSITION (default: :data:`worlds.model.DEFAULT_ORIGIN`)
 ``[[starts]]``         ``x``, ``y``, ``yaw_deg = 0``: one table per robot (required unless a
                        generator supplies them)
 ``[[obstacles]]``      see :mod:`worlds.obstacle_specs`
@@ -40,7 +43,7 @@ from worlds import checks
 from worlds.errors import WorldError
 from worlds.generate import (FIG5_COUNT, FIG5_LOBES, FIG5_MIN_GAP_M, FIG5_NONCONVEXITY,
                              FIG5_SIZE_RANGE_M, random_obstacles, random_starts)
-from worlds.model import Obstacle, Pose2, World
+from worlds.model import Obstacle, Pose2, World, origin_problem
 from worlds.obstacle_specs import ObstacleContext, read_obstacle
 from worlds.reader import Reader
 from worlds.toml_lines import key_lines
@@ -48,7 +51,7 @@ from worlds.toml_lines import key_lines
 LIBRARY_DIR = Path(__file__).with_name("library")
 
 _TOP_KEYS = ("name", "note", "scale", "domain", "disjoint", "robot_radius_m", "target",
-             "starts", "obstacles", "generator")
+             "origin", "starts", "obstacles", "generator")
 _START_KEYS = ("x", "y", "yaw_deg")
 _GEN_KEYS = {
     "fig5": ("kind", "seed"),
@@ -184,6 +187,7 @@ def _build(rd: Reader, data: dict, src: Path | None, name_override: str | None) 
         else:
             starts = [(("generator",), p) for p in generated_starts]
     target_xy = rd.numbers(data, top, "target", None, length=2)
+    origin = _origin(rd, data)
 
     if rd.count or domain is None:
         return None
@@ -197,7 +201,25 @@ def _build(rd: Reader, data: dict, src: Path | None, name_override: str | None) 
         return None
     return World(name=name, domain=domain, obstacles=tuple(ob for _, ob in items),
                  starts=tuple(p for _, p in starts), target=target, scale=s, note=note,
-                 disjoint=bool(disjoint), source=src, robot_radius_m=robot_r)
+                 disjoint=bool(disjoint), source=src, robot_radius_m=robot_r, origin=origin)
+
+
+def _origin(rd: Reader, data: dict) -> tuple[float, float, float] | None:
+    if "origin" not in data:
+        return None
+    values = rd.numbers(data, (), "origin", None)
+    if values is None:
+        return None
+    if len(values) not in (2, 3):
+        rd.problem(("origin",), f"expected [lat_deg, lon_deg] or [lat_deg, lon_deg, alt_m], "
+                   f"got {len(values)} numbers")
+        return None
+    origin = (float(values[0]), float(values[1]), float(values[2]) if len(values) == 3 else 0.0)
+    problem = origin_problem(origin)
+    if problem:
+        rd.problem(("origin",), problem)
+        return None
+    return origin
 
 
 def _generate(rd: Reader, gen: dict, domain, s: float, robot_r: float, wants_starts: bool):

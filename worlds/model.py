@@ -91,6 +91,27 @@ class Obstacle:
                 raise ValueError(f"Obstacle {self.name!r}: circle must be finite with r > 0, got {self.circle}")
 
 
+DEFAULT_ORIGIN = (34.0689, -118.4452, 100.0)
+"""Geodetic origin (lat_deg, lon_deg, alt_m) of a world that names none: the UCLA campus,
+where the tank testbed of the paper's reference [9] ran, so that ground stations place
+simulated robots somewhere real (they showed them at 0 N, 0 E, in the sea)."""
+
+
+def origin_problem(origin: object) -> str | None:
+    """Why ``origin`` is no ``(lat_deg, lon_deg, alt_m)``, or None when it is one."""
+    try:
+        lat, lon, alt = (float(v) for v in origin)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        return f"must be three numbers [lat_deg, lon_deg, alt_m], got {origin!r}"
+    if not (math.isfinite(lat) and -90.0 <= lat <= 90.0):
+        return f"latitude must be in [-90, 90] degrees, got {lat!r}"
+    if not (math.isfinite(lon) and -180.0 <= lon <= 180.0):
+        return f"longitude must be in [-180, 180] degrees, got {lon!r}"
+    if not (math.isfinite(alt) and -1e4 <= alt <= 1e5):
+        return f"altitude must be in [-10000, 100000] m, got {alt!r}"
+    return None
+
+
 @dataclass(frozen=True)
 class World:
     """A validated world in metres.
@@ -117,6 +138,9 @@ class World:
     robot_radius_m : float
         Footprint radius, metres, that the starts were checked against: each start keeps
         this far from every obstacle and wall, and twice this from every other start.
+    origin : (lat_deg, lon_deg, alt_m) or None
+        Where the world's (0, 0) lies on the Earth (WGS 84 degrees, metres above mean sea
+        level), for the vehicles' HOME_POSITION; None: :data:`DEFAULT_ORIGIN`.
     """
 
     name: str
@@ -129,6 +153,7 @@ class World:
     disjoint: bool = False
     source: Path | None = None
     robot_radius_m: float = 0.2
+    origin: tuple[float, float, float] | None = None
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
     _union: BaseGeometry | None = field(default=None, repr=False, compare=False)
 
@@ -141,6 +166,15 @@ class World:
             raise ValueError(f"World {self.name!r}: scale must be > 0, got {self.scale!r}")
         if not (math.isfinite(self.robot_radius_m) and self.robot_radius_m > 0):
             raise ValueError(f"World {self.name!r}: robot_radius_m must be > 0, got {self.robot_radius_m!r}")
+        if self.origin is not None:
+            problem = origin_problem(self.origin)
+            if problem:
+                raise ValueError(f"World {self.name!r}: origin {problem}")
+
+    @property
+    def geodetic_origin(self) -> tuple[float, float, float]:
+        """:attr:`origin`, or :data:`DEFAULT_ORIGIN` when the world names none."""
+        return DEFAULT_ORIGIN if self.origin is None else self.origin
 
     @property
     def width_m(self) -> float:

@@ -32,6 +32,23 @@ def _enum_values(enum) -> list[str]:
     return [m.value for m in enum]
 
 
+def geodetic_origin(text: str) -> tuple[float, float, float]:
+    """``--origin LAT,LON[,ALT]`` (degrees, degrees, metres) as a tuple."""
+    from worlds.model import origin_problem
+
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) not in (2, 3):
+        raise argparse.ArgumentTypeError(f"expected LAT,LON or LAT,LON,ALT, got {text!r}")
+    origin = (values[0], values[1], values[2] if len(values) == 3 else 0.0)
+    problem = origin_problem(origin)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return origin
+
+
 def add_run_flags(p: argparse.ArgumentParser) -> None:
     """The flags that define a run (shared with ``fleet sweep``)."""
     g = p.add_argument_group("run")
@@ -57,6 +74,9 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--signing-key", default=None, metavar="FILE",
                    help="sign the MAVLink link with this 32-byte key (mode 600); "
                         "unsigned, forged and replayed packets are dropped")
+    g.add_argument("--origin", type=geodetic_origin, default=None, metavar="LAT,LON[,ALT]",
+                   help="where the world's (0, 0) is on the Earth, for the vehicles' home "
+                        "position (default: the world's origin, else the UCLA campus)")
     lk = p.add_argument_group("simulated link faults")
     lk.add_argument("--loss", type=float, default=None, metavar="P", help="packet loss in [0, 1)")
     lk.add_argument("--latency", type=float, default=None, metavar="S", help="one-way delay, s")
@@ -95,7 +115,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 _FLAG_FIELDS = {"world": "world", "robots": "robots", "seed": "seed", "mode": "mode",
                 "motion": "motion", "planner": "planner", "policy": "policy",
                 "lidar": "lidar", "max_steps": "max_steps", "max_sim_time": "max_sim_time_s",
-                "gui": "gui", "signing_key": "signing_key"}
+                "gui": "gui", "signing_key": "signing_key", "origin": "origin"}
 _LINK_FIELDS = {"loss": "loss", "latency": "latency_s", "jitter": "jitter_s",
                 "corrupt": "corrupt", "bandwidth": "bandwidth_bps"}
 

@@ -6,6 +6,7 @@ import argparse
 import math
 
 from fleet.cli.errors import UsageError
+from fleet.cli.run_cmd import geodetic_origin
 from fleet.config import LidarPreset, Motion, RunConfig
 
 
@@ -34,6 +35,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
     p.add_argument("--signing-key", default=None, metavar="FILE",
                    help="MAVLink 2 signing key (32 bytes, mode 600), the same as the station's")
+    p.add_argument("--origin", type=geodetic_origin, default=None, metavar="LAT,LON[,ALT]",
+                   help="where the world's (0, 0) is on the Earth, for the home position "
+                        "(default: the world's origin, else the UCLA campus)")
     p.set_defaults(func=run)
 
 
@@ -54,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         check_gui()
     config = RunConfig(world=args.world, robots=args.robots, seed=args.seed, motion=args.motion,
                        lidar=args.lidar, max_sim_time_s=args.max_sim_time, gui=args.gui,
-                       signing_key=args.signing_key)
+                       signing_key=args.signing_key, origin=args.origin)
     report = serve_vehicles(config, args.serve, speed=args.speed, linger_s=args.linger)
     poses = ", ".join(f"({x:.2f}, {y:.2f})" for x, y, _ in report.final_poses)
     print(f"vehicles: {report.ended} after {report.sim_time_s:.1f} s sim; final {poses}")

@@ -177,19 +177,24 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
                                   command_tries=_STATION_DEFAULTS.command_tries,
                                   lost_timeout_s=_STATION_DEFAULTS.lost_timeout_s),
                        robots, answering - commanded)
+    # The station's clock, from the log's stamps: seconds since its first record, from the
+    # integer microseconds (the stamps start at the run's wall-clock start, which in floating
+    # seconds would blur the station's own timeouts).
+    us0 = records[0].us if records else 0
     sent_in_update: dict[tuple[float, int], list[np.ndarray]] = {}
     for rec in records:
         m = rec.msg
         if m.get_srcSystem() == cfg.station_sysid and m.get_type() == TARGET_MSG:
-            sent_in_update.setdefault((rec.t_s, int(m.target_system)), []).append(
+            sent_in_update.setdefault(((rec.us - us0) / 1e6, int(m.target_system)), []).append(
                 np.array([float(m.y), float(m.x)]))
     for rec in records:
         out.records += 1
         msg = rec.msg
         src = msg.get_srcSystem()
-        rule.begin(rec.t_s)
+        stamp = (rec.us - us0) / 1e6
+        rule.begin(stamp)
         if src == cfg.station_sysid:
-            rule.station_packet(msg, rec.t_s)
+            rule.station_packet(msg, stamp)
             continue
         samples: list[tuple[str, Any, Any]] = []
         for sample in decoder.feed(msg):
@@ -202,7 +207,7 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
             out.scans[robot] = out.scans.get(robot, 0) + 1
             samples.append(("scan", sample.scan, decoder.pose_at(sample.sysid, sample.scan.t_s)))
         # The station logs what it received in an update before what it sent in it.
-        redirect = sent_in_update.get((rec.t_s, src), ())
+        redirect = sent_in_update.get((stamp, src), ())
         rule.vehicle_packet(src - 1, msg, samples, sent_after=redirect)
     rule.finish()
     out.vantages = rule.vantages

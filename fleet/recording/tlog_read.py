@@ -27,12 +27,14 @@ _SIGNED = 0x01
 
 @dataclass(frozen=True)
 class TlogRecord:
-    """One decoded record: ``t_s`` the tlog timestamp (seconds), ``msg`` the message,
-    ``index`` its record number (0-based)."""
+    """One decoded record: ``t_s`` the tlog timestamp (seconds since 1970 UTC), ``msg`` the
+    message, ``index`` its record number (0-based), ``us`` the timestamp as stored (integer
+    microseconds: differences of these are exact)."""
 
     t_s: float
     msg: Any
     index: int
+    us: int = 0
 
 
 def _packet_length(data: bytes, at: int) -> int | None:
@@ -93,7 +95,7 @@ def read_tlog(path: str | os.PathLike[str]) -> Iterator[TlogRecord]:
             if msg.get_type() == "BAD_DATA":
                 bad += 1
                 continue
-            yield TlogRecord(us / 1e6, msg, index)
+            yield TlogRecord(us / 1e6, msg, index, us)
         at = end
         index += 1
     if bad:

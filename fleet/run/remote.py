@@ -225,7 +225,7 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
                                       lidar_decimation=output.lidar_decimation, n_robots=n)
     if written is not None:
         files["recording"] = written.name if written.parent == run_dir else str(written)
-    tlog = TlogWriter(run_dir / "telemetry.tlog")
+    tlog = TlogWriter(run_dir / "telemetry.tlog", epoch_s=started.timestamp())
     station = None
     interrupted = False
     try:

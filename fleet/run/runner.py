@@ -191,7 +191,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
                                visibility_config(config, world, lidar_cfg))
         state.planner = planner
         state.event(f"start: {n} robot(s) in {world.name}", recorder=recorder)
-        tlog = TlogWriter(run_dir / "telemetry.tlog")
+        tlog = TlogWriter(run_dir / "telemetry.tlog", epoch_s=started.timestamp())
         files["telemetry"] = "telemetry.tlog"
         driver, link, station = _build_fleet(config, world, scene, tanks, lidars, planner,
                                              state, recorder, rnd, progress, tank_cfg, tlog, signing)
@@ -275,8 +275,10 @@ def build_vehicles(config: RunConfig, world: worlds.World, tanks: list[Any], lid
     motion = sim.Motion(config.motion.value)
     bodies = [SimBody(t, lidar, sim.WaypointController(t), motion=motion)
               for t, lidar in zip(tanks, lidars)]
+    lat, lon, alt = config.origin or world.geodetic_origin
     vcfg = VehicleConfig(arena=tuple(float(v) for v in world.domain),
-                         scan_rate_hz=vehicle_scan_rate_hz(config, lidars), signing=signing)
+                         scan_rate_hz=vehicle_scan_rate_hz(config, lidars), signing=signing,
+                         origin_lat_deg=lat, origin_lon_deg=lon, origin_alt_m=alt)
     vehicles = [Vehicle(i + 1, body, end, vcfg)
                 for i, (body, end) in enumerate(zip(bodies, ends))]
     return bodies, vehicles

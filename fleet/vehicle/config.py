@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from fleet.mavlink_profile import SUPPORTED_MODES, RoverMode
 from fleet.signing import SigningConfig
+from worlds.model import DEFAULT_ORIGIN, origin_problem
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,8 @@ class VehicleConfig:
         Initial values of WP_SPEED, WP_RADIUS, FS_GCS_TIMEOUT, FS_GCS_ENABLE, LDR_RATE_HZ,
         SR0_POSITION and SYSID_MYGCS (see the module docstring).
     origin_lat_deg, origin_lon_deg, origin_alt_m : float
-        Geodetic position of the local origin, reported in HOME_POSITION.
+        Geodetic position of the local origin, reported in HOME_POSITION (default
+        :data:`worlds.DEFAULT_ORIGIN`).
     signing : SigningConfig or None
         MAVLink 2 signing: sign telemetry, drop unsigned / forged / replayed packets.
     initial_mode : RoverMode
@@ -57,9 +59,9 @@ class VehicleConfig:
     scan_rate_hz: float = 2.0
     position_rate_hz: float = 10.0
     gcs_sysid: int = 255
-    origin_lat_deg: float = 0.0
-    origin_lon_deg: float = 0.0
-    origin_alt_m: float = 0.0
+    origin_lat_deg: float = DEFAULT_ORIGIN[0]
+    origin_lon_deg: float = DEFAULT_ORIGIN[1]
+    origin_alt_m: float = DEFAULT_ORIGIN[2]
     signing: SigningConfig | None = None
     initial_mode: RoverMode = RoverMode.HOLD
 
@@ -74,6 +76,9 @@ class VehicleConfig:
             value = getattr(self, name)
             if not (spec.lo <= value <= spec.hi):
                 raise ValueError(f"VehicleConfig.{name} must be in [{spec.lo}, {spec.hi}], got {value!r}")
+        problem = origin_problem((self.origin_lat_deg, self.origin_lon_deg, self.origin_alt_m))
+        if problem:
+            raise ValueError(f"VehicleConfig origin {problem}")
         if RoverMode(self.initial_mode) not in SUPPORTED_MODES:
             raise ValueError(f"VehicleConfig.initial_mode must be one of {sorted(m.name for m in SUPPORTED_MODES)}")
 

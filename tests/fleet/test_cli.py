@@ -99,3 +99,11 @@ def test_console_script_bad_flag_in_a_real_subprocess(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == ["fleet run: error: robots must be in [1, 64], got 0"]
     assert proc.stdout == ""
+
+
+def test_a_bad_origin_flag_is_one_line_and_exit_2(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["run", "--origin", "91,0"])
+    assert info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--origin" in err[0] and "latitude" in err[0]

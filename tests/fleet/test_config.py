@@ -46,6 +46,8 @@ def test_strings_become_enums():
         ({"max_sim_time_s": 0.0}, "max_sim_time"),
         ({"max_sim_time_s": math.nan}, "max_sim_time"),
         ({"world": ""}, "world"),
+        ({"origin": (95.0, 0.0, 0.0)}, "origin latitude"),
+        ({"origin": (0.0, 0.0)}, "origin must be three numbers"),
     ],
 )
 def test_bad_values_name_the_field(kwargs, words):
@@ -74,7 +76,7 @@ def test_toml_round_trip_is_exact(tmp_path):
                   motion="physics", planner="frontier", policy="rightmost", lidar="rplidar",
                   link=LinkFaults(loss=0.125, latency_s=0.05, jitter_s=1e-3, corrupt=0.01,
                                   bandwidth_bps=57600.0),
-                  max_steps=7, max_sim_time_s=123.5)
+                  max_steps=7, max_sim_time_s=123.5, origin=(48.2082, 16.3738, 190.5))
     text = config_to_toml(c, comment="a\nb")
     assert text.startswith("# a\n# b\n[run]\n")
     assert config_from_toml(text) == c

@@ -19,6 +19,12 @@ from tests.fleet.sweep_support import SMALL, stopped_sweep, table
 BASE = RunConfig(world=SMALL, lidar="rplidar", max_steps=4)
 
 
+def _packets(run_dir):
+    from fleet.recording.tlog_read import read_tlog
+
+    return [(r.us, bytes(r.msg.get_msgbuf())) for r in read_tlog(run_dir / "telemetry.tlog")]
+
+
 def _folder(path):
     return {p.relative_to(path).as_posix(): p.read_bytes() for p in sorted(path.rglob("*")) if p.is_file()}
 
@@ -39,7 +45,10 @@ def test_ray_sweep_gives_the_local_sweeps_rows_and_files(tmp_path):
         a = _folder(on_ray.sweep_dir / "runs" / r["run_id"])
         b = _folder(local.sweep_dir / "runs" / r["run_id"])
         assert sorted(a) == sorted(b) == ["config.toml", "summary.json", "telemetry.tlog"]
-        assert a["telemetry.tlog"] == b["telemetry.tlog"] and a["config.toml"] == b["config.toml"]
+        assert a["config.toml"] == b["config.toml"]
+        # the same packets; the stamps start at each run's own start time
+        pa, pb = (_packets(sweep.sweep_dir / "runs" / r["run_id"]) for sweep in (on_ray, local))
+        assert [p for _, p in pa] == [p for _, p in pb] and len({u - v for (u, _), (v, _) in zip(pa, pb)}) == 1
         sa, sb = json.loads(a["summary.json"]), json.loads(b["summary.json"])
         assert strip_wall_clock(sa) == strip_wall_clock(sb)
         assert sa["run_dir"] == str(on_ray.sweep_dir / "runs" / r["run_id"])

@@ -117,3 +117,40 @@ def test_closed_writer_refuses_and_bad_epoch(tmp_path):
         w.write(0.0, b"\xfd")
     with pytest.raises(ValueError, match="epoch_s"):
         TlogWriter(tmp_path / "b.tlog", epoch_s=-1.0)
+
+
+def test_a_runs_tlog_starts_at_its_start_time_and_homes_at_the_geodetic_origin(tmp_path):
+    """Tools show the day a run was made and a real place: stamps are the run's start
+    (UTC) plus sim time, HOME_POSITION the world's origin (or the flag's) plus the start
+    pose; two equal runs log the same packets, their stamps a constant apart."""
+    import datetime as dt
+    import math
+
+    import worlds
+    from fleet.config import OutputConfig, RunConfig
+    from fleet.recording.tlog_read import read_tlog
+    from fleet.run import run
+
+    def go(run_id, **kw):
+        res = run(RunConfig(world="fig6", max_steps=2, **kw), OutputConfig(out_dir=tmp_path, run_id=run_id, no_record=True))
+        return res.summary, list(read_tlog(res.run_dir / "telemetry.tlog"))
+
+    summary, recs = go("a")
+    started = dt.datetime.fromisoformat(summary["started_utc"]).timestamp()
+    assert started - 1.0 <= recs[0].t_s <= started + 30.0
+    assert recs[-1].t_s - recs[0].t_s == pytest.approx(summary["sim_time_s"], abs=0.1)
+    home = next(r.msg for r in recs if r.msg.get_type() == "HOME_POSITION")
+    lat0, lon0, alt0 = worlds.DEFAULT_ORIGIN
+    start = worlds.load_world("fig6").starts[0]
+    assert home.latitude / 1e7 == pytest.approx(lat0 + math.degrees(start.y / 6378137.0), abs=1e-6)
+    assert home.longitude / 1e7 == pytest.approx(
+        lon0 + math.degrees(start.x / (6378137.0 * math.cos(math.radians(lat0)))), abs=1e-6)
+    assert home.altitude == round(alt0 * 1000)
+    # the same run again gives the same packets; another origin moves only the home
+    _, again = go("b")
+    assert [bytes(r.msg.get_msgbuf()) for r in again] == [bytes(r.msg.get_msgbuf()) for r in recs]
+    assert len({b.us - a.us for a, b in zip(recs, again)}) == 1
+    _, moved = go("c", origin=(-33.8568, 151.2153, 5.0))
+    home = next(r.msg for r in moved if r.msg.get_type() == "HOME_POSITION")
+    assert home.latitude / 1e7 == pytest.approx(-33.8568 + math.degrees(start.y / 6378137.0), abs=1e-6)
+    assert home.altitude == 5000

@@ -68,6 +68,9 @@ def test_good_world_scaled(tmp_path):
      7, "obstacles[1]", "overlaps obstacles[0]"),
     (GOOD.replace("center = [0.0, 0.0]", "center = [0.9, 0.0]"), 2, "obstacles[0]", "outside the domain"),
     (GOOD.replace("x = -0.8", "x = = 1"), 7, "(syntax)", "Invalid"),
+    ("origin = [91.0, 0.0]\n" + GOOD, 1, "origin", "latitude must be in [-90, 90]"),
+    ("origin = [10.0, 190.0, 3.0]\n" + GOOD, 1, "origin", "longitude must be in [-180, 180]"),
+    ("origin = [10.0]\n" + GOOD, 1, "origin", "expected [lat_deg, lon_deg]"),
 ])
 def test_each_problem_names_file_line_key(tmp_path, text, line, key, words):
     problems, err = _problems(tmp_path, text)
@@ -75,6 +78,16 @@ def test_each_problem_names_file_line_key(tmp_path, text, line, key, words):
     msg = next(p[2] for p in problems if (p[0], p[1]) == (line, key))
     assert words in msg
     assert isinstance(err, ValueError)
+
+
+def test_the_geodetic_origin_is_read_or_defaults_to_a_real_place(tmp_path):
+    (tmp_path / "o.toml").write_text("origin = [48.2082, 16.3738, 190.5]\n" + GOOD)
+    assert worlds.load_world(tmp_path / "o.toml").geodetic_origin == (48.2082, 16.3738, 190.5)
+    (tmp_path / "p.toml").write_text("origin = [-33.8568, 151.2153]\n" + GOOD)
+    assert worlds.load_world(tmp_path / "p.toml").origin == (-33.8568, 151.2153, 0.0)
+    (tmp_path / "q.toml").write_text(GOOD)
+    default = worlds.load_world(tmp_path / "q.toml").geodetic_origin
+    assert default == worlds.DEFAULT_ORIGIN and abs(default[0]) > 1 and abs(default[1]) > 1
 
 
 def test_all_problems_reported_and_summarised(tmp_path):
