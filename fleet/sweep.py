@@ -15,6 +15,7 @@ folder they leave is the same.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import json
 import multiprocessing
 import os
@@ -31,7 +32,7 @@ from typing import Any
 from fleet.config import SWEEP_BACKENDS, OutputConfig, RunConfig, config_from_toml, config_to_toml
 from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
-from fleet.run.outputs import write_atomic
+from fleet.run.outputs import crashed, write_atomic
 from fleet.run.runner import one_line
 from fleet.sweep_table import INTERRUPTED, LOST, result_row, resumable, stub_row, write_results
 
@@ -181,6 +182,9 @@ class SweepResult:
 
     sweep_dir: Path
     rows: list[dict[str, Any]]
+    crashed: tuple[int, ...] = ()
+    """Seeds that ``--resume`` found with a run folder but no summary (killed outright) and
+    ran again."""
 
     @property
     def csv_path(self) -> Path:
@@ -282,6 +286,7 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None,
     recovered = {s: row for s in open_seeds
                  if (row := finished_row(sweep_dir / "runs" / f"s{s}", s)) is not None}
     todo = [s for s in open_seeds if s not in recovered]
+    crashed_seeds = tuple(s for s in todo if crashed(sweep_dir / "runs" / f"s{s}"))
     rows.update(recovered)
     if not todo:
         if recovered:
@@ -296,7 +301,8 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None,
         for s in todo:
             del rows[s]
             shutil.rmtree(sweep_dir / "runs" / f"s{s}", ignore_errors=True)
-        return _execute(executor, texts, sweep_dir, seeds, rows, record, on_result)
+        result = _execute(executor, texts, sweep_dir, seeds, rows, record, on_result)
+    return dataclasses.replace(result, crashed=crashed_seeds)
 
 
 def finished_row(run_dir: Path, seed: int) -> dict[str, Any] | None:

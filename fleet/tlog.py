@@ -19,6 +19,9 @@ from pathlib import Path
 from typing import BinaryIO
 
 _STAMP = struct.Struct(">Q")
+FLUSH_EVERY_US = 1_000_000
+"""The file is flushed once a second of its stamps: a run killed outright loses at most the
+last second of its telemetry (and a partial last record, which readers drop)."""
 
 
 class TlogWriter:
@@ -43,6 +46,7 @@ class TlogWriter:
         self.packets = 0
         self.bytes = 0
         self._last_us = 0
+        self._flushed_us = 0
 
     def write(self, t_s: float, packet: bytes) -> None:
         """Write one packet stamped with sim time ``t_s`` (stamps never go backwards)."""
@@ -56,6 +60,9 @@ class TlogWriter:
         self._f.write(bytes(packet))
         self.packets += 1
         self.bytes += len(packet) + _STAMP.size
+        if us - self._flushed_us >= FLUSH_EVERY_US:
+            self._flushed_us = us
+            self._f.flush()
 
     def flush(self) -> None:
         if self._f is not None:

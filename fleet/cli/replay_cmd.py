@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from fleet.cli.errors import UsageError
+from fleet.run.outputs import CRASHED, crashed
 
 
 def _load_world(ref: str):
@@ -31,11 +32,19 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else tlog.parent / "replay"
     world = _load_world(args.world) if args.world is not None else None
     live = tlog.parent / "recording.rrd"
+    state = CRASHED if crashed(tlog.parent) else None
+    if state == CRASHED:  # its recording may have no end either: no comparison with it
+        print(f"fleet replay: {tlog.parent} has no summary.json: the run crashed (killed before "
+              f"it could finish); replaying what its telemetry log holds", file=sys.stderr)
     result = replay_tlog(tlog, out_dir=out, world=world, record=not args.no_record,
                          config=ReplayConfig(resolution_m=args.resolution,
                                              visibility=perception_settings_of_run(tlog.parent)),
-                         compare_with=live if live.is_file() else None)
+                         compare_with=live if live.is_file() and state is None else None,
+                         run_state=state)
     s = result.summary
+    if s["dropped_bytes"]:
+        print(f"fleet replay: the log's last record was cut short: {s['dropped_bytes']} bytes "
+              f"dropped, {s['records']} packets read before it", file=sys.stderr)
     steps = ", ".join(f"robot {r}: {n}" for r, n in s["steps"].items()) or "none"
     print(f"fleet replay: {s['records']} packets, vantage steps {steps}, "
           f"explored {100 * s['explored_fraction']:.1f}% -> {out}", file=sys.stderr)

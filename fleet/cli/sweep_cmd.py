@@ -83,7 +83,9 @@ def run(args: argparse.Namespace) -> int:
     if args.resume is not None:
         result = resume_sweep(args.resume, **common)
         taken = total - len(done)
-        print((f"resumed {total} interrupted or lost run(s): {len(done)} run again"
+        crashed = (f" ({len(result.crashed)} crashed: a run folder without its summary)"
+                   if result.crashed else "")
+        print((f"resumed {total} interrupted or lost run(s): {len(done)} run again{crashed}"
                + (f", {taken} found finished in their folders" if taken else "")) if total else
               "nothing to resume: every run of that sweep has ended")
     else:

@@ -28,7 +28,7 @@ import numpy as np
 
 from fleet.mavlink_profile import VEHICLE_COMPID, mavlink
 from fleet.recording.recorder import NullRecorder, Recorder
-from fleet.recording.tlog_read import read_tlog
+from fleet.recording.tlog_read import load_tlog
 from fleet.recording.vantage_rule import ECHO_MSG, TARGET_MSG, RuleConfig, VantageRule
 from fleet.station import PoseSample, ScanSample, StationConfig, TelemetryDecoder
 
@@ -129,7 +129,8 @@ class Telemetry:
     would have observed them, ``handed_s`` the station time at which it did;
     ``targets[r]``: ``(t, x, y)`` targets sent; ``moves``: ``(t, robot, waypoints)`` per
     move the station decided (the waypoints it sent for it); ``lost``: ``(t, robot)`` per
-    robot it declared lost; ``scans[r]``: count.
+    robot it declared lost; ``scans[r]``: count; ``dropped_bytes``: the length of a last
+    record cut short (see :func:`fleet.recording.tlog_read.load_tlog`).
     """
 
     poses: dict[int, list[PoseSample]] = field(default_factory=dict)
@@ -140,6 +141,7 @@ class Telemetry:
     targets: dict[int, list[tuple[float, float, float]]] = field(default_factory=dict)
     scans: dict[int, int] = field(default_factory=dict)
     records: int = 0
+    dropped_bytes: int = 0
     decoder_counts: dict[str, int] = field(default_factory=dict)
 
     def extent(self) -> tuple[float, float, float, float] | None:
@@ -159,7 +161,9 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
     cfg = config or ReplayConfig()
     decoder = TelemetryDecoder()
     out = Telemetry()
-    records = list(read_tlog(path))
+    contents = load_tlog(path)
+    records = contents.records
+    out.dropped_bytes = contents.dropped_bytes
     answering = {int(r.msg.get_srcSystem()) - 1 for r in records
                  if r.msg.get_type() == ECHO_MSG and r.msg.get_srcSystem() != cfg.station_sysid}
     commanded = {int(r.msg.target_system) - 1 for r in records
@@ -264,6 +268,7 @@ def replay_tlog(
     config: ReplayConfig | None = None,
     record: bool = True,
     compare_with: str | os.PathLike[str] | None = None,
+    run_state: str | None = None,
 ) -> ReplayResult:
     """Rebuild poses, scans, visibility, map and horizons from a telemetry log.
 
@@ -282,6 +287,9 @@ def replay_tlog(
     compare_with : path or None
         The live run's ``recording.rrd``: the summary then gives the IoU of the replayed
         free space with the last map logged live (``live_free_iou``) and the live steps.
+    run_state : str or None
+        How the run that wrote the log ended, as far as its folder says (``"crashed"`` for
+        a folder without a summary); written to the summary as ``run``.
     """
     from perception import visibility
     from planning import ExploredMap, TeammateBodies
@@ -316,6 +324,8 @@ def replay_tlog(
     summary = {
         "tlog": path.name,
         "records": telemetry.records,
+        "dropped_bytes": telemetry.dropped_bytes,
+        "run": run_state,
         "robots": robots,
         "bounds": list(bounds),
         "resolution_m": cfg.resolution_m,

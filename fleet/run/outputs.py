@@ -76,6 +76,18 @@ def write_json(path: Path, data: dict[str, Any]) -> None:
     write_atomic(path, _dumps(_jsonable(data)) + "\n")
 
 
+#: How a run folder without ``summary.json`` is reported: its run was killed outright
+#: (``kill -9``, a power cut) before it could write its last file.
+CRASHED = "crashed"
+
+
+def crashed(run_dir: Path) -> bool:
+    """Whether ``run_dir`` is a run folder (it holds the ``config.toml`` a run writes first)
+    without the ``summary.json`` it writes last."""
+    run_dir = Path(run_dir)
+    return (run_dir / "config.toml").is_file() and not (run_dir / "summary.json").is_file()
+
+
 def strip_wall_clock(summary: dict[str, Any]) -> dict[str, Any]:
     """A copy of ``summary`` without the wall-clock fields, for comparing runs."""
     return {k: v for k, v in summary.items() if k not in WALL_CLOCK_KEYS}

@@ -10,7 +10,7 @@ import pytest
 from fleet.cli import main
 from fleet.recording import Recording, mapgrid
 from fleet.recording.replay import ReplayConfig, decode_telemetry, replay_tlog
-from fleet.recording.tlog_read import read_tlog
+from fleet.recording.tlog_read import load_tlog, read_tlog
 from perception import visibility
 from planning import ExploredMap
 from tests.fleet.test_replay_support import write_scripted_tlog
@@ -111,3 +111,34 @@ def test_tlog_cut_short_reads_up_to_the_cut(scripted, tmp_path):
     full = sum(1 for _ in read_tlog(path))
     partial = sum(1 for _ in read_tlog(cut))
     assert partial == full - 1
+
+
+@pytest.mark.parametrize("keep", [0, 3, 8, 9, 10, 20])
+def test_a_log_cut_anywhere_in_its_last_record_reads_every_whole_record(scripted, tmp_path, keep):
+    """kill -9 cuts the last record where it likes: after some of its stamp, right after
+    the stamp (the case that was refused), in the packet's header or its body."""
+    path, _ = scripted
+    whole = load_tlog(path)
+    last = whole.records[-1]
+    data = path.read_bytes()
+    start = len(data) - len(bytes(last.msg.get_msgbuf())) - 8
+    cut = tmp_path / "cut.tlog"
+    cut.write_bytes(data[:start + keep])
+    got = load_tlog(cut)
+    assert len(got.records) == len(whole.records) - 1 and got.dropped_bytes == keep
+    assert [r.us for r in got.records] == [r.us for r in whole.records[:-1]]
+
+
+def test_replay_of_a_crashed_run_says_so_and_how_much_was_dropped(scripted, tmp_path, capsys):
+    path, _ = scripted
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    (run_dir / "config.toml").write_text('[run]\nworld = "fig7"\nrobots = 2\n')
+    data = path.read_bytes()
+    (run_dir / "telemetry.tlog").write_bytes(data[:-11])  # killed in the middle of a record
+    assert main(["replay", str(run_dir), "--no-record"]) == 0
+    err = capsys.readouterr().err
+    assert "has no summary.json: the run crashed" in err
+    assert "last record was cut short" in err and "bytes dropped" in err
+    summary = json.loads((run_dir / "replay" / "replay.json").read_text())
+    assert summary["run"] == "crashed" and 0 < summary["dropped_bytes"] < 300

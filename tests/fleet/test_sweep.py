@@ -191,11 +191,12 @@ def test_a_killed_sweep_resumes_from_its_run_folders(tmp_path, capsys):
     data = json.loads(whole.json_path.read_text())  # as if killed before the end:
     data["rows"] = [{"seed": s, "run_id": f"s{s}", "ended": "interrupted"} for s in (0, 1, 2)]
     whole.json_path.write_text(json.dumps(data))
-    shutil.rmtree(tmp_path / "k" / "runs" / "s2")  # ... while seed 2 had not started
+    (tmp_path / "k" / "runs" / "s2" / "summary.json").unlink()  # ... and seed 2's run with it
     capsys.readouterr()
     assert main(["sweep", "--resume", str(tmp_path / "k"), "--jobs", "1"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("resumed 3 interrupted or lost run(s): 1 run again, 2 found finished in their folders")
+    assert out.startswith("resumed 3 interrupted or lost run(s): 1 run again (1 crashed: a run "
+                          "folder without its summary), 2 found finished in their folders"), out
     after = table(tmp_path / "k" / "results.csv", drop=())
     assert after[:2] == before[:2]  # taken from the summaries, wall times and all
     drop = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in (before[2], after[2])]
