@@ -16,15 +16,15 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import dataclasses
+import gc
 import json
 import multiprocessing
 import os
 import shutil
-import threading
-import time
 from collections.abc import Callable, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import suppress
+from multiprocessing import resource_tracker
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,6 +35,7 @@ from fleet.run.interrupts import interrupts_deferred
 from fleet.run.outputs import crashed, write_atomic
 from fleet.run.runner import one_line
 from fleet.sweep_table import INTERRUPTED, LOST, result_row, resumable, stub_row, write_results
+from fleet.sweep_worker import die_with
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -86,25 +87,6 @@ def run_one(config_text: str, runs_dir: str, record: bool) -> dict[str, Any]:
     return result_row(result.summary)
 
 
-#: Seconds between a pool worker's checks that the sweep that started it is still alive.
-ORPHAN_CHECK_S = 0.5
-
-
-def _die_with_parent() -> None:
-    """Pool worker initialiser: end this worker within :data:`ORPHAN_CHECK_S` of its sweep
-    process dying. A killed sweep (``kill -9``) otherwise leaves its workers running their
-    queued seeds, then hanging, and they could write into run folders that a
-    ``--resume`` has just cleared."""
-    parent = os.getppid()
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(ORPHAN_CHECK_S)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="sweep-orphan-watch", daemon=True).start()
-
-
 def check_jobs(jobs: int | None) -> int | None:
     """``jobs`` itself, or ValueError unless it is None or an integer >= 1."""
     if jobs is not None and (not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1):
@@ -117,15 +99,27 @@ Emit = Callable[[int, dict[str, Any]], None]
 
 
 class LocalBackend:
-    """Runs on ``jobs`` local worker processes (spawned), or in this process when 1."""
+    """Runs on ``jobs`` local worker processes (spawned), or in this process when 1.
+
+    Leaving the backend (``with``) also stops the resource tracker process that
+    :mod:`multiprocessing` starts beside spawned workers, when the sweep started it: it
+    otherwise outlived a finished sweep for a moment, a child without a task.
+    """
 
     def __init__(self, jobs: int | None = None) -> None:
         self.jobs = check_jobs(1 if jobs is None else jobs)
+        self._started_tracker = False
 
     def __enter__(self) -> LocalBackend:
         return self
 
     def __exit__(self, *exc: object) -> None:
+        tracker = getattr(resource_tracker, "_resource_tracker", None)
+        stop = getattr(tracker, "_stop", None)
+        if self._started_tracker and stop is not None:
+            gc.collect()  # the pool's semaphores unregister first, or the tracker warns
+            with suppress(Exception):
+                stop()
         return None
 
     def run(self, texts: dict[int, str], runs_dir: Path, record: bool, emit: Emit) -> None:
@@ -135,8 +129,11 @@ class LocalBackend:
                 emit(s, run_one(text, str(runs_dir), record))
             return
         ctx = multiprocessing.get_context("spawn")
+        tracker = getattr(resource_tracker, "_resource_tracker", None)
+        self._started_tracker |= getattr(tracker, "_fd", 0) is None
+        # workers die with this process (fleet.sweep_worker), whatever they are doing
         pool = cf.ProcessPoolExecutor(max_workers=min(self.jobs, len(texts)), mp_context=ctx,
-                                      initializer=_die_with_parent)
+                                      initializer=die_with, initargs=(os.getpid(),))
         futures = {pool.submit(run_one, text, str(runs_dir), record): s for s, text in texts.items()}
 
         def take(fut: cf.Future) -> None:

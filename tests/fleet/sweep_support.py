@@ -12,6 +12,37 @@ from fleet.sweep import run_sweep
 SMALL = "fig8"  # four circles, three observers: a short run (two steps each)
 
 
+def children(pid: int) -> list[tuple[int, str]]:
+    """``(pid, command line)`` of every live (not zombie) child of ``pid``, from /proc."""
+    import os
+
+    out = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as fh:
+                stat = fh.read()
+            with open(f"/proc/{entry}/cmdline", "rb") as fh:
+                cmd = fh.read().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.append((int(entry), cmd))
+    return out
+
+
+def alive(pid: int) -> bool:
+    """Whether process ``pid`` exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            stat = fh.read()
+    except OSError:
+        return False
+    return stat[stat.rindex(")") + 2:].split()[0] != "Z"
+
+
 def table(path, drop=("wall_time_s",)):
     """The CSV table as rows, without the wall-clock column."""
     with path.open() as fh:

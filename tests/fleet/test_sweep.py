@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
 
 import pyarrow.parquet as pq
@@ -32,8 +33,15 @@ def test_parse_seeds_rejects(text):
 
 
 def test_sweep_on_two_workers_matches_single_runs(tmp_path):
+    from multiprocessing import resource_tracker
+
+    from tests.fleet.sweep_support import children
+
+    resource_tracker._resource_tracker._stop()  # one an earlier test left (not a sweep's)
     base = RunConfig(world=SMALL, lidar="rplidar", max_steps=4)
     pooled = run_sweep(base, [2, 1], jobs=2, out_dir=tmp_path, sweep_id="pooled")
+    # the finished sweep leaves no child behind: no worker, no resource tracker
+    assert [c for c in children(os.getpid()) if "multiprocessing" in c[1]] == []
     inline = run_sweep(base, [1], jobs=1, out_dir=tmp_path, sweep_id="inline")
     assert [r["seed"] for r in pooled.rows] == [2, 1]
     strip = ("wall_time_s",)
@@ -218,3 +226,35 @@ def test_a_run_folder_counts_as_finished_only_with_its_own_ended_summary(tmp_pat
         (folder / "summary.json").write_text(broken)
         assert finished_row(folder, 7) is None, name
     assert finished_row(tmp_path / "nowhere", 7) is None
+
+
+def test_a_sweep_killed_while_its_workers_start_leaves_none_and_resumes(tmp_path):
+    """kill -9 of fleet sweep while its two workers are still starting (importing): both
+    end at once (a worker still starting used to run on for minutes, finish a seed while
+    --resume ran and make it fail), and --resume then completes the table."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from tests.fleet.sweep_support import alive, children
+
+    exe = shutil.which("fleet", path=os.path.dirname(sys.executable)) or shutil.which("fleet")
+    sweep = subprocess.Popen([exe, "sweep", "--world", SMALL, "--max-steps", "2", "--seeds", "0:2",
+                              "--jobs", "2", "--out", str(tmp_path), "--sweep-id", "k"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    workers: list[int] = []
+    deadline = time.monotonic() + 60
+    while len(workers) < 2 and time.monotonic() < deadline and sweep.poll() is None:
+        workers = [pid for pid, cmd in children(sweep.pid) if "spawn_main" in cmd]
+        time.sleep(0.005)
+    assert len(workers) == 2, "the sweep never started its workers"
+    os.kill(sweep.pid, signal.SIGKILL)
+    sweep.communicate(timeout=10)
+    deadline = time.monotonic() + 5
+    while any(alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(alive(w) for w in workers)
+    resumed = resume_sweep(tmp_path / "k", jobs=1)
+    assert [r["ended"] for r in resumed.rows] == ["step_cap", "step_cap"]
+    assert [r["ended"] for r in table(tmp_path / "k" / "results.csv")] == ["step_cap", "step_cap"]
