@@ -42,13 +42,15 @@ import numpy as np
 from worlds import checks
 from worlds.errors import WorldError
 from worlds.generate import (FIG5_COUNT, FIG5_LOBES, FIG5_MIN_GAP_M, FIG5_NONCONVEXITY,
-                             FIG5_SIZE_RANGE_M, random_obstacles, random_starts)
-from worlds.model import Obstacle, Pose2, World, origin_problem
+                             FIG5_SIZE_RANGE_M, fig5_world, random_obstacles, random_starts)
+from worlds.model import MAX_EXTENT_M, MAX_SCALE, Obstacle, Pose2, World, origin_problem
 from worlds.obstacle_specs import ObstacleContext, read_obstacle
 from worlds.reader import Reader
 from worlds.toml_lines import key_lines
 
 LIBRARY_DIR = Path(__file__).with_name("library")
+MAX_GENERATED = 1000
+"""Largest ``count`` of obstacles (and ``n_starts``) a ``[generator]`` may ask for."""
 
 _TOP_KEYS = ("name", "note", "scale", "domain", "disjoint", "robot_radius_m", "target",
              "origin", "starts", "obstacles", "generator")
@@ -90,19 +92,37 @@ def resolve(ref: str | os.PathLike) -> Path:
 
 
 def load_world(ref: str | os.PathLike) -> World:
-    """Load and validate a world: a library name (``"fig7"``) or a path to a TOML file.
+    """Load and validate a world: a library name (``"fig7"``), a path to a TOML file, or
+    ``fig5@<seed>``, the generated world of the paper's statistics experiment
+    (:func:`worlds.generate.fig5_world`, twelve random non-convex obstacles).
 
     Raises
     ------
     WorldError
         Listing every problem as ``"file:line: key: problem"``.
     """
+    text = os.fspath(ref)
+    name, sep, seed_text = text.partition("@")
+    if sep and not Path(text).exists():
+        return _generated(text, name, seed_text)
     path = resolve(ref)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise WorldError([f"{_display(path)}:0: (file): cannot read: {exc}"]) from None
     return parse_world(text, source=path)
+
+
+def _generated(ref: str, name: str, seed_text: str) -> World:
+    if name != "fig5":
+        raise WorldError([f"{ref}:0: (world): only fig5@<seed> names a generated world"])
+    try:
+        seed = int(seed_text)
+    except ValueError:
+        raise WorldError([f"{ref}:0: (world): the seed after @ must be an integer"]) from None
+    if seed < 0:
+        raise WorldError([f"{ref}:0: (world): the seed after @ must be >= 0"])
+    return fig5_world(seed)
 
 
 def check_world_file(ref: str | os.PathLike) -> list[str]:
@@ -141,7 +161,7 @@ def _build(rd: Reader, data: dict, src: Path | None, name_override: str | None) 
     rd.check_keys(data, top, _TOP_KEYS)
     name = rd.string(data, top, "name", None) or name_override or (src.stem if src else "world")
     note = rd.string(data, top, "note", "")
-    scale = rd.number(data, top, "scale", 2.0, positive=True)
+    scale = rd.number(data, top, "scale", 2.0, positive=True, maximum=MAX_SCALE)
     disjoint = rd.boolean(data, top, "disjoint", False)
     robot_r = rd.number(data, top, "robot_radius_m", 0.2, positive=True)
     dom = rd.numbers(data, top, "domain", length=4)
@@ -149,6 +169,10 @@ def _build(rd: Reader, data: dict, src: Path | None, name_override: str | None) 
         rd.problem(("domain",), f"needs xmin < xmax and ymin < ymax, got {dom.tolist()}")
         dom = None
     s = scale if scale is not None else 1.0
+    if dom is not None and float(np.max(np.abs(dom))) * s > MAX_EXTENT_M:
+        rd.problem(("domain",), f"reaches {float(np.max(np.abs(dom))) * s:.4g} m from the origin "
+                   f"(scale {s:g} m per unit): a world must lie within {MAX_EXTENT_M:g} m of it")
+        dom = None
     domain = None if dom is None else tuple(float(v) * s for v in dom)
 
     # obstacles, listed or generated
@@ -175,6 +199,9 @@ def _build(rd: Reader, data: dict, src: Path | None, name_override: str | None) 
         x = rd.number(table, path, "x")
         y = rd.number(table, path, "y")
         yaw = rd.number(table, path, "yaw_deg", 0.0)
+        if None not in (x, y) and max(abs(x), abs(y)) * s > 2.0 * MAX_EXTENT_M:
+            rd.problem(path, f"({x:.4g}, {y:.4g}) (x {s:g} m per unit) is far outside the world")
+            x = None
         if None not in (x, y, yaw):
             wrapped = (math.radians(yaw) + math.pi) % (2.0 * math.pi) - math.pi
             starts.append((path, Pose2(x * s, y * s, wrapped)))
@@ -234,12 +261,12 @@ def _generate(rd: Reader, gen: dict, domain, s: float, robot_r: float, wants_sta
                       min_gap_m=FIG5_MIN_GAP_M, lobes=FIG5_LOBES)
         n_starts = 1
     else:
-        count = rd.integer(gen, path, "count", minimum=0)
+        count = rd.integer(gen, path, "count", minimum=0, maximum=MAX_GENERATED)
         size = rd.numbers(gen, path, "size_range", length=2)
         nonconvexity = rd.number(gen, path, "nonconvexity", 0.5, minimum=0.0, maximum=0.9)
         gap = rd.number(gen, path, "min_gap", minimum=0.0)
         lobes = rd.numbers(gen, path, "lobes", [1, 2, 3], min_length=1, integer=True)
-        n_starts = rd.integer(gen, path, "n_starts", 1, minimum=1)
+        n_starts = rd.integer(gen, path, "n_starts", 1, minimum=1, maximum=MAX_GENERATED)
         if size is not None and not (0 < size[0] <= size[1]):
             rd.problem(path + ("size_range",), f"needs 0 < min <= max, got {size.tolist()}")
             size = None

@@ -91,6 +91,14 @@ class Obstacle:
                 raise ValueError(f"Obstacle {self.name!r}: circle must be finite with r > 0, got {self.circle}")
 
 
+MAX_EXTENT_M = 100.0
+"""Every coordinate of a world, after scaling, lies within this many metres of its origin.
+The testbed is built for arenas of metres to a couple of hundred metres: the planner's
+5 cm map of a 200 m square already holds 1.6e7 cells (about 130 MB a layer), and far
+larger values only ever came from typing errors (a radius of 1e20, ``scale = 1e308``)."""
+MAX_SCALE = 1000.0
+"""Largest ``scale`` (metres per file unit) a world file may ask for."""
+
 DEFAULT_ORIGIN = (34.0689, -118.4452, 100.0)
 """Geodetic origin (lat_deg, lon_deg, alt_m) of a world that names none: the UCLA campus,
 where the tank testbed of the paper's reference [9] ran, so that ground stations place

@@ -31,12 +31,14 @@ from typing import Any
 import numpy as np
 
 from worlds import shapes, terrain
-from worlds.model import Obstacle, ObstacleKind
+from worlds.model import MAX_EXTENT_M, Obstacle, ObstacleKind
 from worlds.reader import Reader
 from worlds.toml_lines import Path as KeyPath
 
 TERRAIN_TOL_M = 1e-3
 """Simplification tolerance of terrain contours, metres."""
+MAX_TURNS = 1000
+"""Most turns a spiral wall may make."""
 
 _KEYS: dict[ObstacleKind, tuple[str, ...]] = {
     ObstacleKind.CIRCLE: ("center", "radius"),
@@ -51,7 +53,13 @@ _KEYS: dict[ObstacleKind, tuple[str, ...]] = {
 
 
 class ObstacleContext:
-    """What reading an obstacle needs besides its table."""
+    """What reading an obstacle needs besides its table.
+
+    :meth:`sane` keeps every length and coordinate of an obstacle within twice
+    :data:`worlds.model.MAX_EXTENT_M` (in metres, after scaling) before any geometry is
+    built from it: a circle of radius 1e20 otherwise ended in a ``ZeroDivisionError`` of
+    the polygon code, or in billions of vertices.
+    """
 
     def __init__(self, reader: Reader, scale: float, domain_units: tuple[float, ...] | None,
                  base_dir: Path | None) -> None:
@@ -60,6 +68,18 @@ class ObstacleContext:
         self.domain_units = domain_units
         self.base_dir = base_dir
         self._rasters: dict[str, np.ndarray] = {}
+
+    def sane(self, path: KeyPath, key: str, values: object) -> bool:
+        """Whether every number of ``values`` (file units) stays within twice the world's
+        extent once scaled; reports the key otherwise."""
+        limit_m = 2.0 * MAX_EXTENT_M
+        worst = float(np.max(np.abs(np.asarray(values, dtype=float)), initial=0.0))
+        if worst * self.scale <= limit_m:
+            return True
+        self.reader.problem(path + (key,), f"{worst:.4g} (x {self.scale:g} m per unit) is far "
+                            f"beyond the world: lengths and coordinates must stay within "
+                            f"{limit_m:g} m")
+        return False
 
     def raster(self, name: str) -> np.ndarray:
         if name not in self._rasters:
@@ -84,7 +104,9 @@ def read_obstacle(ctx: ObstacleContext, table: dict[str, Any], path: KeyPath) ->
 
 def _center(ctx: ObstacleContext, table: dict, path: KeyPath) -> tuple[float, float] | None:
     c = ctx.reader.numbers(table, path, "center", length=2)
-    return None if c is None else (float(c[0]) * ctx.scale, float(c[1]) * ctx.scale)
+    if c is None or not ctx.sane(path, "center", c):
+        return None
+    return (float(c[0]) * ctx.scale, float(c[1]) * ctx.scale)
 
 
 def _obstacle(kind: ObstacleKind, name: str, geometry, ctx: ObstacleContext, path: KeyPath,
@@ -97,7 +119,7 @@ def _circle(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> list
     rd = ctx.reader
     c = _center(ctx, table, path)
     r = rd.number(table, path, "radius", positive=True)
-    if c is None or r is None:
+    if c is None or r is None or not ctx.sane(path, "radius", r):
         return []
     r *= ctx.scale
     return [_obstacle(ObstacleKind.CIRCLE, name, shapes.circle_polygon(c[0], c[1], r), ctx, path,
@@ -112,7 +134,7 @@ def _box(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> list[Ob
     if size is not None and not np.all(size > 0):
         rd.problem(path + ("size",), f"width and height must be > 0, got {size.tolist()}")
         return []
-    if c is None or size is None or angle is None:
+    if c is None or size is None or angle is None or not ctx.sane(path, "size", size):
         return []
     w, h = size * ctx.scale
     return [_obstacle(ObstacleKind.BOX, name, shapes.box_polygon(c[0], c[1], w, h, math.radians(angle)),
@@ -122,7 +144,7 @@ def _box(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> list[Ob
 def _polygon(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> list[Obstacle]:
     rd = ctx.reader
     pts = rd.points(table, path, "points", min_count=3)
-    if pts is None:
+    if pts is None or not ctx.sane(path, "points", pts):
         return []
     if len(pts) > 3 and np.array_equal(pts[0], pts[-1]):
         pts = pts[:-1]
@@ -139,6 +161,8 @@ def _wall(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> list[O
     thickness = rd.number(table, path, "thickness", positive=True)
     closed = rd.boolean(table, path, "closed", False)
     if pts is None or thickness is None or closed is None:
+        return []
+    if not (ctx.sane(path, "points", pts) and ctx.sane(path, "thickness", thickness)):
         return []
     seg = np.hypot(*np.diff(pts, axis=0).T)
     if np.any(seg == 0):
@@ -164,6 +188,11 @@ def _spiral(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> list
     angle = rd.number(table, path, "angle_deg", 0.0)
     direction = rd.string(table, path, "direction", "ccw", choices=("ccw", "cw"))
     if any(v is None for v in (c, r_in, r_out, turns, thickness, angle, direction)):
+        return []
+    if not all(ctx.sane(path, k, v) for k, v in (("r_outer", r_out), ("thickness", thickness))):
+        return []
+    if turns > MAX_TURNS:
+        rd.problem(path + ("turns",), f"must be <= {MAX_TURNS}, got {turns!r}")
         return []
     if r_out <= r_in:
         rd.problem(path + ("r_outer",), f"must exceed r_inner = {r_in}, got {r_out}")
@@ -191,6 +220,8 @@ def _star(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> list[O
     angle = rd.number(table, path, "angle_deg", 0.0)
     if c is None or r0 is None or a is None or b is None or angle is None:
         return []
+    if not all(ctx.sane(path, k, v) for k, v in (("radius", r0), ("cos", a), ("sin", b))):
+        return []
     s = ctx.scale
     rmin, tmin = shapes.star_min_radius(r0 * s, a * s, b * s)
     if rmin <= 0.0:
@@ -217,6 +248,8 @@ def _terrain(ctx: ObstacleContext, table: dict, path: KeyPath, name: str) -> lis
     if region is None and "region" not in table:
         region = None if ctx.domain_units is None else np.asarray(ctx.domain_units, dtype=float)
     if any(v is None for v in (raster_name, level, window, step, region, solid, min_area)):
+        return []
+    if "region" in table and not ctx.sane(path, "region", region):
         return []
     if not (region[0] < region[2] and region[1] < region[3]):
         rd.problem(path + ("region",), f"needs xmin < xmax and ymin < ymax, got {region.tolist()}")

@@ -27,7 +27,10 @@ def circle_vertex_count(radius_m: float, tol_m: float = CURVE_TOL_M) -> int:
     below ``tol_m``."""
     if radius_m <= tol_m:
         return 8
-    return max(8, math.ceil(math.pi / math.acos(1.0 - tol_m / radius_m)))
+    half_step = math.acos(1.0 - tol_m / radius_m)
+    if half_step == 0.0:  # 1 - tol/r rounds to 1: the same angle, written without the cancellation
+        half_step = 2.0 * math.asin(math.sqrt(0.5 * tol_m / radius_m))
+    return max(8, math.ceil(math.pi / half_step))
 
 
 def circle_polygon(cx: float, cy: float, radius_m: float, tol_m: float = CURVE_TOL_M) -> Polygon:

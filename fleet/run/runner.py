@@ -81,23 +81,8 @@ class RunResult:
 
 
 def resolve_world(ref: str) -> worlds.World:
-    """Load a world by library name or path; every problem is a one-line ValueError.
-
-    ``fig5@<seed>`` names the generated world of the paper's statistics experiment
-    (:func:`worlds.fig5_world`), twelve random non-convex obstacles, so that a config file
-    can name it.
-    """
-    name, sep, seed_text = str(ref).partition("@")
-    if sep and not Path(ref).exists():
-        if name != "fig5":
-            raise ValueError(f"world {ref!r}: only fig5@<seed> names a generated world")
-        try:
-            seed = int(seed_text)
-        except ValueError:
-            raise ValueError(f"world {ref!r}: the seed after @ must be an integer") from None
-        if seed < 0:
-            raise ValueError(f"world {ref!r}: the seed after @ must be >= 0")
-        return worlds.fig5_world(seed)
+    """Load a world by library name, path or ``fig5@<seed>`` (:func:`worlds.load_world`);
+    every problem is a one-line ValueError."""
     try:
         return worlds.load_world(ref)
     except FileNotFoundError as exc:

@@ -71,6 +71,22 @@ def test_good_world_scaled(tmp_path):
     ("origin = [91.0, 0.0]\n" + GOOD, 1, "origin", "latitude must be in [-90, 90]"),
     ("origin = [10.0, 190.0, 3.0]\n" + GOOD, 1, "origin", "longitude must be in [-180, 180]"),
     ("origin = [10.0]\n" + GOOD, 1, "origin", "expected [lat_deg, lon_deg]"),
+    # absurd values: located problems, never a traceback from the geometry code
+    (GOOD.replace("radius = 0.2", "radius = 1e20"), 5, "obstacles[0].radius", "far beyond the world"),
+    ("scale = 1e308\n" + GOOD, 1, "scale", "must be <= 1000"),
+    (GOOD.replace("domain = [-1, -1, 1, 1]", "domain = [-1e6, -1e6, 1e6, 1e6]"), 1, "domain",
+     "within 100 m"),
+    (GOOD.replace("center = [0.0, 0.0]", "center = [1e300, 0.0]"), 4, "obstacles[0].center", "far beyond"),
+    (GOOD.replace("x = -0.8", "x = -1e300"), 6, "starts[0]", "far outside the world"),
+    (GOOD.replace('kind = "circle"\ncenter = [0.0, 0.0]\nradius = 0.2',
+                  'kind = "box"\ncenter = [0.0, 0.0]\nsize = [1e30, 0.1]'), 5, "obstacles[0].size", "far beyond"),
+    (GOOD.replace('kind = "circle"\ncenter = [0.0, 0.0]\nradius = 0.2',
+                  'kind = "polygon"\npoints = [[0, 0], [1e30, 0], [0, 0.1]]'), 4, "obstacles[0].points", "far beyond"),
+    (GOOD.replace('kind = "circle"\ncenter = [0.0, 0.0]\nradius = 0.2',
+                  'kind = "spiral"\ncenter = [0.0, 0.0]\nr_inner = 0.1\nr_outer = 0.5\nturns = 1e9\nthickness = 0.01'),
+     7, "obstacles[0].turns", "must be <= 1000"),
+    ('domain = [-1, -1, 1, 1]\n[generator]\nkind = "random"\nseed = 1\ncount = 1000000\n'
+     'size_range = [0.1, 0.2]\nmin_gap = 0.05\n', 5, "generator.count", "must be <= 1000"),
 ])
 def test_each_problem_names_file_line_key(tmp_path, text, line, key, words):
     problems, err = _problems(tmp_path, text)
@@ -78,6 +94,33 @@ def test_each_problem_names_file_line_key(tmp_path, text, line, key, words):
     msg = next(p[2] for p in problems if (p[0], p[1]) == (line, key))
     assert words in msg
     assert isinstance(err, ValueError)
+
+
+def test_a_world_with_an_absurd_radius_is_one_line_and_exit_2_for_every_verb(tmp_path, capsys):
+    from fleet.cli import main
+
+    bad = tmp_path / "big.toml"
+    bad.write_text(GOOD.replace("radius = 0.2", "radius = 1e20"))
+    assert main(["worlds", "check", str(bad)]) != 0
+    out = capsys.readouterr()
+    assert [PROBLEM.match(line)["key"] for line in out.out.strip().splitlines()] == ["obstacles[0].radius"]
+    for argv in (["worlds", "show", str(bad)], ["run", "--world", str(bad), "--out", str(tmp_path / "o")]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and PROBLEM.match(err[0].split("error: ", 1)[1]), err
+        assert "obstacles[0].radius" in err[0]
+    assert not (tmp_path / "o").exists()  # nothing ran: no run folder
+
+
+def test_fig5_at_a_seed_is_a_world_for_every_verb(capsys):
+    from fleet.cli import main
+    from fleet.run import resolve_world
+
+    assert worlds.load_world("fig5@3") == worlds.fig5_world(3) == resolve_world("fig5@3")
+    assert main(["worlds", "show", "fig5@3"]) == 0
+    assert "fig5" in capsys.readouterr().out
+    with pytest.raises(worlds.WorldError, match="only fig5@<seed>"):
+        worlds.load_world("fig6@3")
 
 
 def test_the_geodetic_origin_is_read_or_defaults_to_a_real_place(tmp_path):
