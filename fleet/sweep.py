@@ -35,7 +35,7 @@ from fleet.run.interrupts import interrupts_deferred
 from fleet.run.outputs import crashed, write_atomic
 from fleet.run.runner import one_line
 from fleet.sweep_table import INTERRUPTED, LOST, result_row, resumable, stub_row, write_results
-from fleet.sweep_worker import die_with
+from fleet.sweep_worker import die_with, running, sigint_blocked
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -80,8 +80,9 @@ def run_one(config_text: str, runs_dir: str, record: bool) -> dict[str, Any]:
 
     config = config_from_toml(config_text, source="sweep")
     try:
-        result = run(config, OutputConfig(out_dir=Path(runs_dir), run_id=f"s{config.seed}",
-                                          no_record=not record, progress=False))
+        with running():
+            result = run(config, OutputConfig(out_dir=Path(runs_dir), run_id=f"s{config.seed}",
+                                              no_record=not record, progress=False))
     except ValueError as exc:
         return failed_row(config.seed, str(exc))
     return result_row(result.summary)
@@ -134,7 +135,8 @@ class LocalBackend:
         # workers die with this process (fleet.sweep_worker), whatever they are doing
         pool = cf.ProcessPoolExecutor(max_workers=min(self.jobs, len(texts)), mp_context=ctx,
                                       initializer=die_with, initargs=(os.getpid(),))
-        futures = {pool.submit(run_one, text, str(runs_dir), record): s for s, text in texts.items()}
+        with sigint_blocked():  # the workers it spawns start with Ctrl-C held back
+            futures = {pool.submit(run_one, text, str(runs_dir), record): s for s, text in texts.items()}
 
         def take(fut: cf.Future) -> None:
             s = futures.pop(fut)

@@ -18,6 +18,8 @@ import struct
 from pathlib import Path
 from typing import BinaryIO
 
+from fleet.files import file_error
+
 _STAMP = struct.Struct(">Q")
 FLUSH_EVERY_US = 1_000_000
 """The file is flushed once a second of its stamps: a run killed outright loses at most the
@@ -40,7 +42,10 @@ class TlogWriter:
             raise ValueError(f"TlogWriter: epoch_s must be >= 0, got {epoch_s!r}")
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._f: BinaryIO | None = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+        try:
+            self._f: BinaryIO | None = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+        except OSError as exc:
+            raise file_error(self.path, exc) from None
         self.epoch_s = float(epoch_s)
         self._epoch_us = int(round(self.epoch_s * 1e6))
         self.packets = 0
@@ -56,22 +61,31 @@ class TlogWriter:
         # differ by a constant, and differences of stamps are those of sim time
         us = max(self._last_us, self._epoch_us + int(round(t_s * 1e6)))
         self._last_us = us
-        self._f.write(_STAMP.pack(us))
-        self._f.write(bytes(packet))
+        try:
+            self._f.write(_STAMP.pack(us) + bytes(packet))
+            if us - self._flushed_us >= FLUSH_EVERY_US:
+                self._flushed_us = us
+                self._f.flush()
+        except OSError as exc:  # a full disk: the error names this file
+            raise file_error(self.path, exc) from None
         self.packets += 1
         self.bytes += len(packet) + _STAMP.size
-        if us - self._flushed_us >= FLUSH_EVERY_US:
-            self._flushed_us = us
-            self._f.flush()
 
     def flush(self) -> None:
         if self._f is not None:
-            self._f.flush()
+            try:
+                self._f.flush()
+            except OSError as exc:
+                raise file_error(self.path, exc) from None
 
     def close(self) -> None:
-        if self._f is not None:
-            self._f.close()
-            self._f = None
+        """Close the file (idempotent); a last write that fails names the file."""
+        f, self._f = self._f, None
+        if f is not None:
+            try:
+                f.close()
+            except OSError as exc:
+                raise file_error(self.path, exc) from None
 
     def __enter__(self) -> TlogWriter:
         return self

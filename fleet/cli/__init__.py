@@ -2,19 +2,49 @@
 
 Every verb module exposes ``add_parser(subparsers)`` and a ``run(args) -> int``. User
 mistakes raise :class:`UsageError` (or ``ValueError`` from a validating constructor); the
-dispatcher turns them into one line on stderr and exit code 2, with no traceback.
+dispatcher turns them into one line on stderr and exit code 2, with no traceback. A file
+that cannot be written (a full disk) is one line naming the file, exit 2.
+
+Ctrl-C is one line (``fleet VERB: interrupted``) and exit code 130 at any moment: until a
+verb starts its work there is nothing to finish, so the process ends at once (the
+``fleet`` command sets this up as its first line, before its imports); once it runs, the
+verb finishes its files and the dispatcher says so. rerun's own log lines (its Rust side
+writes them to stderr) are off unless ``-v`` is given or ``RUST_LOG`` is set: what they
+report reaches the user as our own one-line errors.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import logging
-import os
+import signal
 import sys
-from collections.abc import Sequence
+import threading
 
-from fleet.cli.errors import UsageError
+
+def _interrupted_at_start(signum: int, frame: object) -> None:
+    """SIGINT before a verb has started its work: nothing to finish, one line, exit 130."""
+    import os
+
+    os.write(2, b"fleet: interrupted\n")
+    os._exit(130)
+
+
+def _on_sigint(handler: object) -> object:
+    """Install ``handler`` for SIGINT (main thread only); the one it replaces."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGINT, handler)  # type: ignore[arg-type]
+
+
+if sys.argv and sys.argv[0].rsplit("/", 1)[-1] == "fleet":  # the console script itself
+    _on_sigint(_interrupted_at_start)
+
+import argparse  # noqa: E402 - after the handler: Ctrl-C while importing is one line too
+import importlib  # noqa: E402
+import logging  # noqa: E402
+import os  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
+
+from fleet.cli.errors import UsageError  # noqa: E402
 
 VERBS = ("run", "worlds", "sweep", "reproduce", "vehicles", "station", "replay", "view")
 
@@ -42,12 +72,25 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``fleet`` console script; returns the exit code."""
+    previous = _on_sigint(_interrupted_at_start)
+    try:
+        return _dispatch(argv)
+    finally:
+        if previous is not None:
+            _on_sigint(previous)
+
+
+def _dispatch(argv: Sequence[str] | None) -> int:
+    words = list(sys.argv[1:] if argv is None else argv)
+    if not any(w == "--verbose" or (len(w) > 1 and set(w[1:]) == {"v"} and w[0] == "-") for w in words):
+        os.environ.setdefault("RUST_LOG", "off")  # before rerun is imported: it reads it once
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(
         level=logging.WARNING - 10 * min(args.verbose, 2),
         format="%(levelname)s %(name)s: %(message)s",
     )
+    _on_sigint(signal.default_int_handler)  # from here on the verb finishes its files
     try:
         code = int(args.func(args) or 0)
         sys.stdout.flush()  # inside the try: a reader that went away is handled below

@@ -27,6 +27,8 @@ from types import TracebackType
 from typing import Any
 
 import numpy as np
+
+from fleet.files import file_error
 import rerun as rr
 
 from fleet.recording import colors
@@ -537,6 +539,9 @@ class Recorder:
             try:
                 self._rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
             except RuntimeError as exc:  # an unreachable viewer must not hold the run
+                if self.path is not None and "file" in str(exc).lower():  # the file sink died
+                    self._rec.disconnect()
+                    raise file_error(self.path, detail=str(exc)) from None
                 log.warning("recording: a live viewer did not take the data: %s", exc)
             self._rec.disconnect()
             log.debug("recording closed: %s (%d rows)", self.path, self.rows_logged)

@@ -9,6 +9,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from fleet.files import file_error
+
 #: Summary keys that depend on the wall clock; equal runs differ only here.
 WALL_CLOCK_KEYS = ("wall_time_s", "started_utc", "run_id", "run_dir")
 
@@ -30,8 +32,16 @@ def _jsonable(value: Any) -> Any:
 
 
 def write_atomic(path: Path, text: str | bytes) -> None:
-    """Write ``text`` (UTF-8) or bytes to ``path`` through a temporary file and a rename."""
+    """Write ``text`` (UTF-8) or bytes to ``path`` through a temporary file and a rename;
+    an ``OSError`` names ``path``."""
     path = Path(path)
+    try:
+        _write_atomic(path, text)
+    except OSError as exc:
+        raise (exc if exc.filename else file_error(path, exc)) from None
+
+
+def _write_atomic(path: Path, text: str | bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         os.fchmod(fd, 0o644)

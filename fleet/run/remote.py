@@ -33,8 +33,8 @@ from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
 from fleet.run.planners import make_planner, visibility_config
 from fleet.run.recorder import open_recorder
-from fleet.run.runner import (RunResult, build_vehicles, check_planner_fits, one_line,
-                              resolve_robots, signing_config)
+from fleet.run.runner import (RunResult, note_file_error, build_vehicles, check_planner_fits,
+                              one_line, resolve_robots, signing_config)
 from fleet.run.seeds import RunRandom
 from fleet.run.shared_link import Pacer, SharedLink
 from fleet.run.ends import from_planner
@@ -228,6 +228,7 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
     tlog = TlogWriter(run_dir / "telemetry.tlog", epoch_s=started.timestamp())
     station = None
     interrupted = False
+    file_errors: list[OSError] = []
     try:
         lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
         vis_cfg = visibility_config(config, bounds_world, lidar_cfg)
@@ -278,14 +279,20 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
     except Exception as exc:
         log.info("station run %s failed", run_id, exc_info=True)
         state.ended = f"failed: {one_line(exc)}"
+        note_file_error(exc, file_errors)
     finally:
         with interrupts_deferred():  # a Ctrl-C now waits until the summary is written
             try:
                 if station is not None:
                     state.link = link_statistics(link, station)
             finally:
-                tlog.close()
-                link.close()
+                try:
+                    tlog.close()
+                except OSError as exc:
+                    if not note_file_error(exc, file_errors):
+                        raise
+                finally:
+                    link.close()
             for rec in state.robots:
                 if np.isnan(rec.pose).any():
                     rec.pose = np.zeros(3)
@@ -296,10 +303,17 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
             summary["link"]["url"] = url
             try:  # the recording complete before the summary, the folder's last file
                 recorder.close()
-            except Exception:
-                log.exception("closing the recording failed")
-            write_json(run_dir / "summary.json", summary)
+            except Exception as exc:
+                if not note_file_error(exc, file_errors):
+                    log.exception("closing the recording failed")
+            try:
+                write_json(run_dir / "summary.json", summary)
+            except OSError as exc:
+                if not note_file_error(exc, file_errors):
+                    raise
     if interrupted:
         raise KeyboardInterrupt
+    if file_errors:  # a file of the run could not be written (a full disk): say which
+        raise file_errors[0]
     rec_file = None if written is None else written
     return RunResult(run_id, run_dir, state.ended, summary, rec_file)

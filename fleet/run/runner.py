@@ -159,6 +159,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     tlog: Any = None
     progress = Progress(f"fleet run {run_id}", enabled=output.progress)
     interrupted = False
+    file_errors: list[OSError] = []
     try:
         recorder, written = open_recorder(
             record_path, world, spawn=output.spawn, connect=output.connect,
@@ -187,6 +188,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     except Exception as exc:
         log.info("run %s failed", run_id, exc_info=True)  # the traceback with -v
         state.ended = f"failed: {one_line(exc)}"
+        note_file_error(exc, file_errors)
     finally:
         summary: dict[str, Any] = {"run_id": run_id, "ended": state.ended}
         try:
@@ -198,7 +200,11 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
                     except Exception:  # statistics must not mask how the run ended
                         log.exception("link statistics failed")
                 if tlog is not None:
-                    tlog.close()
+                    try:
+                        tlog.close()
+                    except OSError as exc:
+                        if not note_file_error(exc, file_errors):
+                            raise
                 if scene is not None:
                     state.sim_time_s = float(scene.time_s)
                 state.event(f"run ended: {state.ended}", "INFO" if is_ok(state.ended)
@@ -213,11 +219,15 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
                     summary["summary_error"] = one_line(exc)
                 # The summary is the folder's last file: one that says the run ended means
                 # a whole folder (what a sweep's --resume relies on).
-                _close_quietly(recorder, state, summary)
+                _close_quietly(recorder, state, summary, file_errors)
                 recorder = None
-                write_json(run_dir / "summary.json", summary)
+                try:
+                    write_json(run_dir / "summary.json", summary)
+                except OSError as exc:
+                    if not note_file_error(exc, file_errors):
+                        raise
         finally:
-            _close_quietly(recorder, state, summary)  # when the block above did not get to it
+            _close_quietly(recorder, state, summary, file_errors)  # if the block above did not
             if scene is not None:
                 try:
                     scene.close()
@@ -225,6 +235,8 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
                     log.exception("closing the scene failed")
     if interrupted:
         raise KeyboardInterrupt
+    if file_errors:  # a file of the run could not be written (a full disk): say which
+        raise file_errors[0]
     rec_file = None
     if "recording" in files:
         rec_file = Path(files["recording"])
@@ -304,7 +316,18 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
     return loop, link, station
 
 
-def _close_quietly(recorder: Any, state: RunState, summary: dict[str, Any]) -> None:
+def note_file_error(exc: BaseException, seen: list[OSError]) -> bool:
+    """Note ``exc`` in ``seen`` when it is an error writing one of the run's files (it
+    names the file: a full disk, a file that may not grow); the run raises the first once
+    its files are finalised, so that the command line says which file could not be written."""
+    if isinstance(exc, OSError) and exc.filename:
+        seen.append(exc)
+        return True
+    return False
+
+
+def _close_quietly(recorder: Any, state: RunState, summary: dict[str, Any],
+                   file_errors: list[OSError]) -> None:
     if recorder is None:
         return
     try:
@@ -318,5 +341,6 @@ def _close_quietly(recorder: Any, state: RunState, summary: dict[str, Any]) -> N
     finally:
         try:
             recorder.close()
-        except Exception:
-            log.exception("closing the recording failed")
+        except Exception as exc:
+            if not note_file_error(exc, file_errors):
+                log.exception("closing the recording failed")

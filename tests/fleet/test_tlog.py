@@ -122,7 +122,7 @@ def test_closed_writer_refuses_and_bad_epoch(tmp_path):
 def test_a_runs_tlog_starts_at_its_start_time_and_homes_at_the_geodetic_origin(tmp_path):
     """Tools show the day a run was made and a real place: stamps are the run's start
     (UTC) plus sim time, HOME_POSITION the world's origin (or the flag's) plus the start
-    pose; two equal runs log the same packets, their stamps a constant apart."""
+    pose; runs that differ only there log the same other packets, stamps a constant apart."""
     import datetime as dt
     import math
 
@@ -146,11 +146,14 @@ def test_a_runs_tlog_starts_at_its_start_time_and_homes_at_the_geodetic_origin(t
     assert home.longitude / 1e7 == pytest.approx(
         lon0 + math.degrees(start.x / (6378137.0 * math.cos(math.radians(lat0)))), abs=1e-6)
     assert home.altitude == round(alt0 * 1000)
-    # the same run again gives the same packets; another origin moves only the home
-    _, again = go("b")
-    assert [bytes(r.msg.get_msgbuf()) for r in again] == [bytes(r.msg.get_msgbuf()) for r in recs]
-    assert len({b.us - a.us for a, b in zip(recs, again)}) == 1
-    _, moved = go("c", origin=(-33.8568, 151.2153, 5.0))
+    # the same run with another origin: the same packets but the home, stamps a constant apart
+    _, moved = go("b", origin=(-33.8568, 151.2153, 5.0))
     home = next(r.msg for r in moved if r.msg.get_type() == "HOME_POSITION")
     assert home.latitude / 1e7 == pytest.approx(-33.8568 + math.degrees(start.y / 6378137.0), abs=1e-6)
     assert home.altitude == 5000
+
+    def packets(rs):
+        return [bytes(r.msg.get_msgbuf()) for r in rs if r.msg.get_type() != "HOME_POSITION"]
+
+    assert packets(moved) == packets(recs) and len(moved) == len(recs)
+    assert len({b.us - a.us for a, b in zip(recs, moved)}) == 1
