@@ -18,6 +18,7 @@ unsigned, wrongly signed or replayed packets.
 from __future__ import annotations
 
 import logging
+import threading
 
 from fleet.link.framing import FrameCutter
 from fleet.mavlink_profile import mavlink, new_mav
@@ -65,28 +66,35 @@ class MavEndpoint:
         self.packets_sent = 0
         self.bytes_sent = 0
         self.packets_received = 0
+        # Sending and logging may come from a second thread (fleet.run.shared_link's
+        # HeartbeatKeeper): packing (sequence, signing timestamps), the link and the tlog
+        # are taken one thread at a time.
+        self._lock = threading.RLock()
 
     def pack(self, msg: mavlink.MAVLink_message, t_s: float) -> bytes:
         """Encode ``msg`` as one frame from us (signed if signing is on)."""
-        if self.signing is not None:
-            advance_clock(self._enc, self.signing, self.check.newest if self.check else 0)
-        buf = msg.pack(self._enc)
-        self._enc.seq = (self._enc.seq + 1) % 256
-        return bytes(buf)
+        with self._lock:
+            if self.signing is not None:
+                advance_clock(self._enc, self.signing, self.check.newest if self.check else 0)
+            buf = msg.pack(self._enc)
+            self._enc.seq = (self._enc.seq + 1) % 256
+            return bytes(buf)
 
     def send(self, msg: mavlink.MAVLink_message, t_s: float) -> bytes:
         """Pack ``msg`` and send it as one datagram; returns the frame."""
-        frame = self.pack(msg, t_s)
-        self.send_raw(frame, t_s)
-        return frame
+        with self._lock:
+            frame = self.pack(msg, t_s)
+            self.send_raw(frame, t_s)
+            return frame
 
     def send_raw(self, frame: bytes, t_s: float) -> None:
         """Send ready-made bytes (logged to the tlog as one packet)."""
-        self.link.send(frame)  # type: ignore[attr-defined]
-        self.packets_sent += 1
-        self.bytes_sent += len(frame)
-        if self.tlog is not None:
-            self.tlog.write(t_s, frame)
+        with self._lock:
+            self.link.send(frame)  # type: ignore[attr-defined]
+            self.packets_sent += 1
+            self.bytes_sent += len(frame)
+            if self.tlog is not None:
+                self.tlog.write(t_s, frame)
 
     def poll(self, t_s: float) -> list[mavlink.MAVLink_message]:
         """Every valid, accepted message that has arrived since the last call."""
@@ -99,7 +107,8 @@ class MavEndpoint:
         for m in msgs:
             frame = bytes(m.get_msgbuf())
             if self.tlog is not None:
-                self.tlog.write(t_s, frame)
+                with self._lock:
+                    self.tlog.write(t_s, frame)
             if self.check is not None:
                 reason = self.check.verify(frame, m.get_srcSystem(), m.get_srcComponent())
                 if reason is not None:

@@ -36,7 +36,7 @@ from fleet.run.recorder import open_recorder
 from fleet.run.runner import (RunResult, note_file_error, build_vehicles, check_planner_fits,
                               one_line, resolve_robots, signing_config)
 from fleet.run.seeds import RunRandom
-from fleet.run.shared_link import Pacer, SharedLink
+from fleet.run.shared_link import HeartbeatKeeper, Pacer, SharedLink
 from fleet.run.ends import from_planner
 from fleet.run.state import RobotRecord, RunState
 from fleet.run.summary import build_summary
@@ -244,35 +244,37 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
         period = 1.0 / COMMS_RATE_HZ
         k = 0
         seen = 0
-        while True:
-            k += 1
-            t = k * period
-            if t >= config.max_sim_time_s:
-                state.ended = "time_cap"
-                break
-            pacer.wait_until(t)
-            state.sim_time_s = t
-            station.update(t)
-            seen = forward_station_events(station, seen, state, recorder)
-            for track in station.robots.values():
-                pose = station.decoder.latest_pose(track.sysid)
-                if pose is None or track.robot >= n:
-                    continue
-                rec = state.robots[track.robot]
-                if np.isnan(rec.pose).any():
-                    rec.pose = np.array([pose.x, pose.y, pose.yaw])
-                else:
-                    rec.move_to(pose.x, pose.y, pose.yaw)
-            if station.done:
-                state.ended = ("no_robots" if len(station.lost_robots()) >= n
-                               else from_planner(getattr(observed, "done_reason", None)))
-                break
-            if state.max_robot_steps >= config.max_steps:
-                observed.hold = True
-                phases = [tr.phase for tr in station.robots.values()]
-                if phases and all(p in (Phase.READY, Phase.LOST) for p in phases):
-                    state.ended = "step_cap"
+        # heartbeats at their rate of wall time, whatever the loop's pace (HeartbeatKeeper)
+        with HeartbeatKeeper(station, period_s=1.0 / station.config.heartbeat_rate_hz):
+            while True:
+                k += 1
+                t = k * period
+                if t >= config.max_sim_time_s:
+                    state.ended = "time_cap"
                     break
+                pacer.wait_until(t)
+                state.sim_time_s = t
+                station.update(t)
+                seen = forward_station_events(station, seen, state, recorder)
+                for track in station.robots.values():
+                    pose = station.decoder.latest_pose(track.sysid)
+                    if pose is None or track.robot >= n:
+                        continue
+                    rec = state.robots[track.robot]
+                    if np.isnan(rec.pose).any():
+                        rec.pose = np.array([pose.x, pose.y, pose.yaw])
+                    else:
+                        rec.move_to(pose.x, pose.y, pose.yaw)
+                if station.done:
+                    state.ended = ("no_robots" if len(station.lost_robots()) >= n
+                                   else from_planner(getattr(observed, "done_reason", None)))
+                    break
+                if state.max_robot_steps >= config.max_steps:
+                    observed.hold = True
+                    phases = [tr.phase for tr in station.robots.values()]
+                    if phases and all(p in (Phase.READY, Phase.LOST) for p in phases):
+                        state.ended = "step_cap"
+                        break
     except KeyboardInterrupt:
         state.ended = "interrupted"
         interrupted = True

@@ -7,6 +7,7 @@ per update and hands every vehicle's end a copy of what arrived.
 
 from __future__ import annotations
 
+import threading
 import time
 from typing import Any
 
@@ -57,6 +58,54 @@ class SharedLink:
         for e in self._ends:
             e._buf.extend(chunks)
         return sum(map(len, chunks))
+
+
+class HeartbeatKeeper:
+    """Keeps a station's heartbeat at its rate of *wall* time (a background thread).
+
+    The station sends its heartbeat once a second of its own sim time. Behind a real link
+    its loop is paced to the wall clock, but on a loaded machine it cannot keep up (and
+    :class:`Pacer` then drops the lag: sim time runs slower than wall time), and a long
+    step holds it for seconds: its vehicles then heard a heartbeat only every few
+    seconds, enough for their failsafe, or for ``fleet vehicles --linger``, although the
+    station was alive. Ground stations send their heartbeat on their own clock (MAVProxy,
+    QGroundControl); so does this one: whenever ``period_s`` of wall time passes without a
+    heartbeat sent (``station.heartbeats_sent`` unchanged), the thread sends one
+    (:meth:`fleet.station.Station.send_heartbeat`; the endpoint serialises it with the
+    loop's own sending). A computation that holds the interpreter lock for longer still
+    delays it. Only for stations paced to the wall clock over a real link.
+    """
+
+    def __init__(self, station: Any, period_s: float = 1.0) -> None:
+        if not period_s > 0:
+            raise ValueError(f"period_s must be > 0, got {period_s!r}")
+        self.station = station
+        self.period_s = float(period_s)
+        self.sent = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="station-heartbeat", daemon=True)
+
+    def _run(self) -> None:
+        seen, since = self.station.heartbeats_sent, time.monotonic()
+        while not self._stop.wait(self.period_s / 4):
+            now = time.monotonic()
+            if self.station.heartbeats_sent != seen:
+                seen, since = self.station.heartbeats_sent, now
+            elif now - since >= self.period_s:
+                try:
+                    self.station.send_heartbeat()
+                except Exception:  # noqa: BLE001 - the loop reports link errors itself
+                    continue
+                self.sent += 1
+                seen, since = self.station.heartbeats_sent, now
+
+    def __enter__(self) -> HeartbeatKeeper:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
 
 
 class Pacer:

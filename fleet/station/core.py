@@ -54,6 +54,7 @@ class Station(ReceiveMixin, MotionMixin, CommandsMixin):
         self._asked: frozenset[int] | None = None
         self._done_reported = False
         self._all_lost_since: float | None = None
+        self.heartbeats_sent = 0
         self._counts = dict.fromkeys(
             ("commands_sent", "command_retries", "command_failures", "command_rejections",
              "targets_sent", "targets_accepted", "targets_refused", "observations",
@@ -89,14 +90,21 @@ class Station(ReceiveMixin, MotionMixin, CommandsMixin):
             **self.mav.counts(),
         }
 
+    def send_heartbeat(self) -> None:
+        """Send the station's heartbeat now (stamped with its current time). Safe from a
+        second thread (:class:`fleet.run.shared_link.HeartbeatKeeper`)."""
+        self.mav.send(mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3),
+            self._t_s)
+        self.heartbeats_sent += 1
+
     def update(self, t_s: float) -> None:
         """One station step at sim time ``t_s``."""
         self._t_s = t = float(t_s)
         for msg in self.mav.poll(t):
             self._handle(msg)
         if self._hb.due(t):
-            self._send(mavlink.MAVLink_heartbeat_message(
-                mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3))
+            self.send_heartbeat()
         self._retry()
         self._check_discovery()
         for track in list(self.robots.values()):

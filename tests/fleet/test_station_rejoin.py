@@ -70,3 +70,30 @@ def test_every_robot_lost_ends_the_station_only_after_the_timeout():
     assert rig.run_until(lambda: rig.station.done, 6.0)
     assert rig.t_s - again == pytest.approx(4.0, abs=0.05)
     assert rig.t_s - lost_at > 4.0
+
+
+def test_the_heartbeat_keeper_fills_in_while_the_loop_is_held_up():
+    """A station loop held up (a long step, a loaded machine) sent no heartbeat for
+    seconds; the keeper sends one whenever a period of wall time passes without one."""
+    import threading
+    import time
+
+    from fleet.run.shared_link import HeartbeatKeeper
+
+    class Station:
+        def __init__(self) -> None:
+            self.heartbeats_sent = 0
+            self.lock = threading.Lock()
+
+        def send_heartbeat(self) -> None:
+            with self.lock:
+                self.heartbeats_sent += 1
+
+    st = Station()
+    with HeartbeatKeeper(st, period_s=0.2) as keeper:
+        for _ in range(10):  # a loop that beats on its own: the keeper stays quiet
+            st.send_heartbeat()
+            time.sleep(0.05)
+        assert keeper.sent == 0
+        time.sleep(1.0)  # held up for five periods
+    assert 2 <= keeper.sent <= 6
