@@ -102,9 +102,10 @@ Emit = Callable[[int, dict[str, Any]], None]
 class LocalBackend:
     """Runs on ``jobs`` local worker processes (spawned), or in this process when 1.
 
-    Leaving the backend (``with``) also stops the resource tracker process that
-    :mod:`multiprocessing` starts beside spawned workers, when the sweep started it: it
-    otherwise outlived a finished sweep for a moment, a child without a task.
+    Leaving the backend (``with``) after a sweep that ended also stops the resource
+    tracker process that :mod:`multiprocessing` starts beside spawned workers, when the
+    sweep started it: it otherwise outlived a finished sweep for a moment, a child without
+    a task. (A stopped sweep leaves it: it ends with the process.)
     """
 
     def __init__(self, jobs: int | None = None) -> None:
@@ -114,13 +115,17 @@ class LocalBackend:
     def __enter__(self) -> LocalBackend:
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        # Only after a sweep that ended and whose workers are all gone: the tracker ends
+        # when every process holding its pipe has, and waiting for it while a worker
+        # lives (an interrupted sweep) would wait for ever.
         tracker = getattr(resource_tracker, "_resource_tracker", None)
         stop = getattr(tracker, "_stop", None)
-        if self._started_tracker and stop is not None:
+        if self._started_tracker and stop is not None and exc_type is None:
             gc.collect()  # the pool's semaphores unregister first, or the tracker warns
-            with suppress(Exception):
-                stop()
+            if not multiprocessing.active_children():
+                with suppress(Exception):
+                    stop()
         return None
 
     def run(self, texts: dict[int, str], runs_dir: Path, record: bool, emit: Emit) -> None:
