@@ -16,6 +16,7 @@ import shapely
 
 from perception import Scan
 from sim.beams import BeamPlan
+from sim.contacts import ContactMonitor
 from sim.errors import TeleportError
 from sim.lidar import Lidar
 from sim.meshes import box_footprint
@@ -128,6 +129,8 @@ class Scene:
             self.close()
             raise
         self._tick = 0
+        #: A :class:`sim.contacts.ContactMonitor` sampled after each step, or None.
+        self.contacts: ContactMonitor | None = None
         self._tanks: list[Tank] = []
         self._brakes: dict[int, int] = {}
         self._plan: BeamPlan | None = None
@@ -180,6 +183,8 @@ class Scene:
         for _ in range(n):
             p.stepSimulation(physicsClientId=self._client)
             self._tick += 1
+            if self.contacts is not None:
+                self.contacts.step(self._tick, self._tick * self._dt)
             if self._brakes:
                 self._engage_due_brakes()
 

@@ -62,6 +62,10 @@ def run(args: argparse.Namespace) -> int:
     report = serve_vehicles(config, args.serve, speed=args.speed, linger_s=args.linger)
     poses = ", ".join(f"({x:.2f}, {y:.2f})" for x, y, _ in report.final_poses)
     print(f"vehicles: {report.ended} after {report.sim_time_s:.1f} s sim; final {poses}")
+    c = report.collisions or {}
+    if c.get("measured"):
+        print(f"vehicles: contacts: {c['robot_obstacle']} with obstacles, {c['robot_wall']} with "
+              f"walls, {c['robot_robot']} between robots")
     if report.signing is not None:
         s = report.signing
         print(f"vehicles: signing: {s['accepted']} packets accepted, {s['unsigned']} unsigned, "

@@ -33,8 +33,9 @@ from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
 from fleet.run.planners import make_planner, visibility_config
 from fleet.run.recorder import open_recorder
-from fleet.run.runner import (RunResult, note_file_error, build_vehicles, check_planner_fits,
-                              one_line, resolve_robots, signing_config)
+from fleet.run.runner import (RunResult, build_vehicles, check_planner_fits, collisions,
+                              note_file_error, one_line, resolve_robots, signing_config,
+                              watch_contacts)
 from fleet.run.seeds import RunRandom
 from fleet.run.shared_link import HeartbeatKeeper, Pacer, SharedLink
 from fleet.run.ends import from_planner
@@ -66,6 +67,8 @@ class VehiclesReport:
     signing: dict[str, int] | None = None
     """Signature checks summed over the vehicles (accepted, unsigned, bad_signature,
     replayed), or None on an unsigned link."""
+    collisions: dict[str, Any] | None = None
+    """The robots' contacts (:func:`fleet.run.runner.collisions`)."""
 
 
 def warm_vehicle_kernels(scene: Any, tanks: list[Any], lidar_cfg: Any) -> None:
@@ -130,6 +133,7 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
     heard = False
     try:
         tanks = [scene.add_tank(p, tank_cfg) for p in poses]
+        watch_contacts(scene, config)
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
         bodies, vehicles = build_vehicles(config, world, tanks, lidars,
                                           [hub.end() for _ in tanks], signing)
@@ -165,7 +169,7 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
         final = [tuple(float(v) for v in (s.x, s.y, s.yaw)) for s in (tk.state() for tk in tanks)]
         checks = [v.mav.check.counts() for v in vehicles if v.mav.check is not None]
         signed = {k: sum(c[k] for c in checks) for k in checks[0]} if checks else None
-        return VehiclesReport(ended, float(scene.time_s), final, heard, signed)
+        return VehiclesReport(ended, float(scene.time_s), final, heard, signed, collisions(scene))
     finally:
         scene.close()
         link.close()

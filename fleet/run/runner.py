@@ -172,6 +172,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     try:
         scene = sim.Scene(world, gui=config.gui)
         tanks = [scene.add_tank(p, tank_cfg) for p in poses]
+        watch_contacts(scene, config)
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
         planner = make_planner(config, world, n, tank_cfg.footprint_radius_m, rnd.planner,
                                visibility_config(config, world, lidar_cfg))
@@ -214,6 +215,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
                         config.replace(robots=n), world, state, run_id=run_id, run_dir=str(run_dir),
                         wall_time_s=time.monotonic() - wall0, started_utc=started.isoformat(
                             timespec="seconds"), files=files)
+                    summary["collisions"] = collisions(scene)
                 except Exception as exc:  # still say how the run ended
                     log.exception("building the summary failed")
                     summary["summary_error"] = one_line(exc)
@@ -279,6 +281,24 @@ def build_vehicles(config: RunConfig, world: worlds.World, tanks: list[Any], lid
     vehicles = [Vehicle(i + 1, body, end, vcfg)
                 for i, (body, end) in enumerate(zip(bodies, ends))]
     return bodies, vehicles
+
+
+def watch_contacts(scene: Any, config: RunConfig) -> None:
+    """Count the robots' contacts (:mod:`sim.contacts`) when they drive (physics motion);
+    teleported robots are set at poses checked free, so there is nothing to count."""
+    if config.motion.value == "physics":
+        from sim.contacts import ContactMonitor
+
+        scene.contacts = ContactMonitor.for_scene(scene)
+
+
+def collisions(scene: Any) -> dict[str, Any]:
+    """The ``collisions`` block of a summary: the contact counts and spells of a physics
+    run (:meth:`sim.contacts.ContactMonitor.as_dict`), or ``measured: false``."""
+    monitor = getattr(scene, "contacts", None)
+    if monitor is None:
+        return {"measured": False, "why": "teleport motion: robots are placed, not driven"}
+    return {"measured": True, **monitor.as_dict()}
 
 
 def signing_config(config: RunConfig) -> Any:

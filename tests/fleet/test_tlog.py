@@ -136,6 +136,7 @@ def test_a_runs_tlog_starts_at_its_start_time_and_homes_at_the_geodetic_origin(t
         return res.summary, list(read_tlog(res.run_dir / "telemetry.tlog"))
 
     summary, recs = go("a")
+    assert summary["collisions"]["measured"] is False  # teleport: robots are placed
     started = dt.datetime.fromisoformat(summary["started_utc"]).timestamp()
     assert started - 1.0 <= recs[0].t_s <= started + 30.0
     assert recs[-1].t_s - recs[0].t_s == pytest.approx(summary["sim_time_s"], abs=0.1)

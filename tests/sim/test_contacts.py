@@ -53,9 +53,10 @@ def test_a_tank_driven_into_an_obstacle_and_back_is_one_timed_contact(scene):
     _drive(scene, monitor, [(tank, (0.3, 0.3))], 2.0)  # 0.6 m: into the pillar
     spells = monitor.contacts()
     assert [(c.robot, c.kind, c.other) for c in spells] == [(0, "obstacle", "'pillar'")]
-    # it reaches the pillar's face (0.30 m - 0.15 m half length = 0.15 m away) after about
-    # 0.5 s at 0.3 m/s, from rest
-    assert 1.4 < spells[0].start_s < 2.0 and spells[0].end_s is None
+    # the drive starts at 1.0 s; the bumper is 0.30 m from the pillar's face (centres 0.55 m
+    # apart, less half the pillar and half the tank): 1.0 s at the commanded 0.3 m/s, plus
+    # the tracks' spin-up
+    assert 2.0 < spells[0].start_s < 2.3 and spells[0].end_s is None
     _drive(scene, monitor, [(tank, (-0.3, -0.3))], 1.0)
     (spell,) = monitor.contacts()
     assert spell.end_s is not None and spell.end_s > spell.start_s
