@@ -83,6 +83,7 @@ class BoundaryStore:
         self._coarse: list[np.ndarray] = []  # coarse flat cell, -1 when out of bounds
         self._tree: cKDTree | None = None
         self._live: np.ndarray | None = None  # rows of _reps alive, for the tree
+        self._owners: np.ndarray | None = None
         self._grid: np.ndarray | None = None  # (ny, nx) clearance of cell centres
         self._grid_rows = 0  # representatives already folded into _grid
         self._grid_stale = False  # a representative died: recompute from scratch
@@ -160,6 +161,7 @@ class BoundaryStore:
     def _changed(self) -> None:
         self._tree = None
         self._live = None
+        self._owners = None
 
     # ------------------------------------------------------------------ read out
     def __len__(self) -> int:
@@ -185,8 +187,12 @@ class BoundaryStore:
         return self._reps[self._live_rows()]
 
     def owners(self) -> np.ndarray:
-        """``(n,)`` the observation that put each of :meth:`points` there."""
-        return self._rep_owner[self._live_rows()]
+        """``(n,)`` the observation that put each of :meth:`points` there (read-only; kept
+        until the representatives change)."""
+        if self._owners is None:
+            self._owners = self._rep_owner[self._live_rows()]
+            self._owners.setflags(write=False)
+        return self._owners
 
     def tree(self) -> cKDTree | None:
         """k-d tree over :meth:`points` (None while there are none)."""
@@ -207,16 +213,18 @@ class BoundaryStore:
         dist, _ = tree.query(pts)
         return np.asarray(dist, dtype=float)
 
-    def near(self, point: np.ndarray, radius_m: float, exclude: int | None = None) -> np.ndarray:
-        """``(j, 2)`` representatives within ``radius_m`` of ``point``; ``exclude`` leaves
-        out those that observation put there."""
+    def near(self, point: np.ndarray, radius_m: float, exclude: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``((j, 2), (j,))``: the representatives within ``radius_m`` of ``point`` and the
+        observation that put each there; ``exclude`` leaves out that observation's."""
         tree = self.tree()
         if tree is None:
-            return np.zeros((0, 2))
+            return np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
         idx = np.asarray(tree.query_ball_point(np.asarray(point, dtype=float), radius_m), dtype=np.int64)
+        owners = self.owners()[idx]
         if exclude is not None and idx.size:
-            idx = idx[self.owners()[idx] != exclude]
-        return tree.data[idx].reshape(-1, 2)
+            keep = owners != exclude
+            idx, owners = idx[keep], owners[keep]
+        return tree.data[idx].reshape(-1, 2), owners
 
     def clearance_grid(self, centres: np.ndarray) -> np.ndarray:
         """``(ny, nx)`` distance of each cell centre (``centres (ny*nx, 2)``) to the nearest

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from planning.boundary_store import BoundaryStore
+from planning.visibility_stack import VisibilityStack
 
 if TYPE_CHECKING:
     from perception import Visibility
@@ -84,6 +85,9 @@ class ExploredMap:
         self._centres = self.cell_centres().reshape(-1, 2)
         self._visibilities: list[Visibility] = []
         self._store = BoundaryStore(self.bounds, self.resolution_m)
+        self._stacks: dict[int, VisibilityStack] = {}  # by bin count
+        self._rows: list[tuple[int, int]] = []  # (bin count, row) of each visibility
+        self._origins: np.ndarray | None = None
         self.version = 0
 
     # ------------------------------------------------------------------ grid helpers
@@ -136,6 +140,10 @@ class ExploredMap:
         np.maximum(self._phi, np.where(np.isfinite(xi), xi, self._unseen), out=self._phi)
         pts = np.asarray(vis.originators, dtype=float).reshape(-1, 2)
         self._store.add(pts[np.all(np.isfinite(pts), axis=1)])
+        rho = np.asarray(vis.rho_tv, dtype=float)
+        stack = self._stacks.setdefault(rho.shape[0], VisibilityStack())
+        self._rows.append((rho.shape[0], stack.n))
+        stack.add(np.asarray(vis.origin, dtype=float), rho)
         self._visibilities.append(vis)
         self.version += 1
         return len(self._visibilities) - 1
@@ -192,10 +200,11 @@ class ExploredMap:
         return tuple(self._visibilities)
 
     def vantage_points(self) -> np.ndarray:
-        """``(m, 2)`` the origins of every added visibility, metres."""
-        if not self._visibilities:
-            return np.zeros((0, 2))
-        return np.array([np.asarray(v.origin, dtype=float) for v in self._visibilities])
+        """``(m, 2)`` the origins of every added visibility, metres (read-only)."""
+        if self._origins is None or self._origins.shape[0] != len(self._visibilities):
+            self._origins = np.array([np.asarray(v.origin, dtype=float) for v in self._visibilities]).reshape(-1, 2)
+            self._origins.setflags(write=False)
+        return self._origins
 
     def boundary_points(self) -> np.ndarray:
         """``(k, 2)`` the reconstructed boundary (scan hits, one per fine cell:
@@ -218,6 +227,19 @@ class ExploredMap:
             if index == exclude:
                 continue
             np.maximum(out, np.asarray(vis.xi(pts), dtype=float), out=out)
+        return out
+
+    def xi_binned(self, points: np.ndarray, *, exclude: int | None = None) -> np.ndarray:
+        """``(k,)`` joint visibility at ``points (k, 2)`` with each observation's binned
+        ``rho`` (eq. 3 with eq. 2's piecewise-constant range, :mod:`planning.visibility_stack`),
+        metres: one compiled pass over every observation, for tests that tolerate a bin's
+        arc. ``exclude`` as in :meth:`xi`."""
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        out = np.full(pts.shape[0], -np.inf)
+        skip = self._rows[exclude] if exclude is not None and -len(self._rows) <= exclude < len(self._rows) else None
+        for m, stack in self._stacks.items():
+            row = skip[1] if skip is not None and skip[0] == m else None
+            np.maximum(out, stack.xi(pts, row), out=out)
         return out
 
     def is_seen(self, points: np.ndarray, *, tol_m: float = 0.0, exclude: int | None = None) -> np.ndarray:
@@ -258,11 +280,11 @@ class ExploredMap:
         own = next((i for i, v in enumerate(self._visibilities) if v is vis), None)
         near = np.asarray(horizon.near, dtype=float)  # type: ignore[attr-defined]
         far = horizon.far  # type: ignore[attr-defined]
-        near_pts = self.boundary_near(near, radius, exclude=own)
+        near_pts, seers = self.boundary_near_seen_from(near, radius, exclude=own)
         far_pts = self.boundary_near(np.asarray(far, dtype=float), radius, exclude=own) if far is not None else near_pts[:0]
         book = EdgeBook(self, radius, radius, tol_m,
                         shadow_tol_sigmas=SHADOW_TOL_SIGMAS if tol_sigmas is None else float(tol_sigmas))
-        near_ok, far_ok = book._sides_seen(vis, horizon, near_pts, far_pts)  # type: ignore[arg-type]
+        near_ok, far_ok = book._sides_seen(vis, horizon, near_pts, far_pts, seers)  # type: ignore[arg-type]
         return bool(near_ok and far_ok)
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
@@ -277,7 +299,16 @@ class ExploredMap:
 
         ``exclude`` leaves out the points the visibility with that index put there.
         """
-        return self._store.near(point, radius_m, exclude)
+        return self._store.near(point, radius_m, exclude)[0]
+
+    def boundary_near_seen_from(self, point: np.ndarray, radius_m: float, *,
+                                exclude: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``((k, 2), (k, 2))``: :meth:`boundary_near` and, for each point, the vantage
+        point of the observation that put it there, metres."""
+        pts, owners = self._store.near(point, radius_m, exclude)
+        origins = self.vantage_points()
+        seers = origins[owners] if owners.size else np.zeros((0, 2))
+        return pts, seers
 
     def clearance_grid(self) -> np.ndarray:
         """``(ny, nx)`` distance of each cell centre to the nearest reconstructed boundary
@@ -289,8 +320,18 @@ class ExploredMap:
 
     def traversable_mask(self, clearance_m: float) -> np.ndarray:
         """``(ny, nx)`` bool: free cells at least ``clearance_m`` from every reconstructed
-        boundary point."""
+        boundary point and from the edges of :attr:`bounds` (the arena's walls are known
+        before they are seen)."""
         if clearance_m > self._store.grid_cap_m:
             far = self.clearance(self._centres).reshape(self.shape) >= clearance_m
-            return self.free_mask & far
-        return self.free_mask & (self.clearance_grid() >= clearance_m)
+        else:
+            far = self.clearance_grid() >= clearance_m
+        return self.free_mask & far & (self.wall_distance() >= clearance_m)
+
+    def wall_distance(self) -> np.ndarray:
+        """``(ny, nx)`` distance of each cell centre to the nearest edge of :attr:`bounds`,
+        metres."""
+        xmin, ymin, xmax, ymax = self.bounds
+        x = self.x_centres()[None, :]
+        y = self.y_centres()[:, None]
+        return np.minimum(np.minimum(x - xmin, xmax - x), np.minimum(y - ymin, ymax - y))

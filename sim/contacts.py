@@ -23,7 +23,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import pybullet as p
+from sim._quiet_import import import_pybullet
+
+p = import_pybullet()  # pybullet, its import-time banner dropped
 
 #: pybullet's link index of a body's base.
 BASE_LINK = -1

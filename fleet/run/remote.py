@@ -38,6 +38,7 @@ from fleet.run.runner import (RunResult, build_vehicles, check_planner_fits, col
                               watch_contacts)
 from fleet.run.seeds import RunRandom
 from fleet.run.shared_link import HeartbeatKeeper, Pacer, SharedLink
+from fleet.run.bodies import body_plan
 from fleet.run.ends import from_planner
 from fleet.run.state import RobotRecord, RunState
 from fleet.run.summary import build_summary
@@ -236,7 +237,7 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
     try:
         lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
         vis_cfg = visibility_config(config, bounds_world, lidar_cfg)
-        planner = make_planner(config, bounds_world, n, tank_cfg.footprint_radius_m,
+        planner = make_planner(config, bounds_world, n, body_plan(config, bounds_world),
                                rnd.planner, vis_cfg)
         warm_station_kernels(vis_cfg, lidar_cfg)  # before the station's first heartbeat
         state.planner = planner

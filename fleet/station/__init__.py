@@ -53,9 +53,10 @@ from fleet.station.config import StationConfig
 from fleet.station.core import Station
 from fleet.station.end import describe_end, done_text, planner_end
 from fleet.station.telemetry import PoseSample, ScanSample, TelemetryDecoder
-from fleet.station.track import EventKind, Phase, RobotTrack, StationEvent
+from fleet.station.track import POSE_TIME_QUANTUM_S, EventKind, Phase, RobotTrack, StationEvent
 
 __all__ = [
+    "POSE_TIME_QUANTUM_S",
     "EventKind",
     "Phase",
     "PoseSample",

@@ -11,7 +11,7 @@ from fleet.frames import ned_to_enu
 from fleet.mavlink_profile import VEHICLE_COMPID, RoverMode, mavlink
 from fleet.station.base import StationBase
 from fleet.station.telemetry import PoseSample
-from fleet.station.track import EventKind, Phase, RobotTrack, mode_name
+from fleet.station.track import POSE_TIME_QUANTUM_S, EventKind, Phase, RobotTrack, mode_name
 from perception.scan import Scan
 
 
@@ -154,7 +154,8 @@ class ReceiveMixin(StationBase):
         # The first complete scan taken at rest, where the robot came to rest, no earlier
         # (on the vehicle's clock) than the pose that showed the arrival: which scan that is
         # depends on the vehicle's messages alone, not on how they were batched in transit.
-        if track.phase != Phase.AWAIT_SCAN or track.fresh or scan.t_s < track.arrived_s:
+        # (pose times come in whole milliseconds, scan times in microseconds)
+        if track.phase != Phase.AWAIT_SCAN or track.fresh or scan.t_s < track.arrived_s - POSE_TIME_QUANTUM_S:
             return
         pose = self.decoder.pose_at(track.sysid, scan.t_s)
         if pose is None or not self._at_rest(pose):

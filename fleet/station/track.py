@@ -13,6 +13,9 @@ from fleet.mavlink_profile import RoverMode
 from fleet.station.telemetry import PoseSample
 from perception.scan import Scan
 
+#: The resolution of a pose's time (``time_boot_ms``), seconds.
+POSE_TIME_QUANTUM_S = 1e-3
+
 
 class EventKind(str, Enum):
     """What a :class:`StationEvent` reports."""

@@ -71,6 +71,7 @@ class Vehicle(CommandsMixin, TargetsMixin, TelemetryMixin, ParametersMixin):
         self._pose_every = Every(self.params["SR0_POSITION"])
         self._scan_every = Every(self.params["LDR_RATE_HZ"])
         self._latest_scan: Scan | None = None
+        self._report_arrival_after: float | None = None  # a target's acceptance time
         self._last_sent_scan: Scan | None = None
         self._latest_scan_body: tuple[float, float, float] | None = None
         self._last_sent_body: tuple[float, float, float] | None = None

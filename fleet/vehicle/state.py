@@ -60,6 +60,7 @@ class VehicleBase:
     _pose_every: Every
     _scan_every: Every
     _latest_scan: Scan | None
+    _report_arrival_after: float | None
     _last_sent_scan: Scan | None
     _latest_scan_body: tuple[float, float, float] | None
     _last_sent_body: tuple[float, float, float] | None

@@ -93,6 +93,7 @@ class TargetsMixin(VehicleBase):
             self._target_stamps[msg.get_srcSystem()] = stamp
         self.stats.targets_accepted += 1
         self._send_target_echo()
+        self._report_arrival_after = self._t_s
         return None
 
     def _send_target_echo(self) -> None:

@@ -88,6 +88,15 @@ class TelemetryMixin(VehicleBase):
             self._send(self._sys_status())
         if self._home_every.due(t):
             self._send(self._home_position())
+        arrived = (self._report_arrival_after is not None and self._latest_scan is not None
+                   and self._latest_scan.t_s > self._report_arrival_after
+                   and str(getattr(getattr(self.body, "status", None), "value", "")) == "arrived")
+        if arrived:
+            # the first scan taken at a reached target goes out at once (with the pose it
+            # was taken at), not at the next scan period: the station waits for it
+            self._send_scan(self._latest_scan, self._latest_scan_body)
+            self._latest_scan = None
+            self._report_arrival_after = None
         if self._pose_every.due(t):
             self._send_pose()
         if self._latest_scan is not None and self._scan_every.due(t):
