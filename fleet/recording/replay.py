@@ -186,11 +186,14 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
     # seconds would blur the station's own timeouts).
     us0 = records[0].us if records else 0
     sent_in_update: dict[tuple[float, int], list[np.ndarray]] = {}
+    planned: dict[float, set[int]] = {}  # stamp -> the robots sent a target in that update
     for rec in records:
         m = rec.msg
         if m.get_srcSystem() == cfg.station_sysid and m.get_type() == TARGET_MSG:
-            sent_in_update.setdefault(((rec.us - us0) / 1e6, int(m.target_system)), []).append(
+            stamp = (rec.us - us0) / 1e6
+            sent_in_update.setdefault((stamp, int(m.target_system)), []).append(
                 np.array([float(m.y), float(m.x)]))
+            planned.setdefault(stamp, set()).add(int(m.target_system) - 1)
     for rec in records:
         out.records += 1
         msg = rec.msg
@@ -212,7 +215,8 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
             samples.append(("scan", sample.scan, decoder.pose_at(sample.sysid, sample.scan.t_s)))
         # The station logs what it received in an update before what it sent in it.
         redirect = sent_in_update.get((stamp, src), ())
-        rule.vehicle_packet(src - 1, msg, samples, sent_after=redirect)
+        rule.vehicle_packet(src - 1, msg, samples, sent_after=redirect,
+                            planned=planned.get(stamp, ()))
     rule.finish()
     out.vantages = rule.vantages
     out.handed_s = rule.handed_s

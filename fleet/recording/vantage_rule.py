@@ -17,7 +17,8 @@ guess from the robots' motion alone), step for step as :mod:`fleet.station` desc
 2. Only poses the vehicle took at or after its answer to the current target (its
    ``time_boot_ms``) count. The robot has arrived on such a pose when it is at rest
    within ``arrival_tolerance_m`` of the target - unless the station sends the robot
-   another target in the same update (it passed an intermediate waypoint); it stops where it stands after ``stall_timeout_s`` at rest on the vehicle's
+   another target in the same update and no ready teammate one (it passed an
+   intermediate waypoint); it stops where it stands after ``stall_timeout_s`` at rest on the vehicle's
    clock, on a ``Stopped short`` text, on a ``Target refused`` (unless for being out of
    GUIDED or disarmed), or when a target went unanswered ``command_tries`` times while
    the robot was at rest.
@@ -34,8 +35,9 @@ What the tlog cannot show, and is approximated: the station's updates in which n
 was sent or received (a loss or a retry running out is seen at the next packet's
 stamp); decisions that could not be sent at once (a vehicle in HOLD); the waypoints of a
 move that ended before they were sent; and a robot that arrived, had its scan in the same
-update and was sent its next move at once, which looks like one passing a waypoint (taken
-for that).
+update and was sent its next move at once while no teammate that was ready got a target
+in that update (a lone robot, or a planner that moved it alone), which looks like one
+passing a waypoint (taken for that).
 
 Times: packet stamps (station clock) for heartbeats and retries, the vehicles' own clocks
 (``time_boot_ms`` / ``time_usec``) for poses, scans and answers; in a simulated run both
@@ -53,6 +55,7 @@ from typing import Any
 import numpy as np
 
 from fleet.mavlink_profile import VEHICLE_COMPID, mavlink
+from fleet.station.track import POSE_TIME_QUANTUM_S
 
 TARGET_MSG = "SET_POSITION_TARGET_LOCAL_NED"
 ECHO_MSG = "POSITION_TARGET_LOCAL_NED"
@@ -224,11 +227,13 @@ class VantageRule:
             sent.append((time_boot_ms / 1000.0, float(xy[0]), float(xy[1])))  # resends: once
 
     def vehicle_packet(self, robot: int, msg: Any, samples: list[tuple[str, Any, Any]],
-                       *, sent_after: Collection[np.ndarray] = ()) -> None:
+                       *, sent_after: Collection[np.ndarray] = (),
+                       planned: Collection[int] = ()) -> None:
         """A packet received from ``robot``'s vehicle and what the decoder made of it:
         ``("pose", PoseSample, None)`` or ``("scan", Scan, pose at the scan's time)``.
         ``sent_after``: the targets (ENU ``(2,)``) the station sent this robot in the same
-        update (it logs them after everything it received in the update)."""
+        update (it logs them after everything it received in the update); ``planned``: the
+        robots it sent a target in that update."""
         r = self._robots.get(robot)
         if r is None:
             return
@@ -245,7 +250,7 @@ class VantageRule:
                 if r.fresh:
                     r.fresh = False
                     r.arrived_s = max(r.arrived_s, value.t_s)
-                self._progress(r, value, sent_after)
+                self._progress(robot, r, value, sent_after, planned)
             else:
                 self._scan(robot, r, value, pose_at)
         if kind == ECHO_MSG:
@@ -270,15 +275,21 @@ class VantageRule:
                 if r.phase == _Phase.MOVING and not ("GUIDED" in text or "disarmed" in text):
                     self._stop(r, r.pose.t_s if r.pose is not None else -math.inf)
 
-    def _progress(self, r: _Robot, pose: Any, sent_after: Collection[np.ndarray]) -> None:
+    def _progress(self, robot: int, r: _Robot, pose: Any, sent_after: Collection[np.ndarray],
+                  planned: Collection[int]) -> None:
         if r.phase != _Phase.MOVING or r.target is None or not r.accepted or pose.t_s < r.moved_s:
             return
         rest = self._at_rest(pose)
         if rest and math.hypot(pose.x - r.target[0], pose.y - r.target[1]) <= self.cfg.arrival_tolerance_m:
-            # Another target in this update: it passed an intermediate waypoint. (A robot
-            # that arrived, had its scan in the same update and was sent its next move at
-            # once looks the same in a log; the rule takes it for a waypoint.)
-            if not any(np.hypot(*(xy - r.target)) > ANSWER_MATCH_M for xy in sent_after):
+            # Another target in this update: it passed an intermediate waypoint, unless a
+            # teammate that was ready was sent a target too (the station plans only when
+            # nobody is on the way: this update planned, so the robot arrived, had its scan
+            # and was given its next move at once, as a vehicle that sends the first scan
+            # at a reached target makes common).
+            waypoint = any(np.hypot(*(xy - r.target)) > ANSWER_MATCH_M for xy in sent_after)
+            planning = any(j != robot and j in self._robots and self._robots[j].phase == _Phase.READY
+                           for j in planned)
+            if not waypoint or planning:
                 self._stop(r, pose.t_s)
             return
         if rest:
@@ -307,7 +318,8 @@ class VantageRule:
             other.fresh = True
 
     def _scan(self, robot: int, r: _Robot, scan: Any, pose: Any) -> None:
-        if r.phase != _Phase.AWAIT_SCAN or r.fresh or scan.t_s < r.arrived_s:
+        # as the station: pose times in whole milliseconds, scan times in microseconds
+        if r.phase != _Phase.AWAIT_SCAN or r.fresh or scan.t_s < r.arrived_s - POSE_TIME_QUANTUM_S:
             return
         if pose is None or not self._at_rest(pose):
             return

@@ -40,7 +40,10 @@ what each vehicle sent, not on how its messages were delayed or batched on the w
 A vehicle that refuses a target because it is not GUIDED or not armed (a failsafe HOLD)
 is put back in GUIDED, armed, and sent the target again; any other refusal ends the move
 where the robot stands (it observes from there and the planner decides again). A robot
-declared lost stays lost (the planner cannot take it back).
+declared lost is still listened for: when its heartbeat is heard again it rejoins (put back
+in GUIDED and armed where it stands, it observes from there and the planner, given it back
+with ``restore_robot``, gives it work); with every robot lost, the station gives up after
+``no_robots_timeout_s``.
 
 Every command is resent after ``command_timeout_s`` without its answer, up to
 ``command_tries`` sends in all (the MAVLink command protocol's 1.5 s and 5 tries); targets

@@ -34,15 +34,22 @@ def test_a_planar_run_explores_as_the_pybullet_run_does(tmp_path, world):
 
 def test_planar_runs_are_reproducible_bit_for_bit(tmp_path):
     """Two runs with the same seed (noisy lidar, a lossy link) give the same summary and the
-    same telemetry log, byte for byte; another seed gives another run."""
+    same telemetry log (the same packets, byte for byte, at the same times from the run's
+    start: its stamps begin at the start's wall-clock time); another seed gives another run."""
     kwargs = dict(world="fig8", scene="planar", lidar="rplidar", seed=5, max_steps=4,
                   link={"loss": 0.1, "latency_s": 0.05})
     a = _run(tmp_path, "a", **kwargs)
     b = _run(tmp_path, "b", **kwargs)
     c = _run(tmp_path, "c", **{**kwargs, "seed": 6})
     assert a.ok and strip_wall_clock(a.summary) == strip_wall_clock(b.summary)
-    tlog_a = (a.run_dir / "telemetry.tlog").read_bytes()
-    assert len(tlog_a) > 10_000 and tlog_a == (b.run_dir / "telemetry.tlog").read_bytes()
+    from fleet.recording.tlog_read import read_tlog
+
+    def packets(result):
+        recs = list(read_tlog(result.run_dir / "telemetry.tlog"))
+        return [(r.us - recs[0].us, bytes(r.msg.get_msgbuf())) for r in recs]
+
+    assert (a.run_dir / "telemetry.tlog").stat().st_size > 10_000
+    assert packets(a) == packets(b)
     assert strip_wall_clock(a.summary)["vantage_points"] != strip_wall_clock(c.summary)["vantage_points"]
 
 
