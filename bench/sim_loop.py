@@ -100,9 +100,10 @@ loop: the control instant trimmed (pose read with ``yaw_of``       -        yes
   written out, clip by comparisons, stuck window tested before the
   call), ``status.active`` a member attribute (50 -> 22 ns): one
   control instant 7.2 -> 6.2 us, controllers 4.3 -> 3.7 ms a sim s
-loop: the hit fractions read out of the result tuples by their     -        yes
-  memory, in compiled code (:mod:`sim.result_tuples`), not by
-  ``np.fromiter`` over ``itemgetter(2)``: about 27 -> 8 ns a ray
+loop: the hit fractions read out of the result tuples by their     ~0.99    no: under
+  memory, in compiled code (a reader of CPython's object layout),            10 %, removed
+  not by ``np.fromiter`` over ``itemgetter(2)``: about 27 -> 8 ns a
+  ray
 =================================================================  =======  ==========
 
 Before these levers (same command, same machine): ``rtf`` 2.2, ``bare_rtf`` 2.45,
@@ -116,18 +117,21 @@ The four loop levers after those, the code before and after them run in turns on
 machine (medians of four 30-s runs each): ``overhead_ratio`` 1.170 -> 1.153, ``rtf``
 7.8 -> 8.0; of six 10-s runs each, 1.179 -> 1.171 (range of either about 0.03).
 
-The tuple reader, the code before and after it run in turns (medians of four 30-s runs
-each): timed as this script did before the twin (the testbed logged, less the logging's
-time), ``overhead_ratio`` 1.163 -> 1.140 (runs 1.149-1.164 -> 1.130-1.153); timed as
-now, 1.152 -> 1.127 (runs 1.140-1.158 -> 1.121-1.131), ``rtf`` 7.7 -> 7.8. Of the fall
-from 1.163 to 1.127, about 0.025 is the reader and 0.011 the instrument.
+The tuple reader (removed: kept only if worth more than 10 % of the loop; the 8-tank loop
+with it and without it on two identical scenes in one process, 1-s chunks in turns, 30
+pairs, CPU time: median ratio 1.01 on a loaded machine, no gain to measure). Earlier, the
+code before and after it run in turns (medians of four 30-s runs each): timed as this
+script did before the twin (the testbed logged, less the logging's time),
+``overhead_ratio`` 1.163 -> 1.140 (runs 1.149-1.164 -> 1.130-1.153); timed as now, 1.152
+-> 1.127 (runs 1.140-1.158 -> 1.121-1.131), ``rtf`` 7.7 -> 7.8. Of the fall from 1.163 to
+1.127, about 0.025 is the reader (about 2 % of the loop) and 0.011 the instrument.
 
 Where the testbed's own time goes, in the loop (timed around each piece, so caches as
 the loop leaves them), per simulated second of 8 tanks (10 scans of 8 x 1080 beams, 240
 ticks), against about 105 ms of bare work: reading the hit fractions out of pybullet's
-result tuples 0.8 ms (4.8 us a call of 512 rays; it was 2.3 ms with ``np.fromiter`` over
-``itemgetter(2)``, the fastest pure-Python way tried: ``array.array`` 1.8 x, a list
-comprehension 1.3 x, ``zip`` 2.5 x, a structured array 20 x), the random draws 1.2 ms
+result tuples 0.8 ms with the compiled reader (4.8 us a call of 512 rays; 2.3 ms with
+``np.fromiter`` over ``itemgetter(2)``, as now, the fastest pure-Python way tried:
+``array.array`` 1.8 x, a list comprehension 1.3 x, ``zip`` 2.5 x, a structured array 20 x), the random draws 1.2 ms
 (17280 normals at about 4 ns warm: the floor of numpy's ziggurat), the segment kernel
 1.1 ms, eight ``perception.Scan`` a scan 1.2 ms (15 us each in the loop, 6 us warm), each
 controller's near returns 0.6 ms, the range kernel 0.5 ms, Scene.scan's own lines 0.5 ms;

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from operator import itemgetter
+
 import numpy as np
 
 from sim._quiet_import import import_pybullet
-from sim.result_tuples import read_field
 
 p = import_pybullet()  # pybullet, its import-time banner dropped
 
@@ -38,8 +39,11 @@ MASK_ALL = 0xFFFF
 #: Mask of the bodies beams skip: they touch every group but are never ray-tested.
 MASK_UNSEEN = MASK_ALL & ~BEAM_PROBE
 
-#: Index of the hit fraction in pybullet's per-ray result tuple.
-_FRACTION = 2
+#: The hit fraction of pybullet's per-ray result tuple ``(objectUniqueId, linkIndex,
+#: hitFraction, hitPosition, hitNormal)``. Read through Python (about 27 ns a ray): a
+#: compiled reader of the tuples' memory saved about 2 % of the 8-tank benchmark loop and was
+#: removed, its gain too small for code that reads CPython's object layout.
+_fraction = itemgetter(2)
 
 
 def ray_fractions(
@@ -85,7 +89,7 @@ def ray_fractions(
         )
         if len(res) != hi - lo:
             raise RuntimeError(f"pybullet returned {len(res)} ray results for {hi - lo} rays")
-        read_field(res, _FRACTION, out[lo:hi])
+        out[lo:hi] = np.fromiter(map(_fraction, res), dtype=float, count=hi - lo)
         del res  # freed before the next call builds its result, which then reuses the memory
     return out
 

@@ -30,8 +30,10 @@ def _fleet() -> str:
 
 def test_every_sim_kernel_is_compiled_before_the_first_heartbeat():
     """In a fresh process (nothing compiled or loaded yet), at the vehicles' first update
-    every numba kernel of ``sim`` already has a compiled signature: none is compiled inside
-    the loop, where it kept the vehicles silent for seconds on a loaded machine."""
+    the kernels of the vehicles' loop already have a compiled signature, and none gets one
+    later in the loop (compiled there, they kept the vehicles silent for seconds on a loaded
+    machine). (A noise-free lidar never calls the noise draw: only the signatures the loop
+    adds count, not the kernels it leaves alone.)"""
     script = textwrap.dedent("""
         import json, socket
         import numba
@@ -44,26 +46,32 @@ def test_every_sim_kernel_is_compiled_before_the_first_heartbeat():
                 if name.startswith("sim.") and m is not None]
         kernels = {f"{m.__name__}.{n}": k for m in mods for n, k in vars(m).items()
                    if isinstance(k, numba.core.registry.CPUDispatcher)}
-        seen = {}
+        seen, updates = {}, []
         update = Vehicle.update
-        def first(self, t):
+        def counted(self, t):
             if not seen:
                 seen.update({n: len(k.signatures) for n, k in kernels.items()})
+            updates.append(t)
             update(self, t)
-        Vehicle.update = first
+        Vehicle.update = counted
         s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         s.bind(("127.0.0.1", 0))
         remote.serve_vehicles(RunConfig(world="fig1", robots=1, motion="physics"),
                               f"udpout:127.0.0.1:{s.getsockname()[1]}", speed=50.0,
-                              should_stop=lambda: bool(seen))
-        print(json.dumps(seen))
+                              should_stop=lambda: len(updates) >= 45)  # 1.5 s: 15 scans
+        later = {n: len(k.signatures) for n, k in kernels.items()}
+        print(json.dumps({"first": seen, "later": later}))
     """)
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           timeout=120, cwd=Path(__file__).resolve().parents[2])
     assert done.returncode == 0, done.stderr
-    seen = json.loads(done.stdout.strip().splitlines()[-1])
-    assert len(seen) >= 5 and "sim.safety_kernel.gap_ahead" in seen
-    assert all(n >= 1 for n in seen.values()), seen
+    got = json.loads(done.stdout.strip().splitlines()[-1])
+    first, later = got["first"], got["later"]
+    assert len(first) >= 5
+    for name in ("sim.safety_kernel.gap_ahead", "sim.safety_kernel.near_returns",
+                 "sim.beam_kernels.ray_segments", "sim.beam_kernels.measured_ranges"):
+        assert first[name] >= 1, (name, first)
+    assert later == first  # nothing compiled inside the loop
 
 
 def test_a_vehicles_process_that_falls_silent_is_lost_then_rejoins_and_gets_work(tmp_path):
