@@ -94,8 +94,11 @@ def test_a_tlog_that_cannot_be_written_names_its_file():
 
 
 def _full_disk_run(tmp_path, *flags):
-    """``fleet run`` with its output folder on a 64 KiB filesystem (a tmpfs in a user and
-    mount namespace: no root needed)."""
+    """``fleet run`` with its output folder on a 1 MiB filesystem (a tmpfs in a user and
+    mount namespace: no root needed), which the run fills as it goes. (With 64 KiB the disk
+    can fill while rerun 0.47 hands the recording's first data to its file sink, and
+    ``RecordingStream.set_sinks`` then never returns: a full disk at the very start hangs
+    the run, a limit of the recording library this test leaves aside.)"""
     unshare = shutil.which("unshare")
     if unshare is None:
         pytest.skip("unshare (util-linux) is needed to mount a small filesystem")
@@ -105,14 +108,14 @@ def _full_disk_run(tmp_path, *flags):
         pytest.skip("user namespaces are not available here")
     mnt = tmp_path / "small"
     mnt.mkdir()
-    cmd = (f"mount -t tmpfs -o size=64k tmpfs {mnt} && exec {_fleet()} run --world fig7 "
+    cmd = (f"mount -t tmpfs -o size=1m tmpfs {mnt} && exec {_fleet()} run --world fig7 "
            f"--out {mnt} {' '.join(flags)}")
     return subprocess.run([unshare, "--user", "--map-root-user", "--mount", "sh", "-c", cmd],
                           capture_output=True, text=True, timeout=180), mnt
 
 
 def test_a_full_disk_is_one_line_naming_the_file_and_exit_2(tmp_path):
-    done, mnt = _full_disk_run(tmp_path)
+    done, mnt = _full_disk_run(tmp_path, "--quiet")  # no progress lines: the error alone
     assert done.returncode == 2, done.stderr
     lines = _lines(done.stderr)
     assert len(lines) == 1, lines  # rerun's own lines and a warning came first

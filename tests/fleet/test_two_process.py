@@ -56,7 +56,7 @@ def test_two_processes_reach_the_same_vantage_points_as_fleet_run(tmp_path, worl
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         s_out, s_err = station.communicate(timeout=120)
-        v_out, v_err = vehicles.communicate(timeout=30)
+        v_out, v_err = vehicles.communicate(timeout=120)  # --linger is sim time: slow on a busy machine
     finally:
         for proc in (station, vehicles):
             if proc.poll() is None:

@@ -12,6 +12,7 @@ import socket
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -86,17 +87,28 @@ def test_a_vehicles_process_that_falls_silent_is_lost_then_rejoins_and_gets_work
         [_fleet(), "vehicles", "--world", "fig1", "--robots", "1", "--motion", "teleport",
          "--serve", f"udpout:127.0.0.1:{port}", "--linger", "2", "--max-sim-time", "120"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    tlog = tmp_path / "st" / "telemetry.tlog"
+    # The station says on stderr who answered: the vehicles are stopped the moment it has
+    # heard them (a whole run of fig1 now takes a second or two, too short to wait for more).
+    err_lines: list[str] = []
+    heard = threading.Event()
+
+    def read_stderr() -> None:
+        for line in station.stderr:
+            err_lines.append(line)
+            if "answered" in line:
+                heard.set()
+
+    reader = threading.Thread(target=read_stderr, daemon=True)
+    reader.start()
     try:
-        deadline = time.monotonic() + 90
-        while time.monotonic() < deadline and not (tlog.is_file() and tlog.stat().st_size > 30_000):
-            time.sleep(0.2)  # the two are talking: scans are in the log
-        assert tlog.is_file() and tlog.stat().st_size > 30_000, "the station never heard the vehicles"
+        assert heard.wait(timeout=90), "the station never heard the vehicles"
         vehicles.send_signal(signal.SIGSTOP)  # a machine too busy to run them, for 4 s
         time.sleep(4.0)
         vehicles.send_signal(signal.SIGCONT)
-        s_out, s_err = station.communicate(timeout=120)
-        vehicles.communicate(timeout=30)
+        station.wait(timeout=120)
+        reader.join(timeout=10)
+        s_err = "".join(err_lines)
+        vehicles.communicate(timeout=120)
     finally:
         for proc in (station, vehicles):
             if proc.poll() is None:
