@@ -15,15 +15,16 @@ folder they leave is the same.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
+import gc
 import json
 import multiprocessing
 import os
 import shutil
-import threading
-import time
 from collections.abc import Callable, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import suppress
+from multiprocessing import resource_tracker
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,9 +32,10 @@ from typing import Any
 from fleet.config import SWEEP_BACKENDS, OutputConfig, RunConfig, config_from_toml, config_to_toml
 from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
-from fleet.run.outputs import write_atomic
+from fleet.run.outputs import crashed, write_atomic
 from fleet.run.runner import one_line
 from fleet.sweep_table import INTERRUPTED, LOST, result_row, resumable, stub_row, write_results
+from fleet.sweep_worker import die_with, running, sigint_blocked
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -78,30 +80,12 @@ def run_one(config_text: str, runs_dir: str, record: bool) -> dict[str, Any]:
 
     config = config_from_toml(config_text, source="sweep")
     try:
-        result = run(config, OutputConfig(out_dir=Path(runs_dir), run_id=f"s{config.seed}",
-                                          no_record=not record, progress=False))
+        with running():
+            result = run(config, OutputConfig(out_dir=Path(runs_dir), run_id=f"s{config.seed}",
+                                              no_record=not record, progress=False))
     except ValueError as exc:
         return failed_row(config.seed, str(exc))
     return result_row(result.summary)
-
-
-#: Seconds between a pool worker's checks that the sweep that started it is still alive.
-ORPHAN_CHECK_S = 0.5
-
-
-def _die_with_parent() -> None:
-    """Pool worker initialiser: end this worker within :data:`ORPHAN_CHECK_S` of its sweep
-    process dying. A killed sweep (``kill -9``) otherwise leaves its workers running their
-    queued seeds, then hanging, and they could write into run folders that a
-    ``--resume`` has just cleared."""
-    parent = os.getppid()
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(ORPHAN_CHECK_S)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="sweep-orphan-watch", daemon=True).start()
 
 
 def check_jobs(jobs: int | None) -> int | None:
@@ -116,15 +100,32 @@ Emit = Callable[[int, dict[str, Any]], None]
 
 
 class LocalBackend:
-    """Runs on ``jobs`` local worker processes (spawned), or in this process when 1."""
+    """Runs on ``jobs`` local worker processes (spawned), or in this process when 1.
+
+    Leaving the backend (``with``) after a sweep that ended also stops the resource
+    tracker process that :mod:`multiprocessing` starts beside spawned workers, when the
+    sweep started it: it otherwise outlived a finished sweep for a moment, a child without
+    a task. (A stopped sweep leaves it: it ends with the process.)
+    """
 
     def __init__(self, jobs: int | None = None) -> None:
         self.jobs = check_jobs(1 if jobs is None else jobs)
+        self._started_tracker = False
 
     def __enter__(self) -> LocalBackend:
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        # Only after a sweep that ended and whose workers are all gone: the tracker ends
+        # when every process holding its pipe has, and waiting for it while a worker
+        # lives (an interrupted sweep) would wait for ever.
+        tracker = getattr(resource_tracker, "_resource_tracker", None)
+        stop = getattr(tracker, "_stop", None)
+        if self._started_tracker and stop is not None and exc_type is None:
+            gc.collect()  # the pool's semaphores unregister first, or the tracker warns
+            if not multiprocessing.active_children():
+                with suppress(Exception):
+                    stop()
         return None
 
     def run(self, texts: dict[int, str], runs_dir: Path, record: bool, emit: Emit) -> None:
@@ -134,9 +135,13 @@ class LocalBackend:
                 emit(s, run_one(text, str(runs_dir), record))
             return
         ctx = multiprocessing.get_context("spawn")
+        tracker = getattr(resource_tracker, "_resource_tracker", None)
+        self._started_tracker |= getattr(tracker, "_fd", 0) is None
+        # workers die with this process (fleet.sweep_worker), whatever they are doing
         pool = cf.ProcessPoolExecutor(max_workers=min(self.jobs, len(texts)), mp_context=ctx,
-                                      initializer=_die_with_parent)
-        futures = {pool.submit(run_one, text, str(runs_dir), record): s for s, text in texts.items()}
+                                      initializer=die_with, initargs=(os.getpid(),))
+        with sigint_blocked():  # the workers it spawns start with Ctrl-C held back
+            futures = {pool.submit(run_one, text, str(runs_dir), record): s for s, text in texts.items()}
 
         def take(fut: cf.Future) -> None:
             s = futures.pop(fut)
@@ -181,6 +186,9 @@ class SweepResult:
 
     sweep_dir: Path
     rows: list[dict[str, Any]]
+    crashed: tuple[int, ...] = ()
+    """Seeds that ``--resume`` found with a run folder but no summary (killed outright) and
+    ran again."""
 
     @property
     def csv_path(self) -> Path:
@@ -282,6 +290,7 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None,
     recovered = {s: row for s in open_seeds
                  if (row := finished_row(sweep_dir / "runs" / f"s{s}", s)) is not None}
     todo = [s for s in open_seeds if s not in recovered]
+    crashed_seeds = tuple(s for s in todo if crashed(sweep_dir / "runs" / f"s{s}"))
     rows.update(recovered)
     if not todo:
         if recovered:
@@ -296,7 +305,8 @@ def resume_sweep(sweep_dir: Path, *, jobs: int | None = None,
         for s in todo:
             del rows[s]
             shutil.rmtree(sweep_dir / "runs" / f"s{s}", ignore_errors=True)
-        return _execute(executor, texts, sweep_dir, seeds, rows, record, on_result)
+        result = _execute(executor, texts, sweep_dir, seeds, rows, record, on_result)
+    return dataclasses.replace(result, crashed=crashed_seeds)
 
 
 def finished_row(run_dir: Path, seed: int) -> dict[str, Any] | None:

@@ -9,6 +9,7 @@ import numpy as np
 
 from sim._quiet_import import import_pybullet
 from sim.beams import BeamPlan
+from sim.contacts import ContactMonitor
 from sim.free_space import TELEPORT_CLEARANCE_M
 from sim.gui import check_gui
 from sim.raybatch import ray_fractions, wall_distance
@@ -84,6 +85,8 @@ class Scene(SceneBase):
         except Exception:
             self.close()
             raise
+        #: A :class:`sim.contacts.ContactMonitor` sampled after each step, or None.
+        self.contacts: ContactMonitor | None = None
         self._brakes: dict[int, int] = {}
 
     # -- lifetime -----------------------------------------------------------------------------
@@ -107,6 +110,8 @@ class Scene(SceneBase):
         for _ in range(n):
             p.stepSimulation(physicsClientId=self._client)
             self._tick += 1
+            if self.contacts is not None:
+                self.contacts.step(self._tick, self._tick * self._dt)
             if self._brakes:
                 self._engage_due_brakes()
 

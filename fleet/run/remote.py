@@ -33,10 +33,11 @@ from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
 from fleet.run.planners import make_planner, visibility_config
 from fleet.run.recorder import open_recorder
-from fleet.run.runner import (RunResult, build_vehicles, check_planner_fits, one_line,
-                              resolve_robots, signing_config)
+from fleet.run.runner import (RunResult, build_vehicles, check_planner_fits, collisions,
+                              note_file_error, one_line, resolve_robots, signing_config,
+                              watch_contacts)
 from fleet.run.seeds import RunRandom
-from fleet.run.shared_link import Pacer, SharedLink
+from fleet.run.shared_link import HeartbeatKeeper, Pacer, SharedLink
 from fleet.run.bodies import body_plan
 from fleet.run.ends import from_planner
 from fleet.run.state import RobotRecord, RunState
@@ -64,6 +65,38 @@ class VehiclesReport:
     sim_time_s: float
     final_poses: list[tuple[float, float, float]]
     heard_station: bool
+    signing: dict[str, int] | None = None
+    """Signature checks summed over the vehicles (accepted, unsigned, bad_signature,
+    replayed), or None on an unsigned link."""
+    collisions: dict[str, Any] | None = None
+    """The robots' contacts (:func:`fleet.run.runner.collisions`)."""
+
+
+def warm_vehicle_kernels(scene: Any, tanks: list[Any], lidar_cfg: Any) -> None:
+    """Compile (or load from numba's cache) the kernels the vehicles' loop runs, before any
+    vehicle says a word: compiled at first use inside the loop, they kept it from running
+    for seconds on a loaded machine, and a station that had heard the vehicles declared them
+    lost. One scan with spare lidars and a throwaway generator (the run's own lidars, draws
+    and schedule are untouched) and one call of each safety check."""
+    import sim
+    from sim.safety_kernel import gap_ahead, near_returns
+
+    scan = scene.scan([sim.Lidar(t, lidar_cfg) for t in tanks[:1]], np.random.default_rng(0))[0]
+    near = near_returns(scan.ranges, scan.angles, 0.0, 0.0, 0.0, 1.0)
+    gap_ahead(near, 0.0, 0.0, 0.0, 0.15, 0.15, 0.3, 1.0)
+
+
+def warm_station_kernels(vis_cfg: Any, lidar_cfg: Any) -> None:
+    """Compile (or load from numba's cache) perception's kernels before the station sends
+    its first heartbeat: compiled at the first observation, they stopped the station for
+    seconds, long enough for the vehicles' failsafe to stop them. One synthetic scan of the
+    sensor's beam count (a wall with a step, so that edges and horizons are found too)."""
+    import perception
+
+    n = int(lidar_cfg.n_beams)
+    angles = -math.pi + np.arange(n) * (2.0 * math.pi / n)
+    ranges = np.where(np.cos(angles) > 0.5, 1.5, 2.0)
+    perception.visibility(perception.Scan(angles, ranges, np.zeros(3)), vis_cfg)
 
 
 def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
@@ -101,9 +134,11 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
     heard = False
     try:
         tanks = [scene.add_tank(p, tank_cfg) for p in poses]
+        watch_contacts(scene, config)
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
         bodies, vehicles = build_vehicles(config, world, tanks, lidars,
                                           [hub.end() for _ in tanks], signing)
+        warm_vehicle_kernels(scene, tanks, lidar_cfg)  # before the first heartbeat
         every = max(1, round(1.0 / (COMMS_RATE_HZ * scene.dt_s)))
         pacer = Pacer(speed)
         tick = 0
@@ -133,7 +168,9 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
                 ended = "stopped"
                 break
         final = [tuple(float(v) for v in (s.x, s.y, s.yaw)) for s in (tk.state() for tk in tanks)]
-        return VehiclesReport(ended, float(scene.time_s), final, heard)
+        checks = [v.mav.check.counts() for v in vehicles if v.mav.check is not None]
+        signed = {k: sum(c[k] for c in checks) for k in checks[0]} if checks else None
+        return VehiclesReport(ended, float(scene.time_s), final, heard, signed, collisions(scene))
     finally:
         scene.close()
         link.close()
@@ -142,7 +179,8 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
 def run_station(config: RunConfig, url: str, output: OutputConfig | None = None, *,
                 world: worlds.World | None = None,
                 arena: tuple[float, float, float, float] | None = None,
-                speed: float = 1.0) -> RunResult:
+                speed: float = 1.0, lost_timeout_s: float = 5.0,
+                no_robots_timeout_s: float = 60.0) -> RunResult:
     """Run the station and planner of ``config`` against the vehicles behind ``url``.
 
     Parameters
@@ -151,6 +189,11 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
         Ground truth for the metrics and the arena bounds; None needs ``arena``.
     arena : (xmin, ymin, xmax, ymax) or None
         The arena the planner maps when no world is given, metres.
+    lost_timeout_s : float
+        Heartbeat silence after which a robot is lost (it rejoins when heard again).
+    no_robots_timeout_s : float
+        With every robot lost, how long to wait for one to come back before the run ends
+        ``no_robots`` (sim seconds).
     """
     from fleet.station import Phase, Station, StationConfig
     from fleet.tlog import TlogWriter
@@ -187,64 +230,76 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
                                       lidar_decimation=output.lidar_decimation, n_robots=n)
     if written is not None:
         files["recording"] = written.name if written.parent == run_dir else str(written)
-    tlog = TlogWriter(run_dir / "telemetry.tlog")
+    tlog = TlogWriter(run_dir / "telemetry.tlog", epoch_s=started.timestamp())
     station = None
     interrupted = False
+    file_errors: list[OSError] = []
     try:
+        lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
+        vis_cfg = visibility_config(config, bounds_world, lidar_cfg)
         planner = make_planner(config, bounds_world, n, body_plan(config, bounds_world),
-                               rnd.planner, visibility_config(
-                                   config, bounds_world, sim.LidarConfig.preset(config.lidar.value)))
+                               rnd.planner, vis_cfg)
+        warm_station_kernels(vis_cfg, lidar_cfg)  # before the station's first heartbeat
         state.planner = planner
         observed = ObservedPlanner(planner, state, recorder, config.max_steps)
-        station = Station(observed, link, StationConfig(n_robots=n, signing=signing), tlog=tlog)
+        station = Station(observed, link, StationConfig(
+            n_robots=n, signing=signing, lost_timeout_s=lost_timeout_s,
+            no_robots_timeout_s=no_robots_timeout_s), tlog=tlog)
         pacer = Pacer(speed)
         period = 1.0 / COMMS_RATE_HZ
         k = 0
         seen = 0
-        while True:
-            k += 1
-            t = k * period
-            if t >= config.max_sim_time_s:
-                state.ended = "time_cap"
-                break
-            pacer.wait_until(t)
-            state.sim_time_s = t
-            station.update(t)
-            seen = forward_station_events(station, seen, state, recorder)
-            for track in station.robots.values():
-                pose = station.decoder.latest_pose(track.sysid)
-                if pose is None or track.robot >= n:
-                    continue
-                rec = state.robots[track.robot]
-                if np.isnan(rec.pose).any():
-                    rec.pose = np.array([pose.x, pose.y, pose.yaw])
-                else:
-                    rec.move_to(pose.x, pose.y, pose.yaw)
-            if station.done:
-                if len(station.lost_robots()) >= n:
-                    raise RuntimeError("every robot was lost")
-                state.ended = from_planner(getattr(observed, "done_reason", None))
-                break
-            if state.max_robot_steps >= config.max_steps:
-                observed.hold = True
-                phases = [tr.phase for tr in station.robots.values()]
-                if phases and all(p in (Phase.READY, Phase.LOST) for p in phases):
-                    state.ended = "step_cap"
+        # heartbeats at their rate of wall time, whatever the loop's pace (HeartbeatKeeper)
+        with HeartbeatKeeper(station, period_s=1.0 / station.config.heartbeat_rate_hz):
+            while True:
+                k += 1
+                t = k * period
+                if t >= config.max_sim_time_s:
+                    state.ended = "time_cap"
                     break
+                pacer.wait_until(t)
+                state.sim_time_s = t
+                station.update(t)
+                seen = forward_station_events(station, seen, state, recorder)
+                for track in station.robots.values():
+                    pose = station.decoder.latest_pose(track.sysid)
+                    if pose is None or track.robot >= n:
+                        continue
+                    rec = state.robots[track.robot]
+                    if np.isnan(rec.pose).any():
+                        rec.pose = np.array([pose.x, pose.y, pose.yaw])
+                    else:
+                        rec.move_to(pose.x, pose.y, pose.yaw)
+                if station.done:
+                    state.ended = ("no_robots" if len(station.lost_robots()) >= n
+                                   else from_planner(getattr(observed, "done_reason", None)))
+                    break
+                if state.max_robot_steps >= config.max_steps:
+                    observed.hold = True
+                    phases = [tr.phase for tr in station.robots.values()]
+                    if phases and all(p in (Phase.READY, Phase.LOST) for p in phases):
+                        state.ended = "step_cap"
+                        break
     except KeyboardInterrupt:
         state.ended = "interrupted"
         interrupted = True
     except Exception as exc:
         log.info("station run %s failed", run_id, exc_info=True)
         state.ended = f"failed: {one_line(exc)}"
+        note_file_error(exc, file_errors)
     finally:
         with interrupts_deferred():  # a Ctrl-C now waits until the summary is written
             try:
                 if station is not None:
                     state.link = link_statistics(link, station)
             finally:
-                tlog.close()
-                link.close()
+                try:
+                    tlog.close()
+                except OSError as exc:
+                    if not note_file_error(exc, file_errors):
+                        raise
+                finally:
+                    link.close()
             for rec in state.robots:
                 if np.isnan(rec.pose).any():
                     rec.pose = np.zeros(3)
@@ -255,10 +310,17 @@ def run_station(config: RunConfig, url: str, output: OutputConfig | None = None,
             summary["link"]["url"] = url
             try:  # the recording complete before the summary, the folder's last file
                 recorder.close()
-            except Exception:
-                log.exception("closing the recording failed")
-            write_json(run_dir / "summary.json", summary)
+            except Exception as exc:
+                if not note_file_error(exc, file_errors):
+                    log.exception("closing the recording failed")
+            try:
+                write_json(run_dir / "summary.json", summary)
+            except OSError as exc:
+                if not note_file_error(exc, file_errors):
+                    raise
     if interrupted:
         raise KeyboardInterrupt
+    if file_errors:  # a file of the run could not be written (a full disk): say which
+        raise file_errors[0]
     rec_file = None if written is None else written
     return RunResult(run_id, run_dir, state.ended, summary, rec_file)

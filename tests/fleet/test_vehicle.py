@@ -50,6 +50,27 @@ class Bench:
         self.send(command_long(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1))
 
 
+def test_sys_status_sensor_bits_read_healthy_by_third_party_ground_stations():
+    """What MAVProxy's fence, warning and console modules test: a fence breach is a
+    geofence health bit that went clear, a warning any of their subsystems unhealthy."""
+    b = Bench()
+    b.step(1.5)
+    s = b.gcs.of_type("SYS_STATUS")[-1]
+    present, enabled, health = (s.onboard_control_sensors_present, s.onboard_control_sensors_enabled,
+                                s.onboard_control_sensors_health)
+    assert present == enabled and present & health == present
+    lidar = mavlink.MAV_SYS_STATUS_SENSOR_PROXIMITY
+    assert present & lidar and present & mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    checked = {  # MAVProxy's warning module (mavproxy_warning.check_status), its names
+        "AS": mavlink.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE, "MAG": mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG,
+        "INS": mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL | mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO,
+        "AHRS": mavlink.MAV_SYS_STATUS_AHRS, "TERR": mavlink.MAV_SYS_STATUS_TERRAIN,
+        "LOG": mavlink.MAV_SYS_STATUS_LOGGING, "FEN": mavlink.MAV_SYS_STATUS_GEOFENCE,
+    }
+    assert [name for name, bits in checked.items() if health & bits != bits] == []
+    assert not present & mavlink.MAV_SYS_STATUS_GEOFENCE  # no fence, and not a failed one
+
+
 def test_telemetry_rates_and_heartbeat_content():
     b = Bench()
     b.step(10.0)
@@ -221,7 +242,7 @@ def test_parameters_round_trip():
     assert [v.param_index for v in values] == list(range(8))
     assert all(v.param_count == 8 for v in values)
     table = {v.param_id: v.param_value for v in values}
-    assert table["FS_TIMEOUT"] == pytest.approx(1.5)
+    assert table["FS_GCS_TIMEOUT"] == pytest.approx(5.0)  # ArduPilot's default
     assert table["SYSID_THISMAV"] == 1.0
     b.send(mavlink.MAVLink_param_set_message(1, 1, b"WP_SPEED", 1.25, mavlink.MAV_PARAM_TYPE_REAL32))
     assert b.gcs.of_type("PARAM_VALUE")[-1].param_value == pytest.approx(1.25)
@@ -229,7 +250,7 @@ def test_parameters_round_trip():
     assert (b.gcs.of_type("PARAM_VALUE")[-1].param_id, b.gcs.of_type("PARAM_VALUE")[-1].param_value) == (
         "WP_SPEED", pytest.approx(1.25))
     b.send(mavlink.MAVLink_param_request_read_message(1, 1, b"", 2))
-    assert b.gcs.of_type("PARAM_VALUE")[-1].param_id == "FS_TIMEOUT"
+    assert b.gcs.of_type("PARAM_VALUE")[-1].param_id == "FS_GCS_TIMEOUT"
     # out of range and read-only: unchanged, answered with the current value
     b.send(mavlink.MAVLink_param_set_message(1, 1, b"WP_SPEED", 50.0, mavlink.MAV_PARAM_TYPE_REAL32))
     assert b.gcs.of_type("PARAM_VALUE")[-1].param_value == pytest.approx(1.25)
@@ -249,19 +270,28 @@ def test_parameters_round_trip():
     assert len(b.gcs.of_type("OBSTACLE_DISTANCE")) - before == pytest.approx(20, abs=1)
 
 
-def test_failsafe_holds_within_timeout_and_resumes_when_commanded_again():
+@pytest.mark.parametrize("timeout_s", [5.0, 1.5])
+def test_failsafe_holds_within_timeout_and_resumes_when_commanded_again(timeout_s):
+    """At ArduPilot's default FS_GCS_TIMEOUT (5 s), and with the parameter set to 1.5 s over
+    MAVLink (the vehicle's earlier default): the same behaviour at either timeout."""
     b = Bench()
     b.step(1.0)
+    if timeout_s != 5.0:
+        b.send(mavlink.MAVLink_param_set_message(1, 1, b"FS_GCS_TIMEOUT", timeout_s,
+                                                 mavlink.MAV_PARAM_TYPE_REAL32))
+        assert b.gcs.of_type("PARAM_VALUE")[-1].param_value == pytest.approx(timeout_s)
+        b.send(mavlink.MAVLink_param_request_read_message(1, 1, b"FS_GCS_TIMEOUT", -1))
+        assert b.gcs.of_type("PARAM_VALUE")[-1].param_value == pytest.approx(timeout_s)
     b.guided_and_armed()
     b.send(position_target(1, 2.0, 1.0))
     last_hb = b.vehicle.last_gcs_heartbeat_s
     # station falls silent
     t0 = b.t
-    while b.vehicle.mode == RoverMode.GUIDED and b.t < t0 + 5:
+    while b.vehicle.mode == RoverMode.GUIDED and b.t < t0 + 8:
         b.step(DT_S, heartbeats=False)
     silent = b.t - last_hb
     assert b.vehicle.mode == RoverMode.HOLD and b.vehicle.failsafe
-    assert 1.5 < silent <= 1.5 + 0.2
+    assert timeout_s < silent <= timeout_s + 0.2
     assert b.body.target is None and b.body.holds >= 1
     # the heartbeat it sends now says HOLD and critical
     b.step(1.0, heartbeats=False)
@@ -282,11 +312,21 @@ def test_no_failsafe_before_a_gcs_is_heard_or_when_disabled():
     b = Bench(config=VehicleConfig(arena=(-5, -5, 5, 5), failsafe_enabled=False))
     b.step(0.5)
     b.guided_and_armed()
-    b.step(5.0, heartbeats=False)
+    b.step(7.0, heartbeats=False)
     assert b.vehicle.mode == RoverMode.GUIDED and b.vehicle.stats.failsafes == 0
+    # FS_GCS_ENABLE over MAVLink: 0 turns it off, 1 on again
+    b = Bench()
+    b.step(0.5)
+    b.send(mavlink.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 0.0, mavlink.MAV_PARAM_TYPE_REAL32))
+    b.guided_and_armed()
+    b.step(7.0, heartbeats=False)
+    assert b.vehicle.mode == RoverMode.GUIDED and b.vehicle.stats.failsafes == 0
+    b.send(mavlink.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 1.0, mavlink.MAV_PARAM_TYPE_REAL32))
+    b.step(0.1, heartbeats=False)
+    assert b.vehicle.mode == RoverMode.HOLD and b.vehicle.stats.failsafes == 1
     b2 = Bench()
     b2.vehicle.mode = RoverMode.GUIDED
-    b2.step(5.0, heartbeats=False)
+    b2.step(7.0, heartbeats=False)
     assert b2.vehicle.mode == RoverMode.GUIDED
 
 
@@ -297,3 +337,19 @@ def test_vehicle_config_validation():
         VehicleConfig(failsafe_timeout_s=0.0)
     with pytest.raises(ValueError, match="sysid"):
         Vehicle(0, FakeBody(), None)
+
+
+def test_status_texts_kept_are_bounded_while_all_are_sent():
+    from fleet.vehicle.state import STATUSTEXT_HISTORY
+
+    b = Bench()
+    b.step(0.1)
+    for i in range(3 * STATUSTEXT_HISTORY):
+        b.gcs.send(position_target(1, 0.01 * i, 0.0), b.t)  # disarmed: each one refused
+    b.step(0.1)
+    v = b.vehicle
+    assert v.stats.targets_refused == 3 * STATUSTEXT_HISTORY
+    assert len(v.statustexts) == STATUSTEXT_HISTORY and v.statustext_count == 3 * STATUSTEXT_HISTORY
+    assert v.statustexts[-1][2] == "Target refused: disarmed"
+    assert len([t for t in b.texts() if t.startswith("Target refused")]) == 3 * STATUSTEXT_HISTORY
+    assert v.counts()["statustexts"] == 3 * STATUSTEXT_HISTORY
