@@ -94,6 +94,14 @@ def read_tlog(path: str | os.PathLike[str]) -> Iterator[TlogRecord]:
     yield from _records(Path(path), TlogContents([]))
 
 
+def packets_from_start(path: str | os.PathLike[str]) -> list[tuple[int, bytes]]:
+    """``[(microseconds since the first record, packet bytes)]`` of a tlog: what two runs
+    of the same configuration share bit for bit (their stamps begin at each run's own
+    wall-clock start)."""
+    recs = list(read_tlog(path))
+    return [(r.us - recs[0].us, bytes(r.msg.get_msgbuf())) for r in recs]
+
+
 def _records(p: Path, stats: TlogContents) -> Iterator[TlogRecord]:
     if not p.is_file():
         raise FileNotFoundError(f"no telemetry log at {p}")

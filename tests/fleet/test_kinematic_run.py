@@ -12,6 +12,7 @@ from shapely.geometry import LineString
 
 import sim
 from fleet.config import Motion, OutputConfig, RunConfig, config_from_toml, config_to_toml
+from fleet.recording.tlog_read import packets_from_start
 from fleet.run import run, strip_wall_clock
 from fleet.run.observed import ObservedPlanner
 from fleet.run.bodies import TANK_MARGIN_M
@@ -80,7 +81,8 @@ def test_kinematic_runs_are_reproducible_and_the_same_on_either_scene(tmp_path):
     a = _run(tmp_path, "a", scene="planar", **kwargs)
     b = _run(tmp_path, "b", scene="planar", **kwargs)
     assert a.ok and strip_wall_clock(a.summary) == strip_wall_clock(b.summary)
-    assert (a.run_dir / "telemetry.tlog").read_bytes() == (b.run_dir / "telemetry.tlog").read_bytes()
+    # the same packets at the same times from the run's start (stamps begin at its wall clock)
+    assert packets_from_start(a.run_dir / "telemetry.tlog") == packets_from_start(b.run_dir / "telemetry.tlog")
     c = _run(tmp_path, "c", scene="bullet", **kwargs)  # pybullet without dynamics
     assert c.summary["ended"] == a.summary["ended"]
     assert c.summary["steps"]["per_robot"] == a.summary["steps"]["per_robot"]
@@ -114,8 +116,8 @@ def test_a_kinematic_fleet_at_rest_skips_its_idle_ticks_and_the_run_is_the_same(
     monkeypatch.setattr(KinematicFleetLoop, "_idle", lambda self: False)
     every = _run(tmp_path, "every", **kwargs)
     assert skipping.ok and strip_wall_clock(skipping.summary) == strip_wall_clock(every.summary)
-    assert ((skipping.run_dir / "telemetry.tlog").read_bytes()
-            == (every.run_dir / "telemetry.tlog").read_bytes())
+    assert (packets_from_start(skipping.run_dir / "telemetry.tlog")
+            == packets_from_start(every.run_dir / "telemetry.tlog"))
     # the ticks at rest (a robot's wait for its next target) were skipped, not stepped; a
     # kinematic fleet is at rest a small part of the time (here 3484 -> 3410 calls)
     assert skipped_calls < calls["steps"]

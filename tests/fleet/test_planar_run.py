@@ -42,14 +42,10 @@ def test_planar_runs_are_reproducible_bit_for_bit(tmp_path):
     b = _run(tmp_path, "b", **kwargs)
     c = _run(tmp_path, "c", **{**kwargs, "seed": 6})
     assert a.ok and strip_wall_clock(a.summary) == strip_wall_clock(b.summary)
-    from fleet.recording.tlog_read import read_tlog
-
-    def packets(result):
-        recs = list(read_tlog(result.run_dir / "telemetry.tlog"))
-        return [(r.us - recs[0].us, bytes(r.msg.get_msgbuf())) for r in recs]
+    from fleet.recording.tlog_read import packets_from_start
 
     assert (a.run_dir / "telemetry.tlog").stat().st_size > 10_000
-    assert packets(a) == packets(b)
+    assert packets_from_start(a.run_dir / "telemetry.tlog") == packets_from_start(b.run_dir / "telemetry.tlog")
     assert strip_wall_clock(a.summary)["vantage_points"] != strip_wall_clock(c.summary)["vantage_points"]
 
 
