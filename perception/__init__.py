@@ -10,9 +10,10 @@ module                 what it holds
 ``config``             :class:`VisibilityConfig` and the TV weight rule
 ``binning``            projection onto the polar grid, minimum per bin (eq. 1-2)
 ``tv``                 exact 1-D ROF denoising (linear-time dynamic programming, periodic too)
-``edges``              the edge detector of eq. 4
+``edges``              the edge detector of eq. 4, and its check against the noise
 ``eno``                ENO interpolation on the continuous pieces (Section 2.2)
 ``curvature``          eq. 28 and its sign convention
+``arcfit``             curvature by circle fits at the noise's scale (the default)
 ``horizons``           :class:`Horizon` and their extraction
 ``pipeline``           the per-scan pipeline fused into one compiled call
 ``visibility``         :class:`Visibility`, :func:`visibility`, :func:`visibility_from_points`
@@ -32,7 +33,7 @@ from perception.kernel_cache import refresh as _refresh_kernel_cache
 _refresh_kernel_cache(_Path(__file__).resolve().parent)
 
 from perception.boundary import boundary_points, visible_boundaries
-from perception.config import TV_WEIGHT_PER_SIGMA, VisibilityConfig
+from perception.config import TV_WEIGHT_PER_SIGMA, CurvatureMethod, EdgeTest, VisibilityConfig
 from perception.dynamics import (
     angle_rate,
     compensate_scan,
@@ -58,6 +59,8 @@ from perception.visibility import Visibility, visibility, visibility_from_points
 
 __all__ = [
     "TV_WEIGHT_PER_SIGMA",
+    "CurvatureMethod",
+    "EdgeTest",
     "angle_rate",
     "boundary_points",
     "compensate_scan",

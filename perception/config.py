@@ -3,11 +3,14 @@
 One frozen dataclass, :class:`VisibilityConfig`, holds every knob of Section 2 of the
 paper: the polar grid (eq. 2), the edge threshold of eq. 4, the ENO order of Section 2.2,
 and the total-variation weight of Section 2.3 with the rule that ties it to the sensor
-noise.
+noise; and the two estimators that replace the paper's where the range noise would
+otherwise decide the result: :class:`CurvatureMethod` and :class:`EdgeTest`. The paper's
+own path stays one switch away, :meth:`VisibilityConfig.paper`.
 """
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -26,6 +29,29 @@ import numpy as np
 #: curving surface (slope ``rho_theta * dtheta`` per sample) stays small for plateaus of a
 #: few degrees.
 TV_WEIGHT_PER_SIGMA = 1.5
+
+
+class CurvatureMethod(enum.Enum):
+    """How the curvature of the originators and of the horizons is estimated."""
+
+    #: Local circle fits to the originators over a window sized from the noise model,
+    #: chosen among overlapping windows by their fit (:mod:`perception.arcfit`). Default.
+    ARC_FIT = "arc_fit"
+    #: The paper's: eq. 28 from the ENO derivatives of the TV-denoised ranges, the median
+    #: over a few samples next to a horizon (:mod:`perception.curvature`, Section 2.2).
+    ENO = "eno"
+
+
+class EdgeTest(enum.Enum):
+    """Which edges of eq. 4 count."""
+
+    #: Eq. 4 on the denoised ranges, then each edge between two surfaces confirmed
+    #: against the raw ranges and the noise model: a significant jump or a slope steeper
+    #: than eq. 4's (:func:`perception.edges.confirm_edges_into`). Default; without noise
+    #: it is eq. 4 exactly.
+    CONFIRMED = "confirmed"
+    #: The paper's: eq. 4 on the denoised ranges alone.
+    EQ4 = "eq4"
 
 
 @dataclass(frozen=True)
@@ -72,12 +98,29 @@ class VisibilityConfig:
         outside the field of view. ``None`` means ``max(2 delta_theta, 3 * 2 pi / n)``
         for an ``n``-beam scan. Bins without a beam inside a smaller gap are filled from
         their neighbours (see :mod:`perception.binning`).
+    curvature_method : CurvatureMethod
+        The curvature estimator (default :attr:`CurvatureMethod.ARC_FIT`; the paper's is
+        :attr:`CurvatureMethod.ENO`).
+    curvature_noise_per_m : float
+        Arc fits: the standard deviation of the curvature (1/m) the fit windows are sized
+        for from the noise model (the scale rule of :mod:`perception.arcfit`). Smaller
+        means longer windows: less noise, more bias where the curvature varies.
+    curvature_min_nodes : int
+        Arc fits: the shortest window, in originators (>= 3; a noise-free scan uses it).
+    edge_test : EdgeTest
+        Which edges of eq. 4 count (default :attr:`EdgeTest.CONFIRMED`; the paper's is
+        :attr:`EdgeTest.EQ4`).
+    edge_confirm_nodes : int
+        Confirmed edges: originators per side in the line fits that measure a jump.
+    edge_confirm_sigmas : float
+        Confirmed edges: how many standard deviations of the measured jump (under the
+        noise model) make it significant.
     horizon_curvature_nodes : int
-        How many samples of the near piece next to an edge enter the (median) curvature
-        estimate of a horizon.
+        ENO curvature: how many samples of the near piece next to an edge enter the
+        (median) curvature estimate of a horizon.
     horizon_curvature_skip : int
-        How many samples nearest the edge that estimate skips (grazing view, one-sided
-        stencils; see :mod:`perception.horizons`).
+        ENO curvature: how many samples nearest the edge that estimate skips (grazing
+        view, one-sided stencils; see :mod:`perception.horizons`).
     eno_bias : float
         Bias towards centred stencils in the ENO choice (>= 1; 1 is the classical rule of
         Harten et al.). When the stencil is lopsided, the side that re-centres it is taken
@@ -99,11 +142,37 @@ class VisibilityConfig:
     dropout_fill_bins: int = 1
     unbounded_range_m: float = 100.0
     max_beam_gap_rad: float | None = None
+    curvature_method: CurvatureMethod = CurvatureMethod.ARC_FIT
+    curvature_noise_per_m: float = 0.1
+    curvature_min_nodes: int = 5
+    edge_test: EdgeTest = EdgeTest.CONFIRMED
+    edge_confirm_nodes: int = 8
+    edge_confirm_sigmas: float = 3.0
     horizon_curvature_nodes: int = 5
     horizon_curvature_skip: int = 3
     eno_bias: float = 2.0
 
     def __post_init__(self) -> None:
+        for name, kind in (("curvature_method", CurvatureMethod), ("edge_test", EdgeTest)):
+            value = getattr(self, name)
+            if not isinstance(value, kind):
+                try:
+                    object.__setattr__(self, name, kind(value))
+                except ValueError:
+                    known = ", ".join(repr(k.value) for k in kind)
+                    raise ValueError(f"VisibilityConfig.{name} must be one of {known}, got {value!r}") from None
+        if not (math.isfinite(self.curvature_noise_per_m) and self.curvature_noise_per_m > 0):
+            raise ValueError(
+                f"VisibilityConfig.curvature_noise_per_m must be finite and > 0, got {self.curvature_noise_per_m!r}"
+            )
+        for name, least in (("curvature_min_nodes", 3), ("edge_confirm_nodes", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ValueError(f"VisibilityConfig.{name} must be an int >= {least}, got {value!r}")
+        if not (math.isfinite(self.edge_confirm_sigmas) and self.edge_confirm_sigmas > 0):
+            raise ValueError(
+                f"VisibilityConfig.edge_confirm_sigmas must be finite and > 0, got {self.edge_confirm_sigmas!r}"
+            )
         if isinstance(self.n_bins, bool) or not isinstance(self.n_bins, int) or self.n_bins < 8:
             raise ValueError(f"VisibilityConfig.n_bins must be an int >= 8, got {self.n_bins!r}")
         if isinstance(self.eno_order, bool) or self.eno_order not in (1, 2, 3, 4):
@@ -164,6 +233,15 @@ class VisibilityConfig:
             )
 
     @classmethod
+    def paper(cls, **kwargs: object) -> VisibilityConfig:
+        """The paper's method, the reference: eq. 4 on the TV-denoised ranges and eq. 28 on
+        their ENO derivatives (:attr:`EdgeTest.EQ4`, :attr:`CurvatureMethod.ENO`); other
+        fields from ``kwargs``."""
+        kwargs.setdefault("edge_test", EdgeTest.EQ4)
+        kwargs.setdefault("curvature_method", CurvatureMethod.ENO)
+        return cls(**kwargs)  # type: ignore[arg-type]
+
+    @classmethod
     def from_bin_width(cls, bin_width_rad: float, **kwargs: object) -> VisibilityConfig:
         """A config whose ``n_bins`` is ``round(2 pi / bin_width_rad)``."""
         if not (math.isfinite(bin_width_rad) and 0 < bin_width_rad <= math.pi / 4):
@@ -189,10 +267,12 @@ class VisibilityConfig:
     @cached_property
     def kernel_params(self) -> np.ndarray:
         """The config's part of the arguments of ``perception.pipeline.pipeline_kernel``,
-        resolved once per config: a read-only ``(12,) float64`` array ``n_bins,
+        resolved once per config: a read-only ``(18,) float64`` array ``n_bins,
         dropout_fill_bins, tv_fixed, tv_per_sigma, sigma0, sigma_rel, threshold,
-        length_scale, order, bias, n_curv, n_skip`` (``tv_fixed = -1`` selects the weight
-        rule; the integers are exact in float64)."""
+        length_scale, order, bias, n_curv, n_skip, arc_fit, kappa_sigma, n_min_fit,
+        confirm, n_confirm, z_confirm`` (``tv_fixed = -1`` selects the weight rule;
+        ``arc_fit`` and ``confirm`` are 1 for the default methods, 0 for the paper's; the
+        integers are exact in float64)."""
         out = np.array(
             [
                 self.n_bins,
@@ -207,6 +287,12 @@ class VisibilityConfig:
                 self.eno_bias,
                 self.horizon_curvature_nodes,
                 self.horizon_curvature_skip,
+                1.0 if self.curvature_method is CurvatureMethod.ARC_FIT else 0.0,
+                self.curvature_noise_per_m,
+                self.curvature_min_nodes,
+                1.0 if self.edge_test is EdgeTest.CONFIRMED else 0.0,
+                self.edge_confirm_nodes,
+                self.edge_confirm_sigmas,
             ],
             dtype=np.float64,
         )

@@ -55,6 +55,8 @@ without a horizon.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -115,3 +117,125 @@ def edge_kernel(rho, state, node_angle, bin_width, threshold, length_scale):
         elif (di and sj == NO_RETURN) or (dj and si == NO_RETURN):
             edge[i] = True
     return edge
+
+
+@numba.njit(cache=True)
+def _side_line(rho, state, node_angle, edge, start, step, k, theta_b, out):
+    """Least-squares line ``rho(theta)`` through up to ``k`` originators walking from bin
+    ``start`` in direction ``step``, stopping where the data ends or at an edge; angles
+    are taken relative to ``theta_b`` (rad). Writes into ``out (6,)``: the count, the
+    line's value at ``theta_b`` (m), its variance factor there (the value's variance over
+    the noise variance), the mean range (m), and the mean range and mean relative angle of
+    the ``min(3, count)`` originators nearest the start."""
+    m = rho.shape[0]
+    n = 0
+    st = 0.0
+    sr = 0.0
+    stt = 0.0
+    str_ = 0.0
+    near_r = 0.0
+    near_t = 0.0
+    b = start
+    for _ in range(m):
+        sb = state[b]
+        if not (sb == DATA or sb == FILLED):
+            break
+        if sb == DATA:
+            t = node_angle[b] - theta_b
+            if t >= math.pi:
+                t -= TWO_PI
+            elif t < -math.pi:
+                t += TWO_PI
+            r = rho[b]
+            n += 1
+            st += t
+            sr += r
+            stt += t * t
+            str_ += t * r
+            if n <= 3:
+                near_r += r
+                near_t += t
+            if n >= k:
+                break
+        nb = b + step
+        if nb >= m:
+            nb = 0
+        elif nb < 0:
+            nb = m - 1
+        if edge[b if step > 0 else nb]:
+            break
+        b = nb
+    out[0] = n
+    if n == 0:
+        return
+    mt = st / n
+    mr = sr / n
+    stt_c = stt - n * mt * mt
+    out[3] = mr
+    n_near = n if n < 3 else 3
+    out[4] = near_r / n_near
+    out[5] = near_t / n_near
+    if n == 1 or not (stt_c > 0.0):
+        out[1] = mr
+        out[2] = 1.0 / n
+        return
+    slope = (str_ - n * mt * mr) / stt_c
+    out[1] = mr - slope * mt
+    out[2] = 1.0 / n + mt * mt / stt_c
+
+
+@numba.njit(cache=True)
+def confirm_edges_into(rho, state, node_angle, edge, bin_width, threshold, length_scale, sigma0, sigma_rel,
+                       k, z):
+    """Drop the edges of eq. 4 between two surfaces that the raw ranges do not support.
+
+    ``edge (m,)`` holds the candidates (eq. 4 on the denoised ranges) and is updated in
+    place; ``rho (m,)`` are the raw binned ranges (m), ``node_angle (m,)`` the
+    originators' angles (rad). For a candidate between bins ``i`` and ``i + 1`` with data
+    on both sides, a line ``rho(theta)`` is fitted on each side to up to ``k`` originators
+    (each side's walk stops where the data ends or at another candidate) and both are
+    extrapolated to the bin boundary. The candidate stays an edge when
+
+    * the two extrapolations differ by more than ``z`` standard deviations of that
+      difference under the noise model ``sigma = sigma0 + sigma_rel * rho`` (a jump), or
+    * the slope between the means of the three originators nearest the boundary on
+      either side is steeper than eq. 4's (``g < threshold``): the paper's edge on a
+      surface seen at a grazing angle, which has no jump.
+
+    Edges to and from no return are kept, and nothing changes without noise
+    (``sigma0 = sigma_rel = 0``).
+    """
+    m = rho.shape[0]
+    if not (sigma0 > 0.0 or sigma_rel > 0.0):
+        return
+    kk = 1.0 / threshold - 1.0
+    drop = np.zeros(m, np.bool_)
+    left = np.empty(6)
+    right = np.empty(6)
+    for i in range(m):
+        if not edge[i]:
+            continue
+        j = i + 1 if i + 1 < m else 0
+        si = state[i]
+        sj = state[j]
+        if not ((si == DATA or si == FILLED) and (sj == DATA or sj == FILLED)):
+            continue
+        theta_b = -math.pi + (i + 1) * bin_width
+        _side_line(rho, state, node_angle, edge, i, -1, k, theta_b, left)
+        _side_line(rho, state, node_angle, edge, j, 1, k, theta_b, right)
+        if left[0] == 0.0 or right[0] == 0.0:
+            continue
+        sl = sigma0 + sigma_rel * left[3]
+        sr = sigma0 + sigma_rel * right[3]
+        jump = right[1] - left[1]
+        var = left[2] * sl * sl + right[2] * sr * sr
+        if jump * jump > z * z * var:
+            continue
+        span = (right[5] - left[5]) * length_scale
+        dr = right[4] - left[4]
+        if dr * dr > kk * span * span:
+            continue
+        drop[i] = True
+    for i in range(m):
+        if drop[i]:
+            edge[i] = False

@@ -2,12 +2,15 @@
 
 :func:`pipeline_kernel` runs, inside compiled code, the kernels of the other modules in the
 order of Section 2 of the paper: :func:`~perception.binning.bin_kernel` (eq. 2),
-:func:`tv_bins_kernel` (Section 2.3), :func:`~perception.edges.edge_kernel` (eq. 4),
-:func:`~perception.eno.eno_build_kernel` (Section 2.2), the ENO derivatives and the
-curvature (eq. 28) at every originator (the loops of
+:func:`tv_bins_kernel` (Section 2.3), :func:`~perception.edges.edge_kernel` (eq. 4) and,
+by default, :func:`~perception.edges.confirm_edges_into` (the edges checked against the
+noise), :func:`~perception.eno.eno_build_kernel` (Section 2.2), the curvature at every
+originator - by default the circle fits of :func:`~perception.arcfit.arc_fit_into`, for
+the paper's method the ENO derivatives and eq. 28 (the loops of
 :func:`~perception.eno.node_derivatives_kernel` and
-:func:`~perception.curvature.obstacle_curvature_array` fused), and
-:func:`~perception.horizons.horizon_table`.
+:func:`~perception.curvature.obstacle_curvature_array` fused) - and
+:func:`~perception.horizons.horizon_table` (with
+:func:`~perception.arcfit.arc_horizon_curvature_into` after it for the circle fits).
 Each of those is tested against its plain-Python twin; this module only composes them,
 through their ``*_into`` forms, which write straight into rows of the packed outputs (no
 copy at the end, few arrays to box).
@@ -18,9 +21,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from perception.arcfit import arc_fit_into, arc_horizon_curvature_into
 from perception.binning import DATA, FILLED, NO_RETURN, OUT, _wrap, bin_into
 from perception.curvature import obstacle_curvature
-from perception.edges import edge_kernel
+from perception.edges import confirm_edges_into, edge_kernel
 from perception.eno import _newton_horner, eno_build_into
 from perception.horizons import horizon_table
 from perception.tv import open_tv_into, periodic_tv_kernel, tv_workspace
@@ -75,10 +79,11 @@ def pipeline_kernel(angles, ranges, yaw, ox, oy, max_range, max_gap, empty_is_fr
     """Bin, denoise, detect edges, build ENO, curvature at the originators, horizons.
 
     ``angles (n,)`` are in the sensor frame (rad; the world angle is ``angles + yaw``),
-    ``ranges (n,)`` metres; ``params (12,) float64`` holds the configuration (see
+    ``ranges (n,)`` metres; ``params (18,) float64`` holds the configuration (see
     ``VisibilityConfig.kernel_params``): ``n_bins, dropout_bins, tv_fixed, tv_per_sigma,
-    sigma0, sigma_rel, threshold, length_scale, order, bias, n_curv, n_skip`` (one array
-    crosses into compiled code for less than two scalars do). The TV weight is
+    sigma0, sigma_rel, threshold, length_scale, order, bias, n_curv, n_skip, arc_fit,
+    kappa_sigma, n_min_fit, confirm, n_confirm, z_confirm`` (one array crosses into
+    compiled code for less than two scalars do). The TV weight is
     ``tv_fixed`` when it is ``>= 0``, otherwise the rule ``tv_per_sigma * (sigma0 +
     sigma_rel * mean range of the bins with a return)``.
 
@@ -107,6 +112,12 @@ def pipeline_kernel(angles, ranges, yaw, ox, oy, max_range, max_gap, empty_is_fr
     bias = params[9]
     n_curv = int(params[10])
     n_skip = int(params[11])
+    arc_fit = params[12] != 0.0
+    kappa_sigma = params[13]
+    n_min_fit = int(params[14])
+    confirm = params[15] != 0.0
+    n_confirm = int(params[16])
+    z_confirm = params[17]
     n = angles.shape[0]
     world = np.empty(n)
     for k in range(n):
@@ -152,6 +163,9 @@ def pipeline_kernel(angles, ranges, yaw, ox, oy, max_range, max_gap, empty_is_fr
         elif rho_tv[b] > max_range:
             rho_tv[b] = max_range
     edges = edge_kernel(rho_tv, state, node_angle, d, threshold, length_scale)
+    if confirm:
+        confirm_edges_into(rho, state, node_angle, edges, d, threshold, length_scale, sigma0, sigma_rel, n_confirm,
+                           z_confirm)
     eno_build_into(rho_tv, state, node_angle, edges, order, bias, piece, ints[1], ints[2], a0, zc[0], zc[1],
                    ints[3])
     # Curvature (eq. 28) at the originators from the ENO derivatives at each node: the
@@ -173,6 +187,8 @@ def pipeline_kernel(angles, ranges, yaw, ox, oy, max_range, max_gap, empty_is_fr
             kappa[b] = np.nan
             continue
         count[piece[b]] += 1
+        if arc_fit:
+            continue
         r = row_hi[b]
         x = 0.0 if r == b else _wrap(node_angle[b] - a0[r])
         _, dp, ddp = _newton_horner(x, z[r], c[r], deg[r])
@@ -181,6 +197,14 @@ def pipeline_kernel(angles, ranges, yaw, ox, oy, max_range, max_gap, empty_is_fr
             kappa[b] = obstacle_curvature(rb, dp, ddp)
         else:
             kappa[b] = 0.0  # as obstacle_curvature_array
+    if arc_fit:
+        # Circle fits to the raw originators (they smooth at their own scale); a horizon
+        # takes the fit at its near originator, or one across a grazing cut.
+        arc_fit_into(rho, state, node_angle, edges, sigma0, sigma_rel, kappa_sigma, n_min_fit, kappa)
+        h_out = horizon_table(ox, oy, rho_tv, state, node_angle, edges, piece, kappa, max_range, 1, 0)
+        arc_horizon_curvature_into(h_out, rho, state, node_angle, edges, sigma0, sigma_rel, kappa_sigma, n_min_fit,
+                                   kappa)
+        return floats, ints, flags, zc, h_out, lam
     kappa_h = np.empty(m)
     for b in range(m):
         if order < 2 or piece[b] < 0 or count[piece[b]] < 3:

@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception import Scan, VisibilityConfig, visibility, wrap_angle
+from perception import CurvatureMethod, EdgeTest, Scan, VisibilityConfig, visibility, wrap_angle
+from perception.arcfit import arc_fit_kernel, arc_horizon_curvature_into
 from perception.binning import DATA, bin_kernel
 from perception.curvature import obstacle_curvature_array
-from perception.edges import edge_kernel
+from perception.edges import confirm_edges_into, edge_kernel
 from perception.eno import eno_build_kernel, eno_eval_kernel, node_derivatives_kernel, outline_kernel
 from perception.horizons import horizon_table
 from perception.pipeline import pipeline_kernel, tv_bins_kernel
@@ -99,8 +100,10 @@ def test_into_kernels_match_python(noisy):
 
 
 def test_the_pipeline_outputs_are_those_of_the_kernels(noisy):
-    # visibility() is the composition of the kernels above, nothing else.
+    # visibility() is the composition of the kernels above, nothing else (the paper's
+    # method here; the default's is checked below).
     scan, cfg = noisy
+    cfg = VisibilityConfig.paper(n_bins=cfg.n_bins, noise_sigma_m=cfg.noise_sigma_m)
     vis = visibility(scan, cfg)
     ang = np.ascontiguousarray(scan.angles + scan.pose[2])
     rho, node_angle, state = bin_kernel.py_func(
@@ -137,9 +140,36 @@ def test_the_sensor_yaw_turns_the_scan_into_the_world_frame(noisy):
     assert np.mean(c.state != a.state) > 0.05
 
 
-def test_fused_pipeline_kernel_matches_python(noisy):
+@pytest.mark.parametrize("n_beams", [720, 1080])
+def test_the_default_outputs_are_those_of_the_kernels(n_beams):
+    # The default: eq. 4 confirmed against the noise, circle fits to the raw originators,
+    # the horizons' curvature at their near originators or across a grazing cut.
+    shapes = [Circle((0.8, 0.2), 0.3), Circle((-0.5, 0.6), 0.2), Wall((-1.5, -1.0), (1.5, -1.2))]
+    scan = make_scan(shapes, (0.0, 0.0), n_beams, max_range=2.5, sigma=0.1, rng=np.random.default_rng(n_beams))
+    cfg = VisibilityConfig(n_bins=720, noise_sigma_m=0.1)
+    assert cfg.edge_test is EdgeTest.CONFIRMED and cfg.curvature_method is CurvatureMethod.ARC_FIT
+    vis = visibility(scan, cfg)
+    rho, state, node_angle = vis.rho.copy(), vis.state.copy(), vis.node_angle.copy()
+    d = cfg.bin_width_rad
+    edges = edge_kernel.py_func(vis.rho_tv.copy(), state, node_angle, d, cfg.resolved_edge_threshold(), 1.0)
+    candidates = edges.copy()
+    confirm_edges_into.py_func(rho, state, node_angle, edges, d, cfg.resolved_edge_threshold(), 1.0,
+                               cfg.noise_sigma_m, 0.0, cfg.edge_confirm_nodes, cfg.edge_confirm_sigmas)
+    assert edges.sum() < candidates.sum()  # the noise made some edges the test drops
+    np.testing.assert_array_equal(vis.edges, edges)
+    fit = (cfg.noise_sigma_m, 0.0, cfg.curvature_noise_per_m, cfg.curvature_min_nodes)
+    kappa = arc_fit_kernel.py_func(rho, state, node_angle, edges, *fit)
+    table = horizon_table(0.0, 0.0, vis.rho_tv.copy(), state, node_angle, edges, vis.piece.copy(), kappa, 2.5, 1, 0)
+    arc_horizon_curvature_into.py_func(table, rho, state, node_angle, edges, *fit, kappa)
+    assert_same(vis.curvature, kappa)
+    np.testing.assert_allclose([h.curvature for h in vis.horizons], table[:, 5], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", [0.0, 1.0])
+def test_fused_pipeline_kernel_matches_python(noisy, method):
     scan, cfg = noisy
-    params = np.array([cfg.n_bins, 1, -1.0, 1.5, 0.01, 0.01, cfg.resolved_edge_threshold(), 1.0, 3, 2.0, 5, 3])
+    params = np.array([cfg.n_bins, 1, -1.0, 1.5, 0.01, 0.01, cfg.resolved_edge_threshold(), 1.0, 3, 2.0, 5, 3,
+                       method, 0.1, 5, method, 8, 3.0])
     params.setflags(write=False)
     args = (scan.angles, scan.ranges, float(scan.pose[2]), 0.0, 0.0, 2.5,
             cfg.resolved_max_beam_gap(scan.n_beams), False, params)
