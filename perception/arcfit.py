@@ -96,6 +96,9 @@ PARABOLA_CURVATURE_FACTOR = math.sqrt(720.0)
 #: Newton steps of the Taubin cubic at most (it converges in 3-6 from 0 on scan data).
 _NEWTON_STEPS = 30
 
+#: Window centres per shortest window of a piece (see :func:`arc_fit_into`).
+_GRID_PER_WINDOW = 8
+
 #: The nine prefix-summed moments of a window: 1, x, y, xx, xy, yy, zx, zy, zz (z = xx + yy),
 #: and the noise variance, per originator.
 _N_MOMENTS = 10
@@ -137,22 +140,20 @@ def taubin_core(n, sx, sy, sxx, sxy, syy, szx, szy, szz):
     a2 = -3.0 * mz * mz - mzz
     a1 = var_z * mz + 4.0 * cov * mz - mxz * mxz - myz * myz
     a0 = mxz * (mxz * myy - myz * mxy) + myz * (myz * mxx - mxz * mxy) - var_z * cov
+    # Newton from 0 rises monotonically to the smallest root (Chernov 2010, 5.10): stop
+    # when a step no longer moves it up by more than round-off.
     eta = 0.0
-    val = a0
+    a22 = 2.0 * a2
+    a33 = 3.0 * a3
     for _ in range(_NEWTON_STEPS):
-        slope = a1 + eta * (2.0 * a2 + 3.0 * a3 * eta)
-        if slope == 0.0:
-            break
+        slope = a1 + eta * (a22 + a33 * eta)
+        val = a0 + eta * (a1 + eta * (a2 + eta * a3))
         nxt = eta - val / slope
-        if not np.isfinite(nxt) or nxt == eta:
-            break
-        nval = a0 + nxt * (a1 + nxt * (a2 + nxt * a3))
-        if abs(nval) >= abs(val):
+        if not (nxt > eta * (1.0 + 1e-12)):
+            if nxt > eta:
+                eta = nxt
             break
         eta = nxt
-        val = nval
-    if eta < 0.0:
-        eta = 0.0
     det = eta * eta - eta * mz + cov
     nx = mxz * (myy - eta) - myz * mxy
     ny = myz * (mxx - eta) - mxz * mxy
@@ -275,6 +276,33 @@ def window_nodes(rho, spacing, sigma0, sigma_rel, kappa_sigma, n_min, n_max):
     return n
 
 
+#: Largest angular step (rad) between neighbouring originators that :func:`_turn` takes by
+#: its series (truncation below 1e-15), and how many steps it takes before it starts again
+#: from the cosine and sine themselves.
+_TURN_STEP_MAX = 0.05
+_TURN_RESTART = 32
+
+
+@numba.njit(cache=True, inline="always")
+def _turn(ca, sa, a_prev, a, i):
+    """``(cos a, sin a)`` from ``(cos a_prev, sin a_prev) = (ca, sa)``: neighbouring
+    originators are a bin or so apart, and turning by the small step ``d = a - a_prev``
+    with its sine and cosine series (to ``d^7``) costs a fraction of two library calls.
+    Every :data:`_TURN_RESTART`-th originator, the first (``i = 0``) and any after a
+    larger step are computed directly, so that round-off never accumulates."""
+    d = a - a_prev
+    if d >= math.pi:
+        d -= TWO_PI
+    elif d < -math.pi:
+        d += TWO_PI
+    if i % _TURN_RESTART == 0 or not (abs(d) <= _TURN_STEP_MAX):
+        return math.cos(a), math.sin(a)
+    d2 = d * d
+    cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)))
+    sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))))
+    return ca * cd - sa * sd, sa * cd + ca * sd
+
+
 @numba.njit(cache=True)
 def _moment_prefix(xs, ys, var, n_total, out):
     """Prefix sums ``out (n_total + 1, 10)`` of the moments of the points ``xs, ys`` and
@@ -340,6 +368,8 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
     score = np.empty(n_big)
     lo_of = np.empty(n_big, np.int64)
     w_of = np.empty(n_big, np.int64)
+    cen = np.empty(n_big, np.int64)
+    near = np.empty(n_big, np.int64)
     for q in range(first.shape[0]):
         n = count[q]
         g0 = first[q]
@@ -359,21 +389,42 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
                 span += d if d > 0.0 else d + TWO_PI
             spacing = span / (n - 1)
         n_tot = 2 * n if ring else n
+        ca = 1.0
+        sa = 0.0
+        a_prev = 0.0
         for i in range(n_tot):
             b = nodes[g0 + (i if i < n else i - n)]
             r = rho[b]
             a = node_angle[b]
-            xs[i] = r * math.cos(a)
-            ys[i] = r * math.sin(a)
+            ca, sa = _turn(ca, sa, a_prev, a, i)
+            a_prev = a
+            xs[i] = r * ca
+            ys[i] = r * sa
             s = sigma0 + sigma_rel * r
             var[i] = s * s
         _moment_prefix(xs, ys, var, n_tot, pre)
         qx = -xs[0]  # the observer in the frame of the prefix sums
         qy = -ys[0]
-        # One window per originator, centred (shifted, not cut, at the ends of a piece).
+        # Windows on a grid of centres every `stride` originators (every one on a ring),
+        # plus one centred on the last originator; a window is centred on its centre,
+        # shifted (not cut) to stay inside the piece. The windows shrink with the range
+        # (the rule's sigma / rho^2 falls as rho grows), so the farthest originator has
+        # the shortest, and an eighth of it is the stride: neighbouring windows overlap
+        # by seven eighths at least, and fitting each originator's own would repeat them.
+        r_far = 0.0
         for i in range(n):
-            w = window_nodes(rho[nodes[g0 + i]], spacing, sigma0, sigma_rel, kappa_sigma, n_min, n)
-            lo = i - w // 2
+            if rho[nodes[g0 + i]] > r_far:
+                r_far = rho[nodes[g0 + i]]
+        w_least = window_nodes(r_far, spacing, sigma0, sigma_rel, kappa_sigma, n_min, n)
+        stride = 1 if ring else max(1, w_least // _GRID_PER_WINDOW)
+        n_grid = (n - 1) // stride + 1
+        if not ring and (n_grid - 1) * stride != n - 1:
+            n_grid += 1
+        for k in range(n_grid):
+            c = k * stride if k * stride < n else n - 1
+            cen[k] = c
+            w = window_nodes(rho[nodes[g0 + c]], spacing, sigma0, sigma_rel, kappa_sigma, n_min, n)
+            lo = c - w // 2
             if ring:
                 if lo < 0:
                     lo += n
@@ -382,37 +433,56 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
                     lo = 0
                 if lo + w > n:
                     lo = n - w
-            lo_of[i] = lo
-            w_of[i] = w
-            k, eta = _window_fit(pre, lo, lo + w, qx, qy)
-            kap[i] = k
-            noise = (pre[lo + w, 9] - pre[lo, 9]) / w
+            lo_of[k] = lo
+            w_of[k] = w
+            if k > 0 and lo == lo_of[k - 1] and w == w_of[k - 1]:
+                # The same window as the last centre's (a piece no longer than its
+                # windows has one window, the whole piece).
+                kap[k] = kap[k - 1]
+                score[k] = score[k - 1]
+                continue
+            k_w, eta = _window_fit(pre, lo, lo + w, qx, qy)
+            kap[k] = k_w
+            # eta w / (w - 3): the mean squared residual per degree of freedom, over the
+            # window's mean noise variance (eta itself without noise).
+            noise = pre[lo + w, 9] - pre[lo, 9]
             dof = w - 3 if w > 3 else 1
-            score[i] = eta * w / dof / noise if noise > 0.0 else eta * w / dof
-        # The best-fitting of five windows that contain each originator.
+            score[k] = eta * (w * w) / (dof * noise) if noise > 0.0 else eta * w / dof
+        # The grid centre nearest to each originator (one sweep, no divisions).
+        g = 0
         for i in range(n):
-            h = w_of[i] // 2
-            best = i
-            best_score = score[i]
-            for step in range(4):
-                off = h if step < 2 else h // 2
-                if off == 0:
-                    continue
-                j = i - off if step % 2 == 0 else i + off
+            while g + 1 < n_grid and cen[g + 1] - i < i - cen[g]:
+                g += 1
+            near[i] = g
+        # Each originator takes the best-fitting of the windows centred nearest to it and
+        # to the points half a window and a quarter of a window to either side of it,
+        # among those that contain it.
+        for i in range(n):
+            h = w_of[near[i]] >> 1
+            best = -1
+            best_score = np.inf
+            for step in range(5):
+                off = 0 if step == 0 else (h if step < 3 else h >> 1)
+                p = i - off if step % 2 == 1 else i + off
                 if ring:
-                    j = j % n
-                elif j < 0 or j >= n:
-                    continue
-                # Does window j contain originator i?
+                    if p < 0:
+                        p += n
+                    elif p >= n:
+                        p -= n
+                elif p < 0:
+                    p = 0
+                elif p >= n:
+                    p = n - 1
+                j = near[p]
                 rel = i - lo_of[j]
                 if ring and rel < 0:
                     rel += n
                 if rel < 0 or rel >= w_of[j]:
                     continue
-                if score[j] < best_score:
+                if best < 0 or score[j] < best_score:
                     best_score = score[j]
                     best = j
-            out[nodes[g0 + i]] = kap[best]
+            out[nodes[g0 + i]] = kap[best] if best >= 0 else 0.0
 
 
 @numba.njit(cache=True)
@@ -507,7 +577,7 @@ def arc_horizon_curvature_into(table, rho, state, node_angle, edge, sigma0, sigm
         r_near = table[k, 6]
         w = window_nodes(r_near, d, sigma0, sigma_rel, kappa_sigma, n_min, 1000000)
         n_p, last = _walk_piece(state, edge, nb, step, w, buf)
-        if n_p == 0 or n_p >= w:
+        if n_p == 0 or n_p >= min(w, n_min):
             continue
         # (1) the short piece's other end: an edge with data beyond it.
         nxt = last + step
