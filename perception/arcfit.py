@@ -148,6 +148,8 @@ def taubin_core(n, sx, sy, sxx, sxy, syy, szx, szy, szz):
     for _ in range(_NEWTON_STEPS):
         slope = a1 + eta * (a22 + a33 * eta)
         val = a0 + eta * (a1 + eta * (a2 + eta * a3))
+        if not (slope != 0.0):
+            break  # coincident points: nothing to fit
         nxt = eta - val / slope
         if not (nxt > eta * (1.0 + 1e-12)):
             if nxt > eta:
