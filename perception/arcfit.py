@@ -99,6 +99,22 @@ _NEWTON_STEPS = 30
 #: Window centres per shortest window of a piece (see :func:`arc_fit_into`).
 _GRID_PER_WINDOW = 8
 
+#: How often the window is re-sized for the incidence angle seen on the last one (a
+#: window across a corner sees the longer face's angle first).
+_INCIDENCE_PASSES = 2
+
+#: The curvature noise a window may have in proportion to the curvature itself: a tight
+#: curve needs no more precision than that, and a shorter window has less bias where the
+#: curvature varies.
+CURVATURE_REL_NOISE = 0.1
+
+#: Longest window the rule returns before a piece's length caps it (originators).
+_W_CAP = 1000000
+
+#: Least cosine of the incidence angle the window rule allows for (a view exactly along a
+#: surface would otherwise shrink the window to nothing).
+_COS_FLOOR = 0.1
+
 #: The nine prefix-summed moments of a window: 1, x, y, xx, xy, yy, zx, zy, zz (z = xx + yy),
 #: and the noise variance, per originator.
 _N_MOMENTS = 10
@@ -330,6 +346,61 @@ def _moment_prefix(xs, ys, var, n_total, out):
 
 
 @numba.njit(cache=True, inline="always")
+def _clip_nodes(x, n_min, n_max):
+    """``ceil(x)`` clipped to ``[n_min, n_max]``."""
+    w = int(math.ceil(x)) if x < n_max else n_max
+    if w < n_min:
+        w = n_min
+    return w if w < n_max else n_max
+
+
+@numba.njit(cache=True, inline="always")
+def _window_start(c, w, n, ring):
+    """First originator of the ``w``-long window centred on ``c`` in a piece of ``n``:
+    shifted to stay inside an open piece, wrapped on a ring."""
+    lo = c - w // 2
+    if ring:
+        return lo + n if lo < 0 else lo
+    if lo < 0:
+        return 0
+    if lo + w > n:
+        return n - w
+    return lo
+
+
+@numba.njit(cache=True, inline="always")
+def _incidence_cos2(pre, lo, w, ox, oy):
+    """``cos^2`` of the incidence angle of the view from ``(ox, oy)`` onto the centroid of
+    the ``w`` points from ``lo``, on their principal direction (prefix sums ``pre``), at
+    least ``_COS_FLOOR^2``."""
+    hi = lo + w
+    inv = 1.0 / w
+    mx = (pre[hi, 1] - pre[lo, 1]) * inv
+    my = (pre[hi, 2] - pre[lo, 2]) * inv
+    mxx = (pre[hi, 3] - pre[lo, 3]) * inv - mx * mx
+    mxy = (pre[hi, 4] - pre[lo, 4]) * inv - mx * my
+    myy = (pre[hi, 5] - pre[lo, 5]) * inv - my * my
+    half = 0.5 * (mxx - myy)
+    lam = 0.5 * (mxx + myy) + math.sqrt(half * half + mxy * mxy)
+    # The principal direction: (lam - myy, mxy), or (mxy, lam - mxx), the longer.
+    tx, ty = lam - myy, mxy
+    ux, uy = mxy, lam - mxx
+    if ux * ux + uy * uy > tx * tx + ty * ty:
+        tx, ty = ux, uy
+    vx = mx - ox
+    vy = my - oy
+    tt = tx * tx + ty * ty
+    vv = vx * vx + vy * vy
+    den = tt * vv
+    if not (den > 0.0):
+        return 1.0
+    tv = tx * vx + ty * vy
+    cos2 = 1.0 - tv * tv / den
+    floor = _COS_FLOOR * _COS_FLOOR
+    return cos2 if cos2 > floor else floor
+
+
+@numba.njit(cache=True, inline="always")
 def _window_fit(pre, lo, hi, ox, oy):
     """``(kappa, eta)`` of the points ``lo .. hi - 1`` from the prefix sums ``pre``."""
     n = hi - lo
@@ -425,29 +496,37 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
         for k in range(n_grid):
             c = k * stride if k * stride < n else n - 1
             cen[k] = c
-            w = window_nodes(rho[nodes[g0 + c]], spacing, sigma0, sigma_rel, kappa_sigma, n_min, n)
-            lo = c - w // 2
-            if ring:
-                if lo < 0:
-                    lo += n
-            else:
-                if lo < 0:
-                    lo = 0
-                if lo + w > n:
-                    lo = n - w
+            # The rule's window at normal incidence, then shortened for the incidence
+            # angle seen on it: N scales with cos(phi)^(6/5) (the module's rule with the
+            # spacing along the surface h / cos(phi) and the normal noise sigma cos(phi)).
+            r_c = rho[nodes[g0 + c]]
+            w_normal = window_nodes(r_c, spacing, sigma0, sigma_rel, kappa_sigma, n_min, _W_CAP)
+            w = w_normal if w_normal < n else n
+            cos2 = 1.0
+            for _ in range(_INCIDENCE_PASSES):
+                if w_normal <= n_min:
+                    break
+                cos2 = _incidence_cos2(pre, _window_start(c, w, n, ring), w, qx, qy)
+                w = _clip_nodes(w_normal * cos2**0.6, n_min, n)
+            lo = _window_start(c, w, n, ring)
+            k_w, eta = _window_fit(pre, lo, lo + w, qx, qy)
+            # A tight curve may have noise in proportion: the window for the larger of
+            # kappa_sigma and CURVATURE_REL_NOISE |kappa| (with the first fit's kappa).
+            rel = CURVATURE_REL_NOISE * abs(k_w)
+            if rel > kappa_sigma and w > n_min:
+                w_rel = _clip_nodes(window_nodes(r_c, spacing, sigma0, sigma_rel, rel, n_min, _W_CAP) * cos2**0.6,
+                                    n_min, n)
+                if w_rel < w:
+                    w = w_rel
+                    lo = _window_start(c, w, n, ring)
+                    k_w, eta = _window_fit(pre, lo, lo + w, qx, qy)
             lo_of[k] = lo
             w_of[k] = w
-            if k > 0 and lo == lo_of[k - 1] and w == w_of[k - 1]:
-                # The same window as the last centre's (a piece no longer than its
-                # windows has one window, the whole piece).
-                kap[k] = kap[k - 1]
-                score[k] = score[k - 1]
-                continue
-            k_w, eta = _window_fit(pre, lo, lo + w, qx, qy)
             kap[k] = k_w
             # eta w / (w - 3): the mean squared residual per degree of freedom, over the
-            # window's mean noise variance (eta itself without noise).
-            noise = pre[lo + w, 9] - pre[lo, 9]
+            # window's mean noise variance normal to the surface (eta itself without
+            # noise).
+            noise = (pre[lo + w, 9] - pre[lo, 9]) * cos2
             dof = w - 3 if w > 3 else 1
             score[k] = eta * (w * w) / (dof * noise) if noise > 0.0 else eta * w / dof
         # The grid centre nearest to each originator (one sweep, no divisions).

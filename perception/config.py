@@ -143,7 +143,7 @@ class VisibilityConfig:
     unbounded_range_m: float = 100.0
     max_beam_gap_rad: float | None = None
     curvature_method: CurvatureMethod = CurvatureMethod.ARC_FIT
-    curvature_noise_per_m: float = 0.1
+    curvature_noise_per_m: float = 0.07
     curvature_min_nodes: int = 5
     edge_test: EdgeTest = EdgeTest.CONFIRMED
     edge_confirm_nodes: int = 8
