@@ -2,26 +2,29 @@
 
 When is a horizon "seen"? A horizon found from vantage ``x`` hides two pieces of surface:
 the occluder's own surface going on behind its occluding point ``near``, and the shadow it
-casts on the far surface next to the far point (the *cast horizon*). We call it seen
-(explored) once some vantage point, of any observer, has reconstructed boundary points
-within ``probe_m`` of ``near`` and within ``probe_m`` of ``far`` that lie hidden from ``x``
-(see :func:`hidden_side_seen`; deeper in its shadow than the sensor's range noise can put
-a point, :meth:`EdgeBook.shadow_tol`), and, on the near side, the stretch between ``near``
-and the closest such point is no deeper in the joint map's shadow than a bin can resolve
-(:func:`gap_depth`, :meth:`EdgeBook.gap_tol`): seen surface somewhere behind a horizon does
-not make the surface between it and the horizon seen. The far side is asked the same of the
-stretch between the far point and the hidden surface seen nearest it: within ``probe_m`` of
-the far point there may be seen surface that is not the shadow's continuation at all (the
-other face of a wall thinner than ``probe_m``, whose chord to the far point runs through the
-wall, deep in every scan's shadow). The near side counts as seen when a probe on the grazing ray
-just behind ``near`` (:func:`probe_point`) lies outside the arena (a wall of the arena seen
-edge-on hides nothing; then the whole horizon counts as seen), the far side when there is no
-far point or it lies outside. That is the paper's "remove those edges
-from L that are currently visible" and, for several observers, "exclude those theta_{j,k}
-for which Xi >= 0", asked of the hidden surface next to the horizon rather than of a single
-point: a free-space probe behind a horizon can be visible from far away while the surface
-right behind the horizon is not (a probe on the tangent ray of a disc is seen from the front
-of the disc), or lie inside the occluder and never be seen at all.
+casts on the far surface next to the far point (the *cast horizon*). The near side counts
+as seen once surface seen from another vantage point starts just beyond ``near``: within
+:meth:`EdgeBook.near_gap` of it (the closest a binned scan samples an occluder to its own
+tangent) lies a boundary point from elsewhere that is hidden from ``x``
+(:func:`hidden_points`: deeper in its shadow than the range noise can put a point,
+:meth:`EdgeBook.shadow_tol`) or ahead of ``near`` along the grazing ray
+(:func:`ahead_points`: the start of a smooth occluder's hidden surface, too shallow for
+the first test). The far side counts as seen once some
+vantage point has reconstructed boundary points within ``probe_m`` of ``far`` that lie
+hidden from ``x`` and the stretch between the far point
+and the hidden surface seen nearest it is no deeper in the joint map's shadow than a bin can
+resolve (:func:`gap_depth`, :meth:`EdgeBook.gap_tol`): within ``probe_m`` of the far point
+there may be seen surface that is not the shadow's continuation at all (the other face of a
+wall thinner than ``probe_m``, whose chord to the far point runs through the wall, deep in
+every scan's shadow). The near side counts as seen when a probe on the grazing ray just
+behind ``near`` (:func:`probe_point`) lies outside the arena (a wall of the arena seen
+edge-on hides nothing; then the whole horizon counts as seen), the far side when there is
+no far point or it lies outside. That is the paper's "remove those edges from L that are
+currently visible" and, for several observers, "exclude those theta_{j,k} for which
+Xi >= 0", asked of the hidden surface next to the horizon rather than of a single point: a
+free-space probe behind a horizon can be visible from far away while the surface right
+behind the horizon is not (a probe on the tangent ray of a disc is seen from the front of
+the disc), or lie inside the occluder and never be seen at all.
 
 Two detections are the same horizon when their occluding points lie within ``merge_m`` and
 they occlude on the same side; the newer detection replaces the older one (its vantage
@@ -42,6 +45,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from planning.explored_map import ExploredMap
 from perception import wrap_angle
@@ -82,6 +86,10 @@ class OpenEdge:
         It was gone past once and the step's observation left a hidden side unseen
         (:meth:`EdgeBook.reopen_if_unseen`); the planner's next attempt goes to a point past
         it by a path rather than repeating the step from the same vantage point.
+    surveyed : bool
+        Closed with a hidden side still unseen, a robot was sent past it once more by a
+        path (:meth:`EdgeBook.hidden_left`); if that did not show it either, it is work
+        no robot could do.
     """
 
     id: int
@@ -94,6 +102,7 @@ class OpenEdge:
     far_seen: bool = False
     by_teammate: bool = False
     retry: bool = False
+    surveyed: bool = False
 
     @property
     def vantage(self) -> np.ndarray:
@@ -221,11 +230,62 @@ def hidden_points(vis: Visibility, horizon: Horizon, points: np.ndarray, radius_
     return close[shadowed | (behind & _angle_between(bearing, a_near, a_far))]
 
 
+def seen_from_outside(vis: Visibility, horizon: Horizon, points: np.ndarray,
+                      seers: np.ndarray) -> np.ndarray:
+    """``(k,)`` bool: which of ``points (k, 2)``, near the horizon's occluding point, were
+    seen (from ``seers (k, 2)``) from outside the surface the hidden side would continue.
+
+    The hidden surface behind a horizon starts tangent to the grazing ray with its outward
+    normal ``n`` across the ray on the free side (away from the occluder), and turns by
+    ``kappa s`` at ``s`` along it (the horizon's curvature). A boundary point at ``q``
+    belongs to it only if its vantage point lies on the outward side there,
+    ``(seer - q) . n(s) > 0`` with ``n(s) = cos(kappa s) n + sin(kappa s) u`` (``u`` along
+    the ray, ``s = |q - near|``, turning at most a right angle). Surface seen from inside
+    is something else near the occluding point: the other face of a wall too thin to tell
+    apart from it (a spiral's arm seen from inside the spiral).
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    seers = np.asarray(seers, dtype=float).reshape(-1, 2)
+    near = np.asarray(horizon.near, dtype=float)
+    ray = near - np.asarray(vis.origin, dtype=float)
+    u = ray / max(float(np.hypot(*ray)), 1e-12)
+    # the occluding piece lies counter-clockwise of the jump when side > 0: free is clockwise
+    n = np.array([u[1], -u[0]]) if int(horizon.side) > 0 else np.array([-u[1], u[0]])
+    kappa = abs(float(horizon.curvature)) if math.isfinite(float(horizon.curvature)) else 0.0
+    turn = np.minimum(kappa * np.hypot(*(points - near).T), 0.5 * math.pi)
+    normals = np.cos(turn)[:, None] * n + np.sin(turn)[:, None] * u
+    return np.einsum("ij,ij->i", seers - points, normals) > 0.0
+
+
+def ahead_points(vis: Visibility, near: np.ndarray, points: np.ndarray, margin_m: float = 0.0) -> np.ndarray:
+    """``(j, 2)`` those of ``points (k, 2)`` (seen from elsewhere) that lie more than
+    ``margin_m`` beyond the occluding point ``near (2,)`` along the grazing ray from the
+    vantage point of ``vis``, metres.
+
+    Past a smooth occluder's horizon its surface runs on tangent to the grazing ray, so
+    the hidden surface right behind the occluding point lies ahead along the ray but
+    hardly inside the shadow (by ``s^2 kappa / 2`` at ``s`` from it): :func:`hidden_points`,
+    which asks for a depth above the noise, misses its first centimetres. The surface on
+    the observer's side of the occluding point lies behind it along the ray. The margin
+    (the shadow tolerance: range noise is largely along the ray near a tangent) keeps
+    noisy returns of the visible side next to the occluding point out.
+    """
+    if points.shape[0] == 0:
+        return points.reshape(0, 2)
+    near = np.asarray(near, dtype=float)
+    ray = near - np.asarray(vis.origin, dtype=float)
+    ray = ray / max(float(np.hypot(*ray)), 1e-12)
+    return points[(points - near) @ ray > margin_m]
+
+
 def gap_depth(emap: ExploredMap, near: np.ndarray, hidden: np.ndarray, n: int = 9) -> float:
     """How deep the joint map's shadow reaches between a horizon and the hidden surface
     seen nearest it, metres: ``-min max_j Xi_j`` over ``n`` points strictly inside the
     chord from ``near (2,)`` to the point of ``hidden (k, 2)`` closest to it (0 when
-    ``hidden`` is empty).
+    ``hidden`` is empty), with each ``Xi_j`` of the binned ``rho`` (eq. 2 and 3,
+    :meth:`ExploredMap.xi_binned`: one compiled pass over every observation, so the test
+    costs the same at step 400 as at step 25; it differs from the ENO interpolant within a
+    bin of a jump only, inside :meth:`EdgeBook.gap_tol`).
 
     On a convex occluder the chord runs just inside the surface it spans (by the sagitta,
     ``g^2 kappa / 8``: under a centimetre for the gaps met here), so when some scan has
@@ -238,7 +298,7 @@ def gap_depth(emap: ExploredMap, near: np.ndarray, hidden: np.ndarray, n: int = 
     d = np.hypot(*(hidden - near).T)
     q = hidden[int(np.argmin(d))]
     t = np.linspace(0.0, 1.0, n + 2)[1:-1, None]
-    return max(0.0, -float(np.min(emap.xi(near + (q - near) * t))))
+    return max(0.0, -float(np.min(emap.xi_binned(near + (q - near) * t))))
 
 
 #: How many standard deviations of the sensor's range noise a boundary point must lie inside
@@ -302,6 +362,14 @@ class EdgeBook:
     max_approaches : int
         How many times the same horizon (same place, same side) may be gone past before
         further detections of it are ignored.
+    near_gap_m : float or None
+        See :meth:`near_gap`.
+    refresh_matches : bool
+        A new detection of a listed horizon replaces the listed one (its vantage point is
+        the more recent, which is where horizon chasing backtracks to). ``False`` keeps the
+        listed one and skips the new detection's test (a planner that never goes back to
+        a horizon, the random walk, needs only to know whether it is seen, which
+        :meth:`prune` keeps up to date).
     on_body : callable or None
         ``on_body(vis, points (k, 2)) -> (k,) bool``: which points of the observation
         ``vis`` are teammates' body returns (:meth:`planning.teammates.TeammateBodies.on_body`).
@@ -317,22 +385,30 @@ class EdgeBook:
     grazing_tol_m: float = 0.02
     shadow_tol_sigmas: float = SHADOW_TOL_SIGMAS
     max_approaches: int = 2
+    near_gap_m: float | None = None
+    refresh_matches: bool = True
     skip_grazing: bool = False
     on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None
     open: dict[int, OpenEdge] = field(default_factory=dict)
     closed_near: list[tuple[np.ndarray, int]] = field(default_factory=list)
     closed_count: int = 0
+    closed: dict[int, OpenEdge] = field(default_factory=dict)
     _next_id: int = 0
+    _hidden_cache: tuple[int, list[OpenEdge]] | None = None
 
     def _sides_seen(self, vis: Visibility, horizon: Horizon, near_pts: np.ndarray,
-                    far_pts: np.ndarray) -> tuple[bool, bool]:
-        """``(near side seen, cast shadow seen)`` given candidate points around each."""
+                    far_pts: np.ndarray, near_seers: np.ndarray) -> tuple[bool, bool]:
+        """``(near side seen, cast shadow seen)`` given candidate points around each, and
+        the vantage point each of ``near_pts`` was seen from (``near_seers (k, 2)``)."""
         near = np.asarray(horizon.near, dtype=float)
         probe = probe_point(vis, horizon, self.shadow_tol_m)
         if not bool(self.emap.in_bounds(np.array([near, probe])).all()):
             return True, True  # an arena wall seen edge-on hides nothing
-        hidden = hidden_points(vis, horizon, near_pts, self.probe_m, self.shadow_tol(vis, near))
-        near_ok = hidden.shape[0] > 0 and gap_depth(self.emap, near, hidden) <= self.gap_tol(vis)
+        tol = self.shadow_tol(vis, near)
+        outside = near_pts[seen_from_outside(vis, horizon, near_pts, near_seers)]
+        start = np.vstack((hidden_points(vis, horizon, outside, self.probe_m, tol),
+                           ahead_points(vis, near, outside, tol)))
+        near_ok = start.shape[0] > 0 and float(np.min(np.hypot(*(start - near).T))) <= self.near_gap(vis, horizon)
         if horizon.far is None or not bool(self.emap.in_bounds(np.asarray(horizon.far)[None, :])[0]):
             far_ok = True
         else:
@@ -361,6 +437,34 @@ class EdgeBook:
         sigma = cfg.noise_sigma_m + cfg.noise_sigma_rel * float(np.hypot(*(np.asarray(point) - vis.origin)))
         noise = min(self.shadow_tol_sigmas * sigma, SHADOW_TOL_PROBE_FRACTION * self.probe_m)
         return max(self.shadow_tol_m, noise)
+
+    def near_gap(self, vis: Visibility, horizon: Horizon) -> float:
+        """How far from the occluding point the nearest surface seen from elsewhere behind
+        it (hidden from the horizon's vantage point, or ahead along its grazing ray: the
+        module docstring) may lie for the near side to count as seen, metres:
+        ``near_gap_m`` if given, else ``sqrt(2 rho dtheta / |kappa|)`` (at least the map's
+        cell size, at most ``probe_m``) for a horizon of curvature ``kappa`` at range
+        ``rho`` seen with bins of ``dtheta``.
+
+        Why a length as well as :meth:`gap_tol`'s depth: between the tangent points of two
+        views of a convex occluder the chord runs inside the surface by only its sagitta,
+        so the depth test passes a stretch that neither view saw. On the Fig. 5 worlds
+        (seeds 0-29, point observer) the depth test alone finished runs with up to 2 % of
+        the boundary unseen, in pieces of 2-14 cm next to such tangents. Why that length:
+        a ray passing a disc of radius ``1/kappa`` one bin (``rho dtheta``) off its tangent
+        meets it ``sqrt(2 rho dtheta / kappa)`` along the surface from the tangent point, so
+        no view samples its occluder closer to its own tangent than that; nearer
+        surface is as seen as binned scans can make it (5.9 cm for the Fig. 5 blobs at 1.5 m
+        with 1080 bins, every run then at >= 99.2 % of the boundary).
+        """
+        if self.near_gap_m is not None:
+            return float(self.near_gap_m)
+        res = self.emap.resolution_m
+        kappa = abs(float(horizon.curvature))
+        if not math.isfinite(kappa) or kappa < 1e-6:
+            return res
+        rho = float(np.hypot(*(np.asarray(horizon.near, dtype=float) - vis.origin)))
+        return min(self.probe_m, max(res, math.sqrt(2.0 * rho * bin_width(vis) / kappa)))
 
     def gap_tol(self, vis: Visibility) -> float:
         """How deep a shadow between a horizon and the hidden surface seen nearest it may
@@ -413,10 +517,11 @@ class EdgeBook:
     def _sides_seen_around(self, vis: Visibility, horizon: Horizon, own: int | None) -> tuple[bool, bool]:
         """:meth:`_sides_seen` against the map's boundary within ``probe_m`` of the horizon's
         near and far points, the points of observation ``own`` left out."""
-        around_near = self.emap.boundary_near(np.asarray(horizon.near, dtype=float), self.probe_m, exclude=own)
+        around_near, seers = self.emap.boundary_near_seen_from(np.asarray(horizon.near, dtype=float),
+                                                               self.probe_m, exclude=own)
         around_far = (self.emap.boundary_near(np.asarray(horizon.far), self.probe_m, exclude=own)
                       if horizon.far is not None else np.zeros((0, 2)))
-        return self._sides_seen(vis, horizon, around_near, around_far)
+        return self._sides_seen(vis, horizon, around_near, around_far, seers)
 
     def prune(self, vis: Visibility, points: np.ndarray | None = None) -> list[OpenEdge]:
         """Drop the listed horizons whose hidden sides are now seen; returns them.
@@ -431,11 +536,23 @@ class EdgeBook:
             pts = pts[np.all(np.isfinite(pts), axis=1)]
         else:
             pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        gone = []
+        gone: list[OpenEdge] = []
+        if pts.shape[0] == 0:
+            return gone
+        tree = cKDTree(pts)
+        origin = np.asarray(vis.origin, dtype=float)
         for e in self.open.values():
             if e.vis is vis:
                 continue
-            if self._mark(e, *self._sides_seen(e.vis, e.horizon, pts, pts)):
+            # only the new points around the horizon can show its sides
+            near_pts = pts[tree.query_ball_point(e.near, self.probe_m)]
+            far = e.horizon.far
+            far_pts = pts[tree.query_ball_point(np.asarray(far, dtype=float), self.probe_m)] \
+                if far is not None else pts[:0]
+            if near_pts.shape[0] == 0 and far_pts.shape[0] == 0:
+                continue
+            seers = np.broadcast_to(origin, near_pts.shape)
+            if self._mark(e, *self._sides_seen(e.vis, e.horizon, near_pts, far_pts, seers)):
                 gone.append(e)
         return self._drop(gone)
 
@@ -472,6 +589,8 @@ class EdgeBook:
             side = int(h.side)
             if self._is_closed(near, side) or (self.skip_grazing and is_grazing(vis, h, tol_m=self.grazing_tol_m)):
                 continue
+            if not self.refresh_matches and self._match_open(near, side) is not None:
+                continue  # listed already; :meth:`prune` keeps its sides up to date
             n_ok, f_ok = self._sides_seen_around(vis, h, own)
             by_teammate, far_body = self._body_sides(vis, h)
             n_ok |= by_teammate
@@ -518,10 +637,38 @@ class EdgeBook:
         return True
 
     def close(self, edge: OpenEdge) -> None:
-        """Mark a horizon as gone past: drop it and never list it again."""
+        """Mark a horizon as gone past: drop it from the list (it is listed again only
+        within ``max_approaches``, see the module docstring); it is kept among the closed
+        ones for :meth:`hidden_left`."""
         self.open.pop(edge.id, None)
         self.closed_near.append((edge.near.copy(), int(edge.horizon.side)))
         self.closed_count += 1
+        self.closed[edge.id] = edge
+        self._hidden_cache = None
+
+    def hidden_left(self) -> list[OpenEdge]:
+        """Closed horizons whose hidden sides the map still has not seen (rechecked
+        against the whole map; horizons listed again, or standing where a listed one
+        stands, left out), in the order they were found.
+
+        Going past a horizon by Algorithm 1's step does not always show what it hides (the
+        buffer or another obstacle turns the step away, a dent hides its floor from every
+        point of the step); such surface is the "obstacle boundary not yet seen" that
+        a run may not call finished while a robot could still go and look at it.
+        """
+        if self._hidden_cache is not None and self._hidden_cache[0] == self.emap.version:
+            return list(self._hidden_cache[1])
+        left = []
+        for edge in self.closed.values():
+            if edge.id in self.open or self._match_open(edge.near, int(edge.horizon.side)) is not None:
+                continue
+            if edge.near_seen and edge.far_seen:
+                continue
+            own = next((i for i, v in enumerate(self.emap.visibilities) if v is edge.vis), None)
+            if not self._mark(edge, *self._sides_seen_around(edge.vis, edge.horizon, own)):
+                left.append(edge)
+        self._hidden_cache = (self.emap.version, left)
+        return list(left)
 
     def release(self, robot: int) -> None:
         """Free every claim held by ``robot``."""

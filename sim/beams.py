@@ -13,10 +13,12 @@ standard exponential per dropped beam and one past the last beam: see
 (:meth:`BeamPlan.draw`, one compiled call), into scratch arrays of the plan.
 
 Angular jitter is a Gaussian truncated at :data:`JITTER_CLIP` standard deviations. Each beam
-starts at a *safe* hull exit precomputed for its nominal angle: the largest distance to the
-own chassis boundary over every direction the jitter can reach (a corner, when one lies in
-that interval), plus :data:`HULL_MARGIN_M`. So no beam ever starts inside its own robot,
-and no per-scan hull computation is needed.
+starts at a *safe* hull exit precomputed for its nominal angle by its lidar
+(:attr:`sim.lidar.Lidar.start_m`, with :func:`safe_exit`): the largest distance to the own
+chassis boundary over every direction the jitter can reach (a corner, when one lies in that
+interval), plus :data:`HULL_MARGIN_M`; on a point body, at the sensor itself. So no beam
+ever starts inside its own robot, and no per-scan hull computation is needed. The plan is
+the same in both scenes (:mod:`sim.scene_base`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ from perception.scan import wrap_angle
 
 if TYPE_CHECKING:
     from sim.lidar import Lidar
+
+__all__ = ["HULL_MARGIN_M", "JITTER_CLIP", "BeamPlan", "hull_exit", "safe_exit"]
 
 #: Beams start this far outside the own hull, metres, so they never hit their own body.
 HULL_MARGIN_M = 1e-3
@@ -87,11 +91,8 @@ class BeamPlan:
         self.angles = np.concatenate([lid.angles for lid in lidars])
         self.cos0 = np.cos(self.angles)
         self.sin0 = np.sin(self.angles)
-        self.start = np.concatenate([
-            safe_exit(lid.angles, lid.tank.config.length_m / 2, lid.tank.config.width_m / 2,
-                      lid.config.mount_x_m, JITTER_CLIP * lid.config.jitter_rad)
-            for lid in lidars
-        ]) + HULL_MARGIN_M
+        #: Start distance of each beam from its sensor, metres (:attr:`sim.lidar.Lidar.start_m`).
+        self.start = np.concatenate([lid.start_m for lid in lidars])
         self.jitter = per_lidar([c.jitter_rad for c in cfgs])
         self.sigma_m = per_lidar([c.sigma_m for c in cfgs])
         self.sigma_rel = per_lidar([c.sigma_rel for c in cfgs])
@@ -102,6 +103,7 @@ class BeamPlan:
         self.height = per_lidar([c.height_m for c in cfgs])
         self.jittered = self.jitter > 0
         self.noisy = (self.sigma_m > 0) | (self.sigma_rel > 0)
+        self._random = bool(np.any(self.jittered | self.noisy | (self.dropout > 0)))
         self._unjittered = np.zeros(len(self.lidars), dtype=bool)
         # The random numbers of one scan (:meth:`draw`); the beams of a lidar without
         # jitter, noise or dropout keep these values for good.
@@ -116,6 +118,7 @@ class BeamPlan:
         self._ends = np.empty((self.n, 3))
         self._d1 = np.empty(self.n)
         self._wall = np.empty(self.n)
+        self._dirs = np.empty((self.n, 2))
         self._fractions = np.empty(self.n)
         self._ranges = np.empty(self.n)
 
@@ -130,6 +133,8 @@ class BeamPlan:
         draw once before each scan. ``jitter=False`` leaves out the jitter normals (for
         :meth:`measure`, which casts no rays).
         """
+        if not self._random:  # noise-free sensors draw nothing: skip the compiled call
+            return
         draw_scan_noise(rng, self.offsets, self.jittered if jitter else self._unjittered, self.noisy,
                         self.dropout, self._eps_jitter, self._eps_noise, self._dropped)
 
@@ -156,8 +161,14 @@ class BeamPlan:
         starts, ends, d1, wall = self._starts, self._ends, self._d1, self._wall
         ray_segments(self.offsets, np.ascontiguousarray(poses, dtype=float), self.jitter, self.max_range,
                      self.height, self.angles, self.cos0, self.sin0, self._eps_jitter, self.start,
-                     np.asarray(domain, dtype=float), starts, ends, d1, wall)
+                     np.asarray(domain, dtype=float), starts, ends, d1, wall, self._dirs)
         return starts, ends, d1, wall
+
+    @property
+    def directions(self) -> np.ndarray:
+        """``(N, 2)`` float64: the unit world direction of each beam of the last
+        :meth:`rays` (scratch, overwritten by the next call)."""
+        return self._dirs
 
     def fractions_buffer(self) -> np.ndarray:
         """``(N,)`` scratch for the ray hit fractions of one scan (reused by every scan)."""

@@ -8,7 +8,9 @@ import sys
 from pathlib import Path
 
 from fleet.cli.errors import UsageError
+from fleet.cli.feedback import add_quiet_flag, progress_enabled
 from fleet.config import (
+    Body,
     LidarPreset,
     LinkFaults,
     Mode,
@@ -17,6 +19,7 @@ from fleet.config import (
     PlannerKind,
     Policy,
     RunConfig,
+    SceneKind,
     load_config,
 )
 
@@ -44,6 +47,13 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
                    help="concurrent (default) or sequential turns")
     g.add_argument("--motion", choices=_enum_values(Motion), default=None,
                    help="teleport (default) or physics")
+    g.add_argument("--scene", choices=_enum_values(SceneKind), default=None,
+                   help="simulator: bullet (pybullet) or planar (the exact 2-D ray caster, no "
+                        "dynamics: teleport motion only); default planar for teleport motion, "
+                        "bullet otherwise")
+    g.add_argument("--body", choices=_enum_values(Body), default=None,
+                   help="tank (default; the tracked robot of ref. [9]) or point (the paper's "
+                        "observer with a buffer of 0.05 paper units; teleport motion only)")
     g.add_argument("--planner", choices=_enum_values(PlannerKind), default=None,
                    help="horizon (default; the paper's Algorithms 1 and 2), frontier, random")
     g.add_argument("--policy", choices=_enum_values(Policy), default=None,
@@ -87,15 +97,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="also stream to a running rerun viewer")
     o.add_argument("--lidar-decimation", type=int, default=1, metavar="K",
                    help="record every K-th lidar hit (default 1)")
-    o.add_argument("--progress", action="store_true", default=None,
-                   help="progress line on stderr even when it is not a terminal")
+    add_quiet_flag(o)
     p.set_defaults(func=run)
 
 
 _FLAG_FIELDS = {"world": "world", "robots": "robots", "seed": "seed", "mode": "mode",
                 "motion": "motion", "planner": "planner", "policy": "policy",
                 "lidar": "lidar", "max_steps": "max_steps", "max_sim_time": "max_sim_time_s",
-                "gui": "gui", "signing_key": "signing_key"}
+                "gui": "gui", "signing_key": "signing_key", "scene": "scene", "body": "body"}
 _LINK_FIELDS = {"loss": "loss", "latency": "latency_s", "jitter": "jitter_s",
                 "corrupt": "corrupt", "bandwidth": "bandwidth_bps"}
 
@@ -128,19 +137,17 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
 def output_from_args(args: argparse.Namespace) -> OutputConfig:
     return OutputConfig(out_dir=args.out, run_id=args.run_id, record=args.record,
                         no_record=args.no_record, spawn=args.spawn, connect=args.connect,
-                        lidar_decimation=args.lidar_decimation, progress=args.progress)
+                        lidar_decimation=args.lidar_decimation,
+                        progress=progress_enabled(args))
 
 
 def format_summary(result) -> str:
-    from fleet.station import describe_end
-
     s = result.summary
     cov = s.get("coverage", {}).get("boundary")
     cov_text = "n/a" if cov is None else f"{100 * cov:.1f}%"
     iou = s.get("map_error", {}).get("free_iou")
-    end = s.get("planner_end") or {}
-    why = "" if end.get("reason") == "finished" else describe_end(end)
-    why = f" ({why})" if why else ""
+    work = (s.get("planner_end") or {}).get("work") or {}
+    why = f" ({work['text']})" if s["ended"] != "finished" and work.get("text") else ""
     lines = [
         f"run {result.run_id}: {s['ended']}{why}",
         f"  world {s['world']}, {s['robots']} robot(s), planner {s['planner']}, "
@@ -170,7 +177,10 @@ def run(args: argparse.Namespace) -> int:
         from sim import check_gui
 
         check_gui()  # before the run starts: no run folder for a window that cannot open
-    result = run_fleet(config, output)
+    from fleet.kernel_feedback import kernel_feedback
+
+    with kernel_feedback(enabled=output.progress):  # the first run after an install compiles
+        result = run_fleet(config, output)
     print(format_summary(result))
     if not result.ok:
         print(f"fleet run: {result.ended}", file=sys.stderr)

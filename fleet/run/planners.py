@@ -10,11 +10,6 @@ import worlds
 from fleet.config import PlannerKind, RunConfig
 
 
-#: Clearance beyond the footprint radius kept from seen boundaries by the baselines, metres
-#: (the horizon planner's own default margin).
-BUFFER_MARGIN_M = 0.05
-
-
 def planner_step_cap(config: RunConfig) -> int:
     """The planner's own cap, one above the run's, so that the run (not the planner) says
     ``step_cap`` when it is reached."""
@@ -38,16 +33,35 @@ def visibility_config(config: RunConfig, world: worlds.World, lidar: Any) -> Any
         noise_sigma_m=float(lidar.sigma_m),
         noise_sigma_rel=float(lidar.sigma_rel),
         edge_length_scale_m=float(world.scale),
+        dropout_fill_bins=dropout_fill_bins(int(lidar.n_beams), float(getattr(lidar, "dropout", 0.0))),
     )
 
 
+#: A scan should hold a run of dropped beams longer than the filled runs less often than this.
+DROPOUT_RUN_RATE = 1e-3
+
+
+def dropout_fill_bins(n_beams: int, dropout: float) -> int:
+    """The longest run of no-return bins between surfaces taken as dropped returns: the
+    least ``k >= 1`` for which a scan of ``n_beams`` beams, each lost with probability
+    ``dropout``, holds a longer run less often than :data:`DROPOUT_RUN_RATE` (about
+    ``n p^(k+1)``). An unfilled run reads as free space to the maximum range, straight
+    through the obstacle the beams were lost on (with the ``rplidar`` preset's 1 %, runs of
+    two came once in ten scans and opened phantom free space inside obstacles); 3 bins of
+    1080 are 1 degree, narrower than any gap a robot could use."""
+    k = 1
+    while dropout > 0 and n_beams * dropout ** (k + 1) >= DROPOUT_RUN_RATE and k < 16:
+        k += 1
+    return k
+
+
 def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
-                 footprint_radius_m: float, rng: np.random.Generator,
-                 visibility: Any = None) -> Any:
+                 body: Any, rng: np.random.Generator, visibility: Any = None) -> Any:
     """The planner of ``config.planner`` for ``n_robots`` robots.
 
-    The planner is told the arena bounds and the robot's footprint (what a real fleet would
-    be told); it never gets the obstacles.
+    The planner is told the arena bounds and the body (its buffer ``lambda``, and whether
+    robots show in each other's scans: :class:`fleet.run.bodies.BodyPlan`), what a real
+    fleet would be told; it never gets the obstacles.
 
     Raises
     ------
@@ -62,7 +76,7 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     cap = planner_step_cap(config)
     if config.planner in (PlannerKind.HORIZON, PlannerKind.TARGET):
         cfg = planning.HorizonConfig(bounds=bounds, mode=mode, policy=policy, step_cap=cap,
-                                     footprint_radius_m=footprint_radius_m,
+                                     buffer_m=body.buffer_m, teammates_visible=body.visible,
                                      visibility=visibility)
         if config.planner is PlannerKind.HORIZON:
             return planning.HorizonPlanner(n_robots, cfg, rng)
@@ -72,6 +86,6 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     cls = {PlannerKind.FRONTIER: planning.FrontierPlanner,
            PlannerKind.RANDOM: planning.RandomWalkPlanner}[config.planner]
     cfg = planning.BaselineConfig(bounds=bounds, mode=mode, step_cap=cap,
-                                  buffer_m=footprint_radius_m + BUFFER_MARGIN_M,
+                                  buffer_m=body.buffer_m, teammates_visible=body.visible,
                                   visibility=visibility)
     return cls(n_robots, cfg, rng)

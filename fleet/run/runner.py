@@ -22,9 +22,11 @@ from typing import Any
 import numpy as np
 
 import worlds
-from fleet.config import OutputConfig, PlannerKind, RunConfig, config_to_toml
-from fleet.progress import Progress
+from fleet.config import OutputConfig, PlannerKind, RunConfig, SceneKind, config_to_toml
+from fleet.progress import RunProgress
 from fleet.tlog import TlogWriter
+from fleet.run.bodies import add_bodies, body_plan, fit_world, lidar_config
+from fleet.run.ends import is_ok
 from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
 from fleet.run.fleet_loop import FleetLoop, link_config, link_statistics
@@ -49,8 +51,8 @@ class RunResult:
     run_id : str
     run_dir : Path
     ended : str
-        ``"completed"``, ``"step_cap"``, ``"time_cap"``, ``"failed: <reason>"`` or
-        ``"interrupted"``.
+        How the run ended (:mod:`fleet.run.ends`): ``"finished"``, ``"unreachable"``,
+        ``"step_cap"``, ``"time_cap"``, ... , ``"failed: <reason>"`` or ``"interrupted"``.
     summary : dict
         The content of ``summary.json``.
     recording : Path or None
@@ -68,7 +70,7 @@ class RunResult:
 
     @property
     def ok(self) -> bool:
-        return self.ended in ("completed", "step_cap", "time_cap")
+        return is_ok(self.ended)
 
     @property
     def summary_path(self) -> Path:
@@ -140,6 +142,8 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     """
     output = output or OutputConfig()
     world = resolve_world(config.world)
+    plan = body_plan(config, world)
+    world = fit_world(world, plan)
     n = resolve_robots(config, world)
     check_planner_fits(config, world)
     signing = signing_config(config)
@@ -147,9 +151,9 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
 
     import sim  # the scene is built only once the inputs are known to be good
 
-    lidar_cfg = sim.LidarConfig.preset(config.lidar.value)
-    tank_cfg = sim.TankConfig()
-    poses = start_poses(world, n, tank_cfg.footprint_radius_m, rnd.placement)
+    lidar_cfg = lidar_config(plan, config.lidar.value)
+    footprint = plan.tank if plan.visible else plan.buffer_m  # what the recording draws
+    poses = start_poses(world, n, max(plan.footprint_radius_m, plan.buffer_m), rnd.placement)
 
     started = _dt.datetime.now(_dt.timezone.utc)
     wall0 = time.monotonic()
@@ -171,7 +175,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     link: Any = None
     station: Any = None
     tlog: Any = None
-    progress = Progress(f"fleet run {run_id}", enabled=output.progress)
+    progress = RunProgress(f"fleet run {run_id}", enabled=output.progress)
     interrupted = False
     try:
         recorder, written = open_recorder(
@@ -183,17 +187,17 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     if written is not None:
         files["recording"] = str(written if written.parent != run_dir else written.name)
     try:
-        scene = sim.Scene(world, gui=config.gui)
-        tanks = [scene.add_tank(p, tank_cfg) for p in poses]
+        scene = make_scene(config, world)
+        tanks = add_bodies(scene, poses, plan)
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
-        planner = make_planner(config, world, n, tank_cfg.footprint_radius_m, rnd.planner,
+        planner = make_planner(config, world, n, plan, rnd.planner,
                                visibility_config(config, world, lidar_cfg))
         state.planner = planner
         state.event(f"start: {n} robot(s) in {world.name}", recorder=recorder)
         tlog = TlogWriter(run_dir / "telemetry.tlog")
         files["telemetry"] = "telemetry.tlog"
         driver, link, station = _build_fleet(config, world, scene, tanks, lidars, planner,
-                                             state, recorder, rnd, progress, tank_cfg, tlog, signing)
+                                             state, recorder, rnd, progress, footprint, tlog, signing)
         state.ended = driver.run()
     except KeyboardInterrupt:
         state.ended = "interrupted"
@@ -215,8 +219,8 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
                     tlog.close()
                 if scene is not None:
                     state.sim_time_s = float(scene.time_s)
-                state.event(f"run ended: {state.ended}", "INFO" if state.ended in
-                            ("completed", "step_cap", "time_cap") else "ERROR", recorder)
+                state.event(f"run ended: {state.ended}", "INFO" if is_ok(state.ended)
+                            else "ERROR", recorder)
                 try:
                     summary = build_summary(
                         config.replace(robots=n), world, state, run_id=run_id, run_dir=str(run_dir),
@@ -248,6 +252,17 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     return RunResult(run_id, run_dir, state.ended, summary, rec_file, emap)
 
 
+def make_scene(config: RunConfig, world: worlds.World) -> Any:
+    """The run's simulator: a pybullet ``sim.Scene`` (``scene = bullet``) or a
+    ``sim.PlanarScene`` on the exact 2-D caster, which never loads pybullet (``planar``,
+    teleport motion only: :class:`~fleet.config.RunConfig` refuses it with physics)."""
+    import sim
+
+    if config.resolved_scene is SceneKind.PLANAR:
+        return sim.PlanarScene(world)
+    return sim.Scene(world, gui=config.gui)
+
+
 def vehicle_scan_rate_hz(config: RunConfig, lidars: list[Any]) -> float:
     """Scans per second a vehicle sends (its ``LDR_RATE_HZ``).
 
@@ -272,7 +287,9 @@ def build_vehicles(config: RunConfig, world: worlds.World, tanks: list[Any], lid
     from fleet.vehicle import Vehicle, VehicleConfig
 
     motion = sim.Motion(config.motion.value)
-    bodies = [SimBody(t, lidar, sim.WaypointController(t), motion=motion)
+    # A teleporting body has no use for a controller (a point body could not have one).
+    bodies = [SimBody(t, lidar, sim.WaypointController(t) if motion is sim.Motion.PHYSICS else None,
+                      motion=motion)
               for t, lidar in zip(tanks, lidars)]
     vcfg = VehicleConfig(arena=tuple(float(v) for v in world.domain),
                          scan_rate_hz=vehicle_scan_rate_hz(config, lidars), signing=signing)
@@ -299,7 +316,7 @@ def signing_config(config: RunConfig) -> Any:
 
 def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list[Any],
                  lidars: list[Any], planner: Any, state: RunState, recorder: Any,
-                 rnd: RunRandom, progress: Any, tank_cfg: Any, tlog: Any,
+                 rnd: RunRandom, progress: Any, footprint: Any, tlog: Any,
                  signing: Any = None) -> tuple[Any, Any, Any]:
     """Bodies, vehicles, the simulated link and the station around ``planner``."""
     from fleet.link import SimLink
@@ -312,7 +329,7 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
     observed = ObservedPlanner(planner, state, recorder, config.max_steps)
     station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks), signing=signing), tlog=tlog)
     loop = FleetLoop(config, scene, tanks, lidars, bodies, vehicles, link, station, observed,
-                     state, recorder, rnd.lidar, progress=progress, footprint=tank_cfg)
+                     state, recorder, rnd.lidar, progress=progress, footprint=footprint)
     return loop, link, station
 
 
