@@ -44,7 +44,6 @@ one JSON object.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -252,7 +251,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    out = main()
-    for key, value in out.items():
-        print(f"{key:36s} {value}")
-    print(json.dumps(out))
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from report import print_report
+
+    print_report(main())

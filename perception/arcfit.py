@@ -8,27 +8,7 @@ range) the paper's TV + ENO path reads the sign of the curvature right at about 
 of the samples (``bench/curvature_noise.py``). The estimator here fits circles to the
 originators themselves, in the plane, over an arc whose length the noise decides.
 
-The fit (Taubin 1991, solved as in Chernov 2010): the circle
-:math:`A(x^2 + y^2) + Bx + Cy + D = 0` minimising the mean squared algebraic distance
-over the mean squared gradient of the left-hand side,
-
-.. math::
-
-    \min_{A,B,C,D}\; \frac{\sum_k P(p_k)^2}{\sum_k |\nabla P(p_k)|^2},\qquad
-    P(p) = A|p|^2 + B p_x + C p_y + D ,
-
-an approximation of the geometric (orthogonal) fit that stays finite on straight data
-(``A -> 0``: a line, curvature 0) and whose radius is unbiased to first order in the noise
-(its bias is :math:`O(\sigma^2 / R)`, Al-Sharadqah & Chernov 2009: below 0.1 % of the radius
-at the ``rplidar`` figures on the discs of the tests). On centred data its smallest
-generalised eigenvalue :math:`\eta` is the smallest root of a cubic in the window's
-moments, found by Newton's iteration from 0; :math:`\eta` approximates the mean squared
-distance of the window's points from the circle, which the window choice below uses. The
-curvature is :math:`|\kappa| = 2|A| / \sqrt{B^2 + C^2 - 4AD}`, positive when the observer
-lies outside the fitted circle (a convex occluder: the sign convention of
-:mod:`perception.curvature`), negative inside (a room seen from within), zero on a line.
-
-Scale rule (one window length per originator, in originators): a circle (to leading
+The fit: :mod:`perception.circle_fit` (Taubin's, with its bias). Scale rule (one window length per originator, in originators): a circle (to leading
 order a parabola) fitted to ``N`` points spaced ``h = rho dtheta`` apart with normal noise
 ``sigma`` has curvature variance :math:`720\,\sigma^2 / (N L^4)` with ``L = N h``, so the
 window that brings the curvature's standard deviation down to ``s`` (``VisibilityConfig.
@@ -41,10 +21,16 @@ curvature_noise_per_m``) is
 
 from the sensor's noise model (``noise_sigma_m``, ``noise_sigma_rel``), at least
 ``curvature_min_nodes`` and at most the piece; ``dtheta`` is the piece's mean spacing of
-originators. The rule ignores the incidence angle, which only helps: at an oblique view
-the spacing along the surface grows by ``1 / cos(phi)`` while the normal part of the range
-noise shrinks by ``cos(phi)``. Noise-free, the windows are ``curvature_min_nodes`` long
-and a circle is fitted exactly.
+originators. Two refinements, both shortening the window: (1) at an oblique view the
+spacing along the surface grows by ``1 / cos(phi)`` while the normal part of the range
+noise shrinks by ``cos(phi)``, so the rule with those gives ``N cos(phi)^(6/5)``; ``phi``
+is measured on the window itself (its principal direction against the line of sight, twice,
+as a window across a corner first sees the longer face's angle; ``cos`` at least 0.1);
+(2) a tight curve needs no more precision than a tenth of its curvature
+(:data:`CURVATURE_REL_NOISE`), and a shorter window has less bias where the curvature
+varies, so the window is that of ``max(s, 0.1 |kappa|)`` with ``kappa`` of the first
+fit. Noise-free, the windows are ``curvature_min_nodes`` long and a circle is fitted
+exactly.
 
 Window choice (the ENO idea applied to fits, as the Kuwahara filter does for means): each
 originator has its centred window; the originator takes the curvature of whichever of five
@@ -60,7 +46,12 @@ Bias: on a circle none beyond the :math:`O(\sigma^2/R)` above. Where the curvatu
 along the window (an ellipse) the fit returns about its mean over the window, so the
 error grows with the window, i.e. with the noise: on an ellipse of semi-axes 0.8 and 0.4 m
 seen from 2 m at the ``rplidar`` figures the curvature at the ends of the major axis
-(:math:`a/b^2 = 5/m`) reads low. Across a corner inside a piece the curvature is spread
+(:math:`a/b^2 = 5/m`) reads low (median relative error along the arc 5 % noise-free,
+about 17 % at the ``rplidar`` figures, seen from 2.8 m with 1080 beams). Since the window
+is sized for a curvature noise ``s``, the error falls with the noise only down to about
+``s`` and then stays there (the windows shorten instead) until they reach
+``curvature_min_nodes``: on the discs of the tests, median ``|kappa r - 1|`` about 5 % from
+a sixteenth to once the ``rplidar`` noise, 9 % at four times it, 1e-10 noise-free. Across a corner inside a piece the curvature is spread
 over about one window (the corner's turning angle over the window length), on the corner
 itself. The minimum of the binned ranges (several beams per bin) pulls the points a
 fraction of the noise towards the observer, a near-uniform shift that leaves the
@@ -69,15 +60,7 @@ curvature almost unchanged.
 Cost: one pass of prefix sums of the nine moments a fit needs per piece, then one fit per
 originator and a choice among five: linear in the number of bins.
 
-References
-----------
-.. [1] G. Taubin, "Estimation of planar curves, surfaces and nonplanar space curves defined
-   by implicit equations, with applications to edge and range image segmentation", IEEE
-   Trans. PAMI 13 (1991) 1115-1138.
-.. [2] N. Chernov, *Circular and Linear Regression: Fitting Circles and Lines by Least
-   Squares*, CRC Press, 2010, ch. 5.
-.. [3] A. Al-Sharadqah, N. Chernov, "Error analysis for circle fitting algorithms",
-   Electron. J. Statist. 3 (2009) 886-911.
+References: those of :mod:`perception.circle_fit`.
 """
 
 from __future__ import annotations
@@ -88,13 +71,11 @@ import numba
 import numpy as np
 
 from perception.binning import DATA, FILLED, TWO_PI, _wrap
+from perception.circle_fit import taubin_fit
 
 #: ``sqrt(720)``: the curvature variance of a least-squares parabola through ``N`` points
 #: evenly spread over a length ``L`` with noise ``sigma`` is ``720 sigma^2 / (N L^4)``.
 PARABOLA_CURVATURE_FACTOR = math.sqrt(720.0)
-
-#: Newton steps of the Taubin cubic at most (it converges in 3-6 from 0 on scan data).
-_NEWTON_STEPS = 30
 
 #: Window centres per shortest window of a piece (see :func:`arc_fit_into`).
 _GRID_PER_WINDOW = 8
@@ -118,108 +99,6 @@ _COS_FLOOR = 0.1
 #: The nine prefix-summed moments of a window: 1, x, y, xx, xy, yy, zx, zy, zz (z = xx + yy),
 #: and the noise variance, per originator.
 _N_MOMENTS = 10
-
-
-@numba.njit(cache=True, inline="always")
-def taubin_core(n, sx, sy, sxx, sxy, syy, szx, szy, szz):
-    """The Taubin circle of ``n`` points from their sums, in the frame of their centroid.
-
-    ``sx .. szz`` are the sums over the points of ``x, y, x^2, xy, y^2, z x, z y, z^2``
-    with ``z = x^2 + y^2`` (metres to the powers). Returns ``(mx, my, mz, det, nx, ny,
-    eta)``: the centroid ``(mx, my)``, the mean squared distance ``mz`` from it, and the
-    circle ``A |p|^2 + B p_x + C p_y + D = 0`` of the centred points ``p`` as ``A = det``,
-    ``B = -nx``, ``C = -ny``, ``D = -det mz`` (a line when ``det = 0``); ``eta`` (m^2) is
-    the smallest root of the fit's cubic, about the mean squared distance of the points
-    from the circle. ``mz <= 0`` (all points alike) leaves the circle undefined.
-    """
-    inv = 1.0 / n
-    mx = sx * inv
-    my = sy * inv
-    exx = sxx * inv
-    exy = sxy * inv
-    eyy = syy * inv
-    ez = exx + eyy
-    exz = szx * inv
-    eyz = szy * inv
-    mxx = exx - mx * mx
-    myy = eyy - my * my
-    mxy = exy - mx * my
-    a = mx * mx + my * my
-    mz = mxx + myy
-    mxz = exz - mx * ez - 2.0 * mx * mxx - 2.0 * my * mxy
-    myz = eyz - my * ez - 2.0 * mx * mxy - 2.0 * my * myy
-    mzz = (szz * inv + 4.0 * mx * mx * exx + 4.0 * my * my * eyy + 8.0 * mx * my * exy
-           - 4.0 * mx * exz - 4.0 * my * eyz + 2.0 * a * (ez - 2.0 * a) + a * a)
-    cov = mxx * myy - mxy * mxy
-    var_z = mzz - mz * mz
-    a3 = 4.0 * mz
-    a2 = -3.0 * mz * mz - mzz
-    a1 = var_z * mz + 4.0 * cov * mz - mxz * mxz - myz * myz
-    a0 = mxz * (mxz * myy - myz * mxy) + myz * (myz * mxx - mxz * mxy) - var_z * cov
-    # Newton from 0 rises monotonically to the smallest root (Chernov 2010, 5.10): stop
-    # when a step no longer moves it up by more than round-off.
-    eta = 0.0
-    a22 = 2.0 * a2
-    a33 = 3.0 * a3
-    for _ in range(_NEWTON_STEPS):
-        slope = a1 + eta * (a22 + a33 * eta)
-        val = a0 + eta * (a1 + eta * (a2 + eta * a3))
-        if not (slope != 0.0):
-            break  # coincident points: nothing to fit
-        nxt = eta - val / slope
-        if not (nxt > eta * (1.0 + 1e-12)):
-            if nxt > eta:
-                eta = nxt
-            break
-        eta = nxt
-    det = eta * eta - eta * mz + cov
-    nx = mxz * (myy - eta) - myz * mxy
-    ny = myz * (mxx - eta) - mxz * mxy
-    return mx, my, mz, det, nx, ny, eta
-
-
-@numba.njit(cache=True, inline="always")
-def circle_curvature(mx, my, mz, det, nx, ny, ox, oy):
-    """Signed curvature (1/m) of the circle of :func:`taubin_core` seen from ``(ox, oy)``
-    (same frame as the points): positive when the observer lies outside it, 0 for a line
-    or an undefined circle."""
-    den = math.sqrt(nx * nx + ny * ny + 4.0 * det * det * mz)
-    if not (mz > 0.0) or not (den > 0.0) or not np.isfinite(den):
-        return 0.0
-    # The circle's left-hand side at the observer (centred frame) times det: its sign
-    # against det's says on which side of the circle the observer is.
-    px = ox - mx
-    py = oy - my
-    f = det * (px * px + py * py - mz) - nx * px - ny * py
-    k = 2.0 * abs(det) / den
-    return k if f * det > 0.0 else -k
-
-
-@numba.njit(cache=True, inline="always")
-def circle_distance(mx, my, mz, det, nx, ny, x, y):
-    """Distance (m, to first order: exact on a line) of the point ``(x, y)`` from the
-    circle of :func:`taubin_core`; ``inf`` when the circle is undefined."""
-    px = x - mx
-    py = y - my
-    val = det * (px * px + py * py - mz) - nx * px - ny * py
-    gx = 2.0 * det * px - nx
-    gy = 2.0 * det * py - ny
-    g = math.sqrt(gx * gx + gy * gy)
-    if not (mz > 0.0) or not (g > 0.0):
-        return np.inf
-    return abs(val) / g
-
-
-@numba.njit(cache=True, inline="always")
-def taubin_fit(n, sx, sy, sxx, sxy, syy, szx, szy, szz, ox, oy):
-    """Taubin circle fit of ``n`` points from their sums (see :func:`taubin_core`);
-    returns ``(kappa, eta)``: the signed curvature seen from ``(ox, oy)`` (1/m, 0 for a
-    line or fewer than three points) and the fit's ``eta`` (m^2, ``inf`` for fewer than
-    three points)."""
-    if n < 3:
-        return 0.0, np.inf
-    mx, my, mz, det, nx, ny, eta = taubin_core(n, sx, sy, sxx, sxy, syy, szx, szy, szz)
-    return circle_curvature(mx, my, mz, det, nx, ny, ox, oy), eta
 
 
 @numba.njit(cache=True)
@@ -572,125 +451,3 @@ def arc_fit_kernel(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma,
     out = np.empty(rho.shape[0])
     arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n_min, out)
     return out
-
-
-@numba.njit(cache=True)
-def _walk_piece(state, edge, start, step, limit, out):
-    """Walk from bin ``start`` in direction ``step`` (+1 or -1) through its piece; write
-    up to ``limit`` of its ``DATA`` bins into ``out`` in walk order. Returns ``(count,
-    last)``: the number written and the last bin of the piece reached (where the walk
-    stopped at the limit, the bin of the last node written)."""
-    m = state.shape[0]
-    b = start
-    n = 0
-    last = start
-    for _ in range(m):
-        sb = state[b]
-        if not (sb == DATA or sb == FILLED):
-            break
-        last = b
-        if sb == DATA:
-            if n >= limit:
-                break
-            out[n] = b
-            n += 1
-        # The edge between b and the next bin of the walk ends the piece.
-        nb = b + step
-        if nb >= m:
-            nb = 0
-        elif nb < 0:
-            nb = m - 1
-        if edge[b if step > 0 else nb]:
-            break
-        b = nb
-    return n, last
-
-
-@numba.njit(cache=True)
-def _fit_bins(bins, n, rho, node_angle):
-    """The Taubin circle (:func:`taubin_core`) of the originators ``bins[:n]``, in the
-    observer's frame."""
-    sx = sy = sxx = sxy = syy = szx = szy = szz = 0.0
-    for i in range(n):
-        b = bins[i]
-        x = rho[b] * math.cos(node_angle[b])
-        y = rho[b] * math.sin(node_angle[b])
-        z = x * x + y * y
-        sx += x
-        sy += y
-        sxx += x * x
-        sxy += x * y
-        syy += y * y
-        szx += z * x
-        szy += z * y
-        szz += z * z
-    return taubin_core(n, sx, sy, sxx, sxy, syy, szx, szy, szz)
-
-
-@numba.njit(cache=True)
-def arc_horizon_curvature_into(table, rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n_min,
-                               kappa):
-    """Horizon curvatures (column 5 of the ``(k, 12)`` table of
-    :func:`perception.horizons.horizon_table`) for pieces too short for their own fit.
-
-    A piece that ends at a horizon with fewer originators than the scale rule's window
-    is, most often, the last few samples of a surface seen at a grazing angle, cut off
-    from the rest of it by an edge of eq. 4 (the slope ``rho_theta`` grows without bound
-    towards a tangent): the paper's estimate then has fewer than three samples and reads 0,
-    a disc turned into a polygon corner. Here the fit continues across the piece's other
-    end when (1) that end is an edge with data beyond it, (2) the short piece lies beyond
-    it (the far side: the rest of the surface occludes it), and (3) every originator of the
-    short piece lies on the circle fitted to the other piece's nearest originators within
-    three noise standard deviations plus half the beam spacing. The horizon then gets the
-    curvature of one fit over both (as many originators as the window holds), and so do
-    the short piece's originators in ``kappa (m,)`` (updated in place). Otherwise the table
-    keeps what it has. ``table``'s column 5 must hold the curvature at each horizon's near
-    originator (``kappa`` there).
-    """
-    m = rho.shape[0]
-    d = TWO_PI / m
-    buf = np.empty(m, np.int64)
-    for k in range(table.shape[0]):
-        nb = int(table[k, 9])
-        step = int(table[k, 10])
-        if not (state[nb] == DATA or state[nb] == FILLED):
-            continue
-        r_near = table[k, 6]
-        w = window_nodes(r_near, d, sigma0, sigma_rel, kappa_sigma, n_min, 1000000)
-        n_p, last = _walk_piece(state, edge, nb, step, w, buf)
-        if n_p == 0 or n_p >= min(w, n_min):
-            continue
-        # (1) the short piece's other end: an edge with data beyond it.
-        nxt = last + step
-        if nxt >= m:
-            nxt = 0
-        elif nxt < 0:
-            nxt = m - 1
-        if not (state[nxt] == DATA or state[nxt] == FILLED):
-            continue
-        if not edge[last if step > 0 else nxt]:
-            continue
-        n_q, _ = _walk_piece(state, edge, nxt, step, min(w, m) - n_p, buf[n_p:])
-        if n_q < 3:
-            continue
-        # (2) the short piece is the far side of that edge.
-        if not (rho[buf[n_p - 1]] > rho[buf[n_p]]):
-            continue
-        # (3) it lies on the other piece's circle.
-        mx, my, mz, det, nx, ny, _ = _fit_bins(buf[n_p:], n_q, rho, node_angle)
-        ok = True
-        for i in range(n_p):
-            b = buf[i]
-            x = rho[b] * math.cos(node_angle[b])
-            y = rho[b] * math.sin(node_angle[b])
-            tol = 3.0 * (sigma0 + sigma_rel * rho[b]) + 0.5 * rho[b] * d
-            if not (circle_distance(mx, my, mz, det, nx, ny, x, y) <= tol):
-                ok = False
-                break
-        if not ok:
-            continue
-        mx, my, mz, det, nx, ny, _ = _fit_bins(buf, n_p + n_q, rho, node_angle)
-        kap = circle_curvature(mx, my, mz, det, nx, ny, 0.0, 0.0)
-        table[k, 5] = kap
-        for i in range(n_p):
-            kappa[buf[i]] = kap

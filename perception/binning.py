@@ -37,6 +37,21 @@ FILLED = 3
 TWO_PI = 2.0 * math.pi
 
 
+@numba.njit(cache=True, inline="always")
+def next_in_piece(b, step, m, edge):
+    """The bin after ``b`` in direction ``step`` (+1 or -1) on the circle of ``m`` bins, or
+    -1 when ``edge (m,) bool`` (``edge[i]``: an edge between bins ``i`` and ``i + 1``)
+    ends the piece there."""
+    nb = b + step
+    if nb >= m:
+        nb = 0
+    elif nb < 0:
+        nb = m - 1
+    if edge[b if step > 0 else nb]:
+        return -1
+    return nb
+
+
 @numba.njit(cache=True)
 def _wrap(a: float) -> float:
     """Wrap to ``[-pi, pi)`` (floor form: cheaper than the float ``%`` in compiled code;

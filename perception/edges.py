@@ -60,7 +60,7 @@ import math
 import numba
 import numpy as np
 
-from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI, _mod_turn
+from perception.binning import DATA, FILLED, NO_RETURN, TWO_PI, _mod_turn, next_in_piece
 
 
 @numba.njit(cache=True)
@@ -157,14 +157,9 @@ def _side_line(rho, state, node_angle, edge, start, step, k, theta_b, out):
                 near_t += t
             if n >= k:
                 break
-        nb = b + step
-        if nb >= m:
-            nb = 0
-        elif nb < 0:
-            nb = m - 1
-        if edge[b if step > 0 else nb]:
+        b = next_in_piece(b, step, m, edge)  # -1: an edge ends the piece
+        if b < 0:
             break
-        b = nb
     out[0] = n
     if n == 0:
         return

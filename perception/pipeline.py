@@ -21,7 +21,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from perception.arcfit import arc_fit_into, arc_horizon_curvature_into
+from perception.arc_horizons import arc_horizon_curvature_into
+from perception.arcfit import arc_fit_into
 from perception.binning import DATA, FILLED, NO_RETURN, OUT, _wrap, bin_into
 from perception.curvature import obstacle_curvature
 from perception.edges import confirm_edges_into, edge_kernel

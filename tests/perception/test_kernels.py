@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from perception import CurvatureMethod, EdgeTest, Scan, VisibilityConfig, visibility, wrap_angle
-from perception.arcfit import arc_fit_kernel, arc_horizon_curvature_into
+from perception.arc_horizons import arc_horizon_curvature_into
+from perception.arcfit import arc_fit_kernel
 from perception.binning import DATA, bin_kernel
 from perception.curvature import obstacle_curvature_array
 from perception.edges import confirm_edges_into, edge_kernel
