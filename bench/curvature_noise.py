@@ -4,8 +4,9 @@ Synthetic scans (the exact caster of ``tests/perception/scenes.py``) with the ``
 error model (``sim/lidar_config.py``: 2 mm + 1 % of range, 1 mm quantisation, 1 %
 dropout, 0.1 degree beam jitter), one bin per beam as a station configures it
 (``fleet.run.planners.visibility_config``), through ``perception.visibility`` twice: with
-the defaults (circle fits at the noise's scale, edges confirmed against the noise) and
-with ``VisibilityConfig.paper()`` (TV + ENO + eq. 28, eq. 4 alone). Each case is drawn
+``VisibilityConfig.robust()`` (circle fits at the noise's scale, edges confirmed against
+the noise; the figures without suffix) and with ``VisibilityConfig.paper()`` (the
+default) (TV + ENO + eq. 28, eq. 4 alone). Each case is drawn
 ``--draws`` times with its own pose (random bearing and sensor yaw).
 
 Discs: radius ``r`` in 0.3, 0.5, 0.75, 1.0 m seen from 1, 2 and 3 m (distance to the
@@ -79,7 +80,7 @@ def configs(n_beams: int, noise: LidarNoise | None) -> dict[str, VisibilityConfi
     """The two methods with the settings a station uses for this sensor."""
     s0 = 0.0 if noise is None else noise.sigma_m
     s1 = 0.0 if noise is None else noise.sigma_rel
-    return {"default": VisibilityConfig(n_bins=n_beams, noise_sigma_m=s0, noise_sigma_rel=s1),
+    return {"default": VisibilityConfig.robust(n_bins=n_beams, noise_sigma_m=s0, noise_sigma_rel=s1),
             "paper": VisibilityConfig.paper(n_bins=n_beams, noise_sigma_m=s0, noise_sigma_rel=s1)}
 
 

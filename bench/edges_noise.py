@@ -29,8 +29,9 @@ within ``TOL_BINS`` bins of it.
     horizons of the exact scans matched by the noisy ones over all of those.
 ``..._paper``
     The paper's method (``VisibilityConfig.paper()``: eq. 4 on the TV-denoised ranges)
-    with the same settings on the same scans, beside the default (edges confirmed against
-    the raw ranges and the noise).
+    with the same settings on the same scans, beside ``VisibilityConfig.robust()`` (edges
+    confirmed against the raw ranges and the noise), which the figures without the suffix
+    are of.
 
 A third setting, ``fig3``: the paper's Fig. 3 noise, Gaussian range errors of
 ``FIG3_SIGMA_UNITS`` paper units on ``fig8`` (720 beams, no other error).
@@ -62,6 +63,15 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 #: Two edges match when they lie at most this many bins apart.
 TOL_BINS = 2
+
+
+def _robust_fields() -> dict[str, Any]:
+    from perception import VisibilityConfig
+
+    r = VisibilityConfig.robust()
+    return {"edge_test": r.edge_test, "curvature_method": r.curvature_method}
+
+
 #: Range noise of the paper's Fig. 3, paper units.
 FIG3_SIGMA_UNITS = 0.05
 
@@ -182,7 +192,7 @@ def fig3_setting(sim_loop: Any, draws: int, rng: np.random.Generator) -> dict[An
     try:
         tank = scene.add_tank(world.starts[0])
         lidar = sim.Lidar(tank, dataclasses.replace(exact, sigma_m=sigma))
-        config = VisibilityConfig(n_bins=720, noise_sigma_m=sigma, edge_length_scale_m=float(world.scale))
+        config = VisibilityConfig.robust(n_bins=720, noise_sigma_m=sigma, edge_length_scale_m=float(world.scale))
         return measure(scene, tank, lidar, sim_loop.free_points(world, rng, 12, 0.4), config, draws, rng,
                        exact_lidar_config=exact)
     finally:
@@ -207,7 +217,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     rng = np.random.default_rng(args.seed)
     ref_scene = bp.ReferenceScene(sim_loop, rng)
     try:
-        config = VisibilityConfig(eno_order=3, noise_sigma_m=ref_scene.sigma_m, noise_sigma_rel=ref_scene.sigma_rel)
+        config = VisibilityConfig.robust(eno_order=3, noise_sigma_m=ref_scene.sigma_m, noise_sigma_rel=ref_scene.sigma_rel)
         reference = measure(ref_scene.scene, ref_scene.tank, ref_scene.lidar, ref_scene.points, config,
                             args.draws, rng, (1.0, 3.0))
         slope_threshold = math.sqrt(1.0 / config.resolved_edge_threshold() - 1.0) * config.edge_length_scale_m
@@ -218,7 +228,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     try:
         tank = scene.add_tank(world.starts[0])
         lidar = sim.Lidar(tank, sim.LidarConfig.preset("rplidar"))
-        fig7_config = visibility_config(RunConfig(world="fig7"), world, lidar.config)
+        fig7_config = dataclasses.replace(visibility_config(RunConfig(world="fig7"), world, lidar.config),
+                                          **_robust_fields())
         fig7_all = measure(scene, tank, lidar, sim_loop.free_points(world, rng, 12, 0.4), fig7_config,
                            args.draws, rng)
     finally:

@@ -3,8 +3,8 @@ and the exact TV solver against scikit-image's Chambolle iteration.
 
 ``pipeline_over_raycast``
     Median wall time of the whole per-scan pipeline - ``perception.visibility``: binning
-    with originators, exact TV, edges (confirmed against the noise), ENO p = 3 with both
-    derivatives, the curvature (circle fits) at every originator, and the horizons with all their fields (as arrays; the
+    with originators, exact TV, edges, ENO p = 3 with both derivatives and the curvature
+    (eq. 28) at every originator, and the horizons with all their fields (as arrays; the
     ``Horizon`` objects are built on first access of ``vis.horizons`` and timed apart as
     ``horizon_objects_us``) - on a noisy 1080-beam scan, over the median wall time of one
     1080-beam ``rayTestBatch`` (``_min``: the same from the fastest runs of each scan,
@@ -12,9 +12,9 @@ and the exact TV solver against scikit-image's Chambolle iteration.
     ``bench/sim_loop.py`` (15 obstacles: cylinders, boxes, one non-convex polygon). When
     the ``sim`` package or that script is not importable, an equivalent pybullet scene is
     built here (15 static obstacles in a 4 m arena, one of them a concave mesh).
-``default_over_paper``
-    Median time of the pipeline with the defaults (circle fits at the noise's scale,
-    edges confirmed against the noise: ``perception.arcfit``) over that with
+``robust_over_paper``
+    Median time of the pipeline with ``VisibilityConfig.robust()`` (circle fits at the
+    noise's scale, edges confirmed against the noise: ``perception.arcfit``) over that with
     ``VisibilityConfig.paper()`` (TV + ENO + eq. 28, eq. 4 alone) on the same scans, side
     by side (``paper_pipeline_us`` the latter's time). The issue allows at most 2.
 ``tv_speedup_vs_skimage``
@@ -375,14 +375,19 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         t_obj = t_pipe + float(np.median(t_objs)) - float(np.median(t_plain))
         per_scan = [repeat(f, ray, rounds) for f, ray in zip(pipes, ray_calls)]
         t_pipe_rep = float(np.median([p for p, _ in per_scan]))
-        # The default (circle fits, confirmed edges) against the paper's method (TV + ENO +
-        # eq. 28, eq. 4 alone) on the same scans, side by side.
+        # The robust estimators (circle fits, confirmed edges) against the paper's method
+        # (TV + ENO + eq. 28, eq. 4 alone: the default) on the same scans, side by side.
         paper_config = VisibilityConfig.paper(eno_order=3, noise_sigma_m=scene.sigma_m,
                                               noise_sigma_rel=scene.sigma_rel)
         paper_pipes = [lambda s=s: pipeline(s, paper_config) for s in scans]
         for f in paper_pipes:
             f()
-        t_default, t_paper = rotate(pipes, paper_pipes, rounds)
+        robust_config = VisibilityConfig.robust(eno_order=3, noise_sigma_m=scene.sigma_m,
+                                                noise_sigma_rel=scene.sigma_rel)
+        robust_pipes = [lambda s=s: pipeline(s, robust_config) for s in scans]
+        for f in robust_pipes:
+            f()
+        t_default, t_paper = rotate(robust_pipes, paper_pipes, rounds)
         t_ray_rep = float(np.median([r for _, r in per_scan]))
 
         # TV, on two signals per scan, each given to both solvers with the scan's weight:
@@ -432,7 +437,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "pipeline_over_raycast_repeated": t_pipe_rep / t_ray_rep,
             "pipeline_us_repeated": t_pipe_rep * 1e6,
             "pipeline_with_horizon_objects_over_raycast": t_obj / t_ray,
-            "default_over_paper": float(np.median(t_default)) / float(np.median(t_paper)),
+            "robust_over_paper": float(np.median(t_default)) / float(np.median(t_paper)),
             "paper_pipeline_us": float(np.median(t_paper)) * 1e6,
             "horizon_objects_us": (t_obj - t_pipe) * 1e6,
             "tv_signal": "each scan's 1080 beam ranges (no return at M), the signal the issue names; "

@@ -13,7 +13,9 @@ module                 what it holds
 ``edges``              the edge detector of eq. 4, and its check against the noise
 ``eno``                ENO interpolation on the continuous pieces (Section 2.2)
 ``curvature``          eq. 28 and its sign convention
-``arcfit``             curvature by circle fits at the noise's scale (the default)
+``arcfit``             curvature by circle fits at the noise's scale (``VisibilityConfig.robust()``)
+``circle_fit``         Taubin circle fits from a window's moments
+``arc_horizons``       horizon curvature across the cuts of a grazing view
 ``horizons``           :class:`Horizon` and their extraction
 ``pipeline``           the per-scan pipeline fused into one compiled call
 ``visibility``         :class:`Visibility`, :func:`visibility`, :func:`visibility_from_points`

@@ -1,5 +1,5 @@
 """Curvature at horizons whose piece is too short for a fit of its own: the fit across the
-cut of a grazing view (the default estimator, :mod:`perception.arcfit`)."""
+cut of a grazing view (the circle fits of :mod:`perception.arcfit`)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-r"""Curvature from local circle fits at a scale set by the sensor's noise (the default).
+r"""Curvature from local circle fits at a scale set by the sensor's noise (``VisibilityConfig.robust()``).
 
 Why not eq. 28 on the denoised samples: its second derivative of ``rho`` amplifies the
 range noise by :math:`1/\delta\theta^2`, and total variation does not help, as the

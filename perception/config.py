@@ -99,8 +99,11 @@ class VisibilityConfig:
         for an ``n``-beam scan. Bins without a beam inside a smaller gap are filled from
         their neighbours (see :mod:`perception.binning`).
     curvature_method : CurvatureMethod
-        The curvature estimator (default :attr:`CurvatureMethod.ARC_FIT`; the paper's is
-        :attr:`CurvatureMethod.ENO`).
+        The curvature estimator (default the paper's :attr:`CurvatureMethod.ENO`; the
+        noise-robust circle fits :attr:`CurvatureMethod.ARC_FIT` with :meth:`robust`). The
+        paper's stays the default while the planner's test of a horizon's hidden side
+        leans on its curvature (a polygon corner read as flat, kappa = 0, made the
+        ``fig7`` runs with the ``rplidar`` noise end "unreachable" at full coverage).
     curvature_noise_per_m : float
         Arc fits: the standard deviation of the curvature (1/m) the fit windows are sized
         for from the noise model (the scale rule of :mod:`perception.arcfit`). Smaller
@@ -108,8 +111,9 @@ class VisibilityConfig:
     curvature_min_nodes : int
         Arc fits: the shortest window, in originators (>= 3; a noise-free scan uses it).
     edge_test : EdgeTest
-        Which edges of eq. 4 count (default :attr:`EdgeTest.CONFIRMED`; the paper's is
-        :attr:`EdgeTest.EQ4`).
+        Which edges of eq. 4 count (default the paper's :attr:`EdgeTest.EQ4`; those
+        confirmed against the raw ranges and the noise, :attr:`EdgeTest.CONFIRMED`, with
+        :meth:`robust`).
     edge_confirm_nodes : int
         Confirmed edges: originators per side in the line fits that measure a jump.
     edge_confirm_sigmas : float
@@ -142,10 +146,10 @@ class VisibilityConfig:
     dropout_fill_bins: int = 1
     unbounded_range_m: float = 100.0
     max_beam_gap_rad: float | None = None
-    curvature_method: CurvatureMethod = CurvatureMethod.ARC_FIT
+    curvature_method: CurvatureMethod = CurvatureMethod.ENO
     curvature_noise_per_m: float = 0.07
     curvature_min_nodes: int = 5
-    edge_test: EdgeTest = EdgeTest.CONFIRMED
+    edge_test: EdgeTest = EdgeTest.EQ4
     edge_confirm_nodes: int = 8
     edge_confirm_sigmas: float = 3.0
     horizon_curvature_nodes: int = 5
@@ -242,6 +246,16 @@ class VisibilityConfig:
         return cls(**kwargs)  # type: ignore[arg-type]
 
     @classmethod
+    def robust(cls, **kwargs: object) -> VisibilityConfig:
+        """The estimators that hold up under range noise: curvature by circle fits at the
+        noise's scale (:mod:`perception.arcfit`) and the edges of eq. 4 confirmed against
+        the raw ranges and the noise (:attr:`CurvatureMethod.ARC_FIT`,
+        :attr:`EdgeTest.CONFIRMED`); other fields from ``kwargs``."""
+        kwargs.setdefault("edge_test", EdgeTest.CONFIRMED)
+        kwargs.setdefault("curvature_method", CurvatureMethod.ARC_FIT)
+        return cls(**kwargs)  # type: ignore[arg-type]
+
+    @classmethod
     def from_bin_width(cls, bin_width_rad: float, **kwargs: object) -> VisibilityConfig:
         """A config whose ``n_bins`` is ``round(2 pi / bin_width_rad)``."""
         if not (math.isfinite(bin_width_rad) and 0 < bin_width_rad <= math.pi / 4):
@@ -271,7 +285,7 @@ class VisibilityConfig:
         dropout_fill_bins, tv_fixed, tv_per_sigma, sigma0, sigma_rel, threshold,
         length_scale, order, bias, n_curv, n_skip, arc_fit, kappa_sigma, n_min_fit,
         confirm, n_confirm, z_confirm`` (``tv_fixed = -1`` selects the weight rule;
-        ``arc_fit`` and ``confirm`` are 1 for the default methods, 0 for the paper's; the
+        ``arc_fit`` and ``confirm`` are 1 for :meth:`robust`'s methods, 0 for the paper's; the
         integers are exact in float64)."""
         out = np.array(
             [

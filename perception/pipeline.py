@@ -3,10 +3,10 @@
 :func:`pipeline_kernel` runs, inside compiled code, the kernels of the other modules in the
 order of Section 2 of the paper: :func:`~perception.binning.bin_kernel` (eq. 2),
 :func:`tv_bins_kernel` (Section 2.3), :func:`~perception.edges.edge_kernel` (eq. 4) and,
-by default, :func:`~perception.edges.confirm_edges_into` (the edges checked against the
+with ``VisibilityConfig.robust()``, :func:`~perception.edges.confirm_edges_into` (the edges checked against the
 noise), :func:`~perception.eno.eno_build_kernel` (Section 2.2), the curvature at every
-originator - by default the circle fits of :func:`~perception.arcfit.arc_fit_into`, for
-the paper's method the ENO derivatives and eq. 28 (the loops of
+originator - with ``robust()`` the circle fits of :func:`~perception.arcfit.arc_fit_into`, by
+default (the paper's method) the ENO derivatives and eq. 28 (the loops of
 :func:`~perception.eno.node_derivatives_kernel` and
 :func:`~perception.curvature.obstacle_curvature_array` fused) - and
 :func:`~perception.horizons.horizon_table` (with

@@ -1,4 +1,4 @@
-"""Curvature and horizons under the range noise of a real lidar (the default estimator:
+"""Curvature and horizons under the range noise of a real lidar (``VisibilityConfig.robust()``:
 circle fits at the noise's scale, edges confirmed against the noise), on analytic scenes
 with seeded noise: discs (curvature 1/r on the arc and at the tangent horizons), an
 ellipse (known curvature along the arc), squares (kappa = 0 on the faces, horizons at the
@@ -18,10 +18,11 @@ from .scenes import Circle, Ellipse, LidarNoise, disc_arc_samples, lidar_scan, s
 
 
 def _config(n_beams: int, noise: LidarNoise | None) -> VisibilityConfig:
-    """The settings a station uses: one bin per beam, the sensor's noise figures."""
+    """The robust estimators with the settings a station uses: one bin per beam, the
+    sensor's noise figures."""
     if noise is None:
-        return VisibilityConfig(n_bins=n_beams)
-    return VisibilityConfig(n_bins=n_beams, noise_sigma_m=noise.sigma_m, noise_sigma_rel=noise.sigma_rel)
+        return VisibilityConfig.robust(n_bins=n_beams)
+    return VisibilityConfig.robust(n_bins=n_beams, noise_sigma_m=noise.sigma_m, noise_sigma_rel=noise.sigma_rel)
 
 
 def _disc(r: float, d: float, rng: np.random.Generator) -> Circle:

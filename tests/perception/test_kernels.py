@@ -147,7 +147,7 @@ def test_the_default_outputs_are_those_of_the_kernels(n_beams):
     # the horizons' curvature at their near originators or across a grazing cut.
     shapes = [Circle((0.8, 0.2), 0.3), Circle((-0.5, 0.6), 0.2), Wall((-1.5, -1.0), (1.5, -1.2))]
     scan = make_scan(shapes, (0.0, 0.0), n_beams, max_range=2.5, sigma=0.1, rng=np.random.default_rng(n_beams))
-    cfg = VisibilityConfig(n_bins=720, noise_sigma_m=0.1)
+    cfg = VisibilityConfig.robust(n_bins=720, noise_sigma_m=0.1)
     assert cfg.edge_test is EdgeTest.CONFIRMED and cfg.curvature_method is CurvatureMethod.ARC_FIT
     vis = visibility(scan, cfg)
     rho, state, node_angle = vis.rho.copy(), vis.state.copy(), vis.node_angle.copy()

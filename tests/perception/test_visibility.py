@@ -61,11 +61,11 @@ def test_limited_field_of_view_marks_the_blind_sector():
     assert vis.xi(np.array([[-2.0 * np.cos(0.5), -2.0 * np.sin(0.5)]]))[0] < 0
 
 
-@pytest.mark.parametrize("method", ["default", "paper"])
+@pytest.mark.parametrize("method", ["robust", "paper"])
 @pytest.mark.parametrize("n_beams", [720, 1080])
 def test_circle_curvature_and_horizons(n_beams, method):
-    """Radius r = 0.3 from distance D = 0.6, p = 3, 0.5-degree bins, no noise; the default
-    (circle fits) and the paper's reference (TV + ENO + eq. 28) alike.
+    """Radius r = 0.3 from distance D = 0.6, p = 3, 0.5-degree bins, no noise; the
+    noise-robust circle fits and the paper's reference (TV + ENO + eq. 28) alike.
 
     "Middle 80% of the visible arc" is read in the observer's angle: |theta| <= 0.8 alpha
     with alpha = asin(r / D) the tangent angle. (By arc length the band would reach to
@@ -74,7 +74,7 @@ def test_circle_curvature_and_horizons(n_beams, method):
     r, d = 0.3, 0.6
     scan = make_scan(circle_scene(r, d), (0.0, 0.0), n_beams, max_range=5.0, offset=0.37)
     cfg = VisibilityConfig.from_bin_width(HALF_DEG, eno_order=3)
-    vis = visibility(scan, cfg if method == "default" else VisibilityConfig.paper(n_bins=cfg.n_bins, eno_order=3))
+    vis = visibility(scan, VisibilityConfig.robust(n_bins=cfg.n_bins, eno_order=3) if method == "robust" else cfg)
     alpha = math.asin(r / d)
     q = np.linspace(-0.8 * alpha, 0.8 * alpha, 2001)
     kappa = vis.curvature_at(q)
