@@ -20,6 +20,7 @@ from fleet.config import (
     Policy,
     RunConfig,
     SceneKind,
+    Stop,
     load_config,
 )
 
@@ -27,7 +28,7 @@ DESCRIPTION = """\
 Explore a world with a simulated fleet and write logs/<run-id>/ (summary.json, config.toml,
 recording.rrd). Same seed and flags give the same summary (apart from wall-clock fields).
 Motion defaults to teleport (the paper's setting, and fast); --motion physics drives the
-tanks under pybullet dynamics.
+tanks under pybullet dynamics, --motion kinematic along their paths without dynamics.
 """
 
 
@@ -46,11 +47,12 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--mode", choices=_enum_values(Mode), default=None,
                    help="concurrent (default) or sequential turns")
     g.add_argument("--motion", choices=_enum_values(Motion), default=None,
-                   help="teleport (default) or physics")
+                   help="teleport (default), physics (pybullet dynamics) or kinematic (the "
+                        "planned path at the tank's limits, no dynamics: large fleets)")
     g.add_argument("--scene", choices=_enum_values(SceneKind), default=None,
                    help="simulator: bullet (pybullet) or planar (the exact 2-D ray caster, no "
-                        "dynamics: teleport motion only); default planar for teleport motion, "
-                        "bullet otherwise")
+                        "dynamics: teleport or kinematic motion); default planar for those "
+                        "motions, bullet for physics")
     g.add_argument("--body", choices=_enum_values(Body), default=None,
                    help="tank (default; the tracked robot of ref. [9]) or point (the paper's "
                         "observer with a buffer of 0.05 paper units; teleport motion only)")
@@ -58,6 +60,10 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
                    help="horizon (default; the paper's Algorithms 1 and 2), frontier, random")
     g.add_argument("--policy", choices=_enum_values(Policy), default=None,
                    help="which horizon to approach (default nearest)")
+    g.add_argument("--stop", choices=_enum_values(Stop), default=None,
+                   help="when horizon chasing ends: explored (default; nothing reachable "
+                        "left to see on its map) or horizons (Algorithm 1 as printed: its "
+                        "list of horizons is empty)")
     g.add_argument("--lidar", choices=_enum_values(LidarPreset), default=None,
                    help="sensor model (default ideal)")
     g.add_argument("--max-steps", type=int, default=None, metavar="N",
@@ -104,7 +110,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 _FLAG_FIELDS = {"world": "world", "robots": "robots", "seed": "seed", "mode": "mode",
                 "motion": "motion", "planner": "planner", "policy": "policy",
                 "lidar": "lidar", "max_steps": "max_steps", "max_sim_time": "max_sim_time_s",
-                "gui": "gui", "signing_key": "signing_key", "scene": "scene", "body": "body"}
+                "gui": "gui", "signing_key": "signing_key", "scene": "scene", "body": "body", "stop": "stop"}
 _LINK_FIELDS = {"loss": "loss", "latency": "latency_s", "jitter": "jitter_s",
                 "corrupt": "corrupt", "bandwidth": "bandwidth_bps"}
 
