@@ -12,6 +12,11 @@ and the exact TV solver against scikit-image's Chambolle iteration.
     ``bench/sim_loop.py`` (15 obstacles: cylinders, boxes, one non-convex polygon). When
     the ``sim`` package or that script is not importable, an equivalent pybullet scene is
     built here (15 static obstacles in a 4 m arena, one of them a concave mesh).
+``robust_over_paper``
+    Median time of the pipeline with ``VisibilityConfig.robust()`` (circle fits at the
+    noise's scale, edges confirmed against the noise: ``perception.arcfit``) over that with
+    ``VisibilityConfig.paper()`` (TV + ENO + eq. 28, eq. 4 alone) on the same scans, side
+    by side (``paper_pipeline_us`` the latter's time). The issue allows at most 2.
 ``tv_speedup_vs_skimage``
     Median time of ``skimage.restoration.denoise_tv_chambolle`` at its default tolerance
     over that of ``perception.tv_denoise_1d`` on the same signal with the same weight
@@ -143,7 +148,6 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import math
 import os
 import sys
@@ -371,6 +375,19 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         t_obj = t_pipe + float(np.median(t_objs)) - float(np.median(t_plain))
         per_scan = [repeat(f, ray, rounds) for f, ray in zip(pipes, ray_calls)]
         t_pipe_rep = float(np.median([p for p, _ in per_scan]))
+        # The robust estimators (circle fits, confirmed edges) against the paper's method
+        # (TV + ENO + eq. 28, eq. 4 alone: the default) on the same scans, side by side.
+        paper_config = VisibilityConfig.paper(eno_order=3, noise_sigma_m=scene.sigma_m,
+                                              noise_sigma_rel=scene.sigma_rel)
+        paper_pipes = [lambda s=s: pipeline(s, paper_config) for s in scans]
+        for f in paper_pipes:
+            f()
+        robust_config = VisibilityConfig.robust(eno_order=3, noise_sigma_m=scene.sigma_m,
+                                                noise_sigma_rel=scene.sigma_rel)
+        robust_pipes = [lambda s=s: pipeline(s, robust_config) for s in scans]
+        for f in robust_pipes:
+            f()
+        t_default, t_paper = rotate(robust_pipes, paper_pipes, rounds)
         t_ray_rep = float(np.median([r for _, r in per_scan]))
 
         # TV, on two signals per scan, each given to both solvers with the scan's weight:
@@ -420,6 +437,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "pipeline_over_raycast_repeated": t_pipe_rep / t_ray_rep,
             "pipeline_us_repeated": t_pipe_rep * 1e6,
             "pipeline_with_horizon_objects_over_raycast": t_obj / t_ray,
+            "robust_over_paper": float(np.median(t_default)) / float(np.median(t_paper)),
+            "paper_pipeline_us": float(np.median(t_paper)) * 1e6,
             "horizon_objects_us": (t_obj - t_pipe) * 1e6,
             "tv_signal": "each scan's 1080 beam ranges (no return at M), the signal the issue names; "
                          "tv_*_binned: each scan's binned ranges (the bins with data), the signal "
@@ -456,7 +475,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    out = main()
-    for key, value in out.items():
-        print(f"{key:38s} {value}")
-    print(json.dumps(out))
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from report import print_report
+
+    print_report(main())
