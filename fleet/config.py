@@ -80,6 +80,64 @@ class PlannerKind(str, Enum):
     TARGET = "target"  # horizon chasing towards the world's target until it is seen (3.3.4)
 
 
+#: The entry-point group in which an installed package registers planner plug-ins by name.
+PLANNER_ENTRY_POINT_GROUP = "horizon_fleet.planners"
+
+
+@dataclass(frozen=True)
+class PluginRef:
+    """A planner plug-in named by ``module:Class`` or by an entry-point name.
+
+    Only the spelling is checked here; :mod:`fleet.run.plugins` loads the class when a run
+    starts (an unknown module or name is then a one-line ``ValueError``). ``value`` is the
+    text as given, like the ``value`` of :class:`PlannerKind`, so that summaries and
+    ``config.toml`` name a plug-in as they name a built-in planner.
+
+    Attributes
+    ----------
+    value : str
+        ``"package.module:Class"`` (the class may be a dotted attribute path) or the name of
+        an entry point of the group :data:`PLANNER_ENTRY_POINT_GROUP`.
+    """
+
+    value: str
+
+    def __post_init__(self) -> None:
+        text = self.value
+        module, sep, attr = text.partition(":")
+        dotted = all(part.isidentifier() for part in module.split("."))
+        if sep:
+            ok = dotted and bool(attr) and all(part.isidentifier() for part in attr.split("."))
+        else:
+            ok = bool(text) and all(c.isalnum() or c in "-_." for c in text) and text[0].isalnum()
+        if not ok:
+            raise ValueError(_PLANNER_CHOICES + f"; got {text!r}")
+
+    @property
+    def by_path(self) -> bool:
+        """Named by ``module:Class`` (else by an entry-point name)."""
+        return ":" in self.value
+
+    def __str__(self) -> str:
+        return self.value
+
+
+_PLANNER_CHOICES = ("planner must be one of " + ", ".join(m.value for m in PlannerKind)
+                    + ", a plug-in class as module:Class, or the name a package registered in "
+                    f"the entry-point group {PLANNER_ENTRY_POINT_GROUP}")
+
+
+def _planner_choice(value: Any) -> PlannerKind | PluginRef:
+    if isinstance(value, (PlannerKind, PluginRef)):
+        return value
+    if not isinstance(value, str):
+        raise ValueError(_PLANNER_CHOICES + f"; got {value!r}")
+    try:
+        return PlannerKind(value.lower())
+    except ValueError:
+        return PluginRef(value.strip())
+
+
 class Policy(str, Enum):
     """Which horizon Algorithm 1 approaches next."""
 
@@ -188,8 +246,11 @@ class RunConfig:
         Number of robots (1..64); None means one per start pose in the world.
     seed : int
         Root seed (>= 0) of the run's random generator.
-    mode, motion, planner, policy, lidar
+    mode, motion, policy, lidar
         See the enums of this module.
+    planner : PlannerKind or PluginRef
+        A built-in planner, or a plug-in (any class that meets ``planning.Planner``) given
+        as ``"module:Class"`` or as an entry-point name; a string is read as either.
     link : LinkFaults
         Faults of the simulated link.
     max_steps : int
@@ -215,7 +276,7 @@ class RunConfig:
     seed: int = 0
     mode: Mode = Mode.CONCURRENT
     motion: Motion = Motion.TELEPORT
-    planner: PlannerKind = PlannerKind.HORIZON
+    planner: PlannerKind | PluginRef = PlannerKind.HORIZON
     policy: Policy = Policy.NEAREST
     lidar: LidarPreset = LidarPreset.IDEAL
     link: LinkFaults = field(default_factory=LinkFaults)
@@ -233,9 +294,10 @@ class RunConfig:
         if self.robots is not None:
             _integer("robots", self.robots, low=1, high=64)
         _integer("seed", self.seed, low=0, high=2**63 - 1)
-        for name, enum in (("mode", Mode), ("motion", Motion), ("planner", PlannerKind),
-                           ("policy", Policy), ("lidar", LidarPreset), ("body", Body)):
+        for name, enum in (("mode", Mode), ("motion", Motion), ("policy", Policy),
+                           ("lidar", LidarPreset), ("body", Body)):
             object.__setattr__(self, name, _choice(enum, name, getattr(self, name)))
+        object.__setattr__(self, "planner", _planner_choice(self.planner))
         if self.scene is not None:
             object.__setattr__(self, "scene", _choice(SceneKind, "scene", self.scene))
         if isinstance(self.link, dict):
@@ -346,7 +408,7 @@ _LINK_KEYS = ("loss", "latency_s", "jitter_s", "corrupt", "bandwidth_bps")
 
 
 def _toml_value(value: Any) -> str:
-    if isinstance(value, Enum):
+    if isinstance(value, (Enum, PluginRef)):
         value = value.value
     if isinstance(value, bool):
         return "true" if value else "false"

@@ -16,7 +16,6 @@ from fleet.config import (
     Mode,
     Motion,
     OutputConfig,
-    PlannerKind,
     Policy,
     RunConfig,
     SceneKind,
@@ -54,8 +53,10 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--body", choices=_enum_values(Body), default=None,
                    help="tank (default; the tracked robot of ref. [9]) or point (the paper's "
                         "observer with a buffer of 0.05 paper units; teleport motion only)")
-    g.add_argument("--planner", choices=_enum_values(PlannerKind), default=None,
-                   help="horizon (default; the paper's Algorithms 1 and 2), frontier, random")
+    g.add_argument("--planner", default=None, metavar="NAME|MODULE:CLASS",
+                   help="horizon (default; the paper's Algorithms 1 and 2), frontier, random, "
+                        "target, a plug-in class module:Class, or a plug-in's registered name "
+                        "(entry-point group horizon_fleet.planners)")
     g.add_argument("--policy", choices=_enum_values(Policy), default=None,
                    help="which horizon to approach (default nearest)")
     g.add_argument("--lidar", choices=_enum_values(LidarPreset), default=None,
@@ -183,6 +184,8 @@ def run(args: argparse.Namespace) -> int:
         result = run_fleet(config, output)
     print(format_summary(result))
     if not result.ok:
+        from fleet.run.plugins import PlannerPluginError
+
         print(f"fleet run: {result.ended}", file=sys.stderr)
-        return 1
+        return 2 if isinstance(result.error, PlannerPluginError) else 1  # a user's planner
     return 0

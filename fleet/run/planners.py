@@ -1,4 +1,4 @@
-"""Building the planner a run asks for."""
+"""Building the planner a run asks for: one of ours, or a plug-in (:mod:`fleet.run.plugins`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 import worlds
-from fleet.config import PlannerKind, RunConfig
+from fleet.config import PlannerKind, PluginRef, RunConfig
 
 
 def planner_step_cap(config: RunConfig) -> int:
@@ -63,17 +63,31 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     robots show in each other's scans: :class:`fleet.run.bodies.BodyPlan`), what a real
     fleet would be told; it never gets the obstacles.
 
+    A plug-in is built with a :class:`fleet.run.plugins.PlannerSetup` of the same facts
+    and wrapped in a :class:`fleet.run.checked.CheckedPlanner`.
+
     Raises
     ------
     ValueError
-        When the target finder is asked for in a world without a target.
+        When the target finder is asked for in a world without a target, or a plug-in
+        cannot be found.
+    fleet.run.plugins.PlannerPluginError
+        When a plug-in's constructor raises.
     """
     import planning
 
     mode = planning.Mode(config.mode.value)
-    policy = planning.EdgePolicy(config.policy.value)
     bounds = tuple(float(b) for b in world.domain)
     cap = planner_step_cap(config)
+    if isinstance(config.planner, PluginRef):
+        from fleet.run.plugins import PlannerSetup, build_plugin
+
+        setup = PlannerSetup(n_robots=n_robots, bounds=bounds,  # type: ignore[arg-type]
+                             footprint_radius_m=float(body.footprint_radius_m),
+                             buffer_m=float(body.buffer_m), teammates_visible=body.visible,
+                             mode=mode, step_cap=cap, visibility=visibility)
+        return build_plugin(config.planner, setup, rng)
+    policy = planning.EdgePolicy(config.policy.value)
     if config.planner in (PlannerKind.HORIZON, PlannerKind.TARGET):
         cfg = planning.HorizonConfig(bounds=bounds, mode=mode, policy=policy, step_cap=cap,
                                      buffer_m=body.buffer_m, teammates_visible=body.visible,

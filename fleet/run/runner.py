@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 import worlds
-from fleet.config import OutputConfig, PlannerKind, RunConfig, SceneKind, config_to_toml
+from fleet.config import OutputConfig, PlannerKind, PluginRef, RunConfig, SceneKind, config_to_toml
 from fleet.progress import RunProgress
 from fleet.tlog import TlogWriter
 from fleet.run.bodies import add_bodies, body_plan, fit_world, lidar_config
@@ -59,6 +59,9 @@ class RunResult:
         The recording file, if one was written.
     explored_map : planning.ExploredMap or None
         The planner's map at the end (in memory only; for post-processing).
+    error : Exception or None
+        What ended a ``failed`` run (without its traceback), e.g. a
+        :class:`fleet.run.plugins.PlannerPluginError`.
     """
 
     run_id: str
@@ -67,6 +70,7 @@ class RunResult:
     summary: dict[str, Any]
     recording: Path | None
     explored_map: Any = field(default=None, repr=False, compare=False)
+    error: BaseException | None = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
@@ -109,6 +113,10 @@ def check_planner_fits(config: RunConfig, world: worlds.World) -> None:
     """Refuse, before anything runs, a planner the world cannot serve."""
     if config.planner is PlannerKind.TARGET and world.target is None:
         raise ValueError(f"world {world.name!r} has no target; --planner target needs one")
+    if isinstance(config.planner, PluginRef):
+        from fleet.run.plugins import load_planner_class
+
+        load_planner_class(config.planner)  # a plug-in that cannot be found: one line, now
 
 
 def resolve_robots(config: RunConfig, world: worlds.World) -> int:
@@ -129,8 +137,14 @@ def one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
-def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
+def run(config: RunConfig, output: OutputConfig | None = None, *,
+        planner_factory: Any = None) -> RunResult:
     """Carry out one run and write its folder; see the module docstring.
+
+    ``planner_factory``, when given, builds the planner instead of ``config.planner``
+    (which then only names it in the summary), with the arguments of
+    :func:`fleet.run.planners.make_planner`; the Gymnasium environment (:mod:`fleet.gym`)
+    puts its agent in the loop this way.
 
     Raises
     ------
@@ -145,7 +159,8 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     plan = body_plan(config, world)
     world = fit_world(world, plan)
     n = resolve_robots(config, world)
-    check_planner_fits(config, world)
+    if planner_factory is None:
+        check_planner_fits(config, world)
     signing = signing_config(config)
     rnd = RunRandom.from_seed(config.seed)
 
@@ -177,6 +192,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     tlog: Any = None
     progress = RunProgress(f"fleet run {run_id}", enabled=output.progress)
     interrupted = False
+    failure: BaseException | None = None
     try:
         recorder, written = open_recorder(
             record_path, world, spawn=output.spawn, connect=output.connect,
@@ -190,8 +206,8 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         scene = make_scene(config, world)
         tanks = add_bodies(scene, poses, plan)
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
-        planner = make_planner(config, world, n, plan, rnd.planner,
-                               visibility_config(config, world, lidar_cfg))
+        planner = (planner_factory or make_planner)(
+            config, world, n, plan, rnd.planner, visibility_config(config, world, lidar_cfg))
         state.planner = planner
         state.event(f"start: {n} robot(s) in {world.name}", recorder=recorder)
         tlog = TlogWriter(run_dir / "telemetry.tlog")
@@ -205,6 +221,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
     except Exception as exc:
         log.info("run %s failed", run_id, exc_info=True)  # the traceback with -v
         state.ended = f"failed: {one_line(exc)}"
+        failure = exc.with_traceback(None)
     finally:
         summary: dict[str, Any] = {"run_id": run_id, "ended": state.ended}
         try:
@@ -249,7 +266,7 @@ def run(config: RunConfig, output: OutputConfig | None = None) -> RunResult:
         rec_file = rec_file if rec_file.is_absolute() or rec_file.parent != Path(".") \
             else run_dir / rec_file
     emap = getattr(state.planner, "explored_map", None)
-    return RunResult(run_id, run_dir, state.ended, summary, rec_file, emap)
+    return RunResult(run_id, run_dir, state.ended, summary, rec_file, emap, failure)
 
 
 def make_scene(config: RunConfig, world: worlds.World) -> Any:
