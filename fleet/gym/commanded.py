@@ -1,0 +1,193 @@
+"""The environment's planner: it keeps the map and the horizons like ours, and asks the agent.
+
+:class:`CommandedPlanner` is a :class:`planning.fleet_base.FleetPlanner` in concurrent mode:
+it observes every scan (perception, explored map, teammates' bodies) and lists the open
+horizons as our planners do (:class:`planning.edge_book.EdgeBook`, a horizon leaving the list
+once what it hides has been seen). When every live robot has observed, it asks the agent for
+one :class:`Command` per robot and turns each into a :class:`planning.Decision`:
+
+- **hold** (no target, or a target within ``hold_radius_m`` of the robot): DONE, the robot
+  stays where it is and takes no new scan;
+- **a target**: a path through known free space keeping the buffer ``lambda`` to every seen
+  boundary, from :func:`planning.free_space.free_path` -- with ``min(lambda, clearance of the
+  target)`` as a backtrack of Algorithm 1 uses, so that a target one of our planners chose
+  gets the path that planner would send; a target that is unseen, closer to a boundary than
+  the robot's footprint, or not reachable is replaced by the reachable point (cell centre,
+  buffer kept) nearest to it, and a robot that can reach nowhere holds.
+
+Ending: the episode is over when :func:`exploration_over` says so of :attr:`done_reason`:
+``finished`` (no listed horizon is left, i.e. no boundary the map knows to be hidden),
+``nothing reachable`` (every robot held in the last round: nothing the agent wants can be
+reached) or ``no robots``. Both come from the planner's own map, never from ground truth.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from fleet.gym.episode import STOP
+from planning.config import HorizonConfig
+from planning.edge_book import EdgeBook, OpenEdge
+from planning.fleet_base import NOTHING_REACHABLE, FleetPlanner
+from planning.free_space import free_path
+from planning.grid_path import distances_from
+from planning.types import Decision, DecisionKind, Mode
+
+if TYPE_CHECKING:
+    from perception import Scan, Visibility
+
+
+def exploration_over(reason: str | None) -> bool:
+    """Whether a planner's ``done_reason`` means the map holds nothing left to explore that
+    the fleet can reach (the episode terminates), as opposed to a cap or a stop (it is
+    truncated) or not done at all. The one place the environment reads the planners' end
+    reasons, so that it follows them as they are refined."""
+    return reason in ("finished", NOTHING_REACHABLE, "no robots")
+
+
+@dataclass(frozen=True)
+class Command:
+    """The agent's order for one robot: go to ``target`` ((2,) float64, metres), or hold
+    (``target`` None)."""
+
+    target: np.ndarray | None = None
+
+
+class CommandedPlanner(FleetPlanner):
+    """See the module docstring.
+
+    Parameters
+    ----------
+    n_robots : int
+    config : planning.HorizonConfig
+        Bounds, map resolution, buffer ``lambda``, step cap, perception settings and the
+        horizon book's tolerances (the mode is always concurrent).
+    ask : callable
+        ``ask() -> dict[int, Command] | STOP``, called once per round.
+    hold_radius_m : float
+        A target this close to the robot is a hold, metres.
+    """
+
+    def __init__(self, n_robots: int, config: HorizonConfig, ask: Any,
+                 hold_radius_m: float) -> None:
+        super().__init__(n_robots, bounds=config.bounds, resolution_m=config.resolution_m,
+                         mode=Mode.CONCURRENT, order=None, step_cap=config.step_cap,
+                         visibility_config=config.visibility, teammate_radius_m=config.lam)
+        self.config = config
+        self._ask = ask
+        self.hold_radius_m = float(hold_radius_m)
+        self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,
+                             shadow_tol_sigmas=config.shadow_tol_sigmas,
+                             max_approaches=config.max_approaches, on_body=self.bodies.on_body)
+        self._shown: list[tuple[OpenEdge, ...]] = [() for _ in range(n_robots)]
+        self._commands: dict[int, Command] | None = None
+        self.stopped: str | None = None
+        #: ``(robot, scan)`` in the order observed since the last round (planner agents
+        #: replay them into planners of their own).
+        self.new_scans: list[tuple[int, Scan]] = []
+        self.poses = np.zeros((n_robots, 3))
+        #: per robot, the waypoints of its last move (from where it stood) or None.
+        self.sent: list[np.ndarray | None] = [None] * n_robots
+        self.rounds = 0
+
+    # ---------------------------------------------------------------- observing
+    def observe(self, robot: int, scan: Scan) -> Visibility:
+        vis = super().observe(robot, scan)
+        self.poses[robot] = np.asarray(scan.pose, dtype=float)
+        self.new_scans.append((robot, scan))
+        return vis
+
+    def _after_observe(self, robot: int, vis: Visibility) -> None:
+        index = self.bodies.index_of(vis)
+        self.book.prune(vis, None if index is None else self._map.boundary_of(index))
+        self.book.remark()
+        self._shown[robot] = tuple(self.book.ingest(robot, vis))
+
+    def _finished(self) -> bool:
+        return not self.book.open
+
+    @property
+    def left_open(self) -> int:
+        return len(self.book.open)
+
+    @property
+    def done_reason(self) -> str | None:
+        return self.stopped or super().done_reason
+
+    def open_horizons(self, robot: int) -> list[OpenEdge]:
+        """The listed horizons robot ``robot``'s latest view shows, nearest first."""
+        pos = self.poses[robot, :2]
+        edges = [e for e in self._shown[robot] if e.id in self.book.open]
+        return sorted(edges, key=lambda e: float(np.hypot(*(e.near - pos))))
+
+    def latest_visibility(self, robot: int) -> Visibility | None:
+        """The visibility function of ``robot``'s latest scan (None before its first)."""
+        return self._robots[robot].vis
+
+    def position(self, robot: int) -> np.ndarray:
+        """``(2,)`` where ``robot`` last observed from, metres."""
+        return self.poses[robot, :2].copy()
+
+    # ---------------------------------------------------------------- deciding
+    def next_targets(self, ready: Any) -> dict[int, Decision]:
+        try:
+            out = super().next_targets(ready)
+        finally:
+            self._commands = None
+        if out:
+            self.rounds += 1
+            self.new_scans = []
+        return out
+
+    def _decide(self, r: int) -> Decision:
+        if self._commands is None:
+            answer = self._ask()
+            if answer is STOP:
+                self.stopped = "stopped"
+                answer = {}
+            self._commands = dict(answer)
+            self.sent = [None] * self.n_robots
+        if self.stopped:
+            return self._hold(r, "the episode was stopped")
+        target = self._commands.get(r, Command()).target
+        here = self.position(r)
+        if target is None or math.dist(target, here) < self.hold_radius_m:
+            return self._hold(r, "the agent holds this robot")
+        route = self.route(here, np.asarray(target, dtype=float))
+        if route is None:
+            return self._hold(r, "no reachable point near the agent's target")
+        self.sent[r] = route
+        asked = "" if math.dist(route[-1], target) < 1e-9 else \
+            f" (asked for {np.round(target, 3).tolist()}, not reachable)"
+        return Decision(r, route[-1].copy(), route, DecisionKind.TARGET,
+                        f"the agent's target{asked}, {len(route)} waypoint(s)", None,
+                        self._steps[r])
+
+    def route(self, start: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+        """``(k, 2)`` waypoints from ``start`` to ``target`` or to the reachable point
+        nearest it (see the module docstring); None when nothing can be reached."""
+        m = self._map
+        lam = self.config.lam
+        target = np.clip(target, m.bounds[:2], m.bounds[2:])
+        clear = float(m.clearance(target[None, :])[0])
+        if clear >= self.config.footprint_radius_m:
+            path = free_path(m, start, target, min(lam, clear))
+            if path is not None:
+                return path
+        mask = m.traversable_mask(lam)
+        dist, _ = distances_from(mask, tuple(m.cell_of(start)[0]), m.resolution_m)
+        cells = np.argwhere(mask & np.isfinite(dist))
+        if cells.shape[0] == 0:
+            return None
+        centres = m.centre_of(cells)
+        off = np.hypot(*(centres - target).T)
+        order = np.lexsort((dist[cells[:, 0], cells[:, 1]], off))
+        for k in order[:8]:  # the nearest few: the path search may still refuse one
+            path = free_path(m, start, centres[k], lam)
+            if path is not None:
+                return path
+        return None

@@ -1,0 +1,111 @@
+"""The settings of an exploration environment, validated."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+from fleet.config import LidarPreset, LinkFaults, Motion, _choice, _integer, _number
+
+
+class ActionMode(str, Enum):
+    """What an action names for each robot.
+
+    TARGET: a point of the arena, metres (``Box``); the robot's own position holds it.
+    HORIZON: an index into the listed horizons its latest view shows, nearest first, or
+    ``max_horizons`` (or any index with no horizon) to hold it (``MultiDiscrete``).
+    """
+
+    TARGET = "target"
+    HORIZON = "horizon"
+
+
+@dataclass(frozen=True)
+class EnvSettings:
+    """Everything that defines an exploration environment.
+
+    Attributes
+    ----------
+    world : str or None
+        None: every ``reset`` draws a generated world of the paper's Fig. 5 (twelve
+        non-convex blobs, one robot; ``worlds.fig5_world``) from the reset's seed. A library
+        name or a world file: that world every episode (the seed then drives the sensor
+        noise, link faults and extra start poses).
+    robots : int or None
+        Robots (1..16); None: one per start pose of the world.
+    motion : Motion
+        ``teleport`` (default: the paper's simulations, fast) or ``physics`` (the tanks
+        drive under pybullet dynamics).
+    lidar : LidarPreset
+    link : LinkFaults
+        Faults of the simulated radio link (none by default).
+    action : ActionMode
+    max_steps : int
+        Step cap: the episode is truncated once a robot has moved this often.
+    max_sim_time_s : float
+        Simulated-time cap, seconds (truncation too).
+    path_cost_per_m : float
+        Reward paid per metre driven (>= 0).
+    obs_bins : int
+        Angular bins of the visibility function in the observation (8..1440).
+    max_horizons : int
+        Horizons per robot in the observation (1..64).
+    map_px : int or None
+        Side of the coarse explored-map image in the observation, pixels (8..256); None:
+        no image.
+    hold_radius_m : float
+        A target closer than this to its robot holds the robot, metres.
+    out_dir : Path or None
+        Keep each episode's run folder (summary, config, telemetry log) under this folder;
+        None: a temporary folder, deleted as the next episode starts and at ``close``.
+    record : bool
+        Write a rerun recording of every episode into its run folder (``out_dir`` needed).
+    """
+
+    world: str | None = None
+    robots: int | None = None
+    motion: Motion = Motion.TELEPORT
+    lidar: LidarPreset = LidarPreset.IDEAL
+    link: LinkFaults = field(default_factory=LinkFaults)
+    action: ActionMode = ActionMode.TARGET
+    max_steps: int = 100
+    max_sim_time_s: float = 900.0
+    path_cost_per_m: float = 0.1
+    obs_bins: int = 90
+    max_horizons: int = 8
+    map_px: int | None = None
+    hold_radius_m: float = 0.025
+    out_dir: Path | None = None
+    record: bool = False
+
+    def __post_init__(self) -> None:
+        if self.world is not None and (not isinstance(self.world, str) or not self.world.strip()):
+            raise ValueError(f"world must be None, a library name or a file path, got {self.world!r}")
+        if self.robots is not None:
+            _integer("robots", self.robots, low=1, high=16)
+        for name, enum in (("motion", Motion), ("lidar", LidarPreset), ("action", ActionMode)):
+            object.__setattr__(self, name, _choice(enum, name, getattr(self, name)))
+        if isinstance(self.link, dict):
+            object.__setattr__(self, "link", LinkFaults(**self.link))
+        if not isinstance(self.link, LinkFaults):
+            raise ValueError(f"link must be LinkFaults, got {type(self.link).__name__}")
+        _integer("max_steps", self.max_steps, low=1, high=100_000)
+        _number("max_sim_time_s", self.max_sim_time_s, low=0.0, high=1e7, low_open=True)
+        _number("path_cost_per_m", self.path_cost_per_m, low=0.0, high=1e6)
+        _integer("obs_bins", self.obs_bins, low=8, high=1440)
+        _integer("max_horizons", self.max_horizons, low=1, high=64)
+        if self.map_px is not None:
+            _integer("map_px", self.map_px, low=8, high=256)
+        _number("hold_radius_m", self.hold_radius_m, low=0.0, high=10.0)
+        if self.out_dir is not None:
+            object.__setattr__(self, "out_dir", Path(self.out_dir))
+        if not isinstance(self.record, bool):
+            raise ValueError(f"record must be true or false, got {self.record!r}")
+        if self.record and self.out_dir is None:
+            raise ValueError("record=True writes recordings into out_dir: give out_dir")
+
+    def replace(self, **changes: Any) -> EnvSettings:
+        return dataclasses.replace(self, **changes)
