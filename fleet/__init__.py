@@ -1,4 +1,27 @@
 """The top of the testbed: vehicles, station, links, run loop, recording, CLI.
 
 This is the only package that imports :mod:`pymavlink` and :mod:`rerun`.
+
+The public Python API is :mod:`fleet.api` (``from fleet import api``; ``docs/API.md``):
+its names are also available here, loaded on first use so that ``import fleet`` stays
+light, except ``run`` (``fleet.run`` is the run machinery's package: use ``api.run``).
 """
+
+from __future__ import annotations
+
+from typing import Any
+
+_API = ("PLANNER_ENTRY_POINT_GROUP", "LidarPreset", "LinkFaults", "Mode", "Motion",
+        "PlannerKind", "PlannerPluginError", "PlannerSetup", "Planner", "PluginRef", "Policy",
+        "Result", "RunConfig", "load_config", "load_result", "open_world", "resume_sweep",
+        "sweep", "world_names")
+
+__all__ = ["api", *_API]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _API or name == "api":
+        import fleet.api as api
+
+        return api if name == "api" else getattr(api, name)
+    raise AttributeError(f"module 'fleet' has no attribute {name!r}")

@@ -17,6 +17,18 @@ arrives a little off its target is fine: every plan starts from the pose in the 
 A planner may also offer ``done_reason`` (why it is done, e.g. ``"finished"`` or
 ``"nothing reachable"``) and ``left_open`` (how many listed horizons are still unexplored),
 as :class:`planning.fleet_base.FleetPlanner` does; the station reports them when present.
+
+Any class with these members is a planner the testbed can run, ours or a user's plug-in
+(``fleet run --planner module:Class``, or a name registered in the entry-point group
+``horizon_fleet.planners``; see :mod:`fleet.run.plugins`). A plug-in is built as
+``cls(n_robots, setup, rng)`` with a :class:`fleet.run.plugins.PlannerSetup` (the arena's
+bounds, the footprint, a suggested buffer, the mode, the step cap and the perception
+settings; never the obstacles) and is held to what this protocol promises: ``observe``
+returns a ``perception.Visibility``, ``next_targets`` a dict of ``planning.Decision`` for
+ready robots whose targets and waypoints lie in the arena, ``done`` a bool,
+``explored_map`` a :class:`planning.ExploredMap` (the run records and measures it) and
+``steps`` a dict of counts. A broken promise or an exception ends the run with a reason
+naming the plug-in (:class:`fleet.run.checked.CheckedPlanner`).
 """
 
 from __future__ import annotations

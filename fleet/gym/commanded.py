@@ -13,7 +13,8 @@ one :class:`Command` per robot and turns each into a :class:`planning.Decision`:
   target)`` as a backtrack of Algorithm 1 uses, so that a target one of our planners chose
   gets the path that planner would send; a target that is unseen, closer to a boundary than
   the robot's footprint, or not reachable is replaced by the reachable point (cell centre,
-  buffer kept) nearest to it, and a robot that can reach nowhere holds.
+  buffer kept, see :meth:`CommandedPlanner.route`) nearest to it, and a robot that can
+  reach nowhere holds.
 
 Ending: the episode is over when :func:`exploration_over` says so of :attr:`done_reason`:
 ``finished`` (no listed horizon is left, i.e. no boundary the map knows to be hidden),
@@ -169,16 +170,24 @@ class CommandedPlanner(FleetPlanner):
 
     def route(self, start: np.ndarray, target: np.ndarray) -> np.ndarray | None:
         """``(k, 2)`` waypoints from ``start`` to ``target`` or to the reachable point
-        nearest it (see the module docstring); None when nothing can be reached."""
+        nearest it (see the module docstring); None when nothing can be reached.
+
+        The point nearest the target is searched among the cells that keep
+        ``min(lambda, c - h / 2)`` to every seen boundary, ``c`` the clearance of ``start``
+        and ``h`` the cell size (but at least the footprint): a robot sent close to a
+        boundary, or standing in a corridor narrower than two buffers, may leave again.
+        """
         m = self._map
         lam = self.config.lam
+        foot = self.config.footprint_radius_m
         target = np.clip(target, m.bounds[:2], m.bounds[2:])
         clear = float(m.clearance(target[None, :])[0])
-        if clear >= self.config.footprint_radius_m:
+        if clear >= foot:
             path = free_path(m, start, target, min(lam, clear))
             if path is not None:
                 return path
-        mask = m.traversable_mask(lam)
+        need = min(lam, max(foot, float(m.clearance(start[None, :])[0]) - 0.5 * m.resolution_m))
+        mask = m.traversable_mask(need)
         dist, _ = distances_from(mask, tuple(m.cell_of(start)[0]), m.resolution_m)
         cells = np.argwhere(mask & np.isfinite(dist))
         if cells.shape[0] == 0:
@@ -187,7 +196,7 @@ class CommandedPlanner(FleetPlanner):
         off = np.hypot(*(centres - target).T)
         order = np.lexsort((dist[cells[:, 0], cells[:, 1]], off))
         for k in order[:8]:  # the nearest few: the path search may still refuse one
-            path = free_path(m, start, centres[k], lam)
+            path = free_path(m, start, centres[k], need)
             if path is not None:
                 return path
         return None

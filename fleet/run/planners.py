@@ -55,6 +55,21 @@ def dropout_fill_bins(n_beams: int, dropout: float) -> int:
     return k
 
 
+def plugin_setup(config: RunConfig, world: worlds.World, n_robots: int, body: Any,
+                 visibility: Any) -> Any:
+    """The :class:`fleet.run.plugins.PlannerSetup` of a plug-in planning this run: what
+    our planners are told (bounds, the body's footprint, buffer and visibility to its
+    teammates, mode, step cap, perception)."""
+    import planning
+    from fleet.run.plugins import PlannerSetup
+
+    return PlannerSetup(n_robots=n_robots, bounds=tuple(float(b) for b in world.domain),  # type: ignore[arg-type]
+                        footprint_radius_m=float(body.footprint_radius_m),
+                        buffer_m=float(body.buffer_m), teammates_visible=bool(body.visible),
+                        mode=planning.Mode(config.mode.value), step_cap=planner_step_cap(config),
+                        visibility=visibility)
+
+
 def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
                  body: Any, rng: np.random.Generator, visibility: Any = None) -> Any:
     """The planner of ``config.planner`` for ``n_robots`` robots.
@@ -80,13 +95,10 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     bounds = tuple(float(b) for b in world.domain)
     cap = planner_step_cap(config)
     if isinstance(config.planner, PluginRef):
-        from fleet.run.plugins import PlannerSetup, build_plugin
+        from fleet.run.plugins import build_plugin
 
-        setup = PlannerSetup(n_robots=n_robots, bounds=bounds,  # type: ignore[arg-type]
-                             footprint_radius_m=float(body.footprint_radius_m),
-                             buffer_m=float(body.buffer_m), teammates_visible=body.visible,
-                             mode=mode, step_cap=cap, visibility=visibility)
-        return build_plugin(config.planner, setup, rng)
+        return build_plugin(config.planner,
+                            plugin_setup(config, world, n_robots, body, visibility), rng)
     policy = planning.EdgePolicy(config.policy.value)
     if config.planner in (PlannerKind.HORIZON, PlannerKind.TARGET):
         cfg = planning.HorizonConfig(bounds=bounds, mode=mode, policy=policy, step_cap=cap,

@@ -172,21 +172,26 @@ def _has_static(obj: Any, name: str) -> bool:
 
 
 def build_plugin(ref: PluginRef, setup: PlannerSetup, rng: np.random.Generator) -> Any:
-    """``cls(setup.n_robots, setup, rng)`` for the class of ``ref``, wrapped in a
-    :class:`fleet.run.checked.CheckedPlanner`; :class:`PlannerPluginError` when the
-    constructor raises."""
+    """The plug-in ``ref`` names, built by :func:`build_checked`."""
+    return build_checked(load_planner_class(ref), ref.value, setup, rng)
+
+
+def build_checked(cls: type, name: str, setup: PlannerSetup, rng: np.random.Generator) -> Any:
+    """``cls(setup.n_robots, setup, rng)`` wrapped in a
+    :class:`fleet.run.checked.CheckedPlanner` that reports it as ``name``;
+    :class:`PlannerPluginError` when the constructor raises or the planner lacks a member
+    of the protocol."""
     from fleet.run.checked import CheckedPlanner
 
-    cls = load_planner_class(ref)
     try:
         inner = cls(setup.n_robots, setup, rng)
     except Exception as exc:
-        raise PlannerPluginError(f"planner plug-in {ref.value} raised while being built: "
+        raise PlannerPluginError(f"planner plug-in {name} raised while being built: "
                                  f"{type(exc).__name__}: {exc}") from exc
     # properties may be instance attributes too: looked up without being evaluated
-    missing = [p for p in PROTOCOL_PROPERTIES if not _has_static(inner, p)]
+    missing = [m for m in PROTOCOL_METHODS + PROTOCOL_PROPERTIES if not _has_static(inner, m)]
     if missing:
-        raise PlannerPluginError(f"planner plug-in {ref.value} does not meet "
+        raise PlannerPluginError(f"planner plug-in {name} does not meet "
                                  f"planning.protocol.Planner: no {', '.join(missing)}")
-    log.info("planner plug-in %s: %s.%s", ref.value, cls.__module__, cls.__qualname__)
-    return CheckedPlanner(inner, ref.value, setup)
+    log.info("planner plug-in %s: %s.%s", name, cls.__module__, cls.__qualname__)
+    return CheckedPlanner(inner, name, setup)

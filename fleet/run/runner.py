@@ -42,8 +42,29 @@ from fleet.run.summary import build_summary
 log = logging.getLogger(__name__)
 
 
+class RunFiles:
+    """What a run's result says of its folder (``run_dir``) and ending (``ended``)."""
+
+    run_dir: Path
+    ended: str
+
+    @property
+    def ok(self) -> bool:
+        """The run went to its end, the planner's or a cap (not failed, not interrupted)."""
+        return is_ok(self.ended)
+
+    @property
+    def summary_path(self) -> Path:
+        return self.run_dir / "summary.json"
+
+    @property
+    def config_path(self) -> Path:
+        """The run's ``config.toml``: running it again repeats the run."""
+        return self.run_dir / "config.toml"
+
+
 @dataclass(frozen=True)
-class RunResult:
+class RunResult(RunFiles):
     """What a finished run left behind.
 
     Attributes
@@ -71,18 +92,6 @@ class RunResult:
     recording: Path | None
     explored_map: Any = field(default=None, repr=False, compare=False)
     error: BaseException | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def ok(self) -> bool:
-        return is_ok(self.ended)
-
-    @property
-    def summary_path(self) -> Path:
-        return self.run_dir / "summary.json"
-
-    @property
-    def config_path(self) -> Path:
-        return self.run_dir / "config.toml"
 
 
 def resolve_world(ref: str) -> worlds.World:

@@ -123,18 +123,29 @@ VIOLATIONS = [
 ]
 
 
-@pytest.mark.parametrize(("cls", "reason"), VIOLATIONS, ids=[c for c, _ in VIOLATIONS])
-def test_a_broken_plugin_ends_its_run_with_its_reason_and_exit_2(cls, reason, tmp_path,
-                                                                  example_on_path, monkeypatch,
-                                                                  capsys):
+@pytest.fixture
+def broken(tmp_path, example_on_path, monkeypatch):
+    """``broken_planners`` (the classes above) importable; ``fleet run`` of a plug-in in
+    ``tmp_path/logs``, returning the exit code and the one line it wrote to stderr."""
     (tmp_path / "broken_planners.py").write_text(BROKEN)
     monkeypatch.syspath_prepend(str(tmp_path))
-    code = main(["run", "--world", "fig6", "--planner", f"broken_planners:{cls}",
-                 "--no-record", "--out", str(tmp_path / "logs"), "--run-id", "b"])
-    err = capsys.readouterr().err
+
+    def fleet_run(spec, capsys, *more):
+        code = main(["run", "--world", "fig6", "--planner", spec, "--out",
+                     str(tmp_path / "logs"), *more])
+        err = capsys.readouterr().err
+        assert "Traceback" not in err
+        (line,) = err.strip().splitlines()
+        return code, line
+
+    return fleet_run
+
+
+@pytest.mark.parametrize(("cls", "reason"), VIOLATIONS, ids=[c for c, _ in VIOLATIONS])
+def test_a_broken_plugin_ends_its_run_with_its_reason_and_exit_2(cls, reason, broken, tmp_path,
+                                                                  capsys):
+    code, line = broken(f"broken_planners:{cls}", capsys, "--no-record", "--run-id", "b")
     assert code == 2
-    assert "Traceback" not in err
-    (line,) = err.strip().splitlines()
     assert line.startswith(f"fleet run: failed: PlannerPluginError: planner plug-in "
                            f"broken_planners:{cls} ")
     assert reason in line
@@ -153,15 +164,10 @@ MISSING = [
 
 
 @pytest.mark.parametrize(("spec", "words"), MISSING, ids=[s for s, _ in MISSING])
-def test_a_plugin_that_cannot_be_loaded_is_one_line_and_no_folder(spec, words, tmp_path,
-                                                                   example_on_path, monkeypatch,
+def test_a_plugin_that_cannot_be_loaded_is_one_line_and_no_folder(spec, words, broken, tmp_path,
                                                                    capsys):
-    (tmp_path / "broken_planners.py").write_text(BROKEN)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    code = main(["run", "--world", "fig6", "--planner", spec, "--out", str(tmp_path / "logs")])
-    err = capsys.readouterr().err
+    code, line = broken(spec, capsys)
     assert code == 2
-    (line,) = err.strip().splitlines()
     assert line.startswith("fleet run: error: ") and words in line
     assert not (tmp_path / "logs").exists()
 
