@@ -136,7 +136,9 @@ class Episode:
         if self.over or not self._thread.is_alive():
             return
         event = self._handoff.reply(STOP)
-        while event is Event.DECIDE:  # pragma: no cover - a planner asked again anyway
+        # a step cut short (Ctrl-C while the run went on) left its DECIDE unread: answer
+        # the run's next question with STOP too
+        while event is Event.DECIDE:
             event = self._handoff.reply(STOP)
         self._thread.join()
         self.over = True

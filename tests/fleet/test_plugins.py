@@ -182,3 +182,18 @@ def test_planner_names_parse_and_round_trip_through_toml():
     for bad in ("pkg mod:Cls", "pkg.mod:", ":Cls", "-x", "a:b:c", "", 3):
         with pytest.raises(ValueError, match="planner must be one of"):
             RunConfig(planner=bad)
+
+
+def test_a_plugin_sweeps(tmp_path, example_on_path):
+    """Each run rebuilt from its TOML text, as a sweep worker does (in this process: worker
+    processes get this sys.path from multiprocessing, and cost seconds to start)."""
+    from fleet import api
+
+    table = api.sweep(api.RunConfig(world="fig6", planner=SPEC, lidar="rplidar"), seeds=[0, 1],
+                      jobs=1, out_dir=tmp_path, sweep_id="gain")
+    assert [row["ended"] for row in table.rows] == ["completed", "completed"]
+    assert all(row["boundary_coverage"] >= 0.85 for row in table.rows)
+    with pytest.raises(ValueError, match="no module named 'no_such_module'"):
+        api.sweep(api.RunConfig(world="fig6", planner="no_such_module:P"), seeds=[0, 1],
+                  jobs=2, out_dir=tmp_path, sweep_id="none")
+    assert not (tmp_path / "none").exists()
