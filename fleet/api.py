@@ -62,9 +62,11 @@ class Result(RunFiles):
         The run's folder (``summary.json``, ``config.toml``, ``telemetry.tlog``, and
         ``recording.rrd`` when recorded).
     ended : str
-        ``completed``, ``step_cap``, ``time_cap``, ``failed: <reason>`` or ``interrupted``.
+        How the run ended (:mod:`fleet.run.ends`): ``finished``, ``unreachable``,
+        ``step_cap``, ``time_cap``, a plug-in's own reason, ``failed: <reason>`` or
+        ``interrupted``.
     stop_reason : str or None
-        Why the planner stopped (``finished``, ``nothing reachable``, ``step cap`` ...).
+        The planner's ``done_reason`` (``finished``, ``unreachable``, ``step cap`` ...).
     left_open : int or None
         Horizons the planner still listed as unexplored.
     world, planner : str

@@ -3,7 +3,7 @@
 It meets ``planning.protocol.Planner`` from scratch (it does not derive from our planners),
 to show what a plug-in has to do; it uses the toolbox every planner may use: perception of
 a scan (``perception.visibility``), the explored map (``planning.ExploredMap``), safe moves
-(``planning.free_space``) and frontier cells (``planning.frontier.frontier_cells``).
+(``planning.free_space``) and frontier cells (``planning.work_left.frontier_mask``).
 
 Run it by module path from this folder, or, once this folder is installed
 (``pip install examples/plugin_planner``), by its registered name::
@@ -19,11 +19,13 @@ cells next to unseen ones) within ``view_radius_m`` of it. It goes to the best; 
 with no candidate of positive gain holds (DONE). Frontier cells within ``view_radius_m`` of
 a vantage point that are still frontier once its scan is in the map are dropped for good
 (the robot stood where their gain was counted and did not see them), so every move uses up
-the gain it went for and the planner ends. The planner is done once every robot holds, or at the step
-cap. Teammates: hits within ``footprint_radius_m + 0.05`` of where another robot stood when
-a scan was taken are its chassis, not a boundary, and are left out of the map. Turns:
-concurrent (everyone decides from one snapshot once all have observed) or
-sequential (one robot at a time, in order, when nobody is moving).
+the gain it went for and the planner ends. The planner is done once every robot holds
+(``done_reason`` "no gain left": it does not judge whether anything reachable is left, as
+our planners do, so it does not claim "finished") or at the step cap. Teammates: hits
+within ``footprint_radius_m + 0.05`` of where another robot stood when a scan was taken are
+its chassis, not a boundary, and are left out of the map. Turns: concurrent (everyone
+decides from one snapshot once all have observed) or sequential (one robot at a time, in
+order, when nobody is moving).
 """
 
 from __future__ import annotations
@@ -36,7 +38,8 @@ import numpy as np
 import perception
 from planning import Decision, DecisionKind, ExploredMap, Mode
 from planning.free_space import segment_is_safe
-from planning.frontier import frontier_cells
+from planning.work_config import WorkConfig
+from planning.work_left import frontier_mask
 
 #: Explored-map cell size, metres.
 RESOLUTION_M = 0.05
@@ -68,6 +71,10 @@ class GainPlanner:
         self._idle: set[int] = set()
         self._turn = 0
         self._dropped = np.zeros(self._map.shape, dtype=bool)
+        vis_cfg = setup.visibility
+        # unknown cells this close to a seen surface are an obstacle's inside: no frontier
+        self._seal_m = WorkConfig().seal(RESOLUTION_M, vis_cfg.noise_sigma_m,
+                                         vis_cfg.noise_sigma_rel, 0.5 * self._map.diagonal)
         self._unsorted: list[tuple[int, int]] = []  # (map index, robot) not yet cleaned
 
     # -- the protocol -------------------------------------------------------------------
@@ -111,7 +118,7 @@ class GainPlanner:
     def done_reason(self) -> str | None:
         if not self.done:
             return None
-        return "step cap" if self._live - self._idle else "finished"
+        return "step cap" if self._live - self._idle else "no gain left"
 
     @property
     def explored_map(self) -> ExploredMap:
@@ -123,8 +130,7 @@ class GainPlanner:
 
     # -- choosing -----------------------------------------------------------------------
     def _frontier(self) -> np.ndarray:
-        m = self._map
-        return frontier_cells(m.free_mask, m.unknown_mask, m.occupied_mask) & ~self._dropped
+        return frontier_mask(self._map, self._seal_m, min_unknown_cells=4)[0] & ~self._dropped
 
     def _drop_teammates(self) -> None:
         """Leave the teammates' chassis out of the scans observed since the last call (the

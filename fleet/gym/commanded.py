@@ -16,10 +16,14 @@ one :class:`Command` per robot and turns each into a :class:`planning.Decision`:
   buffer kept, see :meth:`CommandedPlanner.route`) nearest to it, and a robot that can
   reach nowhere holds.
 
-Ending: the episode is over when :func:`exploration_over` says so of :attr:`done_reason`:
-``finished`` (no listed horizon is left, i.e. no boundary the map knows to be hidden),
-``nothing reachable`` (every robot held in the last round: nothing the agent wants can be
-reached) or ``no robots``. Both come from the planner's own map, never from ground truth.
+Ending: the planner has no end of its own; it is done as every planner is
+(:attr:`planning.fleet_base.FleetPlanner.done_reason`): ``finished`` when the map holds
+nothing a robot could get to see, ``unreachable`` when what is left no robot's body can get
+to (both judged by :mod:`planning.work_left` on the planner's own map, never ground
+truth), ``no move to reachable work`` when every robot was held in a round while work was
+left (the agent stopped the fleet: holding again would change nothing), ``no robots``.
+:func:`exploration_over` tells which of these end the episode (all of them: a cap or a
+stop truncates it instead).
 """
 
 from __future__ import annotations
@@ -33,21 +37,27 @@ import numpy as np
 from fleet.gym.episode import STOP
 from planning.config import HorizonConfig
 from planning.edge_book import EdgeBook, OpenEdge
-from planning.fleet_base import NOTHING_REACHABLE, FleetPlanner
+from planning.fleet_base import NO_ROBOTS, STUCK, FleetPlanner
 from planning.free_space import free_path
 from planning.grid_path import distances_from
 from planning.types import Decision, DecisionKind, Mode
+from planning.work_left import FINISHED, UNREACHABLE
 
 if TYPE_CHECKING:
     from perception import Scan, Visibility
 
 
+#: The ``done_reason`` values that terminate an episode.
+TERMINAL_REASONS = (FINISHED, UNREACHABLE, STUCK, NO_ROBOTS)
+
+
 def exploration_over(reason: str | None) -> bool:
-    """Whether a planner's ``done_reason`` means the map holds nothing left to explore that
-    the fleet can reach (the episode terminates), as opposed to a cap or a stop (it is
-    truncated) or not done at all. The one place the environment reads the planners' end
-    reasons, so that it follows them as they are refined."""
-    return reason in ("finished", NOTHING_REACHABLE, "no robots")
+    """Whether a planner's ``done_reason`` ends the episode (terminated): nothing reachable
+    is left to see (``finished``, ``unreachable``), the agent held every robot (``no move
+    to reachable work``: an absorbing state) or no robot is left -- as opposed to a cap or
+    a stop (truncated) or not done at all. The one place the environment reads the
+    planners' end reasons (:data:`planning.fleet_base.END_REASONS`)."""
+    return reason in TERMINAL_REASONS
 
 
 @dataclass(frozen=True)
@@ -77,7 +87,8 @@ class CommandedPlanner(FleetPlanner):
                  hold_radius_m: float) -> None:
         super().__init__(n_robots, bounds=config.bounds, resolution_m=config.resolution_m,
                          mode=Mode.CONCURRENT, order=None, step_cap=config.step_cap,
-                         visibility_config=config.visibility, teammate_radius_m=config.lam)
+                         visibility_config=config.visibility, teammate_radius_m=config.lam,
+                         lam=config.lam, separation_m=config.separation, work=config.work)
         self.config = config
         self._ask = ask
         self.hold_radius_m = float(hold_radius_m)
@@ -109,7 +120,7 @@ class CommandedPlanner(FleetPlanner):
         self._shown[robot] = tuple(self.book.ingest(robot, vis))
 
     def _finished(self) -> bool:
-        return not self.book.open
+        return True  # no end of its own: the work left on the map decides (done_reason)
 
     @property
     def left_open(self) -> int:

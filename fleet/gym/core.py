@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from fleet.config import OutputConfig, PluginRef, RunConfig
+from fleet.run import ends
 from fleet.gym.commanded import Command, CommandedPlanner, exploration_over
 from fleet.gym.episode import Episode, Event
 from fleet.gym.observation import encode
@@ -211,12 +212,13 @@ class ExploreCore:
         if event is Event.DECIDE:
             return False, False
         ended = self._ended()
-        if ended == "interrupted":
+        if ended == ends.INTERRUPTED:
             raise KeyboardInterrupt
-        if ended.startswith("failed"):
+        if ended.startswith(ends.FAILED):
             raise RuntimeError(f"the run under the environment {ended} "
                                f"({self.episode.result.run_dir})")  # type: ignore[union-attr]
-        over = ended == "completed" and exploration_over(self.planner.done_reason)  # type: ignore[union-attr]
+        capped = ended in (ends.STEP_CAP, ends.TIME_CAP)
+        over = not capped and exploration_over(self.planner.done_reason)  # type: ignore[union-attr]
         return over, not over
 
     # ---------------------------------------------------------------- measuring

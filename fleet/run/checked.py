@@ -11,7 +11,8 @@ member             what must hold (else :class:`~fleet.run.plugins.PlannerPlugin
                    decision for its own robot, its target and every waypoint inside the arena
 ``remove_robot``   returns (anything)
 ``done``           a bool
-``done_reason``    a str or None, where offered
+``done_reason``    a str or None, where offered (a plug-in that offers none and is done
+                   reports :data:`PLUGIN_DONE`: the run does not claim it ``finished``)
 ``left_open``      an int >= 0 or None, where offered
 ``explored_map``   a ``planning.ExploredMap`` (the run measures and records it)
 ``steps``          a dict ``{robot: int >= 0}``
@@ -36,6 +37,12 @@ from fleet.run.plugins import PlannerPluginError, PlannerSetup
 
 #: Slack on the arena bounds, metres (a target computed on the wall itself is inside).
 BOUNDS_TOL_M = 1e-9
+
+#: ``done_reason`` of a done plug-in that gives no reason of its own (the run then ends
+#: ``planner_done``: only a planner that judges its map may say ``finished``).
+PLUGIN_DONE = "planner done"
+
+_MISSING = object()
 
 
 def _is_int(value: Any) -> bool:
@@ -145,7 +152,9 @@ class CheckedPlanner:
     def done_reason(self) -> str | None:
         if self.broken:
             return None
-        value = self._get("done_reason")
+        value = self._get("done_reason", _MISSING)
+        if value is _MISSING:
+            return PLUGIN_DONE if self.done else None
         if value is not None and not isinstance(value, str):
             raise self._fail(f"broke the Planner protocol: done_reason is "
                              f"{type(value).__name__}, not a str or None")

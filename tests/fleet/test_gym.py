@@ -87,7 +87,7 @@ def test_horizon_planner_through_the_env_gives_the_vantage_points_of_fleet_run(w
     episode = env.core.episode.result.summary
     alone = run(env.core.config.replace(planner="horizon"),
                 OutputConfig(out_dir=tmp_path, no_record=True, progress=False)).summary
-    assert alone["ended"] == "completed" and alone["planner_end"]["reason"] == "finished"
+    assert alone["ended"] == "finished" and alone["planner_end"]["reason"] == "finished"
     assert episode["vantage_points"] == alone["vantage_points"]
     assert len(rewards) == max(alone["steps"]["per_robot"]) - 1  # one step per move
     # in teleport the path the reward charges is the path the bodies went, to the
@@ -114,11 +114,12 @@ def test_a_target_inside_an_obstacle_sends_the_robot_to_the_nearest_reachable_po
     env.close()
 
 
-def test_holding_every_robot_ends_the_episode_as_nothing_reachable():
+def test_holding_every_robot_ends_the_episode():
     env = _make(world="fig6")
     obs, info0 = env.reset(seed=0)
     obs, reward, term, trunc, info = env.step(obs["pose"][:, :2].astype(float))
-    assert term and not trunc and info["end_reason"] == "nothing reachable"
+    # work was left (fig6 from the starts): the agent stopped the fleet
+    assert term and not trunc and info["end_reason"] == "no move to reachable work"
     assert reward == 0.0 and info["steps"].tolist() == info0["steps"].tolist() == [1, 1]
     with pytest.raises(RuntimeError, match="reset"):
         env.step(obs["pose"][:, :2].astype(float))

@@ -51,8 +51,8 @@ def test_plugin_by_module_path_explores_fig6(tmp_path, example_on_path):
     result = run(RunConfig(world="fig6", planner=SPEC),
                  OutputConfig(out_dir=tmp_path, no_record=True, progress=False))
     s = result.summary
-    assert result.ended == "completed", result.ended
-    assert s["planner"] == SPEC and s["planner_end"]["reason"] == "finished"
+    assert result.ended == "no_gain_left", result.ended  # the plug-in's own reason
+    assert s["planner"] == SPEC and s["planner_end"]["reason"] == "no gain left"
     assert all(n >= 3 for n in s["steps"]["per_robot"])  # both robots moved, more than once
     assert s["coverage"]["boundary"] >= 0.85
     assert 'planner = "gain_planner:GainPlanner"' in result.config_path.read_text()
@@ -191,7 +191,7 @@ def test_a_plugin_sweeps(tmp_path, example_on_path):
 
     table = api.sweep(api.RunConfig(world="fig6", planner=SPEC, lidar="rplidar"), seeds=[0, 1],
                       jobs=1, out_dir=tmp_path, sweep_id="gain")
-    assert [row["ended"] for row in table.rows] == ["completed", "completed"]
+    assert [row["ended"] for row in table.rows] == ["no_gain_left", "no_gain_left"]
     assert all(row["boundary_coverage"] >= 0.85 for row in table.rows)
     with pytest.raises(ValueError, match="no module named 'no_such_module'"):
         api.sweep(api.RunConfig(world="fig6", planner="no_such_module:P"), seeds=[0, 1],
