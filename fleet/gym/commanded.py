@@ -9,21 +9,24 @@ one :class:`Command` per robot and turns each into a :class:`planning.Decision`:
 - **hold** (no target, or a target within ``hold_radius_m`` of the robot): DONE, the robot
   stays where it is and takes no new scan;
 - **a target**: a path through known free space keeping the buffer ``lambda`` to every seen
-  boundary, from :func:`planning.free_space.free_path` -- with ``min(lambda, clearance of the
-  target)`` as a backtrack of Algorithm 1 uses, so that a target one of our planners chose
-  gets the path that planner would send; a target that is unseen, closer to a boundary than
-  the robot's footprint, or not reachable is replaced by the reachable point (cell centre,
-  buffer kept, see :meth:`CommandedPlanner.route`) nearest to it, and a robot that can
-  reach nowhere holds.
+  boundary, from :func:`planning.free_space.free_path` (a vantage point a robot has
+  observed from is returned to with ``min(lambda, its clearance)``, as a backtrack of
+  Algorithm 1 does), so that a target one of our planners chose gets the path that planner
+  would send; a target that is unseen, inside the buffer, or not reachable is replaced by
+  the reachable point (cell centre, buffer kept, see :meth:`CommandedPlanner.route`)
+  nearest to it, and a robot that can reach nowhere holds.
 
-Ending: the planner has no end of its own; it is done as every planner is
-(:attr:`planning.fleet_base.FleetPlanner.done_reason`): ``finished`` when the map holds
-nothing a robot could get to see, ``unreachable`` when what is left no robot's body can get
-to (both judged by :mod:`planning.work_left` on the planner's own map, never ground
-truth), ``no move to reachable work`` when every robot was held in a round while work was
-left (the agent stopped the fleet: holding again would change nothing), ``no robots``.
+Ending: the planner is done as every planner is
+(:attr:`planning.fleet_base.FleetPlanner.done_reason`), its own end being the horizon
+planner's: no listed horizon is left. Then ``finished`` when the map also holds nothing a
+robot could get to see, ``unreachable`` when what is left no robot's body can get to (both
+judged by :mod:`planning.work_left` on the planner's own map, never ground truth); ``no
+move to reachable work`` when every robot was held in a round while work was left (the
+agent stopped the fleet: holding again would change nothing); ``no robots``.
 :func:`exploration_over` tells which of these end the episode (all of them: a cap or a
-stop truncates it instead).
+stop truncates it instead). Choice: while a listed horizon is open the episode goes on even
+if the work rule finds nothing reachable, as the horizon planner does -- so that planner,
+driven through the environment, ends where it ends under ``fleet run``.
 """
 
 from __future__ import annotations
@@ -120,7 +123,7 @@ class CommandedPlanner(FleetPlanner):
         self._shown[robot] = tuple(self.book.ingest(robot, vis))
 
     def _finished(self) -> bool:
-        return True  # no end of its own: the work left on the map decides (done_reason)
+        return not self.book.open
 
     @property
     def left_open(self) -> int:
@@ -183,21 +186,39 @@ class CommandedPlanner(FleetPlanner):
         """``(k, 2)`` waypoints from ``start`` to ``target`` or to the reachable point
         nearest it (see the module docstring); None when nothing can be reached.
 
-        The point nearest the target is searched among the cells that keep
-        ``min(lambda, c - h / 2)`` to every seen boundary, ``c`` the clearance of ``start``
-        and ``h`` the cell size (but at least the footprint): a robot sent close to a
-        boundary, or standing in a corridor narrower than two buffers, may leave again.
+        A target must keep the buffer ``lambda`` to every seen boundary -- but a vantage
+        point some robot has observed from may be returned to with what it keeps now, as
+        Algorithm 1 backtracks -- so that a robot stays where the work rule
+        (:mod:`planning.work_left`) counts it able to move on. Otherwise the point nearest
+        the target is searched among the cells that keep ``lambda`` and can be reached; if
+        the robot stands too close to a boundary to reach any, among those that keep
+        ``min(lambda, c - h / 2)`` (``c`` its clearance, ``h`` the cell size, at least the
+        footprint), so that it may leave again.
         """
         m = self._map
         lam = self.config.lam
         foot = self.config.footprint_radius_m
         target = np.clip(target, m.bounds[:2], m.bounds[2:])
         clear = float(m.clearance(target[None, :])[0])
-        if clear >= foot:
-            path = free_path(m, start, target, min(lam, clear))
+        visited = m.vantage_points()
+        been = visited.shape[0] > 0 and float(np.min(np.hypot(*(visited - target).T))) < 1e-9
+        need = min(lam, clear) if been else lam
+        if clear >= max(foot, need - 1e-12):
+            path = free_path(m, start, target, need)
             if path is not None:
                 return path
-        need = min(lam, max(foot, float(m.clearance(start[None, :])[0]) - 0.5 * m.resolution_m))
+        here = float(m.clearance(start[None, :])[0])
+        for need in (lam, min(lam, max(foot, here - 0.5 * m.resolution_m))):
+            path = self._nearest_reachable(start, target, need)
+            if path is not None:
+                return path
+        return None
+
+    def _nearest_reachable(self, start: np.ndarray, target: np.ndarray,
+                           need: float) -> np.ndarray | None:
+        """A path to the cell nearest ``target`` among those ``need`` clear of every seen
+        boundary and reachable from ``start`` through such cells, or None."""
+        m = self._map
         mask = m.traversable_mask(need)
         dist, _ = distances_from(mask, tuple(m.cell_of(start)[0]), m.resolution_m)
         cells = np.argwhere(mask & np.isfinite(dist))

@@ -69,27 +69,36 @@ def test_one_seed_gives_identical_episodes_side_by_side_and_after_a_reset():
     two.close()
 
 
-@pytest.mark.parametrize("world", ["fig6", "fig7"])
-def test_horizon_planner_through_the_env_gives_the_vantage_points_of_fleet_run(world, tmp_path):
-    env = _make(world=world)
-    env.reset(seed=5)
+@pytest.mark.parametrize(("world", "seed", "end"), [("fig6", 5, "finished"),
+                                                    (None, 4, "unreachable")],
+                         ids=["fig6", "fig5-generated-seed4"])
+def test_horizon_planner_through_the_env_gives_the_vantage_points_of_fleet_run(world, seed, end,
+                                                                             tmp_path):
+    """fig6: two robots, done in two steps; the generated world of seed 4: one robot, 22
+    moves, horizons listed that the work rule finds unreachable (an environment that ended
+    on the work rule alone stopped it four moves early)."""
+    env = _make(world=world, max_steps=40)
+    env.reset(seed=seed)
     agent = PlannerAgent(env, "horizon")
     agent.reset()
-    rewards, paths, new = [], [], []
+    rewards, paths, new, moved = [], [], [], []
     while True:
         _, reward, term, trunc, info = env.step(agent.act())
         rewards.append(reward)
         paths.append(info["path_length_m"])
         new.append(info["new_boundary_m"])
+        moved.append(bool(info["moved"].any()))
         if term or trunc:
             break
-    assert term and not trunc and info["end_reason"] == "finished"
+    assert term and not trunc and info["end_reason"] == end
     episode = env.core.episode.result.summary
     alone = run(env.core.config.replace(planner="horizon"),
                 OutputConfig(out_dir=tmp_path, no_record=True, progress=False)).summary
-    assert alone["ended"] == "finished" and alone["planner_end"]["reason"] == "finished"
+    assert alone["ended"] == end
     assert episode["vantage_points"] == alone["vantage_points"]
-    assert len(rewards) == max(alone["steps"]["per_robot"]) - 1  # one step per move
+    # one step per move, and a last one where the agent holds the fleet if the
+    # environment's planner was not done when ours was
+    assert sum(moved) == max(alone["steps"]["per_robot"]) - 1 and all(moved[:-1])
     # in teleport the path the reward charges is the path the bodies went, to the
     # millimetre a chassis settles after being set down (sim.fleet_body's docstring)
     assert sum(paths) == pytest.approx(alone["path_length_m"]["total"], abs=2e-3 * len(paths))
