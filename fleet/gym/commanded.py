@@ -14,7 +14,10 @@ one :class:`Command` per robot and turns each into a :class:`planning.Decision`:
   Algorithm 1 does), so that a target one of our planners chose gets the path that planner
   would send; a target that is unseen, inside the buffer, or not reachable is replaced by
   the reachable point (cell centre, buffer kept, see :meth:`CommandedPlanner.route`)
-  nearest to it, and a robot that can reach nowhere holds.
+  nearest to it, and a robot that can reach nowhere holds. A planner agent's own path to
+  its target, offered with :meth:`fleet.gym.core.ExploreCore.offer_routes`, is taken as it
+  is, so that the robot moves as that planner would move it under ``fleet run`` (in
+  teleport motion a tank faces along its last segment, which shows in its next scan).
 
 Ending: the planner is done as every planner is
 (:attr:`planning.fleet_base.FleetPlanner.done_reason`), its own end being the horizon
@@ -66,9 +69,12 @@ def exploration_over(reason: str | None) -> bool:
 @dataclass(frozen=True)
 class Command:
     """The agent's order for one robot: go to ``target`` ((2,) float64, metres), or hold
-    (``target`` None)."""
+    (``target`` None); ``route`` ((k, 2) float64, metres, ending at ``target``), when
+    given, is the path to take instead of the one :meth:`CommandedPlanner.route` would
+    find (a planner agent's own path, :mod:`fleet.gym.planner_agent`)."""
 
     target: np.ndarray | None = None
+    route: np.ndarray | None = None
 
 
 class CommandedPlanner(FleetPlanner):
@@ -84,17 +90,22 @@ class CommandedPlanner(FleetPlanner):
         ``ask() -> dict[int, Command] | STOP``, called once per round.
     hold_radius_m : float
         A target this close to the robot is a hold, metres.
+    footprint_radius_m : float
+        The robot's footprint radius, metres (0 for the point observer): no target closer
+        than this to a seen boundary is taken.
     """
 
     def __init__(self, n_robots: int, config: HorizonConfig, ask: Any,
-                 hold_radius_m: float) -> None:
+                 hold_radius_m: float, *, footprint_radius_m: float) -> None:
         super().__init__(n_robots, bounds=config.bounds, resolution_m=config.resolution_m,
                          mode=Mode.CONCURRENT, order=None, step_cap=config.step_cap,
-                         visibility_config=config.visibility, teammate_radius_m=config.lam,
+                         visibility_config=config.visibility,
+                         teammate_radius_m=config.lam if config.teammates_visible else None,
                          lam=config.lam, separation_m=config.separation, work=config.work)
         self.config = config
         self._ask = ask
         self.hold_radius_m = float(hold_radius_m)
+        self.footprint_radius_m = float(footprint_radius_m)
         self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,
                              shadow_tol_sigmas=config.shadow_tol_sigmas,
                              max_approaches=config.max_approaches, on_body=self.bodies.on_body)
@@ -168,11 +179,13 @@ class CommandedPlanner(FleetPlanner):
             self.sent = [None] * self.n_robots
         if self.stopped:
             return self._hold(r, "the episode was stopped")
-        target = self._commands.get(r, Command()).target
+        command = self._commands.get(r, Command())
+        target = command.target
         here = self.position(r)
         if target is None or math.dist(target, here) < self.hold_radius_m:
             return self._hold(r, "the agent holds this robot")
-        route = self.route(here, np.asarray(target, dtype=float))
+        route = command.route if command.route is not None else \
+            self.route(here, np.asarray(target, dtype=float))
         if route is None:
             return self._hold(r, "no reachable point near the agent's target")
         self.sent[r] = route
@@ -197,7 +210,7 @@ class CommandedPlanner(FleetPlanner):
         """
         m = self._map
         lam = self.config.lam
-        foot = self.config.footprint_radius_m
+        foot = self.footprint_radius_m
         target = np.clip(target, m.bounds[:2], m.bounds[2:])
         clear = float(m.clearance(target[None, :])[0])
         visited = m.vantage_points()

@@ -58,33 +58,40 @@ class ExploreCore:
     """One exploration task; see the module docstring. Not thread-safe."""
 
     def __init__(self, settings: EnvSettings) -> None:
-        import sim
         from fleet.run import resolve_world
+        from fleet.run.bodies import body_plan, fit_world, lidar_config
 
         self.settings = settings
-        probe = resolve_world(settings.world or "fig5@0")  # bounds and starts of every episode
+        probe_config = RunConfig(world=settings.world or "fig5@0", body=settings.body)
+        probe = resolve_world(probe_config.world)
+        self.body = body_plan(probe_config, probe)
+        # bounds and starts of every episode (a generated world as the run enlarges it)
+        probe = fit_world(probe, self.body)
         self.n_robots = settings.robots or max(1, len(probe.starts))
         self.bounds = tuple(float(v) for v in probe.domain)
-        self.lidar = sim.LidarConfig.preset(settings.lidar.value)
+        self.lidar = lidar_config(self.body, settings.lidar.value)
         self.max_range_m = float(self.lidar.max_range_m)
-        self.footprint_radius_m = float(sim.TankConfig().footprint_radius_m)
+        #: what the picture draws for a robot: its footprint, or the point's buffer
+        self.footprint_radius_m = float(self.body.footprint_radius_m or self.body.buffer_m)
         self.episode: Episode | None = None
         self.episodes = 0
         self._tmp: tempfile.TemporaryDirectory | None = None
         self._args: tuple = ()
         self._truth: np.ndarray | None = None
+        self._routes: dict[int, np.ndarray] = {}
 
     # ---------------------------------------------------------------- episodes
-    def _make_planner(self, handoff: Any, config: RunConfig, world: Any, n: int,
-                      footprint_radius_m: float, rng: Any, visibility: Any) -> CommandedPlanner:
+    def _make_planner(self, handoff: Any, config: RunConfig, world: Any, n: int, body: Any,
+                      rng: Any, visibility: Any) -> CommandedPlanner:
         from planning.config import HorizonConfig
         from fleet.run.planners import planner_step_cap
 
-        self._args = (world, n, footprint_radius_m, visibility)
-        cfg = HorizonConfig(bounds=tuple(float(v) for v in world.domain),
-                            footprint_radius_m=footprint_radius_m,
-                            step_cap=planner_step_cap(config), visibility=visibility)
-        return CommandedPlanner(n, cfg, handoff.ask, self.settings.hold_radius_m)
+        self._args = (world, n, body, visibility)
+        cfg = HorizonConfig(bounds=tuple(float(v) for v in world.domain), buffer_m=body.buffer_m,
+                            teammates_visible=body.visible, step_cap=planner_step_cap(config),
+                            visibility=visibility)
+        return CommandedPlanner(n, cfg, handoff.ask, self.settings.hold_radius_m,
+                                footprint_radius_m=body.footprint_radius_m)
 
     def _output(self) -> OutputConfig:
         s = self.settings
@@ -101,8 +108,9 @@ class ExploreCore:
         s = self.settings
         world = s.world if s.world is not None else f"fig5@{int(rng.integers(SEED_SPACE))}"
         config = RunConfig(world=world, robots=self.n_robots, seed=int(rng.integers(SEED_SPACE)),
-                           motion=s.motion, lidar=s.lidar, link=s.link, planner=AGENT_PLANNER,
-                           max_steps=s.max_steps, max_sim_time_s=s.max_sim_time_s)
+                           motion=s.motion, scene=s.scene, body=s.body, lidar=s.lidar,
+                           link=s.link, planner=AGENT_PLANNER, max_steps=s.max_steps,
+                           max_sim_time_s=s.max_sim_time_s)
         self.episodes += 1
         self.episode = Episode(config, self._output(), self._make_planner)
         self._truth = None
@@ -158,7 +166,9 @@ class ExploreCore:
             if a.shape != (n, 2) or not np.all(np.isfinite(a)):
                 raise ValueError(f"a TARGET action is ({n}, 2) finite metres, got shape "
                                  f"{a.shape}" + ("" if a.shape != (n, 2) else " with NaN/inf"))
-            return {r: Command(a[r].copy()) for r in planner.live}
+            routes, self._routes = self._routes, {}
+            return {r: Command(a[r].copy(), self._route_to(routes.get(r), a[r]))
+                    for r in planner.live}
         if a.shape != (n,) or not np.issubdtype(a.dtype, np.integer):
             raise ValueError(f"a HORIZON action is ({n},) integers, got {a.dtype} {a.shape}")
         out = {}
@@ -168,6 +178,23 @@ class ExploreCore:
             out[r] = Command(pass_point(edges[k], planner.config.lam)
                              if 0 <= k < min(len(edges), self.settings.max_horizons) else None)
         return out
+
+    def offer_routes(self, routes: dict[int, np.ndarray]) -> None:
+        """Paths (``{robot: (k, 2) waypoints, metres}``) for the next step's TARGET action:
+        a robot whose target there is the last waypoint of its path takes that path instead
+        of the one the environment would plan. For planner agents (whose paths keep the
+        buffer on a map equal to the environment's): the environment does not check them
+        against its map. Forgotten after the step."""
+        self._routes = {int(r): np.asarray(w, dtype=float).reshape(-1, 2).copy()
+                        for r, w in routes.items()}
+
+    def _route_to(self, route: np.ndarray | None, target: np.ndarray) -> np.ndarray | None:
+        xmin, ymin, xmax, ymax = self.bounds
+        if route is None or route.shape[0] == 0 or not np.all(np.isfinite(route)):
+            return None
+        inside = np.all((route[:, 0] >= xmin) & (route[:, 0] <= xmax)
+                        & (route[:, 1] >= ymin) & (route[:, 1] <= ymax))
+        return route if inside and math.dist(route[-1], target) <= 1e-9 else None
 
     def step(self, action: Any) -> tuple[float, bool, bool, dict[str, Any]]:
         """Send the orders of ``action``; returns ``(reward, terminated, truncated, info)``
@@ -290,7 +317,7 @@ class ExploreCore:
 
         if not self._args:
             raise RuntimeError("no episode yet: reset the environment")
-        world, n, footprint, visibility = self._args
+        world, n, body, visibility = self._args
         config = self.config.replace(planner=kind)
-        return make_planner(config, world, n, footprint, RunRandom.from_seed(config.seed).planner,
+        return make_planner(config, world, n, body, RunRandom.from_seed(config.seed).planner,
                             visibility)

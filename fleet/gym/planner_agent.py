@@ -6,7 +6,8 @@ ready robots, and gives them as a TARGET action (a robot its planner holds, or h
 for, is given its own position: a hold). Its planner sees what it would see under
 ``fleet run``, so its vantage points are those of ``fleet run --planner kind`` in the same
 world with the same seed, and its return measures our planners with the environment's
-reward.
+reward. Its planner's paths go with the action (:meth:`ExploreCore.offer_routes`), so its
+robots move along them as under ``fleet run``.
 """
 
 from __future__ import annotations
@@ -53,6 +54,10 @@ class PlannerAgent:
         action = np.array([core.planner.position(r) for r in range(core.n_robots)])
         if self.planner.done:
             return action
+        routes = {}
         for robot, decision in self.planner.next_targets(frozenset(live)).items():
             action[robot] = np.asarray(decision.target, dtype=float)
+            if decision.moves:
+                routes[robot] = decision.waypoints
+        core.offer_routes(routes)
         return action

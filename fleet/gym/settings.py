@@ -8,7 +8,7 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
-from fleet.config import LidarPreset, LinkFaults, Motion, _choice, _integer, _number
+from fleet.config import Body, LidarPreset, LinkFaults, Motion, SceneKind, _choice, _integer, _number
 
 
 class ActionMode(str, Enum):
@@ -39,6 +39,12 @@ class EnvSettings:
     motion : Motion
         ``teleport`` (default: the paper's simulations, fast) or ``physics`` (the tanks
         drive under pybullet dynamics).
+    scene : SceneKind or None
+        The simulator, as ``fleet run --scene``: None for the run's default (the planar
+        scene for teleport motion, pybullet for physics).
+    body : Body
+        ``tank`` (default) or the paper's ``point`` observer (teleport only), as
+        ``fleet run --body``.
     lidar : LidarPreset
     link : LinkFaults
         Faults of the simulated radio link (none by default).
@@ -68,6 +74,8 @@ class EnvSettings:
     world: str | None = None
     robots: int | None = None
     motion: Motion = Motion.TELEPORT
+    scene: SceneKind | None = None
+    body: Body = Body.TANK
     lidar: LidarPreset = LidarPreset.IDEAL
     link: LinkFaults = field(default_factory=LinkFaults)
     action: ActionMode = ActionMode.TARGET
@@ -86,8 +94,11 @@ class EnvSettings:
             raise ValueError(f"world must be None, a library name or a file path, got {self.world!r}")
         if self.robots is not None:
             _integer("robots", self.robots, low=1, high=16)
-        for name, enum in (("motion", Motion), ("lidar", LidarPreset), ("action", ActionMode)):
+        for name, enum in (("motion", Motion), ("lidar", LidarPreset), ("action", ActionMode),
+                           ("body", Body)):
             object.__setattr__(self, name, _choice(enum, name, getattr(self, name)))
+        if self.scene is not None:
+            object.__setattr__(self, "scene", _choice(SceneKind, "scene", self.scene))
         if isinstance(self.link, dict):
             object.__setattr__(self, "link", LinkFaults(**self.link))
         if not isinstance(self.link, LinkFaults):
