@@ -9,19 +9,14 @@ light, except ``run`` (``fleet.run`` is the run machinery's package: use ``api.r
 
 from __future__ import annotations
 
-from typing import Any
+from fleet._lazy import lazy_names
 
-_API = ("PLANNER_ENTRY_POINT_GROUP", "LidarPreset", "LinkFaults", "Mode", "Motion",
-        "PlannerKind", "PlannerPluginError", "PlannerSetup", "Planner", "PluginRef", "Policy",
-        "Result", "RunConfig", "load_config", "load_result", "open_world", "resume_sweep",
-        "sweep", "world_names")
+_API = {name: "fleet.api" for name in (
+    "PLANNER_ENTRY_POINT_GROUP", "LidarPreset", "LinkFaults", "Mode", "Motion", "PlannerKind",
+    "PlannerPluginError", "PlannerSetup", "Planner", "PluginRef", "Policy", "Result",
+    "RunConfig", "load_config", "load_result", "open_world", "resume_sweep", "sweep",
+    "world_names")}
 
 __all__ = ["api", *_API]
 
-
-def __getattr__(name: str) -> Any:
-    if name in _API or name == "api":
-        import fleet.api as api
-
-        return api if name == "api" else getattr(api, name)
-    raise AttributeError(f"module 'fleet' has no attribute {name!r}")
+__getattr__, __dir__ = lazy_names("fleet", _API, globals())

@@ -43,7 +43,7 @@ from fleet.config import (
     load_config,
 )
 from fleet.run.plugins import PlannerPluginError, PlannerSetup
-from fleet.run.runner import RunFiles
+from fleet.run.files import RunFiles
 from planning.protocol import Planner
 
 

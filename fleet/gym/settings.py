@@ -8,7 +8,11 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
-from fleet.config import Body, LidarPreset, LinkFaults, Motion, SceneKind, _choice, _integer, _number
+from fleet.config import (Body, LidarPreset, LinkFaults, Motion, RunConfig, SceneKind, _choice,
+                          _integer, _number)
+
+#: The fields an environment's episodes pass to their runs' :class:`~fleet.config.RunConfig`.
+_RUN_FIELDS = ("robots", "motion", "scene", "body", "lidar", "link", "max_steps", "max_sim_time_s")
 
 
 class ActionMode(str, Enum):
@@ -35,7 +39,7 @@ class EnvSettings:
         name or a world file: that world every episode (the seed then drives the sensor
         noise, link faults and extra start poses).
     robots : int or None
-        Robots (1..16); None: one per start pose of the world.
+        Robots (1..64); None: one per start pose of the world.
     motion : Motion
         ``teleport`` (default: the paper's simulations, fast) or ``physics`` (the tanks
         drive under pybullet dynamics).
@@ -92,19 +96,13 @@ class EnvSettings:
     def __post_init__(self) -> None:
         if self.world is not None and (not isinstance(self.world, str) or not self.world.strip()):
             raise ValueError(f"world must be None, a library name or a file path, got {self.world!r}")
-        if self.robots is not None:
-            _integer("robots", self.robots, low=1, high=16)
-        for name, enum in (("motion", Motion), ("lidar", LidarPreset), ("action", ActionMode),
-                           ("body", Body)):
-            object.__setattr__(self, name, _choice(enum, name, getattr(self, name)))
-        if self.scene is not None:
-            object.__setattr__(self, "scene", _choice(SceneKind, "scene", self.scene))
-        if isinstance(self.link, dict):
-            object.__setattr__(self, "link", LinkFaults(**self.link))
-        if not isinstance(self.link, LinkFaults):
-            raise ValueError(f"link must be LinkFaults, got {type(self.link).__name__}")
-        _integer("max_steps", self.max_steps, low=1, high=100_000)
-        _number("max_sim_time_s", self.max_sim_time_s, low=0.0, high=1e7, low_open=True)
+        # the run's own fields are checked (and normalised) as a run's config checks them
+        run = RunConfig(world=self.world or "fig5@0", robots=self.robots, motion=self.motion,
+                        scene=self.scene, body=self.body, lidar=self.lidar, link=self.link,
+                        max_steps=self.max_steps, max_sim_time_s=self.max_sim_time_s)
+        for name in _RUN_FIELDS:
+            object.__setattr__(self, name, getattr(run, name))
+        object.__setattr__(self, "action", _choice(ActionMode, "action", self.action))
         _number("path_cost_per_m", self.path_cost_per_m, low=0.0, high=1e6)
         _integer("obs_bins", self.obs_bins, low=8, high=1440)
         _integer("max_horizons", self.max_horizons, low=1, high=64)

@@ -27,6 +27,7 @@ from fleet.progress import RunProgress
 from fleet.tlog import TlogWriter
 from fleet.run.bodies import add_bodies, body_plan, fit_world, lidar_config
 from fleet.run.ends import is_ok
+from fleet.run.files import RunFiles
 from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
 from fleet.run.fleet_loop import FleetLoop, link_config, link_statistics
@@ -40,27 +41,6 @@ from fleet.run.state import RobotRecord, RunState
 from fleet.run.summary import build_summary
 
 log = logging.getLogger(__name__)
-
-
-class RunFiles:
-    """What a run's result says of its folder (``run_dir``) and ending (``ended``)."""
-
-    run_dir: Path
-    ended: str
-
-    @property
-    def ok(self) -> bool:
-        """The run went to its end, the planner's or a cap (not failed, not interrupted)."""
-        return is_ok(self.ended)
-
-    @property
-    def summary_path(self) -> Path:
-        return self.run_dir / "summary.json"
-
-    @property
-    def config_path(self) -> Path:
-        """The run's ``config.toml``: running it again repeats the run."""
-        return self.run_dir / "config.toml"
 
 
 @dataclass(frozen=True)
