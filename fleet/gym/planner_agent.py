@@ -8,6 +8,16 @@ for, is given its own position: a hold). Its planner sees what it would see unde
 world with the same seed, and its return measures our planners with the environment's
 reward. Its planner's paths go with the action (:meth:`ExploreCore.offer_routes`), so its
 robots move along them as under ``fleet run``.
+
+The environment's end is its own (:mod:`fleet.gym.commanded`), so the vantage points are
+``fleet run``'s up to it, and the episode may end first: the horizon planner lists a
+horizon again when the step past it did not show its hidden side
+(``planning.edge_book.EdgeBook.reopen_if_unseen``), while the environment keeps a horizon
+listed only until it counts as seen. Measured on the generated worlds of reset seeds 0-4
+(40-step cap): the frontier and random-walk episodes and three horizon episodes equal
+``fleet run`` to the end; on seeds 0 and 4 the environment ended ``finished`` one move
+before the horizon planner (whose last move showed nothing: same coverage, then
+``unreachable`` with one such horizon left).
 """
 
 from __future__ import annotations
