@@ -63,7 +63,9 @@ class GainPlanner:
                  view_radius_m: float = 1.0) -> None:
         self.setup = setup
         self.view_radius_m = float(view_radius_m)
-        self._map = ExploredMap(setup.bounds, RESOLUTION_M)
+        #: the protocol's ``explored_map``: a plain attribute does as well as a property
+        self.explored_map = ExploredMap(setup.bounds, RESOLUTION_M)
+        self._map = self.explored_map
         self._pos = np.zeros((n_robots, 2))
         self._steps = {r: 0 for r in range(n_robots)}
         self._live = set(range(n_robots))
@@ -119,10 +121,6 @@ class GainPlanner:
         if not self.done:
             return None
         return "step cap" if self._live - self._idle else "no gain left"
-
-    @property
-    def explored_map(self) -> ExploredMap:
-        return self._map
 
     @property
     def steps(self) -> dict[int, int]:

@@ -14,10 +14,11 @@ The environment's end is its own (:mod:`fleet.gym.commanded`), so the vantage po
 horizon again when the step past it did not show its hidden side
 (``planning.edge_book.EdgeBook.reopen_if_unseen``), while the environment keeps a horizon
 listed only until it counts as seen. Measured on the generated worlds of reset seeds 0-4
-(40-step cap): the frontier and random-walk episodes and three horizon episodes equal
-``fleet run`` to the end; on seeds 0 and 4 the environment ended ``finished`` one move
-before the horizon planner (whose last move showed nothing: same coverage, then
-``unreachable`` with one such horizon left).
+(40-step cap): the frontier and random-walk episodes and four horizon episodes give
+``fleet run``'s vantage points to the end; on seed 0 the environment ended ``finished`` one
+move before the horizon planner (whose last move showed nothing: same coverage, then
+``unreachable`` with one such horizon left); on seeds 0 and 4 ``fleet run`` ends
+``unreachable`` where the environment ends ``finished``, for that re-listed horizon.
 """
 
 from __future__ import annotations
