@@ -14,11 +14,10 @@ The environment's end is its own (:mod:`fleet.gym.commanded`), so the vantage po
 horizon again when the step past it did not show its hidden side
 (``planning.edge_book.EdgeBook.reopen_if_unseen``), while the environment keeps a horizon
 listed only until it counts as seen. Measured on the generated worlds of reset seeds 0-4
-(40-step cap): the frontier and random-walk episodes and four horizon episodes give
-``fleet run``'s vantage points to the end; on seed 0 the environment ended ``finished`` one
-move before the horizon planner (whose last move showed nothing: same coverage, then
-``unreachable`` with one such horizon left); on seeds 0 and 4 ``fleet run`` ends
-``unreachable`` where the environment ends ``finished``, for that re-listed horizon.
+(40-step cap): the horizon, frontier and random-walk episodes give ``fleet run``'s vantage
+points to the end, and its end (before ``planning.edge_book`` let a re-listed horizon count
+as work only while unknown space is open near it, seed 0 ended ``finished`` one move
+before the horizon planner, which then ended ``unreachable``).
 """
 
 from __future__ import annotations

@@ -70,13 +70,15 @@ def test_one_seed_gives_identical_episodes_side_by_side_and_after_a_reset():
 
 
 @pytest.mark.parametrize(("world", "seed", "end"), [("fig6", 5, "finished"),
+                                                    (None, 0, "finished"),
                                                     (None, 1, "finished")],
-                         ids=["fig6", "fig5-generated-seed1"])
+                         ids=["fig6", "fig5-generated-seed0", "fig5-generated-seed1"])
 def test_horizon_planner_through_the_env_gives_the_vantage_points_of_fleet_run(world, seed, end,
                                                                              tmp_path):
-    """fig6: two robots, done in two steps; the generated world of reset seed 1: one
-    robot, 16 moves (paths and frontier steps included: the planner's own paths go with its
-    actions)."""
+    """fig6: two robots, done in two steps; the generated worlds of reset seeds 0 and 1:
+    one robot, 19 and 16 moves (paths and frontier steps included: the planner's own paths
+    go with its actions; on seed 0 the environment once ended a move before the horizon
+    planner, see ``fleet.gym.planner_agent``)."""
     env = _make(world=world, max_steps=40)
     env.reset(seed=seed)
     agent = PlannerAgent(env, "horizon")
