@@ -1,8 +1,8 @@
 """The public Python API of horizon-fleet: runs, results, worlds, sweeps and plug-ins.
 
-Everything a user needs is here (and re-exported by :mod:`fleet`, except :func:`run`,
-whose name :mod:`fleet.run` -- the run machinery -- takes); the other modules are the
-testbed's own and may change. ``docs/API.md`` shows each in a runnable example.
+Everything a user needs is here (and re-exported by :mod:`fleet`, except :func:`run` and
+:func:`sweep`, whose names the testbed's modules :mod:`fleet.run` and :mod:`fleet.sweep`
+take); the other modules are the testbed's own and may change. ``docs/API.md`` shows each in a runnable example.
 
 ===========================  ====================================================================
 name                         what it is
@@ -31,6 +31,7 @@ from typing import Any
 
 from fleet.config import (
     PLANNER_ENTRY_POINT_GROUP,
+    Body,
     LidarPreset,
     LinkFaults,
     Mode,
@@ -40,6 +41,8 @@ from fleet.config import (
     PluginRef,
     Policy,
     RunConfig,
+    SceneKind,
+    Stop,
     load_config,
 )
 from fleet.run.plugins import PlannerPluginError, PlannerSetup
@@ -279,8 +282,8 @@ def resume_sweep(sweep_dir: str | os.PathLike, *, jobs: int | None = 1,
 
 
 __all__ = [
-    "PLANNER_ENTRY_POINT_GROUP", "LidarPreset", "LinkFaults", "Mode", "Motion", "PlannerKind",
-    "PlannerPluginError", "PlannerSetup", "Planner", "PluginRef", "Policy", "Result",
-    "RunConfig", "load_config", "load_result", "open_world", "resume_sweep", "run", "sweep",
-    "world_names",
+    "PLANNER_ENTRY_POINT_GROUP", "Body", "LidarPreset", "LinkFaults", "Mode", "Motion",
+    "PlannerKind", "PlannerPluginError", "PlannerSetup", "Planner", "PluginRef", "Policy",
+    "Result", "RunConfig", "SceneKind", "Stop", "load_config", "load_result", "open_world",
+    "resume_sweep", "run", "sweep", "world_names",
 ]

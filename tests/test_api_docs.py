@@ -42,3 +42,39 @@ def test_every_example_of_the_api_page_runs(tmp_path, monkeypatch, capsys):
     assert "robots must be in [1, 64], got 0" in out
     assert "failed: PlannerPluginError: planner plug-in api_page:Wanderer" in out
     assert (tmp_path / "logs" / "fig6-noise" / "results.parquet").exists()
+
+
+def test_fleet_re_exports_the_public_api_but_run_and_sweep():
+    """``from fleet import X`` gives ``fleet.api.X`` for every public name but ``run`` and
+    ``sweep`` (modules of ``fleet``: once imported, as the API page's sweep imports
+    ``fleet.sweep``, they would shadow a lazy name), and the enums of every run field are
+    public, so that a ``RunConfig`` can be built from the API's own names."""
+    import dataclasses
+    import enum
+
+    import fleet
+    import fleet.config
+    from fleet import api
+
+    import fleet.run
+    import fleet.sweep  # noqa: F401  (the modules are loaded: no public name is shadowed)
+
+    names = set(api.__all__) - {"run", "sweep"}
+    assert [n for n in sorted(names) if getattr(fleet, n) is not getattr(api, n)] == []
+    assert set(fleet.__all__) == names | {"api"}
+    public = {getattr(api, n) for n in names}
+    hints = {f.name: f.type for f in dataclasses.fields(api.RunConfig)}
+    field_enums = {getattr(fleet.config, name) for name in _enum_names(hints)}
+    assert {"Body", "Stop", "SceneKind", "Mode"} <= {e.__name__ for e in field_enums}
+    assert field_enums <= public and all(issubclass(e, enum.Enum) for e in field_enums)
+
+
+def _enum_names(hints: dict) -> set[str]:
+    """Names of the enums of ``fleet.config`` that the annotations of RunConfig mention."""
+    import enum
+
+    import fleet.config as cfg
+
+    names = {w for t in hints.values() for w in re.findall(r"[A-Za-z_]\w*", str(t))}
+    return {n for n in names if isinstance(getattr(cfg, n, None), type)
+            and issubclass(getattr(cfg, n), enum.Enum)}
