@@ -39,7 +39,7 @@ def test_every_example_of_the_api_page_runs(tmp_path, monkeypatch, capsys):
         except Exception as exc:
             raise AssertionError(f"docs/API.md block {k + 1} failed:\n{block}") from exc
     out = capsys.readouterr().out
-    assert "robots must be in [1, 64], got 0" in out
+    assert "robots must be in [1, 254], got 0" in out
     assert "failed: PlannerPluginError: planner plug-in api_page:Wanderer" in out
     assert (tmp_path / "logs" / "fig6-noise" / "results.parquet").exists()
 

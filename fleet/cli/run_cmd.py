@@ -27,7 +27,7 @@ DESCRIPTION = """\
 Explore a world with a simulated fleet and write logs/<run-id>/ (summary.json, config.toml,
 recording.rrd). Same seed and flags give the same summary (apart from wall-clock fields).
 Motion defaults to teleport (the paper's setting, and fast); --motion physics drives the
-tanks under pybullet dynamics.
+tanks under pybullet dynamics, --motion kinematic along their paths without dynamics.
 """
 
 
@@ -46,11 +46,12 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--mode", choices=_enum_values(Mode), default=None,
                    help="concurrent (default) or sequential turns")
     g.add_argument("--motion", choices=_enum_values(Motion), default=None,
-                   help="teleport (default) or physics")
+                   help="teleport (default), physics (pybullet dynamics) or kinematic (the "
+                        "planned path at the tank's limits, no dynamics: large fleets)")
     g.add_argument("--scene", choices=_enum_values(SceneKind), default=None,
                    help="simulator: bullet (pybullet) or planar (the exact 2-D ray caster, no "
-                        "dynamics: teleport motion only); default planar for teleport motion, "
-                        "bullet otherwise")
+                        "dynamics: teleport or kinematic motion); default planar for those "
+                        "motions, bullet for physics")
     g.add_argument("--body", choices=_enum_values(Body), default=None,
                    help="tank (default; the tracked robot of ref. [9]) or point (the paper's "
                         "observer with a buffer of 0.05 paper units; teleport motion only)")

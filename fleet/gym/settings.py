@@ -39,10 +39,11 @@ class EnvSettings:
         name or a world file: that world every episode (the seed then drives the sensor
         noise, link faults and extra start poses).
     robots : int or None
-        Robots (1..64); None: one per start pose of the world.
+        Robots (1..254, as for a run); None: one per start pose of the world.
     motion : Motion
-        ``teleport`` (default: the paper's simulations, fast) or ``physics`` (the tanks
-        drive under pybullet dynamics).
+        ``teleport`` (default: the paper's simulations, fast), ``physics`` (the tanks
+        drive under pybullet dynamics) or ``kinematic`` (they follow their paths at the
+        tank's speed and turn-rate limits, no dynamics), as ``fleet run --motion``.
     scene : SceneKind or None
         The simulator, as ``fleet run --scene``: None for the run's default (the planar
         scene for teleport motion, pybullet for physics).
