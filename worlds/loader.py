@@ -13,6 +13,9 @@ top-level key          meaning
 ``disjoint = false``   if true, obstacles must not touch or overlap
 ``robot_radius_m``     footprint radius, metres (default 0.2), that starts must keep clear
 ``target = [x, y]``    optional target, units
+``origin``             optional ``[lat_deg, lon_deg]`` or ``[lat_deg, lon_deg, alt_m]``: where
+                       the world's (0, 0) is on the Earth (WGS 84), for the vehicles'
+                       HOME_POSITION (default: :data:`worlds.model.DEFAULT_ORIGIN`)
 ``[[starts]]``         ``x``, ``y``, ``yaw_deg = 0``: one table per robot (required unless a
                        generator supplies them)
 ``[[obstacles]]``      see :mod:`worlds.obstacle_specs`
@@ -39,16 +42,18 @@ import numpy as np
 from worlds import checks
 from worlds.errors import WorldError
 from worlds.generate import (FIG5_COUNT, FIG5_LOBES, FIG5_MIN_GAP_M, FIG5_NONCONVEXITY,
-                             FIG5_SIZE_RANGE_M, random_obstacles, random_starts)
-from worlds.model import Obstacle, Pose2, World
+                             FIG5_SIZE_RANGE_M, fig5_world, random_obstacles, random_starts)
+from worlds.model import MAX_EXTENT_M, MAX_SCALE, Obstacle, Pose2, World, origin_problem
 from worlds.obstacle_specs import ObstacleContext, read_obstacle
 from worlds.reader import Reader
 from worlds.toml_lines import key_lines
 
 LIBRARY_DIR = Path(__file__).with_name("library")
+MAX_GENERATED = 1000
+"""Largest ``count`` of obstacles (and ``n_starts``) a ``[generator]`` may ask for."""
 
 _TOP_KEYS = ("name", "note", "scale", "domain", "disjoint", "robot_radius_m", "target",
-             "starts", "obstacles", "generator")
+             "origin", "starts", "obstacles", "generator")
 _START_KEYS = ("x", "y", "yaw_deg")
 _GEN_KEYS = {
     "fig5": ("kind", "seed"),
@@ -87,19 +92,37 @@ def resolve(ref: str | os.PathLike) -> Path:
 
 
 def load_world(ref: str | os.PathLike) -> World:
-    """Load and validate a world: a library name (``"fig7"``) or a path to a TOML file.
+    """Load and validate a world: a library name (``"fig7"``), a path to a TOML file, or
+    ``fig5@<seed>``, the generated world of the paper's statistics experiment
+    (:func:`worlds.generate.fig5_world`, twelve random non-convex obstacles).
 
     Raises
     ------
     WorldError
         Listing every problem as ``"file:line: key: problem"``.
     """
+    text = os.fspath(ref)
+    name, sep, seed_text = text.partition("@")
+    if sep and not Path(text).exists():
+        return _generated(text, name, seed_text)
     path = resolve(ref)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise WorldError([f"{_display(path)}:0: (file): cannot read: {exc}"]) from None
     return parse_world(text, source=path)
+
+
+def _generated(ref: str, name: str, seed_text: str) -> World:
+    if name != "fig5":
+        raise WorldError([f"{ref}:0: (world): only fig5@<seed> names a generated world"])
+    try:
+        seed = int(seed_text)
+    except ValueError:
+        raise WorldError([f"{ref}:0: (world): the seed after @ must be an integer"]) from None
+    if seed < 0:
+        raise WorldError([f"{ref}:0: (world): the seed after @ must be >= 0"])
+    return fig5_world(seed)
 
 
 def check_world_file(ref: str | os.PathLike) -> list[str]:
@@ -138,7 +161,7 @@ def _build(rd: Reader, data: dict, src: Path | None, name_override: str | None) 
     rd.check_keys(data, top, _TOP_KEYS)
     name = rd.string(data, top, "name", None) or name_override or (src.stem if src else "world")
     note = rd.string(data, top, "note", "")
-    scale = rd.number(data, top, "scale", 2.0, positive=True)
+    scale = rd.number(data, top, "scale", 2.0, positive=True, maximum=MAX_SCALE)
     disjoint = rd.boolean(data, top, "disjoint", False)
     robot_r = rd.number(data, top, "robot_radius_m", 0.2, positive=True)
     dom = rd.numbers(data, top, "domain", length=4)
@@ -146,6 +169,10 @@ def _build(rd: Reader, data: dict, src: Path | None, name_override: str | None) 
         rd.problem(("domain",), f"needs xmin < xmax and ymin < ymax, got {dom.tolist()}")
         dom = None
     s = scale if scale is not None else 1.0
+    if dom is not None and float(np.max(np.abs(dom))) * s > MAX_EXTENT_M:
+        rd.problem(("domain",), f"reaches {float(np.max(np.abs(dom))) * s:.4g} m from the origin "
+                   f"(scale {s:g} m per unit): a world must lie within {MAX_EXTENT_M:g} m of it")
+        dom = None
     domain = None if dom is None else tuple(float(v) * s for v in dom)
 
     # obstacles, listed or generated
@@ -172,6 +199,9 @@ def _build(rd: Reader, data: dict, src: Path | None, name_override: str | None) 
         x = rd.number(table, path, "x")
         y = rd.number(table, path, "y")
         yaw = rd.number(table, path, "yaw_deg", 0.0)
+        if None not in (x, y) and max(abs(x), abs(y)) * s > 2.0 * MAX_EXTENT_M:
+            rd.problem(path, f"({x:.4g}, {y:.4g}) (x {s:g} m per unit) is far outside the world")
+            x = None
         if None not in (x, y, yaw):
             wrapped = (math.radians(yaw) + math.pi) % (2.0 * math.pi) - math.pi
             starts.append((path, Pose2(x * s, y * s, wrapped)))
@@ -184,6 +214,7 @@ def _build(rd: Reader, data: dict, src: Path | None, name_override: str | None) 
         else:
             starts = [(("generator",), p) for p in generated_starts]
     target_xy = rd.numbers(data, top, "target", None, length=2)
+    origin = _origin(rd, data)
 
     if rd.count or domain is None:
         return None
@@ -197,7 +228,25 @@ def _build(rd: Reader, data: dict, src: Path | None, name_override: str | None) 
         return None
     return World(name=name, domain=domain, obstacles=tuple(ob for _, ob in items),
                  starts=tuple(p for _, p in starts), target=target, scale=s, note=note,
-                 disjoint=bool(disjoint), source=src, robot_radius_m=robot_r)
+                 disjoint=bool(disjoint), source=src, robot_radius_m=robot_r, origin=origin)
+
+
+def _origin(rd: Reader, data: dict) -> tuple[float, float, float] | None:
+    if "origin" not in data:
+        return None
+    values = rd.numbers(data, (), "origin", None)
+    if values is None:
+        return None
+    if len(values) not in (2, 3):
+        rd.problem(("origin",), f"expected [lat_deg, lon_deg] or [lat_deg, lon_deg, alt_m], "
+                   f"got {len(values)} numbers")
+        return None
+    origin = (float(values[0]), float(values[1]), float(values[2]) if len(values) == 3 else 0.0)
+    problem = origin_problem(origin)
+    if problem:
+        rd.problem(("origin",), problem)
+        return None
+    return origin
 
 
 def _generate(rd: Reader, gen: dict, domain, s: float, robot_r: float, wants_starts: bool):
@@ -212,12 +261,12 @@ def _generate(rd: Reader, gen: dict, domain, s: float, robot_r: float, wants_sta
                       min_gap_m=FIG5_MIN_GAP_M, lobes=FIG5_LOBES)
         n_starts = 1
     else:
-        count = rd.integer(gen, path, "count", minimum=0)
+        count = rd.integer(gen, path, "count", minimum=0, maximum=MAX_GENERATED)
         size = rd.numbers(gen, path, "size_range", length=2)
         nonconvexity = rd.number(gen, path, "nonconvexity", 0.5, minimum=0.0, maximum=0.9)
         gap = rd.number(gen, path, "min_gap", minimum=0.0)
         lobes = rd.numbers(gen, path, "lobes", [1, 2, 3], min_length=1, integer=True)
-        n_starts = rd.integer(gen, path, "n_starts", 1, minimum=1)
+        n_starts = rd.integer(gen, path, "n_starts", 1, minimum=1, maximum=MAX_GENERATED)
         if size is not None and not (0 < size[0] <= size[1]):
             rd.problem(path + ("size_range",), f"needs 0 < min <= max, got {size.tolist()}")
             size = None

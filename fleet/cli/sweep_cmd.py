@@ -92,7 +92,9 @@ def run(args: argparse.Namespace) -> int:
                                sweep_id=args.sweep_id, record=args.record, **common)
     if args.resume is not None:
         taken = total - len(done)
-        print((f"resumed {total} interrupted or lost run(s): {len(done)} run again"
+        crashed = (f" ({len(result.crashed)} crashed: a run folder without its summary)"
+                   if result.crashed else "")
+        print((f"resumed {total} interrupted or lost run(s): {len(done)} run again{crashed}"
                + (f", {taken} found finished in their folders" if taken else "")) if total else
               "nothing to resume: every run of that sweep has ended")
     ended = [str(e) for e in result.column("ended")]

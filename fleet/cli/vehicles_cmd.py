@@ -7,6 +7,7 @@ import math
 
 from fleet.cli.errors import UsageError
 from fleet.cli.feedback import add_quiet_flag, progress_enabled
+from fleet.cli.run_cmd import geodetic_origin
 from fleet.config import LidarPreset, Motion, RunConfig
 
 
@@ -35,6 +36,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gui", action="store_true", help="open the pybullet GUI")
     p.add_argument("--signing-key", default=None, metavar="FILE",
                    help="MAVLink 2 signing key (32 bytes, mode 600), the same as the station's")
+    p.add_argument("--origin", type=geodetic_origin, default=None, metavar="LAT,LON[,ALT]",
+                   help="where the world's (0, 0) is on the Earth, for the home position "
+                        "(default: the world's origin, else the UCLA campus)")
     add_quiet_flag(p)
     p.set_defaults(func=run)
 
@@ -58,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
         check_gui()
     config = RunConfig(world=args.world, robots=args.robots, seed=args.seed, motion=args.motion,
                        lidar=args.lidar, max_sim_time_s=args.max_sim_time, gui=args.gui,
-                       signing_key=args.signing_key)
+                       signing_key=args.signing_key, origin=args.origin)
     n = resolve_robots(config, resolve_world(config.world))
     serving: list[bool] = []
 
@@ -75,4 +79,12 @@ def run(args: argparse.Namespace) -> int:
                             should_stop=started)
     poses = ", ".join(f"({x:.2f}, {y:.2f})" for x, y, _ in report.final_poses)
     print(f"vehicles: {report.ended} after {report.sim_time_s:.1f} s sim; final {poses}")
+    c = report.collisions or {}
+    if c.get("measured"):
+        print(f"vehicles: contacts: {c['robot_obstacle']} with obstacles, {c['robot_wall']} with "
+              f"walls, {c['robot_robot']} between robots")
+    if report.signing is not None:
+        s = report.signing
+        print(f"vehicles: signing: {s['accepted']} packets accepted, {s['unsigned']} unsigned, "
+              f"{s['bad_signature']} badly signed and {s['replayed']} replayed refused")
     return 0

@@ -28,7 +28,7 @@ import numpy as np
 
 from fleet.mavlink_profile import VEHICLE_COMPID, mavlink
 from fleet.recording.recorder import NullRecorder, Recorder
-from fleet.recording.tlog_read import read_tlog
+from fleet.recording.tlog_read import load_tlog
 from fleet.recording.vantage_rule import ECHO_MSG, TARGET_MSG, RuleConfig, VantageRule
 from fleet.station import PoseSample, ScanSample, StationConfig, TelemetryDecoder
 
@@ -129,7 +129,8 @@ class Telemetry:
     would have observed them, ``handed_s`` the station time at which it did;
     ``targets[r]``: ``(t, x, y)`` targets sent; ``moves``: ``(t, robot, waypoints)`` per
     move the station decided (the waypoints it sent for it); ``lost``: ``(t, robot)`` per
-    robot it declared lost; ``scans[r]``: count.
+    robot it declared lost; ``scans[r]``: count; ``dropped_bytes``: the length of a last
+    record cut short (see :func:`fleet.recording.tlog_read.load_tlog`).
     """
 
     poses: dict[int, list[PoseSample]] = field(default_factory=dict)
@@ -140,6 +141,7 @@ class Telemetry:
     targets: dict[int, list[tuple[float, float, float]]] = field(default_factory=dict)
     scans: dict[int, int] = field(default_factory=dict)
     records: int = 0
+    dropped_bytes: int = 0
     decoder_counts: dict[str, int] = field(default_factory=dict)
 
     def extent(self) -> tuple[float, float, float, float] | None:
@@ -159,7 +161,9 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
     cfg = config or ReplayConfig()
     decoder = TelemetryDecoder()
     out = Telemetry()
-    records = list(read_tlog(path))
+    contents = load_tlog(path)
+    records = contents.records
+    out.dropped_bytes = contents.dropped_bytes
     answering = {int(r.msg.get_srcSystem()) - 1 for r in records
                  if r.msg.get_type() == ECHO_MSG and r.msg.get_srcSystem() != cfg.station_sysid}
     commanded = {int(r.msg.target_system) - 1 for r in records
@@ -177,19 +181,27 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
                                   command_tries=_STATION_DEFAULTS.command_tries,
                                   lost_timeout_s=_STATION_DEFAULTS.lost_timeout_s),
                        robots, answering - commanded)
+    # The station's clock, from the log's stamps: seconds since its first record, from the
+    # integer microseconds (the stamps start at the run's wall-clock start, which in floating
+    # seconds would blur the station's own timeouts).
+    us0 = records[0].us if records else 0
     sent_in_update: dict[tuple[float, int], list[np.ndarray]] = {}
+    planned: dict[float, set[int]] = {}  # stamp -> the robots sent a target in that update
     for rec in records:
         m = rec.msg
         if m.get_srcSystem() == cfg.station_sysid and m.get_type() == TARGET_MSG:
-            sent_in_update.setdefault((rec.t_s, int(m.target_system)), []).append(
+            stamp = (rec.us - us0) / 1e6
+            sent_in_update.setdefault((stamp, int(m.target_system)), []).append(
                 np.array([float(m.y), float(m.x)]))
+            planned.setdefault(stamp, set()).add(int(m.target_system) - 1)
     for rec in records:
         out.records += 1
         msg = rec.msg
         src = msg.get_srcSystem()
-        rule.begin(rec.t_s)
+        stamp = (rec.us - us0) / 1e6
+        rule.begin(stamp)
         if src == cfg.station_sysid:
-            rule.station_packet(msg, rec.t_s)
+            rule.station_packet(msg, stamp)
             continue
         samples: list[tuple[str, Any, Any]] = []
         for sample in decoder.feed(msg):
@@ -202,8 +214,9 @@ def decode_telemetry(path: str | os.PathLike[str], config: ReplayConfig | None =
             out.scans[robot] = out.scans.get(robot, 0) + 1
             samples.append(("scan", sample.scan, decoder.pose_at(sample.sysid, sample.scan.t_s)))
         # The station logs what it received in an update before what it sent in it.
-        redirect = sent_in_update.get((rec.t_s, src), ())
-        rule.vehicle_packet(src - 1, msg, samples, sent_after=redirect)
+        redirect = sent_in_update.get((stamp, src), ())
+        rule.vehicle_packet(src - 1, msg, samples, sent_after=redirect,
+                            planned=planned.get(stamp, ()))
     rule.finish()
     out.vantages = rule.vantages
     out.handed_s = rule.handed_s
@@ -259,6 +272,7 @@ def replay_tlog(
     config: ReplayConfig | None = None,
     record: bool = True,
     compare_with: str | os.PathLike[str] | None = None,
+    run_state: str | None = None,
 ) -> ReplayResult:
     """Rebuild poses, scans, visibility, map and horizons from a telemetry log.
 
@@ -277,6 +291,9 @@ def replay_tlog(
     compare_with : path or None
         The live run's ``recording.rrd``: the summary then gives the IoU of the replayed
         free space with the last map logged live (``live_free_iou``) and the live steps.
+    run_state : str or None
+        How the run that wrote the log ended, as far as its folder says (``"crashed"`` for
+        a folder without a summary); written to the summary as ``run``.
     """
     from perception import visibility
     from planning import ExploredMap, TeammateBodies
@@ -311,6 +328,8 @@ def replay_tlog(
     summary = {
         "tlog": path.name,
         "records": telemetry.records,
+        "dropped_bytes": telemetry.dropped_bytes,
+        "run": run_state,
         "robots": robots,
         "bounds": list(bounds),
         "resolution_m": cfg.resolution_m,

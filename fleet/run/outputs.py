@@ -9,6 +9,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from fleet.files import file_error
+
 #: Summary keys that depend on the wall clock; equal runs differ only here.
 WALL_CLOCK_KEYS = ("wall_time_s", "started_utc", "run_id", "run_dir")
 
@@ -30,8 +32,16 @@ def _jsonable(value: Any) -> Any:
 
 
 def write_atomic(path: Path, text: str | bytes) -> None:
-    """Write ``text`` (UTF-8) or bytes to ``path`` through a temporary file and a rename."""
+    """Write ``text`` (UTF-8) or bytes to ``path`` through a temporary file and a rename;
+    an ``OSError`` names ``path``."""
     path = Path(path)
+    try:
+        _write_atomic(path, text)
+    except OSError as exc:
+        raise (exc if exc.filename else file_error(path, exc)) from None
+
+
+def _write_atomic(path: Path, text: str | bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         os.fchmod(fd, 0o644)
@@ -74,6 +84,18 @@ def _dumps(value: Any, indent: int = 0) -> str:
 def write_json(path: Path, data: dict[str, Any]) -> None:
     """Atomically write ``data`` as JSON (NaN and inf become null)."""
     write_atomic(path, _dumps(_jsonable(data)) + "\n")
+
+
+#: How a run folder without ``summary.json`` is reported: its run was killed outright
+#: (``kill -9``, a power cut) before it could write its last file.
+CRASHED = "crashed"
+
+
+def crashed(run_dir: Path) -> bool:
+    """Whether ``run_dir`` is a run folder (it holds the ``config.toml`` a run writes first)
+    without the ``summary.json`` it writes last."""
+    run_dir = Path(run_dir)
+    return (run_dir / "config.toml").is_file() and not (run_dir / "summary.json").is_file()
 
 
 def strip_wall_clock(summary: dict[str, Any]) -> dict[str, Any]:

@@ -77,23 +77,8 @@ class RunResult(RunFiles):
 
 
 def resolve_world(ref: str) -> worlds.World:
-    """Load a world by library name or path; every problem is a one-line ValueError.
-
-    ``fig5@<seed>`` names the generated world of the paper's statistics experiment
-    (:func:`worlds.fig5_world`), twelve random non-convex obstacles, so that a config file
-    can name it.
-    """
-    name, sep, seed_text = str(ref).partition("@")
-    if sep and not Path(ref).exists():
-        if name != "fig5":
-            raise ValueError(f"world {ref!r}: only fig5@<seed> names a generated world")
-        try:
-            seed = int(seed_text)
-        except ValueError:
-            raise ValueError(f"world {ref!r}: the seed after @ must be an integer") from None
-        if seed < 0:
-            raise ValueError(f"world {ref!r}: the seed after @ must be >= 0")
-        return worlds.fig5_world(seed)
+    """Load a world by library name, path or ``fig5@<seed>`` (:func:`worlds.load_world`);
+    every problem is a one-line ValueError."""
     try:
         return worlds.load_world(ref)
     except FileNotFoundError as exc:
@@ -186,6 +171,7 @@ def run(config: RunConfig, output: OutputConfig | None = None, *,
     progress = RunProgress(f"fleet run {run_id}", enabled=output.progress)
     interrupted = False
     failure: BaseException | None = None
+    file_errors: list[OSError] = []
     try:
         recorder, written = open_recorder(
             record_path, world, spawn=output.spawn, connect=output.connect,
@@ -198,12 +184,13 @@ def run(config: RunConfig, output: OutputConfig | None = None, *,
     try:
         scene = make_scene(config, world)
         tanks = add_bodies(scene, poses, plan)
+        watch_contacts(scene, config)
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
         planner = (planner_factory or make_planner)(
             config, world, n, plan, rnd.planner, visibility_config(config, world, lidar_cfg))
         state.planner = planner
         state.event(f"start: {n} robot(s) in {world.name}", recorder=recorder)
-        tlog = TlogWriter(run_dir / "telemetry.tlog")
+        tlog = TlogWriter(run_dir / "telemetry.tlog", epoch_s=started.timestamp())
         files["telemetry"] = "telemetry.tlog"
         driver, link, station = _build_fleet(config, world, scene, tanks, lidars, planner,
                                              state, recorder, rnd, progress, footprint, tlog, signing)
@@ -215,6 +202,7 @@ def run(config: RunConfig, output: OutputConfig | None = None, *,
         log.info("run %s failed", run_id, exc_info=True)  # the traceback with -v
         state.ended = f"failed: {one_line(exc)}"
         failure = exc.with_traceback(None)
+        note_file_error(exc, file_errors)
     finally:
         summary: dict[str, Any] = {"run_id": run_id, "ended": state.ended}
         try:
@@ -226,7 +214,11 @@ def run(config: RunConfig, output: OutputConfig | None = None, *,
                     except Exception:  # statistics must not mask how the run ended
                         log.exception("link statistics failed")
                 if tlog is not None:
-                    tlog.close()
+                    try:
+                        tlog.close()
+                    except OSError as exc:
+                        if not note_file_error(exc, file_errors):
+                            raise
                 if scene is not None:
                     state.sim_time_s = float(scene.time_s)
                 state.event(f"run ended: {state.ended}", "INFO" if is_ok(state.ended)
@@ -236,16 +228,21 @@ def run(config: RunConfig, output: OutputConfig | None = None, *,
                         config.replace(robots=n), world, state, run_id=run_id, run_dir=str(run_dir),
                         wall_time_s=time.monotonic() - wall0, started_utc=started.isoformat(
                             timespec="seconds"), files=files)
+                    summary["collisions"] = collisions(scene)
                 except Exception as exc:  # still say how the run ended
                     log.exception("building the summary failed")
                     summary["summary_error"] = one_line(exc)
                 # The summary is the folder's last file: one that says the run ended means
                 # a whole folder (what a sweep's --resume relies on).
-                _close_quietly(recorder, state, summary)
+                _close_quietly(recorder, state, summary, file_errors)
                 recorder = None
-                write_json(run_dir / "summary.json", summary)
+                try:
+                    write_json(run_dir / "summary.json", summary)
+                except OSError as exc:
+                    if not note_file_error(exc, file_errors):
+                        raise
         finally:
-            _close_quietly(recorder, state, summary)  # when the block above did not get to it
+            _close_quietly(recorder, state, summary, file_errors)  # if the block above did not
             if scene is not None:
                 try:
                     scene.close()
@@ -253,6 +250,8 @@ def run(config: RunConfig, output: OutputConfig | None = None, *,
                     log.exception("closing the scene failed")
     if interrupted:
         raise KeyboardInterrupt
+    if file_errors:  # a file of the run could not be written (a full disk): say which
+        raise file_errors[0]
     rec_file = None
     if "recording" in files:
         rec_file = Path(files["recording"])
@@ -305,11 +304,31 @@ def build_vehicles(config: RunConfig, world: worlds.World, tanks: list[Any], lid
     bodies = [SimBody(t, lidar, sim.WaypointController(t) if motion is sim.Motion.PHYSICS else None,
                       motion=motion, drive=None if fleet is None else fleet.drive(i))
               for i, (t, lidar) in enumerate(zip(tanks, lidars))]
+    lat, lon, alt = config.origin or world.geodetic_origin
     vcfg = VehicleConfig(arena=tuple(float(v) for v in world.domain),
-                         scan_rate_hz=vehicle_scan_rate_hz(config, lidars), signing=signing)
+                         scan_rate_hz=vehicle_scan_rate_hz(config, lidars), signing=signing,
+                         origin_lat_deg=lat, origin_lon_deg=lon, origin_alt_m=alt)
     vehicles = [Vehicle(i + 1, body, end, vcfg)
                 for i, (body, end) in enumerate(zip(bodies, ends))]
     return bodies, vehicles
+
+
+def watch_contacts(scene: Any, config: RunConfig) -> None:
+    """Count the robots' contacts (:mod:`sim.contacts`) when they drive (physics motion);
+    teleported robots are set at poses checked free, so there is nothing to count."""
+    if config.motion.value == "physics":
+        from sim.contacts import ContactMonitor
+
+        scene.contacts = ContactMonitor.for_scene(scene)
+
+
+def collisions(scene: Any) -> dict[str, Any]:
+    """The ``collisions`` block of a summary: the contact counts and spells of a physics
+    run (:meth:`sim.contacts.ContactMonitor.as_dict`), or ``measured: false``."""
+    monitor = getattr(scene, "contacts", None)
+    if monitor is None:
+        return {"measured": False, "why": "teleport motion: robots are placed, not driven"}
+    return {"measured": True, **monitor.as_dict()}
 
 
 def signing_config(config: RunConfig) -> Any:
@@ -351,7 +370,18 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
     return loop, link, station
 
 
-def _close_quietly(recorder: Any, state: RunState, summary: dict[str, Any]) -> None:
+def note_file_error(exc: BaseException, seen: list[OSError]) -> bool:
+    """Note ``exc`` in ``seen`` when it is an error writing one of the run's files (it
+    names the file: a full disk, a file that may not grow); the run raises the first once
+    its files are finalised, so that the command line says which file could not be written."""
+    if isinstance(exc, OSError) and exc.filename:
+        seen.append(exc)
+        return True
+    return False
+
+
+def _close_quietly(recorder: Any, state: RunState, summary: dict[str, Any],
+                   file_errors: list[OSError]) -> None:
     if recorder is None:
         return
     try:
@@ -365,5 +395,6 @@ def _close_quietly(recorder: Any, state: RunState, summary: dict[str, Any]) -> N
     finally:
         try:
             recorder.close()
-        except Exception:
-            log.exception("closing the recording failed")
+        except Exception as exc:
+            if not note_file_error(exc, file_errors):
+                log.exception("closing the recording failed")
