@@ -1,4 +1,4 @@
-"""Building the planner a run asks for."""
+"""Building the planner a run asks for: one of ours, or a plug-in (:mod:`fleet.run.plugins`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 import worlds
-from fleet.config import PlannerKind, RunConfig
+from fleet.config import PlannerKind, PluginRef, RunConfig
 
 
 def planner_step_cap(config: RunConfig) -> int:
@@ -55,6 +55,21 @@ def dropout_fill_bins(n_beams: int, dropout: float) -> int:
     return k
 
 
+def plugin_setup(config: RunConfig, world: worlds.World, n_robots: int, body: Any,
+                 visibility: Any) -> Any:
+    """The :class:`fleet.run.plugins.PlannerSetup` of a plug-in planning this run: what
+    our planners are told (bounds, the body's footprint, buffer and visibility to its
+    teammates, mode, step cap, perception)."""
+    import planning
+    from fleet.run.plugins import PlannerSetup
+
+    return PlannerSetup(n_robots=n_robots, bounds=tuple(float(b) for b in world.domain),  # type: ignore[arg-type]
+                        footprint_radius_m=float(body.footprint_radius_m),
+                        buffer_m=float(body.buffer_m), teammates_visible=bool(body.visible),
+                        mode=planning.Mode(config.mode.value), step_cap=planner_step_cap(config),
+                        visibility=visibility)
+
+
 def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
                  body: Any, rng: np.random.Generator, visibility: Any = None) -> Any:
     """The planner of ``config.planner`` for ``n_robots`` robots.
@@ -63,17 +78,28 @@ def make_planner(config: RunConfig, world: worlds.World, n_robots: int,
     robots show in each other's scans: :class:`fleet.run.bodies.BodyPlan`), what a real
     fleet would be told; it never gets the obstacles.
 
+    A plug-in is built with a :class:`fleet.run.plugins.PlannerSetup` of the same facts
+    and wrapped in a :class:`fleet.run.checked.CheckedPlanner`.
+
     Raises
     ------
     ValueError
-        When the target finder is asked for in a world without a target.
+        When the target finder is asked for in a world without a target, or a plug-in
+        cannot be found.
+    fleet.run.plugins.PlannerPluginError
+        When a plug-in's constructor raises.
     """
     import planning
 
     mode = planning.Mode(config.mode.value)
-    policy = planning.EdgePolicy(config.policy.value)
     bounds = tuple(float(b) for b in world.domain)
     cap = planner_step_cap(config)
+    if isinstance(config.planner, PluginRef):
+        from fleet.run.plugins import build_plugin
+
+        return build_plugin(config.planner,
+                            plugin_setup(config, world, n_robots, body, visibility), rng)
+    policy = planning.EdgePolicy(config.policy.value)
     if config.planner in (PlannerKind.HORIZON, PlannerKind.TARGET):
         cfg = planning.HorizonConfig(bounds=bounds, mode=mode, policy=policy, step_cap=cap,
                                      buffer_m=body.buffer_m, teammates_visible=body.visible,
