@@ -66,6 +66,16 @@ class Stop(str, Enum):
     HORIZONS = "horizons"
 
 
+class Perception(str, Enum):
+    """The estimators the station's perception uses: ``paper`` (eq. 4 edges on the
+    TV-denoised ranges, eq. 28 curvature on their ENO derivatives; the default) or
+    ``robust`` (edges confirmed against the raw ranges and the noise, curvature by circle
+    fits at the noise's scale: ``perception.VisibilityConfig.robust``)."""
+
+    PAPER = "paper"
+    ROBUST = "robust"
+
+
 #: The point observer's buffer ``lambda`` in paper units (0.1 m at the library's 2 m per
 #: unit): the paper leaves lambda open ("may depend on the observer's size"); this is a
 #: twentieth of its [-1, 1]^2 domain, so that the gaps of the Fig. 5 worlds (0.175 units)
@@ -285,6 +295,8 @@ class RunConfig:
         ``tank`` (default) or ``point`` (the paper's observer; teleport motion only).
     stop : Stop
         When the horizon planner ends (``explored`` by default, or ``horizons``).
+    perception : Perception
+        The station's estimators (``paper`` by default, or ``robust``).
     signing_key : str or None
         Path of a 32-byte MAVLink 2 signing key shared by the station and the vehicles;
         None for an unsigned link. The file must not be readable by group or others.
@@ -309,6 +321,7 @@ class RunConfig:
     scene: SceneKind | None = None
     body: Body = Body.TANK
     stop: Stop = Stop.EXPLORED
+    perception: Perception = Perception.PAPER
     origin: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
@@ -319,7 +332,8 @@ class RunConfig:
             _integer("robots", self.robots, low=1, high=MAX_ROBOTS)
         _integer("seed", self.seed, low=0, high=2**63 - 1)
         for name, enum in (("mode", Mode), ("motion", Motion), ("policy", Policy),
-                           ("lidar", LidarPreset), ("body", Body), ("stop", Stop)):
+                           ("lidar", LidarPreset), ("body", Body), ("stop", Stop),
+                           ("perception", Perception)):
             object.__setattr__(self, name, _choice(enum, name, getattr(self, name)))
         object.__setattr__(self, "planner", _planner_choice(self.planner))
         if self.scene is not None:
@@ -437,7 +451,7 @@ class OutputConfig:
 
 _RUN_KEYS = ("world", "robots", "seed", "mode", "motion", "planner", "policy", "lidar",
              "max_steps", "max_sim_time_s", "gui", "signing_key", "scene", "body", "stop",
-             "origin")
+             "origin", "perception")
 _LINK_KEYS = ("loss", "latency_s", "jitter_s", "corrupt", "bandwidth_bps")
 
 

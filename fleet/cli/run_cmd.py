@@ -19,6 +19,7 @@ from fleet.config import (
     Policy,
     RunConfig,
     SceneKind,
+    Perception,
     Stop,
     load_config,
 )
@@ -78,6 +79,10 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
                         "(entry-point group horizon_fleet.planners)")
     g.add_argument("--policy", choices=_enum_values(Policy), default=None,
                    help="which horizon to approach (default nearest)")
+    g.add_argument("--perception", choices=_enum_values(Perception), default=None,
+                   help="the station's estimators: paper (default; eq. 4 edges, ENO "
+                        "curvature) or robust (edges checked against the noise, curvature "
+                        "by circle fits: holds up under range noise)")
     g.add_argument("--stop", choices=_enum_values(Stop), default=None,
                    help="when horizon chasing ends: explored (default; nothing reachable "
                         "left to see on its map) or horizons (Algorithm 1 as printed: its "
@@ -131,7 +136,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 _FLAG_FIELDS = {"world": "world", "robots": "robots", "seed": "seed", "mode": "mode",
                 "motion": "motion", "planner": "planner", "policy": "policy",
                 "lidar": "lidar", "max_steps": "max_steps", "max_sim_time": "max_sim_time_s",
-                "gui": "gui", "signing_key": "signing_key", "scene": "scene", "body": "body", "stop": "stop",
+                "gui": "gui", "signing_key": "signing_key", "scene": "scene", "body": "body", "stop": "stop", "perception": "perception",
                 "origin": "origin"}
 _LINK_FIELDS = {"loss": "loss", "latency": "latency_s", "jitter": "jitter_s",
                 "corrupt": "corrupt", "bandwidth": "bandwidth_bps"}

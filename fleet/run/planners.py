@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 import worlds
-from fleet.config import PlannerKind, PluginRef, RunConfig
+from fleet.config import Perception, PlannerKind, PluginRef, RunConfig
 
 
 def planner_step_cap(config: RunConfig) -> int:
@@ -24,11 +24,13 @@ def visibility_config(config: RunConfig, world: worlds.World, lidar: Any) -> Any
     beams), the sensor's noise figures for the TV weight rule, and eq. 4's length unit set
     to the world's metres per paper unit (``scale``), so that a wall seen at a grazing
     angle is the continuous piece the paper's eq. 4 makes of it and not a run of spurious
-    edges.
+    edges; the estimators of ``config.perception``.
     """
     import perception
 
-    return perception.VisibilityConfig(
+    make = perception.VisibilityConfig.robust if config.perception is Perception.ROBUST \
+        else perception.VisibilityConfig.paper
+    return make(
         n_bins=int(lidar.n_beams),
         noise_sigma_m=float(lidar.sigma_m),
         noise_sigma_rel=float(lidar.sigma_rel),

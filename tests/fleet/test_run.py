@@ -204,3 +204,28 @@ def test_algorithm_1_as_printed_stops_with_its_list_and_says_work_was_left(tmp_p
     assert goes_on.ended == "unreachable" and work["reachable_clusters"] == 0
     assert all(x > 3.9 and y > 3.3 for x, y in work["unreachable_at"])
     assert goes_on.summary["steps"]["total"] > printed.summary["steps"]["total"]
+
+
+def test_the_perception_flag_picks_the_station_estimators():
+    """``perception = robust`` gives the station the noise-robust estimators, the default
+    the paper's; the choice survives config.toml."""
+    import perception
+    import sim
+    from fleet.cli.run_cmd import config_from_args
+    from fleet.cli import build_parser
+    from fleet.config import config_from_toml, config_to_toml
+    from fleet.run.planners import visibility_config
+
+    world = resolve_world("fig7")
+    lidar = sim.LidarConfig.preset("rplidar")
+    paper = visibility_config(RunConfig(), world, lidar)
+    robust_config = RunConfig(perception="robust", lidar="rplidar")
+    robust = visibility_config(robust_config, world, lidar)
+    assert paper.curvature_method is perception.CurvatureMethod.ENO
+    assert paper.edge_test is perception.EdgeTest.EQ4
+    assert robust.curvature_method is perception.CurvatureMethod.ARC_FIT
+    assert robust.edge_test is perception.EdgeTest.CONFIRMED
+    assert robust.noise_sigma_m == paper.noise_sigma_m == lidar.sigma_m
+    assert config_from_toml(config_to_toml(robust_config)) == robust_config
+    args = build_parser().parse_args(["run", "--perception", "robust"])
+    assert config_from_args(args).perception.value == "robust"
