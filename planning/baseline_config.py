@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from perception import VisibilityConfig
 from planning.config import _positive
-from planning.edge_book import SHADOW_TOL_SIGMAS
+from planning.horizon_sides import SHADOW_TOL_SIGMAS
 from planning.explored_map import Bounds, check_bounds
 from planning.types import Mode
 from planning.work_config import WorkConfig

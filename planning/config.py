@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 
 from perception import VisibilityConfig
-from planning.edge_book import SHADOW_TOL_SIGMAS
+from planning.horizon_sides import SHADOW_TOL_SIGMAS
 from planning.explored_map import Bounds, check_bounds
 from planning.types import EdgePolicy, Mode, StopRule
 from planning.work_config import WorkConfig
@@ -82,7 +82,7 @@ class HorizonConfig:
     max_approaches : int
         How often the same horizon may be gone past (see ``edge_book``).
     skip_grazing_edges : bool
-        Ignore edges that :func:`planning.edge_book.is_grazing` calls a flat surface seen
+        Ignore edges that :func:`planning.horizon_sides.is_grazing` calls a flat surface seen
         edge-on or a concave turn (off by default: every detected edge is a horizon, as in
         the paper; walls of the arena are dismissed anyway because the probe behind them lies
         outside the arena).
@@ -96,7 +96,7 @@ class HorizonConfig:
         With a noisy sensor (the noise figures of ``visibility``), how many standard
         deviations of its range noise such a point must lie in that shadow, when that is
         deeper than ``shadow_tol_m`` (:meth:`planning.edge_book.EdgeBook.shadow_tol`;
-        default :data:`planning.edge_book.SHADOW_TOL_SIGMAS`); 0 keeps ``shadow_tol_m``
+        default :data:`planning.horizon_sides.SHADOW_TOL_SIGMAS`); 0 keeps ``shadow_tol_m``
         alone. A noise-free sensor is not affected.
     merge_m : float or None
         Horizons whose occluding points lie closer than this are the same horizon, metres

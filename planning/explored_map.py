@@ -270,11 +270,12 @@ class ExploredMap:
         vantage points lie hidden behind the occluding point and next to the far point
         (within ``radius_m``, default two cells), with no shadow deeper than a bin between
         the occluding point, and the far point, and the nearest of the points around each
-        (:func:`planning.edge_book.gap_depth`), or the horizon is an arena wall seen edge-on.
-        ``tol_m`` and ``tol_sigmas`` (default :data:`planning.edge_book.SHADOW_TOL_SIGMAS`)
+        (:func:`planning.horizon_sides.gap_depth`), or the horizon is an arena wall seen edge-on.
+        ``tol_m`` and ``tol_sigmas`` (default :data:`planning.horizon_sides.SHADOW_TOL_SIGMAS`)
         set how deep in the shadow such a point must lie (:meth:`planning.edge_book.EdgeBook.shadow_tol`).
         """
-        from planning.edge_book import SHADOW_TOL_SIGMAS, EdgeBook
+        from planning.edge_book import EdgeBook
+        from planning.horizon_sides import SHADOW_TOL_SIGMAS
 
         radius = 2.0 * self.resolution_m if radius_m is None else float(radius_m)
         own = next((i for i, v in enumerate(self._visibilities) if v is vis), None)

@@ -45,7 +45,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from planning.config import HorizonConfig
-from planning.edge_book import EdgeBook, OpenEdge, bin_width
+from planning.edge_book import EdgeBook, OpenEdge
+from planning.horizon_sides import bin_width
 from planning.fleet_base import FleetPlanner
 from planning.free_space import free_path, longest_safe_move, point_is_safe
 from planning.horizon_step import StepGeometry, min_delta, overshoot_length, plan_half_step

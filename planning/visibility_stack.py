@@ -12,7 +12,7 @@ the visibility indicator of eq. (3) with the piecewise-constant :math:`\tilde\rh
 eq. (2) (after TV), rather than its ENO interpolant. The two differ only within a bin of a
 jump, by at most the jump, and not at all elsewhere up to the interpolation error of the
 surface; what it is used for (how deep a shadow is between a horizon and the hidden surface
-nearest it, :func:`planning.edge_book.gap_depth`) tolerates a bin's arc by design.
+nearest it, :func:`planning.horizon_sides.gap_depth`) tolerates a bin's arc by design.
 Bins outside the field of view hold 0 (nothing seen there), no-return bins the maximum
 range.
 """

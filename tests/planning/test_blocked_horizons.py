@@ -14,7 +14,8 @@ import pytest
 
 from perception import visibility
 from planning import DecisionKind, ExploredMap, HorizonConfig, HorizonPlanner
-from planning.edge_book import EdgeBook, gap_depth, hidden_points, hidden_side_seen
+from planning.edge_book import EdgeBook
+from planning.horizon_sides import gap_depth, hidden_points, hidden_side_seen
 from planning.free_space import segment_samples
 from tests.planning.conftest import FAST_VIS, Scene
 

@@ -96,7 +96,8 @@ def test_horizon_with_an_unseen_sliver_between_it_and_seen_hidden_surface_stays_
     """A scan far round a disc shows hidden surface 0.17 m behind a horizon, but a third disc
     shadowed the stretch between (seed 0 of the fifty-layout test): the horizon is not seen
     until a scan shows that stretch too."""
-    from planning.edge_book import EdgeBook, gap_depth, hidden_points, hidden_side_seen
+    from planning.edge_book import EdgeBook
+    from planning.horizon_sides import gap_depth, hidden_points, hidden_side_seen
 
     scene = Scene(discs=[(-0.5566, -1.1098, 0.3411), (0.9543, 0.2465, 0.3940),
                          (-1.1489, 0.8258, 0.3948), (-0.0370, 1.0181, 0.2431)])
