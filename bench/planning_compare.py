@@ -59,6 +59,8 @@ def summarise(rows: list[dict]) -> dict:
         "share_finished_below_0.99": len(false_finish) / len(rows),
         "finished_below_0.99": false_finish,
         "ended": dict(ends),
+        "rows": [{"world": r["world"], "steps": r.get("steps_total"), "coverage": r.get("boundary_coverage"),
+                  "ended": r["ended"]} for r in rows],
     }
 
 
