@@ -14,7 +14,8 @@ from fleet._lazy import lazy_names
 
 _API = {name: "fleet.api" for name in (
     "PLANNER_ENTRY_POINT_GROUP", "Body", "LidarPreset", "LinkFaults", "Mode", "Motion",
-    "PlannerKind", "PlannerPluginError", "PlannerSetup", "Planner", "PluginRef", "Policy",
+    "Perception", "PlannerKind", "PlannerPluginError", "PlannerSetup", "Planner", "PluginRef",
+    "Policy",
     "Result", "RunConfig", "SceneKind", "Stop", "load_config", "load_result", "open_world",
     "resume_sweep", "world_names")}
 

@@ -37,6 +37,7 @@ from fleet.config import (
     Mode,
     Motion,
     OutputConfig,
+    Perception,
     PlannerKind,
     PluginRef,
     Policy,
@@ -283,7 +284,8 @@ def resume_sweep(sweep_dir: str | os.PathLike, *, jobs: int | None = 1,
 
 __all__ = [
     "PLANNER_ENTRY_POINT_GROUP", "Body", "LidarPreset", "LinkFaults", "Mode", "Motion",
-    "PlannerKind", "PlannerPluginError", "PlannerSetup", "Planner", "PluginRef", "Policy",
+    "Perception", "PlannerKind", "PlannerPluginError", "PlannerSetup", "Planner", "PluginRef",
+    "Policy",
     "Result", "RunConfig", "SceneKind", "Stop", "load_config", "load_result", "open_world",
     "resume_sweep", "run", "sweep", "world_names",
 ]

@@ -15,10 +15,10 @@ PHYSICS        the controller turns the tank towards ``xy`` and drives there und
                pybullet dynamics, at most ``speed_mps``
 TELEPORT       the tank is set at ``xy`` at once, facing the direction of travel from
                where it was last placed (its start or its last teleport; kept when the
-               move is shorter than 1 mm), and its LIDAR scans at the next tick (the
-               observer placed at its vantage point observes; between placements it scans
-               at its rate); ``sim.TeleportError`` (a ``ValueError``) if the footprint
-               there is not free, which the vehicle turns into a refusal
+               move is shorter than 1 mm); its LIDAR keeps its rate (a scan at once on
+               arrival could catch a teammate sent in the same update not yet placed);
+               ``sim.TeleportError`` (a ``ValueError``) if the footprint there is not
+               free, which the vehicle turns into a refusal
 KINEMATIC      the body turns towards ``xy`` and drives there at the tank's limits,
                without dynamics, stopping short of what is in the way
                (:class:`sim.kinematic.KinematicFleet`, which the run loop advances once
@@ -144,8 +144,6 @@ class SimBody:
             self.tank.teleport(pose)
             self._placed = pose
             self.status = ControllerStatus.ARRIVED
-            if self.lidar is not None:
-                self.lidar.request_scan()  # placed at its vantage point, it observes
             return
         if self._drive is not None:
             self._drive.go_to(xy, float(speed_mps))

@@ -79,11 +79,6 @@ class Lidar:
         """Whether a scan is due at sim time ``t_s``: scans fall at ``k / rate_hz``."""
         return t_s >= self._due_s
 
-    def request_scan(self) -> None:
-        """Make a scan due at once (the next tick's batch takes it), whatever the rate: a
-        teleported body observes where it has been placed."""
-        self._due_s = -math.inf
-
     @property
     def due_s(self) -> float:
         """Sim time (s) from which the next scan is due (:meth:`due` is ``t_s >= due_s``)."""
