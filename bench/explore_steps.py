@@ -116,7 +116,8 @@ def floor_s(config: RunConfig, repeats: int) -> float:
     from fleet.run.planners import visibility_config
     from fleet.run.placement import start_poses
 
-    world = fit_world(runner.resolve_world(config.world), body_plan(config, runner.resolve_world(config.world)))
+    world = runner.resolve_world(config.world)
+    world = fit_world(world, body_plan(config, world))
     plan = body_plan(config, world)
     lidar_cfg = lidar_config(plan, config.lidar.value)
     scene = runner.make_scene(config, world)
