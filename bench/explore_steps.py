@@ -18,11 +18,12 @@ Then sweep throughput: ``--sweep-runs`` Algorithm 1 runs on generated Fig. 5 wor
 (``fig5@<seed>``, point observer) through the sweep's local backend with one worker (in
 process) and with two (spawned processes), in runs per second.
 
-    python bench/explore_steps.py [--cap 400] [--sweep-runs 8]
+    python bench/explore_steps.py [--cap 400] [--size 16] [--count 110] [--sweep-runs 12]
 
 Last line: JSON with ``per_step_over_floor`` (the larger of the two planners' median
 step time over the floor), ``step400_over_step25`` (the larger of the two planners' time
-at their last measured step over step 25), ``fig5_runs_per_s_1``, ``fig5_runs_per_s_2``
+at their last measured step over step 25, among runs that reached step 100; the mark
+used is under ``last_mark``), ``fig5_runs_per_s_1``, ``fig5_runs_per_s_2``
 and ``speedup``, with the details under ``runs``.
 """
 
@@ -114,7 +115,6 @@ def floor_s(config: RunConfig, repeats: int) -> float:
     import sim
     from fleet.run.bodies import add_bodies, body_plan, fit_world, lidar_config
     from fleet.run.planners import visibility_config
-    from fleet.run.placement import start_poses
 
     world = runner.resolve_world(config.world)
     world = fit_world(world, body_plan(config, world))
@@ -123,8 +123,7 @@ def floor_s(config: RunConfig, repeats: int) -> float:
     scene = runner.make_scene(config, world)
     try:
         rng = np.random.default_rng(0)
-        poses = start_poses(world, 1, max(plan.footprint_radius_m, plan.buffer_m), rng)
-        lidar = sim.Lidar(add_bodies(scene, poses, plan)[0], lidar_cfg)
+        lidar = sim.Lidar(add_bodies(scene, list(world.starts[:1]), plan)[0], lidar_cfg)
         vis_cfg = visibility_config(config, world, lidar_cfg)
         times = []
         for _ in range(repeats):
@@ -158,11 +157,11 @@ def sweep_rate(jobs: int, seeds: list[int], out: Path) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cap", type=int, default=400, help="step cap of both runs (default 400)")
-    ap.add_argument("--size", type=float, default=12.0, help="side of the square world, m")
-    ap.add_argument("--count", type=int, default=60, help="obstacles in it")
+    ap.add_argument("--size", type=float, default=16.0, help="side of the square world, m")
+    ap.add_argument("--count", type=int, default=110, help="obstacles in it")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--floor-repeats", type=int, default=200)
-    ap.add_argument("--sweep-runs", type=int, default=8)
+    ap.add_argument("--sweep-runs", type=int, default=12)
     args = ap.parse_args()
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -184,14 +183,18 @@ def main() -> None:
         print(f"fig5 sweep, {len(seeds)} Algorithm 1 runs: {rate1:.3f} runs/s with 1 worker, "
               f"{rate2:.3f} with 2 ({rate2 / rate1:.2f}x)")
 
-    def growth(r: dict) -> float:
+    def growth(r: dict) -> float | None:
+        """Time at the run's last measured mark over step 25 (None with one mark only)."""
         at = r["at_step_s"]
-        return at[max(at)] / at[25] if 25 in at else float("nan")
+        return at[max(at)] / at[25] if 25 in at and len(at) > 1 else None
+
+    grown = [g for g in (growth(r) for r in runs.values()) if g is not None]
 
     print(json.dumps({
         "bench": "explore_steps",
         "per_step_over_floor": max(r["median_step_s"] for r in runs.values()) / floor,
-        "step400_over_step25": max(growth(r) for r in runs.values()),
+        "step400_over_step25": max(grown) if grown else None,
+        "last_mark": {k: max(r["at_step_s"]) if r["at_step_s"] else None for k, r in runs.items()},
         "fig5_runs_per_s_1": rate1, "fig5_runs_per_s_2": rate2, "speedup": rate2 / rate1,
         "floor_s": floor,
         "runs": {k: {**v, "over_floor": v["median_step_s"] / floor, "growth": growth(v)} for k, v in runs.items()},
