@@ -104,8 +104,10 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
                    should_stop: Callable[[], bool] | None = None) -> VehiclesReport:
     """Simulate the robots of ``config`` behind the real link ``url`` until told to stop.
 
-    Stops at ``config.max_sim_time_s``, or ``linger_s`` sim seconds after the station's
-    heartbeats stop (once one was heard), or when ``should_stop()`` is true.
+    Stops at ``config.max_sim_time_s``, or ``linger_s`` sim seconds after the station falls
+    silent (its last packet of any kind, once one was heard: a station whose run ends
+    within its first heartbeat period after it found the vehicles may have sent them no
+    heartbeat at all), or when ``should_stop()`` is true.
 
     Raises
     ------
@@ -159,7 +161,7 @@ def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,
             hub.pump()
             for v in vehicles:
                 v.update(t)
-            last = [v.last_gcs_heartbeat_s for v in vehicles if v.last_gcs_heartbeat_s is not None]
+            last = [v.last_gcs_packet_s for v in vehicles if v.last_gcs_packet_s is not None]
             heard = heard or bool(last)
             if linger_s is not None and heard and t - max(last) >= linger_s:
                 ended = "station_left"

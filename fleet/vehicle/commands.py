@@ -24,6 +24,8 @@ class CommandsMixin(VehicleBase):
 
     def _handle(self, msg: mavlink.MAVLink_message) -> None:
         kind = msg.get_type()
+        if msg.get_srcSystem() == int(self.params["SYSID_MYGCS"]):
+            self.last_gcs_packet_s = self._t_s
         if kind == "HEARTBEAT":
             if msg.get_srcSystem() == int(self.params["SYSID_MYGCS"]):
                 self.last_gcs_heartbeat_s = self._t_s

@@ -60,6 +60,7 @@ class Vehicle(CommandsMixin, TargetsMixin, TelemetryMixin, ParametersMixin):
         self.failsafe = False
         self.target_xy: np.ndarray | None = None
         self.last_gcs_heartbeat_s: float | None = None
+        self.last_gcs_packet_s: float | None = None  # any packet from the station
         self.stats = VehicleStats()
         self.statustexts: deque[tuple[float, int, str]] = deque(maxlen=STATUSTEXT_HISTORY)
         self.statustext_count = 0

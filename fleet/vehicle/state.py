@@ -52,6 +52,7 @@ class VehicleBase:
     failsafe: bool
     target_xy: np.ndarray | None
     last_gcs_heartbeat_s: float | None
+    last_gcs_packet_s: float | None
     stats: VehicleStats
     statustexts: deque[tuple[float, int, str]]
     statustext_count: int
