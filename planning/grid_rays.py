@@ -22,28 +22,38 @@ import numpy as np
 
 
 @numba.njit(cache=True)
+def _origin_cell(x0, y0, xmin, ymin, res, ny, nx):  # pragma: no cover - compiled
+    """``(row, col)`` of the cell holding ``(x0, y0)``, clipped to the grid."""
+    return min(max(int((y0 - ymin) / res), 0), ny - 1), min(max(int((x0 - xmin) / res), 0), nx - 1)
+
+
+@numba.njit(cache=True)
+def _ray_cell(clear, x0, y0, a, s, xmin, ymin, res):  # pragma: no cover - compiled
+    """``(row, col)`` of sample ``s`` of the ray at angle ``a`` from ``(x0, y0)``, or
+    ``(-1, -1)`` where the ray stops there (off the grid, or a cell not ``clear``)."""
+    ny, nx = clear.shape
+    x = x0 + math.cos(a) * (0.5 * res) * (s + 1)
+    y = y0 + math.sin(a) * (0.5 * res) * (s + 1)
+    if x < xmin or y < ymin or x >= xmin + nx * res or y >= ymin + ny * res:
+        return -1, -1
+    r = int((y - ymin) / res)
+    c = int((x - xmin) / res)
+    if not clear[r, c]:
+        return -1, -1
+    return r, c
+
+
+@numba.njit(cache=True)
 def view_mask_kernel(clear, x0, y0, xmin, ymin, res, n_rays, max_steps, out):  # pragma: no cover - compiled
     """Mark in ``out`` (``(ny, nx)`` bool, not cleared) every cell a ray from ``(x0, y0)``
     passes, the origin's own cell included; see the module docstring."""
-    ny, nx = clear.shape
-    xmax = xmin + nx * res
-    ymax = ymin + ny * res
-    c0 = min(max(int((x0 - xmin) / res), 0), nx - 1)
-    r0 = min(max(int((y0 - ymin) / res), 0), ny - 1)
+    r0, c0 = _origin_cell(x0, y0, xmin, ymin, res, clear.shape[0], clear.shape[1])
     out[r0, c0] = True
-    half = 0.5 * res
     for k in range(n_rays):
         a = 2.0 * math.pi * k / n_rays
-        dx = math.cos(a) * half
-        dy = math.sin(a) * half
         for s in range(max_steps):
-            x = x0 + dx * (s + 1)
-            y = y0 + dy * (s + 1)
-            if x < xmin or y < ymin or x >= xmax or y >= ymax:
-                break
-            c = int((x - xmin) / res)
-            r = int((y - ymin) / res)
-            if not clear[r, c]:
+            r, c = _ray_cell(clear, x0, y0, a, s, xmin, ymin, res)
+            if r < 0:
                 break
             out[r, c] = True
 
@@ -52,26 +62,14 @@ def view_mask_kernel(clear, x0, y0, xmin, ymin, res, n_rays, max_steps, out):  #
 def first_reach_kernel(clear, target, x0, y0, xmin, ymin, res, n_rays, max_steps):  # pragma: no cover - compiled
     """``(row, col)`` of the first clear cell a ray passes that is a ``target`` (the
     origin's cell first), or ``(-1, -1)``; see the module docstring."""
-    ny, nx = clear.shape
-    xmax = xmin + nx * res
-    ymax = ymin + ny * res
-    c0 = min(max(int((x0 - xmin) / res), 0), nx - 1)
-    r0 = min(max(int((y0 - ymin) / res), 0), ny - 1)
+    r0, c0 = _origin_cell(x0, y0, xmin, ymin, res, clear.shape[0], clear.shape[1])
     if target[r0, c0]:
         return r0, c0
-    half = 0.5 * res
     for k in range(n_rays):
         a = 2.0 * math.pi * k / n_rays
-        dx = math.cos(a) * half
-        dy = math.sin(a) * half
         for s in range(max_steps):
-            x = x0 + dx * (s + 1)
-            y = y0 + dy * (s + 1)
-            if x < xmin or y < ymin or x >= xmax or y >= ymax:
-                break
-            c = int((x - xmin) / res)
-            r = int((y - ymin) / res)
-            if not clear[r, c]:
+            r, c = _ray_cell(clear, x0, y0, a, s, xmin, ymin, res)
+            if r < 0:
                 break
             if target[r, c]:
                 return r, c
