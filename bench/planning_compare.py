@@ -11,7 +11,7 @@ when it did not; that share must be 0 for horizon chasing. Then the ratios of th
 frontier and random-walk medians to horizon chasing's. The last line is one JSON object.
 
     python bench/planning_compare.py [--seeds 10] [--worlds fig4a fig7 fig8] [--jobs 2]
-                                     [--planners horizon frontier random]
+                                     [--planners horizon frontier random] [--perception robust]
 """
 
 from __future__ import annotations
@@ -33,8 +33,10 @@ from fleet.sweep import LocalBackend  # noqa: E402
 PLANNERS = ("horizon", "frontier", "random")
 
 
-def run_all(planner: str, refs: list[str], body: str, cap: int, jobs: int, out: Path) -> list[dict]:
-    texts = {i: config_to_toml(RunConfig(world=ref, planner=planner, body=body, seed=i, max_steps=cap))
+def run_all(planner: str, refs: list[str], body: str, cap: int, jobs: int, out: Path,
+            perception: str = "paper") -> list[dict]:
+    texts = {i: config_to_toml(RunConfig(world=ref, planner=planner, body=body, seed=i, max_steps=cap,
+                                         perception=perception))
              for i, ref in enumerate(refs)}
     rows: dict[int, dict] = {}
     runs_dir = out / planner
@@ -73,12 +75,15 @@ def main() -> None:
     ap.add_argument("--cap", type=int, default=400, help="step cap (the paper's 400)")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--planners", nargs="*", choices=PLANNERS, default=list(PLANNERS))
+    ap.add_argument("--perception", choices=("paper", "robust"), default="paper",
+                    help="the station's estimators (fleet run --perception)")
     args = ap.parse_args()
     refs = [f"fig5@{s}" for s in range(args.seeds)] + list(args.worlds)
     summary = {}
     with tempfile.TemporaryDirectory() as tmp:
         for planner in args.planners:
-            summary[planner] = s = summarise(run_all(planner, refs, args.body, args.cap, args.jobs, Path(tmp)))
+            summary[planner] = s = summarise(run_all(planner, refs, args.body, args.cap, args.jobs, Path(tmp),
+                                                     args.perception))
             print(f"{planner:9s} runs={s['runs']:3d} steps median {s['median_steps']:5.1f} max {s['max_steps']:4d}  "
                   f"path median {s['median_path_m']:7.2f} m  coverage median {s['median_coverage']:.3f} "
                   f"min {s['min_coverage']:.3f}  finished below 0.99: {s['share_finished_below_0.99']:.2f}  "
@@ -88,7 +93,7 @@ def main() -> None:
               for k in ("frontier", "random") if k in summary and base is not None}
     for k, r in ratios.items():
         print(k, " ".join(f"{m}={v:.2f}" for m, v in r.items()))
-    print(json.dumps({"bench": "planning_compare", "body": args.body, "worlds": refs,
+    print(json.dumps({"bench": "planning_compare", "body": args.body, "perception": args.perception, "worlds": refs,
                       "summary": summary, "ratios": ratios}))
 
 
