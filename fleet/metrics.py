@@ -148,6 +148,37 @@ def boundary_coverage(
     return float(seen_mask(world, samples, vantages, max_range_m, tolerance_m).mean())
 
 
+class CoverageTracker:
+    """Boundary coverage from the ground truth as a run goes, one vantage point at a time
+    (what the recording's ``boundary_coverage`` plot shows step by step; the summary's
+    figure is :func:`boundary_coverage` over all of them, the same number at the end).
+
+    Each :meth:`add` tests only the samples not yet seen, so a run's tracking costs about
+    one :func:`seen_mask` over all its vantage points.
+    """
+
+    def __init__(self, world: worlds.World, spacing_m: float = DEFAULT_SPACING_M,
+                 tolerance_m: float = DEFAULT_TOLERANCE_M) -> None:
+        self.world = world
+        self.samples = boundary_samples(world, spacing_m)
+        self.seen = np.zeros(self.samples.shape[0], dtype=bool)
+        self.tolerance_m = tolerance_m
+
+    @property
+    def fraction(self) -> float:
+        """Share in [0, 1] of the boundary seen so far (1 for a world without obstacles)."""
+        return float(self.seen.mean()) if self.samples.shape[0] else 1.0
+
+    def add(self, vantage: np.ndarray, max_range_m: float = math.inf) -> float:
+        """Mark what ``vantage (2,)`` (metres) sees; returns :attr:`fraction`."""
+        todo = np.flatnonzero(~self.seen)
+        if todo.size:
+            hit = seen_mask(self.world, self.samples[todo], np.asarray(vantage, dtype=float)[:2],
+                            max_range_m, self.tolerance_m)
+            self.seen[todo[hit]] = True
+        return self.fraction
+
+
 def true_boundary(world: worlds.World):
     """The true boundary a range sensor can hit: obstacle outlines and domain walls."""
     domain = world.domain_polygon()

@@ -23,7 +23,7 @@ log = logging.getLogger(__name__)
 
 COMMS_RATE_HZ = 60.0  # vehicles, link and station update rate, Hz of sim time
 POSE_LOG_PERIOD_S = 0.1  # robots' poses go to the recording at 10 Hz of sim time
-LINK_LOG_PERIOD_S = 1.0  # link quality goes to the recording once a sim second
+LINK_LOG_PERIOD_S = 0.2  # link quality goes to the recording 5 times a sim second (a teleport run lasts a few)
 IDLE_TIMEOUT_S = 10.0  # whole fleet ready, planner not done, nothing asked: a stall
 
 

@@ -17,17 +17,22 @@ from fleet.run.state import RunState
 class ObservedPlanner:
     """Delegates the ``planning.Planner`` protocol to ``inner``; logs to ``recorder``.
 
+    ``coverage`` (a :class:`fleet.metrics.CoverageTracker`, or None) adds each vantage
+    point's ground-truth boundary coverage to the logged metrics; a run that records
+    nothing passes None and pays nothing for it.
+
     Once a robot has observed from ``max_steps`` vantage points (or ``hold`` is set),
     ``next_targets`` returns nothing, so the fleet stops where it is and the run ends as
     ``step_cap`` (unless the planner is done at the same moment).
     """
 
     def __init__(self, inner: Any, state: RunState, recorder: Any,
-                 max_steps: int | None = None) -> None:
+                 max_steps: int | None = None, coverage: Any = None) -> None:
         self.inner = inner
         self.state = state
         self.recorder = recorder
         self.max_steps = max_steps
+        self.coverage = coverage
         self.hold = False
 
     @property
@@ -48,7 +53,9 @@ class ObservedPlanner:
         emap = self.inner.explored_map
         self.recorder.log_map(self.state.total_steps, t, emap)
         self.recorder.log_metrics(t, steps={robot: rec.steps},
-                                  explored_fraction=float(emap.explored_fraction()))
+                                  explored_fraction=float(emap.explored_fraction()),
+                                  boundary_coverage=None if self.coverage is None else
+                                  self.coverage.add(scan.pose[:2], self.state.max_range_m))
         return vis
 
     def next_targets(self, ready: Collection[int]) -> dict[int, Any]:

@@ -353,7 +353,9 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
                  signing: Any = None) -> tuple[Any, Any, Any]:
     """Bodies, vehicles, the simulated link and the station around ``planner``."""
     import sim
+    from fleet import metrics
     from fleet.link import SimLink
+    from fleet.recording.null import NullRecorder
     from fleet.station import Station, StationConfig
 
     link = SimLink(link_config(config.link), rnd.link)
@@ -361,7 +363,8 @@ def _build_fleet(config: RunConfig, world: worlds.World, scene: Any, tanks: list
     bodies, vehicles = build_vehicles(config, world, tanks, lidars,
                                       [link.vehicle_end(i + 1) for i in range(len(tanks))],
                                       signing, fleet)
-    observed = ObservedPlanner(planner, state, recorder, config.max_steps)
+    coverage = None if isinstance(recorder, NullRecorder) else metrics.CoverageTracker(world)
+    observed = ObservedPlanner(planner, state, recorder, config.max_steps, coverage)
     station = Station(observed, link.station_end(), StationConfig(n_robots=len(tanks), signing=signing), tlog=tlog)
     parts = (config, scene, tanks, lidars, bodies, vehicles, link, station, observed, state,
              recorder, rnd.lidar)

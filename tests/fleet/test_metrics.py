@@ -44,6 +44,14 @@ def test_coverage_of_a_box_counts_the_faces_seen(vantages, expected):
     assert cov == pytest.approx(expected, abs=0.005)
 
 
+def test_tracked_coverage_rises_face_by_face_to_the_whole_run_figure():
+    tracker = metrics.CoverageTracker(_world(UNIT_BOX))
+    got = [tracker.add(np.array(v)) for v in ([0.0, 2.5], [0.0, 2.5], [2.5, 0.0], [0.0, -2.5], [-2.5, 0.0])]
+    assert got == pytest.approx([0.25, 0.25, 0.5, 0.75, 1.0], abs=0.005)
+    assert tracker.seen.sum() == 400
+    assert metrics.CoverageTracker(_world()).add(np.zeros(2)) == 1.0  # nothing to see
+
+
 def test_sensor_range_limits_coverage():
     # From (0, 2) with range 1.55 m, the top face y = 0.5 is seen for |x| <= sqrt(1.55^2 - 1.5^2).
     half = math.sqrt(1.55**2 - 1.5**2)

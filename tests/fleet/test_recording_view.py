@@ -165,3 +165,21 @@ def test_horizon_numbers_are_values_not_labels(fig7_run):
     assert k == curv and sum(k) > 0
     edge = [v for v in recording.rows(ent.perception_edge(0)).first("Arrows3D:labels") if v]
     assert edge and all(" k=" in e and e.endswith("/m") for e in edge)
+
+
+def test_boundary_coverage_is_plotted_step_by_step_up_to_the_summarys(fig7_run):
+    """One ground-truth coverage value per observation (6 here) and the summary's at the
+    end: rising, never falling, ending where the summary does."""
+    import json
+    from pathlib import Path
+
+    path, recording = fig7_run
+    summary = json.loads((Path(path).parent / "summary.json").read_text())
+    rows = recording.rows("/metrics/boundary_coverage")
+    cov = np.array([float(np.ravel(v)[0]) for v in rows.values("Scalars:scalars")])
+    assert cov.size == 7
+    assert np.all(np.diff(cov) >= 0.0)
+    assert cov[0] < cov[-1]
+    assert cov[-1] == pytest.approx(summary["coverage"]["boundary"], abs=1e-12)
+    assert cov[-2] == pytest.approx(cov[-1], abs=1e-12)  # the last scan's is the summary's figure
+    assert np.isfinite(rows.times[ent.STEP]).sum() >= 6
