@@ -77,7 +77,7 @@ fraction of the noise towards the observer, a near-uniform shift that leaves the
 curvature almost unchanged.
 
 Cost: one pass of prefix sums of the nine moments a fit needs per piece, then a fit per
-grid centre (a quarter of the piece's shortest window apart; the fit before is reused
+grid centre (a sixth of the piece's shortest window apart; the fit before is reused
 when a centre's window is the same, as in a piece shorter than its windows) and a choice
 among five per originator: linear in the number of bins.
 
@@ -447,10 +447,10 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
         # plus one centred on the last originator; a window is centred on its centre,
         # shifted (not cut) to stay inside the piece. The windows shrink with the range
         # (the rule's sigma / rho^2 falls as rho grows), so the farthest originator has
-        # the shortest, and a quarter of it is the stride: neighbouring windows overlap
-        # by three quarters at least, and fitting each originator's own would repeat them
-        # (an eighth cost 10 % more of the robust pipeline, for walls and discs measured
-        # the same within their scatter in bench/curvature_noise.py).
+        # the shortest, and a sixth of it is the stride: neighbouring windows overlap by
+        # five sixths at least, and fitting each originator's own would repeat them (an
+        # eighth cost some 5 % more of the robust pipeline for the same figures in
+        # bench/curvature_noise.py; a quarter read ellipses 10 % worse).
         r_far = 0.0
         for i in range(n):
             if rho[nodes[g0 + i]] > r_far:
