@@ -16,9 +16,12 @@ floor of a step is one scan of the same sensor in the same scene plus its percep
 
 Then sweep throughput: ``--sweep-runs`` Algorithm 1 runs on generated Fig. 5 worlds
 (``fig5@<seed>``, point observer) through the sweep's local backend with one worker (in
-process) and with two (spawned processes), in runs per second.
+process) and with two (spawned processes), in runs per second. Each spawned worker
+starts once (imports, kernels loaded from the cache: a few seconds) and then runs its share,
+so the rate of a short sweep is mostly start-up: on an idle machine 12 runs gave a
+speed-up of 1.16, 100 runs 1.81.
 
-    python bench/explore_steps.py [--cap 400] [--size 16] [--count 110] [--sweep-runs 12]
+    python bench/explore_steps.py [--cap 400] [--size 16] [--count 110] [--sweep-runs 100]
 
 Last line: JSON with ``per_step_over_floor`` (the larger of the two planners' median
 step time over the floor), ``step400_over_step25`` (the larger of the two planners' time
@@ -161,7 +164,9 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=110, help="obstacles in it")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--floor-repeats", type=int, default=200)
-    ap.add_argument("--sweep-runs", type=int, default=12)
+    ap.add_argument("--sweep-runs", type=int, default=100,
+                    help="runs per sweep (default 100: with 12, the spawned workers' start-up "
+                         "held the 2-worker rate to 1.16x)")
     args = ap.parse_args()
 
     with tempfile.TemporaryDirectory() as tmp:
