@@ -211,7 +211,7 @@ _TURN_STEP_MAX = 0.05
 _TURN_RESTART = 32
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _turn(ca, sa, a_prev, a, i):
     """``(cos a, sin a)`` from ``(cos a_prev, sin a_prev) = (ca, sa)``: neighbouring
     originators are a bin or so apart, and turning by the small step ``d = a - a_prev``
@@ -255,7 +255,7 @@ def _moment_prefix(xs, ys, var, n_total, out):
         out[i + 1, 9] = out[i, 9] + var[i]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _clip_nodes(x, n_min, n_max):
     """``ceil(x)`` clipped to ``[n_min, n_max]``."""
     w = int(math.ceil(x)) if x < n_max else n_max
@@ -264,7 +264,7 @@ def _clip_nodes(x, n_min, n_max):
     return w if w < n_max else n_max
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _window_start(c, w, n, ring):
     """First originator of the ``w``-long window centred on ``c`` in a piece of ``n``:
     shifted to stay inside an open piece, wrapped on a ring."""
@@ -278,7 +278,7 @@ def _window_start(c, w, n, ring):
     return lo
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _incidence_cos2(pre, lo, w, ox, oy):
     """``cos^2`` of the incidence angle of the view from ``(ox, oy)`` onto the centroid of
     the ``w`` points from ``lo``, on their principal direction (prefix sums ``pre``), at
@@ -310,7 +310,7 @@ def _incidence_cos2(pre, lo, w, ox, oy):
     return cos2 if cos2 > floor else floor
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _memo_fit(pre, lo, w, ox, oy, memo_i, memo_f):
     """:func:`_window_fit` of the ``w`` points from ``lo``, or the last one's result when it
     was of the same window (``memo_i (2,) int64``: its ``lo, w``; ``memo_f (2,)``: its
@@ -326,7 +326,7 @@ def _memo_fit(pre, lo, w, ox, oy, memo_i, memo_f):
     return k, eta
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _fit_score(eta, w, noise):
     """``eta w / (w - 3)``, the fit's mean squared residual per degree of freedom, over the
     window's mean noise variance normal to the surface (``noise / w``; ``noise`` its sum):
@@ -335,7 +335,7 @@ def _fit_score(eta, w, noise):
     return eta * (w * w) / (dof * noise) if noise > 0.0 else eta * w / dof
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _significant_kappa2(pre, lo, w, noise):
     """The square of the least ``|kappa|`` (1/m) that the ``w`` points from ``lo`` tell
     from a straight line: :data:`CURVATURE_SIGNIFICANCE_SIGMAS` standard deviations of
@@ -358,7 +358,7 @@ def _significant_kappa2(pre, lo, w, noise):
     return z * z * 5.0 * noise * inv * inv / (lam * lam)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _window_fit(pre, lo, hi, ox, oy):
     """``(kappa, eta)`` of the points ``lo .. hi - 1`` from the prefix sums ``pre``."""
     n = hi - lo

@@ -46,7 +46,7 @@ import numpy as np
 _NEWTON_STEPS = 30
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def taubin_core(n, sx, sy, sxx, sxy, syy, szx, szy, szz):
     """The Taubin circle of ``n`` points from their sums, in the frame of their centroid.
 
@@ -118,7 +118,7 @@ def taubin_core(n, sx, sy, sxx, sxy, syy, szx, szy, szz):
     return mx, my, mz, det, nx, ny, eta
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def circle_curvature(mx, my, mz, det, nx, ny, ox, oy):
     """Signed curvature (1/m) of the circle of :func:`taubin_core` seen from ``(ox, oy)``
     (same frame as the points): positive when the observer lies outside it, 0 for a line
@@ -135,7 +135,7 @@ def circle_curvature(mx, my, mz, det, nx, ny, ox, oy):
     return k if f * det > 0.0 else -k
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def circle_distance(mx, my, mz, det, nx, ny, x, y):
     """Distance (m, to first order: exact on a line) of the point ``(x, y)`` from the
     circle of :func:`taubin_core`; ``inf`` when the circle is undefined."""
@@ -150,7 +150,7 @@ def circle_distance(mx, my, mz, det, nx, ny, x, y):
     return abs(val) / g
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def taubin_fit(n, sx, sy, sxx, sxy, syy, szx, szy, szz, ox, oy):
     """Taubin circle fit of ``n`` points from their sums (see :func:`taubin_core`);
     returns ``(kappa, eta)``: the signed curvature seen from ``(ox, oy)`` (1/m, 0 for a
