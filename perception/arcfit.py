@@ -279,10 +279,10 @@ def _window_start(c, w, n, ring):
 
 
 @numba.njit(cache=True)
-def _incidence_cos2(pre, lo, w, ox, oy):
-    """``cos^2`` of the incidence angle of the view from ``(ox, oy)`` onto the centroid of
-    the ``w`` points from ``lo``, on their principal direction (prefix sums ``pre``), at
-    least ``_COS_FLOOR^2``."""
+def _window_moments(pre, lo, w):
+    """``(mx, my, mxx, mxy, myy, lam)`` of the ``w`` points from ``lo`` (prefix sums
+    ``pre``): their centroid, covariances and the larger eigenvalue ``lam`` of those, the
+    variance along their principal direction."""
     hi = lo + w
     inv = 1.0 / w
     mx = (pre[hi, 1] - pre[lo, 1]) * inv
@@ -292,6 +292,15 @@ def _incidence_cos2(pre, lo, w, ox, oy):
     myy = (pre[hi, 5] - pre[lo, 5]) * inv - my * my
     half = 0.5 * (mxx - myy)
     lam = 0.5 * (mxx + myy) + math.sqrt(half * half + mxy * mxy)
+    return mx, my, mxx, mxy, myy, lam
+
+
+@numba.njit(cache=True)
+def _incidence_cos2(pre, lo, w, ox, oy):
+    """``cos^2`` of the incidence angle of the view from ``(ox, oy)`` onto the centroid of
+    the ``w`` points from ``lo``, on their principal direction (prefix sums ``pre``), at
+    least ``_COS_FLOOR^2``."""
+    mx, my, mxx, mxy, myy, lam = _window_moments(pre, lo, w)
     # The principal direction: (lam - myy, mxy), or (mxy, lam - mxx), the longer.
     tx, ty = lam - myy, mxy
     ux, uy = mxy, lam - mxx
@@ -343,19 +352,11 @@ def _significant_kappa2(pre, lo, w, noise):
     variance of the points along their principal direction (``L^2 / 12`` for a window of
     length ``L``: the parabola rule of the module) and ``sigma_n^2 = noise / w`` their mean
     noise variance normal to the surface (``noise``: its sum over the window)."""
-    hi = lo + w
-    inv = 1.0 / w
-    mx = (pre[hi, 1] - pre[lo, 1]) * inv
-    my = (pre[hi, 2] - pre[lo, 2]) * inv
-    mxx = (pre[hi, 3] - pre[lo, 3]) * inv - mx * mx
-    mxy = (pre[hi, 4] - pre[lo, 4]) * inv - mx * my
-    myy = (pre[hi, 5] - pre[lo, 5]) * inv - my * my
-    half = 0.5 * (mxx - myy)
-    lam = 0.5 * (mxx + myy) + math.sqrt(half * half + mxy * mxy)
+    lam = _window_moments(pre, lo, w)[5]
     if not (lam > 0.0):
         return 0.0
     z = CURVATURE_SIGNIFICANCE_SIGMAS
-    return z * z * 5.0 * noise * inv * inv / (lam * lam)
+    return z * z * 5.0 * noise / (w * w * lam * lam)
 
 
 @numba.njit(cache=True)
