@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import datetime as _dt
 import logging
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -32,6 +31,7 @@ from fleet.run.observed import ObservedPlanner
 from fleet.run.outputs import write_atomic, write_json
 from fleet.run.placement import start_poses
 from fleet.run.planners import make_planner, visibility_config
+from fleet.run.kernel_warm import warm_station_kernels
 from fleet.run.recorder import open_recorder
 from fleet.run.runner import (RunResult, build_vehicles, check_planner_fits, collisions,
                               note_file_error, one_line, resolve_robots, signing_config,
@@ -84,19 +84,6 @@ def warm_vehicle_kernels(scene: Any, tanks: list[Any], lidar_cfg: Any) -> None:
     scan = scene.scan([sim.Lidar(t, lidar_cfg) for t in tanks[:1]], np.random.default_rng(0))[0]
     near = near_returns(scan.ranges, scan.angles, 0.0, 0.0, 0.0, 1.0)
     gap_ahead(near, 0.0, 0.0, 0.0, 0.15, 0.15, 0.3, 1.0)
-
-
-def warm_station_kernels(vis_cfg: Any, lidar_cfg: Any) -> None:
-    """Compile (or load from numba's cache) perception's kernels before the station sends
-    its first heartbeat: compiled at the first observation, they stopped the station for
-    seconds, long enough for the vehicles' failsafe to stop them. One synthetic scan of the
-    sensor's beam count (a wall with a step, so that edges and horizons are found too)."""
-    import perception
-
-    n = int(lidar_cfg.n_beams)
-    angles = -math.pi + np.arange(n) * (2.0 * math.pi / n)
-    ranges = np.where(np.cos(angles) > 0.5, 1.5, 2.0)
-    perception.visibility(perception.Scan(angles, ranges, np.zeros(3)), vis_cfg)
 
 
 def serve_vehicles(config: RunConfig, url: str, *, speed: float = 1.0,

@@ -32,6 +32,7 @@ from fleet.run.files import RunFiles
 from fleet.run.ids import create_run_dir
 from fleet.run.interrupts import interrupts_deferred
 from fleet.run.fleet_loop import FleetLoop, link_config, link_statistics
+from fleet.run.kernel_warm import warm_kernels
 from fleet.run.kinematic_loop import KinematicFleetLoop
 from fleet.run.observed import ObservedPlanner
 from fleet.run.outputs import write_atomic, write_json
@@ -182,12 +183,13 @@ def run(config: RunConfig, output: OutputConfig | None = None, *,
     if written is not None:
         files["recording"] = str(written if written.parent != run_dir else written.name)
     try:
+        vis_cfg = visibility_config(config, world, lidar_cfg)
+        warm_kernels(config, vis_cfg, lidar_cfg)  # after an install: compiled on both cores
         scene = make_scene(config, world)
         tanks = add_bodies(scene, poses, plan)
         watch_contacts(scene, config)
         lidars = [sim.Lidar(t, lidar_cfg) for t in tanks]
-        planner = (planner_factory or make_planner)(
-            config, world, n, plan, rnd.planner, visibility_config(config, world, lidar_cfg))
+        planner = (planner_factory or make_planner)(config, world, n, plan, rnd.planner, vis_cfg)
         state.planner = planner
         state.event(f"start: {n} robot(s) in {world.name}", recorder=recorder)
         tlog = TlogWriter(run_dir / "telemetry.tlog", epoch_s=started.timestamp())
