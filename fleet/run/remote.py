@@ -69,7 +69,7 @@ class VehiclesReport:
     """Signature checks summed over the vehicles (accepted, unsigned, bad_signature,
     replayed), or None on an unsigned link."""
     collisions: dict[str, Any] | None = None
-    """The robots' contacts (:func:`fleet.run.runner.collisions`)."""
+    """The robots' contacts (:func:`fleet.run.build.collisions`)."""
 
 
 def warm_vehicle_kernels(scene: Any, tanks: list[Any], lidar_cfg: Any) -> None:
