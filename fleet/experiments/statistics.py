@@ -17,6 +17,7 @@ hidden; a second figure gives the distribution of the boundary coverage (ground 
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from typing import Any
 
@@ -146,6 +147,16 @@ def _draw_histograms(ctx: Context, horizon: list[Outcome], walk: list[Outcome], 
     return plots.save(fig, ctx.out_dir / "fig5.png")
 
 
+def coverage_bins(values: list[float]) -> np.ndarray:
+    """Histogram edges for coverages ``values``: from just below the lowest to 1, in steps
+    of 0.25 % when every run saw at least 90 % (else 1 %), so that 0.99 is an edge and the
+    runs either side of the 99 % line fall in different bars."""
+    low = min(values, default=1.0)
+    step = 0.0025 if low >= 0.9 else 0.01
+    lo = max(0.0, math.floor(min(low, 0.99) / step) * step - step)
+    return np.round(np.linspace(lo, 1.0, int(round((1.0 - lo) / step)) + 1), 6)
+
+
 def _draw_coverage(ctx: Context, horizon: list[Outcome], walk: list[Outcome]) -> str:
     fig, axes = plots.figure(1, 2, size=(5.0, 3.8))
     for ax, outs, name in ((axes[0], horizon, "Algorithm 1"), (axes[1], walk, "random walk")):
@@ -157,8 +168,8 @@ def _draw_coverage(ctx: Context, horizon: list[Outcome], walk: list[Outcome]) ->
                 colours.append(END_COLOURS[e])
                 labels.append(f"{e} ({len(vals)})")
         if data:
-            ax.hist(data, bins=np.linspace(0, 1, 41), stacked=True, color=colours, label=labels,
-                    edgecolor="white", linewidth=0.3)
+            ax.hist(data, bins=coverage_bins([v for vals in data for v in vals]), stacked=True,
+                    color=colours, label=labels, edgecolor="white", linewidth=0.3)
         ax.axvline(0.99, color="k", ls=":", lw=0.8, label="99 %")
         from matplotlib.ticker import MaxNLocator
 

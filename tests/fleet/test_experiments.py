@@ -196,3 +196,15 @@ def test_reproduce_refuses_bad_input_before_running(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3 and "unknown experiment" in err[0] and "with all" in err[1] and "--runs" in err[2]
     assert not list(tmp_path.iterdir())
+
+
+def test_coverage_histogram_edges_split_the_runs_at_99_percent():
+    from fleet.experiments.statistics import coverage_bins
+
+    runs = [0.9867, 0.989, 0.99, 0.991, 1.0]
+    edges = coverage_bins(runs)
+    counts, _ = np.histogram(runs, bins=edges)
+    at = int(np.flatnonzero(edges == 0.99)[0])
+    assert counts[:at].sum() == 2 and counts[at:].sum() == 3  # 0.99 itself on the right
+    assert edges[0] <= min(runs) and edges[-1] == 1.0 and counts[-1] == 1
+    assert coverage_bins([0.4, 1.0])[0] == pytest.approx(0.39)  # a poor run: 1 % bars from below it
