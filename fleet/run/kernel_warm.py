@@ -8,8 +8,8 @@ measured with an empty cache on ``fig7``); the scene's ray casts and the world's
 caster (``sim.planar_kernels``, ``worlds.ray_kernels``) are most of the rest.
 
 :func:`warm_kernels` compiles the station's perception kernels here, before the run's
-scene is built (:func:`warm_station_kernels`: one synthetic scan), and
-when the first of them starts compiling (the cache is cold: a kernel loaded from it
+scene is built (:func:`warm_station_kernels`: one synthetic scan), and when the first of
+them starts compiling (the cache is cold: a kernel loaded from it
 compiles nothing) it starts a helper process that builds the same scene and takes one
 scan in it (:func:`warm_sensing`), so that the sensing kernels compile on the other core
 at the same time and are in the cache when the run needs them. It then waits for the
@@ -115,8 +115,9 @@ def warm_sensing(config: RunConfig) -> list[Any]:
     import sim
     from fleet import metrics
     from fleet.run.bodies import add_bodies, body_plan, fit_world, lidar_config
+    from fleet.run.build import make_scene
     from fleet.run.placement import start_poses
-    from fleet.run.runner import make_scene, resolve_robots, resolve_world
+    from fleet.run.runner import resolve_robots, resolve_world
 
     rng = np.random.default_rng(0)
     world = resolve_world(config.world)
