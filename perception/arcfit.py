@@ -38,28 +38,9 @@ windows containing it - centred on itself or on the originators half a window an
 half-window to either side - fits best (smallest :math:`\eta\,n/(n-3)` over the mean
 squared noise of the window). Next to a corner inside a piece (two faces of a box seen
 together) the windows that lie on one face fit to the noise and those across the corner
-do not, so a face keeps its zero curvature up to about the corner (when every window
-of an originator spans the corner, the misfit rule below shortens them); windows are
-shifted, not shortened, at the ends of a piece, so the ends (the horizons) are as well
-estimated as the middle.
-
-Straight unless shown curved: a window's curvature counts only when it lies
-:data:`CURVATURE_SIGNIFICANCE_SIGMAS` (4) of its own standard deviations from zero, that
-standard deviation from the same parabola rule with the window's own points
-(:func:`_significant_kappa2`); otherwise the circle fits no better than a line would at
-the noise, and the curvature is 0. A fit to noise alone reads some ``0.2 / m`` at about
-3 sigma, so without the test a wall read as a gentle curve in runs a window long (2-7 % of
-the originators of straight faces at the ``rplidar`` figures, ``bench/curvature_noise.py``).
-The price: a curve gentler than 4 sigma of its window reads as straight (with the
-windows sized for ``curvature_noise_per_m = 0.07``, radii above about 3.5 m).
-
-Misfit: eq. 4 leaves the corners of a box inside one piece, and a window across one is
-no circle. A window whose score (:func:`_fit_score`, the chi-square per degree of freedom
-of its fit against the noise model) lies more than :data:`MISFIT_SIGMAS` (6) of its
-standard deviations ``sqrt(2 / dof)`` above 1 is halved, its incidence measured again,
-until it fits or is ``curvature_min_nodes`` long; the short windows then fall to the test
-above unless the curve is tight. Without noise the score has no scale and windows are not
-halved.
+do not, so a face keeps its zero curvature up to about the corner; windows are shifted,
+not shortened, at the ends of a piece, so the ends (the horizons) are as well estimated
+as the middle.
 
 Bias: on a circle none beyond the :math:`O(\sigma^2/R)` above. Where the curvature varies
 along the window (an ellipse) the fit returns about its mean over the window, so the
@@ -77,7 +58,7 @@ fraction of the noise towards the observer, a near-uniform shift that leaves the
 curvature almost unchanged.
 
 Cost: one pass of prefix sums of the nine moments a fit needs per piece, then a fit per
-grid centre (a sixth of the piece's shortest window apart; the fit before is reused
+grid centre (an eighth of the piece's shortest window apart; the fit before is reused
 when a centre's window is the same, as in a piece shorter than its windows) and a choice
 among five per originator: linear in the number of bins.
 
@@ -99,7 +80,7 @@ from perception.circle_fit import taubin_fit
 PARABOLA_CURVATURE_FACTOR = math.sqrt(720.0)
 
 #: Window centres per shortest window of a piece (see :func:`arc_fit_into`).
-_GRID_PER_WINDOW = 6
+_GRID_PER_WINDOW = 8
 
 #: How often the window is re-sized for the incidence angle seen on the last one (a
 #: window across a corner sees the longer face's angle first).
@@ -109,16 +90,6 @@ _INCIDENCE_PASSES = 2
 #: curve needs no more precision than that, and a shorter window has less bias where the
 #: curvature varies.
 CURVATURE_REL_NOISE = 0.1
-
-#: A window's curvature counts only when it is this many of its own standard deviations
-#: from zero (:func:`_significant_kappa2`); below, the circle fits the window no better
-#: than a straight line would at its noise, and the curvature is 0.
-CURVATURE_SIGNIFICANCE_SIGMAS = 4.0
-
-#: A window whose fit's score (:func:`_fit_score`, a chi-square per degree of freedom)
-#: lies more than this many of its standard deviations (``sqrt(2 / dof)``) above 1 is
-#: no circle: it is halved until it fits.
-MISFIT_SIGMAS = 6.0
 
 #: Longest window the rule returns before a piece's length caps it (originators).
 _W_CAP = 1000000
@@ -345,21 +316,6 @@ def _fit_score(eta, w, noise):
 
 
 @numba.njit(cache=True)
-def _significant_kappa2(pre, lo, w, noise):
-    """The square of the least ``|kappa|`` (1/m) that the ``w`` points from ``lo`` tell
-    from a straight line: :data:`CURVATURE_SIGNIFICANCE_SIGMAS` standard deviations of
-    their fit's curvature, ``sd^2 = 5 sigma_n^2 / (w lambda_1^2)`` with ``lambda_1`` the
-    variance of the points along their principal direction (``L^2 / 12`` for a window of
-    length ``L``: the parabola rule of the module) and ``sigma_n^2 = noise / w`` their mean
-    noise variance normal to the surface (``noise``: its sum over the window)."""
-    lam = _window_moments(pre, lo, w)[5]
-    if not (lam > 0.0):
-        return 0.0
-    z = CURVATURE_SIGNIFICANCE_SIGMAS
-    return z * z * 5.0 * noise / (w * w * lam * lam)
-
-
-@numba.njit(cache=True)
 def _window_fit(pre, lo, hi, ox, oy):
     """``(kappa, eta)`` of the points ``lo .. hi - 1`` from the prefix sums ``pre``."""
     n = hi - lo
@@ -448,10 +404,8 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
         # plus one centred on the last originator; a window is centred on its centre,
         # shifted (not cut) to stay inside the piece. The windows shrink with the range
         # (the rule's sigma / rho^2 falls as rho grows), so the farthest originator has
-        # the shortest, and a sixth of it is the stride: neighbouring windows overlap by
-        # five sixths at least, and fitting each originator's own would repeat them (an
-        # eighth cost some 5 % more of the robust pipeline for the same figures in
-        # bench/curvature_noise.py; a quarter read ellipses 10 % worse).
+        # the shortest, and an eighth of it is the stride: neighbouring windows overlap
+        # by seven eighths at least, and fitting each originator's own would repeat them.
         r_far = 0.0
         for i in range(n):
             if rho[nodes[g0 + i]] > r_far:
@@ -497,17 +451,6 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
                     k_w, eta = _memo_fit(pre, lo, w, qx, qy, memo_i, memo_f)
             noise = (pre[lo + w, 9] - pre[lo, 9]) * cos2
             sc = _fit_score(eta, w, noise)
-            # A window no circle fits (a corner inside it: the pieces of eq. 4 run on
-            # round the corners of a box) is halved until one does or it is the shortest.
-            while noise > 0.0 and w > n_min and sc > 1.0 + MISFIT_SIGMAS * math.sqrt(2.0 / (w - 3)):
-                w = w // 2 if w // 2 > n_min else n_min
-                lo = _window_start(c, w, n, ring)
-                cos2 = _incidence_cos2(pre, lo, w, qx, qy)
-                k_w, eta = _memo_fit(pre, lo, w, qx, qy, memo_i, memo_f)
-                noise = (pre[lo + w, 9] - pre[lo, 9]) * cos2
-                sc = _fit_score(eta, w, noise)
-            if k_w * k_w < _significant_kappa2(pre, lo, w, noise):
-                k_w = 0.0  # no better than a straight line at the window's noise
             lo_of[k] = lo
             w_of[k] = w
             kap[k] = k_w
