@@ -4,7 +4,6 @@ table and PNG figures; ``all --summary`` writes docs/RESULTS.md."""
 from __future__ import annotations
 
 import argparse
-import sys
 import textwrap
 from pathlib import Path
 
@@ -98,6 +97,25 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def result_command(args: argparse.Namespace) -> str:
+    """The command line a report and RESULTS.md say they were made by: the options that
+    decide the results (experiment, runs, jobs, seed, walk cap, backend, recording,
+    summary), none of the machine's paths (``--out``, ``--docs``, ``--address``) or its
+    display (``-q``)."""
+    parts = ["fleet reproduce", args.name, f"--runs {args.runs}", f"--jobs {args.jobs}"]
+    if args.seed != 0:
+        parts.append(f"--seed {args.seed}")
+    if args.walk_cap != 400:
+        parts.append(f"--walk-cap {args.walk_cap}")
+    if args.backend != "local":
+        parts.append(f"--backend {args.backend}")
+    if args.record:
+        parts.append("--record")
+    if args.summary:
+        parts.append("--summary")
+    return " ".join(parts)
+
+
 def run(args: argparse.Namespace) -> int:
     from fleet.cli.feedback import progress_enabled
     from fleet.experiments import EXPERIMENTS, reproduce
@@ -115,8 +133,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--summary writes RESULTS.md from every experiment: use it with all")
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address is for the ray backend: use it with --backend ray")
-    command = "fleet reproduce " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["reproduce"] else \
-        f"fleet reproduce {args.name} --runs {args.runs}"
+    command = result_command(args)
 
     total = sum(EXPERIMENTS[n].count(args.runs) for n in names)
     bar = runs_progress(f"fleet reproduce {args.name}", total, enabled=progress_enabled(args))

@@ -208,3 +208,15 @@ def test_coverage_histogram_edges_split_the_runs_at_99_percent():
     assert counts[:at].sum() == 2 and counts[at:].sum() == 3  # 0.99 itself on the right
     assert edges[0] <= min(runs) and edges[-1] == 1.0 and counts[-1] == 1
     assert coverage_bins([0.4, 1.0])[0] == pytest.approx(0.39)  # a poor run: 1 % bars from below it
+
+
+def test_the_recorded_command_keeps_what_decides_the_results_and_no_paths():
+    import argparse
+
+    from fleet.cli.reproduce_cmd import result_command
+
+    args = argparse.Namespace(name="all", runs=20, jobs=2, seed=0, walk_cap=400, backend="local", record=False,
+                              summary=True, out="/somewhere/out", docs="/elsewhere/docs", address=None, quiet=True)
+    assert result_command(args) == "fleet reproduce all --runs 20 --jobs 2 --summary"
+    args.seed, args.walk_cap = 5, 100
+    assert result_command(args) == "fleet reproduce all --runs 20 --jobs 2 --seed 5 --walk-cap 100 --summary"
