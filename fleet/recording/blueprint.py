@@ -3,7 +3,8 @@
 Left: the 3-D scene (world, robots, LIDAR, visibility polygons, horizons, map), seen
 obliquely from the south and framed on the arena, above a top-down view of the same
 scene (the map: x east to the right, y north up). Right: one ``rho(theta)`` plot per robot
-(tabs), the metric time series split by unit (a fraction, a count, metres, milliseconds,
+(tabs), the metric time series split by unit (fractions: exploration apart from the link's
+loss, whose legend would otherwise cover the rising curves; a count, metres, milliseconds,
 so that no series is flattened by another's scale; each legend in the corner its curves
 leave empty: rising ones start low on the left, falling ones end low on the right, and
 the fractions' axis reaches above 1), and the decision log beside a page that explains the recording.
@@ -50,9 +51,9 @@ def metric_views(robot_ids: Sequence[int]) -> list[tuple[str, list[str], str,
     y range or None)``. A metric whose name :mod:`.entities` gives no unit is in the
     recording but in none of these plots."""
     return [
-        ("Exploration and loss (fraction)",
-         [f"+ /{ent.metric(m)}/**" for m in ent.FRACTION_METRICS]
-         + [f"+ /{ent.link_loss(r)}" for r in robot_ids], "LeftTop", (0.0, 1.6)),
+        ("Exploration (fraction)",
+         [f"+ /{ent.metric(m)}/**" for m in ent.FRACTION_METRICS], "LeftTop", (0.0, 1.6)),
+        ("Link loss (fraction)", [f"+ /{ent.link_loss(r)}" for r in robot_ids], "RightTop", (0.0, 1.0)),
         ("Vantage steps (count)",
          [f"+ /{ent.metric(m)}/**" for m in ent.STEP_METRICS], "LeftTop", None),
         ("Open horizons (count)",

@@ -183,8 +183,8 @@ def test_blueprint_and_properties_hold_no_wall_clock(recorded):
     assert views["rho(theta) robot 0"] == views["rho(theta) robot 1"] == "2D"
     assert views["Decisions and events"] == "TextLog"
     assert sorted(n for n, c in views.items() if c == "TimeSeries") == [
-        "Distance driven and planned (m)", "Exploration and loss (fraction)",
-        "Link latency (ms)", "Open horizons (count)", "Vantage steps (count)"]
+        "Distance driven and planned (m)", "Exploration (fraction)", "Link latency (ms)",
+        "Link loss (fraction)", "Open horizons (count)", "Vantage steps (count)"]
     props = recording.rows("/__properties")
     assert sorted(props.columns) == ["RecordingInfo:name"]
     assert props.first("RecordingInfo:name") == [path.parent.name]

@@ -129,7 +129,7 @@ def test_metric_plots_split_by_unit(fig7_run):
     path, recording = fig7_run
     views = blueprint_layout(path)["views"]
     plots = {n: v for n, v in views.items() if v.view_class == "TimeSeries"}
-    assert len(plots) == 5
+    assert len(plots) == 6
     where = {p: [n for n, v in plots.items() if v.includes(p)] for p in recording.entity_paths
              if p.startswith("/metrics/")}
     assert all(len(n) == 1 for n in where.values()), where  # every metric in one plot
@@ -139,7 +139,8 @@ def test_metric_plots_split_by_unit(fig7_run):
     # On the step timeline too, where the viewer opens: plots follow the current timeline.
     for p in ("/metrics/explored_fraction", "/metrics/path_length/0", "/metrics/steps/0"):
         assert np.isfinite(recording.rows(p).times[ent.STEP]).any(), p
-    assert where["/metrics/explored_fraction"] == ["Exploration and loss (fraction)"]
+    assert where["/metrics/explored_fraction"] == ["Exploration (fraction)"]
+    assert [n for n, v in plots.items() if v.includes(f"/{ent.link_loss(0)}")] == ["Link loss (fraction)"]
 
 
 def test_the_viewer_opens_on_the_step_timeline_and_the_recording_explains_it(fig7_run):
