@@ -335,6 +335,9 @@ class EdgeBook:
         for e in self.open.values():
             if e.vis is vis:
                 continue
+            if self.drop_without_room and not self._room_to_hide(e):
+                gone.append(e)  # no room left at its unseen sides: dropped below whatever they show
+                continue
             # only the new points around the horizon can show its sides
             near_pts = pts[tree.query_ball_point(e.near, self.probe_m)]
             far = e.horizon.far
@@ -366,17 +369,19 @@ class EdgeBook:
                 best, best_d = e, d
         return best
 
-    def ingest(self, robot: int, vis: Visibility) -> list[OpenEdge]:
+    def ingest(self, robot: int, vis: Visibility, index: int | None = None) -> list[OpenEdge]:
         """List the horizons of ``vis`` not yet seen; returns the open edges ``vis`` shows.
 
-        ``vis`` must already be in the explored map. Horizons whose occluding point is a
-        teammate's body return (:attr:`on_body`) are listed with ``by_teammate`` set.
+        ``vis`` must already be in the explored map, at ``index`` (default: the latest
+        added); its own points are left out of the side tests. Horizons whose occluding
+        point is a teammate's body return (:attr:`on_body`) are listed with
+        ``by_teammate`` set.
         """
         shown: list[OpenEdge] = []
         horizons = list(vis.horizons)
         if not horizons:
             return shown
-        own = len(self.emap.visibilities) - 1
+        own = len(self.emap.visibilities) - 1 if index is None else int(index)
         for h in horizons:
             near = np.asarray(h.near, dtype=float)
             side = int(h.side)
@@ -384,6 +389,8 @@ class EdgeBook:
                 continue
             if not self.refresh_matches and self._match_open(near, side) is not None:
                 continue  # listed already; :meth:`prune` keeps its sides up to date
+            if self.drop_without_room and not self._room_to_hide_sides(h, False, False):
+                continue  # no room at either side: the side tests below could not list it
             n_ok, f_ok = self._sides_seen_around(vis, h, own)
             by_teammate, far_body = self._body_sides(vis, h)
             n_ok |= by_teammate

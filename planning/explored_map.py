@@ -88,6 +88,7 @@ class ExploredMap:
         self._stacks: dict[int, VisibilityStack] = {}  # by bin count
         self._rows: list[tuple[int, int]] = []  # (bin count, row) of each visibility
         self._origins: np.ndarray | None = None
+        self._open_edge_cache: tuple[int, np.ndarray] | None = None
         self.version = 0
 
     # ------------------------------------------------------------------ grid helpers
@@ -292,24 +293,38 @@ class ExploredMap:
         """Whether some unknown cell within ``radius_m`` of ``point (2,)`` (metres) shares
         an edge with a free cell: the only place where surface no scan has shown can
         still lie. Unknown cells walled off from free space by occupied ones (an
-        obstacle's inside behind its seen boundary) do not count."""
-        (row, col), = self.cell_of(np.asarray(point, dtype=float)[None, :])
-        k = int(np.ceil(radius_m / self.resolution_m)) + 1
+        obstacle's inside behind its seen boundary) do not count. A cell counts when its
+        centre lies within ``radius_m``."""
+        res = self.resolution_m
+        x, y = float(point[0]), float(point[1])
+        col = min(max(math.floor((x - self.bounds[0]) / res), 0), self.nx - 1)  # :meth:`cell_of`
+        row = min(max(math.floor((y - self.bounds[1]) / res), 0), self.ny - 1)
+        k = int(np.ceil(radius_m / res)) + 1
         r0, r1 = max(row - k, 0), min(row + k + 1, self.ny)
         c0, c1 = max(col - k, 0), min(col + k + 1, self.nx)
-        phi = self._phi[r0:r1, c0:c1]
-        hits = self._store.hit_count[r0:r1, c0:c1] > 0
-        unknown = (phi < 0.0) & ~hits
-        free = (phi >= 0.0) & ~hits
+        edge = self._open_edge()[r0:r1, c0:c1]
+        if not edge.any():
+            return False
+        ys = self.bounds[1] + (np.arange(r0, r1) + 0.5) * res
+        xs = self.bounds[0] + (np.arange(c0, c1) + 0.5) * res
+        near = np.hypot(xs[None, :] - x, ys[:, None] - y) <= radius_m
+        return bool(np.any(edge & near))
+
+    def _open_edge(self) -> np.ndarray:
+        """``(ny, nx)`` bool: unknown cells 4-adjacent to a free cell, for this
+        :attr:`version` of the map (computed once per version: the random walk's horizon
+        book asks :meth:`open_unknown_near` dozens of times a step)."""
+        if self._open_edge_cache is not None and self._open_edge_cache[0] == self.version:
+            return self._open_edge_cache[1]
+        unknown, free = self.unknown_mask, self.free_mask
         touch = np.zeros_like(unknown)
         touch[1:, :] |= free[:-1, :]
         touch[:-1, :] |= free[1:, :]
         touch[:, 1:] |= free[:, :-1]
         touch[:, :-1] |= free[:, 1:]
-        ys = self.bounds[1] + (np.arange(r0, r1) + 0.5) * self.resolution_m
-        xs = self.bounds[0] + (np.arange(c0, c1) + 0.5) * self.resolution_m
-        near = np.hypot(xs[None, :] - point[0], ys[:, None] - point[1]) <= radius_m
-        return bool(np.any(unknown & touch & near))
+        edge = unknown & touch
+        self._open_edge_cache = (self.version, edge)
+        return edge
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """``(k,)`` distance from each point to the nearest reconstructed boundary point, m.

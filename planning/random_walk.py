@@ -6,9 +6,22 @@ buffer ``lambda`` to every seen boundary and that the robot can reach by a strai
 move (rejection sampling over the bounding box of the visible polygon; the reachability
 filter is the only departure from plain uniformity, and removes only points a footprint could
 not go to). The walk stops at the step cap (400 in the paper) or once the boundary is
-explored, judged exactly as for Algorithm 1: no listed horizon still hides unseen surface
-(:mod:`planning.edge_book`, kept up to date from every observation; the walk never goes
-for one) and the map holds no work a robot can get to see (:mod:`planning.work_left`).
+explored, judged as for Algorithm 1: no listed horizon still hides unseen surface
+(:mod:`planning.edge_book`; the walk never goes for one) and the map holds no work a robot
+can get to see (:mod:`planning.work_left`).
+
+The walk keeps its book of horizons lazily. Its moves never read the book, and its stopping
+test needs the book only once the map shows no frontier a robot can reach, so observations
+wait in a queue until then (or until :attr:`RandomWalkPlanner.left_open` is read). Bringing
+the book up to date first tests the horizons listed before against the points of each
+queued observation (:meth:`~planning.edge_book.EdgeBook.prune`), then lists each queued
+observation's horizons, in order, against the whole map as it is now
+(:meth:`~planning.edge_book.EdgeBook.ingest`). A horizon is then tested once, against
+surface seen after it as well as before, where an eager book tests it on arrival and again
+after every later scan: the same tests over the same points, apart from the room test
+(:attr:`~planning.edge_book.EdgeBook.drop_without_room`), which sees the later map. Why:
+the book's side tests took more than a third of a walk's step (on ``fig5@2``, 345 steps),
+and most of a walk is spent with frontier left.
 """
 
 from __future__ import annotations
@@ -36,16 +49,26 @@ class RandomWalkPlanner(BaselinePlanner):
                              shadow_tol_sigmas=config.shadow_tol_sigmas, refresh_matches=False,
                              drop_without_room=True)
 
+        self._queued: list[tuple[int, Visibility, int]] = []  # (robot, observation, map index)
+
     def _after_observe(self, robot: int, vis: Visibility) -> None:
-        self.book.prune(vis)
-        self.book.ingest(robot, vis)
+        self._queued.append((robot, vis, len(self._map.visibilities) - 1))
+
+    def _book_now(self) -> EdgeBook:
+        """The book brought up to date with every observation (the module docstring)."""
+        queued, self._queued = self._queued, []
+        for _, vis, _ in queued:
+            self.book.prune(vis)
+        for robot, vis, index in queued:
+            self.book.ingest(robot, vis, index)
+        return self.book
 
     def _finished(self) -> bool:
-        return not self.book.open and not self._has_reachable_work(quick=True)
+        return not self._has_reachable_work(quick=True) and not self._book_now().open
 
     @property
     def left_open(self) -> int:
-        return len(self.book.open)
+        return len(self._book_now().open)
 
     def _decide(self, r: int) -> Decision:
         cfg = self.config
