@@ -10,7 +10,9 @@ have hundreds of steps to take):
 
 A step's time is the wall time from one observation handed to the planner to the next:
 the planner's decision, the MAVLink round trip, the move, the scan, its perception and
-the map update. The time "at step k" is the median over steps ``k - 5 .. k + 5``. The
+the map update; the share of it spent in the station's planning call (the planner's
+perception, map and book updates, stopping test and decision) is printed beside it. The
+time "at step k" is the median over steps ``k - 5 .. k + 5``. The
 floor of a step is one scan of the same sensor in the same scene plus its perception
 (``perception.visibility``), timed in the same process after the runs.
 
@@ -44,6 +46,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import fleet.run.runner as runner  # noqa: E402
+from fleet.station import Station  # noqa: E402
 from fleet.config import OutputConfig, RunConfig, config_to_toml  # noqa: E402
 
 WORLD = """\
@@ -65,12 +68,17 @@ MARKS = (25, 100, 400)
 
 
 class StepClock:
-    """Wraps the planner a run makes and stamps every observation it is handed."""
+    """Wraps the planner a run makes and stamps every observation it is handed; sums the
+    time spent in the station's planning call (:meth:`fleet.station.Station._plan`: the
+    planner's perception, observation, stopping test and decisions), the rest of a step
+    being the MAVLink round trip, the vehicles, the move and the scan."""
 
     def __init__(self) -> None:
         self.stamps: list[float] = []
         self.planner = None
+        self.planning_s = 0.0
         self._make = runner.make_planner
+        self._plan = Station._plan
 
     def __enter__(self) -> StepClock:
         def make(*args, **kwargs):
@@ -86,11 +94,18 @@ class StepClock:
             self.planner = planner
             return planner
 
+        def plan(station):
+            t0 = time.perf_counter()
+            self._plan(station)
+            self.planning_s += time.perf_counter() - t0
+
         runner.make_planner = make
+        Station._plan = plan
         return self
 
     def __exit__(self, *exc: object) -> None:
         runner.make_planner = self._make
+        Station._plan = self._plan
 
     def step_times(self) -> np.ndarray:
         """``(n - 1,)`` seconds between successive observations (the first is the start's)."""
@@ -109,7 +124,8 @@ def timed_run(config: RunConfig, out: Path, run_id: str) -> dict:
             at[k] = float(np.median(window))
     s = result.summary
     return {"ended": s["ended"], "steps": s["steps"]["total"], "coverage": s["coverage"]["boundary"],
-            "median_step_s": float(np.median(dt)), "at_step_s": at, "wall_s": s["wall_time_s"]}
+            "median_step_s": float(np.median(dt)), "at_step_s": at, "wall_s": s["wall_time_s"],
+            "planning_share": clock.planning_s / float(np.sum(dt))}
 
 
 def floor_s(config: RunConfig, repeats: int) -> float:
@@ -182,6 +198,9 @@ def main() -> None:
             at = " ".join(f"step {k}: {v * 1e3:.1f} ms ({v / floor:.2f}x)" for k, v in r["at_step_s"].items())
             print(f"{name:8s} {r['steps']:4d} steps, ended {r['ended']}, coverage {r['coverage']:.3f}; "
                   f"median step {r['median_step_s'] * 1e3:.1f} ms = {r['median_step_s'] / floor:.2f}x floor; {at}")
+            rest = (1.0 - r["planning_share"]) * r["median_step_s"]
+            print(f"{'':8s} {r['planning_share']:.0%} of the steps' time in planning; the rest "
+                  f"(link, vehicles, move, scan) about {rest * 1e3:.1f} ms = {rest / floor:.2f}x floor a step")
         seeds = list(range(args.sweep_runs))
         rate1 = sweep_rate(1, seeds, out)
         rate2 = sweep_rate(2, seeds, out)
