@@ -193,8 +193,8 @@ def _check_angles(theta: np.ndarray) -> np.ndarray:
     t = np.ascontiguousarray(np.atleast_1d(np.asarray(theta, dtype=np.float64)))
     if t.ndim != 1:
         raise ValueError(f"theta must be 1-D, got shape {t.shape}")
-    bad = np.flatnonzero(~np.isfinite(t))
-    if bad.size:
+    if not np.isfinite(t).all():
+        bad = np.flatnonzero(~np.isfinite(t))
         raise ValueError(f"theta[{bad[0]}] is {float(t[bad[0]])!r}: angles must be finite")
     return t
 
@@ -205,9 +205,8 @@ def _check_points(points: np.ndarray) -> np.ndarray:
         pts = pts[None, :]
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise ValueError(f"points must have shape (k, 2), got {pts.shape}")
-    bad = np.argwhere(~np.isfinite(pts))
-    if bad.size:
-        i, j = bad[0]
+    if not np.isfinite(pts).all():
+        i, j = np.argwhere(~np.isfinite(pts))[0]
         raise ValueError(f"points[{i}, {j}] is {float(pts[i, j])!r}: points must be finite")
     return pts
 

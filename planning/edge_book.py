@@ -186,6 +186,7 @@ class EdgeBook:
     closed: dict[int, OpenEdge] = field(default_factory=dict)
     _next_id: int = 0
     _hidden_cache: tuple[int, list[OpenEdge]] | None = None
+    _closed_arrays: tuple[np.ndarray, np.ndarray] | None = None  # closed_near as (n, 2), (n,)
 
     def _sides_seen(self, vis: Visibility, horizon: Horizon, near_pts: np.ndarray,
                     far_pts: np.ndarray, near_seers: np.ndarray) -> tuple[bool, bool]:
@@ -354,9 +355,13 @@ class EdgeBook:
 
     def _is_closed(self, near: np.ndarray, side: int) -> bool:
         """Whether the horizon has been gone past ``max_approaches`` times already."""
-        count = sum(
-            1 for p, s in self.closed_near if s == side and float(np.hypot(*(near - p))) < self.merge_m
-        )
+        if not self.closed_near:
+            return False
+        if self._closed_arrays is None or self._closed_arrays[0].shape[0] != len(self.closed_near):
+            self._closed_arrays = (np.array([p for p, _ in self.closed_near]),
+                                   np.array([s for _, s in self.closed_near]))
+        pts, sides = self._closed_arrays
+        count = np.count_nonzero((sides == side) & (np.hypot(*(near - pts).T) < self.merge_m))
         return count >= self.max_approaches
 
     def _match_open(self, near: np.ndarray, side: int) -> OpenEdge | None:
