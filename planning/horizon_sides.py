@@ -5,8 +5,8 @@ occluding point ``near`` and the shadow it casts next to the far point; the func
 say which boundary points seen from elsewhere lie on those hidden sides
 (:func:`hidden_points`, :func:`ahead_points`, :func:`seen_from_outside`), how deep the joint
 map's shadow reaches between a horizon and the hidden surface seen nearest it
-(:func:`gap_depth`), and where to probe behind a horizon (:func:`probe_point`). How
-:class:`planning.edge_book.EdgeBook` combines them is in that module's docstring.
+(:func:`gap_depth`), and where to probe behind a horizon (:func:`probe_point`). How the
+book of horizons combines them is in :mod:`planning.side_tests`.
 """
 
 from __future__ import annotations
