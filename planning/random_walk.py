@@ -18,10 +18,13 @@ queued observation (:meth:`~planning.edge_book.EdgeBook.prune`), then lists each
 observation's horizons, in order, against the whole map as it is now
 (:meth:`~planning.edge_book.EdgeBook.ingest`). A horizon is then tested once, against
 surface seen after it as well as before, where an eager book tests it on arrival and again
-after every later scan: the same tests over the same points, apart from the room test
-(:attr:`~planning.edge_book.EdgeBook.drop_without_room`), which sees the later map. Why:
-the book's side tests took more than a third of a walk's step (on ``fig5@2``, 345 steps),
-and most of a walk is spent with frontier left.
+after every later scan: the same point tests over the same points; the tests that read the
+map itself (the room test of :attr:`~planning.edge_book.EdgeBook.drop_without_room`, the
+joint shadow's depth at the far side) see the later map. Why: the book's side tests took
+more than a third of a walk's step (on ``fig5@2``, 345 steps), and most of a walk is spent
+with frontier left. The walks are the same; where they stop may differ: on ``fig5@0-39``
+(point observer) 39 of 40 stopped at the same step, and ``fig5@38`` walked 82 steps to all
+of the boundary where the eager book had stopped it at 48 steps and 99.6 %.
 """
 
 from __future__ import annotations
@@ -48,7 +51,6 @@ class RandomWalkPlanner(BaselinePlanner):
         self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,
                              shadow_tol_sigmas=config.shadow_tol_sigmas, refresh_matches=False,
                              drop_without_room=True)
-
         self._queued: list[tuple[int, Visibility, int]] = []  # (robot, observation, map index)
 
     def _after_observe(self, robot: int, vis: Visibility) -> None:

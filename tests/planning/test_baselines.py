@@ -56,3 +56,42 @@ def test_frontier_baseline_completes_on_library_worlds(name):
     assert m.explored_fraction() > 0.6
     for path in res.paths:
         assert np.all(m.clearance(path[1:]) >= LAM - 1e-9)
+
+
+def test_random_walk_lists_horizons_only_when_its_stopping_test_needs_them(monkeypatch):
+    """The walk's book of horizons waits while the map shows reachable frontier; the walk
+    then stops where a walk whose book takes every observation as it comes stops."""
+    from planning.edge_book import EdgeBook
+
+    class EagerWalk(RandomWalkPlanner):
+        def _after_observe(self, robot, vis):
+            self.book.prune(vis)
+            self.book.ingest(robot, vis)
+
+        def _book_now(self):
+            return self.book
+
+    calls = []
+    ingest = EdgeBook.ingest
+
+    def counted(self, robot, vis, index=None):
+        calls.append(index)
+        return ingest(self, robot, vis, index)
+
+    scene = Scene(discs=[(-0.7, 0.6, 0.35), (0.8, -0.5, 0.4), (0.9, 1.2, 0.3)])
+    cfg = BaselineConfig(bounds=scene.domain, resolution_m=0.1, buffer_m=LAM, step_cap=200,
+                         visibility=FAST_VIS)
+    sense = scene.sensor(360)
+    eager = EagerWalk(1, cfg, np.random.default_rng(5))
+    drive(eager, sense, [(-1.6, -1.6, 0.0)])
+    monkeypatch.setattr(EdgeBook, "ingest", counted)
+    lazy = RandomWalkPlanner(1, cfg, np.random.default_rng(5))
+    lazy.observe(0, sense(0, np.array([-1.6, -1.6, 0.0])))
+    assert not lazy.done and lazy.work_left().reachable
+    assert calls == []  # frontier left: the book was not needed
+    res = drive(lazy, sense, [(-1.6, -1.6, 0.0)])
+    assert res.finished and lazy.done_reason == eager.done_reason == "finished"
+    # every observation was listed once, with its own map index, in order
+    assert calls == list(range(len(lazy.explored_map.visibilities)))
+    assert lazy.steps == eager.steps and 20 < lazy.steps[0] < 200
+    assert lazy.left_open == eager.left_open == 0
