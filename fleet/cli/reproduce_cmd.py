@@ -69,8 +69,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
             "Rerun one of the paper's experiments, or all of them, and write report.json, "
             "report.md (the table printed here) and PNG figures under "
             "<out>/reproduce-<name>-.../; 'all --summary' also writes docs/RESULTS.md. Times "
-            f"are wall times with --jobs {JOBS}, measured on a 2-core machine that other work "
-            "loaded heavily (load average 5 to 12; expect a fraction on an idle one); the runs spread over --jobs. "
+            f"are wall times with --jobs {JOBS}, measured on an idle 2-core machine (a loaded one "
+            "takes several times longer); the runs spread over --jobs. "
             "* marks experiments whose numbers come from exploration runs (they move when "
             "the planner changes).", 88),
         formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -3,13 +3,13 @@
 Only names, titles, costs and where each experiment lives: listing them (``fleet reproduce
 --help``, and so every start of ``fleet``) imports nothing heavy.
 
-Costs: wall seconds measured by ``fleet reproduce all --runs 2 --jobs 2`` on the 2-core
-machine while other work loaded it heavily (load average 5 to 12; the reproduction got a
-third of one core on average: 372 s of CPU time in 17 min of wall time), so an idle machine
-takes a fraction of these; a run's share is per worker (spread over ``--jobs``). Each
-``report.json`` holds the ``wall_time_s`` it really took. fig5's per-run figure is one world
-with both planners: the random walk's 400 steps take about 56 s of it, Algorithm 1 about 7 s;
-compare's is the mean of its 36 runs (physics runs the longest).
+Costs: wall seconds measured on the idle 2-core machine with ``--jobs 2``: each
+experiment's time in ``fleet reproduce all --runs 20 --jobs 2 --summary`` (4 min in all),
+and, for the experiments whose run count grows with ``--runs``, a second point: fig5 took
+39 s at ``--runs 20``, 137 s at 100 and 18 min 40 s at 1000 (of which Algorithm 1's 1000
+runs took about 5.5 min, the random walks the rest); fig3 took 3.9 s at 1000. A run's
+share is per worker (spread over ``--jobs``). Each ``report.json`` holds the
+``wall_time_s`` it really took; a loaded machine takes several times longer.
 """
 
 from __future__ import annotations
@@ -37,42 +37,42 @@ def _exp(key: str, title: str, target: str, cost: Cost, explores: bool = True,
 
 _ALL = [
     _exp("fig1", "visibility of a point cloud: rho, its ENO derivatives and curvature",
-         "visibility_figs:fig1", Cost(8.0), False),
-    _exp("fig2", "the level-set visibility phi and its shadow boundary", "visibility_figs:fig2", Cost(4.0), False),
+         "visibility_figs:fig1", Cost(4.0), False),
+    _exp("fig2", "the level-set visibility phi and its shadow boundary", "visibility_figs:fig2", Cost(1.5), False),
     _exp("fig3", "visibility from noisy data (sigma = 0.05 units), TV denoising", "noise_fig:fig3",
-         Cost(2.5, 0.1, scaled(1, 1), parallel=False), False),
+         Cost(0.9, 0.003, scaled(1, 1), parallel=False), False),
     _exp("fig4a", "Algorithm 1, four non-convex obstacles (7 steps), reconstruction 4d", "exploration:fig4",
-         Cost(4.0), name="fig4a"),
+         Cost(1.5), name="fig4a"),
     _exp("fig4b", "Algorithm 1, two spirals (backtracking), reconstruction 4e", "exploration:fig4",
-         Cost(3.0), name="fig4b"),
-    _exp("fig4c", "Algorithm 1, terrain contour, reconstruction 4f", "exploration:fig4", Cost(3.5), name="fig4c"),
+         Cost(1.5), name="fig4b"),
+    _exp("fig4c", "Algorithm 1, terrain contour, reconstruction 4f", "exploration:fig4", Cost(2.0), name="fig4c"),
     _exp("fig5", "steps to explore 12 random obstacles: Algorithm 1 against the random walk",
-         "statistics:fig5", Cost(27.0, 64.0, scaled(1, 1)), count=lambda n: 2 * n),
-    _exp("fig6", "Algorithm 2, two observers, one obstacle (3 steps each)", "exploration:multi", Cost(3.5),
+         "statistics:fig5", Cost(17.0, 2.2, scaled(1, 1)), count=lambda n: 2 * n),
+    _exp("fig6", "Algorithm 2, two observers, one obstacle (3 steps each)", "exploration:multi", Cost(1.5),
          name="fig6"),
     _exp("fig7", "Algorithm 2, two observers, three non-convex obstacles (4 steps)", "exploration:multi",
-         Cost(3.5), name="fig7"),
-    _exp("fig8", "Algorithm 2, three observers, four circles (3 steps)", "exploration:multi", Cost(3.0),
+         Cost(1.5), name="fig7"),
+    _exp("fig8", "Algorithm 2, three observers, four circles (3 steps)", "exploration:multi", Cost(1.5),
          name="fig8"),
-    _exp("fig9", "target finding, both configurations, against the optimal path", "target:fig9", Cost(20.0), count=lambda n: 2),
+    _exp("fig9", "target finding, both configurations, against the optimal path", "target:fig9", Cost(4.0), count=lambda n: 2),
     _exp("fig10", "Problem 4.1 post-processing, two circles (about 1 %)", "postprocess:postprocess",
-         Cost(20.0), figure="fig10"),
+         Cost(5.0), figure="fig10"),
     _exp("fig11", "Problem 4.1 post-processing, terrain with holes (about 23 %)", "postprocess:postprocess",
-         Cost(50.0), figure="fig11"),
+         Cost(16.0), figure="fig11"),
     _exp("fig12", "Problem 4.1 with importance weights, terrain (about 30 %)", "postprocess:postprocess",
-         Cost(35.0), figure="fig12"),
+         Cost(14.0), figure="fig12"),
     _exp("fig13", "Problem 4.2 post-processing, two circles, 26 points (about 7 %)", "postprocess:postprocess",
-         Cost(20.0), figure="fig13"),
+         Cost(12.0), figure="fig13"),
     _exp("fig14", "Problem 4.2 post-processing, terrain, 71 points (about 15 %)", "postprocess:postprocess",
-         Cost(65.0), figure="fig14"),
+         Cost(29.0), figure="fig14"),
     _exp("appA", "Appendix A: ENO error against the fan size, fitted order per degree", "eno_order:appendix_a",
-         Cost(3.0), False),
+         Cost(2.0), False),
     _exp("appC", "Appendix C: steps around one convex obstacle against its bound", "convex:appendix_c",
-         Cost(23.0), count=lambda n: APPC_CASES),
+         Cost(4.0), count=lambda n: APPC_CASES),
     _exp("compare", "beyond the paper: horizon, frontier and random walk in six settings", "compare:compare",
-         Cost(10.0, 33.0, lambda n: 18 * COMPARE_WORLDS(n)), count=lambda n: 18 * COMPARE_WORLDS(n)),
+         Cost(10.0, 4.6, lambda n: 18 * COMPARE_WORLDS(n)), count=lambda n: 18 * COMPARE_WORLDS(n)),
     _exp("platform", "ref. [9]: two tanks, physics, lossy 30 Hz radio, two sensors, modes, policies",
-         "platform_runs:platform", Cost(3.0, 14.5, lambda n: 8 * PLATFORM_SEEDS(n)),
+         "platform_runs:platform", Cost(3.0, 1.5, lambda n: 8 * PLATFORM_SEEDS(n)),
          count=lambda n: 8 * PLATFORM_SEEDS(n)),
 ]
 
