@@ -8,6 +8,9 @@ Times, each as the median of ``--repeats`` fresh processes, in rotating order:
   kernels cached) to the moment the planner receives its first observation, and the same
   with the recording on.
 
+The children run with Python's default bytecode caching (:data:`ENV`), after one run
+that writes the caches.
+
     python bench/startup.py [--repeats 5]
 
 Prints a table and, last, one JSON line with the medians in seconds and their ratios to
@@ -46,6 +49,12 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+#: The children's environment: Python's default bytecode caching, as a user's install has
+#: (a shell that sets PYTHONDONTWRITEBYTECODE makes every start compile the modules that
+#: have no cache yet from source: about 0.3 s more to the first step on this machine).
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def _fleet() -> str:
     exe = shutil.which("fleet", path=os.path.dirname(sys.executable)) or shutil.which("fleet")
     if exe is None:
@@ -55,7 +64,7 @@ def _fleet() -> str:
 
 def _wall(argv: list[str]) -> float:
     t0 = time.perf_counter()
-    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV, check=False)
     return time.perf_counter() - t0
 
 
@@ -73,7 +82,7 @@ def _first_step(out: Path, record: bool) -> float:
     argv = [sys.executable, "-c", _FIRST_STEP, "run", "--out", str(out), "-q"]
     if not record:
         argv.append("--no-record")
-    env = dict(os.environ, STARTUP_T0=repr(time.time()))
+    env = dict(ENV, STARTUP_T0=repr(time.time()))
     cpu0 = _cpu()
     done = subprocess.run(argv, capture_output=True, text=True, env=env, check=False)
     CPU.setdefault("first_step_recorded_cpu_s" if record else "first_step_cpu_s",
@@ -90,7 +99,7 @@ def main() -> int:
     args = ap.parse_args()
     fleet = _fleet()
     out = Path(tempfile.mkdtemp(prefix="startup-"))
-    _first_step(out, record=True)  # compiles the kernels if this is the first run
+    _first_step(out, record=True)  # compiles the kernels (and writes bytecode) if this is the first run
     cases = {
         "pass_s": lambda: _wall([sys.executable, "-c", "pass"]),
         "help_s": lambda: _wall([fleet, "--help"]),
