@@ -191,16 +191,16 @@ class EdgeBook(SideTests):
             pts = pts[np.all(np.isfinite(pts), axis=1)]
         else:
             pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        gone: list[OpenEdge] = []
         if pts.shape[0] == 0:
-            return gone
+            return []
+        # the new scan may have closed the last unknown space near one: no room left at
+        # its unseen sides, whatever the new points show of them
+        gone = [e for e in self.open.values() if not self._room_to_hide(e)] if self.drop_without_room else []
+        dropped = {e.id for e in gone}
         tree = cKDTree(pts)
         origin = np.asarray(vis.origin, dtype=float)
         for e in self.open.values():
-            if e.vis is vis:
-                continue
-            if self.drop_without_room and not self._room_to_hide(e):
-                gone.append(e)  # no room left at its unseen sides: dropped below whatever they show
+            if e.vis is vis or e.id in dropped:
                 continue
             # only the new points around the horizon can show its sides
             near_pts = pts[tree.query_ball_point(e.near, self.probe_m)]
@@ -209,11 +209,12 @@ class EdgeBook(SideTests):
                 if far is not None else pts[:0]
             if near_pts.shape[0] == 0 and far_pts.shape[0] == 0:
                 continue
+            before = (e.near_seen, e.far_seen)
             seers = np.broadcast_to(origin, near_pts.shape)
             if self._mark(e, *self._sides_seen(e.vis, e.horizon, near_pts, far_pts, seers)):
                 gone.append(e)
-        if self.drop_without_room:  # the new scan may have closed the last unknown space near one
-            gone += [e for e in self.open.values() if e not in gone and not self._room_to_hide(e)]
+            elif self.drop_without_room and (e.near_seen, e.far_seen) != before and not self._room_to_hide(e):
+                gone.append(e)  # a side newly seen leaves no room at the other
         return self._drop(gone)
 
     def _is_closed(self, near: np.ndarray, side: int) -> bool:
