@@ -121,6 +121,14 @@ class HorizonConfig:
         horizon is planned from there at once and the robot goes by way of it to the
         step's end (one vantage point: the step's). ``True`` sends the robot to the old
         vantage point to observe there again first (a vantage point that shows nothing new).
+    look_into_slits : bool
+        With ``stop=EXPLORED``: once the list of horizons is empty, look into every slit of
+        the seen surface no scan has filled (:mod:`planning.slits`: a gap between
+        neighbouring samples of a scan longer than ``resolution_m`` with a concave kink at
+        one end, where a notch may hide surface behind a jump too small for eq. 4) before
+        ending.
+    slit_turn_rad : float
+        The least concave turn of a slit's kink, radians.
     stop : StopRule
         ``EXPLORED`` (default): go on with frontier steps once the list of horizons is
         empty, until nothing reachable is left; ``HORIZONS``: Algorithm 1 as printed.
@@ -154,6 +162,8 @@ class HorizonConfig:
     visibility: VisibilityConfig | None = None
     teammates_visible: bool = True
     observe_on_backtrack: bool = False
+    look_into_slits: bool = True
+    slit_turn_rad: float = 0.3
     stop: StopRule = StopRule.EXPLORED
     work: WorkConfig = WorkConfig()
 
@@ -191,6 +201,7 @@ class HorizonConfig:
         _positive("HorizonConfig.shadow_tol_m", self.shadow_tol_m, allow_none=False)
         _positive("HorizonConfig.shadow_tol_sigmas", self.shadow_tol_sigmas, allow_none=False, allow_zero=True)
         _positive("HorizonConfig.kappa_min", self.kappa_min, allow_none=False)
+        _positive("HorizonConfig.slit_turn_rad", self.slit_turn_rad, allow_none=False)
         if self.order is not None:
             object.__setattr__(self, "order", tuple(int(i) for i in self.order))
 

@@ -369,7 +369,7 @@ class FleetPlanner:
         """``(h, 2)`` occluding points of unseen surface robots were sent to see in vain."""
         return np.zeros((0, 2))
 
-    def _surface_version(self) -> int:
+    def _surface_version(self) -> object:
         """Changes whenever :meth:`_surface_to_see` or :meth:`_hidden_left` may."""
         return 0
 

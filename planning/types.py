@@ -33,6 +33,8 @@ class DecisionKind(str, Enum):
     RANDOM        random-walk baseline: a point uniform in the visible region
     FRONTIER      a frontier step (:mod:`planning.cover`): the frontier baseline's every
                   step, and horizon chasing's once its list of horizons is empty
+    SURVEY        horizon chasing, its list empty: a look into a slit of the seen surface that
+                  no scan has filled (:mod:`planning.slits`)
     TARGET        target finding: march along the line of sight to the target
     DONE          nothing left to do for this robot: hold where it is
     ============  ============================================================================
@@ -44,6 +46,7 @@ class DecisionKind(str, Enum):
     BACKTRACK = "backtrack"
     ORTHOGONAL = "orthogonal"
     RANDOM = "random"
+    SURVEY = "survey"
     FRONTIER = "frontier"
     TARGET = "target"
     DONE = "done"

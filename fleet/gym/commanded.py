@@ -22,7 +22,9 @@ one :class:`Command` per robot and turns each into a :class:`planning.Decision`:
 Ending: the planner is done as every planner is
 (:attr:`planning.fleet_base.FleetPlanner.done_reason`), its own end being the horizon
 planner's: no listed horizon is left. Then ``finished`` when the map also holds nothing a
-robot could get to see, ``unreachable`` when what is left no robot's body can get to (both
+robot could get to see (a slit of the seen surface no scan has filled, :mod:`planning.slits`,
+counts as something to see while a robot can get in front of it and until one has observed
+from there, as the horizon planner's look does), ``unreachable`` when what is left no robot's body can get to (both
 judged by :mod:`planning.work_left` on the planner's own map, never ground truth); ``no
 move to reachable work`` when every robot was held in a round while work was left (the
 agent stopped the fleet: holding again would change nothing); ``no robots``.
@@ -46,6 +48,7 @@ from planning.edge_book import EdgeBook, OpenEdge
 from planning.fleet_base import NO_ROBOTS, STUCK, FleetPlanner
 from planning.free_space import free_path
 from planning.grid_path import distances_from
+from planning.slits import slit_book
 from planning.types import Decision, DecisionKind, Mode
 from planning.work_left import FINISHED, UNREACHABLE
 
@@ -109,6 +112,7 @@ class CommandedPlanner(FleetPlanner):
         self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,
                              shadow_tol_sigmas=config.shadow_tol_sigmas,
                              max_approaches=config.max_approaches, on_body=self.bodies.on_body)
+        self.slits = slit_book(config)
         self._shown: list[tuple[OpenEdge, ...]] = [() for _ in range(n_robots)]
         self._commands: dict[int, Command] | None = None
         self.stopped: str | None = None
@@ -132,9 +136,19 @@ class CommandedPlanner(FleetPlanner):
         self.book.prune(vis, None if index is None else self._map.boundary_of(index))
         self.book.remark()
         self._shown[robot] = tuple(self.book.ingest(robot, vis))
+        if self.slits is not None:
+            self.slits.observe(vis, self.config.lam, self.config.shadow_tol_m, None if self.n_robots == 1
+                               else lambda pts: ~np.asarray(self.bodies.on_body(vis, pts), dtype=bool))
 
     def _finished(self) -> bool:
         return not self.book.open
+
+    def _surface_to_see(self) -> bool:
+        return self.slits is not None and self.slits.to_look(
+            self._map, self._positions(), self.config.lam, self.config.shadow_tol_m, self.config.separation).size > 0
+
+    def _surface_version(self) -> int:
+        return 0 if self.slits is None else self.slits.version
 
     @property
     def left_open(self) -> int:

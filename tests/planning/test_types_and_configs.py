@@ -44,6 +44,8 @@ def test_horizon_config_defaults_and_errors():
             HorizonConfig(bounds=(0, 0, 4, 4), shadow_tol_sigmas=bad)
         with pytest.raises(ValueError, match="WorkConfig.seal_m"):
             WorkConfig(seal_m=bad)
+        with pytest.raises(ValueError, match="HorizonConfig.slit_turn_rad"):
+            HorizonConfig(bounds=(0, 0, 4, 4), slit_turn_rad=bad)
     with pytest.raises(ValueError, match="WorkConfig.min_unknown_cells"):
         WorkConfig(min_unknown_cells=0)
     with pytest.raises(ValueError, match="HorizonConfig.work"):

@@ -1,0 +1,323 @@
+"""Slits: gaps in a scan's surface too shallow for an edge, where a notch may hide surface.
+
+Eq. 4 marks an edge between two bins when the slope ``|d rho / d theta|`` exceeds
+``sqrt(1 / threshold - 1)``: 13 m/rad with 1080 bins, a jump of 7.6 cm from one bin to the
+next. Where two obstacles meet in a concave junction (the notch where two of Fig. 5's
+overlapping discs join), a scan from the side sees one face down to the junction and the
+other face only from some way out of it: the piece of the second face next to the junction
+hides behind the first. When that jump is below eq. 4's, no horizon marks it. Algorithm 1
+then never goes to see it, and the map has no unknown cell there to chase either (the
+sliver is smaller than a map cell). On the Fig. 5 worlds (point observer, ideal LIDAR
+through the link), such notches are where every run that ended ``finished`` below 99 % of
+the boundary left most of its unseen surface. In fig5@226 (97.7 %), 6 of the 8 unseen
+pieces (34 of the 40 unseen boundary samples) lie at a notch.
+
+A *slit* of a scan is a pair of neighbouring originators, bins ``i`` and ``i + 1``, both
+with data and no edge between them, such that:
+
+- the two originators are at least ``min_length_m`` apart (the planner uses the map's cell
+  size; at 1.5 m a frontal surface is sampled every 0.9 cm with 1080 bins);
+- the scan's polyline turns away from the vantage point (concave) by at least
+  ``min_turn_rad`` at one end of the chord: the far face of a notch starts at a kink;
+- the ranges of the two differ by more than the sensor's noise can explain:
+  :data:`NOISE_SIGMAS` standard deviations of the difference of two independent readings
+  (``sqrt 2`` times the noise model's ``sigma`` at that range, from the scan's
+  :class:`~perception.VisibilityConfig`). Without it, a noisy scan is full of kinks: on
+  fig7 with the ``rplidar`` noise (2 mm + 1 %), seeds 0-3 took 42-67 vantage points against
+  14-27 without any look; with this test they take 16-28.
+
+Convex surface bends towards the vantage point: a grazing view of a smooth occluder makes
+long chords too, but with convex turns. So the turn test (choice) keeps the slits that can
+be notches.
+
+A slit counts as filled once any scan has a boundary point in the middle of its chord
+(:data:`FILL_SPAN`), that is, surface seen inside the gap. Points near either end do not
+count: they may be the surface on either side of the gap, seen from elsewhere.
+
+Measured without the look, at the end of the Fig. 5 runs of seeds 0-29 (map cell 5 cm,
+0.3 rad): 16 slits were still unfilled, in 11 of the 30 runs, and 13 of them had unseen
+boundary within 6 cm.
+
+Each horizon planner that goes on after its list empties (``StopRule.EXPLORED``) looks
+into every unfilled slit once (:class:`planning.HorizonPlanner`), from a point in front of
+its chord (:meth:`SlitBook.goals`). It does so before it says ``finished``. A slit still
+unfilled after that look is no longer work: a sparse grazing view of a smooth surface looks
+the same and may never fill.
+
+What the look gives, on 1000 Fig. 5 worlds (point observer, ideal LIDAR through the link,
+``bench/planning_compare.py --seeds 1000 --planners horizon``), before and after:
+
+==============  ===========================  ======================
+perception      runs finished below 99 %     steps: median / max
+==============  ===========================  ======================
+``paper``       17 -> 3 (worst 0.987)        21 -> 22 / 35 -> 36
+``robust``      7 -> 4 (worst 0.985)         19 -> 19 / 30 -> 30
+==============  ===========================  ======================
+
+What it costs where nothing hides: a straight face seen at a grazing angle up to a concave
+corner makes a slit too (the test cannot tell a flat face from a gently curved one at
+centimetre ranges), and the look finds nothing. With the tank body, fig4a took 9 vantage
+points against 8, the platform 5 against 4, and the test worlds ``maze`` 9 against 7 and
+``office`` 25 against 24; fig6, fig7 and fig8 are unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from planning.free_space import free_path, point_is_safe
+from planning.types import StopRule
+
+if TYPE_CHECKING:
+    from perception import Visibility
+    from planning.config import HorizonConfig
+    from planning.explored_map import ExploredMap
+
+#: How many standard deviations of the difference of two noisy ranges a slit's jump in
+#: range must exceed (:func:`find_slits`).
+NOISE_SIGMAS = 4.0
+
+#: A slit is filled by a boundary point whose projection on its chord lies within this
+#: fraction of the chord's length of its midpoint, and as close to the chord.
+FILL_SPAN = 0.25
+
+
+def _turns(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """Signed turn (rad) of the polyline ``p0 -> p1 -> p2`` at ``p1``, rows ``(k, 2)``;
+    positive counter-clockwise, NaN where a point is missing."""
+    u = p1 - p0
+    w = p2 - p1
+    return np.arctan2(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0], np.einsum("ij,ij->i", u, w))
+
+
+def find_slits(vis: Visibility, min_length_m: float, min_turn_rad: float) -> np.ndarray:
+    """The slits of ``vis`` (the module docstring): ``(k, 2, 2)`` float64, metres, each the
+    two originators of its chord in bin order.
+
+    Bins run counter-clockwise about the vantage point, so a surface bending towards the
+    vantage point turns clockwise (negative) along them and a concave kink turns positive.
+    """
+    o = np.asarray(vis.originators, dtype=float)
+    m = o.shape[0]
+    if m < 4:
+        return np.zeros((0, 2, 2))
+    a, b = o, np.roll(o, -1, axis=0)
+    length = np.hypot(*(b - a).T)
+    edges = np.asarray(vis.edges, dtype=bool)
+    rho = np.asarray(vis.rho, dtype=float)
+    cfg = vis.config
+    noise = NOISE_SIGMAS * math.sqrt(2.0) * (cfg.noise_sigma_m + cfg.noise_sigma_rel * rho)
+    with np.errstate(invalid="ignore"):
+        jump = np.abs(np.roll(rho, -1) - rho)
+        cand = np.flatnonzero(~edges & (length >= min_length_m) & (jump > noise))
+    if cand.size == 0:
+        return np.zeros((0, 2, 2))
+    before = np.roll(o, 1, axis=0)[cand]
+    after = np.roll(o, -2, axis=0)[cand]
+    with np.errstate(invalid="ignore"):
+        t0 = _turns(before, a[cand], b[cand])
+        t1 = _turns(a[cand], b[cand], after)
+        # the kink counts only across a continuous piece (no edge beside the chord either)
+        t0 = np.where(np.roll(edges, 1)[cand], np.nan, t0)
+        t1 = np.where(np.roll(edges, -1)[cand], np.nan, t1)
+        keep = (np.nan_to_num(t0, nan=-math.inf) >= min_turn_rad) | (np.nan_to_num(t1, nan=-math.inf) >= min_turn_rad)
+    cand = cand[keep]
+    return np.stack((a[cand], b[cand]), axis=1)
+
+
+class SlitBook:
+    """The slits found so far, and which have been looked into.
+
+    Parameters
+    ----------
+    min_length_m, min_turn_rad : float
+        The slit test of :func:`find_slits`.
+    arena : (xmin, ymin, xmax, ymax) or None, metres
+        The arena's walls. A slit with both ends within ``wall_tol_m`` of them spans a
+        stretch of wall or one of the arena's corners, seen between two beams: straight
+        walls meeting in a rectangle hide nothing from inside (on fig6, fig7 and the
+        platform, the only slits left at the end lay on the walls).
+    wall_tol_m : float
+    """
+
+    def __init__(self, min_length_m: float, min_turn_rad: float,
+                 arena: tuple[float, float, float, float] | None = None, wall_tol_m: float = 0.0) -> None:
+        self.min_length_m = float(min_length_m)
+        self.min_turn_rad = float(min_turn_rad)
+        self.arena = arena
+        self.wall_tol_m = float(wall_tol_m)
+        self.chords = np.zeros((0, 2, 2))
+        self.vantages = np.zeros((0, 2))
+        self.arcs = np.zeros(0)
+        self.looked = np.zeros(0, dtype=bool)
+        self.version = 0
+        self._unfilled: tuple[tuple[int, int], np.ndarray] | None = None
+        self._to_look: tuple[tuple, np.ndarray] | None = None
+
+    def __len__(self) -> int:
+        return int(self.chords.shape[0])
+
+    @property
+    def mids(self) -> np.ndarray:
+        """``(k, 2)`` midpoints of the chords, metres."""
+        return self.chords.mean(axis=1)
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """``(k,)`` chord lengths, metres."""
+        return np.hypot(*(self.chords[:, 1] - self.chords[:, 0]).T)
+
+    def add(self, vis: Visibility, off_body: Callable[[np.ndarray], np.ndarray] | None = None) -> int:
+        """Record the slits of ``vis``; ``off_body`` (optional) maps ``(k, 2)`` chord
+        midpoints to ``(k,) bool``, True for those off every teammate's chassis (the rest
+        are dropped). A slit whose midpoint lies within the slit length of one already
+        recorded is the same notch seen again and is not added. Returns how many were
+        added."""
+        new = find_slits(vis, self.min_length_m, self.min_turn_rad)
+        if off_body is not None and new.shape[0]:
+            new = new[np.asarray(off_body(new.mean(axis=1)), dtype=bool)]
+        if self.arena is not None and new.shape[0]:
+            x0, y0, x1, y1 = self.arena
+            pts = new.reshape(-1, 2)
+            wall = np.min(np.stack((pts[:, 0] - x0, x1 - pts[:, 0], pts[:, 1] - y0, y1 - pts[:, 1])), axis=0)
+            new = new[~(wall <= self.wall_tol_m).reshape(-1, 2).all(axis=1)]
+        if new.shape[0] == 0:
+            return 0
+        mids = new.mean(axis=1)
+        if len(self):
+            old = self.mids
+            d = np.hypot(mids[:, None, 0] - old[None, :, 0], mids[:, None, 1] - old[None, :, 1])
+            new = new[d.min(axis=1) >= self.min_length_m]
+            if new.shape[0] == 0:
+                return 0
+        self.chords = np.concatenate((self.chords, new))
+        origin = np.asarray(vis.origin, dtype=float)[:2]
+        self.vantages = np.concatenate((self.vantages, np.repeat(origin[None, :], new.shape[0], axis=0)))
+        self.arcs = np.concatenate((self.arcs, np.hypot(*(new.mean(axis=1) - origin).T) * vis.bin_width_rad))
+        self.looked = np.concatenate((self.looked, np.zeros(new.shape[0], dtype=bool)))
+        self.version += 1
+        return int(new.shape[0])
+
+    def unfilled(self, emap: ExploredMap) -> np.ndarray:
+        """Indices of the slits not yet looked into whose gap no scan of ``emap`` has
+        filled (the module docstring), in the order they were found."""
+        key = (emap.version, self.version)
+        if self._unfilled is not None and self._unfilled[0] == key:
+            return self._unfilled[1]
+        idx = np.array([i for i in np.flatnonzero(~self.looked) if not self._filled(emap, int(i))], dtype=int)
+        self._unfilled = (key, idx)
+        return idx
+
+    def to_look(self, emap: ExploredMap, positions: np.ndarray, lam: float, margin_m: float,
+                separation_m: float = 0.0) -> np.ndarray:
+        """Indices of the :meth:`unfilled` slits that a robot at one of ``positions (k, 2)``
+        can look into: some point of :meth:`goals` keeps ``lam`` to the seen boundary and
+        ``separation_m`` to the other robots, and can be reached from that robot's position
+        through known free space (:func:`planning.free_space.free_path`). Judged on the map
+        and the robots' positions alone, so the planner that looks and one that only
+        watches agree (the environment's, :mod:`fleet.gym.commanded`)."""
+        positions = np.asarray(positions, dtype=float).reshape(-1, 2)
+        key = (emap.version, self.version, positions.tobytes(), lam, margin_m, separation_m)
+        if self._to_look is not None and self._to_look[0] == key:
+            return self._to_look[1]
+        keep = []
+        for i in self.unfilled(emap):
+            goals = [g for g in self.goals(int(i), lam, margin_m) if point_is_safe(emap, g, lam)]
+            if any(self._reachable(emap, positions, k, g, lam, separation_m)
+                   for g in goals for k in range(positions.shape[0])):
+                keep.append(int(i))
+        out = np.array(keep, dtype=int)
+        self._to_look = (key, out)
+        return out
+
+    @staticmethod
+    def _reachable(emap: ExploredMap, positions: np.ndarray, k: int, goal: np.ndarray, lam: float,
+                   separation_m: float) -> bool:
+        """Whether the robot at ``positions[k]`` can go to ``goal`` keeping ``separation_m``
+        to the others."""
+        others = np.delete(positions, k, axis=0)
+        if others.size and float(np.min(np.hypot(*(others - goal).T))) < separation_m:
+            return False
+        return free_path(emap, positions[k], goal, lam) is not None
+
+    def _filled(self, emap: ExploredMap, i: int) -> bool:
+        """Whether some boundary point of ``emap`` lies in the middle of slit ``i``'s
+        chord: its projection on the chord in the middle half, within a quarter of the
+        chord's length of it (a point near either end may be the surface either side of
+        the gap, seen from elsewhere)."""
+        a, b = self.chords[i]
+        v = b - a
+        length = float(np.hypot(*v))
+        pts = emap.boundary_near(0.5 * (a + b), 0.5 * length)
+        if pts.shape[0] == 0:
+            return False
+        t = (pts - a) @ v / length**2
+        off = np.abs((pts - a) @ np.array([-v[1], v[0]])) / length
+        return bool(np.any((t >= 0.5 - FILL_SPAN) & (t <= 0.5 + FILL_SPAN) & (off <= FILL_SPAN * length)))
+
+    def look(self, i: int) -> None:
+        """Slit ``i`` has been looked into (or cannot be); so have those whose midpoints
+        lie within its chord's length of its own (one look shows a notch's whole mouth)."""
+        mids = self.mids
+        near = np.hypot(*(mids - mids[i]).T) <= max(self.lengths[i], self.min_length_m)
+        self.looked |= near
+        self.looked[i] = True
+        self.version += 1
+
+    def _clear(self, i: int, lam: float, margin_m: float) -> float:
+        """How far from slit ``i``'s midpoint it is looked into from, metres: ``lam`` plus
+        ``margin_m`` plus one bin of arc of the scan that found it (where the chord's
+        midpoint may lie off the true surface)."""
+        return lam + margin_m + float(self.arcs[i])
+
+    def _normal(self, i: int) -> np.ndarray:
+        """``(2,)`` unit normal of slit ``i``'s chord on the side of the vantage point that
+        found it."""
+        a, b = self.chords[i]
+        u = (b - a) / max(float(np.hypot(*(b - a))), 1e-12)
+        n = np.array([-u[1], u[0]])
+        return n if float((self.vantages[i] - 0.5 * (a + b)) @ n) >= 0 else -n
+
+    def goals(self, i: int, lam: float, margin_m: float) -> list[np.ndarray]:
+        """Points to look into slit ``i`` from, best first: on the normal of its chord on
+        the side of the vantage point that found it, ``1, 1.5, 2`` times
+        :meth:`_clear` from the chord's midpoint, then the same distances turned 30 and
+        then 60 degrees to either side (a notch opens at an angle of its own)."""
+        mid = self.mids[i]
+        n = self._normal(i)
+        clear_m = self._clear(i, lam, margin_m)
+        out = []
+        for turn in (0.0, 30.0, -30.0, 60.0, -60.0):
+            c, s = math.cos(math.radians(turn)), math.sin(math.radians(turn))
+            d = np.array([c * n[0] - s * n[1], s * n[0] + c * n[1]])
+            out += [mid + k * clear_m * d for k in (1.0, 1.5, 2.0)]
+        return out
+
+    def observe(self, vis: Visibility, lam: float, margin_m: float,
+                off_body: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+        """Take in an observation: record its slits (:meth:`add`), and count as looked
+        into every slit it was taken in front of, where :meth:`goals` lie (within twice
+        :meth:`_clear` of the chord's midpoint and 60 degrees of its normal, plus the
+        map's tolerance ``margin_m``). A planner that chose that look and one that only
+        watches the robots (the environment's, :mod:`fleet.gym.commanded`) then agree on
+        which slits are still work."""
+        self.add(vis, off_body)
+        origin = np.asarray(vis.origin, dtype=float)[:2]
+        for i in np.flatnonzero(~self.looked):
+            off = origin - self.mids[i]
+            dist = float(np.hypot(*off))
+            if dist <= 2.0 * self._clear(i, lam, margin_m) + margin_m \
+                    and float(off @ self._normal(i)) >= 0.5 * dist - margin_m:
+                self.look(int(i))
+
+
+def slit_book(config: HorizonConfig) -> SlitBook | None:
+    """The book of slits a horizon planner with ``config`` keeps (None when it does not
+    look into slits)."""
+    if not config.look_into_slits or config.stop is not StopRule.EXPLORED:
+        return None
+    return SlitBook(config.resolution_m, config.slit_turn_rad, config.bounds, config.shadow_tol_m)

@@ -1,0 +1,112 @@
+"""Slits: gaps in a scan's surface too shallow for an edge, where a notch hides surface
+(:mod:`planning.slits`), and the horizon planner's look into them."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from perception import Scan, VisibilityConfig, visibility
+from planning import DecisionKind, HorizonConfig, HorizonPlanner, drive
+from planning.explored_map import ExploredMap
+from planning.slits import SlitBook, find_slits
+from tests.planning.conftest import Scene
+
+VIS = VisibilityConfig(n_bins=1080)
+ANGLES = np.linspace(-math.pi, math.pi, 1080, endpoint=False)
+#: two overlapping discs: a notch where their outlines meet
+PAIR = Scene(discs=[(0.0, 0.0, 0.3), (0.4, 0.0, 0.2)])
+#: the upper junction of PAIR's outlines
+JUNCTION = np.array([0.2625, math.sqrt(0.3**2 - 0.2625**2)])
+
+
+def _vis(scene: Scene, origin: tuple[float, float]):
+    """A scan with ranges in whole centimetres, as the link carries them."""
+    o = np.asarray(origin, dtype=float)
+    ranges = np.round(scene.cast(o, ANGLES), 2)
+    return visibility(Scan(angles=ANGLES, ranges=ranges, pose=np.array([o[0], o[1], 0.0])), VIS)
+
+
+def _union_coverage(scene: Scene, emap: ExploredMap) -> float:
+    """Share of the union's outline (1 cm samples, none inside another disc) some vantage
+    point sees within 2 mm."""
+    pts = np.concatenate(scene.boundary_samples(0.01))
+    pts = pts[~scene.inside(pts)]
+    return float(np.mean(emap.xi(pts) >= -0.002))
+
+
+def test_a_notch_seen_from_the_side_is_a_slit_that_hides_surface():
+    vis = _vis(PAIR, (1.2, 0.5))
+    near_notch = [c for c in find_slits(vis, 0.05, 0.3) if np.hypot(*(c.mean(axis=0) - JUNCTION)) < 0.1]
+    assert len(near_notch) == 1
+    a, b = near_notch[0]
+    assert np.hypot(*(b - a)) >= 0.05
+    # no edge marks it: no horizon of this scan lies within 10 cm of the junction
+    assert all(np.hypot(*(np.asarray(h.near) - JUNCTION)) > 0.1 for h in vis.horizons)
+    # and the true outline next to the junction is hidden from here
+    t = np.linspace(0.0, 0.6, 60)
+    outline = np.column_stack((0.3 * np.cos(t), 0.3 * np.sin(t)))
+    outline = outline[(np.hypot(*(outline - JUNCTION).T) < 0.1) & ~PAIR.inside(outline)]
+    dist = np.hypot(*(outline - [1.2, 0.5]).T)
+    rng = PAIR.cast(np.array([1.2, 0.5]), np.arctan2(outline[:, 1] - 0.5, outline[:, 0] - 1.2))
+    assert np.sum(rng < dist - 0.002) >= 3
+
+
+@pytest.mark.parametrize("origin", [(1.5, 0.0), (0.0, 1.5), (-1.2, -0.8), (0.9, 1.1)])
+def test_convex_surface_and_straight_faces_make_no_slit(origin):
+    """A lone disc bends towards every vantage point; a square's faces are straight and
+    its corners convex: neither has a concave kink (arena corners are the book's concern)."""
+    inner = (-1.5, -1.5, 1.5, 1.5)
+    for scene in (Scene(discs=[(0.0, 0.0, 0.4)]),
+                  Scene(polygons=[np.array([[-0.3, -0.3], [0.3, -0.3], [0.3, 0.3], [-0.3, 0.3]])])):
+        slits = find_slits(_vis(scene, origin), 0.05, 0.3)
+        mids = slits.mean(axis=1).reshape(-1, 2)
+        inside = (mids[:, 0] > inner[0]) & (mids[:, 0] < inner[2]) & (mids[:, 1] > inner[1]) & (mids[:, 1] < inner[3])
+        assert not inside.any(), mids[inside]
+
+
+def test_slits_along_the_arena_walls_are_not_kept_and_a_look_into_the_notch_fills_it():
+    emap = ExploredMap(PAIR.domain, 0.05)
+    book = SlitBook(0.05, 0.3, PAIR.domain, 0.02)
+    side = _vis(PAIR, (1.2, 0.5))
+    all_found = find_slits(side, 0.05, 0.3)
+    # both ends on the arena's walls (|x| or |y| within 2 cm of 2 m)
+    on_walls = [c for c in all_found if np.all(np.max(np.abs(c), axis=1) >= 1.98)]
+    added = book.add(side)
+    assert len(on_walls) >= 1
+    assert added == len(all_found) - len(on_walls) == 1
+    emap.add(side)
+    assert book.unfilled(emap).size == added
+    i = int(book.unfilled(emap)[0])
+    goal = book.goals(i, 0.15, 0.02)[0]
+    # the first goal stands on the chord's normal, on the vantage point's side, lambda and
+    # the margins away from the chord's midpoint
+    mid = book.mids[i]
+    assert 0.17 <= np.hypot(*(goal - mid)) <= 0.2
+    assert (goal - mid) @ (side.origin - mid) > 0
+    emap.add(_vis(PAIR, tuple(goal)))
+    assert book.unfilled(emap).size == 0
+    book.look(i)
+    assert book.looked[i]
+
+
+@pytest.mark.parametrize(("scene", "start"), [
+    (PAIR, (-1.5, -1.5, 0.0)),
+    (Scene(discs=[(0.0, 0.0, 0.35), (0.45, 0.1, 0.2)]), (1.5, -1.5, 0.0)),
+    (Scene(discs=[(0.0, 0.0, 0.35), (0.45, 0.1, 0.2)]), (-1.5, -1.5, 0.0)),
+])
+def test_the_planner_looks_into_a_notch_its_horizons_left_unseen(scene, start):
+    got = {}
+    for look in (False, True):
+        cfg = HorizonConfig(bounds=scene.domain, buffer_m=0.15, visibility=VIS, look_into_slits=look)
+        p = HorizonPlanner(1, cfg, np.random.default_rng(0))
+        drive(p, scene.sensor(1080), [start])
+        surveys = [d for d in p.decisions if d.kind is DecisionKind.SURVEY]
+        got[look] = (p.done_reason, _union_coverage(scene, p.explored_map), len(surveys), p.steps[0])
+    (end0, cov0, n0, steps0), (end1, cov1, n1, steps1) = got[False], got[True]
+    assert end0 == end1 == "finished"
+    assert n0 == 0 and n1 == 1
+    assert cov0 < 0.99 <= cov1 and cov1 - cov0 >= 0.01, got
+    assert steps1 == steps0 + 1
