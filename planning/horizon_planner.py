@@ -109,8 +109,7 @@ class HorizonPlanner(HorizonMoves, FleetPlanner):
         self.book.remark()
         self._work[robot].shown = tuple(self.book.ingest(robot, vis))
         if self.slits is not None:
-            self.slits.observe(vis, self.config.lam, self.config.shadow_tol_m, None if self.n_robots == 1
-                               else lambda pts: ~np.asarray(self.bodies.on_body(vis, pts), dtype=bool))
+            self.slits.observe(vis, self.bodies.on_body)
         for edge in self._passed[robot]:
             if self.book.reopen_if_unseen(edge):
                 log.debug("robot %d: horizon %d still hides unseen surface; listed again", robot, edge.id)
@@ -225,12 +224,11 @@ class HorizonPlanner(HorizonMoves, FleetPlanner):
         as looked into once a robot has observed from in front of it."""
         if self.slits is None:
             return None
-        cfg = self.config
         pos = self._robots[r].position
         idx = self._slits_to_look()
         mids = self.slits.mids
         for i in idx[np.argsort(np.hypot(*(mids[idx] - pos).T), kind="stable")]:
-            found = self._reach_first(r, self.slits.goals(int(i), cfg.lam, cfg.shadow_tol_m))
+            found = self._reach_first(r, self.slits.goals(int(i)))
             if found is None:
                 continue
             goal, waypoints = found
@@ -247,8 +245,7 @@ class HorizonPlanner(HorizonMoves, FleetPlanner):
 
     def _slits_to_look(self) -> np.ndarray:
         assert self.slits is not None
-        return self.slits.to_look(self._map, self._positions(), self.config.lam, self.config.shadow_tol_m,
-                                  self.config.separation)
+        return self.slits.to_look(self._map, self._positions())
 
     def _surface_to_see(self) -> bool:
         if not self.goes_on:

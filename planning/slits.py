@@ -136,20 +136,29 @@ class SlitBook:
     ----------
     min_length_m, min_turn_rad : float
         The slit test of :func:`find_slits`.
+    lam : float
+        The buffer ``lambda`` a robot keeps to the seen boundary, metres.
+    margin_m : float
+        The map's tolerance, metres: the looks of :meth:`goals` stand that much farther
+        out, a robot within it of one has looked, and a slit's end within it of the arena's
+        walls lies on them.
+    separation_m : float
+        How far a robot's target keeps from the other robots, metres.
     arena : (xmin, ymin, xmax, ymax) or None, metres
-        The arena's walls. A slit with both ends within ``wall_tol_m`` of them spans a
-        stretch of wall or one of the arena's corners, seen between two beams: straight
-        walls meeting in a rectangle hide nothing from inside (on fig6, fig7 and the
-        platform, the only slits left at the end lay on the walls).
-    wall_tol_m : float
+        The arena's walls. A slit with both ends on them spans a stretch of wall or one of
+        the arena's corners, seen between two beams: straight walls meeting in a rectangle
+        hide nothing from inside (on fig6, fig7 and the platform, the only slits left at the
+        end lay on the walls).
     """
 
-    def __init__(self, min_length_m: float, min_turn_rad: float,
-                 arena: tuple[float, float, float, float] | None = None, wall_tol_m: float = 0.0) -> None:
+    def __init__(self, min_length_m: float, min_turn_rad: float, *, lam: float, margin_m: float,
+                 separation_m: float = 0.0, arena: tuple[float, float, float, float] | None = None) -> None:
         self.min_length_m = float(min_length_m)
         self.min_turn_rad = float(min_turn_rad)
+        self.lam = float(lam)
+        self.margin_m = float(margin_m)
+        self.separation_m = float(separation_m)
         self.arena = arena
-        self.wall_tol_m = float(wall_tol_m)
         self.chords = np.zeros((0, 2, 2))
         self.vantages = np.zeros((0, 2))
         self.arcs = np.zeros(0)
@@ -171,20 +180,19 @@ class SlitBook:
         """``(k,)`` chord lengths, metres."""
         return np.hypot(*(self.chords[:, 1] - self.chords[:, 0]).T)
 
-    def add(self, vis: Visibility, off_body: Callable[[np.ndarray], np.ndarray] | None = None) -> int:
-        """Record the slits of ``vis``; ``off_body`` (optional) maps ``(k, 2)`` chord
-        midpoints to ``(k,) bool``, True for those off every teammate's chassis (the rest
-        are dropped). A slit whose midpoint lies within the slit length of one already
-        recorded is the same notch seen again and is not added. Returns how many were
-        added."""
+    def add(self, vis: Visibility, on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None) -> int:
+        """Record the slits of ``vis``; ``on_body(vis, points (k, 2)) -> (k,) bool``
+        (optional) tells the chord midpoints on a teammate's chassis, which are dropped. A
+        slit whose midpoint lies within the slit length of one already recorded is the same
+        notch seen again and is not added. Returns how many were added."""
         new = find_slits(vis, self.min_length_m, self.min_turn_rad)
-        if off_body is not None and new.shape[0]:
-            new = new[np.asarray(off_body(new.mean(axis=1)), dtype=bool)]
+        if on_body is not None and new.shape[0]:
+            new = new[~np.asarray(on_body(vis, new.mean(axis=1)), dtype=bool)]
         if self.arena is not None and new.shape[0]:
             x0, y0, x1, y1 = self.arena
             pts = new.reshape(-1, 2)
             wall = np.min(np.stack((pts[:, 0] - x0, x1 - pts[:, 0], pts[:, 1] - y0, y1 - pts[:, 1])), axis=0)
-            new = new[~(wall <= self.wall_tol_m).reshape(-1, 2).all(axis=1)]
+            new = new[~(wall <= self.margin_m).reshape(-1, 2).all(axis=1)]
         if new.shape[0] == 0:
             return 0
         mids = new.mean(axis=1)
@@ -212,8 +220,7 @@ class SlitBook:
         self._unfilled = (key, idx)
         return idx
 
-    def to_look(self, emap: ExploredMap, positions: np.ndarray, lam: float, margin_m: float,
-                separation_m: float = 0.0) -> np.ndarray:
+    def to_look(self, emap: ExploredMap, positions: np.ndarray) -> np.ndarray:
         """Indices of the :meth:`unfilled` slits that a robot at one of ``positions (k, 2)``
         can look into: some point of :meth:`goals` keeps ``lam`` to the seen boundary and
         ``separation_m`` to the other robots, and can be reached from that robot's position
@@ -221,28 +228,25 @@ class SlitBook:
         and the robots' positions alone, so the planner that looks and one that only
         watches agree (the environment's, :mod:`fleet.gym.commanded`)."""
         positions = np.asarray(positions, dtype=float).reshape(-1, 2)
-        key = (emap.version, self.version, positions.tobytes(), lam, margin_m, separation_m)
+        key = (emap.version, self.version, positions.tobytes())
         if self._to_look is not None and self._to_look[0] == key:
             return self._to_look[1]
         keep = []
         for i in self.unfilled(emap):
-            goals = [g for g in self.goals(int(i), lam, margin_m) if point_is_safe(emap, g, lam)]
-            if any(self._reachable(emap, positions, k, g, lam, separation_m)
-                   for g in goals for k in range(positions.shape[0])):
+            goals = [g for g in self.goals(int(i)) if point_is_safe(emap, g, self.lam)]
+            if any(self._reachable(emap, positions, k, g) for g in goals for k in range(positions.shape[0])):
                 keep.append(int(i))
         out = np.array(keep, dtype=int)
         self._to_look = (key, out)
         return out
 
-    @staticmethod
-    def _reachable(emap: ExploredMap, positions: np.ndarray, k: int, goal: np.ndarray, lam: float,
-                   separation_m: float) -> bool:
+    def _reachable(self, emap: ExploredMap, positions: np.ndarray, k: int, goal: np.ndarray) -> bool:
         """Whether the robot at ``positions[k]`` can go to ``goal`` keeping ``separation_m``
         to the others."""
         others = np.delete(positions, k, axis=0)
-        if others.size and float(np.min(np.hypot(*(others - goal).T))) < separation_m:
+        if others.size and float(np.min(np.hypot(*(others - goal).T))) < self.separation_m:
             return False
-        return free_path(emap, positions[k], goal, lam) is not None
+        return free_path(emap, positions[k], goal, self.lam) is not None
 
     def _filled(self, emap: ExploredMap, i: int) -> bool:
         """Whether some boundary point of ``emap`` lies in the middle of slit ``i``'s
@@ -268,11 +272,11 @@ class SlitBook:
         self.looked[i] = True
         self.version += 1
 
-    def _clear(self, i: int, lam: float, margin_m: float) -> float:
+    def _clear(self, i: int) -> float:
         """How far from slit ``i``'s midpoint it is looked into from, metres: ``lam`` plus
         ``margin_m`` plus one bin of arc of the scan that found it (where the chord's
         midpoint may lie off the true surface)."""
-        return lam + margin_m + float(self.arcs[i])
+        return self.lam + self.margin_m + float(self.arcs[i])
 
     def _normal(self, i: int) -> np.ndarray:
         """``(2,)`` unit normal of slit ``i``'s chord on the side of the vantage point that
@@ -282,14 +286,14 @@ class SlitBook:
         n = np.array([-u[1], u[0]])
         return n if float((self.vantages[i] - 0.5 * (a + b)) @ n) >= 0 else -n
 
-    def goals(self, i: int, lam: float, margin_m: float) -> list[np.ndarray]:
+    def goals(self, i: int) -> list[np.ndarray]:
         """Points to look into slit ``i`` from, best first: on the normal of its chord on
         the side of the vantage point that found it, ``1, 1.5, 2`` times
         :meth:`_clear` from the chord's midpoint, then the same distances turned 30 and
         then 60 degrees to either side (a notch opens at an angle of its own)."""
         mid = self.mids[i]
         n = self._normal(i)
-        clear_m = self._clear(i, lam, margin_m)
+        clear_m = self._clear(i)
         out = []
         for turn in (0.0, 30.0, -30.0, 60.0, -60.0):
             c, s = math.cos(math.radians(turn)), math.sin(math.radians(turn))
@@ -297,21 +301,20 @@ class SlitBook:
             out += [mid + k * clear_m * d for k in (1.0, 1.5, 2.0)]
         return out
 
-    def observe(self, vis: Visibility, lam: float, margin_m: float,
-                off_body: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+    def observe(self, vis: Visibility, on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None) -> None:
         """Take in an observation: record its slits (:meth:`add`), and count as looked
         into every slit it was taken in front of, where :meth:`goals` lie (within twice
-        :meth:`_clear` of the chord's midpoint and 60 degrees of its normal, plus the
-        map's tolerance ``margin_m``). A planner that chose that look and one that only
+        :meth:`_clear` of the chord's midpoint and 60 degrees of its normal, give or take
+        ``margin_m``). A planner that chose that look and one that only
         watches the robots (the environment's, :mod:`fleet.gym.commanded`) then agree on
         which slits are still work."""
-        self.add(vis, off_body)
+        self.add(vis, on_body)
         origin = np.asarray(vis.origin, dtype=float)[:2]
         for i in np.flatnonzero(~self.looked):
             off = origin - self.mids[i]
             dist = float(np.hypot(*off))
-            if dist <= 2.0 * self._clear(i, lam, margin_m) + margin_m \
-                    and float(off @ self._normal(i)) >= 0.5 * dist - margin_m:
+            if dist <= 2.0 * self._clear(i) + self.margin_m \
+                    and float(off @ self._normal(i)) >= 0.5 * dist - self.margin_m:
                 self.look(int(i))
 
 
@@ -320,4 +323,5 @@ def slit_book(config: HorizonConfig) -> SlitBook | None:
     look into slits)."""
     if not config.look_into_slits or config.stop is not StopRule.EXPLORED:
         return None
-    return SlitBook(config.resolution_m, config.slit_turn_rad, config.bounds, config.shadow_tol_m)
+    return SlitBook(config.resolution_m, config.slit_turn_rad, lam=config.lam, margin_m=config.shadow_tol_m,
+                    separation_m=config.separation, arena=config.bounds)

@@ -137,15 +137,13 @@ class CommandedPlanner(FleetPlanner):
         self.book.remark()
         self._shown[robot] = tuple(self.book.ingest(robot, vis))
         if self.slits is not None:
-            self.slits.observe(vis, self.config.lam, self.config.shadow_tol_m, None if self.n_robots == 1
-                               else lambda pts: ~np.asarray(self.bodies.on_body(vis, pts), dtype=bool))
+            self.slits.observe(vis, self.bodies.on_body)
 
     def _finished(self) -> bool:
         return not self.book.open
 
     def _surface_to_see(self) -> bool:
-        return self.slits is not None and self.slits.to_look(
-            self._map, self._positions(), self.config.lam, self.config.shadow_tol_m, self.config.separation).size > 0
+        return self.slits is not None and self.slits.to_look(self._map, self._positions()).size > 0
 
     def _surface_version(self) -> int:
         return 0 if self.slits is None else self.slits.version

@@ -69,7 +69,7 @@ def test_convex_surface_and_straight_faces_make_no_slit(origin):
 
 def test_slits_along_the_arena_walls_are_not_kept_and_a_look_into_the_notch_fills_it():
     emap = ExploredMap(PAIR.domain, 0.05)
-    book = SlitBook(0.05, 0.3, PAIR.domain, 0.02)
+    book = SlitBook(0.05, 0.3, lam=0.15, margin_m=0.02, arena=PAIR.domain)
     side = _vis(PAIR, (1.2, 0.5))
     all_found = find_slits(side, 0.05, 0.3)
     # both ends on the arena's walls (|x| or |y| within 2 cm of 2 m)
@@ -80,7 +80,7 @@ def test_slits_along_the_arena_walls_are_not_kept_and_a_look_into_the_notch_fill
     emap.add(side)
     assert book.unfilled(emap).size == added
     i = int(book.unfilled(emap)[0])
-    goal = book.goals(i, 0.15, 0.02)[0]
+    goal = book.goals(i)[0]
     # the first goal stands on the chord's normal, on the vantage point's side, lambda and
     # the margins away from the chord's midpoint
     mid = book.mids[i]
