@@ -109,7 +109,7 @@ class HorizonPlanner(HorizonMoves, FleetPlanner):
         self.book.remark()
         self._work[robot].shown = tuple(self.book.ingest(robot, vis))
         if self.slits is not None:
-            self.slits.observe(vis, self.bodies.on_body)
+            self.slits.observe(vis, len(self._map.visibilities) - 1, self.bodies.on_body)
         for edge in self._passed[robot]:
             if self.book.reopen_if_unseen(edge):
                 log.debug("robot %d: horizon %d still hides unseen surface; listed again", robot, edge.id)

@@ -30,9 +30,16 @@ Convex surface bends towards the vantage point: a grazing view of a smooth occlu
 long chords too, but with convex turns. So the turn test (choice) keeps the slits that can
 be notches.
 
-A slit counts as filled once any scan has a boundary point in the middle of its chord
-(:data:`FILL_SPAN`), that is, surface seen inside the gap. Points near either end do not
-count: they may be the surface on either side of the gap, seen from elsewhere.
+A slit counts as filled once other scans have seen into it:
+
+- a boundary point in the middle of its chord (:data:`FILL_SPAN`), that is, surface seen
+  inside the gap (points near either end do not count: they may be the surface on either
+  side of the gap, seen from elsewhere);
+- and past each concave end, a point of a scan other than the one that found it, within
+  :data:`KINK_FILL` of the chord's length: the surface beyond the junction. Without this,
+  the runs that still finished below 99 % of the boundary were slits whose chord ran along
+  one face at a grazing angle: other scans had seen its middle, and the unseen surface lay
+  just past its concave end (fig5@871, fig5@649, fig5@662).
 
 Measured without the look, at the end of the Fig. 5 runs of seeds 0-29 (map cell 5 cm,
 0.3 rad): 16 slits were still unfilled, in 11 of the 30 runs, and 13 of them had unseen
@@ -85,6 +92,10 @@ NOISE_SIGMAS = 4.0
 #: fraction of the chord's length of its midpoint, and as close to the chord.
 FILL_SPAN = 0.25
 
+#: ... and, past each concave end, by a point of another scan within this fraction of the
+#: chord's length of that end.
+KINK_FILL = 0.5
+
 
 def _turns(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
     """Signed turn (rad) of the polyline ``p0 -> p1 -> p2`` at ``p1``, rows ``(k, 2)``;
@@ -94,17 +105,19 @@ def _turns(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
     return np.arctan2(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0], np.einsum("ij,ij->i", u, w))
 
 
-def find_slits(vis: Visibility, min_length_m: float, min_turn_rad: float) -> np.ndarray:
-    """The slits of ``vis`` (the module docstring): ``(k, 2, 2)`` float64, metres, each the
-    two originators of its chord in bin order.
+def find_slits(vis: Visibility, min_length_m: float, min_turn_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """The slits of ``vis`` (the module docstring): ``(chords, kinks)``, ``chords (k, 2, 2)``
+    float64, metres, each the two originators of its chord in bin order, and ``kinks (k, 2)``
+    bool, which of its two ends is a concave kink.
 
     Bins run counter-clockwise about the vantage point, so a surface bending towards the
     vantage point turns clockwise (negative) along them and a concave kink turns positive.
     """
     o = np.asarray(vis.originators, dtype=float)
     m = o.shape[0]
+    none = (np.zeros((0, 2, 2)), np.zeros((0, 2), dtype=bool))
     if m < 4:
-        return np.zeros((0, 2, 2))
+        return none
     a, b = o, np.roll(o, -1, axis=0)
     length = np.hypot(*(b - a).T)
     edges = np.asarray(vis.edges, dtype=bool)
@@ -115,7 +128,7 @@ def find_slits(vis: Visibility, min_length_m: float, min_turn_rad: float) -> np.
         jump = np.abs(np.roll(rho, -1) - rho)
         cand = np.flatnonzero(~edges & (length >= min_length_m) & (jump > noise))
     if cand.size == 0:
-        return np.zeros((0, 2, 2))
+        return none
     before = np.roll(o, 1, axis=0)[cand]
     after = np.roll(o, -2, axis=0)[cand]
     with np.errstate(invalid="ignore"):
@@ -124,9 +137,11 @@ def find_slits(vis: Visibility, min_length_m: float, min_turn_rad: float) -> np.
         # the kink counts only across a continuous piece (no edge beside the chord either)
         t0 = np.where(np.roll(edges, 1)[cand], np.nan, t0)
         t1 = np.where(np.roll(edges, -1)[cand], np.nan, t1)
-        keep = (np.nan_to_num(t0, nan=-math.inf) >= min_turn_rad) | (np.nan_to_num(t1, nan=-math.inf) >= min_turn_rad)
+        kinks = np.column_stack((np.nan_to_num(t0, nan=-math.inf) >= min_turn_rad,
+                                 np.nan_to_num(t1, nan=-math.inf) >= min_turn_rad))
+    keep = kinks.any(axis=1)
     cand = cand[keep]
-    return np.stack((a[cand], b[cand]), axis=1)
+    return np.stack((a[cand], b[cand]), axis=1), kinks[keep]
 
 
 class SlitBook:
@@ -160,6 +175,8 @@ class SlitBook:
         self.separation_m = float(separation_m)
         self.arena = arena
         self.chords = np.zeros((0, 2, 2))
+        self.kinks = np.zeros((0, 2), dtype=bool)
+        self.scans = np.zeros(0, dtype=int)
         self.vantages = np.zeros((0, 2))
         self.arcs = np.zeros(0)
         self.looked = np.zeros(0, dtype=bool)
@@ -180,30 +197,33 @@ class SlitBook:
         """``(k,)`` chord lengths, metres."""
         return np.hypot(*(self.chords[:, 1] - self.chords[:, 0]).T)
 
-    def add(self, vis: Visibility, on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None) -> int:
-        """Record the slits of ``vis``; ``on_body(vis, points (k, 2)) -> (k,) bool``
-        (optional) tells the chord midpoints on a teammate's chassis, which are dropped. A
-        slit whose midpoint lies within the slit length of one already recorded is the same
-        notch seen again and is not added. Returns how many were added."""
-        new = find_slits(vis, self.min_length_m, self.min_turn_rad)
+    def add(self, vis: Visibility, index: int,
+            on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None) -> int:
+        """Record the slits of ``vis``, observation ``index`` of the explored map;
+        ``on_body(vis, points (k, 2)) -> (k,) bool`` (optional) tells the chord midpoints on
+        a teammate's chassis, which are dropped. A slit whose midpoint lies within the slit
+        length of one already recorded is the same notch seen again and is not added.
+        Returns how many were added."""
+        new, kinks = find_slits(vis, self.min_length_m, self.min_turn_rad)
+        keep = np.ones(new.shape[0], dtype=bool)
         if on_body is not None and new.shape[0]:
-            new = new[~np.asarray(on_body(vis, new.mean(axis=1)), dtype=bool)]
+            keep &= ~np.asarray(on_body(vis, new.mean(axis=1)), dtype=bool)
         if self.arena is not None and new.shape[0]:
             x0, y0, x1, y1 = self.arena
             pts = new.reshape(-1, 2)
             wall = np.min(np.stack((pts[:, 0] - x0, x1 - pts[:, 0], pts[:, 1] - y0, y1 - pts[:, 1])), axis=0)
-            new = new[~(wall <= self.margin_m).reshape(-1, 2).all(axis=1)]
+            keep &= ~(wall <= self.margin_m).reshape(-1, 2).all(axis=1)
+        if len(self) and new.shape[0]:
+            mids, old = new.mean(axis=1), self.mids
+            d = np.hypot(mids[:, None, 0] - old[None, :, 0], mids[:, None, 1] - old[None, :, 1])
+            keep &= d.min(axis=1) >= self.min_length_m
+        new, kinks = new[keep], kinks[keep]
         if new.shape[0] == 0:
             return 0
-        mids = new.mean(axis=1)
-        if len(self):
-            old = self.mids
-            d = np.hypot(mids[:, None, 0] - old[None, :, 0], mids[:, None, 1] - old[None, :, 1])
-            new = new[d.min(axis=1) >= self.min_length_m]
-            if new.shape[0] == 0:
-                return 0
-        self.chords = np.concatenate((self.chords, new))
         origin = np.asarray(vis.origin, dtype=float)[:2]
+        self.chords = np.concatenate((self.chords, new))
+        self.kinks = np.concatenate((self.kinks, kinks))
+        self.scans = np.concatenate((self.scans, np.full(new.shape[0], int(index))))
         self.vantages = np.concatenate((self.vantages, np.repeat(origin[None, :], new.shape[0], axis=0)))
         self.arcs = np.concatenate((self.arcs, np.hypot(*(new.mean(axis=1) - origin).T) * vis.bin_width_rad))
         self.looked = np.concatenate((self.looked, np.zeros(new.shape[0], dtype=bool)))
@@ -249,10 +269,12 @@ class SlitBook:
         return free_path(emap, positions[k], goal, self.lam) is not None
 
     def _filled(self, emap: ExploredMap, i: int) -> bool:
-        """Whether some boundary point of ``emap`` lies in the middle of slit ``i``'s
-        chord: its projection on the chord in the middle half, within a quarter of the
-        chord's length of it (a point near either end may be the surface either side of
-        the gap, seen from elsewhere)."""
+        """Whether other scans of ``emap`` have seen into slit ``i`` (the module docstring):
+        a boundary point in the middle of its chord (projection in the middle half, within a
+        quarter of the chord's length of it: a point near either end may be the surface
+        either side of the gap, seen from elsewhere), and past each concave end a point of
+        another scan than the one that found it, within :data:`KINK_FILL` of the chord's
+        length of that end."""
         a, b = self.chords[i]
         v = b - a
         length = float(np.hypot(*v))
@@ -261,7 +283,14 @@ class SlitBook:
             return False
         t = (pts - a) @ v / length**2
         off = np.abs((pts - a) @ np.array([-v[1], v[0]])) / length
-        return bool(np.any((t >= 0.5 - FILL_SPAN) & (t <= 0.5 + FILL_SPAN) & (off <= FILL_SPAN * length)))
+        if not np.any((t >= 0.5 - FILL_SPAN) & (t <= 0.5 + FILL_SPAN) & (off <= FILL_SPAN * length)):
+            return False
+        for end, other, kink in ((a, b, self.kinks[i, 0]), (b, a, self.kinks[i, 1])):
+            if kink:
+                past = emap.boundary_near(end, KINK_FILL * length, exclude=int(self.scans[i]))
+                if not np.any((past - end) @ (end - other) > 0):
+                    return False
+        return True
 
     def look(self, i: int) -> None:
         """Slit ``i`` has been looked into (or cannot be); so have those whose midpoints
@@ -301,14 +330,15 @@ class SlitBook:
             out += [mid + k * clear_m * d for k in (1.0, 1.5, 2.0)]
         return out
 
-    def observe(self, vis: Visibility, on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None) -> None:
-        """Take in an observation: record its slits (:meth:`add`), and count as looked
+    def observe(self, vis: Visibility, index: int,
+                on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None) -> None:
+        """Take in observation ``index`` of the map: record its slits (:meth:`add`), and count as looked
         into every slit it was taken in front of, where :meth:`goals` lie (within twice
         :meth:`_clear` of the chord's midpoint and 60 degrees of its normal, give or take
         ``margin_m``). A planner that chose that look and one that only
         watches the robots (the environment's, :mod:`fleet.gym.commanded`) then agree on
         which slits are still work."""
-        self.add(vis, on_body)
+        self.add(vis, index, on_body)
         origin = np.asarray(vis.origin, dtype=float)[:2]
         for i in np.flatnonzero(~self.looked):
             off = origin - self.mids[i]

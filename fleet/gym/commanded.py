@@ -137,7 +137,7 @@ class CommandedPlanner(FleetPlanner):
         self.book.remark()
         self._shown[robot] = tuple(self.book.ingest(robot, vis))
         if self.slits is not None:
-            self.slits.observe(vis, self.bodies.on_body)
+            self.slits.observe(vis, len(self._map.visibilities) - 1, self.bodies.on_body)
 
     def _finished(self) -> bool:
         return not self.book.open

@@ -39,7 +39,7 @@ def _union_coverage(scene: Scene, emap: ExploredMap) -> float:
 
 def test_a_notch_seen_from_the_side_is_a_slit_that_hides_surface():
     vis = _vis(PAIR, (1.2, 0.5))
-    near_notch = [c for c in find_slits(vis, 0.05, 0.3) if np.hypot(*(c.mean(axis=0) - JUNCTION)) < 0.1]
+    near_notch = [c for c in find_slits(vis, 0.05, 0.3)[0] if np.hypot(*(c.mean(axis=0) - JUNCTION)) < 0.1]
     assert len(near_notch) == 1
     a, b = near_notch[0]
     assert np.hypot(*(b - a)) >= 0.05
@@ -61,7 +61,7 @@ def test_convex_surface_and_straight_faces_make_no_slit(origin):
     inner = (-1.5, -1.5, 1.5, 1.5)
     for scene in (Scene(discs=[(0.0, 0.0, 0.4)]),
                   Scene(polygons=[np.array([[-0.3, -0.3], [0.3, -0.3], [0.3, 0.3], [-0.3, 0.3]])])):
-        slits = find_slits(_vis(scene, origin), 0.05, 0.3)
+        slits, _ = find_slits(_vis(scene, origin), 0.05, 0.3)
         mids = slits.mean(axis=1).reshape(-1, 2)
         inside = (mids[:, 0] > inner[0]) & (mids[:, 0] < inner[2]) & (mids[:, 1] > inner[1]) & (mids[:, 1] < inner[3])
         assert not inside.any(), mids[inside]
@@ -71,13 +71,13 @@ def test_slits_along_the_arena_walls_are_not_kept_and_a_look_into_the_notch_fill
     emap = ExploredMap(PAIR.domain, 0.05)
     book = SlitBook(0.05, 0.3, lam=0.15, margin_m=0.02, arena=PAIR.domain)
     side = _vis(PAIR, (1.2, 0.5))
-    all_found = find_slits(side, 0.05, 0.3)
+    all_found, _ = find_slits(side, 0.05, 0.3)
     # both ends on the arena's walls (|x| or |y| within 2 cm of 2 m)
     on_walls = [c for c in all_found if np.all(np.max(np.abs(c), axis=1) >= 1.98)]
-    added = book.add(side)
+    added = book.add(side, 0)
     assert len(on_walls) >= 1
     assert added == len(all_found) - len(on_walls) == 1
-    emap.add(side)
+    assert emap.add(side) == 0
     assert book.unfilled(emap).size == added
     i = int(book.unfilled(emap)[0])
     goal = book.goals(i)[0]
@@ -86,7 +86,7 @@ def test_slits_along_the_arena_walls_are_not_kept_and_a_look_into_the_notch_fill
     mid = book.mids[i]
     assert 0.17 <= np.hypot(*(goal - mid)) <= 0.2
     assert (goal - mid) @ (side.origin - mid) > 0
-    emap.add(_vis(PAIR, tuple(goal)))
+    assert emap.add(_vis(PAIR, tuple(goal))) == 1
     assert book.unfilled(emap).size == 0
     book.look(i)
     assert book.looked[i]
