@@ -52,20 +52,25 @@ unfilled after that look is no longer work: a sparse grazing view of a smooth su
 the same and may never fill.
 
 What the look gives, on 1000 Fig. 5 worlds (point observer, ideal LIDAR through the link,
-``bench/planning_compare.py --seeds 1000 --planners horizon``), before and after:
+``bench/planning_compare.py --seeds 1000 --planners horizon``): without it, with the fill
+test of the chord's middle alone, and with the test past the kink as well (the default):
 
 ==============  ===========================  ======================
 perception      runs finished below 99 %     steps: median / max
 ==============  ===========================  ======================
-``paper``       17 -> 3 (worst 0.987)        21 -> 22 / 35 -> 36
-``robust``      7 -> 4 (worst 0.985)         19 -> 19 / 30 -> 30
+``paper``       17 / 3 / 0                   21 / 22 / 23; 35 / 36 / 38
+``robust``      7 / 4 / 2 (worst 0.988)      19 / 19 / 20; 30 / 30 / 31
 ==============  ===========================  ======================
 
 What it costs where nothing hides: a straight face seen at a grazing angle up to a concave
 corner makes a slit too (the test cannot tell a flat face from a gently curved one at
-centimetre ranges), and the look finds nothing. With the tank body, fig4a took 9 vantage
-points against 8, the platform 5 against 4, and the test worlds ``maze`` 9 against 7 and
-``office`` 25 against 24; fig6, fig7 and fig8 are unchanged.
+centimetre ranges: the turn at the chord's other end measured -0.03 to +0.07 rad on flat
+faces, -0.04 to -0.58 on the Fig. 5 notches), and the look finds nothing. Vantage points
+with the look against without it (teleport, ideal LIDAR): with the tank body, fig4a 9
+against 8, the platform 5 against 4, fig4c 11 against 9, and the test worlds ``maze`` 10
+against 7 and ``office`` 27 against 24; with the point observer, the platform 8 against 6,
+``maze`` 19 against 18 and ``office`` 29 against 24. fig6, fig7 and fig8 are unchanged, and
+so is every coverage but fig4c's.
 """
 
 from __future__ import annotations
