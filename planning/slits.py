@@ -298,8 +298,8 @@ class SlitBook:
         return True
 
     def look(self, i: int) -> None:
-        """Slit ``i`` has been looked into (or cannot be); so have those whose midpoints
-        lie within its chord's length of its own (one look shows a notch's whole mouth)."""
+        """Slit ``i`` has been looked into; so have those whose midpoints lie within its
+        chord's length of its own (one look shows a notch's whole mouth)."""
         mids = self.mids
         near = np.hypot(*(mids - mids[i]).T) <= max(self.lengths[i], self.min_length_m)
         self.looked |= near
@@ -337,10 +337,10 @@ class SlitBook:
 
     def observe(self, vis: Visibility, index: int,
                 on_body: Callable[[Visibility, np.ndarray], np.ndarray] | None = None) -> None:
-        """Take in observation ``index`` of the map: record its slits (:meth:`add`), and count as looked
-        into every slit it was taken in front of, where :meth:`goals` lie (within twice
-        :meth:`_clear` of the chord's midpoint and 60 degrees of its normal, give or take
-        ``margin_m``). A planner that chose that look and one that only
+        """Take in observation ``index`` of the map: record its slits (:meth:`add`), and
+        count as looked into every slit it was taken in front of, where :meth:`goals` lie
+        (within twice :meth:`_clear` of the chord's midpoint and 60 degrees of its normal,
+        give or take ``margin_m``). A planner that chose that look and one that only
         watches the robots (the environment's, :mod:`fleet.gym.commanded`) then agree on
         which slits are still work."""
         self.add(vis, index, on_body)
