@@ -62,15 +62,16 @@ perception      runs finished below 99 %     steps: median / max
 ``robust``      7 / 4 / 2 (worst 0.988)      19 / 19 / 20; 30 / 30 / 31
 ==============  ===========================  ======================
 
-What it costs where nothing hides: a straight face seen at a grazing angle up to a concave
-corner makes a slit too (the test cannot tell a flat face from a gently curved one at
-centimetre ranges: the turn at the chord's other end measured -0.03 to +0.07 rad on flat
-faces, -0.04 to -0.58 on the Fig. 5 notches), and the look finds nothing. Vantage points
-with the look against without it (teleport, ideal LIDAR): with the tank body, fig4a 9
-against 8, the platform 5 against 4, fig4c 11 against 9, and the test worlds ``maze`` 10
-against 7 and ``office`` 27 against 24; with the point observer, the platform 8 against 6,
-``maze`` 19 against 18 and ``office`` 29 against 24. fig6, fig7 and fig8 are unchanged, and
-so is every coverage but fig4c's.
+Where nothing hides: a flat face seen at a grazing angle up to a concave corner makes the
+same gap and kink, and the look would find nothing. So a slit whose other side runs on
+straight along its chord's line (:data:`STRAIGHT_TOL_M` over :data:`STRAIGHT_SPAN` chord
+lengths) is not kept. Measured at the end of runs over the points of the slit's own scan:
+at most 2.0 cm off the line on the flat faces of fig4a, fig7, the platform and the test
+worlds ``maze`` and ``office``, at least 4.9 cm on the Fig. 5 notches (seeds 0-29, 226, 249,
+649, 871). With the tank body that test took fig4a back from 9 vantage points to 8 (as
+without any look), ``office`` from 27 to 24 and ``maze`` from 10 to 9; fig6, fig7 and
+fig8 never changed. fig7 over the lossy link (``loss 0.2, latency 0.2 s, corrupt 0.01``)
+had taken a look at a straight face in 9 of 10 seeds.
 """
 
 from __future__ import annotations
@@ -92,6 +93,12 @@ if TYPE_CHECKING:
 #: How many standard deviations of the difference of two noisy ranges a slit's jump in
 #: range must exceed (:func:`find_slits`).
 NOISE_SIGMAS = 4.0
+
+#: A slit whose other side runs straight on along its chord's line, within this many metres
+#: over :data:`STRAIGHT_SPAN` chord lengths, is a flat face seen at a grazing angle up to a
+#: concave corner: nothing hides there (:func:`find_slits`).
+STRAIGHT_TOL_M = 0.025
+STRAIGHT_SPAN = 3.0
 
 #: A slit is filled by a boundary point whose projection on its chord lies within this
 #: fraction of the chord's length of its midpoint, and as close to the chord.
@@ -145,8 +152,42 @@ def find_slits(vis: Visibility, min_length_m: float, min_turn_rad: float) -> tup
         kinks = np.column_stack((np.nan_to_num(t0, nan=-math.inf) >= min_turn_rad,
                                  np.nan_to_num(t1, nan=-math.inf) >= min_turn_rad))
     keep = kinks.any(axis=1)
+    for n in np.flatnonzero(keep & (kinks.sum(axis=1) == 1)):
+        i = int(cand[n])
+        if kinks[n, 1]:  # the kink at b: the face runs on back from a
+            keep[n] = not _straight(a[i], b[i], a[i], _run_back(o, edges, i, -1))
+        else:
+            keep[n] = not _straight(a[i], b[i], b[i], _run_back(o, edges, (i + 1) % m, +1))
     cand = cand[keep]
     return np.stack((a[cand], b[cand]), axis=1), kinks[keep]
+
+
+def _run_back(o: np.ndarray, edges: np.ndarray, j: int, step: int) -> np.ndarray:
+    """``(k, 2)`` the originators after bin ``j`` in direction ``step`` (+1 or -1), along
+    its continuous piece, at most 25 bins."""
+    m = o.shape[0]
+    out = []
+    k = j
+    for _ in range(25):
+        nk = (k + step) % m
+        if edges[k if step > 0 else nk] or not np.isfinite(o[nk, 0]):
+            break
+        k = nk
+        out.append(o[k])
+    return np.array(out).reshape(-1, 2)
+
+
+def _straight(a: np.ndarray, b: np.ndarray, end: np.ndarray, back: np.ndarray) -> bool:
+    """Whether the surface ``back (k, 2)`` beyond the chord's end ``end`` (``a`` or ``b``)
+    lies along the chord's line, within :data:`STRAIGHT_TOL_M`, for :data:`STRAIGHT_SPAN`
+    chord lengths from ``end`` (a flat face seen at a grazing angle). False when the piece
+    is too short to tell."""
+    length = float(np.hypot(*(b - a)))
+    far = np.flatnonzero(np.hypot(*(back - end).T) >= STRAIGHT_SPAN * length)
+    if far.size == 0:
+        return False
+    normal = np.array([-(b - a)[1], (b - a)[0]]) / length
+    return bool(np.max(np.abs((back[: far[0] + 1] - a) @ normal)) <= STRAIGHT_TOL_M)
 
 
 class SlitBook:
