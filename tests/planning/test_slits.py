@@ -11,7 +11,7 @@ import pytest
 from perception import Scan, VisibilityConfig, visibility
 from planning import DecisionKind, HorizonConfig, HorizonPlanner, drive
 from planning.explored_map import ExploredMap
-from planning.slits import SlitBook, find_slits
+from planning.slits import SlitBook, _straight, find_slits
 from tests.planning.conftest import Scene
 
 VIS = VisibilityConfig(n_bins=1080)
@@ -110,3 +110,18 @@ def test_the_planner_looks_into_a_notch_its_horizons_left_unseen(scene, start):
     assert n0 == 0 and n1 == 1
     assert cov0 < 0.99 <= cov1 and cov1 - cov0 >= 0.01, got
     assert steps1 == steps0 + 1
+
+
+def test_a_chord_that_runs_on_along_a_flat_face_is_told_from_one_leaving_a_curved_one():
+    """The flat-face test of :func:`planning.slits.find_slits`: surface beyond the chord's
+    end on its line (within 2.5 cm over three chord lengths) is a flat face; an arc of
+    0.3 m radius tangent to the chord there leaves the line by 3.7 cm; a piece shorter than
+    three chord lengths cannot tell."""
+    a, b = np.array([0.0, 0.0]), np.array([0.05, 0.0])
+    s = np.linspace(0.01, 0.2, 20)[:, None]
+    flat = a - s * [1.0, 0.0] + [0.0, 0.004] * np.sin(40 * s)  # a 4 mm ripple of noise
+    r = 0.3
+    arc = np.column_stack((-r * np.sin(s[:, 0] / r), r * (1 - np.cos(s[:, 0] / r))))
+    assert _straight(a, b, a, flat)
+    assert not _straight(a, b, a, arc)
+    assert not _straight(a, b, a, flat[:10])  # 0.1 m, under three chord lengths
