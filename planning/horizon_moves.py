@@ -104,7 +104,7 @@ class HorizonMoves:
         geom, _ = self._direction(r, edge, origin)
         unit = geom.unit
         kappa_txt = "kappa=0 (flat)" if geom.kappa == 0 else f"kappa={geom.kappa:.3g}/m"
-        dtxt = f"delta={geom.delta:.3f}"
+        aim = f"theta_e={geom.theta_e:.3f} rad, Theta={geom.direction:.3f} (delta={geom.delta:.3f})"
         # x_{k+1/2} only when approaching a cast horizon (HorizonConfig)
         half = (not cfg.half_step_only_when_approaching) or (
             edge.near_seen and not edge.far_seen and geom.r1 > cfg.half_step_min)
@@ -118,8 +118,8 @@ class HorizonMoves:
                 w.phase, w.edge, w.geom = Phase.HALF, edge, geom
                 return self._straight_step(
                     r, edge, pos + length * unit, DecisionKind.HALF_STEP,
-                    f"half step towards horizon {edge.id} ({via}) at theta_e={geom.theta_e:.3f} rad, "
-                    f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m -> {length:.3f} m, {kappa_txt}",
+                    f"half step towards horizon {edge.id} ({via}) at {aim}, "
+                    f"r1={geom.r1:.3f} m -> {length:.3f} m, {kappa_txt}",
                     lead)
         r2 = overshoot_length(geom.rho_dir, geom.r1, geom.kappa, cfg.kappa_min, cfg.flat_radius)
         planned = geom.r1 + r2
@@ -139,8 +139,8 @@ class HorizonMoves:
         w.phase, w.edge, w.geom = Phase.READY, None, None
         return self._straight_step(
             r, edge, pos + length * unit, DecisionKind.APPROACH,
-            f"past horizon {edge.id} ({via}) in one move: theta_e={geom.theta_e:.3f} rad, "
-            f"Theta={geom.direction:.3f} ({dtxt}), r1={geom.r1:.3f} m + r2={r2:.3f} m -> {length:.3f} m, {kappa_txt}",
+            f"past horizon {edge.id} ({via}) in one move: {aim}, "
+            f"r1={geom.r1:.3f} m + r2={r2:.3f} m -> {length:.3f} m, {kappa_txt}",
             lead)
 
     def _straight_step(self, r: int, edge: OpenEdge, target: np.ndarray, kind: DecisionKind,
