@@ -24,21 +24,59 @@ run's step stays flat in the run's length. What is given up: a representative st
 its fine cell, so distances are exact to within ``dedup_m * sqrt(2)`` of the raw points
 (1.4 cm at the default).
 
+Point clearances (:meth:`clearance`) are answered by two k-d trees: one over the
+representatives up to some row, built rarely, and one over the few added since, built
+when they change; the distance is the smaller of the two answers, the same number one
+tree over all of them gives. The older tree is rebuilt when the newer holds more than a
+quarter of its size (:data:`RECENT_SHARE`), or after a representative was removed. One
+tree over all of them was built anew at every step of a run, each time a scan added a
+few representatives: it was the largest single cost of a random walk's step.
+
 Clearance of the map's cell centres (:meth:`clearance_grid`) is updated incrementally:
-new representatives lower the distances of the cells within ``grid_cap_m`` of them; the
-grid is recomputed from scratch only after a representative was removed. Distances beyond
-``grid_cap_m`` are stored as ``grid_cap_m`` (the buffers asked of it are far smaller).
+each new representative lowers the distances of the cells within ``grid_cap_m`` of it,
+over the square window of cells that holds that disc (:func:`lower_clearance_kernel`);
+the grid is recomputed from scratch only after a representative was removed. Distances
+beyond ``grid_cap_m`` are stored as ``grid_cap_m`` (the buffers asked of it are far
+smaller).
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
-#: Clearance of cell centres is exact up to this distance, metres (see the module docstring).
-GRID_CLEARANCE_CAP_M = 1.0
+#: Clearance of cell centres is exact up to this distance, metres (see the module
+#: docstring): above the buffers and sealing distances the planners ask of it with the
+#: library's bodies and sensors (0.1-0.25 m); a larger ask goes to the k-d tree. The cost
+#: of each new representative grows with its square.
+GRID_CLEARANCE_CAP_M = 0.5
+#: The newer clearance tree may grow to this share of the older before both are rebuilt.
+RECENT_SHARE = 0.25
+
+
+@numba.njit(cache=True)
+def lower_clearance_kernel(grid, centres, pts, xmin, ymin, res, cap):  # pragma: no cover - compiled
+    """Lower ``grid (ny, nx)`` to the distance from each cell centre (``centres (ny, nx,
+    2)``, metres) to each of ``pts (k, 2)`` that comes within ``cap`` metres: every cell of
+    the window that holds the disc of radius ``cap`` about the point (one cell of margin
+    for round-off); cells farther than ``cap`` are left alone."""
+    ny, nx = grid.shape
+    for i in range(pts.shape[0]):
+        px, py = pts[i, 0], pts[i, 1]
+        c0 = max(0, int(math.floor((px - cap - xmin) / res)) - 1)
+        c1 = min(nx, int(math.floor((px + cap - xmin) / res)) + 2)
+        r0 = max(0, int(math.floor((py - cap - ymin) / res)) - 1)
+        r1 = min(ny, int(math.floor((py + cap - ymin) / res)) + 2)
+        for r in range(r0, r1):
+            for c in range(c0, c1):
+                dx = centres[r, c, 0] - px
+                dy = centres[r, c, 1] - py
+                d = math.sqrt(dx * dx + dy * dy)
+                if d < cap and d < grid[r, c]:
+                    grid[r, c] = d
 
 
 class BoundaryStore:
@@ -82,6 +120,9 @@ class BoundaryStore:
         self._fine: list[np.ndarray] = []  # fine cell of every raw point
         self._coarse: list[np.ndarray] = []  # coarse flat cell, -1 when out of bounds
         self._tree: cKDTree | None = None
+        self._old_tree: cKDTree | None = None  # clearance: live representatives of rows < _old_rows
+        self._old_rows = 0
+        self._new_tree: cKDTree | None = None  # clearance: live representatives of rows >= _old_rows
         self._live: np.ndarray | None = None  # rows of _reps alive, for the tree
         self._owners: np.ndarray | None = None
         self._grid: np.ndarray | None = None  # (ny, nx) clearance of cell centres
@@ -156,10 +197,12 @@ class BoundaryStore:
                 self._rep_alive[self._fine_rep[gone]] = False
                 self._fine_rep[gone] = -1
                 self._grid_stale = True
+                self._old_tree = None
                 self._changed()
 
     def _changed(self) -> None:
         self._tree = None
+        self._new_tree = None
         self._live = None
         self._owners = None
 
@@ -207,11 +250,35 @@ class BoundaryStore:
         """``(k,)`` distance from each of ``points (k, 2)`` to the nearest representative,
         metres; ``inf`` while there is none."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        tree = self.tree()
-        if tree is None:
+        trees = self._clearance_trees()
+        if not trees:
             return np.full(pts.shape[0], np.inf)
-        dist, _ = tree.query(pts)
-        return np.asarray(dist, dtype=float)
+        dist = np.asarray(trees[0].query(pts)[0], dtype=float)
+        for tree in trees[1:]:
+            np.minimum(dist, tree.query(pts)[0], out=dist)
+        return dist
+
+    def _clearance_trees(self) -> list[cKDTree]:
+        """The trees :meth:`clearance` asks (the module docstring): the one over all live
+        representatives while it is built, else the older and the newer."""
+        if self._tree is not None:
+            return [self._tree]
+        n = self._reps.shape[0]
+        if self._old_tree is not None and n - self._old_rows > RECENT_SHARE * self._old_tree.n:
+            self._old_tree = None
+        if self._old_tree is None:
+            self._new_tree = None
+            self._old_rows = n
+            rows = self._live_rows()
+            if rows.size == 0:
+                return []
+            self._old_tree = cKDTree(self._reps[rows])
+        if self._new_tree is None and n > self._old_rows:
+            rows = np.arange(self._old_rows, n)
+            rows = rows[self._rep_alive[rows]]
+            if rows.size:
+                self._new_tree = cKDTree(self._reps[rows])
+        return [self._old_tree] if self._new_tree is None else [self._old_tree, self._new_tree]
 
     def near(self, point: np.ndarray, radius_m: float, exclude: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``((j, 2), (j,))``: the representatives within ``radius_m`` of ``point`` and the
@@ -243,22 +310,10 @@ class BoundaryStore:
         self._grid_rows = self._reps.shape[0]
         if rows.size == 0:
             return self._grid
-        new = self._reps[rows]
         cap = self.grid_cap_m
-        lo = new.min(axis=0) - cap
-        hi = new.max(axis=0) + cap
-        xmin, ymin = self.bounds[0], self.bounds[1]
-        res = self.resolution_m
-        c0 = max(0, int(math.floor((lo[0] - xmin) / res)))
-        c1 = min(self.nx, int(math.ceil((hi[0] - xmin) / res)) + 1)
-        r0 = max(0, int(math.floor((lo[1] - ymin) / res)))
-        r1 = min(self.ny, int(math.ceil((hi[1] - ymin) / res)) + 1)
-        if c0 >= c1 or r0 >= r1:
-            return self._grid
-        block = centres.reshape(self.ny, self.nx, 2)[r0:r1, c0:c1].reshape(-1, 2)
-        dist, _ = cKDTree(new).query(block, distance_upper_bound=cap)
-        dist = np.minimum(np.asarray(dist, dtype=float), cap).reshape(r1 - r0, c1 - c0)
-        np.minimum(self._grid[r0:r1, c0:c1], dist, out=self._grid[r0:r1, c0:c1])
         # cells beyond the cap of every representative read the cap, not inf
         np.minimum(self._grid, cap, out=self._grid)
+        lower_clearance_kernel(self._grid, np.ascontiguousarray(centres.reshape(self.ny, self.nx, 2)),
+                               np.ascontiguousarray(self._reps[rows]), float(self.bounds[0]),
+                               float(self.bounds[1]), self.resolution_m, cap)
         return self._grid

@@ -40,6 +40,9 @@ if TYPE_CHECKING:
 
 Bounds = tuple[float, float, float, float]
 
+#: What :meth:`ExploredMap.clearance`'s grid bound gives up for round-off, metres.
+_BOUND_SLACK_M = 1e-9
+
 
 def check_bounds(bounds: Bounds, where: str = "bounds") -> Bounds:
     """Validate ``(xmin, ymin, xmax, ymax)`` in metres and return it as floats."""
@@ -326,12 +329,29 @@ class ExploredMap:
         self._open_edge_cache = (self.version, edge)
         return edge
 
-    def clearance(self, points: np.ndarray) -> np.ndarray:
+    def clearance(self, points: np.ndarray, at_least: float | None = None) -> np.ndarray:
         """``(k,)`` distance from each point to the nearest reconstructed boundary point, m.
 
-        ``inf`` while no boundary has been seen.
+        ``inf`` while no boundary has been seen. With ``at_least``, a point whose
+        clearance is sure to reach ``at_least`` reads a lower bound of it in place of the
+        exact distance, itself at least ``at_least``: the clearance of its cell's centre
+        (:meth:`clearance_grid`) less its distance from that centre (the triangle
+        inequality) and 1 nm for round-off. Every test ``clearance >= t`` with
+        ``t <= at_least`` answers as it would on the exact distances, and the k-d tree is
+        asked only about the rest: in open space, most of a path's samples.
         """
-        return self._store.clearance(points)
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        if at_least is None or pts.shape[0] == 0:
+            return self._store.clearance(pts)
+        grid = self._store.clearance_grid(self._centres)
+        cells = self.cell_of(pts)
+        flat = cells[:, 0] * self.nx + cells[:, 1]
+        off = pts - self._centres[flat]
+        out = grid.reshape(-1)[flat] - np.sqrt(off[:, 0] * off[:, 0] + off[:, 1] * off[:, 1]) - _BOUND_SLACK_M
+        exact = ~(out >= at_least)
+        if exact.any():
+            out[exact] = self._store.clearance(pts[exact])
+        return out
 
     def boundary_near(self, point: np.ndarray, radius_m: float, *, exclude: int | None = None) -> np.ndarray:
         """``(k, 2)`` reconstructed boundary points within ``radius_m`` of ``point``.
@@ -349,10 +369,14 @@ class ExploredMap:
         seers = origins[owners] if owners.size else np.zeros((0, 2))
         return pts, seers
 
-    def clearance_grid(self) -> np.ndarray:
+    def clearance_grid(self, exact_to_m: float = 0.0) -> np.ndarray:
         """``(ny, nx)`` distance of each cell centre to the nearest reconstructed boundary
-        point, metres (exact up to :data:`planning.boundary_store.GRID_CLEARANCE_CAP_M`,
-        that value beyond; ``inf`` before any boundary). Read-only."""
+        point, metres (``inf`` before any boundary). Read-only. Exact up to
+        :data:`planning.boundary_store.GRID_CLEARANCE_CAP_M` and that value beyond (kept
+        up to date as scans arrive), or exact everywhere when ``exact_to_m`` reaches that
+        cap (asked of the k-d tree anew: a test against a distance that large)."""
+        if exact_to_m >= self._store.grid_cap_m:
+            return self.clearance(self._centres).reshape(self.shape)
         view = self._store.clearance_grid(self._centres).view()
         view.setflags(write=False)
         return view
@@ -361,10 +385,7 @@ class ExploredMap:
         """``(ny, nx)`` bool: free cells at least ``clearance_m`` from every reconstructed
         boundary point and from the edges of :attr:`bounds` (the arena's walls are known
         before they are seen)."""
-        if clearance_m > self._store.grid_cap_m:
-            far = self.clearance(self._centres).reshape(self.shape) >= clearance_m
-        else:
-            far = self.clearance_grid() >= clearance_m
+        far = self.clearance_grid(exact_to_m=clearance_m) >= clearance_m
         return self.free_mask & far & (self.wall_distance() >= clearance_m)
 
     def wall_distance(self) -> np.ndarray:

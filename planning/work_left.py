@@ -162,7 +162,7 @@ def open_unknown(emap: ExploredMap, seal_m: float) -> np.ndarray:
     """``(ny, nx)`` bool: unknown cells farther than ``seal_m`` from every reconstructed
     boundary point (see the module docstring)."""
     unknown = emap.unknown_mask
-    clear = emap.clearance_grid()
+    clear = emap.clearance_grid(exact_to_m=seal_m)
     if seal_m > 0 and np.isfinite(clear).any():
         unknown &= clear > seal_m
     return unknown
