@@ -7,6 +7,7 @@ import pytest
 
 from perception import Scan, VisibilityConfig, visibility
 from planning import ExploredMap
+from planning.boundary_store import GRID_CLEARANCE_CAP_M
 from tests.planning.conftest import FAST_VIS, Scene
 
 
@@ -39,6 +40,26 @@ def test_is_seen_exact_and_clearance(circle_scene):
     # nearest reconstructed boundary point of (0, -1) is the disc's front at (0, -0.5)
     assert m.clearance(pts[:1])[0] == pytest.approx(0.5, abs=0.02)
     assert m.explored_fraction() > 0.3
+
+
+@pytest.mark.parametrize("at_least", [0.05, 0.3, 0.7])
+def test_clearance_at_least_answers_every_threshold_below_it_as_the_exact_distance(circle_scene, at_least):
+    m = ExploredMap(circle_scene.domain, 0.05)
+    for pose in ((0.0, -1.5, 0.0), (1.4, 0.3, 0.0), (-1.2, 1.1, 0.0)):
+        m.add(_vis(circle_scene, pose))
+    pts = np.random.default_rng(5).uniform(-2.2, 2.2, size=(2000, 2))  # some off the map
+    exact = m.clearance(pts)
+    fast = m.clearance(pts, at_least=at_least)
+    bounded = fast != exact
+    assert np.all(fast <= exact + 1e-12)  # a lower bound where it is not exact
+    assert np.all(fast[bounded] >= at_least)  # and then it clears the threshold
+    for t in (0.0, 0.5 * at_least, at_least - 1e-6, at_least):
+        np.testing.assert_array_equal(fast >= t, exact >= t)
+    # the bound is within a cell's diagonal of the distance: points that clear the
+    # threshold by more (under the grid's cap) never ask the tree
+    sure = m.in_bounds(pts) & (exact >= at_least + 0.05 * np.sqrt(2) + 1e-6) & (exact + 0.05 < GRID_CLEARANCE_CAP_M)
+    assert np.all(bounded[sure])
+    assert sure.sum() > (50 if at_least < 0.4 else -1)
 
 
 def test_grid_helpers_round_trip():
