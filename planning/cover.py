@@ -159,7 +159,7 @@ def plan_cover(emap: ExploredMap, work: WorkLeft, robot: int, position: np.ndarr
     # the next is tried rather than no step at all
     ranked.sort(key=lambda c: (c[0], c[1]))
     for _, path_m, gain, item, target, aimed in ranked[:PLAN_TRIES]:
-        if not point_is_safe(emap, target, min(lam, float(emap.clearance(target, at_least=lam)[0]))):
+        if not point_is_safe(emap, target, min(lam, float(emap.clearance(target)[0]))):
             continue
         waypoints = free_path(emap, position, target, lam)
         if waypoints is None:

@@ -40,9 +40,6 @@ if TYPE_CHECKING:
 
 Bounds = tuple[float, float, float, float]
 
-#: What :meth:`ExploredMap.clearance`'s grid bound gives up for round-off, metres.
-_BOUND_SLACK_M = 1e-9
-
 
 def check_bounds(bounds: Bounds, where: str = "bounds") -> Bounds:
     """Validate ``(xmin, ymin, xmax, ymax)`` in metres and return it as floats."""
@@ -329,29 +326,12 @@ class ExploredMap:
         self._open_edge_cache = (self.version, edge)
         return edge
 
-    def clearance(self, points: np.ndarray, at_least: float | None = None) -> np.ndarray:
+    def clearance(self, points: np.ndarray) -> np.ndarray:
         """``(k,)`` distance from each point to the nearest reconstructed boundary point, m.
 
-        ``inf`` while no boundary has been seen. With ``at_least``, a point whose
-        clearance is sure to reach ``at_least`` reads a lower bound of it in place of the
-        exact distance, itself at least ``at_least``: the clearance of its cell's centre
-        (:meth:`clearance_grid`) less its distance from that centre (the triangle
-        inequality) and 1 nm for round-off. Every test ``clearance >= t`` with
-        ``t <= at_least`` answers as it would on the exact distances, and the k-d tree is
-        asked only about the rest: in open space, most of a path's samples.
+        ``inf`` while no boundary has been seen.
         """
-        pts = np.atleast_2d(np.asarray(points, dtype=float))
-        if at_least is None or pts.shape[0] == 0:
-            return self._store.clearance(pts)
-        grid = self._store.clearance_grid(self._centres)
-        cells = self.cell_of(pts)
-        flat = cells[:, 0] * self.nx + cells[:, 1]
-        off = pts - self._centres[flat]
-        out = grid.reshape(-1)[flat] - np.sqrt(off[:, 0] * off[:, 0] + off[:, 1] * off[:, 1]) - _BOUND_SLACK_M
-        exact = ~(out >= at_least)
-        if exact.any():
-            out[exact] = self._store.clearance(pts[exact])
-        return out
+        return self._store.clearance(points)
 
     def boundary_near(self, point: np.ndarray, radius_m: float, *, exclude: int | None = None) -> np.ndarray:
         """``(k, 2)`` reconstructed boundary points within ``radius_m`` of ``point``.

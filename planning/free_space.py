@@ -40,26 +40,13 @@ def segment_samples(a: np.ndarray, b: np.ndarray, spacing_m: float) -> np.ndarra
     return a + t * (b - a)
 
 
-def _sample_clearances(emap: ExploredMap, s: np.ndarray, lam: float, spacing: float) -> tuple[np.ndarray, float]:
-    """``(c, need)``: the clearances of the samples ``s (k, 2)`` along a move from ``s[0]``
-    and the clearance ``need`` asked of them (``_with_sag(min(lam, c[0]))``). ``c`` is exact
-    wherever it falls short of ``max(lam, need)``, every threshold a move's tests compare
-    it with (:meth:`ExploredMap.clearance`'s ``at_least``)."""
-    floor = max(lam, _with_sag(lam, spacing))
-    c = emap.clearance(s, at_least=floor)
-    need = _with_sag(min(lam, float(c[0])), spacing)
-    if need > floor:  # a start nearer a boundary than lam asks more of its samples
-        c = emap.clearance(s)
-    return c, need
-
-
 def point_is_safe(emap: ExploredMap, p: np.ndarray, lam: float) -> bool:
     """The point is in the arena, seen, and at least ``lam`` from every seen boundary."""
     p = np.atleast_2d(np.asarray(p, dtype=float))
     return bool(
         emap.in_bounds(p).all()
         and emap.is_seen(p).all()
-        and (emap.clearance(p, at_least=lam) >= lam - _EPS).all()
+        and (emap.clearance(p) >= lam - _EPS).all()
     )
 
 
@@ -74,8 +61,9 @@ def segment_is_safe(emap: ExploredMap, a: np.ndarray, b: np.ndarray, lam: float,
     """
     spacing = 0.25 * emap.resolution_m
     s = segment_samples(a, b, spacing)
-    c, need = _sample_clearances(emap, s, lam, spacing)
+    c = emap.clearance(s)
     end = lam if end_clearance_m is None else min(lam, float(end_clearance_m))
+    need = _with_sag(min(lam, float(c[0])), spacing)
     if end < lam:
         need = np.minimum(need, end + np.hypot(*(s - s[-1]).T) - _EPS)[1:]
     if np.any(c[1:] < need) or c[-1] < end - _EPS:
@@ -99,7 +87,8 @@ def longest_safe_move(
     n = max(2, int(math.ceil(length / spacing)) + 1)
     r = np.linspace(0.0, length, n)
     s = start + r[:, None] * np.asarray(unit, dtype=float)
-    c, need = _sample_clearances(emap, s, lam, spacing)
+    c = emap.clearance(s)
+    need = _with_sag(min(lam, float(c[0])), spacing)
     ok = (c >= need) & emap.in_bounds(s)
     ok[1:] &= emap.is_seen(s[1:])
     ok[0] = True

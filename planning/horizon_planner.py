@@ -342,7 +342,7 @@ class HorizonPlanner(HorizonMoves, FleetPlanner):
                 if d is not None:
                     return d
                 continue
-            end = min(cfg.lam, float(self._map.clearance(edge.vantage, at_least=cfg.lam)[0]))
+            end = min(cfg.lam, float(self._map.clearance(edge.vantage)[0]))
             waypoints = free_path(self._map, pos, edge.vantage, cfg.lam, end_clearance_m=end)
             if waypoints is None:
                 continue

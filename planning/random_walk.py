@@ -88,7 +88,7 @@ class RandomWalkPlanner(BaselinePlanner):
             cand = self.rng.uniform(lo, hi, size=(batch, 2))
             drawn += batch
             ok = np.asarray(vis.xi(cand), dtype=float) >= 0.0
-            ok &= self._map.clearance(cand, at_least=cfg.buffer_m) >= cfg.buffer_m
+            ok &= self._map.clearance(cand) >= cfg.buffer_m
             if others.size:
                 ok &= np.min(np.hypot(cand[:, None, 0] - others[None, :, 0],
                                       cand[:, None, 1] - others[None, :, 1]), axis=1) >= 2 * cfg.buffer_m

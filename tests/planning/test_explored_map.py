@@ -42,24 +42,16 @@ def test_is_seen_exact_and_clearance(circle_scene):
     assert m.explored_fraction() > 0.3
 
 
-@pytest.mark.parametrize("at_least", [0.05, 0.3, 0.7])
-def test_clearance_at_least_answers_every_threshold_below_it_as_the_exact_distance(circle_scene, at_least):
+def test_clearance_grid_is_capped_unless_a_larger_distance_is_asked(circle_scene):
     m = ExploredMap(circle_scene.domain, 0.05)
-    for pose in ((0.0, -1.5, 0.0), (1.4, 0.3, 0.0), (-1.2, 1.1, 0.0)):
-        m.add(_vis(circle_scene, pose))
-    pts = np.random.default_rng(5).uniform(-2.2, 2.2, size=(2000, 2))  # some off the map
-    exact = m.clearance(pts)
-    fast = m.clearance(pts, at_least=at_least)
-    bounded = fast != exact
-    assert np.all(fast <= exact + 1e-12)  # a lower bound where it is not exact
-    assert np.all(fast[bounded] >= at_least)  # and then it clears the threshold
-    for t in (0.0, 0.5 * at_least, at_least - 1e-6, at_least):
-        np.testing.assert_array_equal(fast >= t, exact >= t)
-    # the bound is within a cell's diagonal of the distance: points that clear the
-    # threshold by more (under the grid's cap) never ask the tree
-    sure = m.in_bounds(pts) & (exact >= at_least + 0.05 * np.sqrt(2) + 1e-6) & (exact + 0.05 < GRID_CLEARANCE_CAP_M)
-    assert np.all(bounded[sure])
-    assert sure.sum() > (50 if at_least < 0.4 else -1)
+    m.add(_vis(circle_scene, (0.0, -1.5, 0.0)))
+    exact = m.clearance(m.cell_centres().reshape(-1, 2)).reshape(m.shape)
+    assert exact.max() > 2 * GRID_CLEARANCE_CAP_M  # the map reaches past the cap
+    np.testing.assert_allclose(m.clearance_grid(), np.minimum(exact, GRID_CLEARANCE_CAP_M), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(m.clearance_grid(exact_to_m=GRID_CLEARANCE_CAP_M), exact)
+    # so a traversable test past the cap is still exact
+    need = GRID_CLEARANCE_CAP_M + 0.2
+    np.testing.assert_array_equal(m.traversable_mask(need), m.free_mask & (exact >= need) & (m.wall_distance() >= need))
 
 
 def test_grid_helpers_round_trip():
