@@ -133,9 +133,14 @@ class Context:
         worlds_seen: dict[str, Any] = {}
         texts = {}
         for c in configs:
-            if c.world not in worlds_seen:
-                worlds_seen[c.world] = resolve_world(c.world)
-            texts[c.seed] = config_to_toml(pin_world_file(c, worlds_seen[c.world]))
+            # only a file world is pinned (to its absolute path); a library or generated
+            # world is left to the workers, which build it anyway: built here too, 1000
+            # Fig. 5 worlds kept both workers waiting 21 s before each batch
+            if Path(c.world).exists():
+                if c.world not in worlds_seen:
+                    worlds_seen[c.world] = resolve_world(c.world)
+                c = pin_world_file(c, worlds_seen[c.world])
+            texts[c.seed] = config_to_toml(c)
         rows: dict[int, dict[str, Any]] = {}
 
         def emit(seed: int, row: dict[str, Any]) -> None:
