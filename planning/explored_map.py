@@ -356,8 +356,9 @@ class ExploredMap:
         up to date as scans arrive), or exact everywhere when ``exact_to_m`` reaches that
         cap (asked of the k-d tree anew: a test against a distance that large)."""
         if exact_to_m >= self._store.grid_cap_m:
-            return self.clearance(self._centres).reshape(self.shape)
-        view = self._store.clearance_grid(self._centres).view()
+            view = self.clearance(self._centres).reshape(self.shape)
+        else:
+            view = self._store.clearance_grid(self._centres).view()
         view.setflags(write=False)
         return view
 
