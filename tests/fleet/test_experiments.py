@@ -179,6 +179,37 @@ def test_fan_out_on_two_workers_keeps_order_and_seeds(tmp_path):
     assert not (tmp_path / "runs" / "c").exists()
 
 
+def test_fan_out_builds_only_the_file_worlds_it_pins(tmp_path, monkeypatch):
+    """A batch pins a file world to its absolute path (its workers may start elsewhere) and
+    leaves a library or generated world to the workers, without building it first."""
+    import shutil
+
+    import fleet.run.runner as runner
+    from fleet.config import RunConfig, config_from_toml
+    from tests.fleet.test_run import DATA
+
+    built = []
+    real = runner.resolve_world
+    monkeypatch.setattr(runner, "resolve_world", lambda ref: built.append(ref) or real(ref))
+    shutil.copy(DATA / "wide_door.toml", tmp_path / "door.toml")
+    monkeypatch.chdir(tmp_path)
+    sent = {}
+
+    class Keep:
+        def run(self, texts, runs_dir, record, emit):
+            sent.update(texts)
+            for seed in texts:
+                emit(seed, {"seed": seed, "run_id": f"s{seed}", "ended": "finished"})
+
+    ctx = Context(tmp_path / "out", backend=Keep())
+    ctx.fan_out("b", [RunConfig(world="fig5@4", seed=1), RunConfig(world="fig7", seed=2),
+                      RunConfig(world="door.toml", seed=3), RunConfig(world="door.toml", seed=4)])
+    assert built == ["door.toml"]  # once, and only the file
+    worlds_sent = {s: config_from_toml(t, source="test").world for s, t in sent.items()}
+    assert worlds_sent[1] == "fig5@4" and worlds_sent[2] == "fig7"
+    assert worlds_sent[3] == worlds_sent[4] == str((tmp_path / "door.toml").resolve())
+
+
 def test_true_occupancy_rasterises_obstacles_and_walls():
     box = Obstacle("b", ObstacleKind.BOX, shapely.box(0.0, 0.0, 0.5, 0.25))
     world = World("w", (-1.0, -1.0, 1.0, 1.0), (box,), (Pose2(-0.5, -0.5),))
