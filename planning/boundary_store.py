@@ -297,12 +297,14 @@ class BoundaryStore:
         """``(ny, nx)`` distance of each cell centre (``centres (ny*nx, 2)``) to the nearest
         representative, at most ``grid_cap_m`` (``inf`` before any); see the module
         docstring for the incremental update."""
+        cap = self.grid_cap_m
         if self._grid is None or self._grid_stale:
-            self._grid = np.full((self.ny, self.nx), np.inf)
-            self._grid_rows = 0
-            self._grid_stale = False
             if not self._rep_alive.any():
-                return self._grid
+                self._grid = None  # made afresh once there is a representative
+                return np.full((self.ny, self.nx), np.inf)
+            # cells beyond the cap of every representative read the cap
+            self._grid = np.full((self.ny, self.nx), cap)
+            self._grid_stale = False
             rows = self._live_rows()
         else:
             rows = np.arange(self._grid_rows, self._reps.shape[0])
@@ -310,9 +312,6 @@ class BoundaryStore:
         self._grid_rows = self._reps.shape[0]
         if rows.size == 0:
             return self._grid
-        cap = self.grid_cap_m
-        # cells beyond the cap of every representative read the cap, not inf
-        np.minimum(self._grid, cap, out=self._grid)
         lower_clearance_kernel(self._grid, np.ascontiguousarray(centres.reshape(self.ny, self.nx, 2)),
                                np.ascontiguousarray(self._reps[rows]), float(self.bounds[0]),
                                float(self.bounds[1]), self.resolution_m, cap)
