@@ -34,6 +34,7 @@ import numpy as np
 import shapely
 
 import worlds
+from worlds.segment_distance import SegmentDistance
 
 DEFAULT_SPACING_M = 0.01
 DEFAULT_TOLERANCE_M = 2e-3
@@ -218,12 +219,26 @@ class MapError:
                 "free_iou": clean(self.free_iou)}
 
 
+def _boundary_segments(world: worlds.World) -> SegmentDistance:
+    """The segments of :func:`true_boundary`, bucketed (cached with the world)."""
+    index = world._cache.get("true_boundary_segments")
+    if index is None:
+        ends = [np.asarray(shapely.get_coordinates(part), dtype=float)
+                for part in shapely.get_parts(true_boundary(world))]
+        a = np.concatenate([c[:-1] for c in ends if len(c) > 1] or [np.zeros((0, 2))])
+        b = np.concatenate([c[1:] for c in ends if len(c) > 1] or [np.zeros((0, 2))])
+        index = world._cache["true_boundary_segments"] = SegmentDistance(a, b)
+    return index
+
+
 def boundary_distance(world: worlds.World, points: np.ndarray) -> np.ndarray:
-    """``(k,)`` distance in metres from each of ``points`` (k, 2) to the true boundary."""
+    """``(k,)`` distance in metres from each of ``points`` (k, 2) to the true boundary:
+    shapely's distance to :func:`true_boundary`, the same numbers, from a grid of its
+    segments (:class:`worlds.segment_distance.SegmentDistance`)."""
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     if points.shape[0] == 0:
         return np.zeros(0)
-    return np.asarray(shapely.distance(shapely.points(points), true_boundary(world)), dtype=float)
+    return _boundary_segments(world)(points)
 
 
 def free_iou(world: worlds.World, free_mask: np.ndarray, cell_centres: np.ndarray) -> float:

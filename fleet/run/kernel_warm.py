@@ -111,7 +111,7 @@ def _finish(proc: Any) -> None:
 def warm_sensing(config: RunConfig) -> list[Any]:
     """Build the scene of ``config`` with its robots and scan once with every LIDAR
     (compiling the scene's and the world's ray kernels), and test the world's boundary
-    against the scans' poses as the run's coverage does; returns the scans."""
+    against the scans' poses as the run's coverage and map error do; returns the scans."""
     import sim
     from fleet import metrics
     from fleet.run.bodies import add_bodies, body_plan, fit_world, lidar_config
@@ -136,6 +136,7 @@ def warm_sensing(config: RunConfig) -> list[Any]:
     tracker = metrics.CoverageTracker(world)
     for s in scans:
         tracker.add(np.asarray(s.pose)[:2], float(s.max_range_m))
+    metrics.boundary_distance(world, np.array([np.asarray(s.pose)[:2] for s in scans]))
     return scans
 
 
