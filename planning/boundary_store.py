@@ -24,13 +24,16 @@ run's step stays flat in the run's length. What is given up: a representative st
 its fine cell, so distances are exact to within ``dedup_m * sqrt(2)`` of the raw points
 (1.4 cm at the default).
 
-Point clearances (:meth:`clearance`) are answered by two k-d trees: one over the
-representatives up to some row, built rarely, and one over the few added since, built
-when they change; the distance is the smaller of the two answers, the same number one
-tree over all of them gives. The older tree is rebuilt when the newer holds more than a
-quarter of its size (:data:`RECENT_SHARE`), or after a representative was removed. One
-tree over all of them was built anew at every step of a run, each time a scan added a
-few representatives: it was the largest single cost of a random walk's step.
+Point clearances (:meth:`clearance`) are answered from square buckets of side
+``bucket_m`` (four map cells by default) that list the representatives lying in them, a
+list each representative joins when it is made: nothing is rebuilt as scans arrive, and a
+removed representative is skipped. A query searches the rings of buckets about its point
+until no unsearched bucket can hold a nearer representative
+(:func:`planning.boundary_kernels.nearest_kernel`); the distance is the one a k-d tree
+over the live representatives gives, bit for bit. Two k-d trees did this before (one
+rebuilt rarely, one over the representatives added since, rebuilt at every scan): with
+those builds and the trees' fixed cost per query, clearances were a tenth of a step of
+either planner on Fig. 5.
 
 Clearance of the map's cell centres (:meth:`clearance_grid`) is updated incrementally:
 each new representative lowers the distances of the cells within ``grid_cap_m`` of it,
@@ -44,39 +47,18 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
+from planning.boundary_kernels import link_points, lower_clearance_kernel, nearest_kernel
+
 #: Clearance of cell centres is exact up to this distance, metres (see the module
 #: docstring): above the buffers and sealing distances the planners ask of it with the
-#: library's bodies and sensors (0.1-0.25 m); a larger ask goes to the k-d tree. The cost
-#: of each new representative grows with its square.
+#: library's bodies and sensors (0.1-0.25 m); a larger ask goes to the point clearances.
+#: The cost of each new representative grows with its square.
 GRID_CLEARANCE_CAP_M = 0.5
-#: The newer clearance tree may grow to this share of the older before both are rebuilt.
-RECENT_SHARE = 0.25
-
-
-@numba.njit(cache=True)
-def lower_clearance_kernel(grid, centres, pts, xmin, ymin, res, cap):  # pragma: no cover - compiled
-    """Lower ``grid (ny, nx)`` to the distance from each cell centre (``centres (ny, nx,
-    2)``, metres) to each of ``pts (k, 2)`` that comes within ``cap`` metres: every cell of
-    the window that holds the disc of radius ``cap`` about the point (one cell of margin
-    for round-off); cells farther than ``cap`` are left alone."""
-    ny, nx = grid.shape
-    for i in range(pts.shape[0]):
-        px, py = pts[i, 0], pts[i, 1]
-        c0 = max(0, int(math.floor((px - cap - xmin) / res)) - 1)
-        c1 = min(nx, int(math.floor((px + cap - xmin) / res)) + 2)
-        r0 = max(0, int(math.floor((py - cap - ymin) / res)) - 1)
-        r1 = min(ny, int(math.floor((py + cap - ymin) / res)) + 2)
-        for r in range(r0, r1):
-            for c in range(c0, c1):
-                dx = centres[r, c, 0] - px
-                dy = centres[r, c, 1] - py
-                d = math.sqrt(dx * dx + dy * dy)
-                if d < cap and d < grid[r, c]:
-                    grid[r, c] = d
+#: Side of the clearance buckets, in map cells (see the module docstring).
+BUCKET_CELLS = 2
 
 
 class BoundaryStore:
@@ -92,10 +74,14 @@ class BoundaryStore:
         ``resolution_m / 5``).
     grid_cap_m : float
         Cell-centre clearances beyond this are stored as this, metres.
+    bucket_m : float or None
+        Side of the buckets of point clearances, metres (default
+        ``BUCKET_CELLS * resolution_m``).
     """
 
     def __init__(self, bounds: tuple[float, float, float, float], resolution_m: float,
-                 dedup_m: float | None = None, grid_cap_m: float = GRID_CLEARANCE_CAP_M) -> None:
+                 dedup_m: float | None = None, grid_cap_m: float = GRID_CLEARANCE_CAP_M,
+                 bucket_m: float | None = None) -> None:
         self.bounds = bounds
         self.resolution_m = float(resolution_m)
         self.dedup_m = float(dedup_m) if dedup_m is not None else self.resolution_m / 5.0
@@ -120,9 +106,16 @@ class BoundaryStore:
         self._fine: list[np.ndarray] = []  # fine cell of every raw point
         self._coarse: list[np.ndarray] = []  # coarse flat cell, -1 when out of bounds
         self._tree: cKDTree | None = None
-        self._old_tree: cKDTree | None = None  # clearance: live representatives of rows < _old_rows
-        self._old_rows = 0
-        self._new_tree: cKDTree | None = None  # clearance: live representatives of rows >= _old_rows
+        self.bucket_m = float(bucket_m) if bucket_m is not None else BUCKET_CELLS * self.resolution_m
+        if not (self.bucket_m > 0 and math.isfinite(self.bucket_m)):
+            raise ValueError(f"BoundaryStore bucket_m must be > 0, got {bucket_m!r}")
+        # one bucket of margin all round: a wall's returns fall a little past the bounds
+        self._bucket_origin = (xmin - self.bucket_m, ymin - self.bucket_m)
+        self.bnx = max(1, int(math.ceil((xmax - xmin) / self.bucket_m - 1e-9))) + 2
+        self.bny = max(1, int(math.ceil((ymax - ymin) / self.bucket_m - 1e-9))) + 2
+        self._bucket_head = np.full(self.bnx * self.bny, -1, dtype=np.int64)
+        self._bucket_next = np.zeros(0, dtype=np.int64)  # per row of _reps
+        self._off_buckets = np.zeros(0, dtype=np.int64)  # rows lying off the buckets
         self._live: np.ndarray | None = None  # rows of _reps alive, for the tree
         self._owners: np.ndarray | None = None
         self._grid: np.ndarray | None = None  # (ny, nx) clearance of cell centres
@@ -190,6 +183,7 @@ class BoundaryStore:
                 self._rep_owner = np.concatenate((self._rep_owner, np.full(new_cells.size, index)))
                 self._rep_alive = np.concatenate((self._rep_alive, np.ones(new_cells.size, bool)))
                 self._fine_rep[new_cells] = np.arange(start, start + new_cells.size)
+                self._bucket(pts, start)
                 self._changed()
         else:
             gone = np.unique(fine[self._fine_count[fine] == 0])
@@ -197,12 +191,25 @@ class BoundaryStore:
                 self._rep_alive[self._fine_rep[gone]] = False
                 self._fine_rep[gone] = -1
                 self._grid_stale = True
-                self._old_tree = None
                 self._changed()
+
+    def _bucket(self, pts: np.ndarray, start: int) -> None:
+        """Link the new representatives ``pts (k, 2)``, rows from ``start``, into the
+        clearance buckets (or the list of those off them)."""
+        xmin, ymin = self._bucket_origin
+        fx = (pts[:, 0] - xmin) / self.bucket_m
+        fy = (pts[:, 1] - ymin) / self.bucket_m
+        on = (fx >= 0) & (fx <= self.bnx) & (fy >= 0) & (fy <= self.bny)  # closed squares
+        ix = np.minimum(np.floor(fx[on]).astype(np.int64), self.bnx - 1)
+        iy = np.minimum(np.floor(fy[on]).astype(np.int64), self.bny - 1)
+        rows = start + np.arange(pts.shape[0])
+        self._bucket_next = np.concatenate((self._bucket_next, np.full(pts.shape[0], -1, np.int64)))
+        link_points(self._bucket_head, self._bucket_next, iy * self.bnx + ix, rows[on])
+        if not on.all():
+            self._off_buckets = np.concatenate((self._off_buckets, rows[~on]))
 
     def _changed(self) -> None:
         self._tree = None
-        self._new_tree = None
         self._live = None
         self._owners = None
 
@@ -248,37 +255,15 @@ class BoundaryStore:
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """``(k,)`` distance from each of ``points (k, 2)`` to the nearest representative,
-        metres; ``inf`` while there is none."""
-        pts = np.atleast_2d(np.asarray(points, dtype=float))
-        trees = self._clearance_trees()
-        if not trees:
-            return np.full(pts.shape[0], np.inf)
-        dist = np.asarray(trees[0].query(pts)[0], dtype=float)
-        for tree in trees[1:]:
-            np.minimum(dist, tree.query(pts)[0], out=dist)
-        return dist
-
-    def _clearance_trees(self) -> list[cKDTree]:
-        """The trees :meth:`clearance` asks (the module docstring): the one over all live
-        representatives while it is built, else the older and the newer."""
-        if self._tree is not None:
-            return [self._tree]
-        n = self._reps.shape[0]
-        if self._old_tree is not None and n - self._old_rows > RECENT_SHARE * self._old_tree.n:
-            self._old_tree = None
-        if self._old_tree is None:
-            self._new_tree = None
-            self._old_rows = n
-            rows = self._live_rows()
-            if rows.size == 0:
-                return []
-            self._old_tree = cKDTree(self._reps[rows])
-        if self._new_tree is None and n > self._old_rows:
-            rows = np.arange(self._old_rows, n)
-            rows = rows[self._rep_alive[rows]]
-            if rows.size:
-                self._new_tree = cKDTree(self._reps[rows])
-        return [self._old_tree] if self._new_tree is None else [self._old_tree, self._new_tree]
+        metres; ``inf`` while there is none (the module docstring)."""
+        pts = np.ascontiguousarray(np.atleast_2d(np.asarray(points, dtype=float)))
+        if not np.isfinite(pts).all():
+            raise ValueError("BoundaryStore.clearance: points must be finite")
+        out = np.empty(pts.shape[0])
+        nearest_kernel(pts, self._reps, self._rep_alive, self._bucket_head, self._bucket_next,
+                       self._off_buckets, *self._bucket_origin, self.bucket_m, self.bnx,
+                       self.bny, out)
+        return out
 
     def near(self, point: np.ndarray, radius_m: float, exclude: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``((j, 2), (j,))``: the representatives within ``radius_m`` of ``point`` and the

@@ -354,7 +354,8 @@ class ExploredMap:
         point, metres (``inf`` before any boundary). Read-only. Exact up to
         :data:`planning.boundary_store.GRID_CLEARANCE_CAP_M` and that value beyond (kept
         up to date as scans arrive), or exact everywhere when ``exact_to_m`` reaches that
-        cap (asked of the k-d tree anew: a test against a distance that large)."""
+        cap (the point clearances of every centre, asked anew: a test against a distance
+        that large)."""
         if exact_to_m >= self._store.grid_cap_m:
             view = self.clearance(self._centres).reshape(self.shape)
         else:

@@ -1,5 +1,5 @@
 """The boundary store's clearances against brute force and one k-d tree over all of its
-points, as observations come and go."""
+points, as observations come and go; the kernels against their Python twins."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from planning.boundary_store import RECENT_SHARE, BoundaryStore, lower_clearance_kernel
+from planning.boundary_kernels import lower_clearance_kernel, nearest_kernel
+from planning.boundary_store import BoundaryStore
 
 BOUNDS = (-2.0, -1.0, 3.0, 2.5)
 RES = 0.05
@@ -40,34 +41,52 @@ def test_clearance_and_grid_equal_brute_force_as_scans_arrive_and_points_leave()
     centres = _centres(store)
     queries = rng.uniform(BOUNDS[:2], BOUNDS[2:], size=(300, 2))
     assert np.all(np.isinf(store.clearance(queries)))
-    rebuilt = 0
     for step in range(40):
         index = store.add(_arc(rng, int(rng.integers(5, 120))))
         if step % 9 == 8:  # a teammate's body return: points of an older scan leave
             old = int(rng.integers(0, index + 1))
             store.drop(old, rng.random(store.raw(old).shape[0]) < 0.5)
-        old_rows = store._old_rows
         got = store.clearance(queries)
-        rebuilt += store._old_rows != old_rows
         reps = store.points()
         np.testing.assert_array_equal(got, cKDTree(reps).query(queries)[0])  # bit for bit
         np.testing.assert_allclose(got, _brute(reps, queries), rtol=0, atol=1e-12)
         grid = store.clearance_grid(centres)
         want = np.minimum(_brute(reps, centres), store.grid_cap_m).reshape(store.ny, store.nx)
         np.testing.assert_allclose(grid, want, rtol=0, atol=1e-12)
-    assert rebuilt >= 2  # the older tree was rebuilt along the way, not only at the start
 
 
-def test_the_newer_tree_stays_below_its_share_of_the_older() -> None:
-    rng = np.random.default_rng(3)
+@pytest.mark.parametrize("bucket_m", [0.01, 0.2, 10.0])
+def test_clearance_off_the_buckets_and_far_from_every_point(bucket_m: float) -> None:
+    """Points off the arena (a noisy return past a wall), queries far outside it, buckets
+    smaller than the spacing and larger than the arena: still the k-d tree's numbers."""
+    rng = np.random.default_rng(5)
+    store = BoundaryStore(BOUNDS, RES, bucket_m=bucket_m)
+    for _ in range(6):
+        store.add(_arc(rng, 40))
+    store.add(np.array([[-2.3, 0.0], [3.0, 2.5], [3.2, 3.1], [0.0, -1.0], [-40.0, 1.0]]))
+    assert store._off_buckets.size >= 1  # at least the one 38 m out is off every bucket
+    queries = np.vstack([rng.uniform([-8.0, -7.0], [9.0, 8.0], size=(400, 2)), store.points()[:20]])
+    got = store.clearance(queries)
+    np.testing.assert_array_equal(got, cKDTree(store.points()).query(queries)[0])
+    assert np.all(got[-20:] == 0.0)
+    with pytest.raises(ValueError, match="finite"):
+        store.clearance(np.array([[np.nan, 0.0]]))
+
+
+def test_nearest_kernel_matches_its_python_twin() -> None:
+    rng = np.random.default_rng(2)
     store = BoundaryStore(BOUNDS, RES)
-    q = rng.uniform(BOUNDS[:2], BOUNDS[2:], size=(10, 2))
-    for _ in range(30):
-        store.add(_arc(rng, 60))
-        store.clearance(q)
-        trees = store._clearance_trees()
-        if len(trees) == 2:
-            assert trees[1].n <= RECENT_SHARE * trees[0].n + 1e-9
+    for _ in range(5):
+        store.add(_arc(rng, 50))
+    store.drop(1, np.ones(store.raw(1).shape[0], bool))  # dead rows are skipped
+    q = rng.uniform([-3.0, -2.0], [4.0, 3.5], size=(200, 2))
+    args = (store._reps, store._rep_alive, store._bucket_head, store._bucket_next,
+            store._off_buckets, *store._bucket_origin, store.bucket_m, store.bnx, store.bny)
+    a, b = np.empty(200), np.empty(200)
+    nearest_kernel(q, *args, a)
+    nearest_kernel.py_func(q, *args, b)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(a, cKDTree(store.points()).query(q)[0])
 
 
 @pytest.mark.parametrize("cap", [0.05, 0.3, 1.0])
