@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 
 @numba.njit(cache=True)
@@ -76,6 +77,47 @@ def nearest_kernel(points, pts, alive, head, nxt, outside, xmin, ymin, cell, nx,
                 break  # every bucket searched
             r += 1
         out[i] = math.sqrt(best)
+
+
+@numba.njit(cache=True)
+def _push(found, n, j):  # pragma: no cover - compiled
+    """``found`` with ``j`` at position ``n`` (grown when full)."""
+    if n == found.shape[0]:
+        grown = np.empty(2 * n, dtype=np.int64)
+        grown[:n] = found
+        found = grown
+    found[n] = j
+    return found
+
+
+@numba.njit(cache=True)
+def ball_kernel(px, py, radius, pts, alive, head, nxt, outside, xmin, ymin, cell, nx, ny):  # pragma: no cover - compiled
+    """``(j,)`` int64: the live rows of ``pts`` within ``radius`` m of ``(px, py)``
+    (``dx^2 + dy^2 <= radius^2``), from the buckets of :func:`nearest_kernel` that the
+    disc's bounding square touches and the rows off them; in no particular order."""
+    r2 = radius * radius
+    found = np.empty(16, dtype=np.int64)
+    n = 0
+    ix0 = min(max(int(math.floor((px - radius - xmin) / cell)), 0), nx - 1)
+    ix1 = min(max(int(math.floor((px + radius - xmin) / cell)), 0), nx - 1)
+    iy0 = min(max(int(math.floor((py - radius - ymin) / cell)), 0), ny - 1)
+    iy1 = min(max(int(math.floor((py + radius - ymin) / cell)), 0), ny - 1)
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            j = head[iy * nx + ix]
+            while j >= 0:
+                dx, dy = px - pts[j, 0], py - pts[j, 1]
+                if alive[j] and dx * dx + dy * dy <= r2:
+                    found = _push(found, n, j)
+                    n += 1
+                j = nxt[j]
+    for k in range(outside.shape[0]):
+        j = outside[k]
+        dx, dy = px - pts[j, 0], py - pts[j, 1]
+        if alive[j] and dx * dx + dy * dy <= r2:
+            found = _push(found, n, j)
+            n += 1
+    return found[:n]
 
 
 @numba.njit(cache=True)

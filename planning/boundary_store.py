@@ -9,8 +9,8 @@ it (clearance, the search for hidden surface behind a horizon). The store theref
   teammate's body mask is applied to), and
 * one *representative* per fine cell of side ``dedup_m`` (default a fifth of the map's
   cell, 1 cm on the fleet's 5 cm grid): the first kept point that fell into an empty fine
-  cell. The representatives are what geometric queries see (:meth:`points`, the k-d tree,
-  clearances). Their number is bounded by the length of the boundary over ``dedup_m``
+  cell. The representatives are what geometric queries see (:meth:`points`,
+  :meth:`near`, clearances). Their number is bounded by the length of the boundary over ``dedup_m``
   (times the width of the noise band over ``dedup_m`` for a noisy sensor), whatever the
   number of scans.
 
@@ -33,7 +33,9 @@ until no unsearched bucket can hold a nearer representative
 over the live representatives gives, bit for bit. Two k-d trees did this before (one
 rebuilt rarely, one over the representatives added since, rebuilt at every scan): with
 those builds and the trees' fixed cost per query, clearances were a tenth of a step of
-either planner on Fig. 5.
+either planner on Fig. 5. The boundary near a point (:meth:`near`, the side tests of a
+horizon) comes from the same buckets; a k-d tree over all of them was rebuilt after every
+scan for it.
 
 Clearance of the map's cell centres (:meth:`clearance_grid`) is updated incrementally:
 each new representative lowers the distances of the cells within ``grid_cap_m`` of it,
@@ -48,9 +50,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from planning.boundary_kernels import link_points, lower_clearance_kernel, nearest_kernel
+from planning.boundary_kernels import ball_kernel, link_points, lower_clearance_kernel, nearest_kernel
 
 #: Clearance of cell centres is exact up to this distance, metres (see the module
 #: docstring): above the buffers and sealing distances the planners ask of it with the
@@ -105,7 +106,6 @@ class BoundaryStore:
         self._keep: list[np.ndarray] = []
         self._fine: list[np.ndarray] = []  # fine cell of every raw point
         self._coarse: list[np.ndarray] = []  # coarse flat cell, -1 when out of bounds
-        self._tree: cKDTree | None = None
         self.bucket_m = float(bucket_m) if bucket_m is not None else BUCKET_CELLS * self.resolution_m
         if not (self.bucket_m > 0 and math.isfinite(self.bucket_m)):
             raise ValueError(f"BoundaryStore bucket_m must be > 0, got {bucket_m!r}")
@@ -116,7 +116,7 @@ class BoundaryStore:
         self._bucket_head = np.full(self.bnx * self.bny, -1, dtype=np.int64)
         self._bucket_next = np.zeros(0, dtype=np.int64)  # per row of _reps
         self._off_buckets = np.zeros(0, dtype=np.int64)  # rows lying off the buckets
-        self._live: np.ndarray | None = None  # rows of _reps alive, for the tree
+        self._live: np.ndarray | None = None  # rows of _reps alive
         self._owners: np.ndarray | None = None
         self._grid: np.ndarray | None = None  # (ny, nx) clearance of cell centres
         self._grid_rows = 0  # representatives already folded into _grid
@@ -209,7 +209,6 @@ class BoundaryStore:
             self._off_buckets = np.concatenate((self._off_buckets, rows[~on]))
 
     def _changed(self) -> None:
-        self._tree = None
         self._live = None
         self._owners = None
 
@@ -244,15 +243,6 @@ class BoundaryStore:
             self._owners.setflags(write=False)
         return self._owners
 
-    def tree(self) -> cKDTree | None:
-        """k-d tree over :meth:`points` (None while there are none)."""
-        if self._tree is None:
-            pts = self.points()
-            if pts.shape[0] == 0:
-                return None
-            self._tree = cKDTree(pts)
-        return self._tree
-
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """``(k,)`` distance from each of ``points (k, 2)`` to the nearest representative,
         metres; ``inf`` while there is none (the module docstring)."""
@@ -267,16 +257,19 @@ class BoundaryStore:
 
     def near(self, point: np.ndarray, radius_m: float, exclude: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``((j, 2), (j,))``: the representatives within ``radius_m`` of ``point`` and the
-        observation that put each there; ``exclude`` leaves out that observation's."""
-        tree = self.tree()
-        if tree is None:
-            return np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
-        idx = np.asarray(tree.query_ball_point(np.asarray(point, dtype=float), radius_m), dtype=np.int64)
-        owners = self.owners()[idx]
-        if exclude is not None and idx.size:
+        observation that put each there, in no particular order; ``exclude`` leaves out
+        that observation's."""
+        p = np.asarray(point, dtype=float).reshape(2)
+        if not (np.isfinite(p).all() and math.isfinite(radius_m)):
+            raise ValueError(f"BoundaryStore.near: point {p} and radius {radius_m} must be finite")
+        rows = ball_kernel(float(p[0]), float(p[1]), float(radius_m), self._reps, self._rep_alive,
+                           self._bucket_head, self._bucket_next, self._off_buckets,
+                           *self._bucket_origin, self.bucket_m, self.bnx, self.bny)
+        owners = self._rep_owner[rows]
+        if exclude is not None and rows.size:
             keep = owners != exclude
-            idx, owners = idx[keep], owners[keep]
-        return tree.data[idx].reshape(-1, 2), owners
+            rows, owners = rows[keep], owners[keep]
+        return self._reps[rows].reshape(-1, 2), owners
 
     def clearance_grid(self, centres: np.ndarray) -> np.ndarray:
         """``(ny, nx)`` distance of each cell centre (``centres (ny*nx, 2)``) to the nearest

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from planning.boundary_kernels import lower_clearance_kernel, nearest_kernel
+from planning.boundary_kernels import ball_kernel, lower_clearance_kernel, nearest_kernel
 from planning.boundary_store import BoundaryStore
 
 BOUNDS = (-2.0, -1.0, 3.0, 2.5)
@@ -73,7 +73,7 @@ def test_clearance_off_the_buckets_and_far_from_every_point(bucket_m: float) -> 
         store.clearance(np.array([[np.nan, 0.0]]))
 
 
-def test_nearest_kernel_matches_its_python_twin() -> None:
+def test_nearest_and_ball_kernels_match_their_python_twins() -> None:
     rng = np.random.default_rng(2)
     store = BoundaryStore(BOUNDS, RES)
     for _ in range(5):
@@ -87,6 +87,9 @@ def test_nearest_kernel_matches_its_python_twin() -> None:
     nearest_kernel.py_func(q, *args, b)
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(a, cKDTree(store.points()).query(q)[0])
+    for p in q[:20]:
+        rows = ball_kernel(p[0], p[1], 0.4, *args)
+        np.testing.assert_array_equal(rows, ball_kernel.py_func(p[0], p[1], 0.4, *args))
 
 
 @pytest.mark.parametrize("cap", [0.05, 0.3, 1.0])
@@ -103,3 +106,28 @@ def test_lower_clearance_kernel_matches_its_python_twin_and_the_disc(cap: float)
     want = np.minimum(_brute(pts, centres.reshape(-1, 2)), cap).reshape(grid.shape)
     np.testing.assert_allclose(grid, want, rtol=0, atol=1e-12)
     assert (grid < cap).sum() > 0
+
+
+def test_near_is_the_k_d_trees_ball_as_a_set_with_owners_and_exclusion() -> None:
+    rng = np.random.default_rng(9)
+    store = BoundaryStore(BOUNDS, RES)
+    for _ in range(8):
+        store.add(_arc(rng, 70))
+    store.add(np.array([[-2.2, 0.3], [3.1, 2.6]]))  # off the arena
+    store.drop(2, rng.random(store.raw(2).shape[0]) < 0.7)
+    reps, owners = store.points(), store.owners()
+    tree = cKDTree(reps)
+    for centre, radius in [((0.0, 0.5), 0.3), ((-2.1, 0.3), 0.15), ((3.0, 2.5), 0.2), ((1.0, 1.0), 0.0),
+                           ((0.4, 0.9), 5.0)]:
+        for exclude in (None, 3):
+            pts, own = store.near(np.array(centre), radius, exclude)
+            idx = np.array(tree.query_ball_point(centre, radius), dtype=np.int64)
+            if exclude is not None:
+                idx = idx[owners[idx] != exclude]
+            order = np.lexsort(pts.T)
+            want = np.lexsort(reps[idx].T)
+            np.testing.assert_array_equal(pts[order], reps[idx][want])
+            np.testing.assert_array_equal(own[order], owners[idx][want])
+    assert store.near(np.array([0.4, 0.9]), 5.0)[0].shape[0] == reps.shape[0]  # the whole store
+    with pytest.raises(ValueError, match="finite"):
+        store.near(np.array([np.inf, 0.0]), 0.1)
