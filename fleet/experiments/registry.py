@@ -10,8 +10,10 @@ and, for the experiments whose run count grows with ``--runs``, a second point: 
 runs took about 5.5 min, the random walks the rest), 23 min at 1000 once horizon
 chasing looked into slits before it finished (``fleet reproduce all --runs 1000`` then took
 37 min, the platform's 40 runs 64 s), 12 min 40 s at 1000 once the map's clearances were
-kept up to date incrementally, and 11 min 20 s (137 s at 200, 22.5 s at 20) once a batch
-stopped building its generated worlds before its workers started; fig3 took 3.9 s at 1000.
+kept up to date incrementally, 11 min 20 s (137 s at 200, 22.5 s at 20) once a batch
+stopped building its generated worlds before its workers started, and 9 min 26 s (116 s
+at 200) once clearances came from buckets and the map error from a grid of segments; fig3
+took 3.9 s at 1000.
 A run's share is per worker (spread over ``--jobs``). Each ``report.json`` holds the
 ``wall_time_s`` it really took; a loaded machine takes several times longer.
 """
@@ -51,7 +53,7 @@ _ALL = [
          Cost(1.5), name="fig4b"),
     _exp("fig4c", "Algorithm 1, terrain contour, reconstruction 4f", "exploration:fig4", Cost(2.0), name="fig4c"),
     _exp("fig5", "steps to explore 12 random obstacles: Algorithm 1 against the random walk",
-         "statistics:fig5", Cost(10.0, 1.35, scaled(1, 1)), count=lambda n: 2 * n),
+         "statistics:fig5", Cost(10.0, 1.11, scaled(1, 1)), count=lambda n: 2 * n),
     _exp("fig6", "Algorithm 2, two observers, one obstacle (3 steps each)", "exploration:multi", Cost(1.5),
          name="fig6"),
     _exp("fig7", "Algorithm 2, two observers, three non-convex obstacles (4 steps)", "exploration:multi",
