@@ -38,9 +38,9 @@ def listing() -> str:
     lines = []
     for e in EXPERIMENTS.values():
         mark = "*" if e.explores else " "
-        lines.append(f"  {e.name:9s}{mark} {e.title}\n              {estimate(e)}")
+        lines.append(f"  {e.name:11s}{mark} {e.title}\n                {estimate(e)}")
     total = [sum(e.cost.seconds(n, JOBS) for e in EXPERIMENTS.values()) for n in ESTIMATE_AT]
-    lines.append(f"  all         every experiment above, in this order\n              "
+    lines.append(f"  all           every experiment above, in this order\n                "
                  f"{duration(total[0])} at --runs {ESTIMATE_AT[0]}, {duration(total[1])} at "
                  f"{ESTIMATE_AT[1]}")
     return "\n".join(lines)

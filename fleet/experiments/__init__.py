@@ -17,6 +17,7 @@ fig4a-c    Algorithm 1 on non-convex obstacles, two spirals, a terrain contour, 
            with the level-set reconstruction of what was explored (Figs. 4d-f)
 fig5       steps to explore twelve random non-convex obstacles, Algorithm 1 against the
            random walk (capped at 400 steps), by how the runs ended, with coverage
+fig5robust Fig. 5's Algorithm 1 runs with the testbed's robust estimators (beyond the paper)
 fig6-8     Algorithm 2: two, two and three observers, stage by stage
 fig9       target finding, both configurations, against the optimal path on the map
 fig10-14   path post-processing: Problem 4.1 (two circles, terrain, weighted terrain)

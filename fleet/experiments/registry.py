@@ -13,7 +13,7 @@ chasing looked into slits before it finished (``fleet reproduce all --runs 1000`
 kept up to date incrementally, 11 min 20 s (137 s at 200, 22.5 s at 20) once a batch
 stopped building its generated worlds before its workers started, and 9 min 26 s (116 s
 at 200) once clearances came from buckets and the map error from a grid of segments; fig3
-took 3.9 s at 1000.
+took 3.9 s at 1000; fig5robust's 1000 runs took 2 min 42 s on two workers.
 A run's share is per worker (spread over ``--jobs``). Each ``report.json`` holds the
 ``wall_time_s`` it really took; a loaded machine takes several times longer.
 """
@@ -54,6 +54,8 @@ _ALL = [
     _exp("fig4c", "Algorithm 1, terrain contour, reconstruction 4f", "exploration:fig4", Cost(2.0), name="fig4c"),
     _exp("fig5", "steps to explore 12 random obstacles: Algorithm 1 against the random walk",
          "statistics:fig5", Cost(10.0, 1.11, scaled(1, 1)), count=lambda n: 2 * n),
+    _exp("fig5robust", "beyond the paper: Fig. 5's Algorithm 1 runs with the robust estimators",
+         "statistics:fig5_robust", Cost(5.0, 0.33, scaled(1, 1)), count=lambda n: n),
     _exp("fig6", "Algorithm 2, two observers, one obstacle (3 steps each)", "exploration:multi", Cost(1.5),
          name="fig6"),
     _exp("fig7", "Algorithm 2, two observers, three non-convex obstacles (4 steps)", "exploration:multi",

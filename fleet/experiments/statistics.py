@@ -13,6 +13,15 @@ runs that ended ``finished`` count as having explored their world, and the step 
 the paper gives (most often 19 or 20, at most 26, at least 11) are taken over those. The
 histograms stack the runs by how they ended, so that runs that stopped early are seen, not
 hidden; a second figure gives the distribution of the boundary coverage (ground truth).
+
+``fig5robust`` (beyond the paper) reruns Fig. 5's Algorithm 1 batch with the testbed's
+``robust`` estimators (:meth:`perception.VisibilityConfig.robust`: edges confirmed against
+the raw ranges, curvature from circle fits) in place of the paper's, on the same worlds and
+seeds, and states the same claims. Why: the paper's ENO curvature reads a disc's tangent
+horizon with the wrong sign or near zero (issue 17's measurements), and the overshoot past
+a horizon, ``min(rho - r1, 2 tan(pi/3) / kappa)``, goes astray with it; the two batches
+side by side measure how much of the step counts' distance from the paper's that accounts
+for.
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from fleet.config import PlannerKind
+from fleet.config import Perception, PlannerKind
 from fleet.experiments import plots
 from fleet.experiments.base import END_CLASSES, Context, Outcome, paper_run, world_of
 from fleet.experiments.claims import Claim, Rule, Check, bound_rule, share_rule
@@ -34,10 +43,12 @@ END_COLOURS = {"finished": "tab:blue", "unreachable": "tab:orange", "work left":
                "time cap": "tab:purple", "failed": "black", "other": "tab:gray"}
 
 
-def runs_of(ctx: Context, planner: PlannerKind, cap: int) -> list[Outcome]:
+def runs_of(ctx: Context, planner: PlannerKind, cap: int, perception: Perception = Perception.PAPER,
+            batch: str | None = None) -> list[Outcome]:
     seeds = range(ctx.seed, ctx.seed + ctx.runs)
-    return ctx.fan_out(planner.value, [paper_run(world=f"fig5@{s}", robots=1, planner=planner,
-                                                 max_steps=cap, seed=s) for s in seeds])
+    return ctx.fan_out(batch or planner.value, [paper_run(world=f"fig5@{s}", robots=1, planner=planner,
+                                                          max_steps=cap, seed=s, perception=perception)
+                                                for s in seeds])
 
 
 def summarise(outcomes: list[Outcome]) -> dict[str, Any]:
@@ -59,37 +70,43 @@ def summarise(outcomes: list[Outcome]) -> dict[str, Any]:
     }
 
 
-def fig5(ctx: Context) -> dict[str, Any]:
-    walk_cap = int(ctx.options.get("walk_cap", 400))
-    horizon = runs_of(ctx, PlannerKind.HORIZON, HORIZON_CAP)
-    walk = runs_of(ctx, PlannerKind.RANDOM, walk_cap)
-    h, r = summarise(horizon), summarise(walk)
-    n = len(horizon)
+def horizon_claims(key: str, label: str, h: dict[str, Any], n: int) -> list[Claim]:
+    """The claims on a batch of Algorithm 1 runs (:func:`summarise`'s ``h`` of ``n`` runs),
+    keyed ``<key>.finished`` ... and titled after ``label``."""
     ends = ", ".join(f"{v} {k}" for k, v in h["ends"].items())
     not_fin = n - h["finished"]
     cov_words = (f"mean coverage {h['coverage_mean']:.3f}, lowest {h['coverage_min']:.3f}"
                  if h["coverage_mean"] is not None else "no coverage")
     why_steps = (f"over {h['finished']} finished runs of {n} ({ends})" if h["finished"]
                  else f"no run ended finished ({ends})")
-    claims = [
-        Claim("fig5.finished", "Fig. 5: Algorithm 1 runs that explored their world (ended finished)",
+    return [
+        Claim(f"{key}.finished", f"{label}: Algorithm 1 runs that explored their world (ended finished)",
               "every run explores the environment", 1.0, share_rule(0.1), h["finished"] / n if n else None,
               f"{h['finished']} of {n} ({ends})", n, why=f"{not_fin} of {n} did not end finished; {cov_words}"),
-        Claim("fig5.honest", "Fig. 5: finished Algorithm 1 runs that saw ≥ 99 % of the boundary",
+        Claim(f"{key}.honest", f"{label}: finished Algorithm 1 runs that saw ≥ 99 % of the boundary",
               "qualitative: 'explored' means the whole boundary seen", 1.0, share_rule(0.1),
               (1 - h["finished_below_0.99"] / h["finished"]) if h["finished"] else None,
               f"{h['finished'] - h['finished_below_0.99']} of {h['finished']}", h["finished"],
               why=f"{h['finished_below_0.99']} finished runs saw less than 99 %"),
-        Claim("fig5.typical", "Fig. 5 (b, d): typical steps of Algorithm 1 (median of finished runs)",
+        Claim(f"{key}.typical", f"{label} (b, d): typical steps of Algorithm 1 (median of finished runs)",
               "most often 19 or 20", 19.5, Rule(Check.ABOUT, 1.0, 3.0, "steps"), h["steps_median"],
               "—" if h["steps_median"] is None else f"median {h['steps_median']:g}, mode {h['steps_mode']}",
               h["finished"], why=why_steps),
-        Claim("fig5.max", "Fig. 5 (d): most steps Algorithm 1 needed", "at most 26", 26,
+        Claim(f"{key}.max", f"{label} (d): most steps Algorithm 1 needed", "at most 26", 26,
               bound_rule("steps", 4), h["steps_max"], "—" if h["steps_max"] is None else str(h["steps_max"]),
               h["finished"], why=why_steps),
-        Claim("fig5.min", "Fig. 5 (d): fewest steps Algorithm 1 needed", "at least 11 (the minimum for "
+        Claim(f"{key}.min", f"{label} (d): fewest steps Algorithm 1 needed", "at least 11 (the minimum for "
               "this type of environment)", 11, Rule(Check.ABOUT, 1.0, 3.0, "steps"), h["steps_min"],
               "—" if h["steps_min"] is None else str(h["steps_min"]), h["finished"], why=why_steps),
+    ]
+
+
+def fig5(ctx: Context) -> dict[str, Any]:
+    walk_cap = int(ctx.options.get("walk_cap", 400))
+    horizon = runs_of(ctx, PlannerKind.HORIZON, HORIZON_CAP)
+    walk = runs_of(ctx, PlannerKind.RANDOM, walk_cap)
+    h, r = summarise(horizon), summarise(walk)
+    claims = horizon_claims("fig5", "Fig. 5", h, len(horizon)) + [
         Claim("fig5.walk", f"Fig. 5 (c): random walks not done after {walk_cap} steps",
               "about a quarter of the runs (cap 400)", 0.25, Rule(Check.ABOUT, 0.05, 0.15),
               1 - r["finished"] / len(walk) if walk else None,
@@ -98,9 +115,28 @@ def fig5(ctx: Context) -> dict[str, Any]:
               + (f"; cap {walk_cap}, not the paper's 400" if walk_cap != 400 else "")
               if r["coverage_mean"] is not None else "no walk ran"),
     ]
-    files = [_draw_histograms(ctx, horizon, walk, walk_cap), _draw_coverage(ctx, horizon, walk)]
+    files = [_draw_histograms(ctx, horizon, walk, walk_cap),
+             _draw_coverage(ctx, [(horizon, "Algorithm 1"), (walk, "random walk")], "fig5_coverage.png")]
     return {"claims": [c.as_dict() for c in claims], "figures": files,
             "details": {"walk_cap": walk_cap, "horizon_cap": HORIZON_CAP, "horizon": h, "random": r,
+                        "seeds": [ctx.seed, ctx.seed + ctx.runs - 1]}}
+
+
+def fig5_robust(ctx: Context) -> dict[str, Any]:
+    """Fig. 5's Algorithm 1 batch with the ``robust`` estimators (the module docstring)."""
+    horizon = runs_of(ctx, PlannerKind.HORIZON, HORIZON_CAP, Perception.ROBUST, batch="horizon_robust")
+    h = summarise(horizon)
+    label = "Fig. 5, robust estimators (beyond the paper)"
+    claims = horizon_claims("fig5robust", label, h, len(horizon))
+    fig, axes = plots.figure(1, 2, size=(5.0, 3.8))
+    fin = [int(o.row["steps_total"]) for o in horizon if o.end == "finished" and o.row.get("steps_total") is not None]
+    lo, hi = (min(fin), max(fin)) if fin else (0, HORIZON_CAP)
+    _stacked(axes[0], [o for o in horizon if o.end == "finished"], np.arange(lo - 1, hi + 2) - 0.5)
+    axes[0].set_title(f"Algorithm 1, robust estimators: steps of the {len(fin)} finished runs", fontsize=9)
+    _coverage_panel(axes[1], horizon, "Algorithm 1, robust estimators")
+    files = [plots.save(fig, ctx.out_dir / "fig5robust.png")]
+    return {"claims": [c.as_dict() for c in claims], "figures": files,
+            "details": {"horizon_cap": HORIZON_CAP, "perception": Perception.ROBUST.value, "horizon": h,
                         "seeds": [ctx.seed, ctx.seed + ctx.runs - 1]}}
 
 
@@ -157,25 +193,30 @@ def coverage_bins(values: list[float]) -> np.ndarray:
     return np.round(np.linspace(lo, 1.0, int(round((1.0 - lo) / step)) + 1), 6)
 
 
-def _draw_coverage(ctx: Context, horizon: list[Outcome], walk: list[Outcome]) -> str:
-    fig, axes = plots.figure(1, 2, size=(5.0, 3.8))
-    for ax, outs, name in ((axes[0], horizon, "Algorithm 1"), (axes[1], walk, "random walk")):
-        data, colours, labels = [], [], []
-        for e in END_CLASSES:
-            vals = [float(o.coverage) for o in outs if o.end == e and o.coverage is not None]
-            if vals:
-                data.append(vals)
-                colours.append(END_COLOURS[e])
-                labels.append(f"{e} ({len(vals)})")
-        if data:
-            ax.hist(data, bins=coverage_bins([v for vals in data for v in vals]), stacked=True,
-                    color=colours, label=labels, edgecolor="white", linewidth=0.3)
-        ax.axvline(0.99, color="k", ls=":", lw=0.8, label="99 %")
-        from matplotlib.ticker import MaxNLocator
+def _coverage_panel(ax: Any, outs: list[Outcome], name: str) -> None:
+    """The runs' boundary coverage, stacked by how they ended, with the 99 % line."""
+    data, colours, labels = [], [], []
+    for e in END_CLASSES:
+        vals = [float(o.coverage) for o in outs if o.end == e and o.coverage is not None]
+        if vals:
+            data.append(vals)
+            colours.append(END_COLOURS[e])
+            labels.append(f"{e} ({len(vals)})")
+    if data:
+        ax.hist(data, bins=coverage_bins([v for vals in data for v in vals]), stacked=True,
+                color=colours, label=labels, edgecolor="white", linewidth=0.3)
+    ax.axvline(0.99, color="k", ls=":", lw=0.8, label="99 %")
+    from matplotlib.ticker import MaxNLocator
 
-        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.set_xlabel("boundary coverage (share of the true obstacle boundary seen)")
-        ax.set_ylabel("runs")
-        ax.set_title(f"{name}: coverage of {len(outs)} runs, by how they ended", fontsize=9)
-        plots.marker_legend(ax, loc="upper left")
-    return plots.save(fig, ctx.out_dir / "fig5_coverage.png")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("boundary coverage (share of the true obstacle boundary seen)")
+    ax.set_ylabel("runs")
+    ax.set_title(f"{name}: coverage of {len(outs)} runs, by how they ended", fontsize=9)
+    plots.marker_legend(ax, loc="upper left")
+
+
+def _draw_coverage(ctx: Context, batches: list[tuple[list[Outcome], str]], name: str) -> str:
+    fig, axes = plots.figure(1, len(batches), size=(2.5 * len(batches), 3.8))
+    for ax, (outs, label) in zip(axes, batches):
+        _coverage_panel(ax, outs, label)
+    return plots.save(fig, ctx.out_dir / name)

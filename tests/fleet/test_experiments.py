@@ -26,7 +26,8 @@ def test_every_item_of_the_issue_has_an_experiment():
     from fleet.experiments.convex import cases
     from fleet.experiments.registry import APPC_CASES
 
-    assert set(EXPERIMENTS) == ISSUE_ITEMS
+    assert set(EXPERIMENTS) - ISSUE_ITEMS == {"fig5robust"}  # beyond the paper
+    assert ISSUE_ITEMS <= set(EXPERIMENTS)
     assert len(cases()) == APPC_CASES  # the progress bar's count
 
 
@@ -163,6 +164,25 @@ def test_fig5_small_table_agrees_with_the_files_it_wrote(tmp_path, capsys):
     assert report["details"]["horizon"]["coverage_mean"] == pytest.approx(float(np.mean(covs)))
     for f in ("fig5.png", "fig5_coverage.png"):
         assert (folder / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_fig5robust_runs_fig5s_worlds_with_the_robust_estimators(tmp_path, capsys):
+    assert main(["reproduce", "fig5robust", "--runs", "3", "--seed", "5", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    (folder,) = list(tmp_path.glob("reproduce-fig5robust-*"))
+    report = json.loads((folder / "report.json").read_text())
+    claims = {c["key"]: Claim.from_dict(c) for c in report["claims"]}
+    assert _printed_table(out) == claims_table(claims.values())
+    runs = sorted((folder / "runs" / "horizon_robust").glob("s*"))
+    assert [d.name for d in runs] == ["s5", "s6", "s7"]
+    summaries = [json.loads((d / "summary.json").read_text()) for d in runs]
+    assert all('perception = "robust"' in (d / "config.toml").read_text() for d in runs)
+    assert [s["world_ref"] for s in summaries] == ["fig5@5", "fig5@6", "fig5@7"]
+    fin = [max(s["steps"]["per_robot"]) for s in summaries if end_class(s) == "finished"]
+    assert claims["fig5robust.finished"].ours == len(fin) / 3
+    if fin:
+        assert claims["fig5robust.max"].ours == max(fin) and claims["fig5robust.min"].ours == min(fin)
+    assert (folder / "fig5robust.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_fan_out_on_two_workers_keeps_order_and_seeds(tmp_path):
