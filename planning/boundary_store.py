@@ -9,8 +9,8 @@ it (clearance, the search for hidden surface behind a horizon). The store theref
   teammate's body mask is applied to), and
 * one *representative* per fine cell of side ``dedup_m`` (default a fifth of the map's
   cell, 1 cm on the fleet's 5 cm grid): the first kept point that fell into an empty fine
-  cell. The representatives are what geometric queries see (:meth:`points`,
-  :meth:`near`, clearances). Their number is bounded by the length of the boundary over ``dedup_m``
+  cell. The representatives are what geometric queries see (:meth:`points`, :meth:`near`,
+  clearances). Their number is bounded by the length of the boundary over ``dedup_m``
   (times the width of the noise band over ``dedup_m`` for a noisy sensor), whatever the
   number of scans.
 
@@ -25,7 +25,7 @@ its fine cell, so distances are exact to within ``dedup_m * sqrt(2)`` of the raw
 (1.4 cm at the default).
 
 Point clearances (:meth:`clearance`) are answered from square buckets of side
-``bucket_m`` (four map cells by default) that list the representatives lying in them, a
+``bucket_m`` (two map cells by default) that list the representatives lying in them, a
 list each representative joins when it is made: nothing is rebuilt as scans arrive, and a
 removed representative is skipped. A query searches the rings of buckets about its point
 until no unsearched bucket can hold a nearer representative
@@ -117,7 +117,6 @@ class BoundaryStore:
         self._bucket_next = np.zeros(0, dtype=np.int64)  # per row of _reps
         self._off_buckets = np.zeros(0, dtype=np.int64)  # rows lying off the buckets
         self._live: np.ndarray | None = None  # rows of _reps alive
-        self._owners: np.ndarray | None = None
         self._grid: np.ndarray | None = None  # (ny, nx) clearance of cell centres
         self._grid_rows = 0  # representatives already folded into _grid
         self._grid_stale = False  # a representative died: recompute from scratch
@@ -210,7 +209,6 @@ class BoundaryStore:
 
     def _changed(self) -> None:
         self._live = None
-        self._owners = None
 
     # ------------------------------------------------------------------ read out
     def __len__(self) -> int:
@@ -234,14 +232,6 @@ class BoundaryStore:
     def points(self) -> np.ndarray:
         """``(n, 2)`` the live representatives, metres (in the order they were added)."""
         return self._reps[self._live_rows()]
-
-    def owners(self) -> np.ndarray:
-        """``(n,)`` the observation that put each of :meth:`points` there (read-only; kept
-        until the representatives change)."""
-        if self._owners is None:
-            self._owners = self._rep_owner[self._live_rows()]
-            self._owners.setflags(write=False)
-        return self._owners
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """``(k,)`` distance from each of ``points (k, 2)`` to the nearest representative,

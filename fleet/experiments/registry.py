@@ -13,7 +13,8 @@ chasing looked into slits before it finished (``fleet reproduce all --runs 1000`
 kept up to date incrementally, 11 min 20 s (137 s at 200, 22.5 s at 20) once a batch
 stopped building its generated worlds before its workers started, and 9 min 26 s (116 s
 at 200) once clearances came from buckets and the map error from a grid of segments; fig3
-took 3.9 s at 1000; fig5robust's 1000 runs took 2 min 42 s on two workers.
+took 3.9 s at 1000. ``fleet reproduce all --runs 1000`` then took 20 min 41 s: fig5robust
+160 s, compare's 360 runs 397 s, the platform's 40 runs 48 s.
 A run's share is per worker (spread over ``--jobs``). Each ``report.json`` holds the
 ``wall_time_s`` it really took; a loaded machine takes several times longer.
 """
@@ -78,9 +79,9 @@ _ALL = [
     _exp("appC", "Appendix C: steps around one convex obstacle against its bound", "convex:appendix_c",
          Cost(4.0), count=lambda n: APPC_CASES),
     _exp("compare", "beyond the paper: horizon, frontier and random walk in six settings", "compare:compare",
-         Cost(10.0, 4.6, lambda n: 18 * COMPARE_WORLDS(n)), count=lambda n: 18 * COMPARE_WORLDS(n)),
+         Cost(10.0, 2.15, lambda n: 18 * COMPARE_WORLDS(n)), count=lambda n: 18 * COMPARE_WORLDS(n)),
     _exp("platform", "ref. [9]: two tanks, physics, lossy 30 Hz radio, two sensors, modes, policies",
-         "platform_runs:platform", Cost(3.0, 3.0, lambda n: 8 * PLATFORM_SEEDS(n)),
+         "platform_runs:platform", Cost(3.0, 2.27, lambda n: 8 * PLATFORM_SEEDS(n)),
          count=lambda n: 8 * PLATFORM_SEEDS(n)),
 ]
 

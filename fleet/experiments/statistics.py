@@ -128,12 +128,12 @@ def fig5_robust(ctx: Context) -> dict[str, Any]:
     h = summarise(horizon)
     label = "Fig. 5, robust estimators (beyond the paper)"
     claims = horizon_claims("fig5robust", label, h, len(horizon))
-    fig, axes = plots.figure(1, 2, size=(5.0, 3.8))
+    fig, axes = plots.figure(1, 2, size=(5.6, 3.8))
     fin = [int(o.row["steps_total"]) for o in horizon if o.end == "finished" and o.row.get("steps_total") is not None]
     lo, hi = (min(fin), max(fin)) if fin else (0, HORIZON_CAP)
     _stacked(axes[0], [o for o in horizon if o.end == "finished"], np.arange(lo - 1, hi + 2) - 0.5)
     axes[0].set_title(f"Algorithm 1, robust estimators: steps of the {len(fin)} finished runs", fontsize=9)
-    _coverage_panel(axes[1], horizon, "Algorithm 1, robust estimators")
+    _coverage_panel(axes[1], horizon, "robust estimators")
     files = [plots.save(fig, ctx.out_dir / "fig5robust.png")]
     return {"claims": [c.as_dict() for c in claims], "figures": files,
             "details": {"horizon_cap": HORIZON_CAP, "perception": Perception.ROBUST.value, "horizon": h,
@@ -206,11 +206,10 @@ def _coverage_panel(ax: Any, outs: list[Outcome], name: str) -> None:
         ax.hist(data, bins=coverage_bins([v for vals in data for v in vals]), stacked=True,
                 color=colours, label=labels, edgecolor="white", linewidth=0.3)
     ax.axvline(0.99, color="k", ls=":", lw=0.8, label="99 %")
-    from matplotlib.ticker import MaxNLocator
-
-    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    # log counts: the few runs below 99 % would be invisible beside the hundreds near 100 %
+    ax.set_yscale("log")
     ax.set_xlabel("boundary coverage (share of the true obstacle boundary seen)")
-    ax.set_ylabel("runs")
+    ax.set_ylabel("runs (log scale)")
     ax.set_title(f"{name}: coverage of {len(outs)} runs, by how they ended", fontsize=9)
     plots.marker_legend(ax, loc="upper left")
 

@@ -115,7 +115,7 @@ def test_near_is_the_k_d_trees_ball_as_a_set_with_owners_and_exclusion() -> None
         store.add(_arc(rng, 70))
     store.add(np.array([[-2.2, 0.3], [3.1, 2.6]]))  # off the arena
     store.drop(2, rng.random(store.raw(2).shape[0]) < 0.7)
-    reps, owners = store.points(), store.owners()
+    reps, owners = store.points(), store._rep_owner[store._live_rows()]
     tree = cKDTree(reps)
     for centre, radius in [((0.0, 0.5), 0.3), ((-2.1, 0.3), 0.15), ((3.0, 2.5), 0.2), ((1.0, 1.0), 0.0),
                            ((0.4, 0.9), 5.0)]:
