@@ -18,7 +18,17 @@ with data and no edge between them, such that:
 - the two originators are at least ``min_length_m`` apart (the planner uses the map's cell
   size; at 1.5 m a frontal surface is sampled every 0.9 cm with 1080 bins);
 - the scan's polyline turns away from the vantage point (concave) by at least
-  ``min_turn_rad`` at one end of the chord: the far face of a notch starts at a kink;
+  ``min_turn_rad`` at one end of the chord: the far face of a notch starts at a kink. The
+  turn is the larger of the turn at the end's originator and the turn over its last two
+  (from the chord before the one next to it): a sample that falls on the bend itself
+  splits the kink in two (fig5@573 with the robust estimators: 0.32 and 0.28 rad, each
+  under the 0.3 rad of the test). An end beside an edge has no turn to measure (it is a
+  horizon's occluding point); it counts as a kink when the chord is longer than
+  :data:`TANGENT_CHORD_RATIO` times its neighbour on the other side. Near a smooth
+  tangency the samples' spacing along the surface grows like ``sqrt(n)`` with the bins
+  ``n`` from the tangent, so the last chord is at most ``1 / (sqrt 2 - 1) = 2.41`` times
+  the one before it; a longer one spans a pocket behind the occluding point (fig5@573
+  again: 13 cm against 4.2 cm, the notch's floor and step hidden behind it);
 - the ranges of the two differ by more than the sensor's noise can explain:
   :data:`NOISE_SIGMAS` standard deviations of the difference of two independent readings
   (``sqrt 2`` times the noise model's ``sigma`` at that range, from the scan's
@@ -62,6 +72,14 @@ perception      runs finished below 99 %     steps: median / max
 ``robust``      7 / 4 / 2 (worst 0.988)      19 / 19 / 20; 30 / 30 / 31
 ==============  ===========================  ======================
 
+With the two-vertex turn and the chord-ratio rule for ends at an edge (above), on the same
+1000 worlds: ``paper`` 0 finished below 99 % (985 finished, median 23, max 37; 38 before;
+``bench/planning_compare.py --seeds 1000 --planners horizon --perception paper``);
+``robust`` 1 (0.986, fig5@888: a dent between two horizons' occluding points, each side
+seen near its own horizon only; 993 finished, median 20, max 31; ``fleet reproduce
+fig5robust --runs 1000``). 115 of the 1000 robust runs changed, by one step either way in
+106 of them.
+
 Where nothing hides: a flat face seen at a grazing angle up to a concave corner makes the
 same gap and kink, and the look would find nothing. So a slit whose other side runs on
 straight along its chord's line (:data:`STRAIGHT_TOL_M` over :data:`STRAIGHT_SPAN` chord
@@ -104,6 +122,10 @@ STRAIGHT_SPAN = 3.0
 #: fraction of the chord's length of its midpoint, and as close to the chord.
 FILL_SPAN = 0.25
 
+#: An end of a chord beside an edge has no turn to measure; it counts as a kink when the
+#: chord is longer than this many times its neighbour on the other side (:func:`find_slits`).
+TANGENT_CHORD_RATIO = 2.5
+
 #: ... and, past each concave end, by a point of another scan within this fraction of the
 #: chord's length of that end.
 KINK_FILL = 0.5
@@ -141,16 +163,9 @@ def find_slits(vis: Visibility, min_length_m: float, min_turn_rad: float) -> tup
         cand = np.flatnonzero(~edges & (length >= min_length_m) & (jump > noise))
     if cand.size == 0:
         return none
-    before = np.roll(o, 1, axis=0)[cand]
-    after = np.roll(o, -2, axis=0)[cand]
     with np.errstate(invalid="ignore"):
-        t0 = _turns(before, a[cand], b[cand])
-        t1 = _turns(a[cand], b[cand], after)
-        # the kink counts only across a continuous piece (no edge beside the chord either)
-        t0 = np.where(np.roll(edges, 1)[cand], np.nan, t0)
-        t1 = np.where(np.roll(edges, -1)[cand], np.nan, t1)
-        kinks = np.column_stack((np.nan_to_num(t0, nan=-math.inf) >= min_turn_rad,
-                                 np.nan_to_num(t1, nan=-math.inf) >= min_turn_rad))
+        kinks = np.column_stack((_end_kink(o, edges, length, cand, -1, min_turn_rad),
+                                 _end_kink(o, edges, length, cand, +1, min_turn_rad)))
     keep = kinks.any(axis=1)
     for n in np.flatnonzero(keep & (kinks.sum(axis=1) == 1)):
         i = int(cand[n])
@@ -160,6 +175,38 @@ def find_slits(vis: Visibility, min_length_m: float, min_turn_rad: float) -> tup
             keep[n] = not _straight(a[i], b[i], b[i], _run_back(o, edges, (i + 1) % m, +1))
     cand = cand[keep]
     return np.stack((a[cand], b[cand]), axis=1), kinks[keep]
+
+
+def _end_kink(o: np.ndarray, edges: np.ndarray, length: np.ndarray, cand: np.ndarray, step: int,
+              min_turn_rad: float) -> np.ndarray:
+    """``(k,) bool``: whether the chords ``cand`` (bin ``i`` to ``i + 1``) have a concave
+    kink at their start (``step = -1``, the originator of bin ``i``) or at their end
+    (``step = +1``, that of bin ``i + 1``); see :func:`find_slits`."""
+    m = o.shape[0]
+    a, b = o[cand], o[(cand + 1) % m]
+    if step < 0:
+        p1, p2 = o[(cand - 1) % m], o[(cand - 2) % m]
+        e1, e2 = edges[(cand - 1) % m], edges[(cand - 2) % m]
+        t1 = _turns(p1, a, b)
+        t2 = _turns(p2, p1, a) + t1
+        other = length[(cand + 1) % m]
+        other_edge = edges[(cand + 1) % m]
+    else:
+        p1, p2 = o[(cand + 2) % m], o[(cand + 3) % m]
+        e1, e2 = edges[(cand + 1) % m], edges[(cand + 2) % m]
+        t1 = _turns(a, b, p1)
+        t2 = t1 + _turns(b, p1, p2)
+        other = length[(cand - 1) % m]
+        other_edge = edges[(cand - 1) % m]
+    # a turn counts only across a continuous piece: no edge beside the chord, nor before
+    # the second vertex for the turn over two
+    t1 = np.where(e1, np.nan, t1)
+    t2 = np.where(e1 | e2, np.nan, t2)
+    turned = np.fmax(np.nan_to_num(t1, nan=-math.inf), np.nan_to_num(t2, nan=-math.inf)) >= min_turn_rad
+    # an end at an edge: no turn to measure; a chord out of line with a tangency's spacing
+    with np.errstate(invalid="ignore"):
+        long = e1 & ~other_edge & (length[cand] > TANGENT_CHORD_RATIO * other)
+    return turned | long
 
 
 def _run_back(o: np.ndarray, edges: np.ndarray, j: int, step: int) -> np.ndarray:

@@ -125,3 +125,59 @@ def test_a_chord_that_runs_on_along_a_flat_face_is_told_from_one_leaving_a_curve
     assert _straight(a, b, a, flat)
     assert not _straight(a, b, a, arc)
     assert not _straight(a, b, a, flat[:10])  # 0.1 m, under three chord lengths
+
+
+
+def _hidden_from(world, origin, pts: np.ndarray) -> np.ndarray:
+    """``(k,) bool``: which of ``pts`` on the true outline the ray caster does not reach
+    from ``origin`` (within 2 mm)."""
+    import worlds
+
+    o = np.asarray(origin, dtype=float)
+    rng = worlds.ray_caster(world).cast(o, np.arctan2(pts[:, 1] - o[1], pts[:, 0] - o[0]))
+    return rng < np.hypot(*(pts - o).T) - 0.002
+
+
+@pytest.fixture(scope="module")
+def fig5_573(tmp_path_factory):
+    """Fig. 5's world of seed 573 explored with the robust estimators (point observer,
+    ideal LIDAR, through the link): it ended ``finished`` at 98.8 % of the boundary with
+    two notches unseen, where no slit was marked, before the two rules tested below."""
+    from fleet.config import OutputConfig, RunConfig
+    from fleet.run import run
+
+    out = OutputConfig(out_dir=tmp_path_factory.mktemp("fig5_573"), no_record=True, progress=False)
+    return run(RunConfig(world="fig5@573", seed=573, body="point", perception="robust"), out)
+
+
+@pytest.mark.parametrize(("scan", "notch", "kinks"), [
+    # from (1.55, -1.51): the concave turn into the chord is spread over two originators
+    # (0.32 and 0.28 rad, each under the 0.3 rad of the test)
+    (0, (1.57, -0.56), [True, False]),
+    # from (0.33, -0.14): the chord ends at a horizon's occluding point, where no turn can
+    # be measured, and is three times as long as its neighbour on the other side
+    (2, (-1.055, -0.885), [False, True]),
+])
+def test_a_notch_behind_a_split_kink_or_next_to_a_horizon_is_a_slit(fig5_573, scan, notch, kinks):
+    import worlds
+
+    from tests.planning.conftest import world_boundary_samples
+
+    world = worlds.load_world("fig5@573")
+    vis = fig5_573.explored_map.visibilities[scan]
+    chords, found = find_slits(vis, 0.05, 0.3)
+    at = np.flatnonzero(np.hypot(*(chords.mean(axis=1) - notch).T) < 0.06)
+    assert at.size == 1, chords.mean(axis=1)
+    assert found[at[0]].tolist() == kinks
+    # true outline lies hidden right behind the chord
+    a, b = chords[at[0]]
+    outline = world_boundary_samples(world, 0.005)
+    behind = outline[np.hypot(*(outline - 0.5 * (a + b)).T) < 0.6 * np.hypot(*(b - a))]
+    assert np.sum(_hidden_from(world, vis.origin, behind)) >= 4
+
+
+def test_the_run_that_left_those_notches_unseen_now_looks_into_them(fig5_573):
+    assert fig5_573.ended == "finished"
+    assert fig5_573.summary["coverage"]["boundary"] >= 0.99
+    # two looks more than the 14 steps it took without them (the paper's estimators: 20)
+    assert fig5_573.summary["steps"]["total"] <= 20
