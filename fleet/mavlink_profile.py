@@ -189,6 +189,13 @@ def is_for(msg: object, sysid: int, compid: int) -> bool:
 
 NO_MAX_RANGE_CM = 65533
 
+#: The range quantum of ``OBSTACLE_DISTANCE``: one centimetre, metres.
+RANGE_QUANTUM_M = 0.01
+#: The standard deviation of the rounding to it, ``RANGE_QUANTUM_M / sqrt(12)`` (an error
+#: spread evenly over one quantum), metres: 2.9 mm, more than a good LIDAR's own noise,
+#: and the whole noise of a scan from an ideal sensor once the link has carried it.
+RANGE_QUANTUM_SIGMA_M = RANGE_QUANTUM_M / math.sqrt(12.0)
+
 
 def _scan_layout(angles: np.ndarray) -> tuple[np.ndarray, float, int]:
     """Beam order (clockwise), increment (deg) and sectors per turn of a uniform scan."""

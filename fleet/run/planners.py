@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 import worlds
 from fleet.config import Perception, PlannerKind, PluginRef, RunConfig
+from fleet.mavlink_profile import RANGE_QUANTUM_SIGMA_M
 
 
 def planner_step_cap(config: RunConfig) -> int:
@@ -25,14 +27,30 @@ def visibility_config(config: RunConfig, world: worlds.World, lidar: Any) -> Any
     to the world's metres per paper unit (``scale``), so that a wall seen at a grazing
     angle is the continuous piece the paper's eq. 4 makes of it and not a run of spurious
     edges; the estimators of ``config.perception``.
+
+    The robust estimators size their fits from the noise of the ranges they are given: the
+    sensor's, and the link's rounding to whole centimetres
+    (:data:`~fleet.mavlink_profile.RANGE_QUANTUM_SIGMA_M`, added in quadrature to the
+    sensor's constant term). Without it a scan from the ideal sensor counts as exact, its
+    windows are the shortest, and the curvature at a disc's tangent horizons is off by
+    more than 20 % in a fifth of the views (fig6's disc from 20 random poses: 78 % within
+    20 %, all within it with the rounding counted). Fig. 5 at 1000 worlds with the robust
+    estimators: the most steps of a finished run fall from 31 to 28, the runs finished
+    below 99 % of the boundary from 1 to 0, the median stays 20 (``fleet reproduce
+    fig5robust --runs 1000``). The paper's path keeps the sensor's own figure: its TV weight
+    follows the noise (:data:`perception.config.TV_WEIGHT_PER_SIGMA`), its ENO curvature
+    reads the rounded ranges no better denoised (fig6's tangents: the sign right in 15 %
+    of the views either way), and with the rounding counted fig7 took [4, 5] steps
+    instead of [4, 4] and Fig. 5's most steps went from 37 to 39 (median 23 either way).
     """
     import perception
 
-    make = perception.VisibilityConfig.robust if config.perception is Perception.ROBUST \
-        else perception.VisibilityConfig.paper
+    robust = config.perception is Perception.ROBUST
+    make = perception.VisibilityConfig.robust if robust else perception.VisibilityConfig.paper
+    sigma = math.hypot(float(lidar.sigma_m), RANGE_QUANTUM_SIGMA_M) if robust else float(lidar.sigma_m)
     return make(
         n_bins=int(lidar.n_beams),
-        noise_sigma_m=float(lidar.sigma_m),
+        noise_sigma_m=sigma,
         noise_sigma_rel=float(lidar.sigma_rel),
         edge_length_scale_m=float(world.scale),
         dropout_fill_bins=dropout_fill_bins(int(lidar.n_beams), float(getattr(lidar, "dropout", 0.0))),

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import planning
+import worlds
 from fleet.config import OutputConfig, RunConfig, load_config
 from fleet.run import WALL_CLOCK_KEYS, resolve_world, run, strip_wall_clock
 
@@ -225,7 +226,40 @@ def test_the_perception_flag_picks_the_station_estimators():
     assert paper.edge_test is perception.EdgeTest.EQ4
     assert robust.curvature_method is perception.CurvatureMethod.ARC_FIT
     assert robust.edge_test is perception.EdgeTest.CONFIRMED
-    assert robust.noise_sigma_m == paper.noise_sigma_m == lidar.sigma_m
+    # the paper's path takes the sensor's figure; the robust one adds the link's rounding
+    # to whole centimetres in quadrature (2 mm and 2.9 mm: 3.5 mm)
+    assert paper.noise_sigma_m == lidar.sigma_m
+    assert robust.noise_sigma_m == pytest.approx(math.hypot(lidar.sigma_m, 0.01 / math.sqrt(12)), rel=1e-12)
+    assert robust.noise_sigma_rel == paper.noise_sigma_rel == lidar.sigma_rel
     assert config_from_toml(config_to_toml(robust_config)) == robust_config
     args = build_parser().parse_args(["run", "--perception", "robust"])
     assert config_from_args(args).perception.value == "robust"
+
+
+def test_robust_curvature_at_a_discs_tangents_from_scans_the_link_has_carried():
+    """The ideal sensor's scans reach the station rounded to whole centimetres
+    (``OBSTACLE_DISTANCE``); counted as noise, the rounding sizes the robust fits, and the
+    curvature at fig6's disc (radius 0.6 m: 1.667/m) reads within 20 % at every tangent
+    horizon seen from 20 seeded poses."""
+    import sim
+    from fleet.mavlink_profile import messages_to_sectors, scan_to_messages
+    from fleet.run.planners import visibility_config
+    from perception import Scan, visibility
+
+    world = resolve_world("fig6")
+    lidar = sim.LidarConfig.preset("ideal")
+    cfg = visibility_config(RunConfig(world="fig6", perception="robust"), world, lidar)
+    caster = worlds.ray_caster(world)
+    rng = np.random.default_rng(3)
+    angles = np.linspace(-math.pi, math.pi, lidar.n_beams, endpoint=False)
+    centre = np.array([0.0, 0.5])
+    kappas = []
+    for _ in range(20):
+        pose = np.array([rng.uniform(-1.8, 1.8), rng.uniform(-1.8, -0.7), rng.uniform(-3.0, 3.0)])
+        exact = Scan(angles=angles, ranges=caster.cast(pose[:2], angles + pose[2]), pose=pose, max_range_m=lidar.max_range_m)
+        got = messages_to_sectors(scan_to_messages(exact))
+        vis = visibility(Scan(angles=got.angles, ranges=got.ranges, pose=pose, max_range_m=got.max_range_m), cfg)
+        kappas += [h.curvature for h in vis.horizons if np.hypot(*(np.asarray(h.near) - centre)) < 0.62]
+    kappas = np.array(kappas)
+    assert kappas.size >= 30
+    assert np.all(np.abs(kappas * 0.6 - 1.0) <= 0.2), np.round(kappas, 2)
