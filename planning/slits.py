@@ -78,7 +78,9 @@ With the two-vertex turn and the chord-ratio rule for ends at an edge (above), o
 ``robust`` 1 (0.986, fig5@888: a dent between two horizons' occluding points, each side
 seen near its own horizon only; 993 finished, median 20, max 31; ``fleet reproduce
 fig5robust --runs 1000``). 115 of the 1000 robust runs changed, by one step either way in
-106 of them.
+106 of them. (The robust runs' station now also counts the link's rounding of ranges to
+centimetres as noise, ``fleet.run.planners.visibility_config``: then none finished below
+99 %, median 20, max 28.)
 
 Where nothing hides: a flat face seen at a grazing angle up to a concave corner makes the
 same gap and kink, and the look would find nothing. So a slit whose other side runs on
