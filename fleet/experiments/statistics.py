@@ -70,15 +70,23 @@ def summarise(outcomes: list[Outcome]) -> dict[str, Any]:
     }
 
 
-def horizon_claims(key: str, label: str, h: dict[str, Any], n: int) -> list[Claim]:
+#: What the step counts of Fig. 5's own batch depend on (the paper's estimators through the link).
+LINK_ROUNDING_WHY = ("the paper's estimators read ranges the link rounds to whole centimetres; their ENO "
+                     "curvature at tangent horizons reads the rounding, and the overshoots past them go astray "
+                     "(measured against the exact ranges by bench/link_rounding.py; fig5robust counts the "
+                     "rounding as noise)")
+
+
+def horizon_claims(key: str, label: str, h: dict[str, Any], n: int, setting: str = "") -> list[Claim]:
     """The claims on a batch of Algorithm 1 runs (:func:`summarise`'s ``h`` of ``n`` runs),
-    keyed ``<key>.finished`` ... and titled after ``label``."""
+    keyed ``<key>.finished`` ... and titled after ``label``; ``setting`` (optional) is added
+    to the reasons given for the step counts."""
     ends = ", ".join(f"{v} {k}" for k, v in h["ends"].items())
     not_fin = n - h["finished"]
     cov_words = (f"mean coverage {h['coverage_mean']:.3f}, lowest {h['coverage_min']:.3f}"
                  if h["coverage_mean"] is not None else "no coverage")
     why_steps = (f"over {h['finished']} finished runs of {n} ({ends})" if h["finished"]
-                 else f"no run ended finished ({ends})")
+                 else f"no run ended finished ({ends})") + (f"; {setting}" if setting else "")
     return [
         Claim(f"{key}.finished", f"{label}: Algorithm 1 runs that explored their world (ended finished)",
               "every run explores the environment", 1.0, share_rule(0.1), h["finished"] / n if n else None,
@@ -106,7 +114,7 @@ def fig5(ctx: Context) -> dict[str, Any]:
     horizon = runs_of(ctx, PlannerKind.HORIZON, HORIZON_CAP)
     walk = runs_of(ctx, PlannerKind.RANDOM, walk_cap)
     h, r = summarise(horizon), summarise(walk)
-    claims = horizon_claims("fig5", "Fig. 5", h, len(horizon)) + [
+    claims = horizon_claims("fig5", "Fig. 5", h, len(horizon), LINK_ROUNDING_WHY) + [
         Claim("fig5.walk", f"Fig. 5 (c): random walks not done after {walk_cap} steps",
               "about a quarter of the runs (cap 400)", 0.25, Rule(Check.ABOUT, 0.05, 0.15),
               1 - r["finished"] / len(walk) if walk else None,
