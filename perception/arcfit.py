@@ -42,6 +42,20 @@ do not, so a face keeps its zero curvature up to about the corner; windows are s
 not shortened, at the ends of a piece, so the ends (the horizons) are as well estimated
 as the middle.
 
+Straight within the noise (choice): a circle fitted to a window of a straight face fits
+the noise, and its curvature is noise, up to several 1/m where the window is short (a face
+seen at a slant). So an originator whose chosen window is fitted by its best straight line
+within :data:`CURVATURE_SIGNIFICANCE` (3) standard deviations of the circle's fit reads 0:
+``w^2 (msd_line - eta) < 9 * sum(sigma_n^2)`` over the window's ``w`` points, with
+``sigma_n`` the noise normal to the surface, the statistic of the one parameter a circle
+adds to a line. The horizons keep the fitted curvature (the overshoot past one needs the
+best estimate, not a verdict): the test only changes what the surface reads
+(``bench/curvature_noise.py --draws 2``: faces of squares and 4 m walls within 0.2 / m
+0.977 -> 0.985, 0.986 -> 0.993 more than 10 cm from a corner, the 99th percentile of
+``|kappa|`` 2.8 -> 1.0 / m; the discs' figures unchanged; the Fig. 5 runs with the robust
+estimators unchanged, run for run). A window across a corner does not fit a line, so the
+corner's curvature is kept; it is what is left of the walls' misses.
+
 Bias: on a circle none beyond the :math:`O(\sigma^2/R)` above. Where the curvature varies
 along the window (an ellipse) the fit returns about its mean over the window, so the
 error grows with the window, i.e. with the noise: on an ellipse of semi-axes 0.8 and 0.4 m
@@ -90,6 +104,11 @@ _INCIDENCE_PASSES = 2
 #: curve needs no more precision than that, and a shorter window has less bias where the
 #: curvature varies.
 CURVATURE_REL_NOISE = 0.1
+
+#: How many standard deviations of the noise the circle must fit a window better than its
+#: best line by for its curvature to count (:func:`arc_fit_into`); else the window is
+#: straight, and the originator reads curvature 0 (the module docstring).
+CURVATURE_SIGNIFICANCE = 3.0
 
 #: Longest window the rule returns before a piece's length caps it (originators).
 _W_CAP = 1000000
@@ -267,6 +286,15 @@ def _window_moments(pre, lo, w):
 
 
 @numba.njit(cache=True)
+def _line_msd(pre, lo, w):
+    """Mean squared distance of the ``w`` points from ``lo`` to their best straight line
+    (prefix sums ``pre``), m^2: the smaller eigenvalue of their covariance."""
+    mx, my, mxx, mxy, myy, lam = _window_moments(pre, lo, w)
+    small = mxx + myy - lam
+    return small if small > 0.0 else 0.0
+
+
+@numba.njit(cache=True)
 def _incidence_cos2(pre, lo, w, ox, oy):
     """``cos^2`` of the incidence angle of the view from ``(ox, oy)`` onto the centroid of
     the ``w`` points from ``lo``, on their principal direction (prefix sums ``pre``), at
@@ -325,10 +353,13 @@ def _window_fit(pre, lo, hi, ox, oy):
 
 
 @numba.njit(cache=True)
-def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n_min, out):
+def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n_min, out, straight):
     """Curvature (1/m, convex positive) at every originator by the window-chosen circle
     fits of the module; ``out (m,)`` gets NaN where the bin has no originator and 0 on
-    pieces of fewer than three originators.
+    pieces of fewer than three originators. ``straight (m,) bool`` gets True where the
+    originator's window is straight within the noise: its best line leaves a squared
+    residual less than ``CURVATURE_SIGNIFICANCE^2`` noise variances above the circle's
+    (the fit's curvature there is no evidence of a curve; ``out`` keeps it).
 
     ``rho (m,)`` are the binned ranges (m, the raw minima: the fits do their own
     smoothing), ``node_angle (m,)`` the originators' world angles (rad), ``edge (m,)`` the
@@ -339,6 +370,7 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
     m = rho.shape[0]
     for b in range(m):
         out[b] = np.nan
+        straight[b] = False
     nodes, first, count, ring = segment_nodes(state, edge)
     if nodes.shape[0] == 0:
         return
@@ -353,6 +385,7 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
     var = np.empty(cap)
     pre = np.empty((cap + 1, _N_MOMENTS))
     kap = np.empty(n_big)
+    flat = np.empty(n_big, np.bool_)
     score = np.empty(n_big)
     lo_of = np.empty(n_big, np.int64)
     w_of = np.empty(n_big, np.int64)
@@ -454,6 +487,7 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
             lo_of[k] = lo
             w_of[k] = w
             kap[k] = k_w
+            flat[k] = noise > 0.0 and w * w * (_line_msd(pre, lo, w) - eta) < CURVATURE_SIGNIFICANCE**2 * noise
             score[k] = sc
         # The grid centre nearest to each originator (one sweep, no divisions).
         g = 0
@@ -490,11 +524,13 @@ def arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n
                     best_score = score[j]
                     best = j
             out[nodes[g0 + i]] = kap[best] if best >= 0 else 0.0
+            straight[nodes[g0 + i]] = best >= 0 and flat[best]
 
 
 @numba.njit(cache=True)
 def arc_fit_kernel(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n_min):
-    """:func:`arc_fit_into` into a new ``(m,)`` array."""
+    """:func:`arc_fit_into` into new arrays: ``(kappa (m,), straight (m,) bool)``."""
     out = np.empty(rho.shape[0])
-    arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n_min, out)
-    return out
+    straight = np.empty(rho.shape[0], np.bool_)
+    arc_fit_into(rho, state, node_angle, edge, sigma0, sigma_rel, kappa_sigma, n_min, out, straight)
+    return out, straight

@@ -201,10 +201,17 @@ def pipeline_kernel(angles, ranges, yaw, ox, oy, max_range, max_gap, empty_is_fr
     if arc_fit:
         # Circle fits to the raw originators (they smooth at their own scale); a horizon
         # takes the fit at its near originator, or one across a grazing cut.
-        arc_fit_into(rho, state, node_angle, edges, sigma0, sigma_rel, kappa_sigma, n_min_fit, kappa)
+        straight = np.empty(m, np.bool_)
+        arc_fit_into(rho, state, node_angle, edges, sigma0, sigma_rel, kappa_sigma, n_min_fit, kappa, straight)
         h_out = horizon_table(ox, oy, rho_tv, state, node_angle, edges, piece, kappa, max_range, 1, 0)
         arc_horizon_curvature_into(h_out, rho, state, node_angle, edges, sigma0, sigma_rel, kappa_sigma, n_min_fit,
                                    kappa)
+        # The horizons keep their fits (the overshoot past one needs the best estimate of
+        # the curvature, not a test's verdict); the surface reads 0 where it is straight
+        # within the noise.
+        for b in range(m):
+            if straight[b]:
+                kappa[b] = 0.0
         return floats, ints, flags, zc, h_out, lam
     kappa_h = np.empty(m)
     for b in range(m):

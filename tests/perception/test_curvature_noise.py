@@ -14,7 +14,7 @@ import pytest
 
 from perception import VisibilityConfig, visibility
 
-from .scenes import Circle, Ellipse, LidarNoise, disc_arc_samples, lidar_scan, square, tangent_horizons
+from .scenes import Circle, Ellipse, LidarNoise, Wall, disc_arc_samples, lidar_scan, square, tangent_horizons
 
 
 def _config(n_beams: int, noise: LidarNoise | None) -> VisibilityConfig:
@@ -148,3 +148,31 @@ def test_square_faces_are_flat_and_its_corners_are_horizons(noisy):
     assert len(flat) > 300
     assert np.mean(np.asarray(flat) <= 0.2) >= (0.85 if noisy else 1.0)
     assert corner_miss == 0
+
+
+def test_a_long_wall_reads_straight_where_no_fit_finds_a_curve():
+    """A 4 m wall 1-3 m away under the rplidar noise, 720 and 1080 beams: a window whose
+    best line fits it within three noise deviations of its circle reads 0, so the wall's
+    originators (its last 10 cm aside) keep |kappa| <= 0.2 / m, and none reads a curve
+    tighter than 1 / m. Without that test the circles fitted to the noise alone read
+    up to 2.8 / m at the 99th percentile of the pooled faces of the bench."""
+    rng = np.random.default_rng(41)
+    noise = LidarNoise.rplidar()
+    ks = []
+    for n_beams in (720, 1080):
+        cfg = _config(n_beams, noise)
+        for _ in range(6):
+            a, dist = rng.uniform(-math.pi, math.pi), rng.uniform(1.0, 3.0)
+            n = np.array([math.cos(a), math.sin(a)])
+            t = np.array([-n[1], n[0]])
+            wall = Wall(tuple(dist * n - 2.0 * t), tuple(dist * n + 2.0 * t))
+            vis = visibility(lidar_scan([wall], (0.0, 0.0), n_beams, noise, rng,
+                                        yaw=float(rng.uniform(-math.pi, math.pi))), cfg)
+            pts = vis.originators
+            along = (pts - (dist * n - 2.0 * t)) @ t
+            on = np.isfinite(pts[:, 0]) & (np.abs(pts @ n - dist) < 0.1) & (along > 0.1) & (along < 3.9)
+            ks.extend(np.abs(vis.curvature[on]))
+    ks = np.asarray(ks)
+    assert ks.size > 1000
+    assert np.mean(ks <= 0.2) >= 0.99
+    assert ks.max() <= 1.0

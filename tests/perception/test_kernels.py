@@ -159,9 +159,11 @@ def test_the_default_outputs_are_those_of_the_kernels(n_beams):
     assert edges.sum() < candidates.sum()  # the noise made some edges the test drops
     np.testing.assert_array_equal(vis.edges, edges)
     fit = (cfg.noise_sigma_m, 0.0, cfg.curvature_noise_per_m, cfg.curvature_min_nodes)
-    kappa = arc_fit_kernel.py_func(rho, state, node_angle, edges, *fit)
+    kappa, straight = arc_fit_kernel.py_func(rho, state, node_angle, edges, *fit)
     table = horizon_table(0.0, 0.0, vis.rho_tv.copy(), state, node_angle, edges, vis.piece.copy(), kappa, 2.5, 1, 0)
     arc_horizon_curvature_into.py_func(table, rho, state, node_angle, edges, *fit, kappa)
+    assert straight.any()  # the noise of 10 cm leaves some windows without evidence of a curve
+    kappa[straight] = 0.0
     assert_same(vis.curvature, kappa)
     np.testing.assert_allclose([h.curvature for h in vis.horizons], table[:, 5], rtol=1e-12, atol=1e-12)
 
