@@ -8,7 +8,7 @@ ended ``finished`` below ``--bar`` coverage (which must be 0), the smallest cove
 the runs that ended neither ``finished`` nor ``unreachable``. The last line is one JSON
 object.
 
-    python bench/field_worlds.py [--seeds 0] [--jobs 2] [--worlds fig7 platform ...]
+    python bench/field_worlds.py [--seeds 0] [--jobs 2] [--worlds fig7 platform ...] [--perception robust]
 """
 
 from __future__ import annotations
@@ -41,6 +41,8 @@ def main() -> None:
     ap.add_argument("--loss", type=float, default=0.2)
     ap.add_argument("--latency", type=float, default=0.2)
     ap.add_argument("--corrupt", type=float, default=0.01)
+    ap.add_argument("--perception", choices=("paper", "robust"), default="paper",
+                    help="the station's estimators (fleet run --perception)")
     ap.add_argument("--bar", type=float, default=0.97)
     ap.add_argument("--jobs", type=int, default=1)
     args = ap.parse_args()
@@ -52,7 +54,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp, LocalBackend(args.jobs) as backend:
         for k, ref in enumerate(refs):  # a folder per world: run folders are named by seed
             texts = {seed: config_to_toml(RunConfig(world=ref, seed=seed, motion=args.motion,
-                                                    lidar=args.lidar, link=faults, body="tank"))
+                                                    lidar=args.lidar, link=faults, body="tank",
+                                                    perception=args.perception))
                      for seed in args.seeds}
             folder = Path(tmp) / str(k)
             folder.mkdir()
@@ -69,7 +72,7 @@ def main() -> None:
     below = [r["world"] for r in out if (r.get("boundary_coverage") or 0.0) < args.bar]
     print(f"{len(out)} runs: finished below {args.bar}: {len(false_finish)}; below {args.bar} at all: "
           f"{below}; smallest coverage {min(covs):.3f}; other ends: {other}")
-    print(json.dumps({"bench": "field_worlds", "runs": len(out),
+    print(json.dumps({"bench": "field_worlds", "perception": args.perception, "runs": len(out),
                       "share_finished_below_bar": len(false_finish) / len(out), "bar": args.bar,
                       "min_coverage": min(covs), "below_bar": below, "other_ends": other,
                       "rows": [{k: r.get(k) for k in ("world", "seed", "ended", "boundary_coverage",
