@@ -183,7 +183,8 @@ def _end_kink(o: np.ndarray, edges: np.ndarray, length: np.ndarray, cand: np.nda
               min_turn_rad: float) -> np.ndarray:
     """``(k,) bool``: whether the chords ``cand`` (bin ``i`` to ``i + 1``) have a concave
     kink at their start (``step = -1``, the originator of bin ``i``) or at their end
-    (``step = +1``, that of bin ``i + 1``); see :func:`find_slits`."""
+    (``step = +1``, that of bin ``i + 1``); see :func:`find_slits` (which calls it with
+    invalid-value warnings off: missing originators are NaN)."""
     m = o.shape[0]
     a, b = o[cand], o[(cand + 1) % m]
     if step < 0:
@@ -206,8 +207,7 @@ def _end_kink(o: np.ndarray, edges: np.ndarray, length: np.ndarray, cand: np.nda
     t2 = np.where(e1 | e2, np.nan, t2)
     turned = np.fmax(np.nan_to_num(t1, nan=-math.inf), np.nan_to_num(t2, nan=-math.inf)) >= min_turn_rad
     # an end at an edge: no turn to measure; a chord out of line with a tangency's spacing
-    with np.errstate(invalid="ignore"):
-        long = e1 & ~other_edge & (length[cand] > TANGENT_CHORD_RATIO * other)
+    long = e1 & ~other_edge & (length[cand] > TANGENT_CHORD_RATIO * other)
     return turned | long
 
 
