@@ -67,6 +67,10 @@ class OpenEdge:
         Closed with a hidden side still unseen, a robot was sent past it once more by a
         path (:meth:`EdgeBook.hidden_left`); if that did not show it either, it is work
         no robot could do.
+    redetected : bool
+        Never listed: a detection of a horizon already gone past ``max_approaches`` times
+        that still hides surface (:meth:`EdgeBook.ingest`), kept among the closed ones so
+        that :meth:`EdgeBook.hidden_left` knows of it.
     """
 
     id: int
@@ -80,6 +84,7 @@ class OpenEdge:
     by_teammate: bool = False
     retry: bool = False
     surveyed: bool = False
+    redetected: bool = False
 
     @property
     def vantage(self) -> np.ndarray:
@@ -254,7 +259,10 @@ class EdgeBook(SideTests):
         for h in horizons:
             near = np.asarray(h.near, dtype=float)
             side = int(h.side)
-            if self._is_closed(near, side) or (self.skip_grazing and is_grazing(vis, h, tol_m=self.grazing_tol_m)):
+            if self.skip_grazing and is_grazing(vis, h, tol_m=self.grazing_tol_m):
+                continue
+            if self._is_closed(near, side):
+                self._keep_redetected(robot, vis, h, own)
                 continue
             if not self.refresh_matches and self._match_open(near, side) is not None:
                 continue  # listed already; :meth:`prune` keeps its sides up to date
@@ -280,6 +288,36 @@ class EdgeBook(SideTests):
             self.open[edge.id] = edge
             shown.append(edge)
         return shown
+
+    def _keep_redetected(self, robot: int, vis: Visibility, h: Horizon, own: int) -> None:
+        """Keep a detection of a horizon gone past ``max_approaches`` times among the closed
+        ones (``redetected``, one per place and side: the latest) when it hides surface.
+
+        Why: the side tests of the detections gone past ask whether the hidden surface
+        *starts* seen; what lies further behind is left to the horizons of the views that
+        saw the start. When such a view's horizon stands where the closed ones do, it is
+        not listed, and without this record the surface behind it would be lost to
+        :meth:`hidden_left`. On ``fig4b`` (tank body, robust estimators) the tip of the
+        right spiral's arm was gone past twice; a third view saw its end but not the inner
+        face behind it, and the run said ``finished`` with that face unseen.
+        """
+        n_ok, f_ok = self._sides_seen_around(vis, h, own)
+        near_body, far_body = self._body_sides(vis, h)
+        n_ok |= near_body
+        f_ok |= far_body
+        near = np.asarray(h.near, dtype=float)
+        side = int(h.side)
+        kept = next((e for e in self.closed.values() if e.redetected and int(e.horizon.side) == side
+                     and float(np.hypot(*(e.near - near))) < self.merge_m), None)
+        if n_ok and f_ok and kept is None:
+            return
+        self._hidden_cache = None
+        if kept is None:
+            kept = OpenEdge(self._next_id, h, vis, robot, near.copy(), redetected=True)
+            self._next_id += 1
+            self.closed[kept.id] = kept
+        kept.horizon, kept.vis, kept.probe, kept.robot = h, vis, near.copy(), robot
+        kept.near_seen, kept.far_seen, kept.by_teammate = n_ok, f_ok, near_body
 
     def reopen_if_unseen(self, edge: OpenEdge) -> bool:
         """List a horizon that was gone past again when its hidden sides are still unseen.

@@ -100,6 +100,50 @@ def test_a_horizon_gone_past_is_listed_again_while_a_side_is_unseen():
     assert e2.near_seen and e2.far_seen and e2.id not in book2.open
 
 
+def test_a_horizon_closed_for_good_and_seen_again_still_hiding_surface_is_left_over():
+    scene = _scene()
+    m = ExploredMap(scene.domain, 0.1)
+    book = EdgeBook(m, 0.5, 0.2, 0.02, max_approaches=2)
+    va = _vis(scene, A)
+    m.add(va)
+    h = _east(va)
+    edge = next(e for e in book.ingest(0, va) if np.hypot(*(e.near - np.asarray(h.near))) < 1e-9)
+    book.close(edge)
+    book.close(edge)  # gone past max_approaches times
+    # its own tests pass (a view saw where the hidden surface starts, say); a new view from
+    # a step beside A shows the same horizon with its cast shadow unseen
+    edge.near_seen = edge.far_seen = True
+    assert book.hidden_left() == []
+    vb = _vis(scene, (A[0] + 0.05, A[1]))
+    m.add(vb)
+    shown = book.ingest(0, vb)
+    assert all(np.hypot(*(e.near - np.asarray(h.near))) > 0.2 for e in shown)  # closed for good
+    left = book.hidden_left()
+    assert len(left) == 1 and left[0].redetected and left[0].vis is vb and not left[0].far_seen
+    assert np.hypot(*(left[0].near - np.asarray(h.near))) < 0.2
+    # one record per place: a third view from the same place replaces it
+    vc = _vis(scene, (A[0] + 0.1, A[1]))
+    m.add(vc)
+    book.ingest(0, vc)
+    assert [e.vis for e in book.hidden_left()] == [vc]
+    # once the stretch between disc and wall is seen it is left over no more
+    m.add(_vis(scene, BETWEEN))
+    assert book.hidden_left() == []
+
+
+def test_fig4b_tank_robust_sees_the_inner_face_of_the_spiral_tip(tmp_path):
+    """The run that said ``finished`` at 98.2 % of the boundary: the tip of the right
+    spiral's arm was gone past twice and a third view, which saw its end but not the inner
+    face behind it, was not listed."""
+    from fleet.config import OutputConfig, RunConfig
+    from fleet.run import run
+
+    r = run(RunConfig(world="fig4b", body="tank", perception="robust"),
+            OutputConfig(out_dir=tmp_path, no_record=True, progress=False))
+    assert r.summary["coverage"]["boundary"] >= 0.99
+    assert r.ended == "finished" and r.summary["steps"]["total"] <= 24
+
+
 def test_routed_pass_ends_past_the_horizon_on_its_free_side_by_a_safe_path():
     scene = _scene()
     p = HorizonPlanner(1, HorizonConfig(bounds=scene.domain, resolution_m=0.1, buffer_m=LAM,
