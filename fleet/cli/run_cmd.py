@@ -178,6 +178,9 @@ def format_summary(result) -> str:
     s = result.summary
     cov = s.get("coverage", {}).get("boundary")
     cov_text = "n/a" if cov is None else f"{100 * cov:.1f}%"
+    reach = s.get("coverage", {}).get("reachable")
+    if cov is not None and reach is not None and reach < 1.0:
+        cov_text += f" of the {100 * reach:.1f}% its body could see from where it can go"
     iou = s.get("map_error", {}).get("free_iou")
     work = (s.get("planner_end") or {}).get("work") or {}
     why = f" ({work['text']})" if s["ended"] != "finished" and work.get("text") else ""

@@ -38,6 +38,20 @@ def _map_metrics(world: worlds.World, planner: Any) -> dict[str, Any]:
     return out
 
 
+def _reachable_share(config: RunConfig, world: worlds.World, state: RunState,
+                     samples: np.ndarray, seen: np.ndarray) -> float:
+    """Share of the boundary the run's body could see at all from where it can go from its
+    robots' starts (:mod:`fleet.reachable`), at least the coverage ``seen`` gives."""
+    from fleet.reachable import reachable_mask
+    from fleet.run.bodies import body_plan
+
+    if samples.shape[0] == 0:
+        return 1.0
+    starts = np.array([r.vantages[0][:2] for r in state.robots if r.vantages], dtype=float).reshape(-1, 2)
+    lam = body_plan(config, world).buffer_m
+    return float(reachable_mask(world, lam, starts, samples, seen, state.max_range_m).mean())
+
+
 def build_summary(config: RunConfig, world: worlds.World | None, state: RunState, *,
                   run_id: str, run_dir: str, wall_time_s: float, started_utc: str,
                   files: dict[str, str], world_name: str | None = None) -> dict[str, Any]:
@@ -100,6 +114,7 @@ def build_summary(config: RunConfig, world: worlds.World | None, state: RunState
         seen = metrics.seen_mask(world, samples, vantages, state.max_range_m)
         summary["coverage"] = {
             "boundary": float(seen.mean()) if samples.shape[0] else 1.0,
+            "reachable": _reachable_share(config, world, state, samples, seen),
             "samples": int(samples.shape[0]),
             "spacing_m": metrics.DEFAULT_SPACING_M,
             "sensor_range_m": None if math.isinf(state.max_range_m) else state.max_range_m,
