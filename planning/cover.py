@@ -34,7 +34,7 @@ import numpy as np
 from planning.explored_map import ExploredMap
 from planning.free_space import free_path, point_is_safe
 from planning.grid_path import distances_from
-from planning.work_left import (RAY_SOURCES, WorkItem, WorkLeft, grid_view, open_unknown,
+from planning.work_left import (RAY_SOURCES, WorkItem, WorkLeft, grid_view, observed_cells, open_unknown,
                                  reachable_components, spread, standing_cells)
 
 #: Vantage cells scored per item (the nearest half by path, the rest spread over the others).
@@ -132,7 +132,7 @@ def plan_cover(emap: ExploredMap, work: WorkLeft, robot: int, position: np.ndarr
     clear = free | unk
     res = emap.resolution_m
     away = standing_cells(emap, lam)
-    been = emap.vantage_points()
+    been = observed_cells(emap)
     ranked: list[tuple[float, float, float, WorkItem, np.ndarray, np.ndarray]] = []
     for item in items:
         if claimed is not None and claimed[item.cells[:, 0], item.cells[:, 1]].any():
@@ -142,13 +142,17 @@ def plan_cover(emap: ExploredMap, work: WorkLeft, robot: int, position: np.ndarr
         targets = np.zeros(free.shape, dtype=bool)
         targets[item.cells[:, 0], item.cells[:, 1]] = True
         for cell in _candidates(pool, dist):
-            p = emap.centre_of(cell[None, :])[0]
-            if been.size and float(np.min(np.hypot(*(been - p).T))) < res:
+            if been[cell[0], cell[1]]:
                 continue  # its view is in the map already
+            p = emap.centre_of(cell[None, :])[0]
             if others.size and float(np.min(np.hypot(*(others - p).T))) < separation_m:
                 continue
             here = (int(cell[0]), int(cell[1]))
             aimed = np.argwhere(grid_view(emap, free, here, range_m) & targets)
+            if aimed.shape[0] == 0 and (item.vantages == cell).all(axis=1).any():
+                # a ray from one of the item's cells found it: lines over the grid are not
+                # symmetric, and the view from here can miss the cells that see it
+                aimed = item.cells
             if aimed.shape[0] == 0:
                 continue
             gain = float(np.count_nonzero(grid_view(emap, clear, here, range_m) & unk)) * res * res

@@ -40,6 +40,7 @@ from planning.baseline_config import BaselineConfig
 from planning.cover import plan_cover
 from planning.explored_map import ExploredMap
 from planning.teammates import TeammateBodies
+from planning.trail import Trails
 from planning.types import Decision, DecisionKind, Mode
 from planning.work_config import WorkConfig
 from planning.work_left import FINISHED, UNREACHABLE, WorkLeft, WorkTracker, any_reachable, end_reason, find_work
@@ -118,6 +119,7 @@ class FleetPlanner:
         self._work_cfg = work or WorkConfig()
         self.goes_on = bool(goes_on)
         self.tracker = WorkTracker(self._map.shape)
+        self.trails = Trails(n_robots)
         self._work_cache: tuple[tuple, WorkLeft] | None = None
         self._reach_cache: dict[bool, tuple[tuple, bool]] = {}
 
@@ -153,6 +155,7 @@ class FleetPlanner:
         st.vis = vis
         st.position = np.asarray(vis.origin, dtype=float).copy()
         st.heading = heading
+        self.trails.add(robot, st.position)
         self.bodies.observed(robot, vis)
         self.tracker.observed(robot)
         self._observations += 1
@@ -166,6 +169,7 @@ class FleetPlanner:
             st.awaiting = False
             self.bodies.lost(robot)
             self.tracker.forget(robot)
+            self.trails.forget(robot)
             self._on_removed(robot)
             log.info("robot %d removed", robot)
 
@@ -222,22 +226,30 @@ class FleetPlanner:
     def _positions(self) -> np.ndarray:
         return np.array([self._robots[r].position for r in self.live]).reshape(-1, 2)
 
+    def _reach_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(points (m, 2), owner (m,))``: where the live robots are and the trails they
+        came by (:meth:`planning.trail.Trails.reach_points`; ``owner`` indexes
+        :attr:`live`)."""
+        return self.trails.reach_points(self.live, self._positions())
+
     def work_left(self) -> WorkLeft:
-        """The work left on the map for the live robots (:func:`planning.work_left.find_work`;
+        """The work left on the map for the live robots (:func:`planning.work_left.find_work`
+        from where they are and from their trails, :mod:`planning.trail`;
         :attr:`WorkItem.robots` index the live robots' list, :attr:`live`)."""
-        pos = self._positions()
         key = self._work_key()
         if self._work_cache is not None and self._work_cache[0] == key:
             return self._work_cache[1]
+        pts, owner = self._reach_points()
         seal, range_m = self._work_params()
-        work = find_work(self._map, pos, lam=self._lam, seal_m=seal, range_m=range_m,
+        work = find_work(self._map, pts, lam=self._lam, seal_m=seal, range_m=range_m,
                          min_unknown_cells=self._work_cfg.min_unknown_cells, tried=self.tracker.tried)
-        work = replace(work, hidden=self._hidden_left())
+        items = tuple(replace(i, robots=tuple(sorted({int(owner[k]) for k in i.robots}))) for i in work.items)
+        work = replace(work, items=items, hidden=self._hidden_left())
         self._work_cache = (key, work)
         return work
 
     def _work_key(self) -> tuple:
-        return (self._map.version, int(self.tracker.tried.sum()), self._positions().tobytes(),
+        return (self._map.version, int(self.tracker.tried.sum()), self._reach_points()[0].tobytes(),
                 self._surface_version())
 
     def _has_reachable_work(self, quick: bool = False) -> bool:
@@ -252,7 +264,7 @@ class FleetPlanner:
         answer = self._surface_to_see()
         if not answer and quick:
             seal, _ = self._work_params()
-            answer = any_reachable(self._map, self._positions(), lam=self._lam, seal_m=seal,
+            answer = any_reachable(self._map, self._reach_points()[0], lam=self._lam, seal_m=seal,
                                    min_unknown_cells=self._work_cfg.min_unknown_cells,
                                    tried=self.tracker.tried)
         answer = answer or bool(self.work_left().reachable)
@@ -272,10 +284,26 @@ class FleetPlanner:
                           seal_m=seal, range_m=range_m, others=self._others_points(r),
                           separation_m=self._separation, claimed=claimed)
         if step is None:
-            return None
+            return self._way_back(r, work, why)
         self.tracker.aimed(r, step.aimed)
         return Decision(r, step.target, step.waypoints, DecisionKind.FRONTIER,
                         f"{why}; {step.reason(work)}", None, self._steps[r])
+
+    def _way_back(self, r: int, work: WorkLeft, why: str) -> Decision | None:
+        """Back along robot ``r``'s trail to where the grid reaches work that it cannot
+        reach from where it is (:meth:`planning.trail.Trails.way_back`), or None."""
+        mine = self.live.index(r)
+        cells = [i.vantages for i in work.reachable if mine in i.robots]
+        if not cells:
+            return None
+        back = self.trails.way_back(self._map, r, self._robots[r].position, self._lam, np.vstack(cells))
+        if back is None:
+            return None
+        goal, waypoints = back
+        return Decision(r, goal, waypoints, DecisionKind.FRONTIER,
+                        f"{why}; {work.describe()}: back the way it came to {goal.round(3).tolist()}, "
+                        f"{waypoints.shape[0]} waypoint(s): no path on the map leads from here to "
+                        f"the work it can reach from there", None, self._steps[r])
 
     @property
     def left_open(self) -> int | None:
@@ -323,6 +351,7 @@ class FleetPlanner:
         if d.moves:
             st.awaiting = True
             st.target = d.target.copy()
+            self.trails.add(r, d.waypoints[:-1])
             self.bodies.commanded(r, d.waypoints)
             st.idle_since = -1
         else:

@@ -27,6 +27,10 @@ straight line of free cells within the sensor's range (found by casting
 :mod:`planning.grid_rays`). A view that reaches a frontier cell carries on into the unknown
 cell beside it: that cell comes into view, or a surface is found there, which seals it.
 
+A cell a robot has already observed from (within a cell's width) is no vantage: its view
+is in the map, and frontier cells that only it sees on the grid were in view there and
+stayed unknown (the grid's straight line runs through a shadow the scan resolved).
+
 **Attempts.** :class:`WorkTracker` remembers, per robot, the frontier cells its last
 frontier move was meant to show; once the robot has observed from there, cells that are
 still frontier have been looked at from where the body can go and are *tried*: they are
@@ -194,6 +198,23 @@ def standing_cells(emap: ExploredMap, lam: float) -> np.ndarray:
     return ndimage.distance_transform_edt(~emap.unknown_mask) * res >= lam + 0.5 * math.sqrt(2.0) * res
 
 
+def observed_cells(emap: ExploredMap) -> np.ndarray:
+    """``(ny, nx)`` bool: cells whose centre lies within a cell's width of a vantage point
+    already observed from (what a robot there sees is in the map already)."""
+    out = np.zeros(emap.shape, dtype=bool)
+    been = emap.vantage_points()
+    if been.shape[0] == 0:
+        return out
+    res = emap.resolution_m
+    base = emap.cell_of(been)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            cells = np.clip(base + (di, dj), 0, np.array(emap.shape) - 1)
+            near = np.hypot(*(emap.centre_of(cells) - been).T) < res
+            out[cells[near, 0], cells[near, 1]] = True
+    return out
+
+
 def reachable_components(emap: ExploredMap, positions: np.ndarray, lam: float) -> tuple[np.ndarray, list[int]]:
     """``(labels, per robot)``: 4-connected components of the traversable cells, with each
     robot's own cell counted traversable (a robot closer than ``lam`` to a boundary may
@@ -264,7 +285,7 @@ def find_work(emap: ExploredMap, positions: np.ndarray, *, lam: float, seal_m: f
         return WorkLeft((), emap.resolution_m)
     labels, n = ndimage.label(front_all, structure=_EIGHT)
     comp, robot_comp = reachable_components(emap, positions, lam)
-    stand = standing_cells(emap, lam)
+    stand = standing_cells(emap, lam) & ~observed_cells(emap)
     unk_labels, _ = ndimage.label(unk, structure=_EIGHT)
     unk_sizes = np.bincount(unk_labels.reshape(-1))
     free = emap.free_mask

@@ -21,6 +21,7 @@ def _explore(name: str, res: float):
                                         visibility=FAST_VIS, step_cap=80), np.random.default_rng(0))
     run = drive(p, world_sensor(w), world_starts(w))
     assert run.finished
+    _explore.by_path = sum(1 for d in p.decisions if d.moves and d.waypoints.shape[0] > 1)
     return w, p.explored_map, run.paths[0]
 
 
@@ -46,7 +47,9 @@ def test_problem_41_raises_exposure_and_keeps_points_free(name, res, C, gain):
     # the flow descends the functional (10)
     assert out.energy[-1] < out.energy[0]
     assert np.max(np.hypot(*(out.path - path).T)) > 0.05  # it did move
-    assert out.clear_segments.sum() >= len(path) - 3  # backtracks are the only jumps
+    # the jumps (segments the map does not clear) are moves made by a path: backtracks, a
+    # way back along the trail (``planning.trail``)
+    assert 0 < (~out.clear_segments).sum() <= _explore.by_path < len(path) / 4
     _check_free(w, out.path, out.clear_segments)
     # known-map constraint: every point free on the explored map, segments clear of it
     occ = ~m.free_mask
