@@ -3,10 +3,11 @@
 The tank body, physics motion, the ``rplidar`` noise and a lossy link (``--loss 0.2
 --latency 0.2 --corrupt 0.01`` by default), one run per world and seed through ``fleet
 run``'s machinery, no recording. Prints per run how it ended, the boundary coverage from
-the ground truth, the steps and the work the planner left; then the share of runs that
-ended ``finished`` below ``--bar`` coverage (which must be 0), the smallest coverage, and
-the runs that ended neither ``finished`` nor ``unreachable``. The last line is one JSON
-object.
+the ground truth, the share of the boundary the tank could see at all from where it can go
+(:mod:`fleet.reachable`) and the coverage as a share of that, and the steps; then the
+share of runs that ended ``finished`` below ``--bar`` coverage (which must be 0), the runs
+below the bar, those below it of what their body could see, and the runs that ended
+neither ``finished`` nor ``unreachable``. The last line is one JSON object.
 
     python bench/field_worlds.py [--seeds 0] [--jobs 2] [--worlds fig7 platform ...] [--perception robust]
 """
@@ -62,21 +63,27 @@ def main() -> None:
             rows: dict[int, dict] = {}
             backend.run(texts, folder, False, lambda seed, row: rows.__setitem__(seed, row))
             for seed in args.seeds:
-                r = dict(rows[seed], world=ref)
+                r = dict(rows[seed], world=Path(ref).stem)  # a test world by its name, not its path
                 out.append(r)
-                print(f"{Path(ref).stem:12s} s{seed:<3d} {r['ended']:28s} "
-                      f"coverage {r.get('boundary_coverage') or 0:.3f} steps {r.get('steps_total')}", flush=True)
+                cov, reach = r.get("boundary_coverage") or 0.0, r.get("reachable_coverage") or 1.0
+                print(f"{Path(ref).stem:12s} s{seed:<3d} {r['ended']:28s} coverage {cov:.3f} of reachable "
+                      f"{reach:.3f} ({cov / reach:.3f}) steps {r.get('steps_total')}", flush=True)
     false_finish = [r["world"] for r in out if r["ended"] == "finished" and r["boundary_coverage"] < args.bar]
     other = [(r["world"], r["ended"]) for r in out if r["ended"] not in ("finished", "unreachable")]
     covs = [r["boundary_coverage"] for r in out if r.get("boundary_coverage") is not None]
     below = [r["world"] for r in out if (r.get("boundary_coverage") or 0.0) < args.bar]
+    below_reach = [r["world"] for r in out
+                   if (r.get("boundary_coverage") or 0.0) < args.bar * (r.get("reachable_coverage") or 1.0)]
     print(f"{len(out)} runs: finished below {args.bar}: {len(false_finish)}; below {args.bar} at all: "
-          f"{below}; smallest coverage {min(covs):.3f}; other ends: {other}")
+          f"{below}; below {args.bar} of what the tank can see: "
+          f"{below_reach}; smallest coverage {min(covs):.3f}; other ends: {other}")
     print(json.dumps({"bench": "field_worlds", "perception": args.perception, "runs": len(out),
                       "share_finished_below_bar": len(false_finish) / len(out), "bar": args.bar,
-                      "min_coverage": min(covs), "below_bar": below, "other_ends": other,
+                      "min_coverage": min(covs), "below_bar": below, "below_bar_of_reachable": below_reach,
+                      "other_ends": other,
                       "rows": [{k: r.get(k) for k in ("world", "seed", "ended", "boundary_coverage",
-                                                       "steps_total", "path_length_m")} for r in out]}))
+                                                       "reachable_coverage", "steps_total", "path_length_m")}
+                               for r in out]}))
 
 
 if __name__ == "__main__":

@@ -84,6 +84,9 @@ class Result(RunFiles):
     path_length_total_m : float
     boundary_coverage : float or None
         Fraction of the true obstacle boundary some vantage point saw (ground truth).
+    reachable_coverage : float or None
+        Fraction of it the run's body could see at all from where it can go from the
+        robots' starts (:mod:`fleet.reachable`; ground truth, at least ``boundary_coverage``).
     free_iou : float or None
         Intersection over union of the mapped and the true free space.
     map_mean_error_m : float or None
@@ -114,6 +117,7 @@ class Result(RunFiles):
     path_length_m: tuple[float, ...]
     path_length_total_m: float
     boundary_coverage: float | None
+    reachable_coverage: float | None
     free_iou: float | None
     map_mean_error_m: float | None
     sim_time_s: float
@@ -144,7 +148,8 @@ class Result(RunFiles):
             steps=tuple(steps.get("per_robot", ())), steps_total=int(steps.get("total", 0)),
             path_length_m=tuple(path.get("per_robot", ())),
             path_length_total_m=float(path.get("total", 0.0)),
-            boundary_coverage=cov.get("boundary"), free_iou=err.get("free_iou"),
+            boundary_coverage=cov.get("boundary"), reachable_coverage=cov.get("reachable"),
+            free_iou=err.get("free_iou"),
             map_mean_error_m=err.get("mean_m"),
             sim_time_s=float(summary.get("sim_time_s", 0.0)),
             wall_time_s=float(summary.get("wall_time_s", 0.0)),

@@ -26,7 +26,7 @@ SCHEMA = pa.schema([
     ("seed", pa.int64()), ("run_id", pa.string()), ("ended", pa.string()),
     ("stop_reason", pa.string()), ("left_open", pa.int64()), ("robots", pa.int64()),
     ("steps_total", pa.int64()), ("steps_max", pa.int64()), ("path_length_m", pa.float64()),
-    ("boundary_coverage", pa.float64()), ("free_iou", pa.float64()),
+    ("boundary_coverage", pa.float64()), ("reachable_coverage", pa.float64()), ("free_iou", pa.float64()),
     ("map_mean_error_m", pa.float64()), ("sim_time_s", pa.float64()), ("wall_time_s", pa.float64()),
 ])
 #: Columns of the three files, in order.
@@ -66,6 +66,7 @@ def result_row(summary: dict[str, Any]) -> dict[str, Any]:
         "steps_max": max(summary["steps"]["per_robot"], default=0),
         "path_length_m": summary["path_length_m"]["total"],
         "boundary_coverage": cov,
+        "reachable_coverage": (summary.get("coverage") or {}).get("reachable"),
         "free_iou": me.get("free_iou"),
         "map_mean_error_m": me.get("mean_m"),
         "sim_time_s": summary["sim_time_s"],

@@ -6,6 +6,9 @@ import argparse
 import math
 import sys
 
+#: ``fleet worlds check`` warns when the body can see less of the boundary than this share.
+REACH_WARN = 0.995
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser(
@@ -115,6 +118,20 @@ def _fit_warnings(path: str, body: str) -> list[str]:
     from fleet.run.runner import resolve_world
     from worlds.gaps import fit_report
 
+    import numpy as np
+
+    from fleet import metrics
+    from fleet.reachable import reachable_mask
+
     world = resolve_world(path)
     plan = body_plan(RunConfig(world=path, body=body), world)
-    return fit_report(fit_world(world, plan), plan.buffer_m)
+    world = fit_world(world, plan)
+    lines = fit_report(world, plan.buffer_m)
+    samples = metrics.boundary_samples(world)
+    if world.starts and samples.shape[0]:
+        start = np.array([[world.starts[0].x, world.starts[0].y]])
+        share = float(reachable_mask(world, plan.buffer_m, start, samples).mean())
+        if share < REACH_WARN:
+            lines.append(f"the {body} can see at most {100 * share:.1f} % of the obstacle boundary "
+                         f"from where it can go from start 0")
+    return lines

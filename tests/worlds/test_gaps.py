@@ -51,8 +51,12 @@ def test_check_warns_for_the_body_and_still_exits_zero(capsys):
     assert main(["worlds", "check", "--body", "tank", door, "fig7"]) == 0
     cap = capsys.readouterr()
     out = cap.out.splitlines()
-    assert len(out) == 2 and all(line.startswith(f"{door}: warning: ") for line in out)
+    assert len(out) == 3 and all(line.startswith(f"{door}: warning: ") for line in out)
     assert "narrower than the body needs (0.491 m)" in out[0]
-    assert f"{door}: ok (2 warning(s) for the tank)" in cap.err and "fig7: ok\n" in cap.err
+    # the room behind the door is out of reach, and so is the half of the boundary in it
+    share = float(out[2].split("at most ")[1].split(" %")[0])
+    assert out[2].endswith("of the obstacle boundary from where it can go from start 0")
+    assert 45.0 < share < 60.0
+    assert f"{door}: ok (3 warning(s) for the tank)" in cap.err and "fig7: ok\n" in cap.err
     assert main(["worlds", "check", "--body", "point", door]) == 0
     assert capsys.readouterr().out == ""
