@@ -293,13 +293,11 @@ class EdgeBook(SideTests):
         """Keep a detection of a horizon gone past ``max_approaches`` times among the closed
         ones (``redetected``, one per place and side: the latest) when it hides surface.
 
-        Why: the side tests of the detections gone past ask whether the hidden surface
-        *starts* seen; what lies further behind is left to the horizons of the views that
-        saw the start. When such a view's horizon stands where the closed ones do, it is
-        not listed, and without this record the surface behind it would be lost to
-        :meth:`hidden_left`. On ``fig4b`` (tank body, robust estimators) the tip of the
-        right spiral's arm was gone past twice; a third view saw its end but not the inner
-        face behind it, and the run said ``finished`` with that face unseen.
+        Why: the side tests ask whether the hidden surface *starts* seen, and leave what
+        lies further behind to the horizons of the views that saw the start; one standing
+        where closed ones do is not listed. On ``fig4b`` (tank, robust estimators) a third
+        view of the right spiral's tip saw its end but not the inner face behind it, and
+        without this record the run said ``finished`` with that face unseen.
         """
         n_ok, f_ok = self._sides_seen_around(vis, h, own)
         near_body, far_body = self._body_sides(vis, h)
