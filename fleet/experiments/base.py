@@ -88,6 +88,15 @@ class Outcome:
     def coverage(self) -> float | None:
         return self.row.get("boundary_coverage")
 
+    def coverage_text(self) -> str:
+        """``boundary coverage 0.932``, with ``of the 0.945 its body can see`` when the
+        body could not see all of it (:mod:`fleet.reachable`); empty without a coverage."""
+        cov, reach = self.coverage, self.row.get("reachable_coverage")
+        if cov is None:
+            return ""
+        more = f" of the {reach:.3f} its body can see" if reach is not None and reach < 0.9995 else ""
+        return f"boundary coverage {cov:.3f}{more}"
+
 
 @dataclass
 class Context:

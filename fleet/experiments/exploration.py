@@ -74,7 +74,7 @@ def exploration_claims(name: str, o: Outcome, world: worlds.World) -> list[Claim
             f"{name}.steps", f"{fig}: steps per observer to explore ({robots} observer{'s' * (robots > 1)})",
             words, paper_steps, steps_rule(paper_steps), steps,
             f"{per} ({end_words})" if per else "no run", 1,
-            why=f"{end_words}, boundary coverage {cov:.3f}; {path_shape(world, s)}" if cov is not None
+            why=f"{end_words}, {o.coverage_text()}; {path_shape(world, s)}" if cov is not None
             else end_words))
     if name != "fig4c":
         ok = explored(o.row if o.summary is None else o.summary)
@@ -97,8 +97,7 @@ def reconstruction_claim(name: str, o: Outcome, world: worlds.World) -> Claim:
                  "qualitative: the zero level set lies on the objects' boundaries", round(cell, 4),
                  Rule(Check.AT_MOST, 0.0, round(cell, 4), "units"), ours,
                  ("—" if ours is None else f"{ours:.4f} units ({1000 * err:.1f} mm)")
-                 + f"; the run {end_text(o)}" + (f", boundary coverage {o.coverage:.3f}"
-                                                 if o.coverage is not None else ""), 1,
+                 + f"; the run {end_text(o)}" + (f", {o.coverage_text()}" if o.coverage is not None else ""), 1,
                  why="" if ours is None else f"{ours / cell:.2f} map cells")
 
 

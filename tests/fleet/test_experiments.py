@@ -81,6 +81,19 @@ def test_how_a_run_ended_is_read_from_its_own_fields(row, end):
     assert explored(row) is (end == "finished")
 
 
+@pytest.mark.parametrize(("row", "text"), [
+    ({"boundary_coverage": 0.932, "reachable_coverage": 0.9446}, "boundary coverage 0.932 of the 0.945 its body can see"),
+    ({"boundary_coverage": 1.0, "reachable_coverage": 1.0}, "boundary coverage 1.000"),
+    ({"boundary_coverage": 0.98}, "boundary coverage 0.980"),  # a table from before the figure
+    ({}, ""),
+])
+def test_an_outcome_holds_its_coverage_against_what_its_body_can_see(row, text):
+    from fleet.config import RunConfig
+    from fleet.experiments.base import Outcome
+
+    assert Outcome(RunConfig(), row, None).coverage_text() == text
+
+
 def _fixture_report() -> dict:
     claims = [
         Claim("fig4a.steps", "Fig. 4a: steps", "7 steps", 7, Rule(Check.ABOUT, 0, 1, "steps"), 7, "7", 1,
