@@ -69,12 +69,16 @@ class Trails:
                  wanted: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """``(goal (2,), waypoints (k, 2))`` back along ``robot``'s trail from
         ``position (2,)`` to its latest point whose traversable component
-        (:func:`planning.work_left.reachable_components`, the map as it is now) is not the
-        robot's own and holds one of the ``wanted (c, 2)`` cells, each leg a safe segment
-        (at :data:`BACK_SLACK`) or else a path through free space (to a trail point that boundary seen since lies
-        within ``lam`` of, at the clearance it has: the robot was there); None when there is no such point or a leg
-        cannot be made. (The trail keeps the way back too once the robot is sent along it:
-        consecutive points of a trail are always the ends of a leg it travelled.)"""
+        (:func:`planning.work_left.reachable_components` on the map as it is now) is not
+        the robot's own and holds one of the ``wanted (c, 2)`` cells; None when there is
+        no such point or a leg cannot be made.
+
+        Each leg is a safe segment at ``(1 - BACK_SLACK) lambda``, or else a path through
+        free space; a trail point that boundary seen since lies within that of is asked
+        only the clearance it has (the robot was there). The trail keeps the way back too
+        once the robot is sent along it: consecutive points of a trail are always the
+        ends of a leg it travelled.
+        """
         trail = self.points(robot)
         wanted = np.asarray(wanted, dtype=np.int64).reshape(-1, 2)
         if trail.shape[0] == 0 or wanted.shape[0] == 0:
@@ -83,8 +87,8 @@ class Trails:
         comp, (here,) = reachable_components(emap, np.asarray(position, dtype=float)[None, :], lam)
         cells = emap.cell_of(trail)
         labels = comp[cells[:, 0], cells[:, 1]]
-        wanted = set(int(v) for v in comp[wanted[:, 0], wanted[:, 1]]) - {0}
-        back = [j for j in range(trail.shape[0] - 1, -1, -1) if labels[j] != here and labels[j] in wanted]
+        goals = set(int(v) for v in comp[wanted[:, 0], wanted[:, 1]]) - {0}
+        back = [j for j in range(trail.shape[0] - 1, -1, -1) if labels[j] != here and labels[j] in goals]
         if not back:
             return None
         j = back[0]
