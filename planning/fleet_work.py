@@ -25,7 +25,17 @@ if TYPE_CHECKING:
 
 class FleetWork:
     """A mixin of :class:`planning.fleet_base.FleetPlanner`, which provides the map, the
-    robots' states, the trails, the work tracker and the caches used here."""
+    robots' states, the trails, the work tracker and the caches used here.
+
+    Attributes
+    ----------
+    follows_trails : bool
+        Work reachable through a robot's trail counts as reachable (:mod:`planning.trail`):
+        the planner goes back along the trail to it. A planner whose moves cannot (the
+        random walk) sets it False.
+    """
+
+    follows_trails: bool = True
 
     _map: ExploredMap
     _robots: list[RobotState]
@@ -62,6 +72,8 @@ class FleetWork:
         """``(points (m, 2), owner (m,))``: where the live robots are and the trails they
         came by (:meth:`planning.trail.Trails.reach_points`; ``owner`` indexes
         :attr:`live`)."""
+        if not self.follows_trails:
+            return self._positions(), np.arange(len(self.live), dtype=np.int64)
         return self.trails.reach_points(self.live, self._positions())
 
     def work_left(self) -> WorkLeft:
@@ -123,13 +135,19 @@ class FleetWork:
 
     def _way_back(self, r: int, work: WorkLeft, why: str) -> Decision | None:
         """Back along robot ``r``'s trail to where the grid reaches work that it cannot
-        reach from where it is (:meth:`planning.trail.Trails.way_back`), or None."""
+        reach from where it is (:meth:`planning.trail.Trails.way_back`), or None (and the
+        trail starts again where the robot is)."""
         mine = self.live.index(r)
         cells = [i.vantages for i in work.reachable if mine in i.robots]
         if not cells:
             return None
-        back = self.trails.way_back(self._map, r, self._robots[r].position, self._lam, np.vstack(cells))
+        pos = self._robots[r].position
+        back = self.trails.way_back(self._map, r, pos, self._lam, np.vstack(cells))
         if back is None:
+            # the way it came is closed on the map as it is now: what only the trail
+            # reached is out of reach from here
+            self.trails.forget(r)
+            self.trails.add(r, pos)
             return None
         goal, waypoints = back
         return Decision(r, goal, waypoints, DecisionKind.FRONTIER,

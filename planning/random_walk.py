@@ -46,6 +46,8 @@ if TYPE_CHECKING:
 class RandomWalkPlanner(BaselinePlanner):
     """Random walk in the visible region; see the module docstring."""
 
+    follows_trails = False  # its moves go where it sees, never back along its way
+
     def __init__(self, n_robots: int, config: BaselineConfig, rng: np.random.Generator) -> None:
         super().__init__(n_robots, config, rng)
         self.book = EdgeBook(self._map, config.probe, config.merge, config.shadow_tol_m,

@@ -87,3 +87,27 @@ def test_fig4c_tank_comes_back_out_of_the_pocket_it_drove_into(tmp_path, percept
     assert r.ended == "unreachable"
     assert cov["reachable"] == pytest.approx(0.795, abs=0.01)
     assert cov["boundary"] >= 0.97 * cov["reachable"]  # 0.71 of it before the way back
+
+
+def test_frontier_reaches_through_its_trail_and_drops_it_when_the_way_back_is_closed():
+    from planning import BaselineConfig, FrontierPlanner, RandomWalkPlanner
+
+    scene = _scene()
+    cfg = BaselineConfig(bounds=scene.domain, resolution_m=RES, buffer_m=LAM, step_cap=20, visibility=FAST_VIS)
+    sensor = scene.sensor(720)
+    for cls, follows in ((FrontierPlanner, True), (RandomWalkPlanner, False)):
+        p = cls(1, cfg, np.random.default_rng(0))
+        for q in (A, B):  # observed at A, then through the gap at B
+            p.observe(0, sensor(0, np.array([q[0], q[1], 0.0])))
+        pts, owner = p._reach_points()
+        assert pts.shape[0] == (3 if follows else 1) and owner.tolist() == [0] * pts.shape[0]
+    # a way back that cannot be made (a trail point far inside an obstacle): the trail
+    # starts again where the robot is, and work only it reached is out of reach
+    p = FrontierPlanner(1, cfg, np.random.default_rng(0))
+    p.observe(0, sensor(0, np.array([B[0], B[1], 0.0])))
+    p.trails.forget(0)
+    p.trails.add(0, np.array([[0.0, -1.0], [-1.0, 0.0], B]))
+    work = p.work_left()
+    assert any(0 in i.robots for i in work.reachable)  # through the trail
+    assert p._way_back(0, work, "test") is None
+    np.testing.assert_allclose(p.trails.points(0), [B])
