@@ -21,8 +21,12 @@ def _explore(name: str, res: float):
                                         visibility=FAST_VIS, step_cap=80), np.random.default_rng(0))
     run = drive(p, world_sensor(w), world_starts(w))
     assert run.finished
-    _explore.by_path = sum(1 for d in p.decisions if d.moves and d.waypoints.shape[0] > 1)
-    return w, p.explored_map, run.paths[0]
+    return w, p, run.paths[0]
+
+
+def _moves_by_path(planner) -> int:
+    """How many of ``planner``'s moves went by a path (several waypoints)."""
+    return sum(1 for d in planner.decisions if d.moves and d.waypoints.shape[0] > 1)
 
 
 def _check_free(w, path, clear):
@@ -35,7 +39,8 @@ def _check_free(w, path, clear):
 
 @pytest.mark.parametrize(("name", "res", "C", "gain"), [("fig10", 0.05, 15.0, 1.0), ("fig11", 0.1, 20.0, 1.05)])
 def test_problem_41_raises_exposure_and_keeps_points_free(name, res, C, gain):
-    w, m, path = _explore(name, res)
+    w, planner, path = _explore(name, res)
+    m = planner.explored_map
     cfg = IlluminationConfig(C=C, lam=0.1, mu=1.0, n_iter=30, length_scale_m=w.scale,
                              min_clearance_m=0.1)
     out = optimise_path(path, ~m.free_mask, m.bounds, m.resolution_m, cfg, free_mask=m.free_mask)
@@ -49,7 +54,7 @@ def test_problem_41_raises_exposure_and_keeps_points_free(name, res, C, gain):
     assert np.max(np.hypot(*(out.path - path).T)) > 0.05  # it did move
     # the jumps (segments the map does not clear) are moves made by a path: backtracks, a
     # way back along the trail (``planning.trail``)
-    assert 0 < (~out.clear_segments).sum() <= _explore.by_path < len(path) / 4
+    assert 0 < (~out.clear_segments).sum() <= _moves_by_path(planner) < len(path) / 4
     _check_free(w, out.path, out.clear_segments)
     # known-map constraint: every point free on the explored map, segments clear of it
     occ = ~m.free_mask
@@ -59,7 +64,8 @@ def test_problem_41_raises_exposure_and_keeps_points_free(name, res, C, gain):
 
 
 def test_problem_42_resamples_and_stays_free():
-    w, m, path = _explore("fig10", 0.1)
+    w, planner, path = _explore("fig10", 0.1)
+    m = planner.explored_map
     cfg = IlluminationConfig(C=100.0, lam=0.001, mu=1.0, n_iter=8, ds=0.15,
                              length_scale_m=w.scale, min_clearance_m=0.1)
     out = optimise_path(path[:4], ~m.free_mask, m.bounds, m.resolution_m, cfg, free_mask=m.free_mask)
