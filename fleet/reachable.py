@@ -14,8 +14,8 @@ of the terrain's boundary. This module gives the ground truth to hold coverage a
 *reachable* when some point of the reach sees it within the sensor's range, by the exact
 ray cast of :func:`fleet.metrics.seen_mask`. The reach is sampled on a square grid
 :data:`GRID_M` apart and along its edges every :data:`EDGE_M` (where a body stands
-closest to the obstacles, and so sees furthest into their notches); the run's own vantage
-points are added, so that the figure is never below the run's coverage. Sampled, the reach
+closest to the obstacles, and so sees furthest into their notches); the samples the run
+itself saw count as reachable, so that the figure is never below the run's coverage. Sampled, the reach
 sees a little less than the continuous one could (a pocket visible through a slit from
 one spot between grid points), so the share is a lower estimate of the true bound; on
 the library worlds the grid at half its spacing changes it by under 0.3 % (see the

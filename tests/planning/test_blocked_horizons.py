@@ -72,15 +72,22 @@ def test_far_face_of_a_thick_wall_does_not_see_the_cast_shadow(extra, far_seen):
         assert gap_depth(m, far, hidden) > tol + 0.1
 
 
-def test_a_horizon_gone_past_is_listed_again_while_a_side_is_unseen():
-    scene = _scene()
+def _closed_east(scene: Scene, va):
+    """``(map, book, edge)``: a map holding ``va`` and a book whose east horizon, listed
+    from it, has been gone past once (``max_approaches=2``)."""
     m = ExploredMap(scene.domain, 0.1)
     book = EdgeBook(m, 0.5, 0.2, 0.02, max_approaches=2)
-    va = _vis(scene, A)
     m.add(va)
     h = _east(va)
     edge = next(e for e in book.ingest(0, va) if np.hypot(*(e.near - np.asarray(h.near))) < 1e-9)
     book.close(edge)
+    return m, book, edge
+
+
+def test_a_horizon_gone_past_is_listed_again_while_a_side_is_unseen():
+    scene = _scene()
+    va = _vis(scene, A)
+    m, book, edge = _closed_east(scene, va)
     m.add(_vis(scene, BEHIND))  # the step "ended" behind the wall: nothing of it seen
     assert book.reopen_if_unseen(edge)
     assert edge.id in book.open and edge.retry and edge.claimed_by is None
@@ -90,11 +97,7 @@ def test_a_horizon_gone_past_is_listed_again_while_a_side_is_unseen():
     book.close(edge)
     assert not book.reopen_if_unseen(edge) and edge.id not in book.open
     # with the stretch between disc and wall seen, a fresh copy is not listed again
-    m2 = ExploredMap(scene.domain, 0.1)
-    book2 = EdgeBook(m2, 0.5, 0.2, 0.02, max_approaches=2)
-    m2.add(va)
-    e2 = next(e for e in book2.ingest(0, va) if np.hypot(*(e.near - np.asarray(h.near))) < 1e-9)
-    book2.close(e2)
+    m2, book2, e2 = _closed_east(scene, va)
     m2.add(_vis(scene, BETWEEN))
     assert not book2.reopen_if_unseen(e2)
     assert e2.near_seen and e2.far_seen and e2.id not in book2.open
@@ -102,13 +105,9 @@ def test_a_horizon_gone_past_is_listed_again_while_a_side_is_unseen():
 
 def test_a_horizon_closed_for_good_and_seen_again_still_hiding_surface_is_left_over():
     scene = _scene()
-    m = ExploredMap(scene.domain, 0.1)
-    book = EdgeBook(m, 0.5, 0.2, 0.02, max_approaches=2)
     va = _vis(scene, A)
-    m.add(va)
     h = _east(va)
-    edge = next(e for e in book.ingest(0, va) if np.hypot(*(e.near - np.asarray(h.near))) < 1e-9)
-    book.close(edge)
+    m, book, edge = _closed_east(scene, va)
     book.close(edge)  # gone past max_approaches times
     # its own tests pass (a view saw where the hidden surface starts, say); a new view from
     # a step beside A shows the same horizon with its cast shadow unseen
